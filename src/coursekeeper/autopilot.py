@@ -1,0 +1,105 @@
+"""The autopilot interface shared by every controller.
+
+An autopilot is written twice over the same equations, without copying them:
+
+* as **pure laws** on arrays (any leading batch shape), used by the simulator,
+  which integrates the controller's continuous states together with the plant::
+
+      delta_cmd = command(t, xc, psi, r, psi_d)
+      xc'       = derivative(t, xc, psi, r, psi_d, delta_applied)
+
+* as a **stateful step** for real time (:meth:`Autopilot.step`), which keeps the
+  controller state privately and advances it by the time elapsed since the last
+  call (explicit Euler over the measured interval).
+
+``delta_applied`` is the rudder angle actually reached, after saturation and
+machinery, as a rudder-angle sensor reports it: observers and anti-windup must see
+that, not the command.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .validation import finite
+
+
+class Autopilot:
+    """Base class: subclasses define the laws and the size of their state."""
+
+    n_states: int = 0
+    state_names: tuple[str, ...] = ()
+
+    # --- pure laws (override) -------------------------------------------------
+    def initial_state(self) -> np.ndarray:
+        """Initial controller state, shape ``(n_states,)``."""
+        return np.zeros(self.n_states)
+
+    def command(self, t, xc, psi, r, psi_d):
+        """Commanded rudder angle, rad, before saturation."""
+        raise NotImplementedError
+
+    def derivative(self, t, xc, psi, r, psi_d, delta_applied):
+        """Time derivative of the controller state, shape ``(..., n_states)``."""
+        return np.zeros(np.shape(xc))
+
+    def project(self, xc):
+        """Map a state back onto its admissible set (e.g. adaptive-gain bounds)."""
+        return xc
+
+    def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
+        """Internal signals for logging (sliding variable, gain, estimate ...)."""
+        return {}
+
+    # --- stateful real-time use ----------------------------------------------
+    def reset(self) -> None:
+        """Forget all memory: the next :meth:`step` starts from the initial state."""
+        self._xc = self.initial_state()
+        self._last = None  # (t, psi, r, psi_d, delta_applied) of the previous call
+
+    def step(self, t: float, psi: float, r: float, psi_d: float, delta_applied=None) -> float:
+        """Advance to time ``t`` and return the rudder command.
+
+        Parameters
+        ----------
+        t : float
+            Time of the measurements, s (monotonically non-decreasing).
+        psi : float
+            Measured heading, rad (gyrocompass).
+        r : float
+            Measured yaw rate, rad/s (rate gyro).
+        psi_d : float
+            Heading setpoint, rad.
+        delta_applied : float, optional
+            Rudder angle reached, rad, as the rudder-angle sensor reads it. Without
+            it, the previous command is assumed to have been reached.
+
+        Returns
+        -------
+        float
+            Commanded rudder angle, rad (saturate it in the actuator).
+        """
+        if not hasattr(self, "_xc"):
+            self.reset()
+        t = finite("t", t)
+        psi, r, psi_d = finite("psi", psi), finite("r", r), finite("psi_d", psi_d)
+        if self._last is not None:
+            t0, psi0, r0, psi_d0, applied0, cmd0 = self._last
+            if t < t0:
+                raise ValueError(f"t must not go backwards: got {t!r} after {t0!r}")
+            if delta_applied is not None:  # the sensor reading describes the interval
+                applied0 = finite("delta_applied", delta_applied)
+            elif applied0 is None:
+                applied0 = cmd0
+            dxc = self.derivative(t0, self._xc, psi0, r0, psi_d0, applied0)
+            self._xc = self.project(self._xc + (t - t0) * np.asarray(dxc))
+        cmd = float(self.command(t, self._xc, psi, r, psi_d))
+        self._last = (t, psi, r, psi_d, delta_applied, cmd)
+        return cmd
+
+    @property
+    def state(self) -> np.ndarray:
+        """A copy of the private controller state of the real-time :meth:`step`."""
+        if not hasattr(self, "_xc"):
+            self.reset()
+        return np.array(self._xc, copy=True)

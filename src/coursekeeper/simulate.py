@@ -1,0 +1,283 @@
+"""The closed-loop simulator: vessel, sea, autopilot and rudder machinery in one run.
+
+:func:`simulate` integrates the plant (eq 9), the rudder machinery and the
+autopilot's continuous states (adaptive gain, observer, integrator) as one ODE, by
+fixed-step RK4 (default) or by ``scipy.integrate.solve_ivp`` (the paper's
+"variable step" method), and returns a labelled :class:`SimulationResult`.
+
+State of one ship: ``[r, psi, (delta if the machinery has dynamics), xc...]``.
+Arrays are batch-first: ``(ships, time)`` for signals, ``(ships, n)`` for states.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .actuator import RudderActuator
+from .autopilot import Autopilot
+from .metrics import compute_metrics
+from .steering import SteeringModel, yaw_acceleration
+from .units import wrap_angle
+from .validation import finite, one_of, positive
+from .wave_load import WaveLoad
+
+INTEGRATORS = ("rk4", "solve_ivp")
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Time series of one closed-loop run, labelled.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n_t,)
+        Output times, s.
+    signals : dict of str to ndarray, each shape (n_t,)
+        ``psi`` (rad), ``r`` (rad/s), ``psi_d`` (rad), ``heading_error`` (rad,
+        wrapped), ``delta_cmd`` (rad, before saturation), ``delta`` (rad, applied),
+        ``d`` (N m), and the autopilot's own signals: ``s`` (rad/s), ``eta_hat``
+        (rad/s^2), ``d_hat`` (N m), ``integral`` (rad) where it has them.
+    max_angle : float
+        Rudder limit, rad (for the saturation metrics).
+    info : dict
+        How the run was made (integrator, step, autopilot class, ...).
+    """
+
+    t: np.ndarray
+    signals: dict
+    max_angle: float
+    info: dict = field(default_factory=dict)
+
+    def __getattr__(self, name):
+        signals = self.__dict__.get("signals", {})
+        if name in signals:
+            return signals[name]
+        raise AttributeError(name)
+
+    def __dir__(self):
+        return sorted(set(super().__dir__()) | set(self.signals))
+
+    def metrics(self, step_change: float | None = None) -> dict:
+        """Performance metrics of the run (see :func:`coursekeeper.metrics.compute_metrics`)."""
+        return compute_metrics(self.t, self.signals, self.max_angle, step_change=step_change)
+
+
+class _ClosedLoop:
+    """Right-hand side of the closed loop for a batch of ships (built once per run)."""
+
+    def __init__(self, plant: SteeringModel, autopilot: Autopilot, actuator: RudderActuator):
+        self.plant, self.autopilot, self.actuator = plant, autopilot, actuator
+        self.i_delta = 2 if actuator.has_dynamics else None
+        self.i_xc = 3 if actuator.has_dynamics else 2
+        self.n = self.i_xc + autopilot.n_states
+
+    def split(self, y):
+        return y[..., 0], y[..., 1], y[..., self.i_xc:]
+
+    def applied_rudder(self, y, cmd):
+        """Rudder reached: the machinery state, or the saturated command."""
+        if self.i_delta is None:
+            return self.actuator.saturate(cmd)
+        return self.actuator.saturate(y[..., self.i_delta])
+
+    def __call__(self, t, y, d, psi_d):
+        r, psi, xc = self.split(y)
+        cmd = self.autopilot.command(t, xc, psi, r, psi_d)
+        applied = self.applied_rudder(y, cmd)
+        dy = np.empty_like(y)
+        dy[..., 0] = yaw_acceleration(r, applied, d, self.plant)  # eq 9
+        dy[..., 1] = r  # eq 3
+        if self.i_delta is not None:
+            dy[..., self.i_delta] = self.actuator.derivative(y[..., self.i_delta], cmd)
+        dy[..., self.i_xc:] = self.autopilot.derivative(t, xc, psi, r, psi_d, applied)
+        return dy
+
+    def project(self, y):
+        y = y.copy()
+        y[..., self.i_xc:] = self.autopilot.project(y[..., self.i_xc:])
+        return y
+
+
+def _setpoint_function(setpoint) -> Callable:
+    if callable(setpoint):
+        return setpoint
+    value = finite("setpoint", setpoint)
+    return lambda t: value
+
+
+def simulate(
+    plant: SteeringModel,
+    autopilot: Autopilot,
+    *,
+    load: WaveLoad | None = None,
+    actuator: RudderActuator | None = None,
+    duration: float = 600.0,
+    dt: float = 0.01,
+    setpoint: float | Callable = 0.0,
+    psi0: float = 0.0,
+    r0: float = 0.0,
+    integrator: str = "rk4",
+    output_dt: float | None = None,
+    rtol: float = 1e-8,
+    atol: float = 1e-10,
+    method: str = "DOP853",
+) -> SimulationResult:
+    """Simulate one ship under one autopilot in one sea.
+
+    Parameters
+    ----------
+    plant : SteeringModel
+        The ship that is steered (eq 9 coefficients; may differ from the
+        autopilot's design model to test robustness).
+    autopilot : Autopilot
+        The controller; its real-time memory is not touched.
+    load : WaveLoad, optional
+        Wave yaw moment (eq 14); calm water if omitted.
+    actuator : RudderActuator, optional
+        Rudder machinery (35 deg saturation only, by default).
+    duration : float
+        Length of the run, s.
+    dt : float
+        RK4 step, s (also the output step unless ``output_dt`` is given).
+    setpoint : float or callable
+        Heading setpoint ``psi_d``, rad, or a function ``psi_d(t)``.
+    psi0, r0 : float
+        Initial heading, rad, and yaw rate, rad/s.
+    integrator : {'rk4', 'solve_ivp'}
+        Fixed-step RK4 or scipy's adaptive ``solve_ivp``.
+    output_dt : float, optional
+        Interval between stored samples, s (a multiple of ``dt``).
+    rtol, atol, method
+        Tolerances and method for ``solve_ivp``.
+
+    Returns
+    -------
+    SimulationResult
+    """
+    if not isinstance(plant, SteeringModel):
+        raise ValueError(f"plant must be a SteeringModel, got {plant!r}")
+    if not isinstance(autopilot, Autopilot):
+        raise ValueError(f"autopilot must be an Autopilot, got {autopilot!r}")
+    integrator = one_of("integrator", integrator, INTEGRATORS)
+    duration, dt = positive("duration", duration), positive("dt", dt)
+    n_steps = int(round(duration / dt))
+    if n_steps < 1 or abs(n_steps * dt - duration) > 1e-9 * duration:
+        raise ValueError(f"duration must be a whole number of steps dt={dt!r}, got {duration!r}")
+    every = 1 if output_dt is None else int(round(positive("output_dt", output_dt) / dt))
+    if every < 1 or abs(every * dt - (output_dt or dt)) > 1e-9 * dt:
+        raise ValueError(f"output_dt must be a multiple of dt={dt!r}, got {output_dt!r}")
+    load = WaveLoad.calm() if load is None else load
+    actuator = RudderActuator() if actuator is None else actuator
+    loop = _ClosedLoop(plant, autopilot, actuator)
+    psi_d_of_t = _setpoint_function(setpoint)
+
+    y0 = np.zeros((1, loop.n))
+    y0[0, 0], y0[0, 1] = finite("r0", r0), finite("psi0", psi0)
+    y0[0, loop.i_xc:] = autopilot.initial_state()
+    t_out = np.arange(0, n_steps + 1, every) * dt
+
+    if integrator == "rk4":
+        y_out, d_out = _integrate_rk4(loop, y0, load, psi_d_of_t, dt, n_steps, every)
+    else:
+        y_out, d_out = _integrate_solve_ivp(loop, y0, load, psi_d_of_t, t_out, rtol, atol, method)
+
+    signals = _signals(loop, t_out, y_out[0], d_out[0], psi_d_of_t)
+    info = {
+        "integrator": integrator,
+        "dt": dt,
+        "duration": duration,
+        "autopilot": type(autopilot).__name__,
+        "n_components": load.n_components,
+    }
+    return SimulationResult(t_out, signals, actuator.max_angle, info)
+
+
+class _LoadPhasors:
+    """Wave moment by a phase recurrence: memory O(ships x components), no table in time.
+
+    ``c = exp(i (w_e t + eps))`` advances by the rotation ``exp(i w_e dt/2)`` each half
+    step; ``d = Re(c) C + Im(c) S``. The phasors are renormalised every step so that
+    rounding cannot change their modulus over hours of simulated time.
+    """
+
+    def __init__(self, omega_e, cos_amp, sin_amp, phase, dt):
+        self.c = np.exp(1j * phase)
+        self.half = np.exp(0.5j * omega_e * dt)
+        self.cos_amp, self.sin_amp, self.omega_e, self.phase = cos_amp, sin_amp, omega_e, phase
+
+    def value(self, c):
+        return (c.real * self.cos_amp).sum(axis=-1) + (c.imag * self.sin_amp).sum(axis=-1)
+
+    def resync(self, t):
+        """Reset the phasors from the exact phase at time ``t`` (bounds the drift)."""
+        self.c = np.exp(1j * (self.omega_e * t + self.phase))
+
+
+def _integrate_rk4(loop, y0, load, psi_d_of_t, dt, n_steps, every):
+    waves = _LoadPhasors(load.omega_e[None], load.cos_amp[None], load.sin_amp[None],
+                         load.phase[None], dt)
+    y = y0.copy()
+    n_out = n_steps // every + 1
+    y_out = np.empty((y.shape[0], n_out, y.shape[1]))
+    d_out = np.empty((y.shape[0], n_out))
+    c0 = waves.c
+    d0 = waves.value(c0)
+    y_out[:, 0], d_out[:, 0] = y, d0
+    resync_every = 1000  # exact phases every 1000 steps keep 3-hour runs at rounding level
+    for k in range(n_steps):
+        t = k * dt
+        c_half = c0 * waves.half
+        c1 = c_half * waves.half
+        d_half, d1 = waves.value(c_half), waves.value(c1)
+        psi_d0, psi_dh, psi_d1 = psi_d_of_t(t), psi_d_of_t(t + 0.5 * dt), psi_d_of_t(t + dt)
+        k1 = loop(t, y, d0, psi_d0)
+        k2 = loop(t + 0.5 * dt, y + 0.5 * dt * k1, d_half, psi_dh)
+        k3 = loop(t + 0.5 * dt, y + 0.5 * dt * k2, d_half, psi_dh)
+        k4 = loop(t + dt, y + dt * k3, d1, psi_d1)
+        y = loop.project(y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
+        if (k + 1) % resync_every == 0:
+            waves.resync((k + 1) * dt)
+            c1 = waves.c
+            d1 = waves.value(c1)
+        c0, d0 = c1, d1
+        if (k + 1) % every == 0:
+            j = (k + 1) // every
+            y_out[:, j], d_out[:, j] = y, d1
+    return y_out, d_out
+
+
+def _integrate_solve_ivp(loop, y0, load, psi_d_of_t, t_out, rtol, atol, method):
+    n = y0.shape[1]
+
+    def rhs(t, y):
+        return loop(t, y.reshape(1, n), load(t), psi_d_of_t(t)).ravel()
+
+    sol = solve_ivp(rhs, (t_out[0], t_out[-1]), y0.ravel(), method=method, t_eval=t_out,
+                    rtol=rtol, atol=atol)
+    if not sol.success:
+        raise RuntimeError(f"solve_ivp failed: {sol.message}")
+    y_out = loop.project(sol.y.T[None])
+    return y_out, load(t_out)[None]
+
+
+def _signals(loop: _ClosedLoop, t, y, d, psi_d_of_t) -> dict:
+    """Derive every logged signal from the stored states (vectorised over time)."""
+    r, psi, xc = loop.split(y)
+    psi_d = np.array([psi_d_of_t(ti) for ti in t], dtype=float)
+    cmd = loop.autopilot.command(t, xc, psi, r, psi_d)
+    signals = {
+        "psi": psi,
+        "r": r,
+        "psi_d": psi_d,
+        "heading_error": wrap_angle(psi - psi_d),
+        "delta_cmd": np.asarray(cmd, dtype=float),
+        "delta": loop.applied_rudder(y, cmd),
+        "d": d,
+    }
+    for name, value in loop.autopilot.diagnostics(t, xc, psi, r, psi_d).items():
+        signals[name] = np.asarray(value, dtype=float)
+    return signals

@@ -1,0 +1,169 @@
+"""Sliding-mode autopilots: SMC (eq 24) and adaptive SMC with projection (eqs 25-31).
+
+Both design on the 1-DOF model of eq 9 (``design``) and see only heading and yaw
+rate. The rudder law shared by all three sliding-mode autopilots is::
+
+    delta = (1/a3) [ -k r - (1/h1) eta tanh(s/phi) - a2 r|r| ] - (a4/a3) d_hat
+
+with ``d_hat = 0`` for SMC and ASMC (eqs 24, 31) and the NDO estimate for ASMC+NDO
+(eq 46).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .autopilot import Autopilot
+from .sliding import (
+    SWITCHING,
+    AdaptiveGainBounds,
+    SlidingSurface,
+    angle_scale,
+    linearising_rudder,
+    project_rate,
+)
+from .steering import SteeringModel
+from .validation import finite, one_of, positive
+
+
+class _SlidingModeLaw(Autopilot):
+    """Common settings and the rudder law of eqs 24, 31, 46."""
+
+    def __init__(
+        self,
+        design: SteeringModel,
+        *,
+        k: float = 0.1,
+        phi: float = 1.0,
+        h1: float = 1.0,
+        switching: str = "tanh",
+        gain_units: str = "deg",
+    ):
+        if not isinstance(design, SteeringModel):
+            raise ValueError(f"design must be a SteeringModel, got {design!r}")
+        self.design = design
+        self.k = finite("k", k)
+        self.gain_units = one_of("gain_units", gain_units, ("deg", "rad"))
+        self._scale = angle_scale(gain_units)
+        self.phi = positive("phi", phi)
+        self.switching = one_of("switching", switching, tuple(SWITCHING))
+        self._switch = SWITCHING[switching]  # chosen once, not per step
+        self.surface = SlidingSurface.from_design(design, self.k, h1)
+        self.reset()
+
+    @property
+    def phi_rad(self) -> float:
+        """Boundary-layer thickness in rad/s."""
+        return self.phi * self._scale
+
+    def _law(self, r, psi, psi_d, eta, accel_estimate=0.0):
+        """Rudder angle (rad) for switching gain ``eta`` (rad/s^2), eqs 19, 15.
+
+        ``accel_estimate`` is ``a4 d_hat`` in rad/s^2 (eq 46); zero for eqs 24, 31.
+        """
+        s = self.surface(r, psi, psi_d)
+        u = -self.k * r - eta / self.surface.h1 * self._switch(s, self.phi_rad)  # eqs 19, 25
+        return linearising_rudder(u - accel_estimate, r, self.design)  # eq 15 (46)
+
+
+class SlidingModeAutopilot(_SlidingModeLaw):
+    """Sliding-mode controller with a fixed switching gain, eq 24.
+
+    Parameters
+    ----------
+    design : SteeringModel
+        Design model (eq 9 coefficients).
+    eta : float
+        Switching gain, in ``gain_units``/s^2 (deg/s^2 by default; the paper's 2).
+    k : float
+        State feedback gain on the yaw rate, 1/s (0.1).
+    phi : float
+        Boundary-layer thickness, in ``gain_units``/s (deg/s by default; 1).
+    h1 : float
+        Scale of the sliding surface (1).
+    switching : {'tanh', 'sign'}
+        ``tanh(s/phi)`` boundary layer (default) or the ideal ``sgn(s)``.
+    gain_units : {'deg', 'rad'}
+        Angle unit in which ``eta`` and ``phi`` are given (see
+        :data:`coursekeeper.sliding.GAIN_UNITS` for why 'deg' is the paper's).
+    """
+
+    def __init__(self, design: SteeringModel, *, eta: float = 2.0, **settings):
+        super().__init__(design, **settings)
+        self.eta = positive("eta", eta)
+
+    def command(self, t, xc, psi, r, psi_d):
+        """Rudder command of eq 24, rad."""
+        return self._law(r, psi, psi_d, self.eta * self._scale)
+
+    def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
+        s = self.surface(r, psi, psi_d)
+        return {"s": s, "eta_hat": np.full(np.shape(s), self.eta * self._scale)}
+
+
+class AdaptiveSlidingModeAutopilot(_SlidingModeLaw):
+    """Adaptive sliding-mode controller with projection, eqs 25-27 and 31.
+
+    The switching gain adapts as ``eta_hat' = Proj(|s| / alpha)`` within
+    ``[eta_min, eta_max]``.
+
+    Parameters
+    ----------
+    design : SteeringModel
+        Design model (eq 9 coefficients).
+    eta0 : float
+        Initial gain ``eta_hat(0)``, in ``gain_units``/s^2 (the paper's 2.5).
+    alpha : float
+        Adaptation gain of eq 26, s^2 (0.5; independent of the angle unit).
+    eta_min, eta_max : float
+        Projection bounds of eq 27, in ``gain_units``/s^2 (1 and 10).
+    **settings
+        ``k``, ``phi``, ``h1``, ``switching``, ``gain_units`` as for
+        :class:`SlidingModeAutopilot`.
+    """
+
+    n_states = 1
+    state_names = ("eta_hat",)
+
+    def __init__(
+        self,
+        design: SteeringModel,
+        *,
+        eta0: float = 2.5,
+        alpha: float = 0.5,
+        eta_min: float = 1.0,
+        eta_max: float = 10.0,
+        **settings,
+    ):
+        self.alpha = positive("alpha", alpha)
+        self.eta0 = positive("eta0", eta0)
+        scale = angle_scale(settings.get("gain_units", "deg"))
+        self.bounds = AdaptiveGainBounds(
+            positive("eta_min", eta_min) * scale, positive("eta_max", eta_max) * scale
+        )
+        if not (eta_min <= eta0 <= eta_max):
+            raise ValueError(f"eta0 must lie in [eta_min, eta_max] = [{eta_min}, {eta_max}], "
+                             f"got {eta0!r}")
+        super().__init__(design, **settings)
+
+    def initial_state(self) -> np.ndarray:
+        return np.array([self.eta0 * self._scale])
+
+    def project(self, xc):
+        return np.clip(xc, self.bounds.low, self.bounds.high)
+
+    def _gain(self, xc):
+        return np.clip(np.asarray(xc)[..., 0], self.bounds.low, self.bounds.high)
+
+    def command(self, t, xc, psi, r, psi_d):
+        """Rudder command of eq 31, rad."""
+        return self._law(r, psi, psi_d, self._gain(xc))
+
+    def derivative(self, t, xc, psi, r, psi_d, delta_applied):
+        """Adaptation law with projection, eqs 26-27."""
+        eta = self._gain(xc)
+        rate = np.abs(self.surface(r, psi, psi_d)) / self.alpha  # eq 26
+        return project_rate(eta, rate, self.bounds.low, self.bounds.high)[..., None]  # eq 27
+
+    def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
+        return {"s": self.surface(r, psi, psi_d), "eta_hat": self._gain(xc)}

@@ -1,0 +1,111 @@
+"""The nonlinear 1-DOF steering model, paper eq 9.
+
+    r' = a1 r + a2 r|r| + a3 delta + a4 d,    psi' = r        (eqs 3, 9)
+
+The state follows the paper's ordering ``x = [r, psi]`` (eq 17). The functions here
+are pure and vectorise over any leading batch dimensions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .validation import finite, positive
+
+
+@dataclass(frozen=True)
+class SteeringModel:
+    """Coefficients of eq 9.
+
+    Parameters
+    ----------
+    a1 : float
+        Linear yaw damping, 1/s (negative for a course-stable ship).
+    a2 : float
+        Quadratic yaw damping, 1/rad.
+    a3 : float
+        Rudder effectiveness, 1/s^2 (negative: positive rudder turns to port).
+    a4 : float
+        Inverse yaw inertia ``1/(Izz - N_rdot)``, 1/(kg m^2).
+    stall_angle : float or None
+        If given, the rudder moment stops growing beyond this angle, rad; the model
+        is then ``a3 clip(delta, -stall, stall)``.
+    """
+
+    a1: float
+    a2: float
+    a3: float
+    a4: float
+    stall_angle: float | None = None
+
+    def __post_init__(self):
+        for name in ("a1", "a2", "a3", "a4"):
+            object.__setattr__(self, name, finite(f"steering.{name}", getattr(self, name)))
+        if self.a3 == 0.0:
+            raise ValueError("steering.a3 must be non-zero (the rudder must act), got 0.0")
+        positive("steering.a4", self.a4)
+        if self.stall_angle is not None:
+            positive("steering.stall_angle", self.stall_angle)
+
+    def scaled(self, f1: float = 1.0, f2: float = 1.0, f3: float = 1.0, f4: float = 1.0):
+        """A copy with each coefficient multiplied by a factor (model uncertainty)."""
+        return SteeringModel(
+            self.a1 * f1, self.a2 * f2, self.a3 * f3, self.a4 * f4, self.stall_angle
+        )
+
+    def rudder_acceleration(self, delta):
+        """Yaw acceleration produced by the rudder, ``a3 delta`` (with stall), rad/s^2."""
+        if self.stall_angle is not None:
+            delta = np.clip(delta, -self.stall_angle, self.stall_angle)
+        return self.a3 * delta
+
+
+def yaw_acceleration(r, delta, d, model: SteeringModel):
+    """Yaw acceleration of eq 9.
+
+    Parameters
+    ----------
+    r : float or ndarray
+        Yaw rate, rad/s.
+    delta : float or ndarray
+        Applied rudder angle, rad.
+    d : float or ndarray
+        Wave yaw moment, N m.
+    model : SteeringModel
+        Coefficients ``a1..a4``.
+
+    Returns
+    -------
+    float or ndarray
+        ``r'``, rad/s^2.
+    """
+    return model.a1 * r + model.a2 * r * np.abs(r) + model.rudder_acceleration(delta) + (
+        model.a4 * d
+    )  # eq 9
+
+
+def steering_rhs(t, x, u, model: SteeringModel):
+    """State derivative of eqs 3 and 9, ``f(t, x, u, params)``.
+
+    Parameters
+    ----------
+    t : float
+        Time, s (the model is time invariant; kept for the common signature).
+    x : ndarray, shape (..., 2)
+        State ``[r, psi]``: yaw rate, rad/s, and heading, rad.
+    u : ndarray, shape (..., 2)
+        Inputs ``[delta, d]``: applied rudder angle, rad, and wave yaw moment, N m.
+    model : SteeringModel
+        Coefficients of eq 9.
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        ``[r', psi']``.
+    """
+    x = np.asarray(x, dtype=float)
+    u = np.asarray(u, dtype=float)
+    r = x[..., 0]
+    return np.stack([yaw_acceleration(r, u[..., 0], u[..., 1], model), r], axis=-1)

@@ -1,0 +1,52 @@
+"""Unit conversions and the one angle-wrapping function.
+
+Everything inside :mod:`coursekeeper` is SI with angles in radians. Degrees and
+knots appear only at the edges (configuration files, CLI, plots, NMEA), and they
+are converted with the helpers below.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+KNOT = 1852.0 / 3600.0
+"""One knot in m/s (exact, by definition of the international nautical mile)."""
+
+G_STANDARD = 9.81
+"""Acceleration of gravity used throughout, m/s^2 (the value of the vessel data)."""
+
+
+def wrap_angle(angle):
+    """Wrap an angle to ``[-pi, pi)``.
+
+    This is the only heading-error wrapping function in the package: every
+    controller and metric that forms ``psi - psi_d`` goes through it, so that a
+    setpoint of 359 deg seen from 1 deg is an error of -2 deg, not 358 deg.
+
+    Parameters
+    ----------
+    angle : float or array_like
+        Angle, rad.
+
+    Returns
+    -------
+    float or ndarray
+        The same angle in ``[-pi, pi)``, rad.
+    """
+    return np.mod(np.asarray(angle, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
+
+
+def knots_to_m_s(speed_kn):
+    """Convert a speed from knots to m/s."""
+    return np.asarray(speed_kn, dtype=float) * KNOT
+
+
+def m_s_to_knots(speed_m_s):
+    """Convert a speed from m/s to knots."""
+    return np.asarray(speed_m_s, dtype=float) / KNOT
+
+
+deg = np.deg2rad
+"""Degrees to radians (alias of :func:`numpy.deg2rad`, for edges only)."""
+rad2deg = np.rad2deg
+"""Radians to degrees (alias of :func:`numpy.rad2deg`, for edges only)."""

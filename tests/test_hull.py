@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from coursekeeper.hull import (
+    NAVAL_VESSEL_LCG_FROM_AP,
     NAVAL_VESSEL_X_ORIGIN_FROM_AP,
     HullSections,
     box_hull,
@@ -162,8 +163,10 @@ def test_malformed_csv_names_file_line_column(tmp_path, body, match):
 
 def test_packaged_example_is_the_parametric_hull():
     h = naval_vessel_sections()
-    ref = parametric_hull()
+    ref = parametric_hull(lcb_from_ap=NAVAL_VESSEL_LCG_FROM_AP)  # floats level: LCB = LCG
     np.testing.assert_allclose(h.x, ref.x, atol=1e-12)
     np.testing.assert_allclose(h.breadth, ref.breadth, rtol=1e-13)
     np.testing.assert_allclose(h.draught, ref.draught, rtol=1e-13)
     assert h.displacement == pytest.approx(357.0, rel=1e-9)
+    lcb_from_ap = h.lcb + NAVAL_VESSEL_X_ORIGIN_FROM_AP
+    assert lcb_from_ap == pytest.approx(NAVAL_VESSEL_LCG_FROM_AP, abs=1e-6)

@@ -411,7 +411,13 @@ def save_sections_csv(hull, path, x_origin_from_ap=NAVAL_VESSEL_X_ORIGIN_FROM_AP
 
 
 def naval_vessel_sections(x_origin_from_ap=NAVAL_VESSEL_X_ORIGIN_FROM_AP):
-    """The packaged example table (:data:`NAVAL_VESSEL_SECTIONS_CSV`), in the body frame."""
+    """The packaged default table (:data:`NAVAL_VESSEL_SECTIONS_CSV`), in the body frame.
+
+    It is ``parametric_hull(lcb_from_ap=20.41)``: the centre of buoyancy sits at the
+    LCG, as it must for the ship to float without trim. (The symmetric default of
+    :func:`parametric_hull` puts it at midship, 5.34 m ahead of the LCG, and gives an
+    18 % smaller yaw moment RMS in the paper's sea.)
+    """
     ref = resources.files("coursekeeper") / "data" / NAVAL_VESSEL_SECTIONS_CSV
     with resources.as_file(ref) as p:
         return load_sections_csv(p, x_origin_from_ap, name="naval vessel parametric stand-in")

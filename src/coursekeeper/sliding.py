@@ -18,12 +18,15 @@ from .validation import finite, one_of, positive
 GAIN_UNITS = {"deg": np.pi / 180.0, "rad": 1.0}
 """Scale from a gain's angle unit to radians.
 
-The paper states no units. With ``r`` in rad/s, ``eta = 2`` would ask for 2 rad/s^2
-of yaw acceleration, about 40 times what a 35 deg rudder of the naval vessel can
-give (``|a3| 35 deg = 0.047 rad/s^2``): the rudder would sit on its stops all the
-time. In degree units (``eta = 2 deg/s^2``, ``phi = 1 deg/s``) the gains are of the
-size of the rudder's authority (2.7 deg/s^2), so Section IV's values are read as
-degree-based. ``k``, ``alpha`` and the NDO gain ``a`` do not depend on the angle unit.
+The paper states no units. The 35 deg rudder of the naval vessel gives at most
+``|a3| 35 deg = 2.7 deg/s^2 = 0.047 rad/s^2`` of yaw acceleration. Read in degree
+units (``eta = 2 deg/s^2``, ``phi = 1 deg/s``) the switching demand is of the size
+of that authority; read in radians, ``eta = 2 rad/s^2`` is 40 times it and the
+boundary layer ``phi = 1 rad/s`` is wider than any yaw rate the ship reaches, so a
+heading change drives the rudder onto its stops. Section IV's values are read as
+degree based. Inside the boundary layer the law is linear with gain ``eta/phi``,
+the same in both readings; ``k``, ``alpha`` and the NDO gain ``a`` do not depend
+on the angle unit.
 """
 
 

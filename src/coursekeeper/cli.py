@@ -1,0 +1,191 @@
+"""Command line: ``coursekeeper paper``, ``coursekeeper simulate``, ``coursekeeper bench``.
+
+Bad input exits with code 2 and one line per problem naming the option or key,
+without a traceback and before any output folder is created.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+OPTION_KEYS = {
+    # option dest: (section, key)
+    "seed": ("sea", "seed"), "hs": ("sea", "hs_m"), "period": ("sea", "period_s"),
+    "heading": ("sea", "heading_deg"), "spectrum": ("sea", "spectrum"),
+    "components": ("sea", "components"), "disturbance": ("sea", "disturbance"),
+    "speed": ("vessel", "speed_kn"), "duration": ("simulation", "duration_s"),
+    "dt": ("simulation", "dt_s"), "output_dt": ("simulation", "output_dt_s"),
+    "integrator": ("simulation", "integrator"), "setpoint": ("simulation", "setpoint_deg"),
+    "rudder_limit": ("actuator", "max_angle_deg"),
+}
+
+
+class UsageError(Exception):
+    """Bad command-line input: printed as one line per problem, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own errors: same exit code 2, no usage dump
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _controllers(text):
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    return names
+
+
+def _add_scenario_options(p):
+    p.add_argument("--config", help="TOML configuration file (defaults: the paper's Section IV)")
+    p.add_argument("--out", default="results", help="output folder (default: results)")
+    p.add_argument("--seed", type=int, help="sea realisation seed")
+    p.add_argument("--hs", type=float, help="significant wave height, m")
+    p.add_argument("--period", type=float, help="wave period, s (T1 for ITTC, Tp otherwise)")
+    p.add_argument("--heading", type=float, help="encounter angle, deg (180 = head seas)")
+    p.add_argument("--spectrum", help="ittc | pm | jonswap")
+    p.add_argument("--components", type=int, help="number of wave components")
+    p.add_argument("--speed", type=float, help="ship speed, kn")
+    p.add_argument("--duration", type=float, help="simulated time, s")
+    p.add_argument("--dt", type=float, help="RK4 step, s")
+    p.add_argument("--output-dt", dest="output_dt", type=float, help="stored sample step, s")
+    p.add_argument("--integrator", help="rk4 | solve_ivp")
+    p.add_argument("--disturbance", help="strip | rao (wave yaw moment source)")
+    p.add_argument("--controllers", type=_controllers, help="comma list: smc,asmc,asmc_ndo,pid")
+    p.add_argument("--setpoint", type=float, help="heading setpoint, deg (heading change)")
+    p.add_argument("--rudder-limit", dest="rudder_limit", type=float, help="rudder limit, deg")
+    p.add_argument("--quiet", action="store_true", help="no progress messages")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="coursekeeper", description="Ship course-keeping autopilots: "
+                     "SMC, ASMC, ASMC+NDO and PID on a naval vessel in an ITTC sea.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    paper = sub.add_parser("paper", help="reproduce the paper's Section IV (figures, "
+                           "Table 1, metrics, report)")
+    _add_scenario_options(paper)
+    paper.add_argument("--report-seeds", dest="report_seeds", type=int, default=3,
+                       help="seeds per point of the report's sweeps (default 3)")
+    sim = sub.add_parser("simulate", help="one run of any configuration")
+    _add_scenario_options(sim)
+    bench = sub.add_parser("bench", help="measure simulation speed")
+    bench.add_argument("--json", action="store_true", help="print one JSON object")
+    bench.add_argument("--ships", type=int, default=2000)
+    bench.add_argument("--duration", type=float, default=60.0)
+    return parser
+
+
+def _config_from_args(args) -> dict:
+    from .config import default_config, load_config, merge, validate
+
+    config = load_config(args.config) if args.config else default_config()
+    overrides = {}
+    for dest, (section, key) in OPTION_KEYS.items():
+        value = getattr(args, dest, None)
+        if value is not None:
+            overrides.setdefault(section, {})[key] = value
+    if args.controllers is not None:
+        overrides.setdefault("simulation", {})["controllers"] = args.controllers
+    return validate(merge(config, overrides))
+
+
+def _option_names(problems):
+    """Name the command-line option beside the configuration key it set."""
+    flags = {f"{s}.{k}": "--" + d.replace("_", "-") for d, (s, k) in OPTION_KEYS.items()}
+    flags["simulation.controllers"] = "--controllers"
+    out = []
+    for p in problems:
+        key = next((k for k in flags if p.startswith(k + " ")), None)
+        out.append(f"{p} (option {flags[key]} or key {key})" if key else p)
+    return out
+
+
+def _cmd_paper(args, say):
+    from .paper import metrics_document, run_paper, write_paper_outputs
+    from .report import experiment_figures, render_report, run_experiments
+
+    if args.report_seeds < 1:
+        raise UsageError(f"--report-seeds must be >= 1, got {args.report_seeds}")
+    config = _config_from_args(args)
+    scenario, results, document = run_paper(config, progress=say)
+    seeds = tuple(range(config["sea"]["seed"], config["sea"]["seed"] + args.report_seeds))
+    exp = run_experiments(config, seeds=seeds, progress=say)
+    document = metrics_document(scenario, document["controllers"], document["claims"])
+    document["report_experiments"] = exp
+    out = write_paper_outputs(args.out, scenario, results, document,
+                              render_report(document, exp, scenario.config),
+                              extra_figures=experiment_figures(exp))
+    for c in document["claims"]:
+        say(f"claim: {c['claim']}: paper {c['paper']}, ours "
+            f"{c['ours'] if isinstance(c['ours'], str) else round(c['ours'], 2)} "
+            f"-> {'holds' if c['holds'] else 'does not hold'}")
+    say(f"wrote {out}")
+
+
+def _cmd_simulate(args, say):
+    from .config import build_scenario
+    from .paper import (
+        controller_metrics,
+        metrics_document,
+        run_scenario,
+        write_paper_outputs,
+    )
+
+    config = _config_from_args(args)
+    scenario = build_scenario(config)
+    results = run_scenario(scenario, progress=say)
+    metrics = controller_metrics(results)
+    step = scenario.setpoint - scenario.psi0
+    if step != 0.0:
+        for name, res in results.items():
+            m = res.metrics(step_change=step)
+            metrics[name].update({k: m[k] for k in ("rise_time_s", "overshoot_pct",
+                                                    "settling_time_s")})
+    document = metrics_document(scenario, metrics, [])
+    lines = ["# Simulation", "", f"Configuration: see config.toml. Controllers: "
+             f"{', '.join(results)}.", "", "See table1.md for the metrics.", ""]
+    out = write_paper_outputs(args.out, scenario, results, document, "\n".join(lines))
+    say(f"wrote {out}")
+
+
+def _cmd_bench(args, say):
+    try:
+        from .bench import run_benchmark
+    except ImportError as exc:
+        raise UsageError(f"bench: the benchmark needs the batch engine ({exc})") from None
+    if args.ships < 1 or args.duration <= 0:
+        raise UsageError(f"--ships must be >= 1 and --duration > 0, got {args.ships}, "
+                         f"{args.duration}")
+    result = run_benchmark(ships=args.ships, duration=args.duration)
+    print(json.dumps(result, indent=None if args.json else 2))
+
+
+def main(argv=None) -> int:
+    from .config import ConfigError
+
+    t0 = time.perf_counter()
+    try:
+        args = build_parser().parse_args(argv)
+        say = (lambda msg: None) if getattr(args, "quiet", False) else (
+            lambda msg: print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr))
+        {"paper": _cmd_paper, "simulate": _cmd_simulate, "bench": _cmd_bench}[args.command](
+            args, say)
+    except UsageError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except ConfigError as exc:
+        for line in _option_names(exc.problems):
+            print(f"error: {line}", file=sys.stderr)
+        return 2
+    except ValueError as exc:  # a validated dataclass refused a value
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

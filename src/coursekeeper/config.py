@@ -1,0 +1,309 @@
+"""Run configuration: a TOML file in people's units, checked before any work starts.
+
+Degrees, knots and seconds live here (the edge); :func:`build_scenario` turns a
+checked configuration into SI objects. Every problem in a configuration is
+reported at once, one line per problem naming the key and the value, by
+:class:`ConfigError`.
+
+The default configuration is the paper's Section IV (see :func:`paper_config`).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass
+
+import tomli_w
+
+CONTROLLER_NAMES = ("smc", "asmc", "asmc_ndo", "pid")
+"""Autopilots known to the configuration (``pid`` is the baseline, not in the paper)."""
+
+
+class ConfigError(ValueError):
+    """A configuration with one or more problems; ``problems`` lists them."""
+
+    def __init__(self, problems: list[str]):
+        self.problems = list(problems)
+        super().__init__("; ".join(self.problems))
+
+
+def _num(low=-math.inf, high=math.inf, low_open=False):
+    def check(v):
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            return "must be a number"
+        if not math.isfinite(v):
+            return "must be finite"
+        if (v <= low if low_open else v < low) or v > high:
+            left = "(" if low_open else "["
+            return f"must be in {left}{low}, {high}]"
+        return None
+    return check
+
+
+def _int(low=1):
+    def check(v):
+        if isinstance(v, bool) or not isinstance(v, int):
+            return "must be an integer"
+        return None if v >= low else f"must be >= {low}"
+    return check
+
+
+def _choice(*choices):
+    def check(v):
+        return None if v in choices else f"must be one of {list(choices)}"
+    return check
+
+
+def _bool(v):
+    return None if isinstance(v, bool) else "must be true or false"
+
+
+def _optional(check):
+    def wrapped(v):
+        return None if v is None else check(v)
+    return wrapped
+
+
+POSITIVE = _num(0.0, low_open=True)
+
+# section -> key -> (default, check). ``None`` defaults are optional keys.
+SCHEMA = {
+    "vessel": {
+        "name": ("naval_vessel", _choice("naval_vessel")),
+        "speed_kn": (15.0, POSITIVE),
+        "rudder_arm_m": (None, _optional(POSITIVE)),
+        "rudder_stall": (False, _bool),
+    },
+    "sea": {
+        "spectrum": ("ittc", _choice("ittc", "pm", "jonswap")),
+        "hs_m": (4.0, _num(0.0)),
+        "period_s": (8.0, POSITIVE),
+        "heading_deg": (135.0, _num(0.0, 360.0)),
+        "components": (60, _int(1)),
+        "seed": (1, _int(0)),
+        "random_frequencies": (False, _bool),
+        "gamma": (3.3, _num(1.0, 20.0)),
+        "disturbance": ("strip", _choice("strip", "rao")),
+        "depth_factor": ("exact", _choice("exact", "paper")),
+        "hull_csv": (None, _optional(lambda v: None if isinstance(v, str) else "must be a path")),
+    },
+    "actuator": {
+        "max_angle_deg": (35.0, _num(0.0, 90.0, low_open=True)),
+        "max_rate_deg_s": (None, _optional(POSITIVE)),
+        "time_constant_s": (None, _optional(POSITIVE)),
+    },
+    "simulation": {
+        "duration_s": (600.0, POSITIVE),
+        "dt_s": (0.01, _num(0.0, 1.0, low_open=True)),
+        "output_dt_s": (0.1, POSITIVE),
+        "integrator": ("rk4", _choice("rk4", "solve_ivp")),
+        "psi0_deg": (0.0, _num(-360.0, 360.0)),
+        "setpoint_deg": (0.0, _num(-360.0, 360.0)),
+        "controllers": (list(CONTROLLER_NAMES), None),  # checked separately
+    },
+    "smc": {
+        "eta": (2.0, POSITIVE), "k": (0.1, _num()), "phi": (1.0, POSITIVE),
+        "switching": ("tanh", _choice("tanh", "sign")),
+        "gain_units": ("deg", _choice("deg", "rad")),
+    },
+    "asmc": {
+        "eta0": (2.5, POSITIVE), "alpha": (0.5, POSITIVE), "eta_min": (1.0, POSITIVE),
+        "eta_max": (10.0, POSITIVE), "k": (0.1, _num()), "phi": (1.0, POSITIVE),
+        "switching": ("tanh", _choice("tanh", "sign")),
+        "gain_units": ("deg", _choice("deg", "rad")),
+    },
+    "asmc_ndo": {
+        "eta0": (2.0, POSITIVE), "alpha": (0.5, POSITIVE), "eta_min": (1.0, POSITIVE),
+        "eta_max": (10.0, POSITIVE), "a": (30.0, POSITIVE), "k": (0.1, _num()),
+        "phi": (1.0, POSITIVE), "switching": ("tanh", _choice("tanh", "sign")),
+        "gain_units": ("deg", _choice("deg", "rad")),
+    },
+    "pid": {
+        "bandwidth_rad_s": (0.2, POSITIVE), "damping": (1.0, POSITIVE),
+        "integral_ratio": (0.1, POSITIVE),
+        "kp": (None, _optional(POSITIVE)), "ki": (None, _optional(_num(0.0))),
+        "kd": (None, _optional(_num(0.0))),
+    },
+}
+
+
+def default_config() -> dict:
+    """The complete default configuration (the paper's Section IV), as a plain dict."""
+    return {sec: {k: copy.deepcopy(v[0]) for k, v in keys.items() if v[0] is not None}
+            for sec, keys in SCHEMA.items()}
+
+
+paper_config = default_config
+
+
+def validate(config: dict) -> dict:
+    """Check a (partial) configuration and return it completed with the defaults.
+
+    Raises
+    ------
+    ConfigError
+        Listing every unknown section or key, wrong type and out-of-range value,
+        each naming ``section.key`` and the value.
+    """
+    problems = []
+    if not isinstance(config, dict):
+        raise ConfigError([f"configuration must be a table, got {config!r}"])
+    full = default_config()
+    for section, table in config.items():
+        if section not in SCHEMA:
+            problems.append(f"unknown section [{section}] (known: {', '.join(SCHEMA)})")
+            continue
+        if not isinstance(table, dict):
+            problems.append(f"[{section}] must be a table, got {table!r}")
+            continue
+        for key, value in table.items():
+            if key not in SCHEMA[section]:
+                problems.append(f"unknown key {section}.{key} = {value!r}")
+                continue
+            check = SCHEMA[section][key][1]
+            why = check(value) if check is not None else None
+            if why:
+                problems.append(f"{section}.{key} {why}, got {value!r}")
+            else:
+                full[section][key] = value
+    names = full["simulation"]["controllers"]
+    if (not isinstance(names, list) or not names
+            or any(n not in CONTROLLER_NAMES for n in names) or len(set(names)) != len(names)):
+        problems.append(f"simulation.controllers must be a non-empty list of distinct names "
+                        f"from {list(CONTROLLER_NAMES)}, got {names!r}")
+    sim = full["simulation"]
+    for key in ("duration_s", "output_dt_s"):
+        ratio = sim[key] / sim["dt_s"]
+        if abs(ratio - round(ratio)) > 1e-6 * max(ratio, 1.0) or round(ratio) < 1:
+            problems.append(f"simulation.{key} must be a whole multiple of simulation.dt_s "
+                            f"= {sim['dt_s']!r}, got {sim[key]!r}")
+    if sim["output_dt_s"] > sim["duration_s"]:
+        problems.append(f"simulation.output_dt_s must not exceed simulation.duration_s, "
+                        f"got {sim['output_dt_s']!r}")
+    for name in ("asmc", "asmc_ndo"):
+        c = full[name]
+        if c["eta_min"] > c["eta_max"]:
+            problems.append(f"{name}.eta_min must be <= {name}.eta_max, got "
+                            f"{c['eta_min']!r} > {c['eta_max']!r}")
+        elif not c["eta_min"] <= c["eta0"] <= c["eta_max"]:
+            problems.append(f"{name}.eta0 must lie in [eta_min, eta_max], got {c['eta0']!r}")
+    pid = full["pid"]
+    given = [pid.get(k) is not None for k in ("kp", "ki", "kd")]
+    if any(given) and not all(given):
+        problems.append("pid.kp, pid.ki and pid.kd must be given together (or none, to tune)")
+    if problems:
+        raise ConfigError(problems)
+    return full
+
+
+def load_config(path) -> dict:
+    """Read, check and complete a TOML configuration file."""
+    try:
+        with open(path, "rb") as fh:
+            raw = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError([f"config file {str(path)!r} does not exist"]) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError([f"config file {str(path)!r} is not valid TOML: {exc}"]) from None
+    return validate(raw)
+
+
+def dumps_config(config: dict) -> str:
+    """The configuration as TOML text (optional keys left unset are omitted)."""
+    clean = {s: {k: v for k, v in t.items() if v is not None} for s, t in config.items()}
+    return tomli_w.dumps(clean)
+
+
+def merge(config: dict, overrides: dict) -> dict:
+    """A copy of ``config`` with ``{section: {key: value}}`` overrides applied."""
+    out = copy.deepcopy(config)
+    for section, table in overrides.items():
+        out.setdefault(section, {}).update(table)
+    return out
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A checked configuration turned into SI objects (see :func:`build_scenario`)."""
+
+    config: dict
+    vessel: object
+    plant: object
+    sea: object
+    components: object
+    load: object
+    actuator: object
+    autopilots: dict
+    duration: float
+    dt: float
+    output_dt: float
+    integrator: str
+    psi0: float
+    setpoint: float
+
+
+def make_autopilot(name: str, config: dict, design):
+    """Build the autopilot ``name`` from its configuration section."""
+    from .ndo import AsmcNdoAutopilot
+    from .pid import PIDAutopilot
+    from .smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
+
+    c = dict(config[name])
+    if name == "smc":
+        return SlidingModeAutopilot(design, **c)
+    if name == "asmc":
+        return AdaptiveSlidingModeAutopilot(design, **c)
+    if name == "asmc_ndo":
+        return AsmcNdoAutopilot(design, **c)
+    if name == "pid":
+        if c.get("kp") is not None:
+            return PIDAutopilot(kp=c["kp"], ki=c["ki"], kd=c["kd"])
+        return PIDAutopilot.tuned(design, bandwidth=c["bandwidth_rad_s"], damping=c["damping"],
+                                  integral_ratio=c["integral_ratio"])
+    raise ValueError(f"controller must be one of {list(CONTROLLER_NAMES)}, got {name!r}")
+
+
+def build_scenario(config: dict) -> Scenario:
+    """Turn a configuration into vessel, sea realisation, wave load and autopilots (SI)."""
+    import numpy as np
+
+    from .actuator import RudderActuator
+    from .hull import load_sections_csv, naval_vessel_sections
+    from .rao import rao_wave_load
+    from .rudder import TwinRudder
+    from .sea import realise
+    from .spectra import SeaState
+    from .strip import strip_wave_load
+    from .units import KNOT
+    from .vessel import Vessel
+
+    config = validate(config)
+    v, s, a, sim = config["vessel"], config["sea"], config["actuator"], config["simulation"]
+    vessel = Vessel(speed=v["speed_kn"] * KNOT, rudder_arm=v.get("rudder_arm_m"),
+                    rudder=TwinRudder(stall=v["rudder_stall"]))
+    plant = vessel.steering_model()
+    sea = SeaState(spectrum=s["spectrum"], hs=s["hs_m"], period=s["period_s"],
+                   heading=np.deg2rad(s["heading_deg"]), n_components=s["components"],
+                   random_frequencies=s["random_frequencies"], gamma=s["gamma"])
+    components = realise(sea, np.random.default_rng(s["seed"]))
+    if s["disturbance"] == "rao":
+        load = rao_wave_load(components, sea.heading, vessel.speed)
+    else:
+        hull = (load_sections_csv(s["hull_csv"]) if s.get("hull_csv")
+                else naval_vessel_sections())
+        load = strip_wave_load(components, sea.heading, vessel.speed, hull, rho=vessel.rho,
+                               depth_factor=s["depth_factor"])
+    actuator = RudderActuator(
+        max_angle=np.deg2rad(a["max_angle_deg"]),
+        max_rate=None if a.get("max_rate_deg_s") is None else np.deg2rad(a["max_rate_deg_s"]),
+        time_constant=a.get("time_constant_s"),
+    )
+    autopilots = {name: make_autopilot(name, config, plant) for name in sim["controllers"]}
+    return Scenario(
+        config=config, vessel=vessel, plant=plant, sea=sea, components=components, load=load,
+        actuator=actuator, autopilots=autopilots, duration=sim["duration_s"], dt=sim["dt_s"],
+        output_dt=sim["output_dt_s"], integrator=sim["integrator"],
+        psi0=np.deg2rad(sim["psi0_deg"]), setpoint=np.deg2rad(sim["setpoint_deg"]),
+    )

@@ -1,0 +1,213 @@
+"""The paper's Section IV as one function, with every output file it promises.
+
+:func:`run_paper` simulates each configured autopilot in the configured sea, and
+:func:`write_paper_outputs` writes Figures 3-6, Table 1, ``metrics.json``,
+``timeseries.csv``, ``config.toml`` and ``report.md``. The output folder appears
+whole or not at all: everything is written into a temporary sibling folder that is
+renamed into place at the end.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import plots
+from .config import Scenario, build_scenario, dumps_config
+from .simulate import simulate
+from .units import m_s_to_knots
+
+PAPER_CLAIMS = {
+    "ndo_yaw_reduction_pct": 50.1,
+    "ndo_rudder_increase_pct": 3.0,
+    "ndo_error_fraction": 0.05,
+}
+"""Section IV's quantitative claims about ASMC+NDO against ASMC."""
+
+METRIC_COLUMNS = ("yaw_cost", "rudder_cost", "psi_rms_deg", "psi_max_deg", "delta_rms_deg",
+                  "delta_max_deg", "saturated_fraction", "rudder_travel_deg",
+                  "ndo_error_fraction")
+
+
+def run_scenario(scenario: Scenario, *, progress=None) -> dict:
+    """Simulate every autopilot of ``scenario``; returns ``{name: SimulationResult}``."""
+    results = {}
+    for i, (name, autopilot) in enumerate(scenario.autopilots.items(), 1):
+        t0 = time.perf_counter()
+        results[name] = simulate(
+            scenario.plant, autopilot, load=scenario.load, actuator=scenario.actuator,
+            duration=scenario.duration, dt=scenario.dt, output_dt=scenario.output_dt,
+            integrator=scenario.integrator, psi0=scenario.psi0, setpoint=scenario.setpoint,
+        )
+        if progress:
+            progress(f"[{i}/{len(scenario.autopilots)}] {name}: "
+                     f"{time.perf_counter() - t0:.2f} s")
+    return results
+
+
+def controller_metrics(results: dict) -> dict:
+    """Metrics of each run, as plain floats (NaN where undefined is dropped)."""
+    out = {}
+    for name, res in results.items():
+        m = res.metrics()
+        out[name] = {k: float(v) for k, v in m.items() if np.isfinite(v)}
+    return out
+
+
+def pct_change(new: float, old: float) -> float:
+    """Relative change from ``old`` to ``new``, %."""
+    return 100.0 * (new - old) / old
+
+
+def evaluate_claims(metrics: dict, convergence: dict | None = None) -> list:
+    """Section IV's claims side by side with ours, each with its test.
+
+    ``holds`` is judged on the claim's substance: a yaw reduction at least half the
+    claimed one; a rudder-cost increase of at most twice the claimed one; an NDO
+    error within a factor two of 5 %; ASMC+NDO settling first after a heading change.
+    """
+    claims = []
+    if "asmc" in metrics and "asmc_ndo" in metrics:
+        asmc, ndo = metrics["asmc"], metrics["asmc_ndo"]
+        yaw = -pct_change(ndo["yaw_cost"], asmc["yaw_cost"])
+        rud = pct_change(ndo["rudder_cost"], asmc["rudder_cost"])
+        claims.append({"claim": "the NDO reduces the ASMC's yaw cost by 50.1 %",
+                       "paper": 50.1, "ours": yaw, "unit": "%",
+                       "criterion": "ours >= 25 % (half the claim)", "holds": bool(yaw >= 25.0)})
+        claims.append({"claim": "at 3 % more rudder cost", "paper": 3.0, "ours": rud,
+                       "unit": "%", "criterion": "ours <= 6 % (twice the claim)",
+                       "holds": bool(rud <= 6.0)})
+        if "ndo_error_fraction" in ndo:
+            e = 100.0 * ndo["ndo_error_fraction"]
+            claims.append({"claim": "the NDO's mean estimation error is about 5 % of the "
+                                    "disturbance's mean amplitude",
+                           "paper": 5.0, "ours": e, "unit": "%",
+                           "criterion": "2.5 % <= ours <= 10 %",
+                           "holds": bool(2.5 <= e <= 10.0)})
+    if convergence:
+        fastest = min(convergence, key=lambda k: convergence[k])
+        claims.append({"claim": "ASMC+NDO converges fastest to the reference heading",
+                       "paper": "asmc_ndo", "ours": fastest, "unit": "fastest settling",
+                       "criterion": "smallest settling time after a 10 deg heading change",
+                       "settling_time_s": convergence,
+                       "holds": fastest == "asmc_ndo"})
+    return claims
+
+
+def convergence_times(scenario: Scenario, change_deg: float = 10.0) -> dict:
+    """Settling time (s) of each sliding-mode autopilot after a heading change in the sea."""
+    out = {}
+    for name, autopilot in scenario.autopilots.items():
+        if name == "pid":
+            continue
+        res = simulate(scenario.plant, autopilot, load=scenario.load,
+                       actuator=scenario.actuator, duration=min(scenario.duration, 120.0),
+                       dt=scenario.dt, output_dt=scenario.output_dt,
+                       setpoint=np.deg2rad(change_deg))
+        m = res.metrics(step_change=np.deg2rad(change_deg))
+        out[name] = float(m["settling_time_s"]) if np.isfinite(m["settling_time_s"]) else 1e9
+    return out
+
+
+def metrics_document(scenario: Scenario, metrics: dict, claims: list) -> dict:
+    """The ``metrics.json`` content."""
+    s, sea, plant = scenario.config["sea"], scenario.sea, scenario.plant
+    return {
+        "vessel": {"name": scenario.vessel.name, "source": scenario.vessel.source,
+                   "speed_m_s": scenario.vessel.speed,
+                   "speed_kn": float(m_s_to_knots(scenario.vessel.speed)),
+                   "a1": plant.a1, "a2": plant.a2, "a3": plant.a3, "a4": plant.a4},
+        "sea": {"spectrum": sea.spectrum, "hs_m": sea.hs, "period_s": sea.period,
+                "heading_deg": float(np.rad2deg(sea.heading)),
+                "components": sea.n_components, "seed": s["seed"],
+                "disturbance": s["disturbance"],
+                "hs_from_m0_m": float(4.0 * np.sqrt(scenario.components.variance)),
+                "yaw_moment_rms_n_m": float(np.sqrt(scenario.load.variance))},
+        "controllers": metrics,
+        "claims": claims,
+    }
+
+
+def _write_table1(path_md, path_csv, metrics):
+    cols = [c for c in METRIC_COLUMNS if any(c in m for m in metrics.values())]
+    with open(path_csv, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["controller", *cols])
+        for name, m in metrics.items():
+            w.writerow([name, *[repr(m[c]) if c in m else "" for c in cols]])
+    head = "| controller | " + " | ".join(cols) + " |"
+    lines = ["# Table 1: cost values of the simulation", "",
+             "Costs are integrals over the run in rad^2 s: yaw cost = int e^2 dt, "
+             "rudder cost = int delta^2 dt (applied rudder).", "", head,
+             "|" + "---|" * (len(cols) + 1)]
+    for name, m in metrics.items():
+        cells = [f"{m[c]:.4g}" if c in m else "" for c in cols]
+        label = plots.LABELS.get(name, name)
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    Path(path_md).write_text("\n".join(lines) + "\n")
+
+
+def _write_timeseries(path, results):
+    names = list(results)
+    t = results[names[0]].t
+    columns = {"t_s": t}
+    units = {"psi": ("deg", np.rad2deg), "r": ("deg_s", np.rad2deg),
+             "delta_cmd": ("deg", np.rad2deg), "delta": ("deg", np.rad2deg),
+             "d": ("N_m", lambda x: x), "d_hat": ("N_m", lambda x: x),
+             "s": ("deg_s", np.rad2deg), "eta_hat": ("deg_s2", np.rad2deg),
+             "integral": ("deg", np.rad2deg)}
+    for name in names:
+        for sig, (unit, conv) in units.items():
+            if sig in results[name].signals:
+                columns[f"{name}_{sig}_{unit}"] = conv(results[name].signals[sig])
+    data = np.column_stack(list(columns.values()))
+    np.savetxt(path, data, delimiter=",", header=",".join(columns), comments="", fmt="%.10g")
+
+
+def write_paper_outputs(out_dir, scenario: Scenario, results: dict, document: dict,
+                        report_text: str, extra_figures=None) -> Path:
+    """Write every output file into ``out_dir`` atomically (all or nothing)."""
+    out = Path(out_dir).resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    try:
+        plots.figure_yaw(results, tmp / "fig3_yaw.png")
+        plots.figure_rudder(results, tmp / "fig4_rudder.png", scenario.actuator.max_angle)
+        plots.figure_sliding(results, tmp / "fig5_sliding.png")
+        if "asmc_ndo" in results:
+            plots.figure_ndo(results["asmc_ndo"], tmp / "fig6_ndo.png")
+        for draw in extra_figures or ():
+            draw(tmp)
+        _write_table1(tmp / "table1.md", tmp / "table1.csv", document["controllers"])
+        (tmp / "metrics.json").write_text(json.dumps(document, indent=2) + "\n")
+        _write_timeseries(tmp / "timeseries.csv", results)
+        (tmp / "config.toml").write_text(dumps_config(scenario.config))
+        (tmp / "report.md").write_text(report_text)
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+            os.replace(out, old / out.name)
+            os.replace(tmp, out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out
+
+
+def run_paper(config: dict, *, progress=None) -> tuple[Scenario, dict, dict]:
+    """Build the scenario, simulate it, and assemble ``metrics.json`` (no files)."""
+    scenario = build_scenario(config)
+    results = run_scenario(scenario, progress=progress)
+    metrics = controller_metrics(results)
+    convergence = convergence_times(scenario) if "asmc_ndo" in scenario.autopilots else None
+    claims = evaluate_claims(metrics, convergence)
+    return scenario, results, metrics_document(scenario, metrics, claims)

@@ -1,0 +1,126 @@
+"""The command line end to end: files, reproducibility from config.toml, bad input."""
+
+import csv
+import json
+import tomllib
+
+import numpy as np
+import pytest
+
+from coursekeeper.cli import main
+from coursekeeper.config import ConfigError, default_config, validate
+
+SHORT = ["--duration", "20", "--dt", "0.02", "--output-dt", "0.1", "--report-seeds", "1",
+         "--quiet"]
+
+
+@pytest.fixture(scope="module")
+def paper_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "results"
+    assert main(["paper", "--out", str(out), *SHORT]) == 0
+    return out
+
+
+def test_paper_writes_every_file(paper_run):
+    expected = ["fig3_yaw.png", "fig4_rudder.png", "fig5_sliding.png", "fig6_ndo.png",
+                "table1.md", "table1.csv", "metrics.json", "timeseries.csv", "config.toml",
+                "report.md", "ndo_vs_hs.png", "ndo_vs_rudder_limit.png"]
+    for name in expected:
+        assert (paper_run / name).is_file(), name
+    for png in paper_run.glob("*.png"):
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    doc = json.loads((paper_run / "metrics.json").read_text())
+    assert set(doc["controllers"]) == {"smc", "asmc", "asmc_ndo", "pid"}
+    for m in doc["controllers"].values():
+        for key in ("yaw_cost", "rudder_cost", "psi_rms_deg", "psi_max_deg", "delta_rms_deg",
+                    "saturated_fraction"):
+            assert np.isfinite(m[key])
+    assert "ndo_error_fraction" in doc["controllers"]["asmc_ndo"]
+    assert doc["sea"]["spectrum"] == "ittc" and doc["sea"]["components"] == 60
+    assert doc["sea"]["hs_from_m0_m"] == pytest.approx(4.0, rel=2e-3)
+    assert doc["vessel"]["a3"] < 0 and doc["vessel"]["speed_m_s"] == pytest.approx(7.7167, 1e-4)
+    assert {c["claim"] for c in doc["claims"]} and all(
+        isinstance(c["holds"], bool) for c in doc["claims"])
+    rows = list(csv.DictReader((paper_run / "table1.csv").open()))
+    assert [r["controller"] for r in rows] == ["smc", "asmc", "asmc_ndo", "pid"]
+    ts = np.loadtxt(paper_run / "timeseries.csv", delimiter=",", skiprows=1)
+    header = (paper_run / "timeseries.csv").read_text().splitlines()[0].split(",")
+    assert ts.shape == (201, len(header)) and header[0] == "t_s"
+    assert "asmc_ndo_d_hat_N_m" in header
+    assert np.max(np.abs(ts[:, header.index("smc_delta_deg")])) <= 35.0
+    cfg = tomllib.loads((paper_run / "config.toml").read_text())
+    assert cfg["sea"]["heading_deg"] == 135.0 and cfg["simulation"]["duration_s"] == 20.0
+    report = (paper_run / "report.md").read_text()
+    assert "50.1" in report and "printed" in report
+
+
+def test_config_toml_reproduces_metrics_exactly(paper_run, tmp_path):
+    again = tmp_path / "again"
+    assert main(["paper", "--config", str(paper_run / "config.toml"), "--out", str(again),
+                 "--report-seeds", "1", "--quiet"]) == 0
+    assert (again / "metrics.json").read_text() == (paper_run / "metrics.json").read_text()
+
+
+def test_simulate_heading_change(tmp_path):
+    out = tmp_path / "sim"
+    assert main(["simulate", "--out", str(out), "--controllers", "asmc_ndo,pid", "--hs", "0",
+                 "--setpoint", "10", "--duration", "150", "--dt", "0.02", "--quiet"]) == 0
+    doc = json.loads((out / "metrics.json").read_text())
+    assert set(doc["controllers"]) == {"asmc_ndo", "pid"}
+    assert doc["controllers"]["asmc_ndo"]["settling_time_s"] < 30.0
+    assert (out / "fig3_yaw.png").is_file()
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--hs", "-1"], "--hs"),
+        (["--hs", "nan"], "hs_m"),
+        (["--controllers", "smc,lqr"], "--controllers"),
+        (["--integrator", "euler"], "--integrator"),
+        (["--heading", "400"], "--heading"),
+        (["--dt", "0.03", "--duration", "10"], "dt_s"),
+        (["--speed", "abc"], "--speed"),
+        (["--report-seeds", "0"], "--report-seeds"),
+    ],
+)
+def test_bad_options_exit_2_without_output(tmp_path, capsys, args, needle):
+    out = tmp_path / "never"
+    assert main(["paper", "--out", str(out), *args]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "Traceback" not in err
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == []  # no temporary folder left behind either
+
+
+def test_malformed_config_file(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[sea]\nhs_m = -2.0\nwave = 3\n[simulation]\ncontrollers = []\n[ship]\nx=1\n')
+    assert main(["simulate", "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert any("sea.hs_m" in line and "-2.0" in line for line in err)
+    assert any("sea.wave" in line for line in err)
+    assert any("simulation.controllers" in line for line in err)
+    assert any("[ship]" in line for line in err)
+    garbage = tmp_path / "garbage.toml"
+    garbage.write_text("this is = not [toml")
+    assert main(["simulate", "--config", str(garbage), "--out", str(tmp_path / "o")]) == 2
+    assert main(["simulate", "--config", str(tmp_path / "missing.toml")]) == 2
+    assert not (tmp_path / "o").exists()
+
+
+def test_validate_reports_every_problem_at_once():
+    with pytest.raises(ConfigError) as err:
+        validate({"sea": {"hs_m": -1.0, "components": 0}, "asmc": {"eta0": 50.0}})
+    assert len(err.value.problems) == 3
+    full = validate({})
+    assert full == default_config()
+
+
+def test_help_is_fast_and_lists_commands(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    for cmd in ("paper", "simulate", "bench"):
+        assert cmd in out

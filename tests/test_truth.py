@@ -1,0 +1,83 @@
+"""The surge-sway-roll-yaw truth model and the standard manoeuvres."""
+
+import numpy as np
+import pytest
+
+from coursekeeper.manoeuvres import imo_check, turning_circle, zigzag
+from coursekeeper.truth import FourDofVessel, four_dof_rhs, initial_state
+from coursekeeper.vessel import NAVAL_VESSEL
+
+ONE_DOF = NAVAL_VESSEL.steering_model()
+U = NAVAL_VESSEL.speed
+TRUTH = FourDofVessel()
+
+
+def test_straight_running_is_an_equilibrium():
+    dx = four_dof_rhs(0.0, initial_state(TRUTH), np.zeros(4), TRUTH)
+    np.testing.assert_allclose(dx[:6], 0.0, atol=1e-12)
+    assert dx[6] == pytest.approx(U)  # moves ahead at the nominal speed
+
+
+def test_mass_matrix_matches_rigid_body_plus_added_mass():
+    m, v = NAVAL_VESSEL.mass, NAVAL_VESSEL
+    M = TRUTH.mass_matrix
+    assert M[0, 0] == pytest.approx(m + 17400.0)
+    assert M[3, 3] == pytest.approx(v.izz + 38.7e6)
+    assert M[1, 3] == pytest.approx(m * v.xg - v.Y_rdot)
+    assert TRUTH.zg == pytest.approx(-1.06)  # CG 1.06 m above the waterline
+    assert np.all(np.linalg.eigvals(M).real > 0)
+
+
+def test_rhs_is_vectorised():
+    x = np.tile(initial_state(TRUTH), (3, 1))
+    u = np.array([[0.1, 0, 0, 0], [0.0, 1e4, 0, 0], [0.0, 0, 0, 1e5]])
+    dx = four_dof_rhs(0.0, x, u, TRUTH)
+    for i in range(3):
+        np.testing.assert_allclose(dx[i], four_dof_rhs(0.0, x[i], u[i], TRUTH), rtol=1e-14)
+
+
+def test_one_dof_steady_turn_matches_closed_form():
+    delta = np.deg2rad(-35.0)
+    c = turning_circle(ONE_DOF, speed=U, rudder=delta, duration=300.0, dt=0.1)
+    # a1 r + a2 r|r| + a3 delta = 0 with r > 0 (starboard turn): a2 r^2 + a1 r + a3 delta = 0
+    a1, a2, a3 = ONE_DOF.a1, ONE_DOF.a2, ONE_DOF.a3
+    r_ss = (-a1 - np.sqrt(a1**2 - 4 * a2 * a3 * delta)) / (2 * a2)
+    assert c.steady_yaw_rate == pytest.approx(r_ss, rel=1e-6)
+    # dead-reckoned track closes on a circle of radius U / r
+    last = c.t > 200.0
+    centre_y = 0.5 * (c.y[last].max() + c.y[last].min())
+    radius = 0.5 * (c.y[last].max() - c.y[last].min())
+    assert radius == pytest.approx(U / r_ss, rel=1e-3)
+    assert centre_y > 0  # turns to starboard (y positive)
+
+
+def test_truth_turn_slows_and_heels_outward_and_mirrors():
+    stbd = turning_circle(TRUTH, rudder=np.deg2rad(-35.0), duration=250.0, dt=0.1)
+    port = turning_circle(TRUTH, rudder=np.deg2rad(35.0), duration=250.0, dt=0.1)
+    assert stbd.steady_yaw_rate > 0 and stbd.steady_heel < 0  # starboard turn heels to port
+    assert stbd.steady_speed < 0.8 * U
+    assert port.steady_yaw_rate == pytest.approx(-stbd.steady_yaw_rate, rel=1e-9)
+    assert port.steady_heel == pytest.approx(-stbd.steady_heel, rel=1e-9)
+    assert port.tactical_diameter == pytest.approx(stbd.tactical_diameter, rel=1e-9)
+
+
+@pytest.mark.parametrize("model", [ONE_DOF, TRUTH], ids=["1dof", "4dof"])
+def test_imo_criteria(model):
+    kw = {"speed": U} if model is ONE_DOF else {}
+    circle = turning_circle(model, duration=150.0, dt=0.1, **kw)
+    zz10 = zigzag(model, rudder=np.deg2rad(10), switch=np.deg2rad(10), duration=120.0, dt=0.1,
+                  **kw)
+    zz20 = zigzag(model, duration=120.0, dt=0.1, **kw)
+    check = imo_check(NAVAL_VESSEL.lpp, circle, zz10, zz20)
+    assert all(row["passes"] for row in check.values()), check
+    assert 1.5 < check["advance_per_L"]["value"] < 4.5
+    assert len(zz20.overshoots) >= 3 and all(o > 0 for o in zz20.overshoots)
+
+
+def test_bad_truth_input():
+    with pytest.raises(ValueError, match="ixx"):
+        FourDofVessel(ixx=-1.0)
+    with pytest.raises(ValueError, match="K_p"):
+        FourDofVessel(K_p=float("nan"))
+    with pytest.raises(ValueError, match="plant"):
+        turning_circle("ship")

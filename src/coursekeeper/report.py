@@ -89,7 +89,7 @@ def printed_equation_loads(config):
                 "eq 14 as printed (sin(beta/2))": printed14}
 
 
-def run_experiments(config, *, seeds=(1, 2, 3), hs_values=(1.0, 2.0, 4.0, 6.0),
+def run_experiments(config, *, seeds=(1, 2, 3), hs_values=(1.0, 2.0, 4.0, 6.0, 8.0, 10.0),
                     limits_deg=(10.0, 15.0, 20.0, 35.0), progress=None):
     """Run every report experiment; returns a dict of tables."""
     say = progress or (lambda msg: None)
@@ -107,15 +107,24 @@ def run_experiments(config, *, seeds=(1, 2, 3), hs_values=(1.0, 2.0, 4.0, 6.0),
         row.update(_pair(config, load))
         exp["printed"].append(row)
     exp["hs_from_m0_printed_m"] = float(np.sqrt(sc.sea.hs))  # 4 sqrt(Hs/16)
-    say("report: gain units (10 deg heading change)")
-    rad = merge(config, {c: {"gain_units": "rad"} for c in ("smc", "asmc", "asmc_ndo")})
-    exp["units"] = {}
-    for label, cfg in (("deg (ours)", config), ("rad", rad)):
-        s = build_scenario(merge(cfg, {"simulation": {"controllers": ["smc"]}}))
-        res = simulate(s.plant, s.autopilots["smc"], load=s.load, actuator=s.actuator,
-                       duration=min(s.duration, 120.0), dt=s.dt, output_dt=s.output_dt,
-                       setpoint=np.deg2rad(10.0))
-        exp["units"][label] = res.metrics(step_change=np.deg2rad(10.0))
+    say("report: gain units")
+    exp["units"] = []
+    for reading in ("deg", "rad"):
+        cfg = merge(config, {c: {"gain_units": reading} for c in ("smc", "asmc", "asmc_ndo")})
+        sc = build_scenario(merge(cfg, {"simulation": {"controllers": ["smc", "asmc",
+                                                                       "asmc_ndo"]}}))
+        for name, ap in sc.autopilots.items():
+            keep = simulate(sc.plant, ap, load=sc.load, actuator=sc.actuator,
+                            duration=sc.duration, dt=sc.dt, output_dt=sc.output_dt)
+            turn = simulate(sc.plant, ap, load=sc.load, actuator=sc.actuator,
+                            duration=min(sc.duration, 120.0), dt=sc.dt, output_dt=sc.output_dt,
+                            setpoint=np.deg2rad(10.0))
+            m = keep.metrics()
+            exp["units"].append({
+                "reading": reading, "controller": name, "psi_rms_deg": m["psi_rms_deg"],
+                "delta_rms_deg": m["delta_rms_deg"],
+                "eta_final_deg_s2": float(np.rad2deg(keep.eta_hat[-1])),
+                "turn_saturated_fraction": turn.metrics()["saturated_fraction"]})
     say("report: disturbance sources")
     exp["sources"] = {}
     for source in ("strip", "rao"):
@@ -203,20 +212,21 @@ def render_report(document, exp, config) -> str:
         lines.append(f"| {r['variant']} | {r['yaw_moment_rms_n_m']:.3g} | "
                      f"{r['psi_rms_asmc_deg']:.3g} | {r['psi_rms_asmc_ndo_deg']:.3g} | "
                      f"{r['yaw_reduction_pct']:.1f} |")
-    lines += ["", "### Gain units (SMC, 10 deg heading change in the same sea)", "",
-              "| gains read as | on stops | overshoot [%] | settling [s] | rudder travel [deg] |",
-              "|---|---|---|---|---|"]
-    for label, m in exp["units"].items():
-        lines.append(f"| {label} | {100 * m['saturated_fraction']:.1f} % | "
-                     f"{m['overshoot_pct']:.2g} | {m['settling_time_s']:.3g} | "
-                     f"{m['rudder_travel_deg']:.4g} |")
-    lines += ["", "Inside the boundary layer the switching term is linear with gain eta/phi, "
-              "which is the same in both readings, so plain course keeping cannot tell them "
-              "apart. A heading change can: read in radians, phi = 1 rad/s makes the layer so "
-              "wide that the switching term never limits itself, and eta/phi times the "
-              "initial s asks for far more than the rudder has, so it sits on its stops; in "
-              "degrees the switching demand stays near eta = 2 deg/s^2, within the rudder's "
-              "2.7 deg/s^2.",
+    lines += ["", "### Gain units", "",
+              "| controller | gains read as | psi RMS [deg] | rudder RMS [deg] | final eta_hat "
+              "[deg/s^2] | on stops in a 10 deg turn |", "|---|---|---|---|---|---|"]
+    for u in exp["units"]:
+        lines.append(f"| {plots.LABELS.get(u['controller'], u['controller'])} | {u['reading']} | "
+                     f"{u['psi_rms_deg']:.3g} | {u['delta_rms_deg']:.3g} | "
+                     f"{u['eta_final_deg_s2']:.4g} | {100 * u['turn_saturated_fraction']:.2f} % |")
+    lines += ["", "Inside the boundary layer the switching term is linear with gain eta/phi, the "
+              "same number in both readings, so SMC hardly tells them apart. The adaptive "
+              "controllers do: eta_hat grows by |s|/alpha in rad/s^2 whatever the reading, so "
+              "relative to a gain of 2.5 deg/s^2 it grows 57 times faster than relative to "
+              "2.5 rad/s^2, and in the degree reading ASMC reaches its bound eta_max. The "
+              "degree reading is the physical one: the rudder's authority is 2.7 deg/s^2, "
+              "which the bounds [1, 10] deg/s^2 bracket, while [1, 10] rad/s^2 lies 21 to 210 "
+              "times beyond anything the rudder can give.",
               "", "### Disturbance sources", "",
               "| source | yaw moment RMS [N m] | ASMC psi RMS [deg] | ASMC+NDO psi RMS [deg] | "
               "yaw-cost reduction [%] | rudder-cost change [%] |", "|---|---|---|---|---|---|"]

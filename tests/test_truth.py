@@ -81,3 +81,21 @@ def test_bad_truth_input():
         FourDofVessel(K_p=float("nan"))
     with pytest.raises(ValueError, match="plant"):
         turning_circle("ship")
+
+
+def test_zigzag_overshoot_is_the_heading_peak_beyond_the_switch():
+    z = zigzag(ONE_DOF, speed=U, duration=120.0, dt=0.05)
+    first_peak = np.max(z.psi[: np.argmax(z.psi < 0)])
+    assert z.overshoots[0] == pytest.approx(first_peak - np.deg2rad(20.0), rel=1e-12)
+    after = z.psi[np.argmax(z.psi < 0):]
+    trough = np.min(after[: np.argmax(after > 0)])  # the first trough only
+    assert z.overshoots[1] == pytest.approx(-trough - np.deg2rad(20.0), rel=1e-12)
+
+
+def test_manoeuvres_command_writes_figures_and_imo_table(tmp_path):
+    from coursekeeper.cli import main
+
+    assert main(["manoeuvres", "--out", str(tmp_path / "m"), "--quiet"]) == 0
+    for name in ("turning_circle.png", "zigzag.png", "manoeuvres.json", "manoeuvres.md"):
+        assert (tmp_path / "m" / name).is_file()
+    assert "FAIL" not in (tmp_path / "m" / "manoeuvres.md").read_text()

@@ -69,6 +69,18 @@ def build_parser() -> argparse.ArgumentParser:
                        help="seeds per point of the report's sweeps (default 3)")
     sim = sub.add_parser("simulate", help="one run of any configuration")
     _add_scenario_options(sim)
+    camp = sub.add_parser("campaign", help="many runs over a grid/random sample of conditions "
+                          "(resumable; local or Dask)")
+    camp.add_argument("config", help="campaign TOML file")
+    camp.add_argument("--out", required=True, help="output folder (resumes if it exists)")
+    camp.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. "
+                      "tcp://10.0.0.5:8786")
+    camp.add_argument("--workers", type=int, help="start a local Dask cluster of N workers")
+    camp.add_argument("--quiet", action="store_true", help="no progress bar")
+    man = sub.add_parser("manoeuvres", help="turning circle and zig-zags of both plant "
+                         "models with the IMO criteria")
+    man.add_argument("--out", default="manoeuvres", help="output folder")
+    man.add_argument("--quiet", action="store_true")
     bench = sub.add_parser("bench", help="measure simulation speed")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.add_argument("--ships", type=int, default=2000)
@@ -149,6 +161,54 @@ def _cmd_simulate(args, say):
     say(f"wrote {out}")
 
 
+def _cmd_campaign(args, say):
+    from .campaign import load_campaign, run_campaign
+
+    if args.scheduler and args.workers:
+        raise UsageError("give --scheduler or --workers, not both")
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    campaign = load_campaign(args.config)
+    client = cluster = None
+    try:
+        if args.scheduler or args.workers:
+            try:
+                from distributed import Client, LocalCluster
+            except ImportError:
+                raise UsageError("--scheduler/--workers need dask: pip install "
+                                 "'coursekeeper[dask]'") from None
+            if args.scheduler:
+                client = Client(args.scheduler)
+            else:
+                cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1,
+                                       processes=True, host="127.0.0.1",
+                                       dashboard_address=None)
+                client = Client(cluster)
+            say(f"dask: {client}")
+        out = run_campaign(campaign, args.out, client=client, progress=not args.quiet)
+    except KeyboardInterrupt:
+        print("interrupted: finished chunks are kept; run the same command to resume",
+              file=sys.stderr)
+        raise
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    say(f"wrote {out}/runs.csv, summary.csv and figures")
+
+
+def _cmd_manoeuvres(args, say):
+    from .manoeuvres import manoeuvre_report
+
+    doc = manoeuvre_report(args.out)
+    for label, d in doc.items():
+        ok = all(row["passes"] for row in d["imo"].values())
+        say(f"{label}: tactical diameter {d['tactical_diameter_m']:.0f} m, "
+            f"IMO criteria {'met' if ok else 'NOT met'}")
+    say(f"wrote {args.out}")
+
+
 def _cmd_bench(args, say):
     try:
         from .bench import run_benchmark
@@ -169,8 +229,9 @@ def main(argv=None) -> int:
         args = build_parser().parse_args(argv)
         say = (lambda msg: None) if getattr(args, "quiet", False) else (
             lambda msg: print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr))
-        {"paper": _cmd_paper, "simulate": _cmd_simulate, "bench": _cmd_bench}[args.command](
-            args, say)
+        commands = {"paper": _cmd_paper, "simulate": _cmd_simulate, "campaign": _cmd_campaign,
+                    "manoeuvres": _cmd_manoeuvres, "bench": _cmd_bench}
+        commands[args.command](args, say)
     except UsageError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -171,30 +171,29 @@ def zigzag(model, *, speed: float | None = None, rudder: float = np.deg2rad(20.0
     ``switch`` after a reversal.
     """
     plant = _Plant(model, speed)
-    state = {"sign": -1.0}  # -1: rudder to starboard (negative), ship turns to starboard
+    state = {"sign": -1.0, "reversed_at": []}  # -1: rudder to starboard, turning to starboard
     psi0 = plant.x0[plant.i_psi]
 
     def order(t, x, current):
         turn = x[plant.i_psi] - psi0
         # turning to starboard (rudder < 0) until psi >= +switch, then reverse
-        if state["sign"] < 0 and turn >= switch:
-            state["sign"] = 1.0
-        elif state["sign"] > 0 and turn <= -switch:
-            state["sign"] = -1.0
+        if (state["sign"] < 0 and turn >= switch) or (state["sign"] > 0 and turn <= -switch):
+            state["sign"] = -state["sign"]
+            state["reversed_at"].append(t)
         return state["sign"] * rudder
 
     t, xs = _run(plant, order, duration, dt, actuator)
     psi = xs[:, plant.i_psi] - psi0
     delta = actuator.saturate(xs[:, -1])
-    # overshoots: extreme heading between successive rudder reversals
-    reversals = np.flatnonzero(np.diff(np.sign(delta)) != 0)
+    # overshoot: how far the heading runs on past +-switch after each rudder order,
+    # measured from that order to the next one
+    edges = [int(round(tr / dt)) for tr in state["reversed_at"]] + [len(t) - 1]
     overshoots = []
-    edges = [*reversals, len(t) - 1]
     for a, b in zip(edges[:-1], edges[1:], strict=True):
         segment = psi[a:b + 1]
-        extreme = segment.max() if segment[-1] > 0 else segment.min()
-        overshoots.append(float(abs(extreme) - switch))
-    return ZigZag(t=t, psi=psi, delta=delta, overshoots=tuple(o for o in overshoots if o > -switch))
+        side = np.sign(psi[a])  # the side the ship had turned to when the order came
+        overshoots.append(float(side * segment[np.argmax(side * segment)] - switch))
+    return ZigZag(t=t, psi=psi, delta=delta, overshoots=tuple(overshoots))
 
 
 def imo_check(lpp: float, circle: TurningCircle, zz10: ZigZag, zz20: ZigZag) -> dict:
@@ -208,3 +207,81 @@ def imo_check(lpp: float, circle: TurningCircle, zz10: ZigZag, zz20: ZigZag) -> 
     }
     return {k: {"value": float(v), "limit": IMO[k], "passes": bool(v <= IMO[k])}
             for k, v in rows.items()}
+
+
+def manoeuvre_report(out_dir, *, dt: float = 0.05) -> dict:
+    """Turning circle and zig-zags of both plant models: figures and an IMO table.
+
+    Writes ``turning_circle.png``, ``zigzag.png``, ``manoeuvres.json`` and
+    ``manoeuvres.md`` into ``out_dir`` and returns the JSON content.
+    """
+    from pathlib import Path
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .vessel import NAVAL_VESSEL
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    models = {"1-DOF (eq 9)": (NAVAL_VESSEL.steering_model(), {"speed": NAVAL_VESSEL.speed}),
+              "4-DOF truth": (FourDofVessel(), {})}
+    lpp = NAVAL_VESSEL.lpp
+    doc = {}
+    fig_c, ax_c = plt.subplots(figsize=(6, 6))
+    fig_z, ax_z = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for (label, (model, kw)), colour in zip(models.items(), ("tab:blue", "tab:red"), strict=True):
+        circle = turning_circle(model, dt=dt, **kw)
+        zz10 = zigzag(model, rudder=np.deg2rad(10), switch=np.deg2rad(10), dt=dt, **kw)
+        zz20 = zigzag(model, dt=dt, **kw)
+        doc[label] = {
+            "advance_m": circle.advance, "transfer_m": circle.transfer,
+            "tactical_diameter_m": circle.tactical_diameter,
+            "steady_yaw_rate_deg_s": float(np.rad2deg(circle.steady_yaw_rate)),
+            "steady_speed_m_s": circle.steady_speed,
+            "steady_heel_deg": None if circle.steady_heel is None
+            else float(np.rad2deg(circle.steady_heel)),
+            "zigzag10_overshoots_deg": [float(np.rad2deg(o)) for o in zz10.overshoots[:4]],
+            "zigzag20_overshoots_deg": [float(np.rad2deg(o)) for o in zz20.overshoots[:4]],
+            "imo": imo_check(lpp, circle, zz10, zz20),
+        }
+        ax_c.plot(circle.y / lpp, circle.x / lpp, color=colour, label=label)
+        ax_z[0].plot(zz20.t, np.rad2deg(zz20.psi), color=colour, label=f"{label}: heading")
+        ax_z[0].plot(zz20.t, np.rad2deg(zz20.delta), color=colour, ls=":", lw=0.9)
+        ax_z[1].plot(zz10.t, np.rad2deg(zz10.psi), color=colour, label=f"{label}: heading")
+        ax_z[1].plot(zz10.t, np.rad2deg(zz10.delta), color=colour, ls=":", lw=0.9)
+    ax_c.axhline(IMO["advance_per_L"], color="k", ls="--", lw=0.8, label="IMO advance limit")
+    ax_c.axvline(IMO["tactical_diameter_per_L"], color="k", ls="-.", lw=0.8,
+                 label="IMO tactical diameter limit")
+    ax_c.set(xlabel="transfer y / L", ylabel="advance x / L", aspect="equal",
+             title="35 deg turning circle to starboard (rudder 20 deg/s)")
+    ax_c.grid(alpha=0.3)
+    ax_c.legend(fontsize=8, loc="lower right")
+    fig_c.tight_layout()
+    fig_c.savefig(out / "turning_circle.png", dpi=110)
+    ax_z[0].set(ylabel="[deg]", title="20/20 zig-zag (solid: heading, dotted: rudder)")
+    ax_z[1].set(xlabel="time [s]", ylabel="[deg]", title="10/10 zig-zag")
+    for ax in ax_z:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper right")
+    fig_z.tight_layout()
+    fig_z.savefig(out / "zigzag.png", dpi=110)
+    plt.close(fig_c)
+    plt.close(fig_z)
+    import json
+
+    (out / "manoeuvres.json").write_text(json.dumps(doc, indent=2) + "\n")
+    lines = ["# Manoeuvres of both plant models against the IMO criteria (MSC.137(76))", "",
+             "| criterion | limit | " + " | ".join(doc) + " |",
+             "|---|---|" + "---|" * len(doc)]
+    for key, limit in IMO.items():
+        cells = [f"{d['imo'][key]['value']:.2f} ({'pass' if d['imo'][key]['passes'] else 'FAIL'})"
+                 for d in doc.values()]
+        lines.append(f"| {key} | {limit} | " + " | ".join(cells) + " |")
+    for name in ("steady_yaw_rate_deg_s", "steady_speed_m_s", "steady_heel_deg"):
+        cells = ["-" if d[name] is None else f"{d[name]:.2f}" for d in doc.values()]
+        lines.append(f"| {name} | | " + " | ".join(cells) + " |")
+    (out / "manoeuvres.md").write_text("\n".join(lines) + "\n")
+    return doc

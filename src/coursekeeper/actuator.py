@@ -16,12 +16,44 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._jit import kernel, maximum, minimum
 from .validation import positive
 
 _RATE_ONLY_TIME_CONSTANT = 0.05
 """Lag (s) used when only a rate limit is given: a stiff servo that reaches its
 rate limit for any error above ``rate x 0.05 s``, and stays smooth for the ODE
 integrators (a pure ``rate sgn(error)`` law would chatter)."""
+
+
+ACTUATOR_PARAMS = ("max_angle", "lag", "max_rate", "has_dynamics")
+"""Layout of :meth:`RudderActuator.kernel_params`."""
+
+
+@kernel
+def saturate_kernel(delta, max_angle):
+    """Clip a rudder angle to ``[-max_angle, max_angle]`` (kernel), rad."""
+    return minimum(maximum(delta, -max_angle), max_angle)
+
+
+@kernel
+def rudder_rate_kernel(delta, delta_cmd, max_angle, lag, max_rate):
+    """Rate of the applied rudder angle (kernel), rad/s.
+
+    Parameters
+    ----------
+    delta : float or ndarray
+        Applied rudder angle (machinery state), rad.
+    delta_cmd : float or ndarray
+        Commanded angle, rad (saturated here first).
+    max_angle : float
+        Rudder limit, rad.
+    lag : float
+        Machinery time constant, s.
+    max_rate : float
+        Rate limit, rad/s (``inf``: none).
+    """
+    rate = (saturate_kernel(delta_cmd, max_angle) - delta) * (1.0 / lag)
+    return minimum(maximum(rate, -max_rate), max_rate)
 
 
 @dataclass(frozen=True)
@@ -60,13 +92,24 @@ class RudderActuator:
         """Time constant used by :meth:`derivative`, s."""
         return self.time_constant if self.time_constant is not None else _RATE_ONLY_TIME_CONSTANT
 
+    def kernel_params(self) -> np.ndarray:
+        """Settings as a flat vector in the order of :data:`ACTUATOR_PARAMS`.
+
+        Returns
+        -------
+        ndarray, shape (4,)
+            ``[max_angle (rad), lag (s), max_rate (rad/s, inf if none),
+            has_dynamics (1.0 or 0.0)]``.
+        """
+        rate = np.inf if self.max_rate is None else self.max_rate
+        return np.array([self.max_angle, self.lag, rate, float(self.has_dynamics)])
+
     def saturate(self, delta):
         """Clip a rudder angle to ``[-max_angle, max_angle]``, rad."""
-        return np.clip(delta, -self.max_angle, self.max_angle)
+        return saturate_kernel(np.asarray(delta, dtype=float), self.max_angle)
 
     def derivative(self, delta, delta_cmd):
         """Rate of the applied rudder angle, rad/s (only with dynamics)."""
-        rate = (self.saturate(delta_cmd) - delta) / self.lag
-        if self.max_rate is not None:
-            rate = np.clip(rate, -self.max_rate, self.max_rate)
-        return rate
+        rate = np.inf if self.max_rate is None else self.max_rate
+        return rudder_rate_kernel(np.asarray(delta, dtype=float), delta_cmd, self.max_angle,
+                                  self.lag, rate)

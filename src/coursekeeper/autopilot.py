@@ -15,6 +15,13 @@ An autopilot is written twice over the same equations, without copying them:
 ``delta_applied`` is the rudder angle actually reached, after saturation and
 machinery, as a rudder-angle sensor reports it: observers and anti-windup must see
 that, not the command.
+
+Both forms call the same *kernels* (plain-arithmetic functions in
+:mod:`coursekeeper.sliding`, :mod:`~coursekeeper.smc`, :mod:`~coursekeeper.ndo`,
+:mod:`~coursekeeper.pid`), and so does the batch engine (:mod:`coursekeeper.batch`),
+which runs many ships with different settings in one compiled loop. For that, an
+autopilot packs itself into an integer :attr:`Autopilot.kernel_kind` and a flat
+float vector :meth:`Autopilot.kernel_params` laid out as :data:`CONTROL_PARAMS`.
 """
 
 from __future__ import annotations
@@ -23,12 +30,58 @@ import numpy as np
 
 from .validation import finite
 
+KIND_SMC, KIND_ASMC, KIND_ASMC_NDO, KIND_PID, KIND_NDO = 1, 2, 3, 4, 5
+"""Integer kinds of the built-in controllers (:attr:`Autopilot.kernel_kind`)."""
+
+KIND_NAMES = {KIND_SMC: "smc", KIND_ASMC: "asmc", KIND_ASMC_NDO: "asmc_ndo", KIND_PID: "pid",
+              KIND_NDO: "ndo"}
+"""Short name of each kind."""
+
+KIND_N_STATES = {KIND_SMC: 0, KIND_ASMC: 1, KIND_ASMC_NDO: 2, KIND_PID: 1, KIND_NDO: 1}
+"""Number of controller states of each kind."""
+
+CONTROL_PARAMS = (
+    "a1", "a2", "a3", "a4",  # design model (eq 9): 1/s, 1/rad, 1/s^2, 1/(kg m^2)
+    "k", "h1", "h2", "phi", "use_sign",  # surface (1/s, -, 1/s), boundary layer rad/s, 0|1
+    "eta", "eta_min", "eta_max", "alpha", "eta0",  # switching gains rad/s^2, alpha s^2
+    "a",  # NDO gain, 1/s
+    "kp", "ki", "kd", "tracking_time",  # PID: rad/rad, 1/s, s, s
+)
+"""Layout of :meth:`Autopilot.kernel_params`: one vector for every kind, unused
+entries zero. Angles and gains are in radians whatever ``gain_units`` was used."""
+
+(P_A1, P_A2, P_A3, P_A4, P_K, P_H1, P_H2, P_PHI, P_USE_SIGN, P_ETA, P_ETA_MIN, P_ETA_MAX,
+ P_ALPHA, P_ETA0, P_A, P_KP, P_KI, P_KD, P_TT) = range(len(CONTROL_PARAMS))
+N_CONTROL_PARAMS = len(CONTROL_PARAMS)
+
+
+def pack_params(**values) -> np.ndarray:
+    """A :data:`CONTROL_PARAMS` vector with the named entries set, the others zero."""
+    p = np.zeros(N_CONTROL_PARAMS)
+    for name, value in values.items():
+        p[CONTROL_PARAMS.index(name)] = value
+    p.setflags(write=False)
+    return p
+
 
 class Autopilot:
     """Base class: subclasses define the laws and the size of their state."""
 
     n_states: int = 0
     state_names: tuple[str, ...] = ()
+    kernel_kind: int | None = None
+    """Integer kind of the batch engine (``KIND_*``); None for a controller that has
+    no kernel (it can still be simulated one ship at a time in Python)."""
+
+    def kernel_params(self) -> np.ndarray:
+        """Settings (with the design model ``a1..a4``) as a :data:`CONTROL_PARAMS` vector.
+
+        Returns
+        -------
+        ndarray, shape (N_CONTROL_PARAMS,)
+            Read-only float vector; gains in radian units.
+        """
+        raise NotImplementedError(f"{type(self).__name__} has no batch kernel")
 
     # --- pure laws (override) -------------------------------------------------
     def initial_state(self) -> np.ndarray:

@@ -17,10 +17,38 @@ from __future__ import annotations
 
 import numpy as np
 
-from .autopilot import Autopilot
+from ._jit import kernel
+from .autopilot import KIND_ASMC_NDO, KIND_NDO, Autopilot, pack_params
+from .autopilot import P_A as CONTROL_A
+from .sliding import clip_kernel
 from .smc import AdaptiveSlidingModeAutopilot
 from .steering import SteeringModel
 from .validation import positive
+
+
+@kernel
+def ndo_derivative_kernel(zbar, r, delta_applied, a1, a2, a3, a):
+    """Observer state derivative, eq 41 scaled by ``a4``, from flat coefficients (kernel).
+
+    Parameters
+    ----------
+    zbar : float or ndarray
+        Scaled observer state ``a4 z``, rad/s^2.
+    r : float or ndarray
+        Measured yaw rate, rad/s.
+    delta_applied : float or ndarray
+        Applied rudder angle, rad.
+    a1, a2, a3 : float
+        Design coefficients of eq 9 (1/s, 1/rad, 1/s^2).
+    a : float
+        Observer gain, 1/s.
+
+    Returns
+    -------
+    float or ndarray
+        ``zbar'``, rad/s^3.
+    """
+    return -a * zbar + a * (-(a1 + a) * r - a2 * r * np.abs(r) - a3 * delta_applied)  # eq 41 (x a4)
 
 
 def ndo_derivative(zbar, r, delta_applied, model: SteeringModel, a: float):
@@ -39,12 +67,11 @@ def ndo_derivative(zbar, r, delta_applied, model: SteeringModel, a: float):
     a : float
         Observer gain, 1/s.
     """
-    return -a * zbar + a * (
-        -(model.a1 + a) * r - model.a2 * r * np.abs(r) - model.a3 * delta_applied
-    )  # eq 41 (x a4)
+    return ndo_derivative_kernel(zbar, r, delta_applied, model.a1, model.a2, model.a3, a)
 
 
-def ndo_estimate(zbar, r, a: float):
+@kernel
+def ndo_estimate(zbar, r, a):
     """Scaled estimate ``a4 d_hat = zbar + a r`` (eq 42 x a4), rad/s^2."""
     return zbar + a * r
 
@@ -67,6 +94,7 @@ class NonlinearDisturbanceObserver(Autopilot):
 
     n_states = 1
     state_names = ("zbar",)
+    kernel_kind = KIND_NDO
 
     def __init__(self, design: SteeringModel, *, a: float = 30.0):
         if not isinstance(design, SteeringModel):
@@ -74,6 +102,11 @@ class NonlinearDisturbanceObserver(Autopilot):
         self.design = design
         self.a = positive("a", a)
         self.reset()
+
+    def kernel_params(self) -> np.ndarray:
+        """Settings as a :data:`~coursekeeper.autopilot.CONTROL_PARAMS` vector."""
+        d = self.design
+        return pack_params(a1=d.a1, a2=d.a2, a3=d.a3, a4=d.a4, a=self.a)
 
     def initial_state(self) -> np.ndarray:
         # z(0) = -a r(0)/a4 would make d_hat(0) = 0 exactly; with r(0) = 0 both are zero.
@@ -89,7 +122,7 @@ class NonlinearDisturbanceObserver(Autopilot):
 
     def estimate(self, xc, r):
         """Disturbance estimate ``d_hat``, N m (eq 42)."""
-        return ndo_estimate(np.asarray(xc)[..., 0], r, self.a) / self.design.a4
+        return ndo_estimate(np.asarray(xc)[..., 0], r, self.a) * (1.0 / self.design.a4)
 
     def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
         return {"d_hat": self.estimate(xc, r)}
@@ -116,17 +149,25 @@ class AsmcNdoAutopilot(AdaptiveSlidingModeAutopilot):
 
     n_states = 2
     state_names = ("eta_hat", "zbar")
+    kernel_kind = KIND_ASMC_NDO
 
     def __init__(self, design: SteeringModel, *, eta0: float = 2.0, a: float = 30.0, **settings):
         self.a = positive("a", a)
         super().__init__(design, eta0=eta0, **settings)
+
+    def kernel_params(self) -> np.ndarray:
+        """Settings as a :data:`~coursekeeper.autopilot.CONTROL_PARAMS` vector (rad units)."""
+        p = np.array(super().kernel_params())
+        p[CONTROL_A] = self.a
+        p.setflags(write=False)
+        return p
 
     def initial_state(self) -> np.ndarray:
         return np.array([self.eta0 * self._scale, 0.0])
 
     def project(self, xc):
         xc = np.array(xc, dtype=float, copy=True)
-        xc[..., 0] = np.clip(xc[..., 0], self.bounds.low, self.bounds.high)
+        xc[..., 0] = clip_kernel(xc[..., 0], self.bounds.low, self.bounds.high)
         return xc
 
     def command(self, t, xc, psi, r, psi_d):
@@ -142,5 +183,5 @@ class AsmcNdoAutopilot(AdaptiveSlidingModeAutopilot):
 
     def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
         out = super().diagnostics(t, xc, psi, r, psi_d)
-        out["d_hat"] = ndo_estimate(np.asarray(xc)[..., 1], r, self.a) / self.design.a4
+        out["d_hat"] = ndo_estimate(np.asarray(xc)[..., 1], r, self.a) * (1.0 / self.design.a4)
         return out

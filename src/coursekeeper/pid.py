@@ -18,10 +18,39 @@ import math
 
 import numpy as np
 
-from .autopilot import Autopilot
+from ._jit import kernel
+from .autopilot import KIND_PID, Autopilot, pack_params
 from .steering import SteeringModel
-from .units import wrap_angle
+from .units import wrap
 from .validation import non_negative, positive
+
+
+@kernel
+def pid_command(q, r, psi, psi_d, kp, kd):
+    """PID rudder command ``kp e + kd r + q`` with ``e = wrap(psi - psi_d)`` (kernel), rad.
+
+    Parameters
+    ----------
+    q : float or ndarray
+        Integrator state, rad.
+    r : float or ndarray
+        Yaw rate, rad/s.
+    psi, psi_d : float or ndarray
+        Heading and setpoint, rad.
+    kp, kd : float
+        Proportional (rad/rad) and derivative (s) gains.
+    """
+    return kp * wrap(psi - psi_d) + kd * r + q
+
+
+@kernel
+def pid_derivative(q, r, psi, psi_d, delta_applied, kp, ki, kd, tracking_time):
+    """Integrator rate with back-calculation anti-windup (kernel), rad/s.
+
+    ``q' = ki e + (delta_applied - delta_cmd) / Tt``, with ``Tt`` the tracking time, s.
+    """
+    cmd = pid_command(q, r, psi, psi_d, kp, kd)
+    return ki * wrap(psi - psi_d) + (delta_applied - cmd) * (1.0 / tracking_time)
 
 
 class PIDAutopilot(Autopilot):
@@ -42,6 +71,7 @@ class PIDAutopilot(Autopilot):
 
     n_states = 1
     state_names = ("integral",)
+    kernel_kind = KIND_PID
 
     def __init__(self, kp: float = 0.6, ki: float = 0.01, kd: float = 1.0,
                  tracking_time: float | None = None):
@@ -70,17 +100,17 @@ class PIDAutopilot(Autopilot):
         kd = max((2.0 * zeta * wn + design.a1) / -design.a3, 0.0)
         return cls(kp=kp, ki=kp * wn * positive("integral_ratio", integral_ratio), kd=kd)
 
-    def _unsaturated(self, xc, psi, r, psi_d):
-        e = wrap_angle(psi - psi_d)
-        return self.kp * e + self.kd * r + np.asarray(xc)[..., 0]
+    def kernel_params(self) -> np.ndarray:
+        """Gains as a :data:`~coursekeeper.autopilot.CONTROL_PARAMS` vector (no design model)."""
+        return pack_params(kp=self.kp, ki=self.ki, kd=self.kd, tracking_time=self.tracking_time)
 
     def command(self, t, xc, psi, r, psi_d):
-        return self._unsaturated(xc, psi, r, psi_d)
+        return pid_command(np.asarray(xc, dtype=float)[..., 0], r, psi, psi_d, self.kp, self.kd)
 
     def derivative(self, t, xc, psi, r, psi_d, delta_applied):
-        e = wrap_angle(psi - psi_d)
-        cmd = self._unsaturated(xc, psi, r, psi_d)
-        return (self.ki * e + (delta_applied - cmd) / self.tracking_time)[..., None]
+        rate = pid_derivative(np.asarray(xc, dtype=float)[..., 0], r, psi, psi_d, delta_applied,
+                              self.kp, self.ki, self.kd, self.tracking_time)
+        return np.asarray(rate)[..., None]
 
     def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
         return {"integral": np.asarray(xc)[..., 0]}

@@ -5,6 +5,12 @@ autopilot's continuous states (adaptive gain, observer, integrator) as one ODE, 
 fixed-step RK4 (default) or by ``scipy.integrate.solve_ivp`` (the paper's
 "variable step" method), and returns a labelled :class:`SimulationResult`.
 
+The RK4 run of a built-in autopilot is a batch of one: it goes through the batch
+engine of :mod:`coursekeeper.batch` (compiled with numba when installed), which
+calls the kernels of :mod:`coursekeeper.closed_loop`. An autopilot without a
+kernel (``kernel_kind is None``) is integrated here in Python, with the same plant
+kernels and the same wave phase recurrence.
+
 State of one ship: ``[r, psi, (delta if the machinery has dynamics), xc...]``.
 Arrays are batch-first: ``(ships, time)`` for signals, ``(ships, n)`` for states.
 """
@@ -19,10 +25,12 @@ from scipy.integrate import solve_ivp
 
 from .actuator import RudderActuator
 from .autopilot import Autopilot
+from .batch import run_engine, setpoint_table, step_counts
+from .closed_loop import RESYNC_EVERY, LoadPhasors, plant_rhs
 from .metrics import compute_metrics
-from .steering import SteeringModel, yaw_acceleration
+from .steering import SteeringModel
 from .units import wrap_angle
-from .validation import finite, one_of, positive
+from .validation import finite, one_of
 from .wave_load import WaveLoad
 
 INTEGRATORS = ("rk4", "solve_ivp")
@@ -71,6 +79,8 @@ class _ClosedLoop:
 
     def __init__(self, plant: SteeringModel, autopilot: Autopilot, actuator: RudderActuator):
         self.plant, self.autopilot, self.actuator = plant, autopilot, actuator
+        self.plant_params = plant.kernel_params()
+        self.act_params = actuator.kernel_params()
         self.i_delta = 2 if actuator.has_dynamics else None
         self.i_xc = 3 if actuator.has_dynamics else 2
         self.n = self.i_xc + autopilot.n_states
@@ -87,12 +97,14 @@ class _ClosedLoop:
     def __call__(self, t, y, d, psi_d):
         r, psi, xc = self.split(y)
         cmd = self.autopilot.command(t, xc, psi, r, psi_d)
-        applied = self.applied_rudder(y, cmd)
+        delta = y[..., self.i_delta] if self.i_delta is not None else 0.0 * r
+        r_dot, delta_dot, applied = plant_rhs(r, delta, cmd, d, self.plant_params,
+                                              self.act_params)  # eq 9, machinery
         dy = np.empty_like(y)
-        dy[..., 0] = yaw_acceleration(r, applied, d, self.plant)  # eq 9
+        dy[..., 0] = r_dot
         dy[..., 1] = r  # eq 3
         if self.i_delta is not None:
-            dy[..., self.i_delta] = self.actuator.derivative(y[..., self.i_delta], cmd)
+            dy[..., self.i_delta] = delta_dot
         dy[..., self.i_xc:] = self.autopilot.derivative(t, xc, psi, r, psi_d, applied)
         return dy
 
@@ -163,13 +175,8 @@ def simulate(
     if not isinstance(autopilot, Autopilot):
         raise ValueError(f"autopilot must be an Autopilot, got {autopilot!r}")
     integrator = one_of("integrator", integrator, INTEGRATORS)
-    duration, dt = positive("duration", duration), positive("dt", dt)
-    n_steps = int(round(duration / dt))
-    if n_steps < 1 or abs(n_steps * dt - duration) > 1e-9 * duration:
-        raise ValueError(f"duration must be a whole number of steps dt={dt!r}, got {duration!r}")
-    every = 1 if output_dt is None else int(round(positive("output_dt", output_dt) / dt))
-    if every < 1 or abs(every * dt - (output_dt or dt)) > 1e-9 * dt:
-        raise ValueError(f"output_dt must be a multiple of dt={dt!r}, got {output_dt!r}")
+    n_steps, every = step_counts(duration, dt, output_dt)
+    duration, dt = float(duration), float(dt)
     load = WaveLoad.calm() if load is None else load
     actuator = RudderActuator() if actuator is None else actuator
     loop = _ClosedLoop(plant, autopilot, actuator)
@@ -180,7 +187,10 @@ def simulate(
     y0[0, loop.i_xc:] = autopilot.initial_state()
     t_out = np.arange(0, n_steps + 1, every) * dt
 
-    if integrator == "rk4":
+    if integrator == "rk4" and autopilot.kernel_kind is not None:
+        y_out, d_out = _integrate_engine(loop, y0, load, setpoint, psi_d_of_t, dt, n_steps,
+                                         every)
+    elif integrator == "rk4":
         y_out, d_out = _integrate_rk4(loop, y0, load, psi_d_of_t, dt, n_steps, every)
     else:
         y_out, d_out = _integrate_solve_ivp(loop, y0, load, psi_d_of_t, t_out, rtol, atol, method)
@@ -196,54 +206,52 @@ def simulate(
     return SimulationResult(t_out, signals, actuator.max_angle, info)
 
 
-class _LoadPhasors:
-    """Wave moment by a phase recurrence: memory O(ships x components), no table in time.
-
-    ``c = exp(i (w_e t + eps))`` advances by the rotation ``exp(i w_e dt/2)`` each half
-    step; ``d = Re(c) C + Im(c) S``. The phasors are renormalised every step so that
-    rounding cannot change their modulus over hours of simulated time.
-    """
-
-    def __init__(self, omega_e, cos_amp, sin_amp, phase, dt):
-        self.c = np.exp(1j * phase)
-        self.half = np.exp(0.5j * omega_e * dt)
-        self.cos_amp, self.sin_amp, self.omega_e, self.phase = cos_amp, sin_amp, omega_e, phase
-
-    def value(self, c):
-        return (c.real * self.cos_amp).sum(axis=-1) + (c.imag * self.sin_amp).sum(axis=-1)
-
-    def resync(self, t):
-        """Reset the phasors from the exact phase at time ``t`` (bounds the drift)."""
-        self.c = np.exp(1j * (self.omega_e * t + self.phase))
+def _integrate_engine(loop, y0, load, setpoint, psi_d_of_t, dt, n_steps, every):
+    """RK4 through the batch engine, one ship; states mapped to this loop's layout."""
+    ap = loop.autopilot
+    y5 = np.zeros((1, 5))
+    y5[0, :2] = y0[0, :2]
+    if loop.i_delta is not None:
+        y5[0, 2] = y0[0, loop.i_delta]
+    y5[0, 3:3 + ap.n_states] = y0[0, loop.i_xc:]
+    constant = not callable(setpoint)
+    table = None if constant else setpoint_table(psi_d_of_t, dt, n_steps)
+    sp = np.array([psi_d_of_t(0.0) if constant else 0.0])
+    waves = tuple(a[None] for a in (load.omega_e, load.cos_amp, load.sin_amp, load.phase))
+    out5, d_out, _ = run_engine(ap.kernel_kind, ap.kernel_params()[None],
+                                loop.plant.kernel_params()[None], loop.act_params, waves, y5,
+                                sp, table, dt, n_steps, every, store=True)
+    y_out = np.empty(out5.shape[:2] + (loop.n,))
+    y_out[..., :2] = out5[..., :2]
+    if loop.i_delta is not None:
+        y_out[..., loop.i_delta] = out5[..., 2]
+    y_out[..., loop.i_xc:] = out5[..., 3:3 + ap.n_states]
+    return y_out, d_out
 
 
 def _integrate_rk4(loop, y0, load, psi_d_of_t, dt, n_steps, every):
-    waves = _LoadPhasors(load.omega_e[None], load.cos_amp[None], load.sin_amp[None],
-                         load.phase[None], dt)
+    """Python RK4 for an autopilot without a batch kernel (same recurrence for the sea)."""
+    waves = LoadPhasors(load.omega_e[None], load.cos_amp[None], load.sin_amp[None],
+                        load.phase[None], dt)
     y = y0.copy()
     n_out = n_steps // every + 1
     y_out = np.empty((y.shape[0], n_out, y.shape[1]))
     d_out = np.empty((y.shape[0], n_out))
-    c0 = waves.c
-    d0 = waves.value(c0)
+    d0 = waves.value()
     y_out[:, 0], d_out[:, 0] = y, d0
-    resync_every = 1000  # exact phases every 1000 steps keep 3-hour runs at rounding level
     for k in range(n_steps):
         t = k * dt
-        c_half = c0 * waves.half
-        c1 = c_half * waves.half
-        d_half, d1 = waves.value(c_half), waves.value(c1)
+        d_half, d1 = waves.advance()
         psi_d0, psi_dh, psi_d1 = psi_d_of_t(t), psi_d_of_t(t + 0.5 * dt), psi_d_of_t(t + dt)
         k1 = loop(t, y, d0, psi_d0)
         k2 = loop(t + 0.5 * dt, y + 0.5 * dt * k1, d_half, psi_dh)
         k3 = loop(t + 0.5 * dt, y + 0.5 * dt * k2, d_half, psi_dh)
         k4 = loop(t + dt, y + dt * k3, d1, psi_d1)
         y = loop.project(y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
-        if (k + 1) % resync_every == 0:
+        if (k + 1) % RESYNC_EVERY == 0:
             waves.resync((k + 1) * dt)
-            c1 = waves.c
-            d1 = waves.value(c1)
-        c0, d0 = c1, d1
+            d1 = waves.value()
+        d0 = d1
         if (k + 1) % every == 0:
             j = (k + 1) // every
             y_out[:, j], d_out[:, j] = y, d1

@@ -3,6 +3,10 @@
 Feedback linearisation (eq 15), the sliding surface of eq 18, the switching
 functions (``sgn`` of eq 24 and its ``tanh`` boundary-layer replacement, eq 31),
 the projection operator of eq 27, and the unit convention of the gains.
+
+The laws are written as *kernels* (plain arithmetic and numpy ufuncs, see
+:mod:`coursekeeper._jit`): the autopilot classes, the post-hoc signals and the
+compiled batch loop all call these same functions.
 """
 
 from __future__ import annotations
@@ -11,8 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._jit import kernel, maximum, minimum, sign
 from .steering import SteeringModel
-from .units import wrap_angle
+from .units import wrap
 from .validation import finite, one_of, positive
 
 GAIN_UNITS = {"deg": np.pi / 180.0, "rad": 1.0}
@@ -20,13 +25,13 @@ GAIN_UNITS = {"deg": np.pi / 180.0, "rad": 1.0}
 
 The paper states no units. The 35 deg rudder of the naval vessel gives at most
 ``|a3| 35 deg = 2.7 deg/s^2 = 0.047 rad/s^2`` of yaw acceleration. Read in degree
-units (``eta = 2 deg/s^2``, ``phi = 1 deg/s``) the switching demand is of the size
-of that authority; read in radians, ``eta = 2 rad/s^2`` is 40 times it and the
-boundary layer ``phi = 1 rad/s`` is wider than any yaw rate the ship reaches, so a
-heading change drives the rudder onto its stops. Section IV's values are read as
-degree based. Inside the boundary layer the law is linear with gain ``eta/phi``,
-the same in both readings; ``k``, ``alpha`` and the NDO gain ``a`` do not depend
-on the angle unit.
+units, ``eta = 2 deg/s^2`` and the projection bounds ``[1, 10] deg/s^2`` bracket that
+authority; read in radians, ``[1, 10] rad/s^2`` lies 21 to 210 times beyond it and
+``phi = 1 rad/s`` is a boundary layer wider than any yaw rate the ship reaches.
+Section IV's values are therefore read as degree based. Inside the boundary layer
+the law is linear with gain ``eta/phi``, the same number in both readings; the
+adaptive gains differ, because ``eta_hat`` grows by ``|s|/alpha`` in rad/s^2 either
+way. ``k``, ``alpha`` and the NDO gain ``a`` do not depend on the angle unit.
 """
 
 
@@ -35,17 +40,40 @@ def angle_scale(gain_units: str) -> float:
     return GAIN_UNITS[one_of("gain_units", gain_units, GAIN_UNITS)]
 
 
+@kernel
 def tanh_switch(s, phi):
-    """Boundary-layer switching function ``tanh(s/phi)`` (eqs 31, 46)."""
-    return np.tanh(s / phi)
+    """Boundary-layer switching function ``tanh(s/phi)`` (eqs 31, 46).
+
+    Written ``tanh(s (1/phi))``: compiled, the reciprocal of a constant ``phi`` is
+    computed once per run, not once per step (divisions dominate the loop's cost).
+    """
+    return np.tanh(s * (1.0 / phi))
 
 
+@kernel
 def sign_switch(s, phi):
     """Ideal switching function ``sgn(s)`` (eqs 21-25); ``phi`` is unused."""
-    return np.sign(s)
+    return sign(s)
 
 
 SWITCHING = {"tanh": tanh_switch, "sign": sign_switch}
+SWITCHING_CODE = {"tanh": 0.0, "sign": 1.0}
+"""Numeric code of each switching function in a kernel parameter vector."""
+
+
+@kernel
+def switching_kernel(s, phi, use_sign):
+    """``tanh(s/phi)`` if ``use_sign`` is 0, ``sgn(s)`` if it is 1 (kernel).
+
+    The blend is exact: the unused term is multiplied by an exact zero.
+    """
+    return tanh_switch(s, phi) * (1.0 - use_sign) + sign_switch(s, phi) * use_sign
+
+
+@kernel
+def sliding_variable(r, psi, psi_d, h1, h2):
+    """Sliding variable of eq 18 (kernel), rad/s: ``h1 r + h2 wrap(psi - psi_d)``."""
+    return h1 * r + h2 * wrap(psi - psi_d)
 
 
 @dataclass(frozen=True)
@@ -87,21 +115,34 @@ class SlidingSurface:
 
     def __call__(self, r, psi, psi_d):
         """Sliding variable, eq 18 (heading error wrapped to [-pi, pi)), rad/s."""
-        return self.h1 * r + self.h2 * wrap_angle(psi - psi_d)
+        return sliding_variable(r, psi, psi_d, self.h1, self.h2)
+
+
+@kernel
+def linearising_rudder_kernel(u, r, a2, a3):
+    """Eq 15 from flat coefficients (kernel): ``(u - a2 r|r|) / a3``, rad."""
+    return (u - a2 * r * np.abs(r)) * (1.0 / a3)
 
 
 def linearising_rudder(u, r, model: SteeringModel):
     """Rudder angle that turns eq 9 into ``r' = a1 r + u + a4 d`` (eq 15), rad."""
-    return (u - model.a2 * r * np.abs(r)) / model.a3
+    return linearising_rudder_kernel(u, r, model.a2, model.a3)
 
 
-def project_rate(value, rate, low: float, high: float):
-    """Projection operator of eq 27 on an adaptation rate.
+@kernel
+def project_rate(value, rate, low, high):
+    """Projection operator of eq 27 on an adaptation rate (kernel).
 
     The rate is zeroed where it would push ``value`` out of ``[low, high]``.
     """
     stop = ((value >= high) & (rate > 0)) | ((value <= low) & (rate < 0))
-    return np.where(stop, 0.0, rate)
+    return rate * (1.0 - stop)
+
+
+@kernel
+def clip_kernel(value, low, high):
+    """``clip(value, low, high)`` as ``minimum(maximum(value, low), high)`` (kernel)."""
+    return minimum(maximum(value, low), high)
 
 
 @dataclass(frozen=True)

@@ -6,24 +6,69 @@ rate. The rudder law shared by all three sliding-mode autopilots is::
     delta = (1/a3) [ -k r - (1/h1) eta tanh(s/phi) - a2 r|r| ] - (a4/a3) d_hat
 
 with ``d_hat = 0`` for SMC and ASMC (eqs 24, 31) and the NDO estimate for ASMC+NDO
-(eq 46).
+(eq 46). That law is the kernel :func:`sliding_mode_rudder`, and the adaptation law
+with projection (eqs 26-27) the kernel :func:`adaptation_rate`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .autopilot import Autopilot
+from ._jit import kernel
+from .autopilot import KIND_ASMC, KIND_SMC, Autopilot, pack_params
 from .sliding import (
     SWITCHING,
+    SWITCHING_CODE,
     AdaptiveGainBounds,
     SlidingSurface,
     angle_scale,
-    linearising_rudder,
+    clip_kernel,
+    linearising_rudder_kernel,
     project_rate,
+    sliding_variable,
+    switching_kernel,
 )
 from .steering import SteeringModel
 from .validation import finite, one_of, positive
+
+
+@kernel
+def sliding_mode_rudder(r, psi, psi_d, eta, accel_estimate, k, h1, h2, phi, use_sign, a2, a3):
+    """Rudder law shared by SMC, ASMC and ASMC+NDO, eqs 19, 15 (24, 31, 46) (kernel).
+
+    Parameters
+    ----------
+    r : float or ndarray
+        Yaw rate, rad/s.
+    psi, psi_d : float or ndarray
+        Heading and setpoint, rad.
+    eta : float or ndarray
+        Switching gain, rad/s^2.
+    accel_estimate : float or ndarray
+        ``a4 d_hat``, rad/s^2 (zero for eqs 24, 31).
+    k, h1, h2 : float
+        Feedback gain (1/s) and surface coefficients (-, 1/s).
+    phi : float
+        Boundary layer, rad/s.
+    use_sign : float
+        0 for ``tanh(s/phi)``, 1 for ``sgn(s)``.
+    a2, a3 : float
+        Design coefficients of eq 9 (1/rad, 1/s^2).
+
+    Returns
+    -------
+    float or ndarray
+        Commanded rudder angle, rad, before saturation.
+    """
+    s = sliding_variable(r, psi, psi_d, h1, h2)
+    u = -k * r - eta * (1.0 / h1) * switching_kernel(s, phi, use_sign)  # eqs 19, 25
+    return linearising_rudder_kernel(u - accel_estimate, r, a2, a3)  # eq 15 (46)
+
+
+@kernel
+def adaptation_rate(s, eta, alpha, low, high):
+    """Adaptive-gain rate ``Proj(|s| / alpha)`` of eqs 26-27 (kernel), rad/s^3."""
+    return project_rate(eta, np.abs(s) * (1.0 / alpha), low, high)
 
 
 class _SlidingModeLaw(Autopilot):
@@ -48,8 +93,15 @@ class _SlidingModeLaw(Autopilot):
         self.phi = positive("phi", phi)
         self.switching = one_of("switching", switching, tuple(SWITCHING))
         self._switch = SWITCHING[switching]  # chosen once, not per step
+        self._use_sign = SWITCHING_CODE[switching]
         self.surface = SlidingSurface.from_design(design, self.k, h1)
         self.reset()
+
+    def _common_params(self) -> dict:
+        d = self.design
+        return {"a1": d.a1, "a2": d.a2, "a3": d.a3, "a4": d.a4, "k": self.k,
+                "h1": self.surface.h1, "h2": self.surface.h2, "phi": self.phi_rad,
+                "use_sign": self._use_sign}
 
     @property
     def phi_rad(self) -> float:
@@ -61,9 +113,9 @@ class _SlidingModeLaw(Autopilot):
 
         ``accel_estimate`` is ``a4 d_hat`` in rad/s^2 (eq 46); zero for eqs 24, 31.
         """
-        s = self.surface(r, psi, psi_d)
-        u = -self.k * r - eta / self.surface.h1 * self._switch(s, self.phi_rad)  # eqs 19, 25
-        return linearising_rudder(u - accel_estimate, r, self.design)  # eq 15 (46)
+        return sliding_mode_rudder(r, psi, psi_d, eta, accel_estimate, self.k, self.surface.h1,
+                                   self.surface.h2, self.phi_rad, self._use_sign,
+                                   self.design.a2, self.design.a3)
 
 
 class SlidingModeAutopilot(_SlidingModeLaw):
@@ -88,9 +140,15 @@ class SlidingModeAutopilot(_SlidingModeLaw):
         :data:`coursekeeper.sliding.GAIN_UNITS` for why 'deg' is the paper's).
     """
 
+    kernel_kind = KIND_SMC
+
     def __init__(self, design: SteeringModel, *, eta: float = 2.0, **settings):
         super().__init__(design, **settings)
         self.eta = positive("eta", eta)
+
+    def kernel_params(self) -> np.ndarray:
+        """Settings as a :data:`~coursekeeper.autopilot.CONTROL_PARAMS` vector (rad units)."""
+        return pack_params(**self._common_params(), eta=self.eta * self._scale)
 
     def command(self, t, xc, psi, r, psi_d):
         """Rudder command of eq 24, rad."""
@@ -124,6 +182,7 @@ class AdaptiveSlidingModeAutopilot(_SlidingModeLaw):
 
     n_states = 1
     state_names = ("eta_hat",)
+    kernel_kind = KIND_ASMC
 
     def __init__(
         self,
@@ -146,14 +205,20 @@ class AdaptiveSlidingModeAutopilot(_SlidingModeLaw):
                              f"got {eta0!r}")
         super().__init__(design, **settings)
 
+    def kernel_params(self) -> np.ndarray:
+        """Settings as a :data:`~coursekeeper.autopilot.CONTROL_PARAMS` vector (rad units)."""
+        return pack_params(**self._common_params(), eta_min=self.bounds.low,
+                           eta_max=self.bounds.high, alpha=self.alpha,
+                           eta0=self.eta0 * self._scale)
+
     def initial_state(self) -> np.ndarray:
         return np.array([self.eta0 * self._scale])
 
     def project(self, xc):
-        return np.clip(xc, self.bounds.low, self.bounds.high)
+        return clip_kernel(np.asarray(xc, dtype=float), self.bounds.low, self.bounds.high)
 
     def _gain(self, xc):
-        return np.clip(np.asarray(xc)[..., 0], self.bounds.low, self.bounds.high)
+        return clip_kernel(np.asarray(xc, dtype=float)[..., 0], self.bounds.low, self.bounds.high)
 
     def command(self, t, xc, psi, r, psi_d):
         """Rudder command of eq 31, rad."""
@@ -162,8 +227,9 @@ class AdaptiveSlidingModeAutopilot(_SlidingModeLaw):
     def derivative(self, t, xc, psi, r, psi_d, delta_applied):
         """Adaptation law with projection, eqs 26-27."""
         eta = self._gain(xc)
-        rate = np.abs(self.surface(r, psi, psi_d)) / self.alpha  # eq 26
-        return project_rate(eta, rate, self.bounds.low, self.bounds.high)[..., None]  # eq 27
+        rate = adaptation_rate(self.surface(r, psi, psi_d), eta, self.alpha, self.bounds.low,
+                               self.bounds.high)  # eqs 26-27
+        return np.asarray(rate)[..., None]
 
     def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
         return {"s": self.surface(r, psi, psi_d), "eta_hat": self._gain(xc)}

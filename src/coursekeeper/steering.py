@@ -3,7 +3,9 @@
     r' = a1 r + a2 r|r| + a3 delta + a4 d,    psi' = r        (eqs 3, 9)
 
 The state follows the paper's ordering ``x = [r, psi]`` (eq 17). The functions here
-are pure and vectorise over any leading batch dimensions.
+are pure and vectorise over any leading batch dimensions; :func:`yaw_acceleration_kernel`
+is the one implementation of eq 9, shared by the single run, the batch engine and
+its compiled loop.
 """
 
 from __future__ import annotations
@@ -12,7 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._jit import kernel, maximum, minimum
 from .validation import finite, positive
+
+PLANT_PARAMS = ("a1", "a2", "a3", "a4", "stall_angle")
+"""Layout of :meth:`SteeringModel.kernel_params` (``stall_angle`` is ``inf`` if none)."""
 
 
 @dataclass(frozen=True)
@@ -55,11 +61,45 @@ class SteeringModel:
             self.a1 * f1, self.a2 * f2, self.a3 * f3, self.a4 * f4, self.stall_angle
         )
 
+    def kernel_params(self) -> np.ndarray:
+        """Coefficients as a flat vector in the order of :data:`PLANT_PARAMS`.
+
+        Returns
+        -------
+        ndarray, shape (5,)
+            ``[a1 (1/s), a2 (1/rad), a3 (1/s^2), a4 (1/(kg m^2)), stall angle (rad,
+            inf without stall)]``.
+        """
+        stall = np.inf if self.stall_angle is None else self.stall_angle
+        return np.array([self.a1, self.a2, self.a3, self.a4, stall], dtype=float)
+
     def rudder_acceleration(self, delta):
         """Yaw acceleration produced by the rudder, ``a3 delta`` (with stall), rad/s^2."""
         if self.stall_angle is not None:
             delta = np.clip(delta, -self.stall_angle, self.stall_angle)
         return self.a3 * delta
+
+
+@kernel
+def yaw_acceleration_kernel(r, delta, d, a1, a2, a3, a4, stall):
+    """Yaw acceleration of eq 9 from flat coefficients (kernel), rad/s^2.
+
+    Parameters
+    ----------
+    r : float or ndarray
+        Yaw rate, rad/s.
+    delta : float or ndarray
+        Applied rudder angle, rad.
+    d : float or ndarray
+        Wave yaw moment, N m.
+    a1, a2, a3, a4 : float or ndarray
+        Coefficients of eq 9 (1/s, 1/rad, 1/s^2, 1/(kg m^2)).
+    stall : float or ndarray
+        Stall angle, rad (``inf``: no stall); the rudder term is
+        ``a3 clip(delta, -stall, stall)``.
+    """
+    rudder = a3 * minimum(maximum(delta, -stall), stall)
+    return a1 * r + a2 * r * np.abs(r) + rudder + a4 * d  # eq 9
 
 
 def yaw_acceleration(r, delta, d, model: SteeringModel):
@@ -81,9 +121,7 @@ def yaw_acceleration(r, delta, d, model: SteeringModel):
     float or ndarray
         ``r'``, rad/s^2.
     """
-    return model.a1 * r + model.a2 * r * np.abs(r) + model.rudder_acceleration(delta) + (
-        model.a4 * d
-    )  # eq 9
+    return yaw_acceleration_kernel(r, delta, d, *model.kernel_params())  # eq 9
 
 
 def steering_rhs(t, x, u, model: SteeringModel):

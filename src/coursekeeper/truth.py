@@ -181,3 +181,98 @@ def initial_state(model: FourDofVessel, psi0: float = 0.0, batch: int | None = N
     x = np.zeros(8)
     x[I_U], x[I_PSI] = model.vessel.speed, psi0
     return x if batch is None else np.tile(x, (batch, 1))
+
+
+def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None,
+                   actuator=None, duration: float = 600.0, dt: float = 0.01,
+                   setpoint: float = 0.0, psi0: float = 0.0, output_dt: float | None = None):
+    """Closed loop of an autopilot on the truth model (fixed-step RK4).
+
+    The autopilot is the same object as on the 1-DOF plant and sees only heading
+    and yaw rate; its continuous states are integrated with the plant.
+
+    Parameters
+    ----------
+    model : FourDofVessel
+        The plant.
+    autopilot : Autopilot
+        Controller (designed on eq 9).
+    loads : dict of WaveLoad, optional
+        ``{"sway": ..., "roll": ..., "yaw": ...}`` wave forces with shared phases
+        (:func:`coursekeeper.rao.rao_wave_loads`); calm water if omitted.
+    actuator : RudderActuator, optional
+        Rudder machinery (35 deg saturation by default).
+    duration, dt, output_dt : float
+        Run length, RK4 step and output interval, s.
+    setpoint, psi0 : float
+        Heading setpoint and initial heading, rad.
+
+    Returns
+    -------
+    coursekeeper.simulate.SimulationResult
+        With the signals of :func:`coursekeeper.simulate.simulate` plus ``u``, ``v``
+        (m/s), ``p`` (rad/s) and ``phi`` (rad).
+    """
+    from .actuator import RudderActuator
+    from .batch import step_counts
+    from .simulate import SimulationResult
+    from .units import wrap_angle
+    from .wave_load import WaveLoad
+
+    if not isinstance(model, FourDofVessel):
+        raise ValueError(f"model must be a FourDofVessel, got {model!r}")
+    n_steps, every = step_counts(duration, dt, output_dt)
+    actuator = RudderActuator() if actuator is None else actuator
+    calm = WaveLoad.calm()
+    loads = loads or {}
+    sway, roll, yaw = (loads.get(k, calm) for k in ("sway", "roll", "yaw"))
+    m_inv = np.linalg.inv(model.mass_matrix)
+    lag = 1 if actuator.has_dynamics else 0
+    y = np.concatenate([initial_state(model, psi0), np.zeros(lag), autopilot.initial_state()])
+    i_xc = 8 + lag
+    setpoint = float(setpoint)
+
+    def waves(t):
+        return np.array([sway(t), roll(t), yaw(t)])
+
+    def rhs(t, y, w):
+        xc = y[i_xc:]
+        r, psi = y[I_R], y[I_PSI]
+        cmd = autopilot.command(t, xc, psi, r, setpoint)
+        applied = actuator.saturate(y[8] if lag else cmd)
+        dy = np.empty_like(y)
+        dy[:8] = four_dof_rhs(t, y[:8], np.concatenate([[applied], w]), model, m_inv)
+        if lag:
+            dy[8] = actuator.derivative(y[8], cmd)
+        dy[i_xc:] = autopilot.derivative(t, xc, psi, r, setpoint, applied)
+        return dy
+
+    n_out = n_steps // every + 1
+    ys = np.empty((n_out, y.size))
+    ds = np.empty(n_out)
+    ys[0], w0 = y, waves(0.0)
+    ds[0] = w0[2]
+    for k in range(n_steps):
+        t = k * dt
+        wh, w1 = waves(t + 0.5 * dt), waves(t + dt)
+        k1 = rhs(t, y, w0)
+        k2 = rhs(t + 0.5 * dt, y + 0.5 * dt * k1, wh)
+        k3 = rhs(t + 0.5 * dt, y + 0.5 * dt * k2, wh)
+        k4 = rhs(t + dt, y + dt * k3, w1)
+        y = y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        y[i_xc:] = autopilot.project(y[i_xc:])
+        w0 = w1
+        if (k + 1) % every == 0:
+            ys[(k + 1) // every], ds[(k + 1) // every] = y, w1[2]
+    t_out = np.arange(n_out) * every * dt
+    xc, r, psi = ys[:, i_xc:], ys[:, I_R], ys[:, I_PSI]
+    psi_d = np.full(n_out, setpoint)
+    cmd = np.asarray(autopilot.command(t_out, xc, psi, r, psi_d), dtype=float)
+    signals = {"psi": psi, "r": r, "psi_d": psi_d, "heading_error": wrap_angle(psi - psi_d),
+               "delta_cmd": cmd, "delta": actuator.saturate(ys[:, 8] if lag else cmd), "d": ds,
+               "u": ys[:, I_U], "v": ys[:, I_V], "p": ys[:, I_P], "phi": ys[:, I_PHI]}
+    for name, value in autopilot.diagnostics(t_out, xc, psi, r, psi_d).items():
+        signals[name] = np.asarray(value, dtype=float)
+    info = {"integrator": "rk4", "dt": dt, "duration": float(duration), "plant": "4dof",
+            "autopilot": type(autopilot).__name__}
+    return SimulationResult(t_out, signals, actuator.max_angle, info)

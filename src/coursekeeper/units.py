@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._jit import kernel
+
 KNOT = 1852.0 / 3600.0
 """One knot in m/s (exact, by definition of the international nautical mile)."""
 
@@ -16,12 +18,28 @@ G_STANDARD = 9.81
 """Acceleration of gravity used throughout, m/s^2 (the value of the vessel data)."""
 
 
+TWO_PI = 2.0 * np.pi
+"""One turn, rad."""
+INV_TWO_PI = 1.0 / TWO_PI
+
+
+@kernel
+def wrap(angle):
+    """Kernel of :func:`wrap_angle`: ``angle - 2 pi floor((angle + pi) / 2 pi)``, rad.
+
+    Plain arithmetic, so it runs on scalars, arrays and in compiled code; an angle
+    already in ``[-pi, pi)`` comes back unchanged, bit for bit.
+    """
+    return angle - TWO_PI * np.floor((angle + np.pi) * INV_TWO_PI)
+
+
 def wrap_angle(angle):
     """Wrap an angle to ``[-pi, pi)``.
 
     This is the only heading-error wrapping function in the package: every
-    controller and metric that forms ``psi - psi_d`` goes through it, so that a
-    setpoint of 359 deg seen from 1 deg is an error of -2 deg, not 358 deg.
+    controller and metric that forms ``psi - psi_d`` goes through it (or through
+    its kernel :func:`wrap`), so that a setpoint of 359 deg seen from 1 deg is an
+    error of -2 deg, not 358 deg.
 
     Parameters
     ----------
@@ -33,7 +51,7 @@ def wrap_angle(angle):
     float or ndarray
         The same angle in ``[-pi, pi)``, rad.
     """
-    return np.mod(np.asarray(angle, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
+    return wrap(np.asarray(angle, dtype=float))
 
 
 def knots_to_m_s(speed_kn):

@@ -1,0 +1,206 @@
+"""Optional numba compilation of the package's kernels, imported lazily.
+
+A *kernel* is a module-level function written with plain arithmetic and numpy
+ufuncs (``np.tanh``, ``np.abs``, ``np.floor``, ``np.minimum`` ...), so that one and
+the same source runs
+
+* in numpy, on scalars or on arrays of ships (the autopilot classes, the post-hoc
+  signals and the numpy fallback of the batch engine), and
+* inside numba nopython code, on scalars (the compiled batch loop).
+
+:func:`kernel` only records the function: nothing here imports numba until
+:func:`register_kernels` or :func:`njit` is called, so ``import coursekeeper`` stays
+light. :func:`register_kernels` hands every recorded kernel to
+``numba.extending.register_jitable``, which leaves the Python function untouched
+and teaches numba to compile it wherever compiled code calls it.
+
+:func:`minimum`, :func:`maximum` and :func:`sign` are the three primitives whose
+compiled form differs from numba's own: a plain select instead of NaN-checking
+branches (same value for every non-NaN input).
+
+Compiled code is cached on disk (``cache=True``). numba validates a cache entry
+only against the file of the compiled function, not against the kernels it calls
+from other modules, so the cache lives in a folder named by a fingerprint of every
+kernel's source file, this file and the numba version: editing a kernel cannot
+resurrect a stale binary.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import inspect
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+_KERNELS: list = []
+_STATE = {"registered": False}
+
+NO_NUMBA_ENV = "COURSEKEEPER_NO_NUMBA"
+"""Environment variable: set to a non-empty value to never use numba."""
+
+CACHE_ENV = "COURSEKEEPER_CACHE_DIR"
+"""Environment variable: base folder of the compiled-code cache."""
+
+KERNEL_OPTIONS = {"error_model": "numpy"}
+"""numba options of every kernel: IEEE division (x/0 -> inf, as numpy) instead of
+Python's ZeroDivisionError checks, which would also block vectorisation."""
+
+INLINE = "never"
+"""numba-IR inlining of kernels: off. ``"always"`` makes the batch loop take minutes
+to compile and run slower; LLVM inlines them instead (:data:`INLINE_THRESHOLD`)."""
+
+INLINE_THRESHOLD = 5000
+"""LLVM inlining threshold while the batch loop compiles. At LLVM's default the
+closed-loop kernels stay out-of-line calls (several per RK4 stage, each passing its
+arguments through memory), about 25 % slower. :class:`inline_threshold` sets it for
+the duration of a compilation only."""
+
+DEFAULT_INLINE_THRESHOLD = 225
+"""LLVM's default ``-inline-threshold``, restored after a compilation."""
+
+
+def kernel(fn=None, **options):
+    """Record ``fn`` as a kernel (see the module docstring) and return it unchanged.
+
+    Used bare (``@kernel``) or with numba options for its compiled form
+    (``@kernel(fastmath={"reassoc"})``), which are added to :data:`KERNEL_OPTIONS`.
+    """
+    def record(f):
+        _KERNELS.append((f, {**KERNEL_OPTIONS, **options}))
+        return f
+
+    return record if fn is None else record(fn)
+
+
+def minimum(a, b):
+    """Elementwise minimum for kernels: :func:`numpy.minimum` in numpy.
+
+    Compiled, it is the select ``a if a < b else b`` (one ``minsd``): numba's own
+    scalar ``np.minimum`` checks for NaN with branches and costs several times more
+    in the inner loop. The two agree on every non-NaN input.
+    """
+    return np.minimum(a, b)
+
+
+def maximum(a, b):
+    """Elementwise maximum for kernels (see :func:`minimum`): :func:`numpy.maximum`."""
+    return np.maximum(a, b)
+
+
+def sign(x):
+    """Sign for kernels: :func:`numpy.sign` in numpy; a select when compiled."""
+    return np.sign(x)
+
+
+def _register_primitives() -> None:
+    from numba.extending import overload
+
+    @overload(sign, jit_options=KERNEL_OPTIONS)
+    def _sign(x):
+        return lambda x: 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+    @overload(minimum, jit_options=KERNEL_OPTIONS)
+    def _minimum(a, b):
+        return lambda a, b: a if a < b else b
+
+    @overload(maximum, jit_options=KERNEL_OPTIONS)
+    def _maximum(a, b):
+        return lambda a, b: a if a > b else b
+
+
+def numba_available() -> bool:
+    """True if numba can be imported (checked without importing it) and is not disabled."""
+    if os.environ.get(NO_NUMBA_ENV):
+        return False
+    return importlib.util.find_spec("numba") is not None
+
+
+def register_kernels() -> None:
+    """Make every recorded kernel callable from numba-compiled code (idempotent)."""
+    if _STATE["registered"]:
+        return
+    from numba.extending import register_jitable
+
+    _register_primitives()
+    for fn, options in _KERNELS:
+        register_jitable(inline=INLINE, **options)(fn)
+    _STATE["registered"] = True
+
+
+def _fingerprint(extra_files=()) -> str:
+    import numba
+
+    files = {inspect.getsourcefile(fn) for fn, _ in _KERNELS} | {str(f) for f in extra_files}
+    files.add(__file__)
+    digest = hashlib.sha256(numba.__version__.encode())
+    digest.update(sys.version.encode())
+    for name in sorted(f for f in files if f):
+        digest.update(name.encode())
+        digest.update(Path(name).read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def cache_dir(extra_files=()) -> Path:
+    """Folder of the compiled-code cache for the current kernel sources.
+
+    ``$COURSEKEEPER_CACHE_DIR``, else ``$NUMBA_CACHE_DIR``, else
+    ``$XDG_CACHE_HOME/coursekeeper`` (``~/.cache/coursekeeper``), with a
+    ``numba-<fingerprint>`` subfolder; a temporary folder if none is writable.
+    """
+    base = os.environ.get(CACHE_ENV) or os.environ.get("NUMBA_CACHE_DIR")
+    if not base:
+        xdg = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        base = os.path.join(xdg, "coursekeeper")
+    path = Path(base) / f"numba-{_fingerprint(extra_files)}"
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError:
+        path = Path(tempfile.gettempdir()) / "coursekeeper-numba" / path.name
+        path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+class inline_threshold:
+    """Context manager: LLVM's ``-inline-threshold`` set to ``value`` for its duration."""
+
+    def __init__(self, value: int = INLINE_THRESHOLD):
+        self.value = value
+
+    def __enter__(self):
+        import llvmlite.binding
+
+        llvmlite.binding.set_option("coursekeeper", f"-inline-threshold={self.value}")
+        return self
+
+    def __exit__(self, *exc):
+        import llvmlite.binding
+
+        llvmlite.binding.set_option("coursekeeper",
+                                    f"-inline-threshold={DEFAULT_INLINE_THRESHOLD}")
+        return False
+
+
+def njit(fn, **options):
+    """``numba.njit(fn, cache=True, **options)`` with the fingerprinted cache folder.
+
+    The kernels are registered first, so ``fn`` may call any of them.
+    """
+    import numba
+    from numba.core import config
+
+    register_kernels()
+    options = {**KERNEL_OPTIONS, "cache": True, **options}
+    old = config.CACHE_DIR
+    config.CACHE_DIR = str(cache_dir([inspect.getsourcefile(fn)]))
+    try:
+        return numba.njit(**options)(fn)
+    finally:
+        config.CACHE_DIR = old

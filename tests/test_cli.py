@@ -124,3 +124,14 @@ def test_help_is_fast_and_lists_commands(capsys):
     out = capsys.readouterr().out
     for cmd in ("paper", "simulate", "bench"):
         assert cmd in out
+
+
+def test_bench_json_shape(capsys):
+    assert main(["bench", "--json", "--ships", "4", "--duration", "0.5"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    for key in ("batch", "single_run_s", "baselines", "ratios", "peak_rss_mb", "machine"):
+        assert key in doc
+    assert doc["batch"]["ships"] == 4 and doc["batch"]["components"] == 60
+    assert set(doc["baselines"]) >= {"python_loop_steps_per_s", "solve_ivp_steps_per_s"}
+    assert set(doc["ratios"]) >= {"batch_vs_python_loop", "single_vs_python_loop"}
+    assert main(["bench", "--ships", "0"]) == 2

@@ -40,12 +40,19 @@ import json
 import math
 import os
 import tempfile
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from .config import CONTROLLER_NAMES, SCHEMA, ConfigError, default_config, merge, validate
+from .config import (
+    CONTROLLER_NAMES,
+    SCHEMA,
+    ConfigError,
+    default_config,
+    merge,
+    read_toml,
+    validate,
+)
 
 CONDITION_KEYS = {
     "hs_m": ("sea", "hs_m"), "period_s": ("sea", "period_s"), "spectrum": ("sea", "spectrum"),
@@ -144,14 +151,7 @@ def validate_campaign(raw: dict) -> dict:
 
 def load_campaign(path) -> dict:
     """Read and check a campaign TOML file."""
-    try:
-        with open(path, "rb") as fh:
-            raw = tomllib.load(fh)
-    except FileNotFoundError:
-        raise ConfigError([f"campaign file {str(path)!r} does not exist"]) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError([f"campaign file {str(path)!r} is not valid TOML: {exc}"]) from None
-    return validate_campaign(raw)
+    return validate_campaign(read_toml(path, "campaign"))
 
 
 def plan_runs(campaign: dict) -> list[dict]:

@@ -198,16 +198,20 @@ def validate(config: dict) -> dict:
     return full
 
 
-def load_config(path) -> dict:
-    """Read, check and complete a TOML configuration file."""
+def read_toml(path, what: str = "config") -> dict:
+    """Parse a TOML file; a missing or malformed file is a :class:`ConfigError`."""
     try:
         with open(path, "rb") as fh:
-            raw = tomllib.load(fh)
+            return tomllib.load(fh)
     except FileNotFoundError:
-        raise ConfigError([f"config file {str(path)!r} does not exist"]) from None
+        raise ConfigError([f"{what} file {str(path)!r} does not exist"]) from None
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError([f"config file {str(path)!r} is not valid TOML: {exc}"]) from None
-    return validate(raw)
+        raise ConfigError([f"{what} file {str(path)!r} is not valid TOML: {exc}"]) from None
+
+
+def load_config(path) -> dict:
+    """Read, check and complete a TOML configuration file."""
+    return validate(read_toml(path, "config"))
 
 
 def dumps_config(config: dict) -> str:

@@ -135,3 +135,17 @@ def test_bench_json_shape(capsys):
     assert set(doc["baselines"]) >= {"python_loop_steps_per_s", "solve_ivp_steps_per_s"}
     assert set(doc["ratios"]) >= {"batch_vs_python_loop", "single_vs_python_loop"}
     assert main(["bench", "--ships", "0"]) == 2
+
+
+def test_help_does_not_import_the_compiler():
+    import subprocess
+    import sys
+
+    code = ("import sys, contextlib, io\nfrom coursekeeper.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            "    try:\n        main(['--help'])\n    except SystemExit:\n        pass\n"
+            "import coursekeeper.batch, coursekeeper.simulate\n"
+            "print('numba' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "False"

@@ -237,3 +237,34 @@ def test_benchmark_output_shape():
                   *out["ratios"].values(), out["batch"]["ship_steps_per_s"]):
         assert np.isfinite(value) and value > 0
     assert out["machine"]["cores"] >= 1
+
+
+@pytest.mark.parametrize(
+    "make, actuator",
+    [
+        (lambda i: AsmcNdoAutopilot(MODEL.scaled(1 + 0.05 * i), a=10.0 + 5 * i), None),
+        (lambda i: SlidingModeAutopilot(MODEL, eta=1.0 + i), RudderActuator(
+            max_rate=np.deg2rad(20), time_constant=0.2)),
+        (lambda i: PIDAutopilot.tuned(MODEL, bandwidth=0.15 + 0.02 * i),
+         RudderActuator(max_angle=np.deg2rad(10))),
+    ],
+    ids=["asmc_ndo", "smc_machinery", "pid_saturating"],
+)
+def test_grouped_engine_ship_equals_single_run(make, actuator):
+    """Seven ships: the compiled engine advances ships in groups, the last one incomplete."""
+    arrays = make_loads(7, components=60, seed=11)
+    loads7 = [WaveLoad(*(a[i] for a in arrays)) for i in range(7)]
+    autopilots = [make(i) for i in range(7)]
+    setpoints = [i * 2 * DEG for i in range(7)]
+    res = simulate_batch(MODEL, autopilots, loads=loads7, actuator=actuator, duration=30.0,
+                         dt=0.01, setpoints=setpoints, output="timeseries")
+    for i in (0, 3, 4, 6):
+        single = simulate(MODEL, autopilots[i], load=loads7[i], actuator=actuator, duration=30.0,
+                          dt=0.01, setpoint=setpoints[i])
+        assert_metrics_close(res.ship_metrics(i), single.metrics())
+        np.testing.assert_allclose(res.ship(i).psi, single.psi, rtol=1e-12, atol=1e-300)
+    numpy = simulate_batch(MODEL, autopilots, loads=loads7, actuator=actuator, duration=30.0,
+                           dt=0.01, setpoints=setpoints, backend="numpy")
+    for name in numpy.metrics:
+        np.testing.assert_allclose(res.metrics[name], numpy.metrics[name], rtol=1e-9,
+                                   atol=1e-300, err_msg=name)

@@ -12,7 +12,9 @@ Two backends run the same kernels:
 
 * ``"numba"`` — one compiled loop over ships (``prange``, all cores) and steps,
   specialised per controller kind and cached on disk; chosen automatically when
-  numba is importable;
+  numba is importable. Batches of at least :data:`GROUP` ships advance four ships
+  together, their RK4 stages interleaved (:func:`_group_loop`); smaller ones, the
+  single run among them, one ship per iteration (:func:`_ship_loop`);
 * ``"numpy"`` — a Python loop over time with the kernels applied to arrays of ships.
 
 Memory. The sea is evaluated inside the loop by the phase recurrence: no
@@ -59,8 +61,10 @@ from .closed_loop import (
     RESYNC_EVERY,
     LoadPhasors,
     applied_rudder,
+    closed_loop_rhs,
     controller_command,
     controller_initial_state,
+    controller_project,
     disturbance_estimate,
     metric_terms,
     phasor_rotate,
@@ -283,32 +287,303 @@ def _ship_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, 
         acc[i, 11] = sum_d + abs_d
 
 
+GROUP = 4
+"""Ships per iteration of :func:`_group_loop`, their RK4 stages interleaved (the loop
+is written out for four ships; two gain less, six or eight spill registers and run
+slower)."""
+
+
+@_jit.kernel
+def _shifted(y, k, c):
+    """Stage input of RK4: the state ``y`` plus ``c`` times the rates ``k`` (5 entries)."""
+    return y[0] + c * k[0], y[1] + c * k[1], y[2] + c * k[2], y[3] + c * k[3], y[4] + c * k[4]
+
+
+@_jit.kernel
+def _rk4_combine(kind, p, y, k1, k2, k3, k4, w):
+    """RK4 update ``y + w (k1 + 2 k2 + 2 k3 + k4)``, in :func:`rk4_step`'s order, projected."""
+    r1 = y[0] + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+    psi1 = y[1] + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+    delta1 = y[2] + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+    x0_1 = y[3] + w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
+    x1_1 = y[4] + w * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4])
+    x0_1, x1_1 = controller_project(kind, p, x0_1, x1_1)
+    return r1, psi1, delta1, x0_1, x1_1
+
+
+@_jit.kernel
+def _accumulate(kind, p, y, applied, d0, sp0, prev, sums, first, max_angle):
+    """Running metric sums of one ship after the sample ``y`` at ``t`` (compiled loop).
+
+    ``sums`` is ``(sum_e2, first_e2, sum_delta2, first_delta2, max_abs_e,
+    max_abs_delta, n_saturated, travel, sum_abs_err, sum_abs_d)``; ``prev`` the rudder
+    of the previous sample, ``first`` True at the first sample.
+    """
+    d_hat = disturbance_estimate(kind, p, y[3], y[4], y[0])
+    e2, del2, abs_e, abs_del, sat, abs_err, abs_d = metric_terms(
+        wrap(y[1] - sp0), applied, d0, d_hat, max_angle)
+    first_e2 = e2 if first else sums[1]
+    first_del2 = del2 if first else sums[3]
+    travel = sums[7] if first else sums[7] + abs(applied - prev)
+    return (sums[0] + e2, first_e2, sums[2] + del2, first_del2, max(sums[4], abs_e),
+            max(sums[5], abs_del), sums[6] + sat, travel, sums[8] + abs_err, sums[9] + abs_d)
+
+
+@_jit.kernel
+def _finish(kind, p, act, y, d0, sp0, prev, sums, max_angle, out):
+    """The last sample's terms added to ``sums``, written to ``out`` (ACCUMULATORS)."""
+    cmd = controller_command(kind, p, y[3], y[4], y[0], y[1], sp0)
+    applied = applied_rudder(y[2], cmd, act)
+    d_hat = disturbance_estimate(kind, p, y[3], y[4], y[0])
+    e2, del2, abs_e, abs_del, sat, abs_err, abs_d = metric_terms(
+        wrap(y[1] - sp0), applied, d0, d_hat, max_angle)
+    out[0] = sums[0] + e2
+    out[1] = sums[1]
+    out[2] = e2
+    out[3] = sums[2] + del2
+    out[4] = sums[3]
+    out[5] = del2
+    out[6] = max(sums[4], abs_e)
+    out[7] = max(sums[5], abs_del)
+    out[8] = sums[6] + sat
+    out[9] = sums[7] + abs(applied - prev)
+    out[10] = sums[8] + abs_err
+    out[11] = sums[9] + abs_d
+
+
+def _group_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, y0,
+                setpoints, sp_table, use_table, dt, n_steps, every, resync, out_y, out_d,
+                store, acc):
+    """All ships, all steps, :data:`GROUP` ships per ``prange`` iteration (compiled).
+
+    Same arguments and results as :func:`_ship_loop`. The step of one ship is a chain
+    of dependent operations through one libm ``tanh`` per RK4 stage, so one ship at
+    a time leaves the processor waiting on latency. Here the four ships ``a``-``d``
+    of a group advance together, stage by stage (stage 1 of the four, then stage
+    2, ...), each in its own variables (scalars and tuples, kept in registers; no
+    per-step memory traffic): four independent chains that the processor overlaps.
+    The stages are :func:`~coursekeeper.closed_loop.closed_loop_rhs`, combined in the
+    order of :func:`~coursekeeper.closed_loop.rk4_step`, so each ship computes exactly
+    what it computes alone. An incomplete last group repeats its last ship (computed
+    again, the same values stored again). The four ships are spelled out one by one:
+    tuples of ships, or loops over them, put the state in memory and run at half the
+    speed.
+    """
+    n_ships = params.shape[0]
+    n = omega_e.shape[1]
+    act = _to_tuple(act_row, N_ACT)
+    max_angle = act[0]
+    last_row = sp_table.shape[0] - 1
+    h = 0.5 * dt
+    w = dt / 6.0
+    for group in prange((n_ships + GROUP - 1) // GROUP):
+        i0 = GROUP * group
+        i_a = i0
+        i_b = min(i0 + 1, n_ships - 1)
+        i_c = min(i0 + 2, n_ships - 1)
+        i_d = min(i0 + 3, n_ships - 1)
+        ships = (i_a, i_b, i_c, i_d)
+        pa = _to_tuple(params[i_a], N_CONTROL_PARAMS)
+        pla = _to_tuple(plants[i_a], N_PLANT)
+        pb = _to_tuple(params[i_b], N_CONTROL_PARAMS)
+        plb = _to_tuple(plants[i_b], N_PLANT)
+        pc = _to_tuple(params[i_c], N_CONTROL_PARAMS)
+        plc = _to_tuple(plants[i_c], N_PLANT)
+        pd = _to_tuple(params[i_d], N_CONTROL_PARAMS)
+        pld = _to_tuple(plants[i_d], N_PLANT)
+        re = np.empty((GROUP, n))
+        im = np.empty((GROUP, n))
+        rot_re = np.empty((GROUP, n))
+        rot_im = np.empty((GROUP, n))
+        for g in range(GROUP):
+            i = ships[g]
+            for j in range(n):
+                re[g, j], im[g, j] = phasor_start(omega_e[i, j], cos_amp[i, j], sin_amp[i, j],
+                                                  phase[i, j], 0.0)
+                rot_re[g, j], rot_im[g, j] = phasor_rotation(omega_e[i, j], dt)
+        d0a = _wave_sum(re[0])
+        ya = (y0[i_a, 0], y0[i_a, 1], y0[i_a, 2], y0[i_a, 3], y0[i_a, 4])
+        sp0a = setpoints[i_a]
+        spha = sp0a
+        sp1a = sp0a
+        preva = 0.0
+        sumsa = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        d0b = _wave_sum(re[1])
+        yb = (y0[i_b, 0], y0[i_b, 1], y0[i_b, 2], y0[i_b, 3], y0[i_b, 4])
+        sp0b = setpoints[i_b]
+        sphb = sp0b
+        sp1b = sp0b
+        prevb = 0.0
+        sumsb = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        d0c = _wave_sum(re[2])
+        yc = (y0[i_c, 0], y0[i_c, 1], y0[i_c, 2], y0[i_c, 3], y0[i_c, 4])
+        sp0c = setpoints[i_c]
+        sphc = sp0c
+        sp1c = sp0c
+        prevc = 0.0
+        sumsc = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        d0d = _wave_sum(re[3])
+        yd = (y0[i_d, 0], y0[i_d, 1], y0[i_d, 2], y0[i_d, 3], y0[i_d, 4])
+        sp0d = setpoints[i_d]
+        sphd = sp0d
+        sp1d = sp0d
+        prevd = 0.0
+        sumsd = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        if store:
+            for c in range(5):
+                out_y[i_a, 0, c] = ya[c]
+            out_d[i_a, 0] = d0a
+            for c in range(5):
+                out_y[i_b, 0, c] = yb[c]
+            out_d[i_b, 0] = d0b
+            for c in range(5):
+                out_y[i_c, 0, c] = yc[c]
+            out_d[i_c, 0] = d0c
+            for c in range(5):
+                out_y[i_d, 0, c] = yd[c]
+            out_d[i_d, 0] = d0d
+        for k in range(n_steps):
+            dha, d1a = _advance_waves(re[0], im[0], rot_re[0], rot_im[0])
+            dhb, d1b = _advance_waves(re[1], im[1], rot_re[1], rot_im[1])
+            dhc, d1c = _advance_waves(re[2], im[2], rot_re[2], rot_im[2])
+            dhd, d1d = _advance_waves(re[3], im[3], rot_re[3], rot_im[3])
+            if use_table:
+                row = min(k, last_row)  # never out of bounds, even if loads are hoisted
+                sp0a, spha, sp1a = sp_table[row, 0], sp_table[row, 1], sp_table[row, 2]
+                sp0b, sphb, sp1b = sp_table[row, 0], sp_table[row, 1], sp_table[row, 2]
+                sp0c, sphc, sp1c = sp_table[row, 0], sp_table[row, 1], sp_table[row, 2]
+                sp0d, sphd, sp1d = sp_table[row, 0], sp_table[row, 1], sp_table[row, 2]
+            k1a = closed_loop_rhs(kind, pa, pla, act, ya[0], ya[1], ya[2], ya[3], ya[4],
+                                  d0a, sp0a)
+            k1b = closed_loop_rhs(kind, pb, plb, act, yb[0], yb[1], yb[2], yb[3], yb[4],
+                                  d0b, sp0b)
+            k1c = closed_loop_rhs(kind, pc, plc, act, yc[0], yc[1], yc[2], yc[3], yc[4],
+                                  d0c, sp0c)
+            k1d = closed_loop_rhs(kind, pd, pld, act, yd[0], yd[1], yd[2], yd[3], yd[4],
+                                  d0d, sp0d)
+            sa = _shifted(ya, k1a, h)
+            sb = _shifted(yb, k1b, h)
+            sc = _shifted(yc, k1c, h)
+            sd = _shifted(yd, k1d, h)
+            k2a = closed_loop_rhs(kind, pa, pla, act, sa[0], sa[1], sa[2], sa[3], sa[4],
+                                  dha, spha)
+            k2b = closed_loop_rhs(kind, pb, plb, act, sb[0], sb[1], sb[2], sb[3], sb[4],
+                                  dhb, sphb)
+            k2c = closed_loop_rhs(kind, pc, plc, act, sc[0], sc[1], sc[2], sc[3], sc[4],
+                                  dhc, sphc)
+            k2d = closed_loop_rhs(kind, pd, pld, act, sd[0], sd[1], sd[2], sd[3], sd[4],
+                                  dhd, sphd)
+            sa = _shifted(ya, k2a, h)
+            sb = _shifted(yb, k2b, h)
+            sc = _shifted(yc, k2c, h)
+            sd = _shifted(yd, k2d, h)
+            k3a = closed_loop_rhs(kind, pa, pla, act, sa[0], sa[1], sa[2], sa[3], sa[4],
+                                  dha, spha)
+            k3b = closed_loop_rhs(kind, pb, plb, act, sb[0], sb[1], sb[2], sb[3], sb[4],
+                                  dhb, sphb)
+            k3c = closed_loop_rhs(kind, pc, plc, act, sc[0], sc[1], sc[2], sc[3], sc[4],
+                                  dhc, sphc)
+            k3d = closed_loop_rhs(kind, pd, pld, act, sd[0], sd[1], sd[2], sd[3], sd[4],
+                                  dhd, sphd)
+            sa = _shifted(ya, k3a, dt)
+            sb = _shifted(yb, k3b, dt)
+            sc = _shifted(yc, k3c, dt)
+            sd = _shifted(yd, k3d, dt)
+            k4a = closed_loop_rhs(kind, pa, pla, act, sa[0], sa[1], sa[2], sa[3], sa[4],
+                                  d1a, sp1a)
+            k4b = closed_loop_rhs(kind, pb, plb, act, sb[0], sb[1], sb[2], sb[3], sb[4],
+                                  d1b, sp1b)
+            k4c = closed_loop_rhs(kind, pc, plc, act, sc[0], sc[1], sc[2], sc[3], sc[4],
+                                  d1c, sp1c)
+            k4d = closed_loop_rhs(kind, pd, pld, act, sd[0], sd[1], sd[2], sd[3], sd[4],
+                                  d1d, sp1d)
+            sumsa = _accumulate(kind, pa, ya, k1a[5], d0a, sp0a, preva, sumsa,
+                                  k == 0, max_angle)
+            preva = k1a[5]
+            sumsb = _accumulate(kind, pb, yb, k1b[5], d0b, sp0b, prevb, sumsb,
+                                  k == 0, max_angle)
+            prevb = k1b[5]
+            sumsc = _accumulate(kind, pc, yc, k1c[5], d0c, sp0c, prevc, sumsc,
+                                  k == 0, max_angle)
+            prevc = k1c[5]
+            sumsd = _accumulate(kind, pd, yd, k1d[5], d0d, sp0d, prevd, sumsd,
+                                  k == 0, max_angle)
+            prevd = k1d[5]
+            ya = _rk4_combine(kind, pa, ya, k1a, k2a, k3a, k4a, w)
+            yb = _rk4_combine(kind, pb, yb, k1b, k2b, k3b, k4b, w)
+            yc = _rk4_combine(kind, pc, yc, k1c, k2c, k3c, k4c, w)
+            yd = _rk4_combine(kind, pd, yd, k1d, k2d, k3d, k4d, w)
+            if (k + 1) % resync == 0:
+                for g in range(GROUP):
+                    i = ships[g]
+                    for j in range(n):
+                        re[g, j], im[g, j] = phasor_start(omega_e[i, j], cos_amp[i, j],
+                                                          sin_amp[i, j], phase[i, j],
+                                                          (k + 1) * dt)
+                d1a = _wave_sum(re[0])
+                d1b = _wave_sum(re[1])
+                d1c = _wave_sum(re[2])
+                d1d = _wave_sum(re[3])
+            d0a = d1a
+            d0b = d1b
+            d0c = d1c
+            d0d = d1d
+            if store and (k + 1) % every == 0:
+                m = (k + 1) // every
+                for c in range(5):
+                    out_y[i_a, m, c] = ya[c]
+                out_d[i_a, m] = d0a
+                for c in range(5):
+                    out_y[i_b, m, c] = yb[c]
+                out_d[i_b, m] = d0b
+                for c in range(5):
+                    out_y[i_c, m, c] = yc[c]
+                out_d[i_c, m] = d0c
+                for c in range(5):
+                    out_y[i_d, m, c] = yd[c]
+                out_d[i_d, m] = d0d
+        if use_table:
+            sp0a = sp_table[min(n_steps, last_row), 0]
+            sp0b = sp_table[min(n_steps, last_row), 0]
+            sp0c = sp_table[min(n_steps, last_row), 0]
+            sp0d = sp_table[min(n_steps, last_row), 0]
+        _finish(kind, pa, act, ya, d0a, sp0a, preva, sumsa, max_angle, acc[i_a])
+        _finish(kind, pb, act, yb, d0b, sp0b, prevb, sumsb, max_angle, acc[i_b])
+        _finish(kind, pc, act, yc, d0c, sp0c, prevc, sumsc, max_angle, acc[i_c])
+        _finish(kind, pd, act, yd, d0d, sp0d, prevd, sumsd, max_angle, acc[i_d])
+
+
 _COMPILED: dict = {}
 
 
-def _compiled(kind: int):
-    """The compiled :func:`_ship_loop` for one controller kind (entry point).
+def _compiled(kind: int, grouped: bool = True):
+    """The compiled loop for one controller kind (entry point).
 
+    :func:`_group_loop` if ``grouped`` (batches of at least :data:`GROUP` ships),
+    else :func:`_ship_loop` (one ship per iteration: the single run, tiny batches).
     The kind is compiled in as a constant (a ``Literal[int]`` signature), so the
     controller dispatch disappears from the loop. Each kind compiles on first use,
     or loads from the disk cache, while the LLVM inlining threshold is raised.
     """
-    if kind not in _COMPILED:
+    key = (int(kind), bool(grouped))
+    if key not in _COMPILED:
         import numba
         from numba.np.unsafe.ndarray import to_fixed_tuple
 
         globals()["prange"] = numba.prange
         globals()["_to_tuple"] = to_fixed_tuple
-        if "dispatcher" not in _COMPILED:
-            _COMPILED["dispatcher"] = _jit.njit(_ship_loop, parallel=True, fastmath=False)
-        dispatcher = _COMPILED["dispatcher"]
+        name = "group_dispatcher" if grouped else "dispatcher"
+        if name not in _COMPILED:
+            _COMPILED[name] = _jit.njit(_group_loop if grouped else _ship_loop, parallel=True,
+                                        fastmath=False)
+        dispatcher = _COMPILED[name]
         f2, f3 = numba.float64[:, ::1], numba.float64[:, :, ::1]
         f1, i64 = numba.float64[::1], numba.int64
         sig = (numba.types.literal(int(kind)), f2, f2, f1, f2, f2, f2, f2, f2, f1, f2,
                numba.boolean, numba.float64, i64, i64, i64, f3, f2, numba.boolean, f2)
         with _jit.inline_threshold():
-            _COMPILED[kind] = dispatcher.compile(sig)
-    return _COMPILED[kind]
+            _COMPILED[key] = dispatcher.compile(sig)
+    return _COMPILED[key]
 
 
 def _numpy_loop(kind, params, plants, act, omega_e, cos_amp, sin_amp, phase, y0, setpoints,
@@ -411,7 +686,8 @@ def run_engine(kind: int, params, plants, act, waves, y0, setpoints, sp_table, d
     if resolve_backend(backend) == "numpy":
         return _run(_numpy_loop, kind, params, plants, act, waves, y0, setpoints, sp_table, dt,
                     n_steps, every, store)
-    return _run(_compiled(int(kind)), kind, params, plants, act, waves, y0, setpoints,
+    grouped = np.shape(params)[0] >= GROUP
+    return _run(_compiled(int(kind), grouped), kind, params, plants, act, waves, y0, setpoints,
                 sp_table, dt, n_steps, every, store)
 
 

@@ -92,7 +92,6 @@ class _SlidingModeLaw(Autopilot):
         self._scale = angle_scale(gain_units)
         self.phi = positive("phi", phi)
         self.switching = one_of("switching", switching, tuple(SWITCHING))
-        self._switch = SWITCHING[switching]  # chosen once, not per step
         self._use_sign = SWITCHING_CODE[switching]
         self.surface = SlidingSurface.from_design(design, self.k, h1)
         self.reset()

@@ -72,6 +72,7 @@ from .closed_loop import (
     phasor_start,
     rk4_step,
 )
+from .labelled import SignalAttributes
 from .metrics import BASE_METRICS, metrics_from_sums
 from .sliding import clip_kernel, sliding_variable
 from .steering import PLANT_PARAMS, SteeringModel
@@ -711,7 +712,7 @@ def _run(loop, kind, params, plants, act, waves, y0, setpoints, sp_table, dt, n_
 
 # --- the public API ------------------------------------------------------------------------
 @dataclass(frozen=True)
-class BatchResult:
+class BatchResult(SignalAttributes):
     """Outcome of a batch, labelled: ships first, then time.
 
     Attributes
@@ -734,12 +735,6 @@ class BatchResult:
     signals: dict = field(default_factory=dict)
     max_angle: float = float(np.deg2rad(35.0))
     info: dict = field(default_factory=dict)
-
-    def __getattr__(self, name):
-        signals = self.__dict__.get("signals", {})
-        if name in signals:
-            return signals[name]
-        raise AttributeError(name)
 
     def __len__(self) -> int:
         return self.n_ships

@@ -27,6 +27,7 @@ from .actuator import RudderActuator
 from .autopilot import Autopilot
 from .batch import run_engine, setpoint_table, step_counts
 from .closed_loop import RESYNC_EVERY, LoadPhasors, plant_rhs
+from .labelled import SignalAttributes
 from .metrics import compute_metrics
 from .steering import SteeringModel
 from .units import wrap_angle
@@ -37,7 +38,7 @@ INTEGRATORS = ("rk4", "solve_ivp")
 
 
 @dataclass(frozen=True)
-class SimulationResult:
+class SimulationResult(SignalAttributes):
     """Time series of one closed-loop run, labelled.
 
     Attributes
@@ -59,15 +60,6 @@ class SimulationResult:
     signals: dict
     max_angle: float
     info: dict = field(default_factory=dict)
-
-    def __getattr__(self, name):
-        signals = self.__dict__.get("signals", {})
-        if name in signals:
-            return signals[name]
-        raise AttributeError(name)
-
-    def __dir__(self):
-        return sorted(set(super().__dir__()) | set(self.signals))
 
     def metrics(self, step_change: float | None = None) -> dict:
         """Performance metrics of the run (see :func:`coursekeeper.metrics.compute_metrics`)."""

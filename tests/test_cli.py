@@ -149,3 +149,27 @@ def test_help_does_not_import_the_compiler():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
     assert out == "False"
+
+
+def test_simulate_your_own_vessel(tmp_path, capsys):
+    cfg = tmp_path / "own.toml"
+    cfg.write_text('[vessel]\nname = "patrol"\nspeed_kn = 12.0\nlpp_m = 40.0\nbeam_m = 7.0\n'
+                   'draught_m = 2.0\ndisplacement_m3 = 200.0\nizz_kg_m2 = 2.0e7\nlcg_m = 18.0\n'
+                   'xg_m = -1.0\nN_rdot = -1.5e7\nN_ur = -2.5e6\nrudder_area_m2 = 1.0\n'
+                   '[simulation]\ncontrollers = ["asmc_ndo"]\nduration_s = 40.0\n'
+                   'dt_s = 0.02\n')
+    assert main(["simulate", "--config", str(cfg), "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    doc = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    v = doc["vessel"]
+    assert v["name"] == "patrol"
+    inertia = 2.0e7 + 1.5e7  # a1..a4 derived from the given data, not the naval vessel's
+    u = 12.0 * 1852 / 3600
+    assert v["a4"] == pytest.approx(1 / inertia)
+    assert v["a1"] == pytest.approx((-2.5e6 * u + 200.0 * 1014.0 * 1.0 * u) / inertia)
+    assert v["a3"] == pytest.approx(
+        -0.5 * 1014.0 * 2.0 * (0.054 * 180 / np.pi) * u**2 * 19.0 / inertia)
+    bad = tmp_path / "rao.toml"
+    bad.write_text('[vessel]\nname = "patrol"\n[sea]\ndisturbance = "rao"\n')
+    assert main(["simulate", "--config", str(bad), "--out", str(tmp_path / "r")]) == 2
+    assert "disturbance" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()

@@ -71,10 +71,24 @@ POSITIVE = _num(0.0, low_open=True)
 # section -> key -> (default, check). ``None`` defaults are optional keys.
 SCHEMA = {
     "vessel": {
-        "name": ("naval_vessel", _choice("naval_vessel")),
+        "name": ("naval_vessel", lambda v: None if isinstance(v, str) and v else
+                 "must be a non-empty name"),
         "speed_kn": (15.0, POSITIVE),
         "rudder_arm_m": (None, _optional(POSITIVE)),
         "rudder_stall": (False, _bool),
+        # Your own ship: any of these replaces the naval vessel's value (SI units).
+        "lpp_m": (None, _optional(POSITIVE)), "beam_m": (None, _optional(POSITIVE)),
+        "draught_m": (None, _optional(POSITIVE)),
+        "displacement_m3": (None, _optional(POSITIVE)),
+        "rho_kg_m3": (None, _optional(POSITIVE)), "izz_kg_m2": (None, _optional(POSITIVE)),
+        "xg_m": (None, _optional(_num())), "lcg_m": (None, _optional(_num())),
+        "rudder_count": (None, _optional(_int(1))),
+        "rudder_area_m2": (None, _optional(POSITIVE)),
+        "rudder_lift_slope_per_deg": (None, _optional(POSITIVE)),
+        "rudder_stall_deg": (None, _optional(_num(0.0, 90.0, low_open=True))),
+        **{name: (None, _optional(_num())) for name in (
+            "Y_vdot", "Y_rdot", "Y_uv", "Y_ur", "Y_vv", "Y_vr", "Y_rv", "Y_rr",
+            "N_vdot", "N_rdot", "N_uv", "N_ur", "N_rr", "N_rv", "N_vv")},
     },
     "sea": {
         "spectrum": ("ittc", _choice("ittc", "pm", "jonswap")),
@@ -269,12 +283,40 @@ def make_autopilot(name: str, config: dict, design):
     raise ValueError(f"controller must be one of {list(CONTROLLER_NAMES)}, got {name!r}")
 
 
+_VESSEL_KEYS = {"lpp_m": "lpp", "beam_m": "beam", "draught_m": "draught",
+                "displacement_m3": "displacement", "rho_kg_m3": "rho", "izz_kg_m2": "izz",
+                "xg_m": "xg", "lcg_m": "lcg"}
+
+
+def _vessel_overrides(v: dict) -> dict:
+    """Vessel fields given in the configuration (SI), by their dataclass names."""
+    out = {field: v[key] for key, field in _VESSEL_KEYS.items() if v.get(key) is not None}
+    out.update({k: val for k, val in v.items() if k[:2] in ("Y_", "N_") and val is not None})
+    return out
+
+
+def _rudder(v: dict, rudder_cls):
+    """The twin rudder of the configuration (degrees converted here, at the edge)."""
+    import math
+
+    kw = {"stall": v["rudder_stall"]}
+    if v.get("rudder_count") is not None:
+        kw["count"] = v["rudder_count"]
+    if v.get("rudder_area_m2") is not None:
+        kw["area"] = v["rudder_area_m2"]
+    if v.get("rudder_lift_slope_per_deg") is not None:
+        kw["lift_slope"] = v["rudder_lift_slope_per_deg"] * 180.0 / math.pi
+    if v.get("rudder_stall_deg") is not None:
+        kw["stall_angle"] = math.radians(v["rudder_stall_deg"])
+    return rudder_cls(**kw)
+
+
 def build_scenario(config: dict) -> Scenario:
     """Turn a configuration into vessel, sea realisation, wave load and autopilots (SI)."""
     import numpy as np
 
     from .actuator import RudderActuator
-    from .hull import load_sections_csv, naval_vessel_sections
+    from .hull import load_sections_csv, naval_vessel_sections, parametric_hull
     from .rao import rao_wave_load
     from .rudder import TwinRudder
     from .sea import realise
@@ -286,17 +328,29 @@ def build_scenario(config: dict) -> Scenario:
     config = validate(config)
     v, s, a, sim = config["vessel"], config["sea"], config["actuator"], config["simulation"]
     vessel = Vessel(speed=v["speed_kn"] * KNOT, rudder_arm=v.get("rudder_arm_m"),
-                    rudder=TwinRudder(stall=v["rudder_stall"]))
+                    rudder=_rudder(v, TwinRudder), **_vessel_overrides(v),
+                    **({} if v["name"] == "naval_vessel" else
+                       {"name": v["name"], "source": "user configuration ([vessel])"}))
     plant = vessel.steering_model()
     sea = SeaState(spectrum=s["spectrum"], hs=s["hs_m"], period=s["period_s"],
                    heading=np.deg2rad(s["heading_deg"]), n_components=s["components"],
                    random_frequencies=s["random_frequencies"], gamma=s["gamma"])
     components = realise(sea, np.random.default_rng(s["seed"]))
+    own_ship = bool(_vessel_overrides(v)) or v["name"] != "naval_vessel"
     if s["disturbance"] == "rao":
+        if own_ship:
+            raise ConfigError([f"sea.disturbance = 'rao' uses the naval vessel's RAO table; "
+                               f"for vessel.name = {v['name']!r} with its own data use 'strip'"])
         load = rao_wave_load(components, sea.heading, vessel.speed)
     else:
-        hull = (load_sections_csv(s["hull_csv"]) if s.get("hull_csv")
-                else naval_vessel_sections())
+        if s.get("hull_csv"):
+            hull = load_sections_csv(s["hull_csv"], x_origin_from_ap=vessel.lcg - vessel.xg)
+        elif own_ship:  # a stand-in hull of the user's dimensions, floating level
+            hull = parametric_hull(vessel.lpp, vessel.beam, vessel.draught, vessel.displacement,
+                                   x_origin_from_ap=vessel.lcg - vessel.xg,
+                                   lcb_from_ap=vessel.lcg, name=f"{v['name']} parametric")
+        else:
+            hull = naval_vessel_sections()
         load = strip_wave_load(components, sea.heading, vessel.speed, hull, rho=vessel.rho,
                                depth_factor=s["depth_factor"])
     actuator = RudderActuator(

@@ -187,7 +187,7 @@ def simulate(
     else:
         y_out, d_out = _integrate_solve_ivp(loop, y0, load, psi_d_of_t, t_out, rtol, atol, method)
 
-    signals = _signals(loop, t_out, y_out[0], d_out[0], psi_d_of_t)
+    signals = _signals(loop, t_out, y_out[0], d_out[0], setpoint, psi_d_of_t)
     info = {
         "integrator": integrator,
         "dt": dt,
@@ -264,10 +264,13 @@ def _integrate_solve_ivp(loop, y0, load, psi_d_of_t, t_out, rtol, atol, method):
     return y_out, load(t_out)[None]
 
 
-def _signals(loop: _ClosedLoop, t, y, d, psi_d_of_t) -> dict:
+def _signals(loop: _ClosedLoop, t, y, d, setpoint, psi_d_of_t) -> dict:
     """Derive every logged signal from the stored states (vectorised over time)."""
     r, psi, xc = loop.split(y)
-    psi_d = np.array([psi_d_of_t(ti) for ti in t], dtype=float)
+    if callable(setpoint):  # a schedule is only known sample by sample
+        psi_d = np.array([psi_d_of_t(ti) for ti in t], dtype=float)
+    else:
+        psi_d = np.full(t.shape, psi_d_of_t(0.0))
     cmd = loop.autopilot.command(t, xc, psi, r, psi_d)
     signals = {
         "psi": psi,

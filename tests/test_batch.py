@@ -250,20 +250,27 @@ def test_benchmark_output_shape():
     ],
     ids=["asmc_ndo", "smc_machinery", "pid_saturating"],
 )
-def test_grouped_engine_ship_equals_single_run(make, actuator):
-    """Seven ships: the compiled engine advances ships in groups, the last one incomplete."""
-    arrays = make_loads(7, components=60, seed=11)
-    loads7 = [WaveLoad(*(a[i] for a in arrays)) for i in range(7)]
-    autopilots = [make(i) for i in range(7)]
-    setpoints = [i * 2 * DEG for i in range(7)]
-    res = simulate_batch(MODEL, autopilots, loads=loads7, actuator=actuator, duration=30.0,
+def test_vector_lanes_equal_the_single_run_bit_for_bit(make, actuator):
+    """Eleven ships: one full block of vector lanes and an incomplete one (padded).
+
+    A ship in a vector lane and the same ship alone (one lane, scalar code) run the
+    same operations in the same order, so their trajectories agree exactly; the
+    metrics to rounding (streamed in the batch, summed after the run by ``simulate``).
+    """
+    n = batch.LANES + 3
+    arrays = make_loads(n, components=60, seed=11)
+    loads_n = [WaveLoad(*(a[i] for a in arrays)) for i in range(n)]
+    autopilots = [make(i) for i in range(n)]
+    setpoints = [i * 2 * DEG for i in range(n)]
+    res = simulate_batch(MODEL, autopilots, loads=loads_n, actuator=actuator, duration=30.0,
                          dt=0.01, setpoints=setpoints, output="timeseries")
-    for i in (0, 3, 4, 6):
-        single = simulate(MODEL, autopilots[i], load=loads7[i], actuator=actuator, duration=30.0,
-                          dt=0.01, setpoint=setpoints[i])
-        assert_metrics_close(res.ship_metrics(i), single.metrics())
-        np.testing.assert_allclose(res.ship(i).psi, single.psi, rtol=1e-12, atol=1e-300)
-    numpy = simulate_batch(MODEL, autopilots, loads=loads7, actuator=actuator, duration=30.0,
+    for i in (0, 5, batch.LANES, n - 1):
+        single = simulate(MODEL, autopilots[i], load=loads_n[i], actuator=actuator,
+                          duration=30.0, dt=0.01, setpoint=setpoints[i])
+        assert_metrics_close(res.ship_metrics(i), single.metrics(), rel=1e-12)
+        np.testing.assert_array_equal(res.ship(i).psi, single.psi)
+        np.testing.assert_array_equal(res.ship(i).delta, single.delta)
+    numpy = simulate_batch(MODEL, autopilots, loads=loads_n, actuator=actuator, duration=30.0,
                            dt=0.01, setpoints=setpoints, backend="numpy")
     for name in numpy.metrics:
         np.testing.assert_allclose(res.metrics[name], numpy.metrics[name], rtol=1e-9,

@@ -14,9 +14,21 @@ light. :func:`register_kernels` hands every recorded kernel to
 ``numba.extending.register_jitable``, which leaves the Python function untouched
 and teaches numba to compile it wherever compiled code calls it.
 
-:func:`minimum`, :func:`maximum` and :func:`sign` are the three primitives whose
-compiled form differs from numba's own: a plain select instead of NaN-checking
-branches (same value for every non-NaN input).
+:func:`minimum`, :func:`maximum`, :func:`sign`, :func:`select` and :func:`tanh` are
+the primitives whose compiled form differs from numba's own: a plain select
+instead of NaN-checking branches (same value for every non-NaN input), and for
+``tanh`` the inline arithmetic of :func:`coursekeeper.elementary.fast_tanh`
+instead of a call into the C library (within 2 ulp), so that loops vectorise.
+
+Vector width. LLVM targets 256-bit vectors on AVX-512 processors unless told
+otherwise (its ``prefer-256-bit`` tuning); the batch loop runs about 1.5 times
+faster with 512-bit ones. :func:`import_numba`, through which the package loads
+numba, therefore sets ``NUMBA_CPU_FEATURES`` to the host's features without that
+tuning, on AVX-512 hosts only and only if neither ``NUMBA_CPU_FEATURES`` nor
+``NUMBA_CPU_NAME`` is set already (set ``COURSEKEEPER_VECTOR_WIDTH=256`` to keep
+LLVM's choice). numba reads it when it builds its code generator, at the first
+compilation in the process: if other numba code compiled first, LLVM's default
+stays. It changes instruction selection only, never results.
 
 Compiled code is cached on disk (``cache=True``). numba validates a cache entry
 only against the file of the compiled function, not against the kernels it calls
@@ -43,10 +55,13 @@ _STATE = {"registered": False}
 NO_NUMBA_ENV = "COURSEKEEPER_NO_NUMBA"
 """Environment variable: set to a non-empty value to never use numba."""
 
+VECTOR_WIDTH_ENV = "COURSEKEEPER_VECTOR_WIDTH"
+"""Environment variable: ``256`` keeps LLVM's preferred vector width (see above)."""
+
 CACHE_ENV = "COURSEKEEPER_CACHE_DIR"
 """Environment variable: base folder of the compiled-code cache."""
 
-KERNEL_OPTIONS = {"error_model": "numpy"}
+KERNEL_OPTIONS = {"error_model": "numpy", "fastmath": {"contract"}}
 """numba options of every kernel: IEEE division (x/0 -> inf, as numpy) instead of
 Python's ZeroDivisionError checks, which would also block vectorisation."""
 
@@ -97,8 +112,38 @@ def sign(x):
     return np.sign(x)
 
 
+def select(cond, a, b):
+    """``a`` where ``cond``, else ``b``, for kernels: :func:`numpy.where` in numpy.
+
+    A 0-d result comes back as a numpy scalar. Compiled, it is ``a if cond else b``
+    (one select or blend instruction, no branch): both operands are computed, so
+    each must be harmless (finite) even where it is not chosen.
+    """
+    out = np.where(cond, a, b)
+    return out[()] if out.ndim == 0 else out
+
+
+def tanh(x):
+    """Hyperbolic tangent for kernels: :func:`numpy.tanh` in numpy.
+
+    Compiled, it is :func:`coursekeeper.elementary.fast_tanh` (plain arithmetic,
+    within 2 ulp of :func:`numpy.tanh`), which vectorises where a libm call cannot.
+    """
+    return np.tanh(x)
+
+
 def _register_primitives() -> None:
     from numba.extending import overload
+
+    from .elementary import fast_tanh
+
+    @overload(select, jit_options=KERNEL_OPTIONS)
+    def _select(cond, a, b):
+        return lambda cond, a, b: a if cond else b
+
+    @overload(tanh, jit_options=KERNEL_OPTIONS)
+    def _tanh(x):
+        return lambda x: fast_tanh(x)
 
     @overload(sign, jit_options=KERNEL_OPTIONS)
     def _sign(x):
@@ -113,6 +158,39 @@ def _register_primitives() -> None:
         return lambda a, b: a if a > b else b
 
 
+def prefer_wide_vectors() -> bool:
+    """Ask numba for 512-bit vectors on an AVX-512 host (module docstring); True if set.
+
+    Sets ``NUMBA_CPU_FEATURES`` to the host's features plus ``-prefer-256-bit``
+    unless the user set it, or ``NUMBA_CPU_NAME``, or ``COURSEKEEPER_VECTOR_WIDTH=256``.
+    """
+    if os.environ.get(VECTOR_WIDTH_ENV, "").strip() == "256":
+        return False
+    current = os.environ.get("NUMBA_CPU_FEATURES")
+    if current is not None:
+        return current.endswith(",-prefer-256-bit")
+    if os.environ.get("NUMBA_CPU_NAME"):
+        return False
+    try:
+        import llvmlite.binding as ll
+
+        features = ll.get_host_cpu_features()
+    except (ImportError, RuntimeError):  # pragma: no cover - no host feature detection
+        return False
+    if not features.get("avx512f", False):
+        return False
+    os.environ["NUMBA_CPU_FEATURES"] = features.flatten() + ",-prefer-256-bit"
+    return True
+
+
+def import_numba():
+    """``import numba``, after :func:`prefer_wide_vectors`; the package's one way in."""
+    prefer_wide_vectors()
+    import numba
+
+    return numba
+
+
 def numba_available() -> bool:
     """True if numba can be imported (checked without importing it) and is not disabled."""
     if os.environ.get(NO_NUMBA_ENV):
@@ -124,6 +202,7 @@ def register_kernels() -> None:
     """Make every recorded kernel callable from numba-compiled code (idempotent)."""
     if _STATE["registered"]:
         return
+    import_numba()
     from numba.extending import register_jitable
 
     _register_primitives()
@@ -133,7 +212,7 @@ def register_kernels() -> None:
 
 
 def _fingerprint(extra_files=()) -> str:
-    import numba
+    numba = import_numba()
 
     files = {inspect.getsourcefile(fn) for fn, _ in _KERNELS} | {str(f) for f in extra_files}
     files.add(__file__)
@@ -193,7 +272,7 @@ def njit(fn, **options):
 
     The kernels are registered first, so ``fn`` may call any of them.
     """
-    import numba
+    numba = import_numba()
     from numba.core import config
 
     register_kernels()

@@ -10,11 +10,11 @@ a batch of one.
 
 Two backends run the same kernels:
 
-* ``"numba"`` — one compiled loop over ships (``prange``, all cores) and steps,
-  specialised per controller kind and cached on disk; chosen automatically when
-  numba is importable. Batches of at least :data:`GROUP` ships advance four ships
-  together, their RK4 stages interleaved (:func:`_group_loop`); smaller ones, the
-  single run among them, one ship per iteration (:func:`_ship_loop`);
+* ``"numba"`` — one compiled loop (:func:`_lane_loop`) over blocks of
+  :data:`LANES` ships (``prange``, all cores) and steps, specialised per
+  controller kind and cached on disk; chosen automatically when numba is
+  importable. The RK4 step of the ships of a block is one vectorised loop, a ship
+  per vector lane; a batch of one runs the same loop with one lane;
 * ``"numpy"`` — a Python loop over time with the kernels applied to arrays of ships.
 
 Memory. The sea is evaluated inside the loop by the phase recurrence: no
@@ -25,10 +25,13 @@ O(ships x components) whatever the duration. ``output="timeseries"`` stores the
 state every ``output_dt``, shape ``(ships, n_t)`` per signal.
 
 Floating point. The kernels compile with strict IEEE semantics (no fast-math) and
-numpy's division rules. The one exception is the sum of the wave components in the
-compiled loop, which may be reassociated (``fastmath={"reassoc"}`` on that sum only)
-so that it vectorises; its order is arbitrary anyway, and the numpy backend sums in
-numpy's own order. Both backends and every ship position agree to rounding.
+numpy's division rules. The exceptions: the sum of the wave components in the
+compiled loop may be reassociated and its products fused (``fastmath`` on
+:func:`_advance_waves` only) so that it vectorises, its order being arbitrary
+anyway; and compiled ``tanh`` is inline arithmetic within 2 ulp of numpy's
+(:mod:`coursekeeper.elementary`). Every ship computes the same operations in the
+same order wherever it sits in a batch, so ship ``i`` of a batch equals its
+single run bit for bit; the two backends agree to rounding.
 """
 
 from __future__ import annotations
@@ -67,7 +70,7 @@ from .closed_loop import (
     controller_project,
     disturbance_estimate,
     metric_terms,
-    phasor_rotate,
+    phasor_advance,
     phasor_rotation,
     phasor_start,
     rk4_step,
@@ -157,141 +160,84 @@ def setpoint_table(psi_d_of_t: Callable, dt: float, n_steps: int) -> np.ndarray:
 
 
 # --- the compiled loop (source in plain Python; built lazily by _compiled()) -----------
-@_jit.kernel(fastmath={"reassoc"})
-def _wave_sum(re):
-    """Sum of the phasors' real parts: the wave moment, N m."""
-    total = 0.0
-    for j in range(re.shape[0]):
-        total += re[j]
-    return total
+LANES = 8
+"""Ships per block of the compiled loop: the width of one 512-bit vector of doubles
+(two 256-bit ones). Eight ships' arithmetic is one set of vector instructions."""
 
+# Rows of a block's lane table (rows x LANES): every per-ship number the step needs.
+R_Y = 0  # state r, psi, delta, x0, x1 (5 rows)
+R_SUMS = 5  # running metric sums of _accumulate (10 rows)
+R_PREV = 15  # rudder of the previous sample
+R_D0, R_DH, R_D1 = 16, 17, 18  # wave moment at t, t + dt/2, t + dt
+R_SP = 19  # setpoint at t, t + dt/2, t + dt (3 rows)
+R_P = 22  # controller parameters (N_CONTROL_PARAMS rows)
+R_PL = R_P + N_CONTROL_PARAMS  # plant parameters (N_PLANT rows)
+N_ROWS = R_PL + N_PLANT
+if N_CONTROL_PARAMS != 19 or N_PLANT != 5:  # pragma: no cover - the helpers below spell these out
+    raise ImportError("batch: _lane_params/_lane5 spell out the parameter layouts; update them")
 
-@_jit.kernel(fastmath={"reassoc"})
-def _advance_waves(re, im, rot_re, rot_im):
-    """Rotate one ship's phasors by a half step, twice; the moments at both, N m."""
-    d_half = 0.0
-    d_full = 0.0
-    for j in range(re.shape[0]):
-        h_re, h_im = phasor_rotate(re[j], im[j], rot_re[j], rot_im[j])
-        f_re, f_im = phasor_rotate(h_re, h_im, rot_re[j], rot_im[j])
-        re[j] = f_re
-        im[j] = f_im
-        d_half += h_re
-        d_full += f_re
-    return d_half, d_full
+WAVE_PAD = 8
+"""Components are padded with zeros to a multiple of this (no scalar remainder loop)."""
+
+N_WAVE_ROWS = 6
+"""Rows of a ship's wave table: phasor (re, im), half-step and full-step rotations."""
 
 
 def _to_tuple(row, n):  # replaced by numba's to_fixed_tuple when compiling
     return tuple(row[:n])
 
 
-def _ship_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, y0,
-               setpoints, sp_table, use_table, dt, n_steps, every, resync, out_y, out_d, store,
-               acc):
-    """All ships, all steps (compiled with numba, one specialisation per controller kind).
+@_jit.kernel
+def _lane5(a, r, g):
+    """Rows ``r .. r+4`` of column ``g``, as a tuple (written out: no slice, so it vectorises)."""
+    return a[r, g], a[r + 1, g], a[r + 2, g], a[r + 3, g], a[r + 4, g]
 
-    One ship per ``prange`` iteration: its wave phasors live in four arrays of its
-    components (the sum over them is vectorised), its parameters in tuples, which
-    the compiler keeps in registers so that every ``1 / parameter`` of the kernels
-    is computed once per ship, not once per step.
+
+@_jit.kernel
+def _lane10(a, r, g):
+    """Rows ``r .. r+9`` of column ``g``, as a tuple."""
+    return (a[r, g], a[r + 1, g], a[r + 2, g], a[r + 3, g], a[r + 4, g], a[r + 5, g],
+            a[r + 6, g], a[r + 7, g], a[r + 8, g], a[r + 9, g])
+
+
+@_jit.kernel
+def _lane_params(a, r, g):
+    """Rows ``r .. r+18`` of column ``g`` (a :data:`CONTROL_PARAMS` vector), as a tuple."""
+    return (a[r, g], a[r + 1, g], a[r + 2, g], a[r + 3, g], a[r + 4, g], a[r + 5, g],
+            a[r + 6, g], a[r + 7, g], a[r + 8, g], a[r + 9, g], a[r + 10, g], a[r + 11, g],
+            a[r + 12, g], a[r + 13, g], a[r + 14, g], a[r + 15, g], a[r + 16, g],
+            a[r + 17, g], a[r + 18, g])
+
+
+@_jit.kernel(fastmath={"reassoc", "contract"})
+def _advance_waves(wave):
+    """One step of one ship's wave phasors (its ``(6, n)`` table); moments at ``t + dt/2``
+    and ``t + dt``, N m.
+
+    The sums over components may be reassociated and the products fused
+    (``fastmath`` on this kernel only), so that the loop over components vectorises;
+    the order of a sum of wave components is arbitrary anyway.
     """
-    n_ships = params.shape[0]
-    n = omega_e.shape[1]
-    act = _to_tuple(act_row, N_ACT)
-    max_angle = act[0]
-    last_row = sp_table.shape[0] - 1
-    for i in prange(n_ships):
-        p = _to_tuple(params[i], N_CONTROL_PARAMS)
-        plant = _to_tuple(plants[i], N_PLANT)
-        re = np.empty(n)
-        im = np.empty(n)
-        rot_re = np.empty(n)
-        rot_im = np.empty(n)
-        for j in range(n):
-            re[j], im[j] = phasor_start(omega_e[i, j], cos_amp[i, j], sin_amp[i, j],
-                                        phase[i, j], 0.0)
-            rot_re[j], rot_im[j] = phasor_rotation(omega_e[i, j], dt)
-        d0 = _wave_sum(re)
-        r, psi, delta, x0, x1 = y0[i, 0], y0[i, 1], y0[i, 2], y0[i, 3], y0[i, 4]
-        sp0 = setpoints[i]
-        sp_half = sp0
-        sp1 = sp0
-        if store:
-            out_y[i, 0, 0], out_y[i, 0, 1], out_y[i, 0, 2] = r, psi, delta
-            out_y[i, 0, 3], out_y[i, 0, 4] = x0, x1
-            out_d[i, 0] = d0
-        sum_e2 = 0.0
-        first_e2 = 0.0
-        sum_del2 = 0.0
-        first_del2 = 0.0
-        max_e = 0.0
-        max_del = 0.0
-        n_sat = 0.0
-        travel = 0.0
-        prev = 0.0
-        sum_err = 0.0
-        sum_d = 0.0
-        for k in range(n_steps):
-            d_half, d1 = _advance_waves(re, im, rot_re, rot_im)
-            if use_table:
-                row = min(k, last_row)  # never out of bounds, even if loads are hoisted
-                sp0, sp_half, sp1 = sp_table[row, 0], sp_table[row, 1], sp_table[row, 2]
-            r1, psi1, delta1, x0_1, x1_1, applied = rk4_step(
-                kind, p, plant, act, r, psi, delta, x0, x1, d0, d_half, d1, sp0, sp_half, sp1,
-                dt)
-            d_hat = disturbance_estimate(kind, p, x0, x1, r)
-            e2, del2, abs_e, abs_del, sat, abs_err, abs_d = metric_terms(
-                wrap(psi - sp0), applied, d0, d_hat, max_angle)
-            sum_e2 += e2
-            sum_del2 += del2
-            max_e = max(max_e, abs_e)
-            max_del = max(max_del, abs_del)
-            n_sat += sat
-            sum_err += abs_err
-            sum_d += abs_d
-            if k == 0:
-                first_e2 = e2
-                first_del2 = del2
-            else:
-                travel += abs(applied - prev)
-            prev = applied
-            r, psi, delta, x0, x1 = r1, psi1, delta1, x0_1, x1_1
-            if (k + 1) % resync == 0:
-                for j in range(n):
-                    re[j], im[j] = phasor_start(omega_e[i, j], cos_amp[i, j], sin_amp[i, j],
-                                                phase[i, j], (k + 1) * dt)
-                d1 = _wave_sum(re)
-            d0 = d1
-            if store and (k + 1) % every == 0:
-                m = (k + 1) // every
-                out_y[i, m, 0], out_y[i, m, 1], out_y[i, m, 2] = r, psi, delta
-                out_y[i, m, 3], out_y[i, m, 4] = x0, x1
-                out_d[i, m] = d0
-        if use_table:
-            sp0 = sp_table[min(n_steps, last_row), 0]
-        cmd = controller_command(kind, p, x0, x1, r, psi, sp0)
-        applied = applied_rudder(delta, cmd, act)
-        d_hat = disturbance_estimate(kind, p, x0, x1, r)
-        e2, del2, abs_e, abs_del, sat, abs_err, abs_d = metric_terms(
-            wrap(psi - sp0), applied, d0, d_hat, max_angle)
-        acc[i, 0] = sum_e2 + e2
-        acc[i, 1] = first_e2
-        acc[i, 2] = e2
-        acc[i, 3] = sum_del2 + del2
-        acc[i, 4] = first_del2
-        acc[i, 5] = del2
-        acc[i, 6] = max(max_e, abs_e)
-        acc[i, 7] = max(max_del, abs_del)
-        acc[i, 8] = n_sat + sat
-        acc[i, 9] = travel + abs(applied - prev)
-        acc[i, 10] = sum_err + abs_err
-        acc[i, 11] = sum_d + abs_d
+    d_half = 0.0
+    d_full = 0.0
+    for j in range(wave.shape[1]):
+        h_re, f_re, f_im = phasor_advance(wave[0, j], wave[1, j], wave[2, j], wave[3, j],
+                                          wave[4, j], wave[5, j])
+        wave[0, j] = f_re
+        wave[1, j] = f_im
+        d_half += h_re
+        d_full += f_re
+    return d_half, d_full
 
 
-GROUP = 4
-"""Ships per iteration of :func:`_group_loop`, their RK4 stages interleaved (the loop
-is written out for four ships; two gain less, six or eight spill registers and run
-slower)."""
+@_jit.kernel
+def _start_waves(wave, omega_e, cos_amp, sin_amp, phase, t):
+    """Set one ship's phasors from the exact phase at ``t`` (s); the moment then, N m."""
+    total = 0.0
+    for j in range(omega_e.shape[0]):
+        wave[0, j], wave[1, j] = phasor_start(omega_e[j], cos_amp[j], sin_amp[j], phase[j], t)
+        total += wave[0, j]
+    return total
 
 
 @_jit.kernel
@@ -352,23 +298,31 @@ def _finish(kind, p, act, y, d0, sp0, prev, sums, max_angle, out):
     out[11] = sums[9] + abs_d
 
 
-def _group_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, y0,
-                setpoints, sp_table, use_table, dt, n_steps, every, resync, out_y, out_d,
-                store, acc):
-    """All ships, all steps, :data:`GROUP` ships per ``prange`` iteration (compiled).
+def _lane_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, y0,
+               setpoints, sp_table, use_table, dt, n_steps, every, resync, out_y, out_d,
+               store, acc, n_lanes):
+    """All ships, all steps (compiled with numba, one specialisation per controller kind).
 
-    Same arguments and results as :func:`_ship_loop`. The step of one ship is a chain
-    of dependent operations through one libm ``tanh`` per RK4 stage, so one ship at
-    a time leaves the processor waiting on latency. Here the four ships ``a``-``d``
-    of a group advance together, stage by stage (stage 1 of the four, then stage
-    2, ...), each in its own variables (scalars and tuples, kept in registers; no
-    per-step memory traffic): four independent chains that the processor overlaps.
-    The stages are :func:`~coursekeeper.closed_loop.closed_loop_rhs`, combined in the
-    order of :func:`~coursekeeper.closed_loop.rk4_step`, so each ship computes exactly
-    what it computes alone. An incomplete last group repeats its last ship (computed
-    again, the same values stored again). The four ships are spelled out one by one:
-    tuples of ships, or loops over them, put the state in memory and run at half the
-    speed.
+    Ships go in blocks of ``n_lanes`` (:data:`LANES`, fewer for a smaller batch),
+    one block per ``prange`` iteration. A block keeps every per-ship number in one
+    lane table (rows x :data:`LANES`, ships along the rows) and every ship's wave
+    phasors in a ``(6, n)`` table. Each step
+
+    1. advances each ship's phasors (:func:`_advance_waves`, vectorised over the
+       components), giving the wave moment at ``t + dt/2`` and ``t + dt``;
+    2. runs one loop over the ships of the block whose body is the whole RK4 step
+       of one ship: :func:`~coursekeeper.closed_loop.closed_loop_rhs` four times,
+       combined in the order of :func:`~coursekeeper.closed_loop.rk4_step`, and the
+       metric sums. The body is branch-free arithmetic (``tanh`` inline, see
+       :mod:`coursekeeper.elementary`), so the compiler vectorises that loop: the
+       eight ships of a block advance in the lanes of one vector.
+
+    The lane table has a fixed width so that its rows lie a known distance apart
+    (the compiler can then prove the loop safe to vectorise); the number of ships
+    is a run-time ``n_lanes`` so that a batch of one runs the same loop, scalar.
+    Each ship computes exactly what it computes alone: same operations, same order.
+    An incomplete last block repeats its last ship (computed again, the same values
+    stored again).
     """
     n_ships = params.shape[0]
     n = omega_e.shape[1]
@@ -377,211 +331,112 @@ def _group_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase,
     last_row = sp_table.shape[0] - 1
     h = 0.5 * dt
     w = dt / 6.0
-    for group in prange((n_ships + GROUP - 1) // GROUP):
-        i0 = GROUP * group
-        i_a = i0
-        i_b = min(i0 + 1, n_ships - 1)
-        i_c = min(i0 + 2, n_ships - 1)
-        i_d = min(i0 + 3, n_ships - 1)
-        ships = (i_a, i_b, i_c, i_d)
-        pa = _to_tuple(params[i_a], N_CONTROL_PARAMS)
-        pla = _to_tuple(plants[i_a], N_PLANT)
-        pb = _to_tuple(params[i_b], N_CONTROL_PARAMS)
-        plb = _to_tuple(plants[i_b], N_PLANT)
-        pc = _to_tuple(params[i_c], N_CONTROL_PARAMS)
-        plc = _to_tuple(plants[i_c], N_PLANT)
-        pd = _to_tuple(params[i_d], N_CONTROL_PARAMS)
-        pld = _to_tuple(plants[i_d], N_PLANT)
-        re = np.empty((GROUP, n))
-        im = np.empty((GROUP, n))
-        rot_re = np.empty((GROUP, n))
-        rot_im = np.empty((GROUP, n))
-        for g in range(GROUP):
-            i = ships[g]
+    n_blocks = (n_ships + n_lanes - 1) // n_lanes
+    n_pad = -(-n // WAVE_PAD) * WAVE_PAD
+    for block in prange(n_blocks):
+        i0 = n_lanes * block
+        lane = np.zeros((N_ROWS, LANES))
+        waves = np.zeros((LANES, N_WAVE_ROWS, n_pad))
+        for g in range(n_lanes):
+            i = min(i0 + g, n_ships - 1)
+            for q in range(N_CONTROL_PARAMS):
+                lane[R_P + q, g] = params[i, q]
+            for q in range(N_PLANT):
+                lane[R_PL + q, g] = plants[i, q]
+            for q in range(5):
+                lane[R_Y + q, g] = y0[i, q]
+            for q in range(3):
+                lane[R_SP + q, g] = setpoints[i]
             for j in range(n):
-                re[g, j], im[g, j] = phasor_start(omega_e[i, j], cos_amp[i, j], sin_amp[i, j],
-                                                  phase[i, j], 0.0)
-                rot_re[g, j], rot_im[g, j] = phasor_rotation(omega_e[i, j], dt)
-        d0a = _wave_sum(re[0])
-        ya = (y0[i_a, 0], y0[i_a, 1], y0[i_a, 2], y0[i_a, 3], y0[i_a, 4])
-        sp0a = setpoints[i_a]
-        spha = sp0a
-        sp1a = sp0a
-        preva = 0.0
-        sumsa = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        d0b = _wave_sum(re[1])
-        yb = (y0[i_b, 0], y0[i_b, 1], y0[i_b, 2], y0[i_b, 3], y0[i_b, 4])
-        sp0b = setpoints[i_b]
-        sphb = sp0b
-        sp1b = sp0b
-        prevb = 0.0
-        sumsb = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        d0c = _wave_sum(re[2])
-        yc = (y0[i_c, 0], y0[i_c, 1], y0[i_c, 2], y0[i_c, 3], y0[i_c, 4])
-        sp0c = setpoints[i_c]
-        sphc = sp0c
-        sp1c = sp0c
-        prevc = 0.0
-        sumsc = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        d0d = _wave_sum(re[3])
-        yd = (y0[i_d, 0], y0[i_d, 1], y0[i_d, 2], y0[i_d, 3], y0[i_d, 4])
-        sp0d = setpoints[i_d]
-        sphd = sp0d
-        sp1d = sp0d
-        prevd = 0.0
-        sumsd = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        if store:
-            for c in range(5):
-                out_y[i_a, 0, c] = ya[c]
-            out_d[i_a, 0] = d0a
-            for c in range(5):
-                out_y[i_b, 0, c] = yb[c]
-            out_d[i_b, 0] = d0b
-            for c in range(5):
-                out_y[i_c, 0, c] = yc[c]
-            out_d[i_c, 0] = d0c
-            for c in range(5):
-                out_y[i_d, 0, c] = yd[c]
-            out_d[i_d, 0] = d0d
+                waves[g, 2, j], waves[g, 3, j] = phasor_rotation(omega_e[i, j], h)
+                waves[g, 4, j], waves[g, 5, j] = phasor_rotation(omega_e[i, j], dt)
+            lane[R_D0, g] = _start_waves(waves[g], omega_e[i], cos_amp[i], sin_amp[i],
+                                         phase[i], 0.0)
+            if store:
+                for q in range(5):
+                    out_y[i, 0, q] = lane[R_Y + q, g]
+                out_d[i, 0] = lane[R_D0, g]
         for k in range(n_steps):
-            dha, d1a = _advance_waves(re[0], im[0], rot_re[0], rot_im[0])
-            dhb, d1b = _advance_waves(re[1], im[1], rot_re[1], rot_im[1])
-            dhc, d1c = _advance_waves(re[2], im[2], rot_re[2], rot_im[2])
-            dhd, d1d = _advance_waves(re[3], im[3], rot_re[3], rot_im[3])
+            for g in range(n_lanes):
+                lane[R_DH, g], lane[R_D1, g] = _advance_waves(waves[g])
             if use_table:
                 row = min(k, last_row)  # never out of bounds, even if loads are hoisted
-                sp0a, spha, sp1a = sp_table[row, 0], sp_table[row, 1], sp_table[row, 2]
-                sp0b, sphb, sp1b = sp_table[row, 0], sp_table[row, 1], sp_table[row, 2]
-                sp0c, sphc, sp1c = sp_table[row, 0], sp_table[row, 1], sp_table[row, 2]
-                sp0d, sphd, sp1d = sp_table[row, 0], sp_table[row, 1], sp_table[row, 2]
-            k1a = closed_loop_rhs(kind, pa, pla, act, ya[0], ya[1], ya[2], ya[3], ya[4],
-                                  d0a, sp0a)
-            k1b = closed_loop_rhs(kind, pb, plb, act, yb[0], yb[1], yb[2], yb[3], yb[4],
-                                  d0b, sp0b)
-            k1c = closed_loop_rhs(kind, pc, plc, act, yc[0], yc[1], yc[2], yc[3], yc[4],
-                                  d0c, sp0c)
-            k1d = closed_loop_rhs(kind, pd, pld, act, yd[0], yd[1], yd[2], yd[3], yd[4],
-                                  d0d, sp0d)
-            sa = _shifted(ya, k1a, h)
-            sb = _shifted(yb, k1b, h)
-            sc = _shifted(yc, k1c, h)
-            sd = _shifted(yd, k1d, h)
-            k2a = closed_loop_rhs(kind, pa, pla, act, sa[0], sa[1], sa[2], sa[3], sa[4],
-                                  dha, spha)
-            k2b = closed_loop_rhs(kind, pb, plb, act, sb[0], sb[1], sb[2], sb[3], sb[4],
-                                  dhb, sphb)
-            k2c = closed_loop_rhs(kind, pc, plc, act, sc[0], sc[1], sc[2], sc[3], sc[4],
-                                  dhc, sphc)
-            k2d = closed_loop_rhs(kind, pd, pld, act, sd[0], sd[1], sd[2], sd[3], sd[4],
-                                  dhd, sphd)
-            sa = _shifted(ya, k2a, h)
-            sb = _shifted(yb, k2b, h)
-            sc = _shifted(yc, k2c, h)
-            sd = _shifted(yd, k2d, h)
-            k3a = closed_loop_rhs(kind, pa, pla, act, sa[0], sa[1], sa[2], sa[3], sa[4],
-                                  dha, spha)
-            k3b = closed_loop_rhs(kind, pb, plb, act, sb[0], sb[1], sb[2], sb[3], sb[4],
-                                  dhb, sphb)
-            k3c = closed_loop_rhs(kind, pc, plc, act, sc[0], sc[1], sc[2], sc[3], sc[4],
-                                  dhc, sphc)
-            k3d = closed_loop_rhs(kind, pd, pld, act, sd[0], sd[1], sd[2], sd[3], sd[4],
-                                  dhd, sphd)
-            sa = _shifted(ya, k3a, dt)
-            sb = _shifted(yb, k3b, dt)
-            sc = _shifted(yc, k3c, dt)
-            sd = _shifted(yd, k3d, dt)
-            k4a = closed_loop_rhs(kind, pa, pla, act, sa[0], sa[1], sa[2], sa[3], sa[4],
-                                  d1a, sp1a)
-            k4b = closed_loop_rhs(kind, pb, plb, act, sb[0], sb[1], sb[2], sb[3], sb[4],
-                                  d1b, sp1b)
-            k4c = closed_loop_rhs(kind, pc, plc, act, sc[0], sc[1], sc[2], sc[3], sc[4],
-                                  d1c, sp1c)
-            k4d = closed_loop_rhs(kind, pd, pld, act, sd[0], sd[1], sd[2], sd[3], sd[4],
-                                  d1d, sp1d)
-            sumsa = _accumulate(kind, pa, ya, k1a[5], d0a, sp0a, preva, sumsa,
-                                  k == 0, max_angle)
-            preva = k1a[5]
-            sumsb = _accumulate(kind, pb, yb, k1b[5], d0b, sp0b, prevb, sumsb,
-                                  k == 0, max_angle)
-            prevb = k1b[5]
-            sumsc = _accumulate(kind, pc, yc, k1c[5], d0c, sp0c, prevc, sumsc,
-                                  k == 0, max_angle)
-            prevc = k1c[5]
-            sumsd = _accumulate(kind, pd, yd, k1d[5], d0d, sp0d, prevd, sumsd,
-                                  k == 0, max_angle)
-            prevd = k1d[5]
-            ya = _rk4_combine(kind, pa, ya, k1a, k2a, k3a, k4a, w)
-            yb = _rk4_combine(kind, pb, yb, k1b, k2b, k3b, k4b, w)
-            yc = _rk4_combine(kind, pc, yc, k1c, k2c, k3c, k4c, w)
-            yd = _rk4_combine(kind, pd, yd, k1d, k2d, k3d, k4d, w)
+                for g in range(n_lanes):
+                    lane[R_SP, g] = sp_table[row, 0]
+                    lane[R_SP + 1, g] = sp_table[row, 1]
+                    lane[R_SP + 2, g] = sp_table[row, 2]
+            first = k == 0
+            for g in range(n_lanes):  # vectorised: one ship per lane
+                p = _lane_params(lane, R_P, g)
+                plant = _lane5(lane, R_PL, g)
+                y = _lane5(lane, R_Y, g)
+                sp0, sp_half, sp1 = lane[R_SP, g], lane[R_SP + 1, g], lane[R_SP + 2, g]
+                d0, d_half, d1 = lane[R_D0, g], lane[R_DH, g], lane[R_D1, g]
+                k1 = closed_loop_rhs(kind, p, plant, act, y[0], y[1], y[2], y[3], y[4], d0, sp0)
+                s = _shifted(y, k1, h)
+                k2 = closed_loop_rhs(kind, p, plant, act, s[0], s[1], s[2], s[3], s[4], d_half,
+                                     sp_half)
+                s = _shifted(y, k2, h)
+                k3 = closed_loop_rhs(kind, p, plant, act, s[0], s[1], s[2], s[3], s[4], d_half,
+                                     sp_half)
+                s = _shifted(y, k3, dt)
+                k4 = closed_loop_rhs(kind, p, plant, act, s[0], s[1], s[2], s[3], s[4], d1, sp1)
+                sums = _accumulate(kind, p, y, k1[5], d0, sp0, lane[R_PREV, g],
+                                   _lane10(lane, R_SUMS, g), first, max_angle)
+                for q in range(10):
+                    lane[R_SUMS + q, g] = sums[q]
+                lane[R_PREV, g] = k1[5]
+                y1 = _rk4_combine(kind, p, y, k1, k2, k3, k4, w)
+                for q in range(5):
+                    lane[R_Y + q, g] = y1[q]
+                lane[R_D0, g] = d1
             if (k + 1) % resync == 0:
-                for g in range(GROUP):
-                    i = ships[g]
-                    for j in range(n):
-                        re[g, j], im[g, j] = phasor_start(omega_e[i, j], cos_amp[i, j],
-                                                          sin_amp[i, j], phase[i, j],
-                                                          (k + 1) * dt)
-                d1a = _wave_sum(re[0])
-                d1b = _wave_sum(re[1])
-                d1c = _wave_sum(re[2])
-                d1d = _wave_sum(re[3])
-            d0a = d1a
-            d0b = d1b
-            d0c = d1c
-            d0d = d1d
+                for g in range(n_lanes):
+                    i = min(i0 + g, n_ships - 1)
+                    lane[R_D0, g] = _start_waves(waves[g], omega_e[i], cos_amp[i], sin_amp[i],
+                                                 phase[i], (k + 1) * dt)
             if store and (k + 1) % every == 0:
                 m = (k + 1) // every
-                for c in range(5):
-                    out_y[i_a, m, c] = ya[c]
-                out_d[i_a, m] = d0a
-                for c in range(5):
-                    out_y[i_b, m, c] = yb[c]
-                out_d[i_b, m] = d0b
-                for c in range(5):
-                    out_y[i_c, m, c] = yc[c]
-                out_d[i_c, m] = d0c
-                for c in range(5):
-                    out_y[i_d, m, c] = yd[c]
-                out_d[i_d, m] = d0d
-        if use_table:
-            sp0a = sp_table[min(n_steps, last_row), 0]
-            sp0b = sp_table[min(n_steps, last_row), 0]
-            sp0c = sp_table[min(n_steps, last_row), 0]
-            sp0d = sp_table[min(n_steps, last_row), 0]
-        _finish(kind, pa, act, ya, d0a, sp0a, preva, sumsa, max_angle, acc[i_a])
-        _finish(kind, pb, act, yb, d0b, sp0b, prevb, sumsb, max_angle, acc[i_b])
-        _finish(kind, pc, act, yc, d0c, sp0c, prevc, sumsc, max_angle, acc[i_c])
-        _finish(kind, pd, act, yd, d0d, sp0d, prevd, sumsd, max_angle, acc[i_d])
+                for g in range(n_lanes):
+                    i = min(i0 + g, n_ships - 1)
+                    for q in range(5):
+                        out_y[i, m, q] = lane[R_Y + q, g]
+                    out_d[i, m] = lane[R_D0, g]
+        for g in range(n_lanes):
+            i = i0 + g
+            if i < n_ships:
+                sp0 = lane[R_SP, g]
+                if use_table:
+                    sp0 = sp_table[min(n_steps, last_row), 0]
+                _finish(kind, _lane_params(lane, R_P, g), act, _lane5(lane, R_Y, g),
+                        lane[R_D0, g], sp0, lane[R_PREV, g], _lane10(lane, R_SUMS, g),
+                        max_angle, acc[i])
 
 
 _COMPILED: dict = {}
 
 
-def _compiled(kind: int, grouped: bool = True):
-    """The compiled loop for one controller kind (entry point).
+def _compiled(kind: int):
+    """The compiled loop :func:`_lane_loop` for one controller kind (entry point).
 
-    :func:`_group_loop` if ``grouped`` (batches of at least :data:`GROUP` ships),
-    else :func:`_ship_loop` (one ship per iteration: the single run, tiny batches).
     The kind is compiled in as a constant (a ``Literal[int]`` signature), so the
     controller dispatch disappears from the loop. Each kind compiles on first use,
     or loads from the disk cache, while the LLVM inlining threshold is raised.
     """
-    key = (int(kind), bool(grouped))
+    key = int(kind)
     if key not in _COMPILED:
-        import numba
+        numba = _jit.import_numba()
         from numba.np.unsafe.ndarray import to_fixed_tuple
 
         globals()["prange"] = numba.prange
         globals()["_to_tuple"] = to_fixed_tuple
-        name = "group_dispatcher" if grouped else "dispatcher"
-        if name not in _COMPILED:
-            _COMPILED[name] = _jit.njit(_group_loop if grouped else _ship_loop, parallel=True,
-                                        fastmath=False)
-        dispatcher = _COMPILED[name]
+        if "dispatcher" not in _COMPILED:
+            _COMPILED["dispatcher"] = _jit.njit(_lane_loop, parallel=True, fastmath={"contract"})
+        dispatcher = _COMPILED["dispatcher"]
         f2, f3 = numba.float64[:, ::1], numba.float64[:, :, ::1]
         f1, i64 = numba.float64[::1], numba.int64
-        sig = (numba.types.literal(int(kind)), f2, f2, f1, f2, f2, f2, f2, f2, f1, f2,
-               numba.boolean, numba.float64, i64, i64, i64, f3, f2, numba.boolean, f2)
+        sig = (numba.types.literal(key), f2, f2, f1, f2, f2, f2, f2, f2, f1, f2,
+               numba.boolean, numba.float64, i64, i64, i64, f3, f2, numba.boolean, f2, i64)
         with _jit.inline_threshold():
             _COMPILED[key] = dispatcher.compile(sig)
     return _COMPILED[key]
@@ -687,13 +542,13 @@ def run_engine(kind: int, params, plants, act, waves, y0, setpoints, sp_table, d
     if resolve_backend(backend) == "numpy":
         return _run(_numpy_loop, kind, params, plants, act, waves, y0, setpoints, sp_table, dt,
                     n_steps, every, store)
-    grouped = np.shape(params)[0] >= GROUP
-    return _run(_compiled(int(kind), grouped), kind, params, plants, act, waves, y0, setpoints,
-                sp_table, dt, n_steps, every, store)
+    n_lanes = min(LANES, np.shape(params)[0])
+    return _run(_compiled(int(kind)), kind, params, plants, act, waves, y0, setpoints,
+                sp_table, dt, n_steps, every, store, n_lanes)
 
 
 def _run(loop, kind, params, plants, act, waves, y0, setpoints, sp_table, dt, n_steps, every,
-         store):
+         store, *extra):
     n_ships = params.shape[0]
     n_out = n_steps // every + 1 if store else 0
     out_y = np.zeros((n_ships, n_out, 5))
@@ -706,7 +561,7 @@ def _run(loop, kind, params, plants, act, waves, y0, setpoints, sp_table, dt, n_
          *(np.ascontiguousarray(w, dtype=float) for w in waves),
          np.ascontiguousarray(y0, dtype=float), np.ascontiguousarray(setpoints, dtype=float),
          table, bool(use_table), float(dt), int(n_steps), int(every), int(RESYNC_EVERY),
-         out_y, out_d, bool(store), acc)
+         out_y, out_d, bool(store), acc, *extra)
     return out_y, out_d, acc
 
 
@@ -984,7 +839,7 @@ def numba_threads() -> int:
     """Threads the compiled loop uses (numba's default: the number of cores)."""
     if not numba_enabled():
         return 1
-    import numba
+    numba = _jit.import_numba()
 
     return int(numba.get_num_threads())
 

@@ -89,9 +89,10 @@ def machine_info() -> dict:
             "numpy": np.__version__, "platform": platform.platform(),
             "backend": batch.resolve_backend("auto"), "threads": batch.numba_threads()}
     if info["backend"] == "numba":
-        import numba
+        from . import _jit
 
-        info["numba"] = numba.__version__
+        info["numba"] = _jit.import_numba().__version__
+        info["vector_bits"] = 512 if _jit.prefer_wide_vectors() else 256
     return info
 
 

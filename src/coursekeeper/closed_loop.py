@@ -12,7 +12,7 @@ Contents: controller dispatch by integer kind (:func:`controller_command`,
 :mod:`~coursekeeper.smc`, :mod:`~coursekeeper.ndo`, :mod:`~coursekeeper.pid`; the
 plant and rudder machinery (:func:`plant_rhs`); the closed-loop right-hand side and
 one RK4 step on the state ``(r, psi, delta, x0, x1)``; the wave-moment phase
-recurrence (:func:`phasor_start`, :func:`phasor_rotation`, :func:`phasor_rotate` and
+recurrence (:func:`phasor_start`, :func:`phasor_rotation`, :func:`phasor_advance` and
 their numpy wrapper :class:`LoadPhasors`); and the per-sample metric terms.
 
 Parameter containers are indexed, never unpacked by name: ``p[P_K]`` is a scalar
@@ -264,9 +264,9 @@ def phasor_start(omega_e, cos_amp, sin_amp, phase, t):
 
 
 @kernel
-def phasor_rotation(omega_e, dt):
-    """Rotation of a phasor over half a step, ``exp(i w_e dt / 2)``: ``(cos, sin)``."""
-    angle = 0.5 * omega_e * dt
+def phasor_rotation(omega_e, tau):
+    """Rotation of a phasor over ``tau`` seconds, ``exp(i w_e tau)``: ``(cos, sin)``."""
+    angle = omega_e * tau
     return np.cos(angle), np.sin(angle)
 
 
@@ -276,12 +276,31 @@ def phasor_rotate(re, im, rot_re, rot_im):
     return re * rot_re - im * rot_im, re * rot_im + im * rot_re
 
 
+@kernel
+def phasor_advance(re, im, half_re, half_im, full_re, full_im):
+    """One step of the recurrence for one component.
+
+    The moment at the half step is the real part of the phasor turned by
+    ``exp(i w_e dt/2)`` (only that real part is formed); the phasor itself is
+    turned by ``exp(i w_e dt)`` in one product, so a step costs two products, not
+    two rotations and a half.
+
+    Returns
+    -------
+    tuple
+        ``(moment at t + dt/2 (N m), real, imag)`` of the phasor at ``t + dt``.
+    """
+    f_re, f_im = phasor_rotate(re, im, full_re, full_im)
+    return re * half_re - im * half_im, f_re, f_im
+
+
 class LoadPhasors:
     """Wave moment by the phase recurrence, numpy form, for a batch of ships.
 
     Memory O(ships x components), no table in time. Each component is kept as the
-    phasor ``(C - iS) exp(i (w_e t + eps))``, rotated by ``exp(i w_e dt/2)`` each
-    half step (:func:`phasor_rotate`); the moment is the sum of the real parts.
+    phasor ``(C - iS) exp(i (w_e t + eps))``, turned by ``exp(i w_e dt)`` each step
+    (:func:`phasor_advance`, which also gives the half step); the moment is the sum
+    of the real parts.
     :meth:`resync` re-evaluates the phasors from the exact phase, which the engines
     do every :data:`RESYNC_EVERY` steps, so rounding cannot accumulate over hours.
     The compiled engine runs the same kernels per ship.
@@ -296,7 +315,8 @@ class LoadPhasors:
 
     def __init__(self, omega_e, cos_amp, sin_amp, phase, dt):
         self.omega_e, self.cos_amp, self.sin_amp, self.phase = omega_e, cos_amp, sin_amp, phase
-        self.rot = phasor_rotation(omega_e, dt)
+        self.half = phasor_rotation(omega_e, 0.5 * dt)
+        self.full = phasor_rotation(omega_e, dt)
         self.resync(0.0)
 
     def value(self) -> np.ndarray:
@@ -305,8 +325,7 @@ class LoadPhasors:
 
     def advance(self):
         """Advance one full step; return the moment at the half and the full step, N m."""
-        h_re, h_im = phasor_rotate(self.re, self.im, *self.rot)
-        self.re, self.im = phasor_rotate(h_re, h_im, *self.rot)
+        h_re, self.re, self.im = phasor_advance(self.re, self.im, *self.half, *self.full)
         return h_re.sum(axis=-1), self.value()
 
     def resync(self, t: float) -> None:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._jit import kernel, maximum, minimum, sign
+from ._jit import kernel, maximum, minimum, sign, tanh
 from .steering import SteeringModel
 from .units import wrap
 from .validation import finite, one_of, positive
@@ -46,8 +46,9 @@ def tanh_switch(s, phi):
 
     Written ``tanh(s (1/phi))``: compiled, the reciprocal of a constant ``phi`` is
     computed once per run, not once per step (divisions dominate the loop's cost).
+    Compiled, ``tanh`` is inline arithmetic (:func:`coursekeeper._jit.tanh`).
     """
-    return np.tanh(s * (1.0 / phi))
+    return tanh(s * (1.0 / phi))
 
 
 @kernel

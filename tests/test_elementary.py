@@ -1,0 +1,62 @@
+"""The inline-arithmetic tanh of the compiled loop, against numpy's."""
+
+import numpy as np
+import pytest
+
+from coursekeeper import _jit
+from coursekeeper.elementary import TANH_SMALL, fast_tanh, pow2
+
+
+def ulps(got, want):
+    """Distance in units in the last place of ``want``."""
+    return np.abs(got - want) / np.spacing(np.maximum(np.abs(want), np.finfo(float).tiny))
+
+
+@pytest.fixture(scope="module")
+def points():
+    rng = np.random.default_rng(5)
+    return np.concatenate([
+        np.linspace(-25.0, 25.0, 400_001),
+        rng.normal(scale=3.0, size=200_000),
+        np.logspace(-310, 1.5, 50_000),  # subnormals to saturation
+        np.nextafter(TANH_SMALL, [0.0, 1.0]),  # both sides of the switch between forms
+        [0.0, -0.0, 19.0, 19.5, 20.0, 21.0, 700.0, 1e300, np.inf, -np.inf],
+    ])
+
+
+def test_pow2_is_exact():
+    k = np.arange(64.0)
+    np.testing.assert_array_equal(pow2(k), 2.0 ** k)
+
+
+def test_fast_tanh_within_two_ulp_of_numpy(points):
+    assert ulps(fast_tanh(points), np.tanh(points)).max() <= 2.0
+
+
+def test_fast_tanh_is_odd_and_saturates(points):
+    np.testing.assert_array_equal(fast_tanh(-points), -fast_tanh(points))
+    assert np.signbit(fast_tanh(-0.0)) and fast_tanh(0.0) == 0.0
+    assert fast_tanh(np.inf) == 1.0 and fast_tanh(-np.inf) == -1.0
+    assert fast_tanh(19.5) == np.tanh(19.5) == 1.0
+    tiny = 1e-200
+    assert fast_tanh(tiny) == tiny  # tanh(x) = x to double precision near 0
+
+
+@pytest.mark.skipif(not _jit.numba_available(), reason="needs numba")
+def test_compiled_tanh_is_the_inline_arithmetic_within_two_ulp(points):
+    """Compiled kernels get fast_tanh (products may be fused there), numpy gets np.tanh."""
+    import numba
+
+    _jit.register_kernels()
+
+    @numba.njit(**_jit.KERNEL_OPTIONS)
+    def compiled(x):
+        out = np.empty_like(x)
+        for i in range(x.size):
+            out[i] = _jit.tanh(x[i])
+        return out
+
+    got = compiled(points)
+    assert ulps(got, np.tanh(points)).max() <= 2.0
+    assert ulps(got, fast_tanh(points)).max() <= 2.0
+    np.testing.assert_array_equal(_jit.tanh(points), np.tanh(points))

@@ -275,3 +275,21 @@ def test_vector_lanes_equal_the_single_run_bit_for_bit(make, actuator):
     for name in numpy.metrics:
         np.testing.assert_allclose(res.metrics[name], numpy.metrics[name], rtol=1e-9,
                                    atol=1e-300, err_msg=name)
+
+
+def test_old_cache_folders_are_pruned(tmp_path):
+    """Only the most recently used fingerprinted folders survive, the current one always."""
+    import os
+
+    for age in range(12):
+        folder = tmp_path / f"numba-old{age:02d}"
+        folder.mkdir()
+        (folder / "entry.nbi").write_text("x")
+        os.utime(folder, (1e9 - age, 1e9 - age))  # old00 newest ... old11 oldest
+    (tmp_path / "unrelated").mkdir()
+    current = tmp_path / "numba-current"
+    current.mkdir()
+    removed = _jit.prune_caches(tmp_path, current, keep=4)
+    left = sorted(p.name for p in tmp_path.iterdir())
+    assert left == ["numba-current", "numba-old00", "numba-old01", "numba-old02", "unrelated"]
+    assert len(removed) == 9

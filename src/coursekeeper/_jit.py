@@ -43,6 +43,7 @@ import hashlib
 import importlib.util
 import inspect
 import os
+import shutil
 import sys
 import tempfile
 from pathlib import Path
@@ -224,12 +225,42 @@ def _fingerprint(extra_files=()) -> str:
     return digest.hexdigest()[:16]
 
 
+KEEP_CACHES = 8
+"""Fingerprinted cache folders kept side by side (the most recently used); older
+ones, left by earlier versions of the kernels, are removed."""
+
+
+def prune_caches(base: Path, current: Path, keep: int = KEEP_CACHES) -> list[Path]:
+    """Remove all but the ``keep`` most recently used ``numba-*`` folders under ``base``.
+
+    ``current`` (the folder in use) is always kept and counts as the newest. Errors
+    (a folder another process is removing, no permission) are ignored.
+
+    Returns
+    -------
+    list of Path
+        The folders removed.
+    """
+    try:
+        others = [p for p in base.glob("numba-*") if p.is_dir() and p != current]
+        others.sort(key=lambda p: p.stat().st_mtime, reverse=True)
+    except OSError:
+        return []
+    removed = others[max(keep - 1, 0):]
+    for folder in removed:
+        shutil.rmtree(folder, ignore_errors=True)
+    return removed
+
+
 def cache_dir(extra_files=()) -> Path:
     """Folder of the compiled-code cache for the current kernel sources.
 
     ``$COURSEKEEPER_CACHE_DIR``, else ``$NUMBA_CACHE_DIR``, else
     ``$XDG_CACHE_HOME/coursekeeper`` (``~/.cache/coursekeeper``), with a
     ``numba-<fingerprint>`` subfolder; a temporary folder if none is writable.
+    The folder's time stamp is renewed on each use, and once per process the
+    folders of older kernel versions beyond :data:`KEEP_CACHES` are removed
+    (:func:`prune_caches`), so that edits and upgrades do not pile up binaries.
     """
     base = os.environ.get(CACHE_ENV) or os.environ.get("NUMBA_CACHE_DIR")
     if not base:
@@ -241,6 +272,10 @@ def cache_dir(extra_files=()) -> Path:
         probe = path / ".write-test"
         probe.write_text("")
         probe.unlink()
+        os.utime(path)
+        if not _STATE.get("pruned"):
+            _STATE["pruned"] = True
+            prune_caches(path.parent, path)
     except OSError:
         path = Path(tempfile.gettempdir()) / "coursekeeper-numba" / path.name
         path.mkdir(parents=True, exist_ok=True)

@@ -3,13 +3,19 @@
 import numpy as np
 import pytest
 
+from coursekeeper import _jit
+from coursekeeper.actuator import RudderActuator
 from coursekeeper.manoeuvres import imo_check, turning_circle, zigzag
-from coursekeeper.truth import FourDofVessel, four_dof_rhs, initial_state
+from coursekeeper.ndo import AsmcNdoAutopilot
+from coursekeeper.pid import PIDAutopilot
+from coursekeeper.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
+from coursekeeper.truth import FourDofVessel, four_dof_rhs, initial_state, simulate_truth
 from coursekeeper.vessel import NAVAL_VESSEL
 
 ONE_DOF = NAVAL_VESSEL.steering_model()
 U = NAVAL_VESSEL.speed
 TRUTH = FourDofVessel()
+HAS_NUMBA = _jit.numba_available()
 
 
 def test_straight_running_is_an_equilibrium():
@@ -99,3 +105,53 @@ def test_manoeuvres_command_writes_figures_and_imo_table(tmp_path):
     for name in ("turning_circle.png", "zigzag.png", "manoeuvres.json", "manoeuvres.md"):
         assert (tmp_path / "m" / name).is_file()
     assert "FAIL" not in (tmp_path / "m" / "manoeuvres.md").read_text()
+
+
+def _rao_loads(seed=1):
+    from coursekeeper.rao import rao_wave_loads
+    from coursekeeper.sea import realise
+    from coursekeeper.spectra import SeaState
+
+    sea = SeaState()
+    return rao_wave_loads(realise(sea, seed), sea.heading, NAVAL_VESSEL.speed)
+
+
+@pytest.mark.skipif(not HAS_NUMBA, reason="needs numba")
+@pytest.mark.parametrize(
+    "make, actuator",
+    [
+        (lambda: AsmcNdoAutopilot(ONE_DOF), None),
+        (lambda: AdaptiveSlidingModeAutopilot(ONE_DOF),
+         RudderActuator(max_rate=np.deg2rad(20), time_constant=0.2)),
+        (lambda: PIDAutopilot.tuned(ONE_DOF), RudderActuator(max_angle=np.deg2rad(10))),
+    ],
+    ids=["asmc_ndo", "asmc_machinery", "pid_saturating"],
+)
+def test_compiled_truth_loop_equals_the_python_loop(make, actuator):
+    """Same kernels, phase recurrence against direct wave sums: equal to rounding."""
+    loads = _rao_loads()
+    kw = dict(loads=loads, actuator=actuator, duration=40.0, dt=0.01, setpoint=np.deg2rad(8))
+    fast = simulate_truth(TRUTH, make(), engine="numba", **kw)
+    slow = simulate_truth(TRUTH, make(), engine="numpy", **kw)
+    assert fast.info["engine"] == "numba" and slow.info["engine"] == "numpy"
+    for name in ("psi", "r", "delta", "u", "v", "p", "phi", "d"):
+        scale = np.max(np.abs(getattr(slow, name)))
+        np.testing.assert_allclose(getattr(fast, name), getattr(slow, name), rtol=0,
+                                   atol=1e-9 * scale, err_msg=name)
+    fm, sm = fast.metrics(), slow.metrics()
+    for name in sm:
+        assert fm[name] == pytest.approx(sm[name], rel=1e-9, abs=1e-15), name
+    assert np.max(np.abs(fast.delta)) <= (actuator or RudderActuator()).max_angle
+
+
+def test_truth_engine_choice_is_checked():
+    with pytest.raises(ValueError, match="engine"):
+        simulate_truth(TRUTH, AsmcNdoAutopilot(ONE_DOF), duration=1.0, engine="fortran")
+
+    class NoKernel(SlidingModeAutopilot):
+        kernel_kind = None
+
+    with pytest.raises(ValueError, match="engine='numba' needs"):
+        simulate_truth(TRUTH, NoKernel(ONE_DOF), duration=1.0, engine="numba")
+    res = simulate_truth(TRUTH, NoKernel(ONE_DOF), duration=1.0)  # falls back to Python
+    assert res.info["engine"] == "numpy"

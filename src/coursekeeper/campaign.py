@@ -242,7 +242,7 @@ def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
     """Simulate a chunk of runs and return one row (inputs + metrics) per run.
 
     1-DOF runs of one controller go through the batch engine together; truth-model
-    runs are integrated one by one (:func:`coursekeeper.truth.simulate_truth`).
+    runs are integrated one by one (:func:`coursekeeper.truth.simulate_truth`, compiled).
     Pure: the same runs give the same rows, wherever they are computed.
     """
     from .batch import simulate_batch

@@ -55,7 +55,7 @@ class _Plant:
             self.n, self.i_r, self.i_psi, self.i_x, self.i_y = 8, I_R, I_PSI, I_X, I_Y
             self.i_u, self.i_phi = I_U, I_PHI
             self.x0 = initial_state(model)
-            self.m_inv = np.linalg.inv(model.mass_matrix)
+            self.params = model.kernel_params()
             self.model = model
             self.f = self._four_dof
         else:
@@ -67,7 +67,7 @@ class _Plant:
                          self.speed * np.cos(psi), self.speed * np.sin(psi)])
 
     def _four_dof(self, x, delta):
-        return four_dof_rhs(0.0, x, np.array([delta, 0.0, 0.0, 0.0]), self.model, self.m_inv)
+        return four_dof_rhs(0.0, x, np.array([delta, 0.0, 0.0, 0.0]), self.model, self.params)
 
 
 def _run(plant: _Plant, rudder_order, duration, dt, actuator):

@@ -31,14 +31,51 @@ State order, batch first: ``[u, v, p, r, phi, psi, x, y]``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
-from .validation import finite, positive
+from . import _jit
+from ._jit import kernel, maximum, minimum
+from .actuator import rudder_rate_kernel
+from .autopilot import N_CONTROL_PARAMS
+from .closed_loop import (
+    ACT_DYN,
+    ACT_LAG,
+    ACT_MAX,
+    ACT_RATE,
+    RESYNC_EVERY,
+    applied_rudder,
+    controller_command,
+    controller_derivative,
+    controller_project,
+    phasor_advance,
+    phasor_rotation,
+    phasor_start,
+)
+from .validation import finite, one_of, positive
 from .vessel import NAVAL_VESSEL, Vessel
 
 STATE_NAMES = ("u", "v", "p", "r", "phi", "psi", "x", "y")
 I_U, I_V, I_P, I_R, I_PHI, I_PSI, I_X, I_Y = range(8)
+
+TRUTH_PARAMS = (
+    "m", "xg", "zg", "thrust", "X_uu", "X_vr",  # kg, m, m, N, surge terms (X_vr = m X_vr/m)
+    "Y_uv", "Y_ur", "Y_vv", "Y_vr", "Y_rv", "Y_phi_uv", "Y_phi_ur", "Y_phi_uu",
+    "K_uv", "K_ur", "K_vv", "K_vr", "K_rv", "K_rr", "K_phi_uv", "K_phi_ur", "K_phi_uu",
+    "K_up", "K_pp", "K_p", "K_phi", "K_phi3",  # K_phi: table term and restoring, N m/rad
+    "N_uv", "N_ur", "N_rr", "N_rv", "N_vv", "N_phi_uv", "N_phi_ur", "N_phi_uu",
+    "lift", "stall", "rudder_z", "arm",  # 0.5 rho A C_L' (N s^2/m^2/rad), rad, m, m
+    *(f"m_inv{i}{j}" for i in range(4) for j in range(4)),  # inverse mass matrix
+)
+"""Layout of :meth:`FourDofVessel.kernel_params`, the flat form the kernels read."""
+(T_M, T_XG, T_ZG, T_THRUST, T_X_UU, T_X_VR,
+ T_Y_UV, T_Y_UR, T_Y_VV, T_Y_VR, T_Y_RV, T_Y_PHI_UV, T_Y_PHI_UR, T_Y_PHI_UU,
+ T_K_UV, T_K_UR, T_K_VV, T_K_VR, T_K_RV, T_K_RR, T_K_PHI_UV, T_K_PHI_UR, T_K_PHI_UU,
+ T_K_UP, T_K_PP, T_K_P, T_K_PHI, T_K_PHI3,
+ T_N_UV, T_N_UR, T_N_RR, T_N_RV, T_N_VV, T_N_PHI_UV, T_N_PHI_UR, T_N_PHI_UU,
+ T_LIFT, T_STALL, T_RUDDER_Z, T_ARM, T_MINV) = range(len(TRUTH_PARAMS) - 15)
+N_TRUTH_PARAMS = len(TRUTH_PARAMS)
 
 
 @dataclass(frozen=True)
@@ -115,8 +152,90 @@ class FourDofVessel:
         """Constant thrust that holds the nominal speed in straight running, N."""
         return -self.X_uu * self.vessel.speed**2
 
+    @cached_property
+    def params(self) -> np.ndarray:
+        """The coefficients as a flat :data:`TRUTH_PARAMS` vector (read-only, SI)."""
+        ves, m = self.vessel, self.vessel.mass
+        mg = m * ves.g
+        rudder = ves.rudder
+        values = {
+            "m": m, "xg": ves.xg, "zg": self.zg, "thrust": self.thrust, "X_uu": self.X_uu,
+            "X_vr": self.X_vr_per_mass * m,
+            "Y_uv": ves.Y_uv, "Y_ur": ves.Y_ur, "Y_vv": ves.Y_vv, "Y_vr": ves.Y_vr,
+            "Y_rv": ves.Y_rv, "N_uv": ves.N_uv, "N_ur": ves.N_ur, "N_rr": ves.N_rr,
+            "N_rv": ves.N_rv, "N_vv": ves.N_vv,
+            "K_phi": self.K_phi_per_mg * mg - mg * self.gm, "K_phi3": self.K_phi3_per_mg * mg,
+            "lift": 0.5 * ves.rho * rudder.total_area * rudder.lift_slope,
+            "stall": rudder.stall_angle if rudder.stall else np.inf,
+            "rudder_z": self.rudder_z, "arm": ves.arm,
+        }
+        for name in TRUTH_PARAMS:
+            if name not in values and not name.startswith("m_inv"):
+                values[name] = getattr(self, name)
+        q = np.array([values.get(name, 0.0) for name in TRUTH_PARAMS])
+        q[T_MINV:] = np.linalg.inv(self.mass_matrix).ravel()
+        q.setflags(write=False)
+        return q
 
-def four_dof_rhs(t, x, u, model: FourDofVessel, m_inv=None):
+    def kernel_params(self) -> np.ndarray:
+        """The coefficients as a flat :data:`TRUTH_PARAMS` vector (see :attr:`params`)."""
+        return self.params
+
+
+@kernel
+def truth_rates(uu, v, p, r, phi, psi, delta, y_w, k_w, n_w, q):
+    """Rates of the truth model from flat coefficients (kernel).
+
+    Parameters
+    ----------
+    uu, v, p, r : float or ndarray
+        Surge (m/s), sway (m/s), roll rate (rad/s), yaw rate (rad/s).
+    phi, psi : float or ndarray
+        Roll and heading, rad.
+    delta : float or ndarray
+        Applied rudder angle, rad.
+    y_w, k_w, n_w : float or ndarray
+        Wave sway force (N), roll moment and yaw moment (N m).
+    q : indexable
+        :data:`TRUTH_PARAMS` vector.
+
+    Returns
+    -------
+    tuple
+        ``(u', v', p', r', phi', psi', x', y')``.
+    """
+    au, av, ar, ap = np.abs(uu), np.abs(v), np.abs(r), np.abs(p)
+    auv, aur, u2 = np.abs(uu * v), np.abs(uu * r), uu * uu
+    m, xg, zg = q[T_M], q[T_XG], q[T_ZG]
+    # rudder lift at the actual surge speed (eqs 6-7 generalised), optional stall plateau
+    y_rud = q[T_LIFT] * minimum(maximum(delta, -q[T_STALL]), q[T_STALL]) * uu * au
+    x_h = q[T_X_UU] * uu * au + q[T_X_VR] * v * r + q[T_THRUST]
+    y_h = (q[T_Y_UV] * au * v + q[T_Y_UR] * uu * r + q[T_Y_VV] * v * av + q[T_Y_VR] * v * ar
+           + q[T_Y_RV] * r * av + q[T_Y_PHI_UV] * phi * auv + q[T_Y_PHI_UR] * phi * aur
+           + q[T_Y_PHI_UU] * phi * u2)
+    k_h = (q[T_K_UV] * au * v + q[T_K_UR] * uu * r + q[T_K_VV] * v * av + q[T_K_VR] * v * ar
+           + q[T_K_RV] * r * av + q[T_K_RR] * r * ar + q[T_K_PHI_UV] * phi * auv
+           + q[T_K_PHI_UR] * phi * aur + q[T_K_PHI_UU] * phi * u2 + q[T_K_UP] * au * p
+           + q[T_K_PP] * p * ap + q[T_K_P] * p + q[T_K_PHI] * phi
+           + q[T_K_PHI3] * phi * phi * phi)
+    n_h = (q[T_N_UV] * au * v + q[T_N_UR] * au * r + q[T_N_RR] * r * ar + q[T_N_RV] * r * av
+           + q[T_N_VV] * v * av + q[T_N_PHI_UV] * phi * auv + q[T_N_PHI_UR] * phi * uu * ar
+           + q[T_N_PHI_UU] * phi * uu * au)
+    # hydrodynamics + rigid-body centripetal terms + rudder + waves, then M^-1
+    f_x = x_h + m * (v * r + xg * r * r - zg * p * r)
+    f_y = y_h - m * uu * r + y_rud + y_w
+    f_k = k_h + m * zg * uu * r - q[T_RUDDER_Z] * y_rud + k_w
+    f_n = n_h - m * xg * uu * r - q[T_ARM] * y_rud + n_w
+    i = T_MINV
+    u_dot = q[i] * f_x + q[i + 1] * f_y + q[i + 2] * f_k + q[i + 3] * f_n
+    v_dot = q[i + 4] * f_x + q[i + 5] * f_y + q[i + 6] * f_k + q[i + 7] * f_n
+    p_dot = q[i + 8] * f_x + q[i + 9] * f_y + q[i + 10] * f_k + q[i + 11] * f_n
+    r_dot = q[i + 12] * f_x + q[i + 13] * f_y + q[i + 14] * f_k + q[i + 15] * f_n
+    c, s = np.cos(psi), np.sin(psi)
+    return u_dot, v_dot, p_dot, r_dot, p, r * np.cos(phi), uu * c - v * s, uu * s + v * c
+
+
+def four_dof_rhs(t, x, u, model: FourDofVessel, params=None):
     """State derivative of the truth model, ``f(t, x, u, params)``.
 
     Parameters
@@ -130,8 +249,8 @@ def four_dof_rhs(t, x, u, model: FourDofVessel, m_inv=None):
         sway force (N), roll moment (N m) and yaw moment (N m).
     model : FourDofVessel
         Coefficients.
-    m_inv : ndarray, optional
-        Precomputed inverse mass matrix (speed-up for loops).
+    params : ndarray, optional
+        ``model.kernel_params()`` (the default), or another :data:`TRUTH_PARAMS` vector.
 
     Returns
     -------
@@ -139,41 +258,9 @@ def four_dof_rhs(t, x, u, model: FourDofVessel, m_inv=None):
     """
     x = np.asarray(x, dtype=float)
     u_in = np.asarray(u, dtype=float)
-    ves, m = model.vessel, model.vessel.mass
-    uu, v, p, r, phi, psi = (x[..., i] for i in range(6))
-    delta, y_w, k_w, n_w = (u_in[..., i] for i in range(4))
-    au, av, ar, ap = np.abs(uu), np.abs(v), np.abs(r), np.abs(p)
-    rg = m * model.vessel.g * model.gm  # restoring per rad, with the ship's weight
-    mg = m * ves.g
-
-    # rudder lift at the actual surge speed (eqs 6-7 generalised)
-    y_rud = 0.5 * ves.rho * ves.rudder.total_area * ves.rudder.lift_coefficient(delta) * uu * au
-    x_h = model.X_uu * uu * au + model.X_vr_per_mass * m * v * r + model.thrust
-    y_h = (ves.Y_uv * au * v + ves.Y_ur * uu * r + ves.Y_vv * v * av + ves.Y_vr * v * ar
-           + ves.Y_rv * r * av + model.Y_phi_uv * phi * np.abs(uu * v)
-           + model.Y_phi_ur * phi * np.abs(uu * r) + model.Y_phi_uu * phi * uu**2)
-    k_h = (model.K_uv * au * v + model.K_ur * uu * r + model.K_vv * v * av + model.K_vr * v * ar
-           + model.K_rv * r * av + model.K_rr * r * ar + model.K_phi_uv * phi * np.abs(uu * v)
-           + model.K_phi_ur * phi * np.abs(uu * r) + model.K_phi_uu * phi * uu**2
-           + model.K_up * au * p + model.K_pp * p * ap + model.K_p * p
-           + model.K_phi_per_mg * mg * phi + model.K_phi3_per_mg * mg * phi**3 - rg * phi)
-    n_h = (ves.N_uv * au * v + ves.N_ur * au * r + ves.N_rr * r * ar + ves.N_rv * r * av
-           + ves.N_vv * v * av + model.N_phi_uv * phi * np.abs(uu * v)
-           + model.N_phi_ur * phi * uu * ar + model.N_phi_uu * phi * uu * au)
-    zg, xg = model.zg, ves.xg
-    forces = np.stack([
-        x_h + m * (v * r + xg * r**2 - zg * p * r),
-        y_h - m * uu * r + y_rud + y_w,
-        k_h + m * zg * uu * r - model.rudder_z * y_rud + k_w,
-        n_h - m * xg * uu * r - ves.arm * y_rud + n_w,
-    ], axis=-1)
-    m_inv = np.linalg.inv(model.mass_matrix) if m_inv is None else m_inv
-    nu_dot = forces @ m_inv.T
-    cpsi, spsi = np.cos(psi), np.sin(psi)
-    return np.concatenate([
-        nu_dot,
-        np.stack([p, r * np.cos(phi), uu * cpsi - v * spsi, uu * spsi + v * cpsi], axis=-1),
-    ], axis=-1)
+    q = model.kernel_params() if params is None else params
+    rates = truth_rates(*(x[..., i] for i in range(6)), *(u_in[..., i] for i in range(4)), q)
+    return np.stack(np.broadcast_arrays(*rates), axis=-1)
 
 
 def initial_state(model: FourDofVessel, psi0: float = 0.0, batch: int | None = None):
@@ -183,13 +270,196 @@ def initial_state(model: FourDofVessel, psi0: float = 0.0, batch: int | None = N
     return x if batch is None else np.tile(x, (batch, 1))
 
 
+# --- the compiled closed loop (source in plain Python; built lazily by _compiled()) --------
+N_LOOP_STATE = 11
+"""State of the compiled loop: the 8 truth states, the rudder machinery, two controller states."""
+
+
+@kernel
+def _loop_rates(kind, p, q, act, y, y_w, k_w, n_w, psi_d):
+    """Rates of the closed loop on the truth model (11 states) and the applied rudder."""
+    r, psi, delta, x0, x1 = y[I_R], y[I_PSI], y[8], y[9], y[10]
+    cmd = controller_command(kind, p, x0, x1, r, psi, psi_d)
+    applied = applied_rudder(delta, cmd, act)
+    rates = truth_rates(y[I_U], y[I_V], y[I_P], r, y[I_PHI], psi, applied, y_w, k_w, n_w, q)
+    delta_dot = rudder_rate_kernel(delta, cmd, act[ACT_MAX], act[ACT_LAG],
+                                   act[ACT_RATE]) * act[ACT_DYN]
+    dx0, dx1 = controller_derivative(kind, p, x0, x1, r, psi, psi_d, applied)
+    return rates + (delta_dot, dx0, dx1)
+
+
+@kernel
+def _shift11(y, k, c):
+    """``y + c k`` for the 11 loop states."""
+    return (y[0] + c * k[0], y[1] + c * k[1], y[2] + c * k[2], y[3] + c * k[3],
+            y[4] + c * k[4], y[5] + c * k[5], y[6] + c * k[6], y[7] + c * k[7],
+            y[8] + c * k[8], y[9] + c * k[9], y[10] + c * k[10])
+
+
+@kernel
+def _rk4_11(y, k1, k2, k3, k4, w):
+    """``y + w (k1 + 2 k2 + 2 k3 + k4)`` for the 11 loop states."""
+    return (y[0] + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+            y[1] + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+            y[2] + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+            y[3] + w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+            y[4] + w * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
+            y[5] + w * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
+            y[6] + w * (k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6]),
+            y[7] + w * (k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7]),
+            y[8] + w * (k1[8] + 2.0 * k2[8] + 2.0 * k3[8] + k4[8]),
+            y[9] + w * (k1[9] + 2.0 * k2[9] + 2.0 * k3[9] + k4[9]),
+            y[10] + w * (k1[10] + 2.0 * k2[10] + 2.0 * k3[10] + k4[10]))
+
+
+def _to_tuple(row, n):  # replaced by numba's to_fixed_tuple when compiling
+    return tuple(row[:n])
+
+
+def _truth_loop(kind, p_row, q_row, act_row, omega_e, cos_amp, sin_amp, phase, y0, psi_d, dt,
+                n_steps, every, resync, out_y, out_d):
+    """Fixed-step RK4 of an autopilot kind on the truth model (compiled, one ship).
+
+    ``omega_e ... phase`` are ``(3, n)`` arrays: the sway, roll and yaw wave loads,
+    advanced by the phase recurrence of :mod:`coursekeeper.closed_loop`. The state
+    ``y0`` is the 11 loop states; ``out_y`` (n_t, 11) and ``out_d`` (n_t,) receive
+    the states and the wave yaw moment every ``every`` steps.
+    """
+    n = omega_e.shape[1]
+    p = _to_tuple(p_row, N_CONTROL_PARAMS)
+    q = _to_tuple(q_row, N_TRUTH_PARAMS)
+    act = _to_tuple(act_row, 4)
+    h = 0.5 * dt
+    w = dt / 6.0
+    re = np.zeros((3, n))
+    im = np.zeros((3, n))
+    rot = np.zeros((4, n))
+    for j in range(n):
+        rot[0, j], rot[1, j] = phasor_rotation(omega_e[0, j], h)
+        rot[2, j], rot[3, j] = phasor_rotation(omega_e[0, j], dt)
+    f0 = np.zeros(3)
+    fh = np.zeros(3)
+    f1 = np.zeros(3)
+    for c in range(3):
+        for j in range(n):
+            re[c, j], im[c, j] = phasor_start(omega_e[c, j], cos_amp[c, j], sin_amp[c, j],
+                                              phase[c, j], 0.0)
+            f0[c] += re[c, j]
+    y = _to_tuple(y0, N_LOOP_STATE)
+    for c in range(N_LOOP_STATE):
+        out_y[0, c] = y[c]
+    out_d[0] = f0[2]
+    for k in range(n_steps):
+        for c in range(3):
+            fh[c] = 0.0
+            f1[c] = 0.0
+            for j in range(n):
+                half, re[c, j], im[c, j] = phasor_advance(re[c, j], im[c, j], rot[0, j],
+                                                          rot[1, j], rot[2, j], rot[3, j])
+                fh[c] += half
+                f1[c] += re[c, j]
+        k1 = _loop_rates(kind, p, q, act, y, f0[0], f0[1], f0[2], psi_d)
+        k2 = _loop_rates(kind, p, q, act, _shift11(y, k1, h), fh[0], fh[1], fh[2], psi_d)
+        k3 = _loop_rates(kind, p, q, act, _shift11(y, k2, h), fh[0], fh[1], fh[2], psi_d)
+        k4 = _loop_rates(kind, p, q, act, _shift11(y, k3, dt), f1[0], f1[1], f1[2], psi_d)
+        y = _rk4_11(y, k1, k2, k3, k4, w)
+        x0, x1 = controller_project(kind, p, y[9], y[10])
+        y = (y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], x0, x1)
+        if (k + 1) % resync == 0:
+            for c in range(3):
+                f1[c] = 0.0
+                for j in range(n):
+                    re[c, j], im[c, j] = phasor_start(omega_e[c, j], cos_amp[c, j],
+                                                      sin_amp[c, j], phase[c, j], (k + 1) * dt)
+                    f1[c] += re[c, j]
+        for c in range(3):
+            f0[c] = f1[c]
+        if (k + 1) % every == 0:
+            m = (k + 1) // every
+            for c in range(N_LOOP_STATE):
+                out_y[m, c] = y[c]
+            out_d[m] = f0[2]
+
+
+_COMPILED: dict = {}
+
+
+def _compiled(kind: int):
+    """The compiled :func:`_truth_loop` for one controller kind (cached on disk)."""
+    if kind not in _COMPILED:
+        numba = _jit.import_numba()
+        from numba.np.unsafe.ndarray import to_fixed_tuple
+
+        globals()["_to_tuple"] = to_fixed_tuple
+        if "dispatcher" not in _COMPILED:
+            _COMPILED["dispatcher"] = _jit.njit(_truth_loop, fastmath={"contract"})
+        f1, f2, i64 = numba.float64[::1], numba.float64[:, ::1], numba.int64
+        sig = (numba.types.literal(int(kind)), f1, f1, f1, f2, f2, f2, f2, f1, numba.float64,
+               numba.float64, i64, i64, i64, f2, f1)
+        with _jit.inline_threshold():
+            _COMPILED[kind] = _COMPILED["dispatcher"].compile(sig)
+    return _COMPILED[kind]
+
+
+def _integrate_compiled(model, autopilot, waves, actuator, y_py, lag, i_xc, setpoint, dt,
+                        n_steps, every):
+    """RK4 through :func:`_truth_loop`; states mapped from and to the Python layout."""
+    y0 = np.zeros(N_LOOP_STATE)
+    y0[:8] = y_py[:8]
+    if lag:
+        y0[8] = y_py[8]
+    y0[9:9 + autopilot.n_states] = y_py[i_xc:]
+    n_out = n_steps // every + 1
+    out = np.zeros((n_out, N_LOOP_STATE))
+    d = np.zeros(n_out)
+    arrays = tuple(np.ascontiguousarray(a, dtype=float) for a in waves)
+    _compiled(autopilot.kernel_kind)(
+        int(autopilot.kernel_kind), np.ascontiguousarray(autopilot.kernel_params(), dtype=float),
+        np.ascontiguousarray(model.kernel_params(), dtype=float),
+        np.ascontiguousarray(actuator.kernel_params(), dtype=float), *arrays, y0,
+        float(setpoint), float(dt), int(n_steps), int(every), int(RESYNC_EVERY), out, d)
+    ys = np.empty((n_out, y_py.size))
+    ys[:, :8] = out[:, :8]
+    if lag:
+        ys[:, 8] = out[:, 8]
+    ys[:, i_xc:] = out[:, 9:9 + autopilot.n_states]
+    return ys, d
+
+
+def _wave_tables(sway, roll, yaw):
+    """``(omega_e, cos_amp, sin_amp, phase)``, each ``(3, n)``, zero-padded; None if the
+    three loads do not share their frequencies (the compiled loop needs one set)."""
+    n = max(w.n_components for w in (sway, roll, yaw))
+    tables = tuple(np.zeros((3, n)) for _ in range(4))
+    omega = None
+    for c, w in enumerate((sway, roll, yaw)):
+        m = w.n_components
+        if m and omega is not None and (m != omega.size or not np.array_equal(w.omega_e, omega)):
+            return None
+        if m:
+            omega = w.omega_e
+        for a, src in zip(tables, (w.omega_e, w.cos_amp, w.sin_amp, w.phase), strict=True):
+            a[c, :m] = src
+    if omega is not None:
+        tables[0][:] = np.pad(omega, (0, n - omega.size))
+    return tables
+
+
 def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None,
                    actuator=None, duration: float = 600.0, dt: float = 0.01,
-                   setpoint: float = 0.0, psi0: float = 0.0, output_dt: float | None = None):
+                   setpoint: float = 0.0, psi0: float = 0.0, output_dt: float | None = None,
+                   engine: str = "auto"):
     """Closed loop of an autopilot on the truth model (fixed-step RK4).
 
     The autopilot is the same object as on the 1-DOF plant and sees only heading
     and yaw rate; its continuous states are integrated with the plant.
+
+    Two engines integrate the same kernels (:func:`truth_rates` and the controller
+    kernels of :mod:`coursekeeper.closed_loop`): a compiled loop (numba, the
+    default when it is installed and the autopilot has a kernel; about a thousand
+    times faster), and a plain Python loop over the autopilot's methods (any
+    autopilot). Wave loads are evaluated by the phase recurrence in the compiled
+    loop and by direct sums in the Python loop (equal to rounding).
 
     Parameters
     ----------
@@ -206,6 +476,9 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
         Run length, RK4 step and output interval, s.
     setpoint, psi0 : float
         Heading setpoint and initial heading, rad.
+    engine : {'auto', 'numba', 'numpy'}
+        Compiled loop when possible (``auto``), required (``numba``), or the Python
+        loop (``numpy``).
 
     Returns
     -------
@@ -222,11 +495,12 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
     if not isinstance(model, FourDofVessel):
         raise ValueError(f"model must be a FourDofVessel, got {model!r}")
     n_steps, every = step_counts(duration, dt, output_dt)
+    engine = one_of("engine", engine, ("auto", "numba", "numpy"))
     actuator = RudderActuator() if actuator is None else actuator
     calm = WaveLoad.calm()
     loads = loads or {}
     sway, roll, yaw = (loads.get(k, calm) for k in ("sway", "roll", "yaw"))
-    m_inv = np.linalg.inv(model.mass_matrix)
+    q = model.kernel_params()
     lag = 1 if actuator.has_dynamics else 0
     y = np.concatenate([initial_state(model, psi0), np.zeros(lag), autopilot.initial_state()])
     i_xc = 8 + lag
@@ -241,12 +515,41 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
         cmd = autopilot.command(t, xc, psi, r, setpoint)
         applied = actuator.saturate(y[8] if lag else cmd)
         dy = np.empty_like(y)
-        dy[:8] = four_dof_rhs(t, y[:8], np.concatenate([[applied], w]), model, m_inv)
+        dy[:8] = four_dof_rhs(t, y[:8], np.concatenate([[applied], w]), model, q)
         if lag:
             dy[8] = actuator.derivative(y[8], cmd)
         dy[i_xc:] = autopilot.derivative(t, xc, psi, r, setpoint, applied)
         return dy
 
+    tables = _wave_tables(sway, roll, yaw)
+    compiled = (engine != "numpy" and autopilot.kernel_kind is not None
+                and tables is not None and _jit.numba_available())
+    if engine == "numba" and not compiled:
+        raise ValueError("engine='numba' needs numba, an autopilot with a kernel and wave "
+                         "loads sharing their frequencies")
+    if compiled:
+        ys, ds = _integrate_compiled(model, autopilot, tables, actuator, y, lag, i_xc, setpoint,
+                                     dt, n_steps, every)
+        n_out = len(ds)
+    else:
+        ys, ds = _integrate_python(rhs, waves, autopilot, y, i_xc, dt, n_steps, every)
+        n_out = len(ds)
+    t_out = np.arange(n_out) * every * dt
+    xc, r, psi = ys[:, i_xc:], ys[:, I_R], ys[:, I_PSI]
+    psi_d = np.full(n_out, setpoint)
+    cmd = np.asarray(autopilot.command(t_out, xc, psi, r, psi_d), dtype=float)
+    signals = {"psi": psi, "r": r, "psi_d": psi_d, "heading_error": wrap_angle(psi - psi_d),
+               "delta_cmd": cmd, "delta": actuator.saturate(ys[:, 8] if lag else cmd), "d": ds,
+               "u": ys[:, I_U], "v": ys[:, I_V], "p": ys[:, I_P], "phi": ys[:, I_PHI]}
+    for name, value in autopilot.diagnostics(t_out, xc, psi, r, psi_d).items():
+        signals[name] = np.asarray(value, dtype=float)
+    info = {"integrator": "rk4", "dt": dt, "duration": float(duration), "plant": "4dof",
+            "autopilot": type(autopilot).__name__, "engine": "numba" if compiled else "numpy"}
+    return SimulationResult(t_out, signals, actuator.max_angle, info)
+
+
+def _integrate_python(rhs, waves, autopilot, y, i_xc, dt, n_steps, every):
+    """Plain Python RK4 (any autopilot, no numba): the reference for the compiled loop."""
     n_out = n_steps // every + 1
     ys = np.empty((n_out, y.size))
     ds = np.empty(n_out)
@@ -264,15 +567,4 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
         w0 = w1
         if (k + 1) % every == 0:
             ys[(k + 1) // every], ds[(k + 1) // every] = y, w1[2]
-    t_out = np.arange(n_out) * every * dt
-    xc, r, psi = ys[:, i_xc:], ys[:, I_R], ys[:, I_PSI]
-    psi_d = np.full(n_out, setpoint)
-    cmd = np.asarray(autopilot.command(t_out, xc, psi, r, psi_d), dtype=float)
-    signals = {"psi": psi, "r": r, "psi_d": psi_d, "heading_error": wrap_angle(psi - psi_d),
-               "delta_cmd": cmd, "delta": actuator.saturate(ys[:, 8] if lag else cmd), "d": ds,
-               "u": ys[:, I_U], "v": ys[:, I_V], "p": ys[:, I_P], "phi": ys[:, I_PHI]}
-    for name, value in autopilot.diagnostics(t_out, xc, psi, r, psi_d).items():
-        signals[name] = np.asarray(value, dtype=float)
-    info = {"integrator": "rk4", "dt": dt, "duration": float(duration), "plant": "4dof",
-            "autopilot": type(autopilot).__name__}
-    return SimulationResult(t_out, signals, actuator.max_angle, info)
+    return ys, ds

@@ -242,7 +242,8 @@ def test_benchmark_output_shape():
 @pytest.mark.parametrize(
     "make, actuator",
     [
-        (lambda i: AsmcNdoAutopilot(MODEL.scaled(1 + 0.05 * i), a=10.0 + 5 * i), None),
+        (lambda i: AsmcNdoAutopilot(MODEL.scaled(1 + 0.05 * i), a=10.0 + 5 * i,
+                                    dead_zone=0.002 * i), None),
         (lambda i: SlidingModeAutopilot(MODEL, eta=1.0 + i), RudderActuator(
             max_rate=np.deg2rad(20), time_constant=0.2)),
         (lambda i: PIDAutopilot.tuned(MODEL, bandwidth=0.15 + 0.02 * i),

@@ -259,3 +259,43 @@ def test_sign_switching_option():
     s_pos = ap.command(0.0, np.zeros(0), 0.01 * DEG, 0.0, 0.0)
     smooth = SlidingModeAutopilot(MODEL)
     assert abs(s_pos) > abs(smooth.command(0.0, np.zeros(0), 0.01 * DEG, 0.0, 0.0))
+
+
+def test_adaptation_dead_zone_rate():
+    """Rate zero inside the dead zone, (|s| - s0)/alpha outside, the paper's |s|/alpha at 0."""
+    from coursekeeper.smc import adaptation_rate
+
+    s = np.linspace(-0.01, 0.01, 201)
+    lo, hi = 1 * DEG, 10 * DEG
+    paper = adaptation_rate(s, 5 * DEG, 0.5, lo, hi, 0.0)
+    np.testing.assert_array_equal(paper, np.abs(s) / 0.5)
+    zoned = adaptation_rate(s, 5 * DEG, 0.5, lo, hi, 0.004)
+    np.testing.assert_array_equal(zoned[np.abs(s) <= 0.004], 0.0)
+    outside = np.abs(s) > 0.004
+    np.testing.assert_allclose(zoned[outside], (np.abs(s[outside]) - 0.004) / 0.5, rtol=1e-12)
+    with pytest.raises(ValueError, match="dead_zone"):
+        AdaptiveSlidingModeAutopilot(MODEL, dead_zone=-0.1)
+
+
+def test_dead_zone_stops_the_gain_drift_in_waves():
+    """The paper's law climbs to eta_max in the paper's sea; a 0.2 deg/s zone holds it lower."""
+    from coursekeeper.hull import naval_vessel_sections
+    from coursekeeper.sea import realise
+    from coursekeeper.spectra import SeaState
+    from coursekeeper.strip import strip_wave_load
+
+    sea = SeaState()
+    load = strip_wave_load(realise(sea, rng=np.random.default_rng(1)), sea.heading,
+                           NAVAL_VESSEL.speed, naval_vessel_sections())
+    paper = simulate(MODEL, AdaptiveSlidingModeAutopilot(MODEL), load=load, duration=300.0)
+    zoned = simulate(MODEL, AdaptiveSlidingModeAutopilot(MODEL, dead_zone=0.2), load=load,
+                     duration=300.0)
+    assert paper.eta_hat[-1] == pytest.approx(10 * DEG)  # on the projection bound
+    assert zoned.eta_hat[-1] < 0.7 * 10 * DEG
+    assert np.all(np.diff(zoned.eta_hat) >= 0)  # the rate is never negative
+    assert np.all((zoned.eta_hat >= 1 * DEG) & (zoned.eta_hat <= 10 * DEG))
+    # the price: a lower gain tracks less tightly, still far below a degree
+    assert paper.metrics()["psi_rms_deg"] < zoned.metrics()["psi_rms_deg"] < 0.2
+    default = simulate(MODEL, AdaptiveSlidingModeAutopilot(MODEL, dead_zone=0.0), load=load,
+                       duration=300.0)
+    np.testing.assert_array_equal(default.psi, paper.psi)

@@ -121,7 +121,7 @@ def _rao_loads(seed=1):
     "make, actuator",
     [
         (lambda: AsmcNdoAutopilot(ONE_DOF), None),
-        (lambda: AdaptiveSlidingModeAutopilot(ONE_DOF),
+        (lambda: AdaptiveSlidingModeAutopilot(ONE_DOF, dead_zone=0.05),
          RudderActuator(max_rate=np.deg2rad(20), time_constant=0.2)),
         (lambda: PIDAutopilot.tuned(ONE_DOF), RudderActuator(max_angle=np.deg2rad(10))),
     ],

@@ -46,12 +46,13 @@ CONTROL_PARAMS = (
     "eta", "eta_min", "eta_max", "alpha", "eta0",  # switching gains rad/s^2, alpha s^2
     "a",  # NDO gain, 1/s
     "kp", "ki", "kd", "tracking_time",  # PID: rad/rad, 1/s, s, s
+    "dead_zone",  # adaptation dead zone on |s|, rad/s (0: the paper's law)
 )
 """Layout of :meth:`Autopilot.kernel_params`: one vector for every kind, unused
 entries zero. Angles and gains are in radians whatever ``gain_units`` was used."""
 
 (P_A1, P_A2, P_A3, P_A4, P_K, P_H1, P_H2, P_PHI, P_USE_SIGN, P_ETA, P_ETA_MIN, P_ETA_MAX,
- P_ALPHA, P_ETA0, P_A, P_KP, P_KI, P_KD, P_TT) = range(len(CONTROL_PARAMS))
+ P_ALPHA, P_ETA0, P_A, P_KP, P_KI, P_KD, P_TT, P_DEAD_ZONE) = range(len(CONTROL_PARAMS))
 N_CONTROL_PARAMS = len(CONTROL_PARAMS)
 
 

@@ -40,6 +40,7 @@ from .autopilot import (
     P_A3,
     P_A4,
     P_ALPHA,
+    P_DEAD_ZONE,
     P_ETA,
     P_ETA0,
     P_ETA_MAX,
@@ -119,7 +120,8 @@ def controller_derivative(kind, p, x0, x1, r, psi, psi_d, applied):
         return ndo_derivative_kernel(x0, r, applied, p[P_A1], p[P_A2], p[P_A3], p[P_A]), zero
     eta = clip_kernel(x0, p[P_ETA_MIN], p[P_ETA_MAX])
     s = sliding_variable(r, psi, psi_d, p[P_H1], p[P_H2])
-    d_eta = adaptation_rate(s, eta, p[P_ALPHA], p[P_ETA_MIN], p[P_ETA_MAX])  # eqs 26-27
+    d_eta = adaptation_rate(s, eta, p[P_ALPHA], p[P_ETA_MIN], p[P_ETA_MAX],
+                            p[P_DEAD_ZONE])  # eqs 26-27
     if kind == KIND_ASMC:
         return d_eta, zero
     return d_eta, ndo_derivative_kernel(x1, r, applied, p[P_A1], p[P_A2], p[P_A3], p[P_A])

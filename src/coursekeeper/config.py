@@ -124,13 +124,15 @@ SCHEMA = {
     },
     "asmc": {
         "eta0": (2.5, POSITIVE), "alpha": (0.5, POSITIVE), "eta_min": (1.0, POSITIVE),
-        "eta_max": (10.0, POSITIVE), "k": (0.1, _num()), "phi": (1.0, POSITIVE),
+        "eta_max": (10.0, POSITIVE), "dead_zone": (0.0, _num(0.0)), "k": (0.1, _num()),
+        "phi": (1.0, POSITIVE),
         "switching": ("tanh", _choice("tanh", "sign")),
         "gain_units": ("deg", _choice("deg", "rad")),
     },
     "asmc_ndo": {
         "eta0": (2.0, POSITIVE), "alpha": (0.5, POSITIVE), "eta_min": (1.0, POSITIVE),
-        "eta_max": (10.0, POSITIVE), "a": (30.0, POSITIVE), "k": (0.1, _num()),
+        "eta_max": (10.0, POSITIVE), "dead_zone": (0.0, _num(0.0)), "a": (30.0, POSITIVE),
+        "k": (0.1, _num()),
         "phi": (1.0, POSITIVE), "switching": ("tanh", _choice("tanh", "sign")),
         "gain_units": ("deg", _choice("deg", "rad")),
     },

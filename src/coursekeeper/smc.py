@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._jit import kernel
+from ._jit import kernel, maximum
 from .autopilot import KIND_ASMC, KIND_SMC, Autopilot, pack_params
 from .sliding import (
     SWITCHING,
@@ -29,7 +29,7 @@ from .sliding import (
     switching_kernel,
 )
 from .steering import SteeringModel
-from .validation import finite, one_of, positive
+from .validation import finite, non_negative, one_of, positive
 
 
 @kernel
@@ -66,9 +66,16 @@ def sliding_mode_rudder(r, psi, psi_d, eta, accel_estimate, k, h1, h2, phi, use_
 
 
 @kernel
-def adaptation_rate(s, eta, alpha, low, high):
-    """Adaptive-gain rate ``Proj(|s| / alpha)`` of eqs 26-27 (kernel), rad/s^3."""
-    return project_rate(eta, np.abs(s) * (1.0 / alpha), low, high)
+def adaptation_rate(s, eta, alpha, low, high, dead_zone):
+    """Adaptive-gain rate ``Proj(|s| / alpha)`` of eqs 26-27 (kernel), rad/s^3.
+
+    With a dead zone ``s0 > 0`` (an extension, not in the paper) the rate is
+    ``Proj(max(|s| - s0, 0) / alpha)``: the gain stops growing while the sliding
+    variable stays within ``s0``, the classic remedy against the drift of an
+    adaptive gain driven by a persistent disturbance (Ioannou & Sun, *Robust
+    Adaptive Control*, 1996, sec. 8.5.4). ``s0 = 0`` is the paper's law exactly.
+    """
+    return project_rate(eta, maximum(np.abs(s) - dead_zone, 0.0) * (1.0 / alpha), low, high)
 
 
 class _SlidingModeLaw(Autopilot):
@@ -174,6 +181,10 @@ class AdaptiveSlidingModeAutopilot(_SlidingModeLaw):
         Adaptation gain of eq 26, s^2 (0.5; independent of the angle unit).
     eta_min, eta_max : float
         Projection bounds of eq 27, in ``gain_units``/s^2 (1 and 10).
+    dead_zone : float
+        Adaptation dead zone on ``|s|``, in ``gain_units``/s (0, the paper's law:
+        the gain then creeps up towards ``eta_max`` under any persistent wave
+        disturbance; see :func:`adaptation_rate`).
     **settings
         ``k``, ``phi``, ``h1``, ``switching``, ``gain_units`` as for
         :class:`SlidingModeAutopilot`.
@@ -191,9 +202,11 @@ class AdaptiveSlidingModeAutopilot(_SlidingModeLaw):
         alpha: float = 0.5,
         eta_min: float = 1.0,
         eta_max: float = 10.0,
+        dead_zone: float = 0.0,
         **settings,
     ):
         self.alpha = positive("alpha", alpha)
+        self.dead_zone = non_negative("dead_zone", dead_zone)
         self.eta0 = positive("eta0", eta0)
         scale = angle_scale(settings.get("gain_units", "deg"))
         self.bounds = AdaptiveGainBounds(
@@ -208,7 +221,12 @@ class AdaptiveSlidingModeAutopilot(_SlidingModeLaw):
         """Settings as a :data:`~coursekeeper.autopilot.CONTROL_PARAMS` vector (rad units)."""
         return pack_params(**self._common_params(), eta_min=self.bounds.low,
                            eta_max=self.bounds.high, alpha=self.alpha,
-                           eta0=self.eta0 * self._scale)
+                           eta0=self.eta0 * self._scale, dead_zone=self.dead_zone_rad)
+
+    @property
+    def dead_zone_rad(self) -> float:
+        """Adaptation dead zone in rad/s."""
+        return self.dead_zone * self._scale
 
     def initial_state(self) -> np.ndarray:
         return np.array([self.eta0 * self._scale])
@@ -227,7 +245,7 @@ class AdaptiveSlidingModeAutopilot(_SlidingModeLaw):
         """Adaptation law with projection, eqs 26-27."""
         eta = self._gain(xc)
         rate = adaptation_rate(self.surface(r, psi, psi_d), eta, self.alpha, self.bounds.low,
-                               self.bounds.high)  # eqs 26-27
+                               self.bounds.high, self.dead_zone_rad)  # eqs 26-27
         return np.asarray(rate)[..., None]
 
     def diagnostics(self, t, xc, psi, r, psi_d) -> dict:

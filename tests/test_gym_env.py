@@ -1,0 +1,137 @@
+"""The Gymnasium environment: API conformance, determinism, and its physics."""
+
+import warnings
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+gymnasium = pytest.importorskip("gymnasium")
+
+from coursekeeper.actuator import RudderActuator  # noqa: E402
+from coursekeeper.gym_env import ENV_ID, CourseKeepingEnv  # noqa: E402
+from coursekeeper.steering import yaw_acceleration  # noqa: E402
+from coursekeeper.vessel import NAVAL_VESSEL  # noqa: E402
+
+MODEL = NAVAL_VESSEL.steering_model()
+DEG = np.pi / 180
+
+
+def test_passes_the_gymnasium_checker_and_is_registered():
+    from gymnasium.utils.env_checker import check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no warning either
+        check_env(gymnasium.make(ENV_ID, episode_s=5.0).unwrapped)
+    env = gymnasium.make(ENV_ID, episode_s=5.0)
+    obs, _ = env.reset(seed=3)
+    assert env.observation_space.contains(obs)
+
+
+def test_same_seed_same_episode_other_seed_other_sea():
+    def episode(seed):
+        env = CourseKeepingEnv(episode_s=20.0)
+        obs, _ = env.reset(seed=seed)
+        out = [obs]
+        for k in range(40):
+            obs, *_ = env.step(np.array([np.sin(0.3 * k)], dtype=np.float32))
+            out.append(obs)
+        return np.array(out)
+
+    np.testing.assert_array_equal(episode(5), episode(5))
+    assert not np.allclose(episode(5), episode(6))
+
+
+def constant_rudder_reference(delta, psi0, t_end, load=None):
+    """Eq 9 under a constant rudder by an adaptive integrator (an independent method)."""
+    def rhs(t, y):
+        d = 0.0 if load is None else load(t)
+        return [yaw_acceleration(y[0], delta, d, MODEL), y[0]]
+
+    sol = solve_ivp(rhs, (0.0, t_end), [0.0, psi0], method="DOP853", rtol=1e-11, atol=1e-13)
+    return sol.y[:, -1]
+
+
+@pytest.mark.parametrize("waves", [False, True], ids=["calm", "waves"])
+def test_held_rudder_matches_an_adaptive_integrator(waves):
+    env = CourseKeepingEnv(sea=CourseKeepingEnv().sea if waves else None, episode_s=60.0)
+    env.reset(seed=2, options={"psi0": 0.05})
+    action = np.array([-0.4], dtype=np.float32)
+    for _ in range(120):  # 60 s
+        obs, *_ = env.step(action)
+    delta = float(action[0]) * env.actuator.max_angle
+    r_ref, psi_ref = constant_rudder_reference(delta, 0.05, 60.0, env.load if waves else None)
+    assert obs[1] == pytest.approx(r_ref, rel=1e-6, abs=1e-10)
+    assert env.unwrapped._state[1] == pytest.approx(psi_ref, rel=1e-6, abs=1e-9)
+    assert obs[2] == pytest.approx(delta)
+
+
+def test_rudder_never_exceeds_its_limit_and_machinery_limits_the_rate():
+    machinery = RudderActuator(max_rate=np.deg2rad(5.0), time_constant=0.2)
+    env = CourseKeepingEnv(actuator=machinery, control_dt=0.1, episode_s=30.0)
+    env.reset(seed=0)
+    rudders = []
+    for k in range(300):
+        obs, *_ = env.step(np.array([5.0 if (k // 100) % 2 else -5.0], dtype=np.float32))
+        rudders.append(obs[2])
+    rudders = np.array(rudders)
+    assert np.max(np.abs(rudders)) <= machinery.max_angle
+    assert np.max(np.abs(np.diff(rudders))) <= np.deg2rad(5.0) * 0.1 * (1 + 1e-9)
+    assert np.max(np.abs(rudders)) == pytest.approx(machinery.max_angle, rel=1e-3)
+
+
+def test_reward_is_the_paper_cost_rate_and_the_episode_truncates():
+    env = CourseKeepingEnv(episode_s=10.0, rudder_weight=0.3)
+    env.reset(seed=1)
+    total, steps, truncated = 0.0, 0, False
+    while not truncated:
+        obs, reward, terminated, truncated, info = env.step(np.array([0.1], dtype=np.float32))
+        assert not terminated
+        assert reward == pytest.approx(-(obs[0] ** 2 + 0.3 * obs[2] ** 2) * 0.5, rel=1e-12)
+        total += reward
+        steps += 1
+    assert steps == 20 and info["t"] == pytest.approx(10.0)
+    assert total < 0
+
+
+def test_a_heading_autopilot_scores_better_than_doing_nothing():
+    """A proportional-derivative policy on the observation beats the zero policy."""
+    def run(policy):
+        env = CourseKeepingEnv(episode_s=120.0)
+        obs, _ = env.reset(seed=4, options={"psi0": 10 * DEG})
+        total = 0.0
+        for _ in range(240):
+            obs, reward, *_ = env.step(np.array([policy(obs)], dtype=np.float32))
+            total += reward
+        return total, abs(obs[0])
+
+    idle, idle_error = run(lambda obs: 0.0)
+    pd, pd_error = run(lambda obs: 2.0 * obs[0] + 20.0 * obs[1])  # rudder to port for +error
+    assert pd > idle and pd_error < 1 * DEG < idle_error
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"control_dt": 0.07}, "control_dt"),
+        ({"rudder_weight": -1.0}, "rudder_weight"),
+        ({"dt": float("nan")}, "dt"),
+        ({"sea": "rough"}, "sea"),
+        ({"render_mode": "human"}, "render_mode"),
+    ],
+)
+def test_bad_settings_are_refused(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        CourseKeepingEnv(**kwargs)
+
+
+def test_bad_actions_and_options_are_refused():
+    env = CourseKeepingEnv(episode_s=5.0, render_mode="ansi")
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(1, dtype=np.float32))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action"):
+        env.step(np.array([np.nan], dtype=np.float32))
+    with pytest.raises(ValueError, match="options"):
+        env.reset(options={"heading": 1.0})
+    assert "error=" in env.render()

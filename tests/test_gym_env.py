@@ -62,7 +62,7 @@ def test_held_rudder_matches_an_adaptive_integrator(waves):
     delta = float(action[0]) * env.actuator.max_angle
     r_ref, psi_ref = constant_rudder_reference(delta, 0.05, 60.0, env.load if waves else None)
     assert obs[1] == pytest.approx(r_ref, rel=1e-6, abs=1e-10)
-    assert env.unwrapped._state[1] == pytest.approx(psi_ref, rel=1e-6, abs=1e-9)
+    assert env.unwrapped.ship.psi == pytest.approx(psi_ref, rel=1e-6, abs=1e-9)
     assert obs[2] == pytest.approx(delta)
 
 

@@ -9,10 +9,10 @@ limit and a lag. Everything is SI and radians.
 
 Dynamics
     Between two actions (every ``control_dt`` seconds, zero-order hold) the plant,
-    the machinery and the heading are integrated by fixed-step RK4 at ``dt``, with
-    the kernels of :mod:`coursekeeper.closed_loop` (the same functions as every
-    other engine of the package) and the wave moment advanced by its phase
-    recurrence (:class:`~coursekeeper.closed_loop.LoadPhasors`).
+    the machinery and the heading are integrated by fixed-step RK4 at ``dt``
+    (:class:`~coursekeeper.stepper.HeldRudderShip`: the kernels of
+    :mod:`coursekeeper.closed_loop`, the same functions as every other engine of
+    the package, and the wave moment advanced by its phase recurrence).
 
 Observation, ``Box(3,)`` float64
     ``[wrap(psi - psi_d) (rad, [-pi, pi)), r (rad/s, within +-1), delta (rad, applied)]``.
@@ -53,10 +53,10 @@ import numpy as np
 from gymnasium import spaces
 
 from .actuator import RudderActuator
-from .closed_loop import RESYNC_EVERY, LoadPhasors, applied_rudder, plant_rhs
 from .hull import HullSections, naval_vessel_sections, parametric_hull
 from .sea import realise
 from .spectra import SeaState
+from .stepper import HeldRudderShip
 from .strip import strip_wave_load
 from .units import wrap_angle
 from .validation import non_negative, positive
@@ -135,14 +135,13 @@ class CourseKeepingEnv(gym.Env):
             raise ValueError(f"hull must be HullSections, got {hull!r}")
         self.hull = hull
         self.plant = vessel.steering_model()
-        self._plant_p = self.plant.kernel_params()
-        self._act_p = self.actuator.kernel_params()
         limit = self.actuator.max_angle
         self.observation_space = spaces.Box(
             low=np.array([-np.pi, -MAX_YAW_RATE, -limit]),
             high=np.array([np.pi, MAX_YAW_RATE, limit]), dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
-        self._state = None
+        self.ship = None
+        """The :class:`~coursekeeper.stepper.HeldRudderShip` of the current episode."""
 
     # --- Gymnasium API -----------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -158,80 +157,46 @@ class CourseKeepingEnv(gym.Env):
             psi0 = float(options["psi0"])
         else:
             psi0 = self.setpoint + self.np_random.uniform(-self.initial_error, self.initial_error)
-        if self.sea is None:
-            omega = np.zeros((1, 0))
-            self._waves = LoadPhasors(omega, omega, omega, omega, self.dt)
-            self.load = None
-        else:
-            load = strip_wave_load(realise(self.sea, self.np_random), self.sea.heading,
-                                   self.vessel.speed, self.hull, rho=self.vessel.rho,
-                                   g=self.vessel.g)
-            self.load = load  # the episode's wave yaw moment (WaveLoad), for inspection
-            self._waves = LoadPhasors(load.omega_e[None], load.cos_amp[None],
-                                      load.sin_amp[None], load.phase[None], self.dt)
-        self._state = np.array([0.0, psi0, 0.0])  # r, psi, machinery rudder angle
-        self._d = float(self._waves.value()[0])
-        self._cmd = 0.0
+        self.load = None if self.sea is None else strip_wave_load(
+            realise(self.sea, self.np_random), self.sea.heading, self.vessel.speed, self.hull,
+            rho=self.vessel.rho, g=self.vessel.g)  # the episode's wave yaw moment, eq 14
+        self.ship = HeldRudderShip(self.plant, self.load, self.actuator, dt=self.dt, psi0=psi0)
         self._steps = 0
-        self._substeps = 0
         return self._observation(), self._info()
 
     def step(self, action):
         """Hold the rudder order for ``control_dt``; returns the Gymnasium 5-tuple."""
-        if self._state is None:
+        if self.ship is None:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(action, dtype=float).reshape(-1)
         if a.size != 1 or not np.isfinite(a[0]):
             raise ValueError(f"action must be one finite number, got {action!r}")
-        self._cmd = float(np.clip(a[0], -1.0, 1.0)) * self.actuator.max_angle
-        for _ in range(self.n_sub):
-            self._rk4_step()
+        order = float(np.clip(a[0], -1.0, 1.0)) * self.actuator.max_angle
+        self.ship.advance(order, self.control_dt)
         self._steps += 1
-        e = float(wrap_angle(self._state[1] - self.setpoint))
-        delta = self._applied()
+        e = float(wrap_angle(self.ship.psi - self.setpoint))
+        delta = self.ship.rudder
         reward = -(e * e + self.rudder_weight * delta * delta) * self.control_dt
         truncated = self._steps >= self.max_steps
         return self._observation(), reward, False, truncated, self._info()
 
     def render(self):
         """One line: time, heading error, yaw rate and rudder, in degrees."""
-        if self.render_mode != "ansi" or self._state is None:
+        if self.render_mode != "ansi" or self.ship is None:
             return None
         e, r, delta = np.rad2deg(self._observation())
         return (f"t={self._steps * self.control_dt:7.1f} s  error={e:+7.2f} deg  "
                 f"r={r:+6.3f} deg/s  rudder={delta:+6.2f} deg")
 
     # --- internals -------------------------------------------------------------------
-    def _rates(self, y, d):
-        r_dot, delta_dot, _ = plant_rhs(y[0], y[2], self._cmd, d, self._plant_p, self._act_p)
-        return np.array([r_dot, y[0], delta_dot])  # eq 9, heading, machinery
-
-    def _rk4_step(self):
-        h = self.dt
-        d_half, d_next = (float(v[0]) for v in self._waves.advance())
-        y = self._state
-        k1 = self._rates(y, self._d)
-        k2 = self._rates(y + 0.5 * h * k1, d_half)
-        k3 = self._rates(y + 0.5 * h * k2, d_half)
-        k4 = self._rates(y + h * k3, d_next)
-        self._state = y + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        self._substeps += 1
-        if self._substeps % RESYNC_EVERY == 0:  # exact phases: no drift over long episodes
-            self._waves.resync(self._substeps * h)
-            d_next = float(self._waves.value()[0])
-        self._d = d_next
-
-    def _applied(self) -> float:
-        return float(applied_rudder(self._state[2], self._cmd, self._act_p))
-
     def _observation(self) -> np.ndarray:
-        e = float(wrap_angle(self._state[1] - self.setpoint))
-        r = min(max(self._state[0], -MAX_YAW_RATE), MAX_YAW_RATE)
-        return np.array([e, r, self._applied()])
+        e = float(wrap_angle(self.ship.psi - self.setpoint))
+        r = min(max(self.ship.r, -MAX_YAW_RATE), MAX_YAW_RATE)
+        return np.array([e, r, self.ship.rudder])
 
     def _info(self) -> dict:
-        return {"t": self._steps * self.control_dt, "psi": float(self._state[1]),
-                "psi_d": self.setpoint, "d": self._d, "delta_cmd": self._cmd}
+        return {"t": self.ship.t, "psi": self.ship.psi, "psi_d": self.setpoint, "d": self.ship.d,
+                "delta_cmd": self.ship.order}
 
 
 gym.register(id=ENV_ID, entry_point="coursekeeper.gym_env:CourseKeepingEnv")

@@ -86,16 +86,22 @@ def test_ndo_error_decays_as_exp_minus_a_t(a):
     assert err[0] == pytest.approx(d)
 
 
-def test_standalone_ndo_real_time_step_tracks_constant_disturbance():
-    d = 1.0e6
+@pytest.mark.parametrize("period", [0.01, 0.1, 0.5])
+def test_standalone_ndo_real_time_step_tracks_constant_disturbance(period):
+    """Sampled at 100 Hz down to 2 Hz (a dt = 5, where one Euler step per sample would
+    diverge), the real-time step converges on a constant disturbance."""
+    from scipy.integrate import solve_ivp
+
+    d, delta = 1.0e6, 2 * DEG
     obs = NonlinearDisturbanceObserver(MODEL, a=10.0)
-    dt, r, delta = 0.001, 0.0, 2 * DEG
-    for i in range(3000):  # integrate the true plant by Euler alongside
-        obs.step(i * dt, 0.0, r, 0.0, delta_applied=delta)
-        r += dt * (MODEL.a1 * r + MODEL.a2 * r * abs(r) + MODEL.a3 * delta + MODEL.a4 * d)
-    obs.step(3000 * dt, 0.0, r, 0.0, delta_applied=delta)
-    # Euler on both sides makes the discrete error exactly (1 - a dt)^k d
-    assert obs.estimate(obs.state, r) == pytest.approx(d * (1 - (1 - 10.0 * dt) ** 3000), rel=1e-9)
+    sol = solve_ivp(lambda t, y: [MODEL.a1 * y[0] + MODEL.a2 * y[0] * abs(y[0])
+                                  + MODEL.a3 * delta + MODEL.a4 * d],
+                    (0.0, 40.0), [0.0], dense_output=True, rtol=1e-12, atol=1e-14)
+    for t in np.arange(0.0, 40.0 + period / 2, period):
+        r = float(sol.sol(t)[0])
+        obs.step(t, 0.0, r, 0.0, delta_applied=delta)
+    assert obs.estimate(obs.state, r) == pytest.approx(d, rel=1e-6)
+    assert np.all(np.isfinite(obs.state))
 
 
 @pytest.mark.parametrize(

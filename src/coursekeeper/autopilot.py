@@ -26,6 +26,8 @@ float vector :meth:`Autopilot.kernel_params` laid out as :data:`CONTROL_PARAMS`.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .validation import finite
@@ -73,6 +75,12 @@ class Autopilot:
     kernel_kind: int | None = None
     """Integer kind of the batch engine (``KIND_*``); None for a controller that has
     no kernel (it can still be simulated one ship at a time in Python)."""
+
+    @property
+    def max_step(self) -> float:
+        """Longest step, s, by which :meth:`step` integrates the controller state at once
+        (``inf``: any; an observer of gain ``a`` needs steps of about ``1/a``)."""
+        return math.inf
 
     def kernel_params(self) -> np.ndarray:
         """Settings (with the design model ``a1..a4``) as a :data:`CONTROL_PARAMS` vector.
@@ -145,11 +153,37 @@ class Autopilot:
                 applied0 = finite("delta_applied", delta_applied)
             elif applied0 is None:
                 applied0 = cmd0
-            dxc = self.derivative(t0, self._xc, psi0, r0, psi_d0, applied0)
-            self._xc = self.project(self._xc + (t - t0) * np.asarray(dxc))
+            self._xc = self._integrate_state(t0, t, psi0, r0, psi_d0, applied0)
         cmd = float(self.command(t, self._xc, psi, r, psi_d))
         self._last = (t, psi, r, psi_d, delta_applied, cmd)
         return cmd
+
+    def _integrate_state(self, t0, t, psi, r, psi_d, applied) -> np.ndarray:
+        """Controller state at ``t`` from ``t0``, the measurements held (zero-order hold).
+
+        Classical RK4 in ``ceil((t - t0) / max_step)`` equal steps, projected after
+        each: a stiff observer (``a = 30`` 1/s) stays stable and accurate at any
+        control rate, where one Euler step of 0.1 s would diverge (``a dt > 2``).
+        """
+        span = t - t0
+        xc = np.asarray(self._xc, dtype=float)
+        if span <= 0.0 or self.n_states == 0:
+            return xc
+        n = max(1, math.ceil(span / self.max_step - 1e-9))
+        h = span / n
+        for i in range(n):
+            ti = t0 + i * h
+
+            def f(x, ti=ti):
+                return np.asarray(self.derivative(ti, x, psi, r, psi_d, applied), dtype=float)
+
+            k1 = f(xc)
+            k2 = f(xc + 0.5 * h * k1)
+            k3 = f(xc + 0.5 * h * k2)
+            k4 = f(xc + h * k3)
+            xc = np.asarray(self.project(xc + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)),
+                            dtype=float)
+        return xc
 
     @property
     def state(self) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""Command line: ``coursekeeper paper``, ``coursekeeper simulate``, ``coursekeeper bench``.
+"""Command line: ``coursekeeper paper``, ``simulate``, ``campaign``, ``manoeuvres``, ``bench``,
+``autopilot`` and ``shipsim`` (NMEA 0183 over UDP).
 
 Bad input exits with code 2 and one line per problem naming the option or key,
 without a traceback and before any output folder is created.
@@ -81,6 +82,42 @@ def build_parser() -> argparse.ArgumentParser:
                          "models with the IMO criteria")
     man.add_argument("--out", default="manoeuvres", help="output folder")
     man.add_argument("--quiet", action="store_true")
+    ap = sub.add_parser("autopilot", help="real-time autopilot on NMEA 0183 over UDP "
+                        "(HDT/HDG, ROT, RSA, HSC in; ROR out)")
+    ap.add_argument("--listen", default=":10110", help="HOST:PORT to receive sentences on "
+                    "(default :10110)")
+    ap.add_argument("--send", required=True, help="HOST:PORT the rudder orders go to")
+    ap.add_argument("--controller", default="asmc_ndo", help="smc | asmc | asmc_ndo | pid")
+    ap.add_argument("--config", help="TOML configuration (controller settings, design model)")
+    ap.add_argument("--setpoint", type=float, help="heading setpoint, deg true (default: the "
+                    "heading when it engages; an HSC sentence overrides)")
+    ap.add_argument("--rate", type=float, default=20.0, help="control rate, Hz (default 20)")
+    ap.add_argument("--duration", type=float, help="stop after this many seconds")
+    ap.add_argument("--timeout", type=float, default=1.0,
+                    help="sensor age beyond which it stops steering, s (default 1)")
+    ap.add_argument("--quiet", action="store_true", help="no status lines")
+    ship = sub.add_parser("shipsim", help="simulated ship on NMEA 0183 over UDP (sends HDT, "
+                          "ROT, RSA; obeys ROR), for trying an autopilot")
+    ship.add_argument("--listen", default=":10111", help="HOST:PORT for rudder orders "
+                      "(default :10111)")
+    ship.add_argument("--send", required=True, help="HOST:PORT the sensor sentences go to")
+    ship.add_argument("--config", help="TOML configuration (vessel, sea, actuator)")
+    for flag, kind, text in (("--seed", int, "sea realisation seed"),
+                             ("--hs", float, "significant wave height, m"),
+                             ("--period", float, "wave period, s"),
+                             ("--heading", float, "encounter angle, deg (180 = head seas)"),
+                             ("--spectrum", str, "ittc | pm | jonswap"),
+                             ("--components", int, "number of wave components"),
+                             ("--disturbance", str, "strip | rao"),
+                             ("--speed", float, "ship speed, kn"),
+                             ("--duration", float, "stop after this many seconds"),
+                             ("--dt", float, "RK4 step, s (default: 1/rate in steps of at "
+                              "most 0.05 s)")):
+        ship.add_argument(flag, type=kind, help=text)
+    ship.add_argument("--rudder-limit", dest="rudder_limit", type=float, help="rudder limit, deg")
+    ship.add_argument("--quiet", action="store_true", help="no status lines")
+    ship.add_argument("--psi0", type=float, default=10.0, help="initial heading, deg")
+    ship.add_argument("--rate", type=float, default=20.0, help="sentence rate, Hz (default 20)")
     bench = sub.add_parser("bench", help="measure simulation speed")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.add_argument("--ships", type=int, default=2000)
@@ -221,6 +258,96 @@ def _cmd_bench(args, say):
     print(json.dumps(result, indent=None if args.json else 2))
 
 
+def _address(text, option):
+    from .realtime import parse_address
+
+    try:
+        return parse_address(text, option)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def _nmea_modules():
+    try:
+        from . import nmea, realtime
+    except ImportError as exc:
+        raise UsageError(f"NMEA needs pynmea2 ({exc}): pip install 'coursekeeper[nmea]'") from None
+    return nmea, realtime
+
+
+def _cmd_autopilot(args, say):
+    import numpy as np
+
+    from .config import build_scenario, default_config, load_config, make_autopilot, validate
+    from .vessel import NAVAL_VESSEL
+
+    nmea, realtime = _nmea_modules()
+    listen, send = _address(args.listen, "--listen"), _address(args.send, "--send")
+    if not args.rate > 0 or (args.duration is not None and not args.duration > 0):
+        raise UsageError(f"--rate and --duration must be > 0, got {args.rate}, {args.duration}")
+    config = validate(load_config(args.config) if args.config else default_config())
+    if args.controller not in ("smc", "asmc", "asmc_ndo", "pid"):
+        raise UsageError(f"--controller must be smc, asmc, asmc_ndo or pid, got "
+                         f"{args.controller!r}")
+    if not args.timeout > 0:
+        raise UsageError(f"--timeout must be > 0, got {args.timeout}")
+    design = build_scenario(config).plant if args.config else NAVAL_VESSEL.steering_model()
+    law = make_autopilot(args.controller, config, design)
+    if args.rate * law.max_step < 0.5:
+        say(f"warning: observer gain {1 / law.max_step:g} 1/s at {args.rate:g} Hz "
+            f"(a T = {1 / (law.max_step * args.rate):.1f} > 2): the sampled loop oscillates; "
+            f"raise --rate above {0.5 / law.max_step:g} Hz")
+    setpoint = None if args.setpoint is None else float(np.deg2rad(args.setpoint))
+    pilot = nmea.NmeaAutopilot(law, setpoint=setpoint, timeout=args.timeout)
+    last = [-1.0]
+
+    def report(t, p):
+        if t - last[0] >= 1.0:
+            last[0] = t
+            e = p.heading_error(t)
+            err = "-" if e is None else f"{np.rad2deg(e):+.2f} deg"
+            say(f"{p.status}: heading error {err}, refused sentences {p.errors}")
+
+    with realtime.UdpLink(listen, send) as link:
+        say(f"autopilot {args.controller}: listening on {link.address[0]}:{link.address[1]}, "
+            f"orders to {send[0]}:{send[1]}, {args.rate:g} Hz")
+        realtime.run_autopilot(pilot, link, rate=args.rate, duration=args.duration,
+                               on_tick=report)
+
+
+def _cmd_shipsim(args, say):
+    import math
+
+    import numpy as np
+
+    from .config import build_scenario
+    from .stepper import HeldRudderShip
+
+    _, realtime = _nmea_modules()
+    listen, send = _address(args.listen, "--listen"), _address(args.send, "--send")
+    if not args.rate > 0 or (args.duration is not None and not args.duration > 0):
+        raise UsageError(f"--rate and --duration must be > 0, got {args.rate}, {args.duration}")
+    args.controllers, args.output_dt, args.integrator, args.setpoint = None, None, None, None
+    config = _config_from_args(args)
+    scenario = build_scenario(config)
+    period = 1.0 / args.rate
+    dt = period / math.ceil(period / (args.dt or 0.05) - 1e-9)  # divides the period
+    ship = realtime.NmeaShip(HeldRudderShip(scenario.plant, scenario.load, scenario.actuator, dt=dt,
+                                   psi0=np.deg2rad(args.psi0)))
+    last = [-1.0]
+
+    def report(t, s):
+        if t - last[0] >= 1.0:
+            last[0] = t
+            say(f"t {s.ship.t:7.1f} s: heading {np.rad2deg(s.ship.psi) % 360:7.2f} deg, "
+                f"rudder {np.rad2deg(s.ship.rudder):+6.2f} deg")
+
+    with realtime.UdpLink(listen, send) as link:
+        say(f"ship: listening on {link.address[0]}:{link.address[1]}, sensors to "
+            f"{send[0]}:{send[1]}, {args.rate:g} Hz")
+        realtime.run_ship(ship, link, rate=args.rate, duration=args.duration, on_tick=report)
+
+
 def main(argv=None) -> int:
     from .config import ConfigError
 
@@ -230,7 +357,8 @@ def main(argv=None) -> int:
         say = (lambda msg: None) if getattr(args, "quiet", False) else (
             lambda msg: print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr))
         commands = {"paper": _cmd_paper, "simulate": _cmd_simulate, "campaign": _cmd_campaign,
-                    "manoeuvres": _cmd_manoeuvres, "bench": _cmd_bench}
+                    "manoeuvres": _cmd_manoeuvres, "bench": _cmd_bench,
+                    "autopilot": _cmd_autopilot, "shipsim": _cmd_shipsim}
         commands[args.command](args, say)
     except UsageError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -103,6 +103,11 @@ class NonlinearDisturbanceObserver(Autopilot):
         self.a = positive("a", a)
         self.reset()
 
+    @property
+    def max_step(self) -> float:
+        """The real-time step integrates the observer in steps of at most ``1/a``, s."""
+        return 1.0 / self.a
+
     def kernel_params(self) -> np.ndarray:
         """Settings as a :data:`~coursekeeper.autopilot.CONTROL_PARAMS` vector."""
         d = self.design
@@ -154,6 +159,11 @@ class AsmcNdoAutopilot(AdaptiveSlidingModeAutopilot):
     def __init__(self, design: SteeringModel, *, eta0: float = 2.0, a: float = 30.0, **settings):
         self.a = positive("a", a)
         super().__init__(design, eta0=eta0, **settings)
+
+    @property
+    def max_step(self) -> float:
+        """The real-time step integrates the observer in steps of at most ``1/a``, s."""
+        return 1.0 / self.a
 
     def kernel_params(self) -> np.ndarray:
         """Settings as a :data:`~coursekeeper.autopilot.CONTROL_PARAMS` vector (rad units)."""

@@ -1,0 +1,244 @@
+"""Real time: the NMEA autopilot and a simulated ship, over UDP or in lockstep.
+
+Three pieces, each small:
+
+* :class:`UdpLink` — one UDP socket that receives NMEA datagrams on ``listen``
+  and sends to ``send`` (the usual transport of NMEA 0183 on a ship's network,
+  e.g. port 10110);
+* :class:`NmeaShip` — the 1-DOF ship in waves (:class:`~coursekeeper.stepper.HeldRudderShip`)
+  that talks like a ship: it sends ``HDT``, ``ROT`` and ``RSA`` and obeys ``ROR``
+  rudder orders (a stand-in for the real sensors and steering gear);
+* the loops — :func:`run_autopilot` and :func:`run_ship` run either side on a
+  link at a fixed rate against the wall clock; :func:`run_lockstep` runs both
+  in one process in simulated time (no sockets, as fast as the CPU allows),
+  exchanging the very sentences they would send on the wire.
+
+The clock and the sleep function are parameters, so tests drive the real-time
+loops without waiting on them more than needed.
+"""
+
+from __future__ import annotations
+
+import socket
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from .nmea import NmeaAutopilot, NmeaError, parse_rudder_order, ship_sentences
+from .stepper import HeldRudderShip
+from .validation import positive
+
+MAX_DATAGRAM = 65507
+
+
+def parse_address(text: str, name: str = "address") -> tuple[str, int]:
+    """``"HOST:PORT"`` (``":PORT"`` for all interfaces) as ``(host, port)``.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name`` and the text.
+    """
+    host, sep, port = str(text).rpartition(":")
+    if not sep or not port.isdigit() or not 0 <= int(port) <= 65535:
+        raise ValueError(f"{name} must be HOST:PORT with a port in 0..65535, got {text!r}")
+    return host or "0.0.0.0", int(port)
+
+
+class UdpLink:
+    """A UDP socket bound to ``listen`` that sends to ``send``.
+
+    Parameters
+    ----------
+    listen : (str, int)
+        Address to receive on (port 0: any free port, see :attr:`address`).
+    send : (str, int)
+        Address datagrams are sent to.
+    """
+
+    def __init__(self, listen: tuple[str, int], send: tuple[str, int]):
+        self.send_to = send
+        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            self._sock.bind(listen)
+        except OSError as exc:
+            self._sock.close()
+            raise ValueError(f"cannot listen on {listen[0]}:{listen[1]}: {exc.strerror}") from None
+        self._sock.setblocking(False)
+
+    @property
+    def address(self) -> tuple[str, int]:
+        """The address actually bound."""
+        return self._sock.getsockname()
+
+    def receive(self) -> list[str]:
+        """Every datagram waiting, decoded as ASCII (undecodable bytes replaced)."""
+        out = []
+        while True:
+            try:
+                data = self._sock.recv(MAX_DATAGRAM)
+            except (BlockingIOError, InterruptedError):
+                return out
+            except ConnectionRefusedError:  # an ICMP echo of an earlier send: nobody listens
+                continue
+            out.append(data.decode("ascii", errors="replace"))
+
+    def send(self, lines: list[str]) -> None:
+        """Send the sentences as one datagram, CR LF terminated (NMEA 0183 framing)."""
+        try:
+            self._sock.sendto("".join(f"{line}\r\n" for line in lines).encode("ascii"),
+                              self.send_to)
+        except ConnectionRefusedError:  # the peer is not up yet: NMEA is fire and forget
+            pass
+
+    def close(self) -> None:
+        self._sock.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+
+class NmeaShip:
+    """A simulated ship that speaks NMEA: sensor sentences out, rudder orders in.
+
+    Parameters
+    ----------
+    ship : HeldRudderShip
+        The plant (eq 9, machinery, waves).
+    talker : str
+        Talker identifier of its sentences (``"II"``, integrated instrumentation).
+
+    Notes
+    -----
+    A ``ROR`` with status ``V`` (or no order yet) puts the rudder amidships;
+    malformed orders are counted in :attr:`errors` and ignored.
+    """
+
+    def __init__(self, ship: HeldRudderShip, *, talker: str = "II"):
+        if not isinstance(ship, HeldRudderShip):
+            raise ValueError(f"ship must be a HeldRudderShip, got {ship!r}")
+        self.ship, self.talker = ship, talker
+        self.order = 0.0
+        self.errors = 0
+
+    def sentences(self) -> list[str]:
+        """``HDT``, ``ROT`` and ``RSA`` of the present state."""
+        s = self.ship
+        return ship_sentences(s.psi, s.r, s.rudder, talker=self.talker)
+
+    def obey(self, text: str) -> None:
+        """Take the last rudder order in ``text`` (one or more lines)."""
+        for line in text.splitlines():
+            if not line.strip():
+                continue
+            try:
+                order = parse_rudder_order(line)
+            except NmeaError:
+                self.errors += 1
+                continue
+            self.order = 0.0 if order is None else order
+
+    def advance(self, duration: float) -> None:
+        """Move the ship for ``duration`` seconds under the current order."""
+        self.ship.advance(self.order, duration)
+
+
+def run_lockstep(pilot: NmeaAutopilot, ship: NmeaShip, *, rate: float = 10.0,
+                 duration: float = 60.0, latency: int = 0) -> dict:
+    """Autopilot and ship in one process, simulated time, sentences exchanged as text.
+
+    Each tick the ship's sentences are fed to the autopilot, whose ``ROR`` the ship
+    obeys (after ``latency`` ticks of delay), and the ship moves on by ``1/rate``.
+
+    Parameters
+    ----------
+    pilot : NmeaAutopilot
+    ship : NmeaShip
+    rate : float
+        Control rate, Hz (``1/rate`` a whole number of the ship's ``dt``).
+    duration : float
+        Simulated time, s.
+    latency : int
+        Ticks between an order leaving the autopilot and reaching the steering gear.
+
+    Returns
+    -------
+    dict of ndarray
+        ``t`` (s), ``psi`` (rad), ``r`` (rad/s), ``rudder`` (rad, reached) and
+        ``order`` (rad, NaN when the autopilot was not steering), one per tick.
+    """
+    period = 1.0 / positive("rate", rate)
+    n = int(round(positive("duration", duration) * rate))
+    if latency < 0:
+        raise ValueError(f"latency must be >= 0 ticks, got {latency!r}")
+    pipe: list[str] = []
+    rows = np.empty((n + 1, 5))
+    for k in range(n + 1):
+        t = ship.ship.t
+        pilot.feed_text("\n".join(ship.sentences()), t)
+        order = pilot.order(t)
+        rows[k] = t, ship.ship.psi, ship.ship.r, ship.ship.rudder, np.nan if order is None \
+            else order
+        pipe.append(pilot.sentence_for(order))
+        if len(pipe) > latency:
+            ship.obey(pipe.pop(0))
+        if k < n:
+            ship.advance(period)
+    return dict(zip(("t", "psi", "r", "rudder", "order"), rows.T, strict=True))
+
+
+def _loop(tick: Callable[[float], None], rate: float, duration: float | None,
+          clock: Callable[[], float], sleep: Callable[[float], None]) -> int:
+    """Call ``tick(t)`` every ``1/rate`` s of ``clock`` until ``duration``; ticks done."""
+    period = 1.0 / positive("rate", rate)
+    if duration is not None:
+        positive("duration", duration)
+    start = clock()
+    ticks = 0
+    while duration is None or ticks * period < duration:
+        tick(clock() - start)
+        ticks += 1
+        delay = start + ticks * period - clock()
+        if delay > 0:
+            sleep(delay)
+    return ticks
+
+
+def run_autopilot(pilot: NmeaAutopilot, link: UdpLink, *, rate: float = 10.0,
+                  duration: float | None = None, clock=time.monotonic, sleep=time.sleep,
+                  on_tick: Callable | None = None) -> int:
+    """Serve the autopilot on a link: read sentences, send one ``ROR`` per tick.
+
+    Returns the number of ticks (runs until ``duration`` s, or forever if None).
+    ``on_tick(t, pilot)`` is called after each tick (logging).
+    """
+    def tick(t):
+        for text in link.receive():
+            pilot.feed_text(text, t)
+        link.send([pilot.sentence(t)])
+        if on_tick is not None:
+            on_tick(t, pilot)
+
+    return _loop(tick, rate, duration, clock, sleep)
+
+
+def run_ship(ship: NmeaShip, link: UdpLink, *, rate: float = 10.0,
+             duration: float | None = None, clock=time.monotonic, sleep=time.sleep,
+             on_tick: Callable | None = None) -> int:
+    """Serve the simulated ship on a link: obey orders, move ``1/rate``, send sensors."""
+    period = 1.0 / positive("rate", rate)
+
+    def tick(t):
+        for text in link.receive():
+            ship.obey(text)
+        ship.advance(period)
+        link.send(ship.sentences())
+        if on_tick is not None:
+            on_tick(t, ship)
+
+    return _loop(tick, rate, duration, clock, sleep)

@@ -15,6 +15,7 @@ The body origin of the naval vessel data (MSS ``navalvessel.m``) is not the CG:
 from __future__ import annotations
 
 import csv
+import functools
 import math
 import os
 from dataclasses import dataclass
@@ -410,8 +411,12 @@ def save_sections_csv(hull, path, x_origin_from_ap=NAVAL_VESSEL_X_ORIGIN_FROM_AP
             fh.write(f"{x:.15g},{b:.15g},{t:.15g}\n")
 
 
+@functools.lru_cache(maxsize=8)
 def naval_vessel_sections(x_origin_from_ap=NAVAL_VESSEL_X_ORIGIN_FROM_AP):
     """The packaged default table (:data:`NAVAL_VESSEL_SECTIONS_CSV`), in the body frame.
+
+    Read once per origin and cached (the table is immutable: a frozen dataclass of
+    read-only arrays), so campaigns do not parse it for every run.
 
     It is ``parametric_hull(lcb_from_ap=20.41)``: the centre of buoyancy sits at the
     LCG, as it must for the ship to float without trim. (The symmetric default of

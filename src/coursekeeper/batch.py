@@ -444,7 +444,7 @@ def _compiled(kind: int):
 
 def _numpy_loop(kind, params, plants, act, omega_e, cos_amp, sin_amp, phase, y0, setpoints,
                 sp_table, use_table, dt, n_steps, every, resync, out_y, out_d, store, acc):
-    """Same as :func:`_ship_loop`, vectorised over ships with numpy, looping over time."""
+    """Same as :func:`_lane_loop`, vectorised over ships with numpy, looping over time."""
     p, plant = params.T, plants.T  # p[P_X] is an array of ships
     max_angle = act[0]
     waves = LoadPhasors(omega_e, cos_amp, sin_amp, phase, dt)

@@ -197,3 +197,23 @@ def test_address_parsing_and_cli_errors(capsys):
     assert main(["shipsim", "--send", "127.0.0.1:9", "--hs", "-1"]) == 2
     err = capsys.readouterr().err
     assert "--controller must be" in err and "hs_m" in err and "Traceback" not in err
+
+
+def test_sensor_noise_makes_the_fast_observer_work_the_rudder(wave_load):
+    """Gyro 0.1 deg and rate-of-turn 2 deg/min noise: the a = 30 observer turns it into
+    rudder motion (more than doubles its RMS); a = 5 filters it. Same seed, same run."""
+    def rudder_rms(a, noise, seed=7):
+        ship = NmeaShip(HeldRudderShip(MODEL, wave_load, dt=0.05),
+                        heading_noise=0.1 * DEG * noise, rate_noise=2 * DEG / 60 * noise,
+                        rng=seed)
+        out = run_lockstep(NmeaAutopilot(AsmcNdoAutopilot(MODEL, a=a), setpoint=0.0), ship,
+                           rate=20.0, duration=150.0)
+        return np.sqrt(np.mean(out["rudder"][out["t"] > 50.0] ** 2))
+
+    quiet, noisy, slow = rudder_rms(30.0, 0), rudder_rms(30.0, 1), rudder_rms(5.0, 1)
+    assert noisy > 2.0 * quiet and slow < 0.7 * noisy
+    assert rudder_rms(30.0, 1) == noisy  # seeded: reproducible
+    with pytest.raises(ValueError, match="rng"):
+        NmeaShip(HeldRudderShip(MODEL), heading_noise=0.001)
+    with pytest.raises(ValueError, match="rate_noise"):
+        NmeaShip(HeldRudderShip(MODEL), rate_noise=-1.0, rng=1)

@@ -118,6 +118,12 @@ def build_parser() -> argparse.ArgumentParser:
     ship.add_argument("--quiet", action="store_true", help="no status lines")
     ship.add_argument("--psi0", type=float, default=10.0, help="initial heading, deg")
     ship.add_argument("--rate", type=float, default=20.0, help="sentence rate, Hz (default 20)")
+    ship.add_argument("--heading-noise", dest="heading_noise", type=float, default=0.0,
+                      help="gyro noise, standard deviation in deg (default 0)")
+    ship.add_argument("--rot-noise", dest="rot_noise", type=float, default=0.0,
+                      help="rate-of-turn noise, standard deviation in deg/min (default 0)")
+    ship.add_argument("--noise-seed", dest="noise_seed", type=int, default=0,
+                      help="seed of the sensor noise (default 0)")
     bench = sub.add_parser("bench", help="measure simulation speed")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.add_argument("--ships", type=int, default=2000)
@@ -332,8 +338,14 @@ def _cmd_shipsim(args, say):
     scenario = build_scenario(config)
     period = 1.0 / args.rate
     dt = period / math.ceil(period / (args.dt or 0.05) - 1e-9)  # divides the period
-    ship = realtime.NmeaShip(HeldRudderShip(scenario.plant, scenario.load, scenario.actuator, dt=dt,
-                                   psi0=np.deg2rad(args.psi0)))
+    if args.heading_noise < 0 or args.rot_noise < 0:
+        raise UsageError(f"--heading-noise and --rot-noise must be >= 0, got "
+                         f"{args.heading_noise}, {args.rot_noise}")
+    ship = realtime.NmeaShip(
+        HeldRudderShip(scenario.plant, scenario.load, scenario.actuator, dt=dt,
+                       psi0=np.deg2rad(args.psi0)),
+        heading_noise=np.deg2rad(args.heading_noise),
+        rate_noise=np.deg2rad(args.rot_noise) / 60.0, rng=args.noise_seed)
     last = [-1.0]
 
     def report(t, s):

@@ -27,7 +27,7 @@ import numpy as np
 
 from .nmea import NmeaAutopilot, NmeaError, parse_rudder_order, ship_sentences
 from .stepper import HeldRudderShip
-from .validation import positive
+from .validation import non_negative, positive
 
 MAX_DATAGRAM = 65507
 
@@ -112,6 +112,11 @@ class NmeaShip:
         The plant (eq 9, machinery, waves).
     talker : str
         Talker identifier of its sentences (``"II"``, integrated instrumentation).
+    heading_noise, rate_noise : float
+        Standard deviations of white Gaussian noise added to each heading (rad) and
+        rate-of-turn (rad/s) reading sent; 0 (noise-free) by default.
+    rng : numpy.random.Generator or int, optional
+        Source of that noise (a seed, or a generator); required with noise.
 
     Notes
     -----
@@ -119,17 +124,27 @@ class NmeaShip:
     malformed orders are counted in :attr:`errors` and ignored.
     """
 
-    def __init__(self, ship: HeldRudderShip, *, talker: str = "II"):
+    def __init__(self, ship: HeldRudderShip, *, talker: str = "II", heading_noise: float = 0.0,
+                 rate_noise: float = 0.0, rng=None):
         if not isinstance(ship, HeldRudderShip):
             raise ValueError(f"ship must be a HeldRudderShip, got {ship!r}")
         self.ship, self.talker = ship, talker
+        self.heading_noise = non_negative("heading_noise", heading_noise)
+        self.rate_noise = non_negative("rate_noise", rate_noise)
+        if (self.heading_noise or self.rate_noise) and rng is None:
+            raise ValueError("rng must be given (a seed or a numpy Generator) with sensor noise")
+        self.rng = None if rng is None else np.random.default_rng(rng)
         self.order = 0.0
         self.errors = 0
 
     def sentences(self) -> list[str]:
-        """``HDT``, ``ROT`` and ``RSA`` of the present state."""
+        """``HDT``, ``ROT`` and ``RSA`` of the present state (with the sensor noise)."""
         s = self.ship
-        return ship_sentences(s.psi, s.r, s.rudder, talker=self.talker)
+        psi, r = s.psi, s.r
+        if self.rng is not None:
+            psi += self.heading_noise * self.rng.standard_normal()
+            r += self.rate_noise * self.rng.standard_normal()
+        return ship_sentences(psi, r, s.rudder, talker=self.talker)
 
     def obey(self, text: str) -> None:
         """Take the last rudder order in ``text`` (one or more lines)."""

@@ -217,3 +217,14 @@ def test_sensor_noise_makes_the_fast_observer_work_the_rudder(wave_load):
         NmeaShip(HeldRudderShip(MODEL), heading_noise=0.001)
     with pytest.raises(ValueError, match="rate_noise"):
         NmeaShip(HeldRudderShip(MODEL), rate_noise=-1.0, rng=1)
+
+
+def test_a_non_finite_order_is_never_sent():
+    class Broken(SlidingModeAutopilot):
+        def command(self, t, xc, psi, r, psi_d):
+            return float("nan")
+
+    pilot = NmeaAutopilot(Broken(MODEL), setpoint=0.0)
+    feed_state(pilot, 0.0, 5 * DEG, 0.0)
+    assert pilot.order(0.0) is None and pilot.status == "controller fault"
+    assert ",V," in pilot.sentence(0.0)

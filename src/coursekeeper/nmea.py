@@ -281,7 +281,8 @@ class NmeaAutopilot:
 
     @property
     def status(self) -> str:
-        """``"steering"``, or why not (``"no heading"``, ``"no rate of turn"``)."""
+        """``"steering"``, or why not (``"no heading"``, ``"no rate of turn"``,
+        ``"controller fault"``: the law returned a non-finite order)."""
         return self._status
 
     def order(self, t: float) -> float | None:
@@ -300,6 +301,11 @@ class NmeaAutopilot:
         self._status = "steering"
         rudder = self._fresh("rudder", t)
         cmd = self.autopilot.step(t, psi, r, self.setpoint, delta_applied=rudder)
+        if not math.isfinite(cmd):  # never send a non-number to the steering gear
+            self._status = "controller fault"
+            self.autopilot.reset()
+            self.engaged = False
+            return None
         return float(np.clip(cmd, -self.max_angle, self.max_angle))
 
     def sentence(self, t: float) -> str:

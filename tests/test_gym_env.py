@@ -134,4 +134,6 @@ def test_bad_actions_and_options_are_refused():
         env.step(np.array([np.nan], dtype=np.float32))
     with pytest.raises(ValueError, match="options"):
         env.reset(options={"heading": 1.0})
+    with pytest.raises(ValueError, match="options.psi0"):
+        env.reset(options={"psi0": float("nan")})
     assert "error=" in env.render()

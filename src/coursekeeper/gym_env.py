@@ -59,7 +59,7 @@ from .spectra import SeaState
 from .stepper import HeldRudderShip
 from .strip import strip_wave_load
 from .units import wrap_angle
-from .validation import non_negative, positive
+from .validation import finite, non_negative, positive
 from .vessel import NAVAL_VESSEL, Vessel
 
 ENV_ID = "coursekeeper/CourseKeeping-v0"
@@ -152,9 +152,9 @@ class CourseKeepingEnv(gym.Env):
         if unknown:
             raise ValueError(f"reset options must be 'psi0' and/or 'setpoint', "
                              f"got {sorted(unknown)}")
-        self.setpoint = float(options.get("setpoint", 0.0))
+        self.setpoint = finite("options.setpoint", options.get("setpoint", 0.0))
         if "psi0" in options:
-            psi0 = float(options["psi0"])
+            psi0 = finite("options.psi0", options["psi0"])
         else:
             psi0 = self.setpoint + self.np_random.uniform(-self.initial_error, self.initial_error)
         self.load = None if self.sea is None else strip_wave_load(

@@ -173,3 +173,31 @@ def test_simulate_your_own_vessel(tmp_path, capsys):
     assert main(["simulate", "--config", str(bad), "--out", str(tmp_path / "r")]) == 2
     assert "disturbance" in capsys.readouterr().err
     assert not (tmp_path / "r").exists()
+
+
+def test_simulate_the_truth_model(tmp_path, capsys):
+    """--plant 4dof: the same outputs from the truth model, with surge, sway, roll."""
+    from coursekeeper.config import build_scenario
+    from coursekeeper.rao import rao_wave_loads
+    from coursekeeper.truth import FourDofVessel, simulate_truth
+
+    out = tmp_path / "truth"
+    assert main(["simulate", "--plant", "4dof", "--controllers", "asmc_ndo", "--duration", "30",
+                 "--out", str(out), "--quiet"]) == 0
+    rows = list(csv.DictReader((out / "timeseries.csv").open()))
+    assert {"asmc_ndo_u_m_s", "asmc_ndo_phi_deg", "asmc_ndo_v_m_s"} <= set(rows[0])
+    assert float(rows[0]["asmc_ndo_u_m_s"]) == pytest.approx(7.7167, rel=1e-3)  # 15 kn
+    doc = json.loads((out / "metrics.json").read_text())
+    config = tomllib.loads((out / "config.toml").read_text())
+    assert config["simulation"]["plant"] == "4dof"
+    scenario = build_scenario(validate(config))
+    direct = simulate_truth(FourDofVessel(), scenario.autopilots["asmc_ndo"],
+                            loads=rao_wave_loads(scenario.components, scenario.sea.heading,
+                                                 scenario.vessel.speed),
+                            duration=30.0, dt=scenario.dt, output_dt=scenario.output_dt)
+    assert doc["controllers"]["asmc_ndo"]["psi_rms_deg"] == pytest.approx(
+        direct.metrics()["psi_rms_deg"], rel=1e-12)
+    assert main(["simulate", "--plant", "4dof", "--integrator", "solve_ivp",
+                 "--out", str(tmp_path / "x")]) == 2
+    assert main(["paper", "--plant", "4dof", "--out", str(tmp_path / "y")]) == 2
+    assert "integrator must be 'rk4'" in capsys.readouterr().err

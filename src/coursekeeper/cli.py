@@ -20,7 +20,7 @@ OPTION_KEYS = {
     "speed": ("vessel", "speed_kn"), "duration": ("simulation", "duration_s"),
     "dt": ("simulation", "dt_s"), "output_dt": ("simulation", "output_dt_s"),
     "integrator": ("simulation", "integrator"), "setpoint": ("simulation", "setpoint_deg"),
-    "rudder_limit": ("actuator", "max_angle_deg"),
+    "rudder_limit": ("actuator", "max_angle_deg"), "plant": ("simulation", "plant"),
 }
 
 
@@ -70,6 +70,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="seeds per point of the report's sweeps (default 3)")
     sim = sub.add_parser("simulate", help="one run of any configuration")
     _add_scenario_options(sim)
+    sim.add_argument("--plant", help="1dof (eq 9, default) | 4dof (surge-sway-roll-yaw truth "
+                     "model in RAO wave forces)")
     camp = sub.add_parser("campaign", help="many runs over a grid/random sample of conditions "
                           "(resumable; local or Dask)")
     camp.add_argument("config", help="campaign TOML file")
@@ -163,6 +165,9 @@ def _cmd_paper(args, say):
     if args.report_seeds < 1:
         raise UsageError(f"--report-seeds must be >= 1, got {args.report_seeds}")
     config = _config_from_args(args)
+    if config["simulation"]["plant"] != "1dof":
+        raise UsageError("paper reproduces Section IV on the 1-DOF model (simulation.plant = "
+                         "'1dof'); run the truth model with: coursekeeper simulate --plant 4dof")
     scenario, results, document = run_paper(config, progress=say)
     seeds = tuple(range(config["sea"]["seed"], config["sea"]["seed"] + args.report_seeds))
     exp = run_experiments(config, seeds=seeds, progress=say)

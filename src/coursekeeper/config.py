@@ -113,6 +113,7 @@ SCHEMA = {
         "dt_s": (0.01, _num(0.0, 1.0, low_open=True)),
         "output_dt_s": (0.1, POSITIVE),
         "integrator": ("rk4", _choice("rk4", "solve_ivp")),
+        "plant": ("1dof", _choice("1dof", "4dof")),
         "psi0_deg": (0.0, _num(-360.0, 360.0)),
         "setpoint_deg": (0.0, _num(-360.0, 360.0)),
         "controllers": (list(CONTROLLER_NAMES), None),  # checked separately
@@ -195,6 +196,13 @@ def validate(config: dict) -> dict:
         if abs(ratio - round(ratio)) > 1e-6 * max(ratio, 1.0) or round(ratio) < 1:
             problems.append(f"simulation.{key} must be a whole multiple of simulation.dt_s "
                             f"= {sim['dt_s']!r}, got {sim[key]!r}")
+    if sim["plant"] == "4dof" and sim["integrator"] != "rk4":
+        problems.append(f"simulation.integrator must be 'rk4' with simulation.plant = '4dof', "
+                        f"got {sim['integrator']!r}")
+    if sim["plant"] == "4dof" and _vessel_overrides(full["vessel"]):
+        problems.append("simulation.plant = '4dof' needs the paper's vessel (the truth model's "
+                        "surge and roll coefficients are the naval vessel's), got [vessel] "
+                        f"overrides {sorted(_vessel_overrides(full['vessel']))}")
     if sim["output_dt_s"] > sim["duration_s"]:
         problems.append(f"simulation.output_dt_s must not exceed simulation.duration_s, "
                         f"got {sim['output_dt_s']!r}")

@@ -37,15 +37,36 @@ METRIC_COLUMNS = ("yaw_cost", "rudder_cost", "psi_rms_deg", "psi_max_deg", "delt
 
 
 def run_scenario(scenario: Scenario, *, progress=None) -> dict:
-    """Simulate every autopilot of ``scenario``; returns ``{name: SimulationResult}``."""
+    """Simulate every autopilot of ``scenario``; returns ``{name: SimulationResult}``.
+
+    With ``simulation.plant = "4dof"`` the autopilots (designed on eq 9) steer the
+    surge-sway-roll-yaw truth model (:func:`coursekeeper.truth.simulate_truth`) in
+    the sway, roll and yaw wave forces of the RAO table for the same sea
+    realisation; the results then also carry ``u``, ``v``, ``p`` and ``phi``.
+    """
+    truth = loads = None
+    if scenario.config["simulation"]["plant"] == "4dof":
+        from .rao import rao_wave_loads
+        from .truth import FourDofVessel
+
+        truth = FourDofVessel(vessel=scenario.vessel)
+        loads = rao_wave_loads(scenario.components, scenario.sea.heading, scenario.vessel.speed)
     results = {}
     for i, (name, autopilot) in enumerate(scenario.autopilots.items(), 1):
         t0 = time.perf_counter()
-        results[name] = simulate(
-            scenario.plant, autopilot, load=scenario.load, actuator=scenario.actuator,
-            duration=scenario.duration, dt=scenario.dt, output_dt=scenario.output_dt,
-            integrator=scenario.integrator, psi0=scenario.psi0, setpoint=scenario.setpoint,
-        )
+        if truth is not None:
+            from .truth import simulate_truth
+
+            results[name] = simulate_truth(
+                truth, autopilot, loads=loads, actuator=scenario.actuator,
+                duration=scenario.duration, dt=scenario.dt, output_dt=scenario.output_dt,
+                psi0=scenario.psi0, setpoint=scenario.setpoint)
+        else:
+            results[name] = simulate(
+                scenario.plant, autopilot, load=scenario.load, actuator=scenario.actuator,
+                duration=scenario.duration, dt=scenario.dt, output_dt=scenario.output_dt,
+                integrator=scenario.integrator, psi0=scenario.psi0, setpoint=scenario.setpoint,
+            )
         if progress:
             progress(f"[{i}/{len(scenario.autopilots)}] {name}: "
                      f"{time.perf_counter() - t0:.2f} s")
@@ -162,7 +183,10 @@ def _write_timeseries(path, results):
              "delta_cmd": ("deg", np.rad2deg), "delta": ("deg", np.rad2deg),
              "d": ("N_m", lambda x: x), "d_hat": ("N_m", lambda x: x),
              "s": ("deg_s", np.rad2deg), "eta_hat": ("deg_s2", np.rad2deg),
-             "integral": ("deg", np.rad2deg)}
+             "integral": ("deg", np.rad2deg),
+             # truth model (simulation.plant = "4dof")
+             "u": ("m_s", lambda x: x), "v": ("m_s", lambda x: x),
+             "p": ("deg_s", np.rad2deg), "phi": ("deg", np.rad2deg)}
     for name in names:
         for sig, (unit, conv) in units.items():
             if sig in results[name].signals:

@@ -137,3 +137,16 @@ def test_bad_actions_and_options_are_refused():
     with pytest.raises(ValueError, match="options.psi0"):
         env.reset(options={"psi0": float("nan")})
     assert "error=" in env.render()
+
+
+def test_sensor_noise_is_seeded_and_leaves_the_reward_exact():
+    env = CourseKeepingEnv(episode_s=5.0, heading_noise=0.01, rate_noise=0.001, sea=None)
+    a, _ = env.reset(seed=9, options={"psi0": 0.0})
+    b, _ = CourseKeepingEnv(episode_s=5.0, heading_noise=0.01, rate_noise=0.001,
+                            sea=None).reset(seed=9, options={"psi0": 0.0})
+    np.testing.assert_array_equal(a, b)
+    assert a[0] != 0.0 and abs(a[0]) < 0.05  # noisy observation of a zero error
+    obs, reward, *_ = env.step(np.zeros(1, dtype=np.float32))
+    assert reward == 0.0  # calm water, no rudder, on course: the true error is zero
+    with pytest.raises(ValueError, match="rate_noise"):
+        CourseKeepingEnv(rate_noise=-1.0)

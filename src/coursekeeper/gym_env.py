@@ -97,6 +97,10 @@ class CourseKeepingEnv(gym.Env):
         Half-width of the uniform initial heading error, rad.
     rudder_weight : float
         Weight ``lambda`` of the rudder term of the reward (dimensionless, >= 0).
+    heading_noise, rate_noise : float
+        Standard deviations of white Gaussian noise on the observed heading error
+        (rad) and yaw rate (rad/s), as a gyrocompass and a rate gyro would add
+        (0: exact observations). The reward uses the true heading error.
     render_mode : {None, 'ansi'}
     """
 
@@ -106,6 +110,7 @@ class CourseKeepingEnv(gym.Env):
                  actuator: RudderActuator | None = None, hull: HullSections | None = None,
                  control_dt: float = 0.5, dt: float = 0.05, episode_s: float = 600.0,
                  initial_error: float = np.deg2rad(10.0), rudder_weight: float = 0.1,
+                 heading_noise: float = 0.0, rate_noise: float = 0.0,
                  render_mode: str | None = None):
         if sea is not None and not isinstance(sea, SeaState):
             raise ValueError(f"sea must be a SeaState or None, got {sea!r}")
@@ -124,6 +129,8 @@ class CourseKeepingEnv(gym.Env):
         self.max_steps = int(round(positive("episode_s", episode_s) / self.control_dt))
         self.initial_error = non_negative("initial_error", initial_error)
         self.rudder_weight = non_negative("rudder_weight", rudder_weight)
+        self.heading_noise = non_negative("heading_noise", heading_noise)
+        self.rate_noise = non_negative("rate_noise", rate_noise)
         self.sea, self.vessel, self.render_mode = sea, vessel, render_mode
         if hull is None and vessel == NAVAL_VESSEL:
             hull = naval_vessel_sections()
@@ -190,8 +197,12 @@ class CourseKeepingEnv(gym.Env):
 
     # --- internals -------------------------------------------------------------------
     def _observation(self) -> np.ndarray:
-        e = float(wrap_angle(self.ship.psi - self.setpoint))
-        r = min(max(self.ship.r, -MAX_YAW_RATE), MAX_YAW_RATE)
+        psi, r = self.ship.psi, self.ship.r
+        if self.heading_noise or self.rate_noise:  # sensors, from the episode's generator
+            psi += self.heading_noise * self.np_random.standard_normal()
+            r += self.rate_noise * self.np_random.standard_normal()
+        e = float(wrap_angle(psi - self.setpoint))
+        r = min(max(r, -MAX_YAW_RATE), MAX_YAW_RATE)
         return np.array([e, r, self.ship.rudder])
 
     def _info(self) -> dict:

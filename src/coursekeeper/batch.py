@@ -27,7 +27,8 @@ state every ``output_dt``, shape ``(ships, n_t)`` per signal.
 Floating point. The kernels compile with strict IEEE semantics (no fast-math) and
 numpy's division rules. The exceptions: the sum of the wave components in the
 compiled loop may be reassociated and its products fused (``fastmath`` on
-:func:`_advance_waves` only) so that it vectorises, its order being arbitrary
+:func:`~coursekeeper.closed_loop.wave_table_advance` only) so that it vectorises, its
+order being arbitrary
 anyway; and compiled ``tanh`` is inline arithmetic within 2 ulp of numpy's
 (:mod:`coursekeeper.elementary`). Every ship computes the same operations in the
 same order wherever it sits in a batch, so ship ``i`` of a batch equals its
@@ -62,6 +63,7 @@ from .autopilot import (
 )
 from .closed_loop import (
     RESYNC_EVERY,
+    WAVE_ROWS,
     LoadPhasors,
     applied_rudder,
     closed_loop_rhs,
@@ -70,10 +72,10 @@ from .closed_loop import (
     controller_project,
     disturbance_estimate,
     metric_terms,
-    phasor_advance,
-    phasor_rotation,
-    phasor_start,
     rk4_step,
+    wave_table_advance,
+    wave_table_init,
+    wave_table_start,
 )
 from .labelled import SignalAttributes
 from .metrics import BASE_METRICS, metrics_from_sums
@@ -179,9 +181,6 @@ if N_CONTROL_PARAMS != 20 or N_PLANT != 5:  # pragma: no cover - the helpers bel
 WAVE_PAD = 8
 """Components are padded with zeros to a multiple of this (no scalar remainder loop)."""
 
-N_WAVE_ROWS = 6
-"""Rows of a ship's wave table: phasor (re, im), half-step and full-step rotations."""
-
 
 def _to_tuple(row, n):  # replaced by numba's to_fixed_tuple when compiling
     return tuple(row[:n])
@@ -207,37 +206,6 @@ def _lane_params(a, r, g):
             a[r + 6, g], a[r + 7, g], a[r + 8, g], a[r + 9, g], a[r + 10, g], a[r + 11, g],
             a[r + 12, g], a[r + 13, g], a[r + 14, g], a[r + 15, g], a[r + 16, g],
             a[r + 17, g], a[r + 18, g], a[r + 19, g])
-
-
-@_jit.kernel(fastmath={"reassoc", "contract"})
-def _advance_waves(wave):
-    """One step of one ship's wave phasors (its ``(6, n)`` table); moments at ``t + dt/2``
-    and ``t + dt``, N m.
-
-    The sums over components may be reassociated and the products fused
-    (``fastmath`` on this kernel only), so that the loop over components vectorises;
-    the order of a sum of wave components is arbitrary anyway.
-    """
-    d_half = 0.0
-    d_full = 0.0
-    for j in range(wave.shape[1]):
-        h_re, f_re, f_im = phasor_advance(wave[0, j], wave[1, j], wave[2, j], wave[3, j],
-                                          wave[4, j], wave[5, j])
-        wave[0, j] = f_re
-        wave[1, j] = f_im
-        d_half += h_re
-        d_full += f_re
-    return d_half, d_full
-
-
-@_jit.kernel
-def _start_waves(wave, omega_e, cos_amp, sin_amp, phase, t):
-    """Set one ship's phasors from the exact phase at ``t`` (s); the moment then, N m."""
-    total = 0.0
-    for j in range(omega_e.shape[0]):
-        wave[0, j], wave[1, j] = phasor_start(omega_e[j], cos_amp[j], sin_amp[j], phase[j], t)
-        total += wave[0, j]
-    return total
 
 
 @_jit.kernel
@@ -308,7 +276,8 @@ def _lane_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, 
     lane table (rows x :data:`LANES`, ships along the rows) and every ship's wave
     phasors in a ``(6, n)`` table. Each step
 
-    1. advances each ship's phasors (:func:`_advance_waves`, vectorised over the
+    1. advances each ship's phasors (:func:`~coursekeeper.closed_loop.wave_table_advance`,
+       vectorised over the
        components), giving the wave moment at ``t + dt/2`` and ``t + dt``;
     2. runs one loop over the ships of the block whose body is the whole RK4 step
        of one ship: :func:`~coursekeeper.closed_loop.closed_loop_rhs` four times,
@@ -336,7 +305,7 @@ def _lane_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, 
     for block in prange(n_blocks):
         i0 = n_lanes * block
         lane = np.zeros((N_ROWS, LANES))
-        waves = np.zeros((LANES, N_WAVE_ROWS, n_pad))
+        waves = np.zeros((LANES, WAVE_ROWS, n_pad))
         for g in range(n_lanes):
             i = min(i0 + g, n_ships - 1)
             for q in range(N_CONTROL_PARAMS):
@@ -347,18 +316,15 @@ def _lane_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, 
                 lane[R_Y + q, g] = y0[i, q]
             for q in range(3):
                 lane[R_SP + q, g] = setpoints[i]
-            for j in range(n):
-                waves[g, 2, j], waves[g, 3, j] = phasor_rotation(omega_e[i, j], h)
-                waves[g, 4, j], waves[g, 5, j] = phasor_rotation(omega_e[i, j], dt)
-            lane[R_D0, g] = _start_waves(waves[g], omega_e[i], cos_amp[i], sin_amp[i],
-                                         phase[i], 0.0)
+            lane[R_D0, g] = wave_table_init(waves[g], omega_e[i], cos_amp[i], sin_amp[i],
+                                            phase[i], dt)
             if store:
                 for q in range(5):
                     out_y[i, 0, q] = lane[R_Y + q, g]
                 out_d[i, 0] = lane[R_D0, g]
         for k in range(n_steps):
             for g in range(n_lanes):
-                lane[R_DH, g], lane[R_D1, g] = _advance_waves(waves[g])
+                lane[R_DH, g], lane[R_D1, g] = wave_table_advance(waves[g])
             if use_table:
                 row = min(k, last_row)  # never out of bounds, even if loads are hoisted
                 for g in range(n_lanes):
@@ -393,8 +359,8 @@ def _lane_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, 
             if (k + 1) % resync == 0:
                 for g in range(n_lanes):
                     i = min(i0 + g, n_ships - 1)
-                    lane[R_D0, g] = _start_waves(waves[g], omega_e[i], cos_amp[i], sin_amp[i],
-                                                 phase[i], (k + 1) * dt)
+                    lane[R_D0, g] = wave_table_start(waves[g], omega_e[i], cos_amp[i],
+                                                     sin_amp[i], phase[i], (k + 1) * dt)
             if store and (k + 1) % every == 0:
                 m = (k + 1) // every
                 for g in range(n_lanes):

@@ -12,8 +12,9 @@ Contents: controller dispatch by integer kind (:func:`controller_command`,
 :mod:`~coursekeeper.smc`, :mod:`~coursekeeper.ndo`, :mod:`~coursekeeper.pid`; the
 plant and rudder machinery (:func:`plant_rhs`); the closed-loop right-hand side and
 one RK4 step on the state ``(r, psi, delta, x0, x1)``; the wave-moment phase
-recurrence (:func:`phasor_start`, :func:`phasor_rotation`, :func:`phasor_advance` and
-their numpy wrapper :class:`LoadPhasors`); and the per-sample metric terms.
+recurrence (:func:`phasor_start`, :func:`phasor_rotation`, :func:`phasor_advance`, the
+wave tables of the compiled loops and their numpy counterpart :class:`LoadPhasors`);
+and the per-sample metric terms.
 
 Parameter containers are indexed, never unpacked by name: ``p[P_K]`` is a scalar
 when ``p`` is one ship's :data:`~coursekeeper.autopilot.CONTROL_PARAMS` row (compiled
@@ -294,6 +295,53 @@ def phasor_advance(re, im, half_re, half_im, full_re, full_im):
     """
     f_re, f_im = phasor_rotate(re, im, full_re, full_im)
     return re * half_re - im * half_im, f_re, f_im
+
+
+WAVE_ROWS = 6
+"""Rows of a wave table (compiled loops): phasor ``re``, ``im``; the rotation over half a
+step ``cos``, ``sin``; over a full step ``cos``, ``sin``. Shape ``(WAVE_ROWS, n)``."""
+
+
+@kernel
+def wave_table_start(table, omega_e, cos_amp, sin_amp, phase, t):
+    """Set a wave table's phasors from the exact phase at ``t`` (s); the moment then, N m.
+
+    Only the first ``len(omega_e)`` columns are set (padding columns stay zero).
+    """
+    total = 0.0
+    for j in range(omega_e.shape[0]):
+        table[0, j], table[1, j] = phasor_start(omega_e[j], cos_amp[j], sin_amp[j], phase[j], t)
+        total += table[0, j]
+    return total
+
+
+@kernel
+def wave_table_init(table, omega_e, cos_amp, sin_amp, phase, dt):
+    """Fill a wave table for the step ``dt`` (s) and start it at ``t = 0``; the moment, N m."""
+    for j in range(omega_e.shape[0]):
+        table[2, j], table[3, j] = phasor_rotation(omega_e[j], 0.5 * dt)
+        table[4, j], table[5, j] = phasor_rotation(omega_e[j], dt)
+    return wave_table_start(table, omega_e, cos_amp, sin_amp, phase, 0.0)
+
+
+@kernel(fastmath={"reassoc", "contract"})
+def wave_table_advance(table):
+    """One step of a wave table (:func:`phasor_advance` on every column).
+
+    Returns the moments at ``t + dt/2`` and ``t + dt``, N m. The sums over components
+    may be reassociated and the products fused (``fastmath`` on this kernel only), so
+    that the loop vectorises; the order of a sum of wave components is arbitrary.
+    """
+    d_half = 0.0
+    d_full = 0.0
+    for j in range(table.shape[1]):
+        h_re, f_re, f_im = phasor_advance(table[0, j], table[1, j], table[2, j], table[3, j],
+                                          table[4, j], table[5, j])
+        table[0, j] = f_re
+        table[1, j] = f_im
+        d_half += h_re
+        d_full += f_re
+    return d_half, d_full
 
 
 class LoadPhasors:

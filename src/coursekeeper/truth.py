@@ -45,13 +45,14 @@ from .closed_loop import (
     ACT_MAX,
     ACT_RATE,
     RESYNC_EVERY,
+    WAVE_ROWS,
     applied_rudder,
     controller_command,
     controller_derivative,
     controller_project,
-    phasor_advance,
-    phasor_rotation,
-    phasor_start,
+    wave_table_advance,
+    wave_table_init,
+    wave_table_start,
 )
 from .validation import finite, one_of, positive
 from .vessel import NAVAL_VESSEL, Vessel
@@ -331,33 +332,19 @@ def _truth_loop(kind, p_row, q_row, act_row, omega_e, cos_amp, sin_amp, phase, y
     act = _to_tuple(act_row, 4)
     h = 0.5 * dt
     w = dt / 6.0
-    re = np.zeros((3, n))
-    im = np.zeros((3, n))
-    rot = np.zeros((4, n))
-    for j in range(n):
-        rot[0, j], rot[1, j] = phasor_rotation(omega_e[0, j], h)
-        rot[2, j], rot[3, j] = phasor_rotation(omega_e[0, j], dt)
+    waves = np.zeros((3, WAVE_ROWS, n))  # sway, roll, yaw
     f0 = np.zeros(3)
     fh = np.zeros(3)
     f1 = np.zeros(3)
     for c in range(3):
-        for j in range(n):
-            re[c, j], im[c, j] = phasor_start(omega_e[c, j], cos_amp[c, j], sin_amp[c, j],
-                                              phase[c, j], 0.0)
-            f0[c] += re[c, j]
+        f0[c] = wave_table_init(waves[c], omega_e[c], cos_amp[c], sin_amp[c], phase[c], dt)
     y = _to_tuple(y0, N_LOOP_STATE)
     for c in range(N_LOOP_STATE):
         out_y[0, c] = y[c]
     out_d[0] = f0[2]
     for k in range(n_steps):
         for c in range(3):
-            fh[c] = 0.0
-            f1[c] = 0.0
-            for j in range(n):
-                half, re[c, j], im[c, j] = phasor_advance(re[c, j], im[c, j], rot[0, j],
-                                                          rot[1, j], rot[2, j], rot[3, j])
-                fh[c] += half
-                f1[c] += re[c, j]
+            fh[c], f1[c] = wave_table_advance(waves[c])
         k1 = _loop_rates(kind, p, q, act, y, f0[0], f0[1], f0[2], psi_d)
         k2 = _loop_rates(kind, p, q, act, _shift11(y, k1, h), fh[0], fh[1], fh[2], psi_d)
         k3 = _loop_rates(kind, p, q, act, _shift11(y, k2, h), fh[0], fh[1], fh[2], psi_d)
@@ -367,11 +354,8 @@ def _truth_loop(kind, p_row, q_row, act_row, omega_e, cos_amp, sin_amp, phase, y
         y = (y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], x0, x1)
         if (k + 1) % resync == 0:
             for c in range(3):
-                f1[c] = 0.0
-                for j in range(n):
-                    re[c, j], im[c, j] = phasor_start(omega_e[c, j], cos_amp[c, j],
-                                                      sin_amp[c, j], phase[c, j], (k + 1) * dt)
-                    f1[c] += re[c, j]
+                f1[c] = wave_table_start(waves[c], omega_e[c], cos_amp[c], sin_amp[c],
+                                         phase[c], (k + 1) * dt)
         for c in range(3):
             f0[c] = f1[c]
         if (k + 1) % every == 0:
@@ -427,21 +411,13 @@ def _integrate_compiled(model, autopilot, waves, actuator, y_py, lag, i_xc, setp
 
 
 def _wave_tables(sway, roll, yaw):
-    """``(omega_e, cos_amp, sin_amp, phase)``, each ``(3, n)``, zero-padded; None if the
-    three loads do not share their frequencies (the compiled loop needs one set)."""
+    """``(omega_e, cos_amp, sin_amp, phase)``, each ``(3, n)``: the three loads, zero-padded
+    to the longest (padding components have zero amplitude and add exact zeros)."""
     n = max(w.n_components for w in (sway, roll, yaw))
     tables = tuple(np.zeros((3, n)) for _ in range(4))
-    omega = None
     for c, w in enumerate((sway, roll, yaw)):
-        m = w.n_components
-        if m and omega is not None and (m != omega.size or not np.array_equal(w.omega_e, omega)):
-            return None
-        if m:
-            omega = w.omega_e
         for a, src in zip(tables, (w.omega_e, w.cos_amp, w.sin_amp, w.phase), strict=True):
-            a[c, :m] = src
-    if omega is not None:
-        tables[0][:] = np.pad(omega, (0, n - omega.size))
+            a[c, :w.n_components] = src
     return tables
 
 
@@ -521,15 +497,14 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
         dy[i_xc:] = autopilot.derivative(t, xc, psi, r, setpoint, applied)
         return dy
 
-    tables = _wave_tables(sway, roll, yaw)
     compiled = (engine != "numpy" and autopilot.kernel_kind is not None
-                and tables is not None and _jit.numba_available())
+                and _jit.numba_available())
     if engine == "numba" and not compiled:
-        raise ValueError("engine='numba' needs numba, an autopilot with a kernel and wave "
-                         "loads sharing their frequencies")
+        raise ValueError("engine='numba' needs numba and an autopilot with a kernel "
+                         "(kernel_kind)")
     if compiled:
-        ys, ds = _integrate_compiled(model, autopilot, tables, actuator, y, lag, i_xc, setpoint,
-                                     dt, n_steps, every)
+        ys, ds = _integrate_compiled(model, autopilot, _wave_tables(sway, roll, yaw), actuator,
+                                     y, lag, i_xc, setpoint, dt, n_steps, every)
         n_out = len(ds)
     else:
         ys, ds = _integrate_python(rhs, waves, autopilot, y, i_xc, dt, n_steps, every)

@@ -142,7 +142,7 @@ def _config_from_args(args) -> dict:
         value = getattr(args, dest, None)
         if value is not None:
             overrides.setdefault(section, {})[key] = value
-    if args.controllers is not None:
+    if getattr(args, "controllers", None) is not None:
         overrides.setdefault("simulation", {})["controllers"] = args.controllers
     return validate(merge(config, overrides))
 
@@ -290,7 +290,6 @@ def _cmd_autopilot(args, say):
     import numpy as np
 
     from .config import build_scenario, default_config, load_config, make_autopilot, validate
-    from .vessel import NAVAL_VESSEL
 
     nmea, realtime = _nmea_modules()
     listen, send = _address(args.listen, "--listen"), _address(args.send, "--send")
@@ -302,7 +301,7 @@ def _cmd_autopilot(args, say):
                          f"{args.controller!r}")
     if not args.timeout > 0:
         raise UsageError(f"--timeout must be > 0, got {args.timeout}")
-    design = build_scenario(config).plant if args.config else NAVAL_VESSEL.steering_model()
+    design = build_scenario(config).plant  # the design model of the configured vessel
     law = make_autopilot(args.controller, config, design)
     if args.rate * law.max_step < 0.5:
         say(f"warning: observer gain {1 / law.max_step:g} 1/s at {args.rate:g} Hz "
@@ -338,7 +337,6 @@ def _cmd_shipsim(args, say):
     listen, send = _address(args.listen, "--listen"), _address(args.send, "--send")
     if not args.rate > 0 or (args.duration is not None and not args.duration > 0):
         raise UsageError(f"--rate and --duration must be > 0, got {args.rate}, {args.duration}")
-    args.controllers, args.output_dt, args.integrator, args.setpoint = None, None, None, None
     config = _config_from_args(args)
     scenario = build_scenario(config)
     period = 1.0 / args.rate

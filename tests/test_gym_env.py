@@ -150,3 +150,38 @@ def test_sensor_noise_is_seeded_and_leaves_the_reward_exact():
     assert reward == 0.0  # calm water, no rudder, on course: the true error is zero
     with pytest.raises(ValueError, match="rate_noise"):
         CourseKeepingEnv(rate_noise=-1.0)
+
+
+def test_vector_env_follows_the_single_envs_through_an_autoreset():
+    """Env i of the vector env = the single env seeded s + i; NEXT_STEP autoreset."""
+    from coursekeeper.gym_env import CourseKeepingVectorEnv
+
+    n, settings = 3, {"episode_s": 3.0, "heading_noise": 1e-3, "rate_noise": 1e-4}
+    venv = gymnasium.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point",
+                              **settings)
+    assert isinstance(venv.unwrapped, CourseKeepingVectorEnv)
+    singles = [CourseKeepingEnv(**settings) for _ in range(n)]
+    obs, _ = venv.reset(seed=10)
+    np.testing.assert_array_equal(obs, [e.reset(seed=10 + i)[0] for i, e in enumerate(singles)])
+    rng = np.random.default_rng(0)
+    for k in range(13):  # episodes of 6 steps: truncated at k = 5 and 12, autoreset at k = 6
+        actions = rng.uniform(-1.5, 1.5, size=(n, 1)).astype(np.float32)
+        obs, rewards, terminated, truncated, _ = venv.step(actions)
+        assert not terminated.any()
+        if k == 6:  # the autoreset step: first observation, no reward, action ignored
+            want = [e.reset()[0] for e in singles]
+            assert np.all(rewards == 0.0) and not truncated.any()
+        else:
+            outs = [e.step(actions[i]) for i, e in enumerate(singles)]
+            want = [o[0] for o in outs]
+            np.testing.assert_allclose(rewards, [o[1] for o in outs], rtol=1e-9, atol=1e-15)
+            np.testing.assert_array_equal(truncated, [o[3] for o in outs])
+        if k < 6:
+            np.testing.assert_array_equal(obs, want)  # first episode: bit for bit
+        else:  # the new sea is phase-shifted onto the fleet clock: equal to rounding
+            np.testing.assert_allclose(obs, want, rtol=1e-9, atol=1e-12)
+    assert venv.observation_space.shape == (n, 3) and venv.action_space.shape == (n, 1)
+    with pytest.raises(ValueError, match="actions"):
+        venv.step(np.zeros((n, 2), dtype=np.float32))
+    with pytest.raises(ValueError, match="num_envs"):
+        CourseKeepingVectorEnv(num_envs=0)

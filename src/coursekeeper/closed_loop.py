@@ -365,6 +365,7 @@ class LoadPhasors:
 
     def __init__(self, omega_e, cos_amp, sin_amp, phase, dt):
         self.omega_e, self.cos_amp, self.sin_amp, self.phase = omega_e, cos_amp, sin_amp, phase
+        self.dt = dt
         self.half = phasor_rotation(omega_e, 0.5 * dt)
         self.full = phasor_rotation(omega_e, dt)
         self.resync(0.0)
@@ -381,3 +382,12 @@ class LoadPhasors:
     def resync(self, t: float) -> None:
         """Reset the phasors from the exact phase at time ``t`` (s)."""
         self.re, self.im = phasor_start(self.omega_e, self.cos_amp, self.sin_amp, self.phase, t)
+
+    def reset_row(self, i: int, t: float) -> None:
+        """Recompute ship ``i``'s rotations and phasors (at ``t``, s) after its
+        components were replaced in place; the other ships are untouched."""
+        w = self.omega_e[i]
+        for rot, tau in ((self.half, 0.5 * self.dt), (self.full, self.dt)):
+            rot[0][i], rot[1][i] = phasor_rotation(w, tau)
+        self.re[i], self.im[i] = phasor_start(w, self.cos_amp[i], self.sin_amp[i],
+                                              self.phase[i], t)

@@ -51,12 +51,14 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector.utils import batch_space
 
 from .actuator import RudderActuator
 from .hull import HullSections, naval_vessel_sections, parametric_hull
 from .sea import realise
 from .spectra import SeaState
-from .stepper import HeldRudderShip
+from .stepper import HeldRudderFleet, HeldRudderShip
 from .strip import strip_wave_load
 from .units import wrap_angle
 from .validation import finite, non_negative, positive
@@ -154,22 +156,41 @@ class CourseKeepingEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """New sea realisation and start; returns ``(observation, info)``."""
         super().reset(seed=seed)
+        self.setpoint, psi0, self.load = self._draw_episode(self.np_random, options)
+        self.ship = HeldRudderShip(self.plant, self.load, self.actuator, dt=self.dt, psi0=psi0)
+        self._steps = 0
+        return self._observation(), self._info()
+
+    def _draw_episode(self, rng, options):
+        """``(setpoint, psi0, load)`` of a new episode, drawn from ``rng`` (start, then sea)."""
         options = dict(options or {})
         unknown = set(options) - {"psi0", "setpoint"}
         if unknown:
             raise ValueError(f"reset options must be 'psi0' and/or 'setpoint', "
                              f"got {sorted(unknown)}")
-        self.setpoint = finite("options.setpoint", options.get("setpoint", 0.0))
+        setpoint = finite("options.setpoint", options.get("setpoint", 0.0))
         if "psi0" in options:
             psi0 = finite("options.psi0", options["psi0"])
         else:
-            psi0 = self.setpoint + self.np_random.uniform(-self.initial_error, self.initial_error)
-        self.load = None if self.sea is None else strip_wave_load(
-            realise(self.sea, self.np_random), self.sea.heading, self.vessel.speed, self.hull,
+            psi0 = setpoint + rng.uniform(-self.initial_error, self.initial_error)
+        load = None if self.sea is None else strip_wave_load(
+            realise(self.sea, rng), self.sea.heading, self.vessel.speed, self.hull,
             rho=self.vessel.rho, g=self.vessel.g)  # the episode's wave yaw moment, eq 14
-        self.ship = HeldRudderShip(self.plant, self.load, self.actuator, dt=self.dt, psi0=psi0)
-        self._steps = 0
-        return self._observation(), self._info()
+        return setpoint, psi0, load
+
+    def _observe(self, psi, r, rudder, setpoint, rng) -> np.ndarray:
+        """The observation of a ship state, with the sensor noise drawn from ``rng``."""
+        if self.heading_noise or self.rate_noise:
+            psi += self.heading_noise * rng.standard_normal()
+            r += self.rate_noise * rng.standard_normal()
+        e = float(wrap_angle(psi - setpoint))
+        r = min(max(r, -MAX_YAW_RATE), MAX_YAW_RATE)
+        return np.array([e, r, rudder])
+
+    def _reward(self, psi, rudder, setpoint) -> float:
+        """``-(e^2 + rudder_weight delta^2) control_dt`` on the true heading error."""
+        e = float(wrap_angle(psi - setpoint))
+        return -(e * e + self.rudder_weight * rudder * rudder) * self.control_dt
 
     def step(self, action):
         """Hold the rudder order for ``control_dt``; returns the Gymnasium 5-tuple."""
@@ -181,9 +202,7 @@ class CourseKeepingEnv(gym.Env):
         order = float(np.clip(a[0], -1.0, 1.0)) * self.actuator.max_angle
         self.ship.advance(order, self.control_dt)
         self._steps += 1
-        e = float(wrap_angle(self.ship.psi - self.setpoint))
-        delta = self.ship.rudder
-        reward = -(e * e + self.rudder_weight * delta * delta) * self.control_dt
+        reward = self._reward(self.ship.psi, self.ship.rudder, self.setpoint)
         truncated = self._steps >= self.max_steps
         return self._observation(), reward, False, truncated, self._info()
 
@@ -197,17 +216,103 @@ class CourseKeepingEnv(gym.Env):
 
     # --- internals -------------------------------------------------------------------
     def _observation(self) -> np.ndarray:
-        psi, r = self.ship.psi, self.ship.r
-        if self.heading_noise or self.rate_noise:  # sensors, from the episode's generator
-            psi += self.heading_noise * self.np_random.standard_normal()
-            r += self.rate_noise * self.np_random.standard_normal()
-        e = float(wrap_angle(psi - self.setpoint))
-        r = min(max(r, -MAX_YAW_RATE), MAX_YAW_RATE)
-        return np.array([e, r, self.ship.rudder])
+        return self._observe(self.ship.psi, self.ship.r, self.ship.rudder, self.setpoint,
+                             self.np_random)
 
     def _info(self) -> dict:
-        return {"t": self.ship.t, "psi": self.ship.psi, "psi_d": self.setpoint, "d": self.ship.d,
-                "delta_cmd": self.ship.order}
+        return {"t": self.ship.t, "psi": self.ship.psi, "psi_d": self.setpoint,
+                "d": self.ship.wave_moment, "delta_cmd": self.ship.rudder_order}
 
 
-gym.register(id=ENV_ID, entry_point="coursekeeper.gym_env:CourseKeepingEnv")
+class CourseKeepingVectorEnv(gym.vector.VectorEnv):
+    """``num_envs`` course-keeping environments advanced together (numpy over ships).
+
+    The ships share one :class:`~coursekeeper.stepper.HeldRudderFleet`; each has its
+    own seeded generator, sea and start, drawn exactly as :class:`CourseKeepingEnv`
+    draws them, so environment ``i`` after ``reset(seed=s)`` follows the single
+    environment reset with seed ``s + i``, step for step. An environment whose
+    episode is truncated restarts on the next call to :meth:`step` (Gymnasium's
+    ``NEXT_STEP`` autoreset: that call ignores its action and returns its first
+    observation with reward 0); its new sea is phase-shifted onto the fleet's clock,
+    equal to a fresh episode to rounding.
+
+    Parameters
+    ----------
+    num_envs : int
+        Number of environments.
+    **settings
+        As :class:`CourseKeepingEnv` (sea, vessel, actuator, control_dt, dt, ...).
+    """
+
+    metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(self, num_envs: int = 8, **settings):
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        settings.pop("render_mode", None)
+        self.env = CourseKeepingEnv(**settings)  # settings checked once; spaces; the helpers
+        self.num_envs = num_envs
+        self.single_observation_space = self.env.observation_space
+        self.single_action_space = self.env.action_space
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self.fleet = None
+        """The :class:`~coursekeeper.stepper.HeldRudderFleet` of the current episodes."""
+
+    def reset(self, *, seed=None, options: dict | None = None):
+        """Start every environment; ``seed`` an int (env ``i`` gets ``seed + i``) or a list."""
+        if seed is None or isinstance(seed, (int, np.integer)):
+            seeds = [None if seed is None else int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed must be an int or {self.num_envs} seeds, got {seed!r}")
+        self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        drawn = [self.env._draw_episode(rng, options) for rng in self._rngs]
+        self.setpoints = np.array([d[0] for d in drawn])
+        self.fleet = HeldRudderFleet(self.env.plant, [d[2] for d in drawn], self.env.actuator,
+                                     dt=self.env.dt, psi0=[d[1] for d in drawn])
+        self._steps = np.zeros(self.num_envs, dtype=int)
+        self._restart = np.zeros(self.num_envs, dtype=bool)
+        return self._observations(), self._infos()
+
+    def step(self, actions):
+        """Advance every environment by ``control_dt``; the Gymnasium vector 5-tuple."""
+        if self.fleet is None:
+            raise RuntimeError("call reset() before step()")
+        a = np.asarray(actions, dtype=float).reshape(self.num_envs, -1)
+        if a.shape[1] != 1 or not np.all(np.isfinite(a)):
+            raise ValueError(f"actions must be {self.num_envs} finite numbers, got {actions!r}")
+        orders = np.clip(a[:, 0], -1.0, 1.0) * self.env.actuator.max_angle
+        self.fleet.advance(orders, self.env.control_dt)
+        restarted = self._restart.copy()
+        for i in np.flatnonzero(restarted):  # NEXT_STEP autoreset: a new episode, no reward
+            setpoint, psi0, load = self.env._draw_episode(self._rngs[i], None)
+            self.fleet.restart(i, load, psi0=psi0)
+            self.setpoints[i] = setpoint
+            self._steps[i] = 0
+        self._steps[~restarted] += 1
+        rudder = self.fleet.rudder
+        psi = self.fleet.state[:, 1]
+        rewards = np.array([0.0 if restarted[i] else
+                            self.env._reward(psi[i], rudder[i], self.setpoints[i])
+                            for i in range(self.num_envs)])
+        truncated = (self._steps >= self.env.max_steps) & ~restarted
+        self._restart = truncated.copy()
+        terminated = np.zeros(self.num_envs, dtype=bool)
+        return self._observations(), rewards, terminated, truncated, self._infos()
+
+    def _observations(self) -> np.ndarray:
+        f = self.fleet
+        rudder = f.rudder
+        return np.stack([self.env._observe(f.state[i, 1], f.state[i, 0], rudder[i],
+                                           self.setpoints[i], self._rngs[i])
+                         for i in range(self.num_envs)])
+
+    def _infos(self) -> dict:
+        return {"psi": self.fleet.state[:, 1].copy(), "psi_d": self.setpoints.copy(),
+                "d": self.fleet.d.copy(), "delta_cmd": self.fleet.order.copy()}
+
+
+gym.register(id=ENV_ID, entry_point="coursekeeper.gym_env:CourseKeepingEnv",
+             vector_entry_point="coursekeeper.gym_env:CourseKeepingVectorEnv")

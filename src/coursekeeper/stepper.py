@@ -4,11 +4,16 @@ The simulators of :mod:`coursekeeper.simulate` and :mod:`coursekeeper.batch`
 integrate the autopilot with the plant as one ODE. An external controller (a
 reinforcement-learning agent, an autopilot speaking NMEA 0183) instead decides
 at its own instants and the ship moves in between under the last rudder order
-(zero-order hold). :class:`HeldRudderShip` is that plant: eq 9 with the rudder
-machinery and the heading, integrated by fixed-step RK4 with the kernels of
-:mod:`coursekeeper.closed_loop` and the wave moment advanced by its phase
-recurrence (:class:`~coursekeeper.closed_loop.LoadPhasors`, resynchronised every
-:data:`~coursekeeper.closed_loop.RESYNC_EVERY` steps).
+(zero-order hold). :class:`HeldRudderFleet` is that plant for many ships at once
+(numpy over ships): eq 9 with the rudder machinery and the heading, integrated by
+fixed-step RK4 with the kernels of :mod:`coursekeeper.closed_loop` and the wave
+moment advanced by its phase recurrence
+(:class:`~coursekeeper.closed_loop.LoadPhasors`, resynchronised every
+:data:`~coursekeeper.closed_loop.RESYNC_EVERY` steps). :class:`HeldRudderShip`
+is a fleet of one with scalar attributes.
+
+Every ship's arithmetic is elementwise, so a ship computes the same numbers alone
+or in a fleet.
 """
 
 from __future__ import annotations
@@ -22,8 +27,134 @@ from .validation import finite, positive
 from .wave_load import WaveLoad
 
 
-class HeldRudderShip:
-    """Eq 9, the rudder machinery and the heading under a held rudder order.
+def _load_arrays(loads, n_ships):
+    """Four ``(ships, n)`` arrays from WaveLoads (None: calm), zero-padded to the longest."""
+    n = max((w.n_components for w in loads if w is not None), default=0)
+    arrays = tuple(np.zeros((n_ships, n)) for _ in range(4))
+    for i, w in enumerate(loads):
+        if w is None:
+            continue
+        if not isinstance(w, WaveLoad):
+            raise ValueError(f"loads must be WaveLoad objects or None, got {w!r}")
+        for a, src in zip(arrays, (w.omega_e, w.cos_amp, w.sin_amp, w.phase), strict=True):
+            a[i, :w.n_components] = src
+    return arrays
+
+
+class HeldRudderFleet:
+    """Eq 9, the rudder machinery and the heading of many ships under held rudder orders.
+
+    Parameters
+    ----------
+    plant : SteeringModel
+        The ship model (eq 9), shared by the fleet.
+    loads : sequence of (WaveLoad or None)
+        Wave yaw moment of each ship (eq 14); None for calm water. Its length is the
+        number of ships.
+    actuator : RudderActuator, optional
+        Rudder machinery (35 deg saturation only, by default).
+    dt : float
+        RK4 step, s.
+    psi0, r0 : float or array of shape (ships,)
+        Initial headings (rad) and yaw rates (rad/s).
+    """
+
+    def __init__(self, plant: SteeringModel, loads, actuator: RudderActuator | None = None, *,
+                 dt: float = 0.05, psi0=0.0, r0=0.0):
+        if not isinstance(plant, SteeringModel):
+            raise ValueError(f"plant must be a SteeringModel, got {plant!r}")
+        self.actuator = RudderActuator() if actuator is None else actuator
+        if not isinstance(self.actuator, RudderActuator):
+            raise ValueError(f"actuator must be a RudderActuator, got {actuator!r}")
+        loads = list(loads)
+        if not loads:
+            raise ValueError("loads must name at least one ship (None for calm water)")
+        self.plant, self.dt, self.n_ships = plant, positive("dt", dt), len(loads)
+        self._plant_p = plant.kernel_params()
+        self._act_p = self.actuator.kernel_params()
+        self._waves = LoadPhasors(*_load_arrays(loads, self.n_ships), self.dt)
+        self.state = np.zeros((self.n_ships, 3))
+        """``[r (rad/s), psi (rad), machinery rudder angle (rad)]`` of each ship."""
+        self.state[:, 0] = self._column("r0", r0)
+        self.state[:, 1] = self._column("psi0", psi0)
+        self.order = np.zeros(self.n_ships)
+        """Rudder orders held now, rad (before saturation)."""
+        self.d = self._waves.value()
+        """Wave yaw moments now, N m."""
+        self._steps = 0
+
+    def _column(self, name, value) -> np.ndarray:
+        a = np.asarray(value, dtype=float).ravel()
+        if a.size not in (1, self.n_ships) or not np.all(np.isfinite(a)):
+            raise ValueError(f"{name} must be finite, one value or one per ship, got {value!r}")
+        return np.broadcast_to(a, (self.n_ships,)).copy()
+
+    @property
+    def t(self) -> float:
+        """Time since the fleet started, s."""
+        return self._steps * self.dt
+
+    @property
+    def rudder(self) -> np.ndarray:
+        """Rudder angles reached, rad (saturated; the machinery state if it has dynamics)."""
+        return np.asarray(applied_rudder(self.state[:, 2], self.order, self._act_p), dtype=float)
+
+    def advance(self, orders, duration: float) -> None:
+        """Hold the rudder ``orders`` (rad, one or one per ship) for ``duration`` seconds
+        (a whole number of ``dt``)."""
+        self.order = self._column("order", orders)
+        n = int(round(positive("duration", duration) / self.dt))
+        if n < 1 or abs(n * self.dt - duration) > 1e-9 * duration:
+            raise ValueError(f"duration must be a whole number of dt={self.dt!r}, got {duration!r}")
+        for _ in range(n):
+            self._rk4_step()
+
+    def restart(self, i: int, load: WaveLoad | None, *, psi0: float = 0.0, r0: float = 0.0):
+        """Start ship ``i`` afresh (a new episode) in the sea ``load``, at the fleet's time.
+
+        Its components are shifted in phase by ``-w_e t`` so that, on the fleet's
+        common clock, its sea starts now exactly as it would at ``t = 0``.
+        """
+        omega, cos_amp, sin_amp, phase = (a[0] for a in _load_arrays([load], 1))
+        w = self._waves
+        if omega.size > w.omega_e.shape[1]:
+            raise ValueError(f"load has {omega.size} components, more than the fleet's "
+                             f"{w.omega_e.shape[1]}")
+        m = omega.size
+        for a, src in zip((w.omega_e, w.cos_amp, w.sin_amp, w.phase),
+                          (omega, cos_amp, sin_amp, phase - omega * self.t), strict=True):
+            a[i] = 0.0
+            a[i, :m] = src
+        w.reset_row(i, self.t)
+        self.state[i] = finite("r0", r0), finite("psi0", psi0), 0.0
+        self.order[i] = 0.0
+        self.d = w.value()
+
+    def _rates(self, y, d):
+        r_dot, delta_dot, _ = plant_rhs(y[:, 0], y[:, 2], self.order, d, self._plant_p,
+                                        self._act_p)
+        rates = np.empty_like(y)
+        rates[:, 0], rates[:, 1], rates[:, 2] = r_dot, y[:, 0], delta_dot  # eq 9, psi, machinery
+        return rates
+
+    def _rk4_step(self):
+        h = self.dt
+        d_half, d_next = self._waves.advance()
+        y = self.state
+        k1 = self._rates(y, self.d)
+        k2 = self._rates(y + 0.5 * h * k1, d_half)
+        k3 = self._rates(y + 0.5 * h * k2, d_half)
+        k4 = self._rates(y + h * k3, d_next)
+        self.state = y + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        self._steps += 1
+        if self._steps % RESYNC_EVERY == 0:  # exact phases: no drift over long runs
+            self._waves.resync(self.t)
+            d_next = self._waves.value()
+        self.d = d_next
+
+
+class HeldRudderShip(HeldRudderFleet):
+    """One ship under a held rudder order (:class:`HeldRudderFleet` of one, scalar attributes).
 
     Parameters
     ----------
@@ -42,71 +173,37 @@ class HeldRudderShip:
     def __init__(self, plant: SteeringModel, load: WaveLoad | None = None,
                  actuator: RudderActuator | None = None, *, dt: float = 0.05,
                  psi0: float = 0.0, r0: float = 0.0):
-        if not isinstance(plant, SteeringModel):
-            raise ValueError(f"plant must be a SteeringModel, got {plant!r}")
         if load is not None and not isinstance(load, WaveLoad):
             raise ValueError(f"load must be a WaveLoad or None, got {load!r}")
-        self.actuator = RudderActuator() if actuator is None else actuator
-        if not isinstance(self.actuator, RudderActuator):
-            raise ValueError(f"actuator must be a RudderActuator, got {actuator!r}")
-        self.plant, self.load, self.dt = plant, load, positive("dt", dt)
-        self._plant_p = plant.kernel_params()
-        self._act_p = self.actuator.kernel_params()
-        comps = (np.zeros((1, 0)),) * 4 if load is None else tuple(
-            a[None] for a in (load.omega_e, load.cos_amp, load.sin_amp, load.phase))
-        self._waves = LoadPhasors(*comps, self.dt)
-        self.state = np.array([finite("r0", r0), finite("psi0", psi0), 0.0])
-        """``[r (rad/s), psi (rad), machinery rudder angle (rad)]``."""
-        self.order = 0.0
-        """Rudder order held now, rad (before saturation)."""
-        self.d = float(self._waves.value()[0])
-        """Wave yaw moment now, N m."""
-        self._steps = 0
-
-    @property
-    def t(self) -> float:
-        """Time since the start, s."""
-        return self._steps * self.dt
+        super().__init__(plant, [load], actuator, dt=dt, psi0=finite("psi0", psi0),
+                         r0=finite("r0", r0))
+        self.load = load
 
     @property
     def r(self) -> float:
         """Yaw rate, rad/s."""
-        return float(self.state[0])
+        return float(self.state[0, 0])
 
     @property
     def psi(self) -> float:
         """Heading, rad (not wrapped)."""
-        return float(self.state[1])
+        return float(self.state[0, 1])
 
     @property
     def rudder(self) -> float:
         """Rudder angle reached, rad (saturated; the machinery state if it has dynamics)."""
-        return float(applied_rudder(self.state[2], self.order, self._act_p))
+        return float(super().rudder[0])
+
+    @property
+    def wave_moment(self) -> float:
+        """Wave yaw moment now, N m."""
+        return float(self.d[0])
+
+    @property
+    def rudder_order(self) -> float:
+        """Rudder order held now, rad."""
+        return float(self.order[0])
 
     def advance(self, order: float, duration: float) -> None:
         """Hold the rudder ``order`` (rad) for ``duration`` seconds (a whole number of ``dt``)."""
-        self.order = finite("order", order)
-        n = int(round(positive("duration", duration) / self.dt))
-        if n < 1 or abs(n * self.dt - duration) > 1e-9 * duration:
-            raise ValueError(f"duration must be a whole number of dt={self.dt!r}, got {duration!r}")
-        for _ in range(n):
-            self._rk4_step()
-
-    def _rates(self, y, d):
-        r_dot, delta_dot, _ = plant_rhs(y[0], y[2], self.order, d, self._plant_p, self._act_p)
-        return np.array([r_dot, y[0], delta_dot])  # eq 9, heading, machinery
-
-    def _rk4_step(self):
-        h = self.dt
-        d_half, d_next = (float(v[0]) for v in self._waves.advance())
-        y = self.state
-        k1 = self._rates(y, self.d)
-        k2 = self._rates(y + 0.5 * h * k1, d_half)
-        k3 = self._rates(y + 0.5 * h * k2, d_half)
-        k4 = self._rates(y + h * k3, d_next)
-        self.state = y + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        self._steps += 1
-        if self._steps % RESYNC_EVERY == 0:  # exact phases: no drift over long runs
-            self._waves.resync(self.t)
-            d_next = float(self._waves.value()[0])
-        self.d = d_next
+        super().advance(finite("order", order), duration)

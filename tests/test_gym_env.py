@@ -185,3 +185,22 @@ def test_vector_env_follows_the_single_envs_through_an_autoreset():
         venv.step(np.zeros((n, 2), dtype=np.float32))
     with pytest.raises(ValueError, match="num_envs"):
         CourseKeepingVectorEnv(num_envs=0)
+
+
+def test_the_truth_model_environment():
+    """plant='4dof': the surge-sway-roll-yaw ship in RAO loads, same API and checks."""
+    from gymnasium.utils.env_checker import check_env
+
+    from coursekeeper.truth import FourDofVessel
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(gymnasium.make(ENV_ID, plant="4dof", episode_s=5.0).unwrapped)
+    env = CourseKeepingEnv(plant="4dof", episode_s=60.0)
+    obs, _ = env.reset(seed=2, options={"psi0": 10 * DEG})
+    assert isinstance(env.plant, FourDofVessel) and set(env.load) == {"sway", "roll", "yaw"}
+    for _ in range(120):
+        obs, *_ = env.step(np.array([2.0 * obs[0] + 20.0 * obs[1]], dtype=np.float32))
+    assert abs(obs[0]) < 2 * DEG  # the PD policy brings the heading back on the fuller ship
+    with pytest.raises(ValueError, match="plant"):
+        CourseKeepingEnv(plant="6dof")

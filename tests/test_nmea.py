@@ -228,3 +228,20 @@ def test_a_non_finite_order_is_never_sent():
     feed_state(pilot, 0.0, 5 * DEG, 0.0)
     assert pilot.order(0.0) is None and pilot.status == "controller fault"
     assert ",V," in pilot.sentence(0.0)
+
+
+def test_the_nmea_autopilot_keeps_the_truth_model_on_course():
+    """The simulated NMEA ship can be the surge-sway-roll-yaw truth model."""
+    from coursekeeper.rao import rao_wave_loads
+    from coursekeeper.sea import realise
+    from coursekeeper.spectra import SeaState
+    from coursekeeper.truth import FourDofVessel
+
+    sea = SeaState()
+    loads = rao_wave_loads(realise(sea, 1), sea.heading, NAVAL_VESSEL.speed)
+    ship = NmeaShip(HeldRudderShip(FourDofVessel(), loads, dt=0.05, psi0=10 * DEG))
+    out = run_lockstep(NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL), setpoint=0.0), ship,
+                       rate=20.0, duration=150.0)
+    late = out["t"] > 75.0
+    assert np.sqrt(np.mean(out["psi"][late] ** 2)) < 0.5 * DEG
+    assert np.max(np.abs(out["rudder"])) <= 35 * DEG and ship.errors == 0

@@ -117,6 +117,8 @@ def build_parser() -> argparse.ArgumentParser:
                               "most 0.05 s)")):
         ship.add_argument(flag, type=kind, help=text)
     ship.add_argument("--rudder-limit", dest="rudder_limit", type=float, help="rudder limit, deg")
+    ship.add_argument("--plant", help="1dof (eq 9, default) | 4dof (surge-sway-roll-yaw truth "
+                      "model in RAO wave forces)")
     ship.add_argument("--quiet", action="store_true", help="no status lines")
     ship.add_argument("--psi0", type=float, default=10.0, help="initial heading, deg")
     ship.add_argument("--rate", type=float, default=20.0, help="sentence rate, Hz (default 20)")
@@ -344,9 +346,16 @@ def _cmd_shipsim(args, say):
     if args.heading_noise < 0 or args.rot_noise < 0:
         raise UsageError(f"--heading-noise and --rot-noise must be >= 0, got "
                          f"{args.heading_noise}, {args.rot_noise}")
+    if config["simulation"]["plant"] == "4dof":
+        from .rao import rao_wave_loads
+        from .truth import FourDofVessel
+
+        plant = FourDofVessel(vessel=scenario.vessel)
+        load = rao_wave_loads(scenario.components, scenario.sea.heading, scenario.vessel.speed)
+    else:
+        plant, load = scenario.plant, scenario.load
     ship = realtime.NmeaShip(
-        HeldRudderShip(scenario.plant, scenario.load, scenario.actuator, dt=dt,
-                       psi0=np.deg2rad(args.psi0)),
+        HeldRudderShip(plant, load, scenario.actuator, dt=dt, psi0=np.deg2rad(args.psi0)),
         heading_noise=np.deg2rad(args.heading_noise),
         rate_noise=np.deg2rad(args.rot_noise) / 60.0, rng=args.noise_seed)
     last = [-1.0]

@@ -56,12 +56,14 @@ from gymnasium.vector.utils import batch_space
 
 from .actuator import RudderActuator
 from .hull import HullSections, naval_vessel_sections, parametric_hull
+from .rao import rao_wave_loads
 from .sea import realise
 from .spectra import SeaState
 from .stepper import HeldRudderFleet, HeldRudderShip
 from .strip import strip_wave_load
+from .truth import FourDofVessel
 from .units import wrap_angle
-from .validation import finite, non_negative, positive
+from .validation import finite, non_negative, one_of, positive
 from .vessel import NAVAL_VESSEL, Vessel
 
 ENV_ID = "coursekeeper/CourseKeeping-v0"
@@ -84,6 +86,10 @@ class CourseKeepingEnv(gym.Env):
         default); None for calm water.
     vessel : Vessel
         The ship (the paper's naval vessel at 15 kn).
+    plant : {'1dof', '4dof'}
+        Eq 9 under the strip-theory yaw moment, or the surge-sway-roll-yaw truth
+        model (:class:`~coursekeeper.truth.FourDofVessel`) under the RAO table's
+        sway, roll and yaw loads of the same sea (the paper's vessel only).
     actuator : RudderActuator, optional
         Rudder machinery (35 deg saturation only, by default).
     hull : HullSections, optional
@@ -109,7 +115,8 @@ class CourseKeepingEnv(gym.Env):
     metadata = {"render_modes": ["ansi"], "render_fps": 2}
 
     def __init__(self, *, sea: SeaState | None = PAPER_SEA, vessel: Vessel = NAVAL_VESSEL,
-                 actuator: RudderActuator | None = None, hull: HullSections | None = None,
+                 plant: str = "1dof", actuator: RudderActuator | None = None,
+                 hull: HullSections | None = None,
                  control_dt: float = 0.5, dt: float = 0.05, episode_s: float = 600.0,
                  initial_error: float = np.deg2rad(10.0), rudder_weight: float = 0.1,
                  heading_noise: float = 0.0, rate_noise: float = 0.0,
@@ -143,7 +150,12 @@ class CourseKeepingEnv(gym.Env):
         if not isinstance(hull, HullSections):
             raise ValueError(f"hull must be HullSections, got {hull!r}")
         self.hull = hull
-        self.plant = vessel.steering_model()
+        plant = one_of("plant", plant, ("1dof", "4dof"))
+        if plant == "4dof" and vessel != NAVAL_VESSEL:
+            raise ValueError("plant='4dof' needs the paper's vessel (the truth model's surge and "
+                             "roll coefficients are the naval vessel's)")
+        self.plant = vessel.steering_model() if plant == "1dof" else FourDofVessel(vessel=vessel)
+        """The simulated ship: eq 9 (SteeringModel) or the truth model (FourDofVessel)."""
         limit = self.actuator.max_angle
         self.observation_space = spaces.Box(
             low=np.array([-np.pi, -MAX_YAW_RATE, -limit]),
@@ -173,9 +185,14 @@ class CourseKeepingEnv(gym.Env):
             psi0 = finite("options.psi0", options["psi0"])
         else:
             psi0 = setpoint + rng.uniform(-self.initial_error, self.initial_error)
-        load = None if self.sea is None else strip_wave_load(
-            realise(self.sea, rng), self.sea.heading, self.vessel.speed, self.hull,
-            rho=self.vessel.rho, g=self.vessel.g)  # the episode's wave yaw moment, eq 14
+        if self.sea is None:
+            return setpoint, psi0, None
+        components = realise(self.sea, rng)
+        if isinstance(self.plant, FourDofVessel):  # sway, roll and yaw loads, shared phases
+            return setpoint, psi0, rao_wave_loads(components, self.sea.heading,
+                                                  self.vessel.speed)
+        load = strip_wave_load(components, self.sea.heading, self.vessel.speed, self.hull,
+                               rho=self.vessel.rho, g=self.vessel.g)  # yaw moment, eq 14
         return setpoint, psi0, load
 
     def _observe(self, psi, r, rudder, setpoint, rng) -> np.ndarray:
@@ -293,7 +310,7 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
             self._steps[i] = 0
         self._steps[~restarted] += 1
         rudder = self.fleet.rudder
-        psi = self.fleet.state[:, 1]
+        psi = self.fleet.psi_all
         rewards = np.array([0.0 if restarted[i] else
                             self.env._reward(psi[i], rudder[i], self.setpoints[i])
                             for i in range(self.num_envs)])
@@ -305,12 +322,13 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
     def _observations(self) -> np.ndarray:
         f = self.fleet
         rudder = f.rudder
-        return np.stack([self.env._observe(f.state[i, 1], f.state[i, 0], rudder[i],
+        psi, r = f.psi_all, f.r_all
+        return np.stack([self.env._observe(psi[i], r[i], rudder[i],
                                            self.setpoints[i], self._rngs[i])
                          for i in range(self.num_envs)])
 
     def _infos(self) -> dict:
-        return {"psi": self.fleet.state[:, 1].copy(), "psi_d": self.setpoints.copy(),
+        return {"psi": self.fleet.psi_all.copy(), "psi_d": self.setpoints.copy(),
                 "d": self.fleet.d.copy(), "delta_cmd": self.fleet.order.copy()}
 
 

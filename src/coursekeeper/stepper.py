@@ -5,12 +5,20 @@ integrate the autopilot with the plant as one ODE. An external controller (a
 reinforcement-learning agent, an autopilot speaking NMEA 0183) instead decides
 at its own instants and the ship moves in between under the last rudder order
 (zero-order hold). :class:`HeldRudderFleet` is that plant for many ships at once
-(numpy over ships): eq 9 with the rudder machinery and the heading, integrated by
-fixed-step RK4 with the kernels of :mod:`coursekeeper.closed_loop` and the wave
-moment advanced by its phase recurrence
-(:class:`~coursekeeper.closed_loop.LoadPhasors`, resynchronised every
-:data:`~coursekeeper.closed_loop.RESYNC_EVERY` steps). :class:`HeldRudderShip`
-is a fleet of one with scalar attributes.
+(numpy over ships), either
+
+* eq 9 (a :class:`~coursekeeper.steering.SteeringModel`) under the wave yaw moment
+  of eq 14, state ``[r, psi, delta]``, or
+* the surge-sway-roll-yaw truth model (a :class:`~coursekeeper.truth.FourDofVessel`)
+  under wave sway force, roll and yaw moments (``{"sway", "roll", "yaw"}``
+  WaveLoads, e.g. :func:`coursekeeper.rao.rao_wave_loads`), state
+  ``[u, v, p, r, phi, psi, x, y, delta]``,
+
+with the rudder machinery, integrated by fixed-step RK4 with the kernels of
+:mod:`coursekeeper.closed_loop` and :mod:`coursekeeper.truth` and every wave load
+advanced by its phase recurrence (:class:`~coursekeeper.closed_loop.LoadPhasors`,
+resynchronised every :data:`~coursekeeper.closed_loop.RESYNC_EVERY` steps).
+:class:`HeldRudderShip` is a fleet of one with scalar attributes.
 
 Every ship's arithmetic is elementwise, so a ship computes the same numbers alone
 or in a fleet.
@@ -20,11 +28,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from .actuator import RudderActuator
-from .closed_loop import RESYNC_EVERY, LoadPhasors, applied_rudder, plant_rhs
+from .actuator import RudderActuator, rudder_rate_kernel
+from .closed_loop import (
+    ACT_DYN,
+    ACT_LAG,
+    ACT_MAX,
+    ACT_RATE,
+    RESYNC_EVERY,
+    LoadPhasors,
+    applied_rudder,
+    plant_rhs,
+)
 from .steering import SteeringModel
+from .truth import I_PSI, I_R, FourDofVessel, four_dof_rhs, initial_state
 from .validation import finite, positive
 from .wave_load import WaveLoad
+
+CHANNELS = ("sway", "roll", "yaw")
+"""Wave-load channels of the truth model, in :func:`~coursekeeper.truth.four_dof_rhs` order."""
 
 
 def _load_arrays(loads, n_ships):
@@ -41,16 +62,27 @@ def _load_arrays(loads, n_ships):
     return arrays
 
 
+def _channel(load, name: str):
+    """The ``name`` WaveLoad of a truth-model load entry (a dict, or None for calm)."""
+    if load is None:
+        return None
+    if not isinstance(load, dict) or not set(load) <= set(CHANNELS):
+        raise ValueError(f"truth-model loads must be dicts with keys from {CHANNELS} "
+                         f"(or None), got {load!r}")
+    return load.get(name)
+
+
 class HeldRudderFleet:
-    """Eq 9, the rudder machinery and the heading of many ships under held rudder orders.
+    """Many ships (eq 9 or the truth model) and their rudder machinery under held orders.
 
     Parameters
     ----------
-    plant : SteeringModel
-        The ship model (eq 9), shared by the fleet.
-    loads : sequence of (WaveLoad or None)
-        Wave yaw moment of each ship (eq 14); None for calm water. Its length is the
-        number of ships.
+    plant : SteeringModel or FourDofVessel
+        The ship model, shared by the fleet.
+    loads : sequence
+        One entry per ship: for eq 9 its wave yaw moment (WaveLoad, eq 14), for the
+        truth model a dict of WaveLoads ``{"sway", "roll", "yaw"}`` (missing: calm);
+        None for calm water. Its length is the number of ships.
     actuator : RudderActuator, optional
         Rudder machinery (35 deg saturation only, by default).
     dt : float
@@ -61,8 +93,8 @@ class HeldRudderFleet:
 
     def __init__(self, plant: SteeringModel, loads, actuator: RudderActuator | None = None, *,
                  dt: float = 0.05, psi0=0.0, r0=0.0):
-        if not isinstance(plant, SteeringModel):
-            raise ValueError(f"plant must be a SteeringModel, got {plant!r}")
+        if not isinstance(plant, (SteeringModel, FourDofVessel)):
+            raise ValueError(f"plant must be a SteeringModel or a FourDofVessel, got {plant!r}")
         self.actuator = RudderActuator() if actuator is None else actuator
         if not isinstance(self.actuator, RudderActuator):
             raise ValueError(f"actuator must be a RudderActuator, got {actuator!r}")
@@ -72,15 +104,25 @@ class HeldRudderFleet:
         self.plant, self.dt, self.n_ships = plant, positive("dt", dt), len(loads)
         self._plant_p = plant.kernel_params()
         self._act_p = self.actuator.kernel_params()
-        self._waves = LoadPhasors(*_load_arrays(loads, self.n_ships), self.dt)
-        self.state = np.zeros((self.n_ships, 3))
-        """``[r (rad/s), psi (rad), machinery rudder angle (rad)]`` of each ship."""
-        self.state[:, 0] = self._column("r0", r0)
-        self.state[:, 1] = self._column("psi0", psi0)
+        self.truth = isinstance(plant, FourDofVessel)
+        # state layout and wave channels of the plant (chosen here, not in the time loop)
+        if self.truth:
+            self.i_r, self.i_psi, self.i_delta, self._rates = I_R, I_PSI, 8, self._truth_rates
+            channels = [[_channel(w, c) for w in loads] for c in CHANNELS]
+            self._start = initial_state(plant)
+        else:
+            self.i_r, self.i_psi, self.i_delta, self._rates = 0, 1, 2, self._one_dof_rates
+            channels = [loads]
+            self._start = np.zeros(2)
+        self._waves = [LoadPhasors(*_load_arrays(c, self.n_ships), self.dt) for c in channels]
+        self.state = np.zeros((self.n_ships, self._start.size + 1))
+        """Plant state and machinery rudder angle (rad) of each ship (module docstring)."""
+        self.state[:, :-1] = self._start
+        self.state[:, self.i_r] = self._column("r0", r0)
+        self.state[:, self.i_psi] = self._column("psi0", psi0)
         self.order = np.zeros(self.n_ships)
         """Rudder orders held now, rad (before saturation)."""
-        self.d = self._waves.value()
-        """Wave yaw moments now, N m."""
+        self._f = [w.value() for w in self._waves]  # wave loads now, per channel
         self._steps = 0
 
     def _column(self, name, value) -> np.ndarray:
@@ -95,9 +137,25 @@ class HeldRudderFleet:
         return self._steps * self.dt
 
     @property
+    def d(self) -> np.ndarray:
+        """Wave yaw moments now, N m."""
+        return self._f[-1]
+
+    @property
+    def psi_all(self) -> np.ndarray:
+        """Headings, rad (not wrapped)."""
+        return self.state[:, self.i_psi]
+
+    @property
+    def r_all(self) -> np.ndarray:
+        """Yaw rates, rad/s."""
+        return self.state[:, self.i_r]
+
+    @property
     def rudder(self) -> np.ndarray:
         """Rudder angles reached, rad (saturated; the machinery state if it has dynamics)."""
-        return np.asarray(applied_rudder(self.state[:, 2], self.order, self._act_p), dtype=float)
+        return np.asarray(applied_rudder(self.state[:, self.i_delta], self.order, self._act_p),
+                          dtype=float)
 
     def advance(self, orders, duration: float) -> None:
         """Hold the rudder ``orders`` (rad, one or one per ship) for ``duration`` seconds
@@ -109,48 +167,63 @@ class HeldRudderFleet:
         for _ in range(n):
             self._rk4_step()
 
-    def restart(self, i: int, load: WaveLoad | None, *, psi0: float = 0.0, r0: float = 0.0):
+    def restart(self, i: int, load, *, psi0: float = 0.0, r0: float = 0.0):
         """Start ship ``i`` afresh (a new episode) in the sea ``load``, at the fleet's time.
 
         Its components are shifted in phase by ``-w_e t`` so that, on the fleet's
         common clock, its sea starts now exactly as it would at ``t = 0``.
         """
-        omega, cos_amp, sin_amp, phase = (a[0] for a in _load_arrays([load], 1))
-        w = self._waves
-        if omega.size > w.omega_e.shape[1]:
-            raise ValueError(f"load has {omega.size} components, more than the fleet's "
-                             f"{w.omega_e.shape[1]}")
-        m = omega.size
-        for a, src in zip((w.omega_e, w.cos_amp, w.sin_amp, w.phase),
-                          (omega, cos_amp, sin_amp, phase - omega * self.t), strict=True):
-            a[i] = 0.0
-            a[i, :m] = src
-        w.reset_row(i, self.t)
-        self.state[i] = finite("r0", r0), finite("psi0", psi0), 0.0
+        parts = [_channel(load, c) for c in CHANNELS] if self.truth else [load]
+        for w, part in zip(self._waves, parts, strict=True):
+            omega, cos_amp, sin_amp, phase = (a[0] for a in _load_arrays([part], 1))
+            if omega.size > w.omega_e.shape[1]:
+                raise ValueError(f"load has {omega.size} components, more than the fleet's "
+                                 f"{w.omega_e.shape[1]}")
+            m = omega.size
+            for a, src in zip((w.omega_e, w.cos_amp, w.sin_amp, w.phase),
+                              (omega, cos_amp, sin_amp, phase - omega * self.t), strict=True):
+                a[i] = 0.0
+                a[i, :m] = src
+            w.reset_row(i, self.t)
+        self.state[i, :-1] = self._start
+        self.state[i, -1] = 0.0
+        self.state[i, self.i_r], self.state[i, self.i_psi] = finite("r0", r0), finite("psi0", psi0)
         self.order[i] = 0.0
-        self.d = w.value()
+        self._f = [w.value() for w in self._waves]
 
-    def _rates(self, y, d):
-        r_dot, delta_dot, _ = plant_rhs(y[:, 0], y[:, 2], self.order, d, self._plant_p,
+    def _one_dof_rates(self, y, f):
+        r_dot, delta_dot, _ = plant_rhs(y[:, 0], y[:, 2], self.order, f[0], self._plant_p,
                                         self._act_p)
         rates = np.empty_like(y)
         rates[:, 0], rates[:, 1], rates[:, 2] = r_dot, y[:, 0], delta_dot  # eq 9, psi, machinery
         return rates
 
+    def _truth_rates(self, y, f):
+        applied = applied_rudder(y[:, 8], self.order, self._act_p)
+        u = np.stack(np.broadcast_arrays(applied, *f), axis=-1)
+        rates = np.empty_like(y)
+        rates[:, :8] = four_dof_rhs(0.0, y[:, :8], u, self.plant, self._plant_p)
+        act = self._act_p
+        rates[:, 8] = rudder_rate_kernel(y[:, 8], self.order, act[ACT_MAX], act[ACT_LAG],
+                                         act[ACT_RATE]) * act[ACT_DYN]  # machinery
+        return rates
+
     def _rk4_step(self):
         h = self.dt
-        d_half, d_next = self._waves.advance()
+        halves, nexts = zip(*(w.advance() for w in self._waves), strict=True)
         y = self.state
-        k1 = self._rates(y, self.d)
-        k2 = self._rates(y + 0.5 * h * k1, d_half)
-        k3 = self._rates(y + 0.5 * h * k2, d_half)
-        k4 = self._rates(y + h * k3, d_next)
+        k1 = self._rates(y, self._f)
+        k2 = self._rates(y + 0.5 * h * k1, halves)
+        k3 = self._rates(y + 0.5 * h * k2, halves)
+        k4 = self._rates(y + h * k3, nexts)
         self.state = y + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         self._steps += 1
+        nexts = list(nexts)
         if self._steps % RESYNC_EVERY == 0:  # exact phases: no drift over long runs
-            self._waves.resync(self.t)
-            d_next = self._waves.value()
-        self.d = d_next
+            for c, w in enumerate(self._waves):
+                w.resync(self.t)
+                nexts[c] = w.value()
+        self._f = nexts
 
 
 class HeldRudderShip(HeldRudderFleet):
@@ -158,10 +231,11 @@ class HeldRudderShip(HeldRudderFleet):
 
     Parameters
     ----------
-    plant : SteeringModel
-        The ship (eq 9).
-    load : WaveLoad or None
-        Wave yaw moment (eq 14); None for calm water.
+    plant : SteeringModel or FourDofVessel
+        The ship (eq 9 or the truth model).
+    load : WaveLoad, dict of WaveLoad, or None
+        Wave yaw moment (eq 14) for eq 9; ``{"sway", "roll", "yaw"}`` loads for the
+        truth model; None for calm water.
     actuator : RudderActuator, optional
         Rudder machinery (35 deg saturation only, by default).
     dt : float
@@ -170,11 +244,11 @@ class HeldRudderShip(HeldRudderFleet):
         Initial heading (rad) and yaw rate (rad/s).
     """
 
-    def __init__(self, plant: SteeringModel, load: WaveLoad | None = None,
-                 actuator: RudderActuator | None = None, *, dt: float = 0.05,
-                 psi0: float = 0.0, r0: float = 0.0):
-        if load is not None and not isinstance(load, WaveLoad):
-            raise ValueError(f"load must be a WaveLoad or None, got {load!r}")
+    def __init__(self, plant, load=None, actuator: RudderActuator | None = None, *,
+                 dt: float = 0.05, psi0: float = 0.0, r0: float = 0.0):
+        if load is not None and not isinstance(load, (WaveLoad, dict)):
+            raise ValueError(f"load must be a WaveLoad, a dict of WaveLoads or None, "
+                             f"got {load!r}")
         super().__init__(plant, [load], actuator, dt=dt, psi0=finite("psi0", psi0),
                          r0=finite("r0", r0))
         self.load = load
@@ -182,12 +256,12 @@ class HeldRudderShip(HeldRudderFleet):
     @property
     def r(self) -> float:
         """Yaw rate, rad/s."""
-        return float(self.state[0, 0])
+        return float(self.state[0, self.i_r])
 
     @property
     def psi(self) -> float:
         """Heading, rad (not wrapped)."""
-        return float(self.state[0, 1])
+        return float(self.state[0, self.i_psi])
 
     @property
     def rudder(self) -> float:

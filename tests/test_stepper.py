@@ -1,0 +1,89 @@
+"""The ship under a held rudder order: eq 9 and the truth model, one ship or a fleet."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from coursekeeper.actuator import RudderActuator
+from coursekeeper.bench import make_loads
+from coursekeeper.rao import rao_wave_loads
+from coursekeeper.sea import realise
+from coursekeeper.spectra import SeaState
+from coursekeeper.stepper import HeldRudderFleet, HeldRudderShip
+from coursekeeper.truth import FourDofVessel, four_dof_rhs, initial_state
+from coursekeeper.vessel import NAVAL_VESSEL
+from coursekeeper.wave_load import WaveLoad
+
+MODEL = NAVAL_VESSEL.steering_model()
+TRUTH = FourDofVessel()
+DEG = np.pi / 180
+
+
+@pytest.fixture(scope="module")
+def rao_loads():
+    sea = SeaState()
+    return rao_wave_loads(realise(sea, 3), sea.heading, NAVAL_VESSEL.speed)
+
+
+@pytest.mark.parametrize("waves", [False, True], ids=["calm", "waves"])
+def test_truth_model_under_a_held_rudder_matches_dop853(waves, rao_loads):
+    loads = rao_loads if waves else None
+    ship = HeldRudderShip(TRUTH, loads, dt=0.05, psi0=0.1)
+    ship.advance(-10 * DEG, 60.0)
+
+    def rhs(t, x):
+        w = [0.0] * 3 if loads is None else [loads[c](t) for c in ("sway", "roll", "yaw")]
+        return four_dof_rhs(t, x, np.array([-10 * DEG, *w]), TRUTH)
+
+    sol = solve_ivp(rhs, (0.0, 60.0), initial_state(TRUTH, 0.1), method="DOP853", rtol=1e-11,
+                    atol=1e-12)
+    np.testing.assert_allclose(ship.state[0, :8], sol.y[:, -1], rtol=1e-6, atol=1e-9)
+    assert ship.psi == pytest.approx(sol.y[5, -1], rel=1e-6)
+    assert ship.r == pytest.approx(sol.y[3, -1], rel=1e-6)
+
+
+def test_a_fleet_ship_is_the_ship_alone_bit_for_bit(rao_loads):
+    arrays = make_loads(3, components=60, seed=2)
+    loads = [WaveLoad(*(a[i] for a in arrays)) for i in range(3)]
+    machinery = RudderActuator(max_rate=np.deg2rad(5), time_constant=0.3)
+    fleet = HeldRudderFleet(MODEL, loads, machinery, dt=0.05, psi0=[0.0, 0.1, -0.2])
+    alone = HeldRudderShip(MODEL, loads[1], machinery, dt=0.05, psi0=0.1)
+    truth_fleet = HeldRudderFleet(TRUTH, [None, rao_loads], dt=0.05)
+    truth_alone = HeldRudderShip(TRUTH, rao_loads, dt=0.05)
+    for k in range(40):
+        orders = np.array([0.1, -0.3 * np.sin(0.2 * k), 0.2])
+        fleet.advance(orders, 0.5)
+        alone.advance(orders[1], 0.5)
+        truth_fleet.advance(orders[:2], 0.5)
+        truth_alone.advance(orders[1], 0.5)
+    np.testing.assert_array_equal(fleet.state[1], alone.state[0])
+    np.testing.assert_array_equal(truth_fleet.state[1], truth_alone.state[0])
+    assert np.all(np.abs(fleet.rudder) <= machinery.max_angle)
+
+
+def test_a_restarted_ship_follows_a_fresh_one(rao_loads):
+    """A ship restarted at fleet time T (its sea phase-shifted) = a fresh ship from 0."""
+    arrays = make_loads(2, components=60, seed=4)
+    first, second = (WaveLoad(*(a[i] for a in arrays)) for i in range(2))
+    for plant, load_a, load_b in ((MODEL, first, second), (TRUTH, rao_loads, None)):
+        fleet = HeldRudderFleet(plant, [load_a, load_a], dt=0.05)
+        fleet.advance([0.1, -0.1], 37.5)
+        fleet.restart(1, load_b, psi0=0.2)
+        fresh = HeldRudderShip(plant, load_b, dt=0.05, psi0=0.2)
+        for _ in range(30):
+            fleet.advance([0.1, 0.05], 0.5)
+            fresh.advance(0.05, 0.5)
+        np.testing.assert_allclose(fleet.state[1], fresh.state[0], rtol=1e-9, atol=1e-12)
+
+
+def test_bad_fleets_are_refused():
+    with pytest.raises(ValueError, match="plant"):
+        HeldRudderFleet("ship", [None])
+    with pytest.raises(ValueError, match="at least one ship"):
+        HeldRudderFleet(MODEL, [])
+    with pytest.raises(ValueError, match="psi0"):
+        HeldRudderFleet(MODEL, [None, None], psi0=[0.0, 1.0, 2.0])
+    with pytest.raises(ValueError, match="dicts with keys"):
+        HeldRudderFleet(TRUTH, [{"heave": None}])
+    with pytest.raises(ValueError, match="whole number of dt"):
+        HeldRudderShip(MODEL).advance(0.0, 0.07)

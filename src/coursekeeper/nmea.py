@@ -16,7 +16,10 @@ HSC     heading steering command, true (deg)         setpoint ``psi_d`` (rad)
 ======  ==========================================  =============================
 
 Out: ``ROR`` (rudder order status) with the same order for both rudders, status
-``A``, or ``V`` with the rudder amidships when the autopilot is not steering.
+``A``, or ``V`` with the rudder amidships when the autopilot is not steering; and
+``ALR`` alarms (:meth:`NmeaAutopilot.alarm_sentences`): off heading (the heading
+error beyond a set limit, the off-heading alarm of IMO MSC.64(67) Annex 3), heading
+or rate-of-turn sensor lost, controller fault.
 
 Signs. NMEA gives rudder angles and rates of turn positive when the bow turns
 to starboard. In eq 9 a positive rudder angle turns the bow to port (``a3 < 0``),
@@ -33,6 +36,7 @@ the value.
 
 from __future__ import annotations
 
+import datetime
 import math
 from dataclasses import dataclass
 from decimal import Decimal
@@ -66,6 +70,27 @@ class ROR(pynmea2.TalkerSentence):
         ("Port status", "port_status"),
         ("Command source location", "source"),
     )
+
+
+class ALR(pynmea2.TalkerSentence):
+    """Set Alarm State (NMEA 0183; not in pynmea2, declared here its way).
+
+    Time of the last change (``hhmmss.ss`` UTC), alarm number, condition ``A``
+    (threshold exceeded) or ``V`` (not), acknowledge state ``A`` or ``V``, text.
+    """
+
+    fields = (
+        ("Time of alarm condition change, UTC", "timestamp"),
+        ("Unique alarm number", "alarm_id"),
+        ("Alarm condition", "condition"),
+        ("Alarm acknowledge state", "acknowledged"),
+        ("Alarm description text", "description"),
+    )
+
+
+ALARMS = {"off_heading": (1, "OFF HEADING"), "sensor": (2, "HEADING OR ROT SENSOR LOST"),
+          "fault": (3, "AUTOPILOT CONTROLLER FAULT")}
+"""Alarm names, their ``ALR`` numbers and texts."""
 
 
 class NmeaError(ValueError):
@@ -216,11 +241,13 @@ class NmeaAutopilot:
         Talker identifier of the sentences written (``"AG"``, autopilot general).
     source : str
         ``ROR`` command source location (``"B"``, bridge).
+    off_heading_limit : float
+        Heading error beyond which the off-heading alarm is raised, rad (10 deg).
     """
 
     def __init__(self, autopilot: Autopilot, *, max_angle: float = np.deg2rad(35.0),
                  setpoint: float | None = None, timeout: float = 1.0, talker: str = "AG",
-                 source: str = "B"):
+                 source: str = "B", off_heading_limit: float = np.deg2rad(10.0)):
         if not isinstance(autopilot, Autopilot):
             raise ValueError(f"autopilot must be an Autopilot, got {autopilot!r}")
         if not (isinstance(talker, str) and len(talker) == 2 and talker.isalpha()):
@@ -230,6 +257,7 @@ class NmeaAutopilot:
         self.autopilot = autopilot
         self.max_angle = positive("max_angle", max_angle)
         self.timeout = positive("timeout", timeout)
+        self.off_heading_limit = positive("off_heading_limit", off_heading_limit)
         self.talker, self.source = talker, source
         self._given_setpoint = None if setpoint is None else finite("setpoint", setpoint)
         self.reset()
@@ -241,6 +269,8 @@ class NmeaAutopilot:
         self.setpoint = self._given_setpoint
         self.engaged = False
         self._status = "no heading"
+        self._alarm_since = {name: None for name in ALARMS}  # t the condition last changed
+        self._alarm_state = {name: False for name in ALARMS}
         self.errors = 0
         """Count of sentences refused (:class:`NmeaError`) by :meth:`feed_text`."""
 
@@ -307,6 +337,43 @@ class NmeaAutopilot:
             self.engaged = False
             return None
         return float(np.clip(cmd, -self.max_angle, self.max_angle))
+
+    def alarms(self, t: float) -> dict:
+        """Alarm conditions at time ``t`` (s): ``{"off_heading", "sensor", "fault"}`` to bool.
+
+        Off heading: a fresh heading more than ``off_heading_limit`` from the
+        setpoint. Sensor: no fresh, valid heading or rate of turn. Fault: the
+        control law returned a non-finite order (until it steers again).
+        """
+        e = self.heading_error(t)
+        state = {"off_heading": e is not None and abs(e) > self.off_heading_limit,
+                 "sensor": self._fresh("heading", t) is None or self._fresh("yaw_rate", t) is None,
+                 "fault": self._status == "controller fault"}
+        for name, on in state.items():
+            if on != self._alarm_state[name] or self._alarm_since[name] is None:
+                self._alarm_state[name], self._alarm_since[name] = on, t
+        return state
+
+    def alarm_sentences(self, t: float, utc=None) -> list[str]:
+        """``ALR`` sentences of every alarm at time ``t`` (s), raised (``A``) or clear (``V``).
+
+        Parameters
+        ----------
+        t : float
+            Time, s (the clock of :meth:`feed`).
+        utc : datetime.datetime, optional
+            Wall-clock time stamped on the sentences (default: now, UTC).
+        """
+        state = self.alarms(t)
+        now = utc or datetime.datetime.now(datetime.UTC)
+        lines = []
+        for name, on in state.items():
+            number, text = ALARMS[name]
+            changed = now - datetime.timedelta(seconds=max(t - self._alarm_since[name], 0.0))
+            stamp = changed.strftime("%H%M%S.") + f"{changed.microsecond // 10000:02d}"
+            lines.append(format_sentence(self.talker, "ALR", [stamp, f"{number:03d}",
+                                                              "A" if on else "V", "V", text]))
+        return lines
 
     def sentence(self, t: float) -> str:
         """The ``ROR`` sentence of :meth:`order` at time ``t`` (s)."""

@@ -19,6 +19,7 @@ loops without waiting on them more than needed.
 
 from __future__ import annotations
 
+import math
 import socket
 import time
 from collections.abc import Callable
@@ -147,9 +148,11 @@ class NmeaShip:
         return ship_sentences(psi, r, s.rudder, talker=self.talker)
 
     def obey(self, text: str) -> None:
-        """Take the last rudder order in ``text`` (one or more lines)."""
+        """Take the last rudder order in ``text`` (one or more lines; other sentence
+        types, such as the autopilot's ``ALR`` alarms, are not for the steering gear)."""
         for line in text.splitlines():
-            if not line.strip():
+            line = line.strip()
+            if not line or (line.startswith("$") and line[3:6] != "ROR"):
                 continue
             try:
                 order = parse_rudder_order(line)
@@ -226,16 +229,24 @@ def _loop(tick: Callable[[float], None], rate: float, duration: float | None,
 
 def run_autopilot(pilot: NmeaAutopilot, link: UdpLink, *, rate: float = 10.0,
                   duration: float | None = None, clock=time.monotonic, sleep=time.sleep,
-                  on_tick: Callable | None = None) -> int:
-    """Serve the autopilot on a link: read sentences, send one ``ROR`` per tick.
+                  on_tick: Callable | None = None, alarm_period: float = 1.0) -> int:
+    """Serve the autopilot on a link: read sentences, send one ``ROR`` per tick and the
+    ``ALR`` alarm states every ``alarm_period`` seconds.
 
     Returns the number of ticks (runs until ``duration`` s, or forever if None).
     ``on_tick(t, pilot)`` is called after each tick (logging).
     """
+    positive("alarm_period", alarm_period)
+    last_alarm = [-math.inf]
+
     def tick(t):
         for text in link.receive():
             pilot.feed_text(text, t)
-        link.send([pilot.sentence(t)])
+        lines = [pilot.sentence(t)]
+        if t - last_alarm[0] >= alarm_period:
+            last_alarm[0] = t
+            lines += pilot.alarm_sentences(t)
+        link.send(lines)
         if on_tick is not None:
             on_tick(t, pilot)
 

@@ -168,6 +168,20 @@ def applied_rudder(delta, cmd, act):
 
 
 @kernel
+def machinery_rates(delta, cmd, act):
+    """Rudder machinery under command ``cmd``: ``(delta_applied (rad), delta' (rad/s))``.
+
+    ``delta'`` is zero without machinery dynamics (the applied angle is then the
+    saturated command). Shared by every plant: eq 9 here, the truth model in
+    :mod:`coursekeeper.truth` and :mod:`coursekeeper.stepper`.
+    """
+    applied = applied_rudder(delta, cmd, act)
+    delta_dot = rudder_rate_kernel(delta, cmd, act[ACT_MAX], act[ACT_LAG],
+                                   act[ACT_RATE]) * act[ACT_DYN]
+    return applied, delta_dot
+
+
+@kernel
 def plant_rhs(r, delta, cmd, d, plant, act):
     """Plant (eq 9) and rudder machinery under command ``cmd``.
 
@@ -177,11 +191,9 @@ def plant_rhs(r, delta, cmd, d, plant, act):
         ``(r', delta', delta_applied)``: rad/s^2, rad/s (zero without machinery
         dynamics), rad.
     """
-    applied = applied_rudder(delta, cmd, act)
+    applied, delta_dot = machinery_rates(delta, cmd, act)
     r_dot = yaw_acceleration_kernel(r, applied, d, plant[0], plant[1], plant[2], plant[3],
                                     plant[4])  # eq 9
-    delta_dot = rudder_rate_kernel(delta, cmd, act[ACT_MAX], act[ACT_LAG],
-                                   act[ACT_RATE]) * act[ACT_DYN]
     return r_dot, delta_dot, applied
 
 

@@ -132,8 +132,8 @@ class CourseKeepingEnv(gym.Env):
             raise ValueError(f"render_mode must be None or 'ansi', got {render_mode!r}")
         self.dt = positive("dt", dt)
         self.control_dt = positive("control_dt", control_dt)
-        self.n_sub = int(round(self.control_dt / self.dt))
-        if self.n_sub < 1 or abs(self.n_sub * self.dt - self.control_dt) > 1e-9 * control_dt:
+        n_sub = int(round(self.control_dt / self.dt))
+        if n_sub < 1 or abs(n_sub * self.dt - self.control_dt) > 1e-9 * control_dt:
             raise ValueError(f"control_dt must be a whole number of dt={dt!r}, got {control_dt!r}")
         self.max_steps = int(round(positive("episode_s", episode_s) / self.control_dt))
         self.initial_error = non_negative("initial_error", initial_error)

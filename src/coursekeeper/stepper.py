@@ -28,15 +28,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .actuator import RudderActuator, rudder_rate_kernel
+from .actuator import RudderActuator
 from .closed_loop import (
-    ACT_DYN,
-    ACT_LAG,
-    ACT_MAX,
-    ACT_RATE,
     RESYNC_EVERY,
     LoadPhasors,
     applied_rudder,
+    machinery_rates,
     plant_rhs,
 )
 from .steering import SteeringModel
@@ -199,13 +196,11 @@ class HeldRudderFleet:
         return rates
 
     def _truth_rates(self, y, f):
-        applied = applied_rudder(y[:, 8], self.order, self._act_p)
+        applied, delta_dot = machinery_rates(y[:, 8], self.order, self._act_p)
         u = np.stack(np.broadcast_arrays(applied, *f), axis=-1)
         rates = np.empty_like(y)
         rates[:, :8] = four_dof_rhs(0.0, y[:, :8], u, self.plant, self._plant_p)
-        act = self._act_p
-        rates[:, 8] = rudder_rate_kernel(y[:, 8], self.order, act[ACT_MAX], act[ACT_LAG],
-                                         act[ACT_RATE]) * act[ACT_DYN]  # machinery
+        rates[:, 8] = delta_dot  # machinery
         return rates
 
     def _rk4_step(self):

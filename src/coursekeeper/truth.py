@@ -37,19 +37,14 @@ import numpy as np
 
 from . import _jit
 from ._jit import kernel, maximum, minimum
-from .actuator import rudder_rate_kernel
 from .autopilot import N_CONTROL_PARAMS
 from .closed_loop import (
-    ACT_DYN,
-    ACT_LAG,
-    ACT_MAX,
-    ACT_RATE,
     RESYNC_EVERY,
     WAVE_ROWS,
-    applied_rudder,
     controller_command,
     controller_derivative,
     controller_project,
+    machinery_rates,
     wave_table_advance,
     wave_table_init,
     wave_table_start,
@@ -281,10 +276,8 @@ def _loop_rates(kind, p, q, act, y, y_w, k_w, n_w, psi_d):
     """Rates of the closed loop on the truth model (11 states) and the applied rudder."""
     r, psi, delta, x0, x1 = y[I_R], y[I_PSI], y[8], y[9], y[10]
     cmd = controller_command(kind, p, x0, x1, r, psi, psi_d)
-    applied = applied_rudder(delta, cmd, act)
+    applied, delta_dot = machinery_rates(delta, cmd, act)
     rates = truth_rates(y[I_U], y[I_V], y[I_P], r, y[I_PHI], psi, applied, y_w, k_w, n_w, q)
-    delta_dot = rudder_rate_kernel(delta, cmd, act[ACT_MAX], act[ACT_LAG],
-                                   act[ACT_RATE]) * act[ACT_DYN]
     dx0, dx1 = controller_derivative(kind, p, x0, x1, r, psi, psi_d, applied)
     return rates + (delta_dot, dx0, dx1)
 

@@ -70,7 +70,7 @@ def test_interrupted_campaign_resumes_to_the_same_table(small, reference, tmp_pa
     assert done == ["chunk-00000.json", "chunk-00001.json"]
     assert not (out / "runs.csv").exists()
     # a process killed while writing leaves only a hidden temporary file behind
-    (out / "chunks" / ".chunk-00002.json.partial").write_text('{"rows": [tru')
+    (out / "chunks" / ".chunk-00002.json.x1y2z3.tmp").write_text('{"rows": [tru')
     run_campaign(small, out, progress=False)
     assert (out / "runs.csv").read_bytes() == (reference / "runs.csv").read_bytes()
     assert (out / "summary.csv").read_bytes() == (reference / "summary.csv").read_bytes()

@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from .validation import finite
+from .validation import InputError, finite
 
 KIND_SMC, KIND_ASMC, KIND_ASMC_NDO, KIND_PID, KIND_NDO = 1, 2, 3, 4, 5
 """Integer kinds of the built-in controllers (:attr:`Autopilot.kernel_kind`)."""
@@ -148,7 +148,7 @@ class Autopilot:
         if self._last is not None:
             t0, psi0, r0, psi_d0, applied0, cmd0 = self._last
             if t < t0:
-                raise ValueError(f"t must not go backwards: got {t!r} after {t0!r}")
+                raise InputError(f"t must not go backwards: got {t!r} after {t0!r}")
             if delta_applied is not None:  # the sensor reading describes the interval
                 applied0 = finite("delta_applied", delta_applied)
             elif applied0 is None:

@@ -53,6 +53,7 @@ from .config import (
     read_toml,
     validate,
 )
+from .output_folder import OutputFolder, ordinary_mode
 
 CONDITION_KEYS = {
     "hs_m": ("sea", "hs_m"), "period_s": ("sea", "period_s"), "spectrum": ("sea", "spectrum"),
@@ -189,7 +190,8 @@ def run_config(campaign: dict, run: dict) -> dict:
     camp = campaign["campaign"]
     overrides = {"simulation": {"duration_s": camp["duration_s"], "dt_s": camp["dt_s"],
                                 "output_dt_s": camp["output_dt_s"] or camp["dt_s"],
-                                "controllers": [run["controller"]]}}
+                                "controllers": [run["controller"]],
+                                "plant": run.get("plant", "1dof")}}
     for name, table in campaign["settings"].items():
         overrides.setdefault(name, {}).update(table)
     for key, value in run.items():
@@ -209,15 +211,24 @@ def plan_digest(campaign: dict, runs: list[dict]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+CAMPAIGN_FILES = ("plan.json", "runs.csv", "summary.csv", "*.png", "chunks/chunk-*.json",
+                  ".*.tmp", "chunks/.chunk-*.tmp")
+"""What a campaign writes into its folder (shell patterns, recorded in its manifest)."""
+
+
 def atomic_write_text(path: Path, text: str) -> None:
-    """Write a file so that it exists whole or not at all (temp file + rename)."""
+    """Write a file so that it exists whole or not at all (temp file + rename).
+
+    The file gets the user's ordinary permissions (``tempfile`` alone makes it private).
+    """
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "w") as fh:
             fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
+        ordinary_mode(tmp, folder=False)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -278,16 +289,27 @@ def _chunk_path(out: Path, index: int) -> Path:
     return out / "chunks" / f"chunk-{index:05d}.json"
 
 
+def campaign_folder(out_dir, *, overwrite: bool = False) -> OutputFolder:
+    """The checked output folder of a campaign (new, empty, or a campaign's own).
+
+    Made before anything runs (and before any cluster starts), so that a refused
+    or unwritable destination costs nothing; see :mod:`coursekeeper.output_folder`.
+    """
+    return OutputFolder(out_dir, "campaign", resume=True, overwrite=overwrite,
+                        patterns=CAMPAIGN_FILES)
+
+
 def run_campaign(campaign: dict, out_dir, *, client=None, progress: bool = True,
-                 on_chunk=None) -> Path:
+                 on_chunk=None, overwrite: bool = False) -> Path:
     """Run (or resume) a campaign into ``out_dir`` and assemble its tables and figures.
 
     Parameters
     ----------
     campaign : dict
         A checked campaign (:func:`validate_campaign`).
-    out_dir : path
-        Output folder; chunks are written to ``out_dir/chunks`` as they finish.
+    out_dir : path or OutputFolder
+        Output folder (new, empty, or this campaign's own, which resumes); chunks are
+        written to ``out_dir/chunks`` as they finish.
     client : dask.distributed.Client, optional
         Run the chunks as tasks on this Dask cluster; in-process otherwise.
     progress : bool
@@ -295,20 +317,29 @@ def run_campaign(campaign: dict, out_dir, *, client=None, progress: bool = True,
     on_chunk : callable, optional
         Called with the chunk index after each chunk is written (used by tests to
         interrupt a campaign).
+    overwrite : bool
+        Start over in a folder that holds another campaign (its files are deleted,
+        nothing else); without it such a folder is refused.
     """
     from tqdm.auto import tqdm
 
-    out = Path(out_dir)
-    (out / "chunks").mkdir(parents=True, exist_ok=True)
+    folder = out_dir if isinstance(out_dir, OutputFolder) else campaign_folder(
+        out_dir, overwrite=overwrite)
+    out = folder.path
     runs = plan_runs(campaign)
     digest = plan_digest(campaign, runs)
     plan_file = out / "plan.json"
-    if plan_file.exists():
-        old = json.loads(plan_file.read_text())
-        if old.get("digest") != digest:
+    old = _read_plan(plan_file)
+    if old is not None and old.get("digest") != digest:
+        if not folder.overwrite:
             raise ConfigError([f"{out} holds another campaign (plan {old.get('digest')}, this "
-                               f"one {digest}); use another --out"])
-    else:
+                               f"one {digest}): use another --out, or --overwrite to start "
+                               f"over"])
+        folder.clear()
+        old = None
+    (out / "chunks").mkdir(exist_ok=True)
+    ordinary_mode(out / "chunks", folder=True)
+    if old is None:
         atomic_write_text(plan_file, json.dumps({"digest": digest, "campaign": campaign,
                                                  "runs": len(runs)}, indent=2, default=str))
     size = campaign["campaign"]["chunk_size"]
@@ -338,7 +369,21 @@ def run_campaign(campaign: dict, out_dir, *, client=None, progress: bool = True,
                 finish(futures[future], future.result())
     finally:
         bar.close()
-    return assemble(out, campaign, runs, digest)
+    assemble(out, campaign, runs, digest)
+    return folder.commit()
+
+
+def _read_plan(path: Path) -> dict | None:
+    """A campaign folder's plan, or None if it has none; a damaged one is refused."""
+    if not path.exists():
+        return None
+    try:
+        plan = json.loads(path.read_text())
+    except (OSError, ValueError):
+        plan = None
+    if not isinstance(plan, dict):
+        raise ConfigError([f"{path} is damaged (not a campaign plan): use another --out"])
+    return plan
 
 
 def assemble(out: Path, campaign: dict, runs: list[dict], digest: str) -> Path:

@@ -12,6 +12,8 @@ import json
 import sys
 import time
 
+from .validation import InputError
+
 OPTION_KEYS = {
     # option dest: (section, key)
     "seed": ("sea", "seed"), "hs": ("sea", "hs_m"), "period": ("sea", "period_s"),
@@ -24,7 +26,7 @@ OPTION_KEYS = {
 }
 
 
-class UsageError(Exception):
+class UsageError(InputError):
     """Bad command-line input: printed as one line per problem, exit code 2."""
 
 
@@ -40,7 +42,10 @@ def _controllers(text):
 
 def _add_scenario_options(p):
     p.add_argument("--config", help="TOML configuration file (defaults: the paper's Section IV)")
-    p.add_argument("--out", default="results", help="output folder (default: results)")
+    p.add_argument("--out", default="results", help="output folder (default: results); "
+                   "made if missing, refused if it holds anything coursekeeper did not write")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a previous output of the same command in --out")
     p.add_argument("--seed", type=int, help="sea realisation seed")
     p.add_argument("--hs", type=float, help="significant wave height, m")
     p.add_argument("--period", type=float, help="wave period, s (T1 for ITTC, Tp otherwise)")
@@ -75,15 +80,21 @@ def build_parser() -> argparse.ArgumentParser:
     camp = sub.add_parser("campaign", help="many runs over a grid/random sample of conditions "
                           "(resumable; local or Dask)")
     camp.add_argument("config", help="campaign TOML file")
-    camp.add_argument("--out", required=True, help="output folder (resumes if it exists)")
+    camp.add_argument("--out", required=True, help="output folder (resumes if it holds "
+                      "this campaign)")
+    camp.add_argument("--overwrite", action="store_true",
+                      help="start over in an --out that holds another campaign")
     camp.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. "
                       "tcp://10.0.0.5:8786")
     camp.add_argument("--workers", type=int, help="start a local Dask cluster of N workers")
     camp.add_argument("--quiet", action="store_true", help="no progress bar")
     man = sub.add_parser("manoeuvres", help="turning circle and zig-zags of both plant "
                          "models with the IMO criteria")
-    man.add_argument("--out", default="manoeuvres", help="output folder")
-    man.add_argument("--quiet", action="store_true")
+    man.add_argument("--out", default="manoeuvres", help="output folder (default: "
+                     "manoeuvres)")
+    man.add_argument("--overwrite", action="store_true",
+                     help="replace a previous manoeuvres output in --out")
+    man.add_argument("--quiet", action="store_true", help="no progress messages")
     ap = sub.add_parser("autopilot", help="real-time autopilot on NMEA 0183 over UDP "
                         "(HDT/HDG, ROT, RSA, HSC in; ROR out)")
     ap.add_argument("--listen", default=":10110", help="HOST:PORT to receive sentences on "
@@ -136,9 +147,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _config_from_args(args) -> dict:
-    from .config import default_config, load_config, merge, validate
+    from .config import merge, read_toml, validate
 
-    config = load_config(args.config) if args.config else default_config()
+    # the file is validated together with the options, once: an option may settle what
+    # the file left to its default (sea.disturbance = "auto" follows simulation.plant)
+    config = read_toml(args.config, "config") if args.config is not None else {}
     overrides = {}
     for dest, (section, key) in OPTION_KEYS.items():
         value = getattr(args, dest, None)
@@ -161,23 +174,26 @@ def _option_names(problems):
 
 
 def _cmd_paper(args, say):
-    from .paper import metrics_document, run_paper, write_paper_outputs
+    from .output_folder import OutputFolder
+    from .paper import metrics_document, run_paper, write_paper_files
     from .report import experiment_figures, render_report, run_experiments
 
-    if args.report_seeds < 1:
-        raise UsageError(f"--report-seeds must be >= 1, got {args.report_seeds}")
+    if not 1 <= args.report_seeds <= 100:
+        raise UsageError(f"--report-seeds must be in [1, 100], got {args.report_seeds}")
     config = _config_from_args(args)
     if config["simulation"]["plant"] != "1dof":
         raise UsageError("paper reproduces Section IV on the 1-DOF model (simulation.plant = "
                          "'1dof'); run the truth model with: coursekeeper simulate --plant 4dof")
-    scenario, results, document = run_paper(config, progress=say)
-    seeds = tuple(range(config["sea"]["seed"], config["sea"]["seed"] + args.report_seeds))
-    exp = run_experiments(config, seeds=seeds, progress=say)
-    document = metrics_document(scenario, document["controllers"], document["claims"])
-    document["report_experiments"] = exp
-    out = write_paper_outputs(args.out, scenario, results, document,
-                              render_report(document, exp, scenario.config),
-                              extra_figures=experiment_figures(exp))
+    with OutputFolder(args.out, "paper", overwrite=args.overwrite) as staging:
+        scenario, results, document = run_paper(config, progress=say)
+        seeds = tuple(range(config["sea"]["seed"], config["sea"]["seed"] + args.report_seeds))
+        exp = run_experiments(config, seeds=seeds, progress=say)
+        document = metrics_document(scenario, document["controllers"], document["claims"])
+        document["report_experiments"] = exp
+        write_paper_files(staging, scenario, results, document,
+                          render_report(document, exp, scenario.config),
+                          extra_figures=experiment_figures(exp))
+    out = args.out
     for c in document["claims"]:
         say(f"claim: {c['claim']}: paper {c['paper']}, ours "
             f"{c['ours'] if isinstance(c['ours'], str) else round(c['ours'], 2)} "
@@ -187,38 +203,36 @@ def _cmd_paper(args, say):
 
 def _cmd_simulate(args, say):
     from .config import build_scenario
-    from .paper import (
-        controller_metrics,
-        metrics_document,
-        run_scenario,
-        write_paper_outputs,
-    )
+    from .output_folder import OutputFolder
+    from .paper import controller_metrics, metrics_document, run_scenario, write_paper_files
 
     config = _config_from_args(args)
     scenario = build_scenario(config)
-    results = run_scenario(scenario, progress=say)
-    metrics = controller_metrics(results)
-    step = scenario.setpoint - scenario.psi0
-    if step != 0.0:
-        for name, res in results.items():
-            m = res.metrics(step_change=step)
-            metrics[name].update({k: m[k] for k in ("rise_time_s", "overshoot_pct",
-                                                    "settling_time_s")})
-    document = metrics_document(scenario, metrics, [])
-    lines = ["# Simulation", "", f"Configuration: see config.toml. Controllers: "
-             f"{', '.join(results)}.", "", "See table1.md for the metrics.", ""]
-    out = write_paper_outputs(args.out, scenario, results, document, "\n".join(lines))
-    say(f"wrote {out}")
+    with OutputFolder(args.out, "simulate", overwrite=args.overwrite) as staging:
+        results = run_scenario(scenario, progress=say)
+        metrics = controller_metrics(results)
+        step = scenario.setpoint - scenario.psi0
+        if step != 0.0:
+            for name, res in results.items():
+                m = res.metrics(step_change=step)
+                metrics[name].update({k: m[k] for k in ("rise_time_s", "overshoot_pct",
+                                                        "settling_time_s")})
+        document = metrics_document(scenario, metrics, [])
+        lines = ["# Simulation", "", f"Configuration: see config.toml. Controllers: "
+                 f"{', '.join(results)}.", "", "See table1.md for the metrics.", ""]
+        write_paper_files(staging, scenario, results, document, "\n".join(lines))
+    say(f"wrote {args.out}")
 
 
 def _cmd_campaign(args, say):
-    from .campaign import load_campaign, run_campaign
+    from .campaign import campaign_folder, load_campaign, run_campaign
 
     if args.scheduler and args.workers:
         raise UsageError("give --scheduler or --workers, not both")
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
     campaign = load_campaign(args.config)
+    folder = campaign_folder(args.out, overwrite=args.overwrite)  # before any cluster starts
     client = cluster = None
     try:
         if args.scheduler or args.workers:
@@ -235,7 +249,7 @@ def _cmd_campaign(args, say):
                                        dashboard_address=None)
                 client = Client(cluster)
             say(f"dask: {client}")
-        out = run_campaign(campaign, args.out, client=client, progress=not args.quiet)
+        out = run_campaign(campaign, folder, client=client, progress=not args.quiet)
     except KeyboardInterrupt:
         print("interrupted: finished chunks are kept; run the same command to resume",
               file=sys.stderr)
@@ -251,7 +265,7 @@ def _cmd_campaign(args, say):
 def _cmd_manoeuvres(args, say):
     from .manoeuvres import manoeuvre_report
 
-    doc = manoeuvre_report(args.out)
+    doc = manoeuvre_report(args.out, overwrite=args.overwrite)
     for label, d in doc.items():
         ok = all(row["passes"] for row in d["imo"].values())
         say(f"{label}: tactical diameter {d['tactical_diameter_m']:.0f} m, "
@@ -264,9 +278,10 @@ def _cmd_bench(args, say):
         from .bench import run_benchmark
     except ImportError as exc:
         raise UsageError(f"bench: the benchmark needs the batch engine ({exc})") from None
-    if args.ships < 1 or args.duration <= 0:
-        raise UsageError(f"--ships must be >= 1 and --duration > 0, got {args.ships}, "
-                         f"{args.duration}")
+    if not 1 <= args.ships <= 1_000_000:
+        raise UsageError(f"--ships must be in [1, 1000000], got {args.ships}")
+    if not 0 < args.duration <= 3600:  # also refuses NaN
+        raise UsageError(f"--duration must be in (0, 3600] s, got {args.duration}")
     result = run_benchmark(ships=args.ships, duration=args.duration)
     print(json.dumps(result, indent=None if args.json else 2))
 
@@ -372,6 +387,12 @@ def _cmd_shipsim(args, say):
         realtime.run_ship(ship, link, rate=args.rate, duration=args.duration, on_tick=report)
 
 
+def _one_line(exc) -> str:
+    """An error message on one line, at most 300 characters (values may be long)."""
+    text = " ".join(str(exc).split())
+    return text if len(text) <= 300 else text[:297] + "..."
+
+
 def main(argv=None) -> int:
     from .config import ConfigError
 
@@ -385,14 +406,14 @@ def main(argv=None) -> int:
                     "autopilot": _cmd_autopilot, "shipsim": _cmd_shipsim}
         commands[args.command](args, say)
     except UsageError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except ConfigError as exc:
         for line in _option_names(exc.problems):
-            print(f"error: {line}", file=sys.stderr)
+            print(f"error: {_one_line(line)}", file=sys.stderr)
         return 2
-    except ValueError as exc:  # a validated dataclass refused a value
-        print(f"error: {exc}", file=sys.stderr)
+    except InputError as exc:  # a validated dataclass or file reader refused a value
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

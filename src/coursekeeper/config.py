@@ -17,11 +17,32 @@ from dataclasses import dataclass
 
 import tomli_w
 
+from .validation import InputError
+
 CONTROLLER_NAMES = ("smc", "asmc", "asmc_ndo", "pid")
 """Autopilots known to the configuration (``pid`` is the baseline, not in the paper)."""
 
+MAX_COMPONENTS = 10_000
+"""Most wave components a sea may have (60 in the paper; 10,000 resolve any spectrum)."""
 
-class ConfigError(ValueError):
+MAX_STORED_VALUES = 200_000_000
+"""Most stored signal values of one run (about 1.6 GB of float64, more as CSV text)."""
+
+MAX_WORK = 1e12
+"""Most integration work of one run, in step x (components + 45) units.
+
+The compiled engine does about 3e8 of these a second on one core (measured on the
+2-core development machine), so this is about an hour; the numpy engine is slower.
+"""
+
+WORK_RATE = 3e8
+"""Step x (components + 45) units per second of the compiled engine, for estimates."""
+
+SIGNALS_PER_CONTROLLER = 16
+"""Stored signals of one controller's run (an upper bound, for the memory estimate)."""
+
+
+class ConfigError(InputError):
     """A configuration with one or more problems; ``problems`` lists them."""
 
     def __init__(self, problems: list[str]):
@@ -37,15 +58,17 @@ def _num(low=-math.inf, high=math.inf, low_open=False):
             return "must be finite"
         if (v <= low if low_open else v < low) or v > high:
             left = "(" if low_open else "["
-            return f"must be in {left}{low}, {high}]"
+            return f"must be in {left}{low:g}, {high:g}]"
         return None
     return check
 
 
-def _int(low=1):
+def _int(low=1, high=None):
     def check(v):
         if isinstance(v, bool) or not isinstance(v, int):
             return "must be an integer"
+        if high is not None and not low <= v <= high:
+            return f"must be in [{low}, {high}]"
         return None if v >= low else f"must be >= {low}"
     return check
 
@@ -67,81 +90,101 @@ def _optional(check):
 
 
 POSITIVE = _num(0.0, low_open=True)
+FINITE = _num()
 
-# section -> key -> (default, check). ``None`` defaults are optional keys.
+
+def _in(low, high, low_open=False):
+    return _num(low, high, low_open=low_open)
+
+
+# section -> key -> (default, check). ``None`` defaults are optional keys. Every number has
+# a physical range: wide enough for any ship and sea this toolkit models, narrow enough that
+# a typo (a wave height of 1e308, a speed of -15) is refused here with its key and value.
 SCHEMA = {
     "vessel": {
-        "name": ("naval_vessel", lambda v: None if isinstance(v, str) and v else
-                 "must be a non-empty name"),
-        "speed_kn": (15.0, POSITIVE),
-        "rudder_arm_m": (None, _optional(POSITIVE)),
+        "name": ("naval_vessel", lambda v: None if isinstance(v, str) and v and len(v) <= 100
+                 else "must be a non-empty name of at most 100 characters"),
+        "speed_kn": (15.0, _in(0.0, 60.0, low_open=True)),
+        "rudder_arm_m": (None, _optional(_in(0.0, 500.0, low_open=True))),
         "rudder_stall": (False, _bool),
         # Your own ship: any of these replaces the naval vessel's value (SI units).
-        "lpp_m": (None, _optional(POSITIVE)), "beam_m": (None, _optional(POSITIVE)),
-        "draught_m": (None, _optional(POSITIVE)),
-        "displacement_m3": (None, _optional(POSITIVE)),
-        "rho_kg_m3": (None, _optional(POSITIVE)), "izz_kg_m2": (None, _optional(POSITIVE)),
-        "xg_m": (None, _optional(_num())), "lcg_m": (None, _optional(_num())),
-        "rudder_count": (None, _optional(_int(1))),
-        "rudder_area_m2": (None, _optional(POSITIVE)),
-        "rudder_lift_slope_per_deg": (None, _optional(POSITIVE)),
-        "rudder_stall_deg": (None, _optional(_num(0.0, 90.0, low_open=True))),
-        **{name: (None, _optional(_num())) for name in (
+        "lpp_m": (None, _optional(_in(1.0, 500.0))),
+        "beam_m": (None, _optional(_in(0.1, 100.0))),
+        "draught_m": (None, _optional(_in(0.1, 40.0))),
+        "displacement_m3": (None, _optional(_in(0.0, 1e6, low_open=True))),
+        "rho_kg_m3": (None, _optional(_in(950.0, 1100.0))),
+        "izz_kg_m2": (None, _optional(_in(0.0, 1e15, low_open=True))),
+        "xg_m": (None, _optional(_in(-250.0, 250.0))),
+        "lcg_m": (None, _optional(_in(-500.0, 500.0))),
+        "rudder_count": (None, _optional(_int(1, 8))),
+        "rudder_area_m2": (None, _optional(_in(0.0, 500.0, low_open=True))),
+        "rudder_lift_slope_per_deg": (None, _optional(_in(0.0, 1.0, low_open=True))),
+        "rudder_stall_deg": (None, _optional(_in(0.0, 90.0, low_open=True))),
+        **{name: (None, _optional(_in(-1e15, 1e15))) for name in (
             "Y_vdot", "Y_rdot", "Y_uv", "Y_ur", "Y_vv", "Y_vr", "Y_rv", "Y_rr",
             "N_vdot", "N_rdot", "N_uv", "N_ur", "N_rr", "N_rv", "N_vv")},
     },
     "sea": {
         "spectrum": ("ittc", _choice("ittc", "pm", "jonswap")),
-        "hs_m": (4.0, _num(0.0)),
-        "period_s": (8.0, POSITIVE),
-        "heading_deg": (135.0, _num(0.0, 360.0)),
-        "components": (60, _int(1)),
-        "seed": (1, _int(0)),
+        "hs_m": (4.0, _in(0.0, 30.0)),
+        "period_s": (8.0, _in(1.0, 30.0)),
+        "heading_deg": (135.0, _in(0.0, 360.0)),
+        "components": (60, _int(1, MAX_COMPONENTS)),
+        "seed": (1, _int(0, 2**63 - 1)),
         "random_frequencies": (False, _bool),
-        "gamma": (3.3, _num(1.0, 20.0)),
-        "disturbance": ("strip", _choice("strip", "rao")),
+        "gamma": (3.3, _in(1.0, 20.0)),
+        # "auto": strip theory on the 1-DOF model, the RAO table on the 4-DOF truth model
+        # (which needs sway force and roll moment too); see disturbance_source().
+        "disturbance": ("auto", _choice("auto", "strip", "rao")),
         "depth_factor": ("exact", _choice("exact", "paper")),
-        "hull_csv": (None, _optional(lambda v: None if isinstance(v, str) else "must be a path")),
+        "hull_csv": (None, _optional(lambda v: None if isinstance(v, str) and v
+                                     else "must be a path")),
     },
     "actuator": {
-        "max_angle_deg": (35.0, _num(0.0, 90.0, low_open=True)),
-        "max_rate_deg_s": (None, _optional(POSITIVE)),
-        "time_constant_s": (None, _optional(POSITIVE)),
+        "max_angle_deg": (35.0, _in(0.0, 90.0, low_open=True)),
+        "max_rate_deg_s": (None, _optional(_in(0.0, 100.0, low_open=True))),
+        "time_constant_s": (None, _optional(_in(0.0, 100.0, low_open=True))),
     },
     "simulation": {
-        "duration_s": (600.0, POSITIVE),
-        "dt_s": (0.01, _num(0.0, 1.0, low_open=True)),
-        "output_dt_s": (0.1, POSITIVE),
+        "duration_s": (600.0, _in(0.0, 1e7, low_open=True)),
+        "dt_s": (0.01, _in(0.0, 1.0, low_open=True)),
+        "output_dt_s": (0.1, _in(0.0, 1e7, low_open=True)),
         "integrator": ("rk4", _choice("rk4", "solve_ivp")),
         "plant": ("1dof", _choice("1dof", "4dof")),
-        "psi0_deg": (0.0, _num(-360.0, 360.0)),
-        "setpoint_deg": (0.0, _num(-360.0, 360.0)),
+        "psi0_deg": (0.0, _in(-360.0, 360.0)),
+        "setpoint_deg": (0.0, _in(-360.0, 360.0)),
         "controllers": (list(CONTROLLER_NAMES), None),  # checked separately
     },
     "smc": {
-        "eta": (2.0, POSITIVE), "k": (0.1, _num()), "phi": (1.0, POSITIVE),
+        "eta": (2.0, _in(0.0, 1e6, low_open=True)), "k": (0.1, _in(-1e6, 1e6)),
+        "phi": (1.0, _in(0.0, 1e6, low_open=True)),
         "switching": ("tanh", _choice("tanh", "sign")),
         "gain_units": ("deg", _choice("deg", "rad")),
     },
     "asmc": {
-        "eta0": (2.5, POSITIVE), "alpha": (0.5, POSITIVE), "eta_min": (1.0, POSITIVE),
-        "eta_max": (10.0, POSITIVE), "dead_zone": (0.0, _num(0.0)), "k": (0.1, _num()),
-        "phi": (1.0, POSITIVE),
+        "eta0": (2.5, _in(0.0, 1e6, low_open=True)), "alpha": (0.5, _in(0.0, 1e6, low_open=True)),
+        "eta_min": (1.0, _in(0.0, 1e6, low_open=True)),
+        "eta_max": (10.0, _in(0.0, 1e6, low_open=True)), "dead_zone": (0.0, _in(0.0, 1e6)),
+        "k": (0.1, _in(-1e6, 1e6)), "phi": (1.0, _in(0.0, 1e6, low_open=True)),
         "switching": ("tanh", _choice("tanh", "sign")),
         "gain_units": ("deg", _choice("deg", "rad")),
     },
     "asmc_ndo": {
-        "eta0": (2.0, POSITIVE), "alpha": (0.5, POSITIVE), "eta_min": (1.0, POSITIVE),
-        "eta_max": (10.0, POSITIVE), "dead_zone": (0.0, _num(0.0)), "a": (30.0, POSITIVE),
-        "k": (0.1, _num()),
-        "phi": (1.0, POSITIVE), "switching": ("tanh", _choice("tanh", "sign")),
+        "eta0": (2.0, _in(0.0, 1e6, low_open=True)), "alpha": (0.5, _in(0.0, 1e6, low_open=True)),
+        "eta_min": (1.0, _in(0.0, 1e6, low_open=True)),
+        "eta_max": (10.0, _in(0.0, 1e6, low_open=True)), "dead_zone": (0.0, _in(0.0, 1e6)),
+        "a": (30.0, _in(0.0, 1e4, low_open=True)),
+        "k": (0.1, _in(-1e6, 1e6)), "phi": (1.0, _in(0.0, 1e6, low_open=True)),
+        "switching": ("tanh", _choice("tanh", "sign")),
         "gain_units": ("deg", _choice("deg", "rad")),
     },
     "pid": {
-        "bandwidth_rad_s": (0.2, POSITIVE), "damping": (1.0, POSITIVE),
-        "integral_ratio": (0.1, POSITIVE),
-        "kp": (None, _optional(POSITIVE)), "ki": (None, _optional(_num(0.0))),
-        "kd": (None, _optional(_num(0.0))),
+        "bandwidth_rad_s": (0.2, _in(0.0, 100.0, low_open=True)),
+        "damping": (1.0, _in(0.0, 100.0, low_open=True)),
+        "integral_ratio": (0.1, _in(0.0, 100.0, low_open=True)),
+        "kp": (None, _optional(_in(0.0, 1e6, low_open=True))),
+        "ki": (None, _optional(_in(0.0, 1e6))),
+        "kd": (None, _optional(_in(0.0, 1e6))),
     },
 }
 
@@ -206,6 +249,13 @@ def validate(config: dict) -> dict:
     if sim["output_dt_s"] > sim["duration_s"]:
         problems.append(f"simulation.output_dt_s must not exceed simulation.duration_s, "
                         f"got {sim['output_dt_s']!r}")
+    sea = full["sea"]
+    if sim["plant"] == "4dof" and sea["disturbance"] == "strip":
+        problems.append(f"sea.disturbance must be 'rao' (or 'auto') with simulation.plant = "
+                        f"'4dof': the truth model needs the sway force and roll moment of the "
+                        f"RAO table, got {sea['disturbance']!r}")
+    if not problems:
+        problems.extend(run_size_problems(full))
     for name in ("asmc", "asmc_ndo"):
         c = full[name]
         if c["eta_min"] > c["eta_max"]:
@@ -222,15 +272,118 @@ def validate(config: dict) -> dict:
     return full
 
 
+def _size_text(n_bytes: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if n_bytes < 1024 or unit == "PiB":
+            return f"{n_bytes:.3g} {unit}"
+        n_bytes /= 1024
+    raise AssertionError("unreachable")
+
+
+def _time_text(seconds: float) -> str:
+    for unit, size in (("days", 86400.0), ("hours", 3600.0), ("minutes", 60.0)):
+        if seconds >= size:
+            return f"{seconds / size:.3g} {unit}"
+    return f"{seconds:.3g} s"
+
+
+def run_size_problems(config: dict) -> list[str]:
+    """Refuse a run whose memory or time would be absurd, with the estimate.
+
+    Parameters
+    ----------
+    config : dict
+        A completed configuration (every key present).
+
+    Returns
+    -------
+    list of str
+        One line per problem (empty if the run is of a sane size): the stored
+        values against :data:`MAX_STORED_VALUES` and the integration work against
+        :data:`MAX_WORK`, each naming the keys to change.
+    """
+    sim, sea = config["simulation"], config["sea"]
+    n_ctrl = len(sim["controllers"])
+    problems = []
+    samples = sim["duration_s"] / sim["output_dt_s"] + 1.0
+    values = samples * n_ctrl * SIGNALS_PER_CONTROLLER
+    if values > MAX_STORED_VALUES:
+        problems.append(
+            f"simulation.duration_s = {sim['duration_s']:g} with simulation.output_dt_s = "
+            f"{sim['output_dt_s']:g} would store {samples * n_ctrl:.3g} samples "
+            f"({_size_text(values * 8.0)}, more as CSV): lower it or raise output_dt_s")
+    steps = sim["duration_s"] / sim["dt_s"]
+    work = steps * n_ctrl * (sea["components"] + 45)
+    if work > MAX_WORK:
+        problems.append(
+            f"simulation.duration_s = {sim['duration_s']:g} at simulation.dt_s = "
+            f"{sim['dt_s']:g} with sea.components = {sea['components']} and "
+            f"{n_ctrl} controller(s) is {steps * n_ctrl:.3g} integration steps, about "
+            f"{_time_text(work / WORK_RATE)} even on the compiled engine: shorten it, raise "
+            f"dt_s or use fewer components")
+    return problems
+
+
+MAX_CONFIG_BYTES = 1 << 20
+"""Largest configuration or campaign file read (1 MiB; real ones are a few KiB)."""
+
+
+def disturbance_source(config: dict) -> str:
+    """The wave-load source a checked configuration runs: ``"strip"`` or ``"rao"``.
+
+    ``sea.disturbance = "auto"`` (the default) is strip theory on the 1-DOF model and
+    the RAO table on the 4-DOF truth model, whose sway and roll loads only the RAO
+    table gives.
+    """
+    chosen = config["sea"]["disturbance"]
+    if chosen != "auto":
+        return chosen
+    return "rao" if config["simulation"]["plant"] == "4dof" else "strip"
+
+
 def read_toml(path, what: str = "config") -> dict:
-    """Parse a TOML file; a missing or malformed file is a :class:`ConfigError`."""
+    """Parse a TOML file; any problem with the file is a :class:`ConfigError`.
+
+    A missing file, a folder, a device, an unreadable, oversized or non-UTF-8 file
+    and malformed TOML are each refused in one line naming the file.
+    """
+    import os
+    import stat
+
+    name = f"{what} file {os.fspath(path)!r}"
     try:
+        info = os.stat(path)  # before opening: opening a FIFO would block
+        if stat.S_ISDIR(info.st_mode):
+            raise IsADirectoryError
+        if not stat.S_ISREG(info.st_mode):
+            raise ConfigError([f"{name} is not a regular file"])
+        if info.st_size > MAX_CONFIG_BYTES:
+            raise ConfigError([f"{name} is {_size_text(info.st_size)}, more than a "
+                               f"configuration can be ({_size_text(MAX_CONFIG_BYTES)})"])
         with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise ConfigError([f"{what} file {str(path)!r} does not exist"]) from None
+            data = fh.read(MAX_CONFIG_BYTES + 1)
+    except ConfigError:
+        raise
+    except (FileNotFoundError, NotADirectoryError):
+        raise ConfigError([f"{name} does not exist"]) from None
+    except IsADirectoryError:
+        raise ConfigError([f"{name} is a folder, not a file"]) from None
+    except PermissionError:
+        raise ConfigError([f"{name} cannot be read (permission denied)"]) from None
+    except (OSError, ValueError) as exc:  # ValueError: a NUL in the path
+        raise ConfigError([f"{name} cannot be read: {getattr(exc, 'strerror', None) or exc}"]
+                          ) from None
+    if len(data) > MAX_CONFIG_BYTES:
+        raise ConfigError([f"{name} grew beyond {_size_text(MAX_CONFIG_BYTES)} while read"])
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError([f"{name} is not UTF-8 text (byte {exc.start}); is it a TOML "
+                           f"file?"]) from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError([f"{what} file {str(path)!r} is not valid TOML: {exc}"]) from None
+        raise ConfigError([f"{name} is not valid TOML: {exc}"]) from None
 
 
 def load_config(path) -> dict:
@@ -290,7 +443,7 @@ def make_autopilot(name: str, config: dict, design):
             return PIDAutopilot(kp=c["kp"], ki=c["ki"], kd=c["kd"])
         return PIDAutopilot.tuned(design, bandwidth=c["bandwidth_rad_s"], damping=c["damping"],
                                   integral_ratio=c["integral_ratio"])
-    raise ValueError(f"controller must be one of {list(CONTROLLER_NAMES)}, got {name!r}")
+    raise InputError(f"controller must be one of {list(CONTROLLER_NAMES)}, got {name!r}")
 
 
 _VESSEL_KEYS = {"lpp_m": "lpp", "beam_m": "beam", "draught_m": "draught",
@@ -347,7 +500,7 @@ def build_scenario(config: dict) -> Scenario:
                    random_frequencies=s["random_frequencies"], gamma=s["gamma"])
     components = realise(sea, np.random.default_rng(s["seed"]))
     own_ship = bool(_vessel_overrides(v)) or v["name"] != "naval_vessel"
-    if s["disturbance"] == "rao":
+    if disturbance_source(config) == "rao":
         if own_ship:
             raise ConfigError([f"sea.disturbance = 'rao' uses the naval vessel's RAO table; "
                                f"for vessel.name = {v['name']!r} with its own data use 'strip'"])

@@ -63,7 +63,7 @@ from .stepper import HeldRudderFleet, HeldRudderShip
 from .strip import strip_wave_load
 from .truth import FourDofVessel
 from .units import wrap_angle
-from .validation import finite, non_negative, one_of, positive
+from .validation import InputError, finite, non_negative, one_of, positive
 from .vessel import NAVAL_VESSEL, Vessel
 
 ENV_ID = "coursekeeper/CourseKeeping-v0"
@@ -122,19 +122,19 @@ class CourseKeepingEnv(gym.Env):
                  heading_noise: float = 0.0, rate_noise: float = 0.0,
                  render_mode: str | None = None):
         if sea is not None and not isinstance(sea, SeaState):
-            raise ValueError(f"sea must be a SeaState or None, got {sea!r}")
+            raise InputError(f"sea must be a SeaState or None, got {sea!r}")
         if not isinstance(vessel, Vessel):
-            raise ValueError(f"vessel must be a Vessel, got {vessel!r}")
+            raise InputError(f"vessel must be a Vessel, got {vessel!r}")
         self.actuator = RudderActuator() if actuator is None else actuator
         if not isinstance(self.actuator, RudderActuator):
-            raise ValueError(f"actuator must be a RudderActuator, got {actuator!r}")
+            raise InputError(f"actuator must be a RudderActuator, got {actuator!r}")
         if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode must be None or 'ansi', got {render_mode!r}")
+            raise InputError(f"render_mode must be None or 'ansi', got {render_mode!r}")
         self.dt = positive("dt", dt)
         self.control_dt = positive("control_dt", control_dt)
         n_sub = int(round(self.control_dt / self.dt))
         if n_sub < 1 or abs(n_sub * self.dt - self.control_dt) > 1e-9 * control_dt:
-            raise ValueError(f"control_dt must be a whole number of dt={dt!r}, got {control_dt!r}")
+            raise InputError(f"control_dt must be a whole number of dt={dt!r}, got {control_dt!r}")
         self.max_steps = int(round(positive("episode_s", episode_s) / self.control_dt))
         self.initial_error = non_negative("initial_error", initial_error)
         self.rudder_weight = non_negative("rudder_weight", rudder_weight)
@@ -148,11 +148,11 @@ class CourseKeepingEnv(gym.Env):
                                    x_origin_from_ap=vessel.lcg - vessel.xg,
                                    lcb_from_ap=vessel.lcg, name="vessel parametric")
         if not isinstance(hull, HullSections):
-            raise ValueError(f"hull must be HullSections, got {hull!r}")
+            raise InputError(f"hull must be HullSections, got {hull!r}")
         self.hull = hull
         plant = one_of("plant", plant, ("1dof", "4dof"))
         if plant == "4dof" and vessel != NAVAL_VESSEL:
-            raise ValueError("plant='4dof' needs the paper's vessel (the truth model's surge and "
+            raise InputError("plant='4dof' needs the paper's vessel (the truth model's surge and "
                              "roll coefficients are the naval vessel's)")
         self.plant = vessel.steering_model() if plant == "1dof" else FourDofVessel(vessel=vessel)
         """The simulated ship: eq 9 (SteeringModel) or the truth model (FourDofVessel)."""
@@ -178,7 +178,7 @@ class CourseKeepingEnv(gym.Env):
         options = dict(options or {})
         unknown = set(options) - {"psi0", "setpoint"}
         if unknown:
-            raise ValueError(f"reset options must be 'psi0' and/or 'setpoint', "
+            raise InputError(f"reset options must be 'psi0' and/or 'setpoint', "
                              f"got {sorted(unknown)}")
         setpoint = finite("options.setpoint", options.get("setpoint", 0.0))
         if "psi0" in options:
@@ -215,7 +215,7 @@ class CourseKeepingEnv(gym.Env):
             raise RuntimeError("call reset() before step()")
         a = np.asarray(action, dtype=float).reshape(-1)
         if a.size != 1 or not np.isfinite(a[0]):
-            raise ValueError(f"action must be one finite number, got {action!r}")
+            raise InputError(f"action must be one finite number, got {action!r}")
         order = float(np.clip(a[0], -1.0, 1.0)) * self.actuator.max_angle
         self.ship.advance(order, self.control_dt)
         self._steps += 1
@@ -265,7 +265,7 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
 
     def __init__(self, num_envs: int = 8, **settings):
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
-            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+            raise InputError(f"num_envs must be a positive integer, got {num_envs!r}")
         settings.pop("render_mode", None)
         self.env = CourseKeepingEnv(**settings)  # settings checked once; spaces; the helpers
         self.num_envs = num_envs
@@ -283,7 +283,7 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         else:
             seeds = list(seed)
             if len(seeds) != self.num_envs:
-                raise ValueError(f"seed must be an int or {self.num_envs} seeds, got {seed!r}")
+                raise InputError(f"seed must be an int or {self.num_envs} seeds, got {seed!r}")
         self._rngs = [seeding.np_random(s)[0] for s in seeds]
         drawn = [self.env._draw_episode(rng, options) for rng in self._rngs]
         self.setpoints = np.array([d[0] for d in drawn])
@@ -299,7 +299,7 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
             raise RuntimeError("call reset() before step()")
         a = np.asarray(actions, dtype=float).reshape(self.num_envs, -1)
         if a.shape[1] != 1 or not np.all(np.isfinite(a)):
-            raise ValueError(f"actions must be {self.num_envs} finite numbers, got {actions!r}")
+            raise InputError(f"actions must be {self.num_envs} finite numbers, got {actions!r}")
         orders = np.clip(a[:, 0], -1.0, 1.0) * self.env.actuator.max_angle
         self.fleet.advance(orders, self.env.control_dt)
         restarted = self._restart.copy()

@@ -24,7 +24,7 @@ from importlib import resources
 import numpy as np
 from scipy import optimize
 
-from .validation import finite, finite_array, positive, positive_int
+from .validation import InputError, finite, finite_array, positive, positive_int
 
 NAVAL_VESSEL_LCG_FROM_AP = 20.41
 """LCG of the naval vessel from the aft perpendicular (at the rudder stock), m."""
@@ -70,17 +70,17 @@ class HullSections:
             object.__setattr__(self, field, a)
             shapes.add(a.shape)
         if len(shapes) != 1:
-            raise ValueError(f"x, breadth and draught must share one length, got {sorted(shapes)}")
+            raise InputError(f"x, breadth and draught must share one length, got {sorted(shapes)}")
         if self.x.shape[0] < 2:
-            raise ValueError(f"x must hold at least 2 sections, got {self.x.shape[0]}")
+            raise InputError(f"x must hold at least 2 sections, got {self.x.shape[0]}")
         if np.any(np.diff(self.x) <= 0.0):
-            raise ValueError(f"x must be strictly increasing, got {self.x!r}")
+            raise InputError(f"x must be strictly increasing, got {self.x!r}")
         for field in ("breadth", "draught"):
             a = getattr(self, field)
             if np.any(a < 0.0):
-                raise ValueError(f"{field} must be >= 0, got {a!r}")
+                raise InputError(f"{field} must be >= 0, got {a!r}")
         if not isinstance(self.name, str):
-            raise ValueError(f"name must be a str, got {self.name!r}")
+            raise InputError(f"name must be a str, got {self.name!r}")
 
     @property
     def n_sections(self) -> int:
@@ -264,7 +264,7 @@ def parametric_hull_parameters(
     volume = positive("displacement", displacement)
     n = positive_int("n_sections", n_sections)
     if n < 2:
-        raise ValueError(f"n_sections must be >= 2, got {n_sections!r}")
+        raise InputError(f"n_sections must be >= 2, got {n_sections!r}")
     xi = (np.arange(n) + 0.5) / n
     box = lpp * beam * draught
 
@@ -275,11 +275,11 @@ def parametric_hull_parameters(
         # As p grows only the largest section(s) keep volume: that is the finest hull.
         finest = box / n * np.sum(_shape(xi, 2.0 * 400.0, q))
         if volume > box:
-            raise ValueError(
+            raise InputError(
                 f"displacement must be <= lpp*beam*draught = {box:.6g} m^3, got {displacement!r}"
             )
         if volume <= finest:
-            raise ValueError(
+            raise InputError(
                 f"displacement must be > {finest:.6g} m^3 (largest section alone), "
                 f"got {displacement!r}"
             )
@@ -299,7 +299,7 @@ def parametric_hull_parameters(
     lo, hi = math.log(0.25), math.log(4.0)
     a, b = lcb_excess(lo), lcb_excess(hi)
     if not a < 0.0 < b:
-        raise ValueError(
+        raise InputError(
             f"lcb_from_ap must lie in ({a + target:.4g}, {b + target:.4g}) m, got {lcb_from_ap!r}"
         )
     log_q = optimize.brentq(lcb_excess, lo, hi, xtol=1e-13)
@@ -377,9 +377,9 @@ def load_sections_csv(path, x_origin_from_ap=NAVAL_VESSEL_X_ORIGIN_FROM_AP, name
                 rows[column].append(value)
             lines.append(line_no)
     if header is None:
-        raise ValueError(f"{os.fspath(path)}: no header line {','.join(CSV_COLUMNS)} found")
+        raise InputError(f"{os.fspath(path)}: no header line {','.join(CSV_COLUMNS)} found")
     if len(lines) < 2:
-        raise ValueError(f"{os.fspath(path)}: needs at least 2 sections, got {len(lines)}")
+        raise InputError(f"{os.fspath(path)}: needs at least 2 sections, got {len(lines)}")
     label = name if name is not None else os.path.basename(os.fspath(path))
     return HullSections(
         np.array(rows["x"]) - origin, np.array(rows["breadth"]), np.array(rows["draught"]), label

@@ -23,7 +23,7 @@ import numpy as np
 from .actuator import RudderActuator
 from .steering import SteeringModel, yaw_acceleration
 from .truth import I_PHI, I_PSI, I_R, I_U, I_X, I_Y, FourDofVessel, four_dof_rhs, initial_state
-from .validation import positive
+from .validation import InputError, positive
 
 IMO = {
     "advance_per_L": 4.5,
@@ -59,7 +59,7 @@ class _Plant:
             self.model = model
             self.f = self._four_dof
         else:
-            raise ValueError(f"plant must be a SteeringModel or a FourDofVessel, got {model!r}")
+            raise InputError(f"plant must be a SteeringModel or a FourDofVessel, got {model!r}")
 
     def _one_dof(self, x, delta):
         r, psi = x[0], x[1]
@@ -209,14 +209,21 @@ def imo_check(lpp: float, circle: TurningCircle, zz10: ZigZag, zz20: ZigZag) -> 
             for k, v in rows.items()}
 
 
-def manoeuvre_report(out_dir, *, dt: float = 0.05) -> dict:
+def manoeuvre_report(out_dir, *, dt: float = 0.05, overwrite: bool = False) -> dict:
     """Turning circle and zig-zags of both plant models: figures and an IMO table.
 
     Writes ``turning_circle.png``, ``zigzag.png``, ``manoeuvres.json`` and
-    ``manoeuvres.md`` into ``out_dir`` and returns the JSON content.
+    ``manoeuvres.md`` into ``out_dir`` (whole or not at all; a previous output is
+    replaced only with ``overwrite``, see :mod:`coursekeeper.output_folder`) and
+    returns the JSON content.
     """
-    from pathlib import Path
+    from .output_folder import OutputFolder
 
+    with OutputFolder(out_dir, "manoeuvres", overwrite=overwrite) as staging:
+        return _manoeuvre_files(staging, dt)
+
+
+def _manoeuvre_files(out, dt: float) -> dict:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -224,8 +231,6 @@ def manoeuvre_report(out_dir, *, dt: float = 0.05) -> dict:
 
     from .vessel import NAVAL_VESSEL
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     models = {"1-DOF (eq 9)": (NAVAL_VESSEL.steering_model(), {"speed": NAVAL_VESSEL.speed}),
               "4-DOF truth": (FourDofVessel(), {})}
     lpp = NAVAL_VESSEL.lpp

@@ -23,7 +23,7 @@ from .autopilot import P_A as CONTROL_A
 from .sliding import clip_kernel
 from .smc import AdaptiveSlidingModeAutopilot
 from .steering import SteeringModel
-from .validation import positive
+from .validation import InputError, positive
 
 
 @kernel
@@ -98,7 +98,7 @@ class NonlinearDisturbanceObserver(Autopilot):
 
     def __init__(self, design: SteeringModel, *, a: float = 30.0):
         if not isinstance(design, SteeringModel):
-            raise ValueError(f"design must be a SteeringModel, got {design!r}")
+            raise InputError(f"design must be a SteeringModel, got {design!r}")
         self.design = design
         self.a = positive("a", a)
         self.reset()

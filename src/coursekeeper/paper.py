@@ -3,17 +3,14 @@
 :func:`run_paper` simulates each configured autopilot in the configured sea, and
 :func:`write_paper_outputs` writes Figures 3-6, Table 1, ``metrics.json``,
 ``timeseries.csv``, ``config.toml`` and ``report.md``. The output folder appears
-whole or not at all: everything is written into a temporary sibling folder that is
-renamed into place at the end.
+whole or not at all, and never replaces what the program did not write
+(:mod:`coursekeeper.output_folder`).
 """
 
 from __future__ import annotations
 
 import csv
 import json
-import os
-import shutil
-import tempfile
 import time
 from pathlib import Path
 
@@ -21,6 +18,7 @@ import numpy as np
 
 from . import plots
 from .config import Scenario, build_scenario, dumps_config
+from .output_folder import OutputFolder
 from .simulate import simulate
 from .units import m_s_to_knots
 
@@ -195,36 +193,36 @@ def _write_timeseries(path, results):
     np.savetxt(path, data, delimiter=",", header=",".join(columns), comments="", fmt="%.10g")
 
 
+def write_paper_files(folder, scenario: Scenario, results: dict, document: dict,
+                      report_text: str, extra_figures=None) -> None:
+    """Write every output file into the existing folder ``folder``."""
+    tmp = Path(folder)
+    plots.figure_yaw(results, tmp / "fig3_yaw.png")
+    plots.figure_rudder(results, tmp / "fig4_rudder.png", scenario.actuator.max_angle)
+    plots.figure_sliding(results, tmp / "fig5_sliding.png")
+    if "asmc_ndo" in results:
+        plots.figure_ndo(results["asmc_ndo"], tmp / "fig6_ndo.png")
+    for draw in extra_figures or ():
+        draw(tmp)
+    _write_table1(tmp / "table1.md", tmp / "table1.csv", document["controllers"])
+    (tmp / "metrics.json").write_text(json.dumps(document, indent=2) + "\n")
+    _write_timeseries(tmp / "timeseries.csv", results)
+    (tmp / "config.toml").write_text(dumps_config(scenario.config))
+    (tmp / "report.md").write_text(report_text)
+
+
 def write_paper_outputs(out_dir, scenario: Scenario, results: dict, document: dict,
-                        report_text: str, extra_figures=None) -> Path:
-    """Write every output file into ``out_dir`` atomically (all or nothing)."""
-    out = Path(out_dir).resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
-    try:
-        plots.figure_yaw(results, tmp / "fig3_yaw.png")
-        plots.figure_rudder(results, tmp / "fig4_rudder.png", scenario.actuator.max_angle)
-        plots.figure_sliding(results, tmp / "fig5_sliding.png")
-        if "asmc_ndo" in results:
-            plots.figure_ndo(results["asmc_ndo"], tmp / "fig6_ndo.png")
-        for draw in extra_figures or ():
-            draw(tmp)
-        _write_table1(tmp / "table1.md", tmp / "table1.csv", document["controllers"])
-        (tmp / "metrics.json").write_text(json.dumps(document, indent=2) + "\n")
-        _write_timeseries(tmp / "timeseries.csv", results)
-        (tmp / "config.toml").write_text(dumps_config(scenario.config))
-        (tmp / "report.md").write_text(report_text)
-        if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
-            os.replace(out, old / out.name)
-            os.replace(tmp, out)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return out
+                        report_text: str, extra_figures=None, *, command: str = "paper",
+                        overwrite: bool = False) -> Path:
+    """Write every output file into ``out_dir``, whole or not at all.
+
+    The folder rules of :class:`~coursekeeper.output_folder.OutputFolder` apply:
+    nothing the program did not write is deleted or overwritten, and a previous
+    output of ``command`` is replaced only with ``overwrite=True``.
+    """
+    with OutputFolder(out_dir, command, overwrite=overwrite) as staging:
+        write_paper_files(staging, scenario, results, document, report_text, extra_figures)
+    return Path(out_dir).resolve()
 
 
 def run_paper(config: dict, *, progress=None) -> tuple[Scenario, dict, dict]:

@@ -156,7 +156,7 @@ import numpy as np
 
 from .sea import encounter_frequency
 from .units import G_STANDARD
-from .validation import finite, finite_array, one_of
+from .validation import InputError, finite, finite_array, one_of
 from .wave_load import WaveLoad
 
 DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
@@ -182,7 +182,7 @@ def _snap_degrees(angles: np.ndarray) -> np.ndarray:
 
 def _strictly_increasing(name: str, a: np.ndarray) -> None:
     if a.size < 1 or np.any(np.diff(a) <= 0.0):
-        raise ValueError(f"{name} must be strictly increasing, got {a!r}")
+        raise InputError(f"{name} must be strictly increasing, got {a!r}")
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -235,22 +235,22 @@ class ForceRAO:
         for name, a in (("freq", freq), ("heading", heading), ("speed", speed)):
             _strictly_increasing(f"ForceRAO.{name}", a)
         if freq[0] <= 0.0:
-            raise ValueError(f"ForceRAO.freq must be > 0, got {freq[0]!r}")
+            raise InputError(f"ForceRAO.freq must be > 0, got {freq[0]!r}")
         if heading[0] < 0.0 or heading[-1] > math.pi:
-            raise ValueError(f"ForceRAO.heading must lie in [0, pi] rad, got {heading!r}")
+            raise InputError(f"ForceRAO.heading must lie in [0, pi] rad, got {heading!r}")
         if speed[0] < 0.0:
-            raise ValueError(f"ForceRAO.speed must be >= 0, got {speed[0]!r}")
+            raise InputError(f"ForceRAO.speed must be >= 0, got {speed[0]!r}")
         shape = (len(DOFS), freq.size, heading.size, speed.size)
         amp = finite_array("ForceRAO.amp", self.amp)
         phase = finite_array("ForceRAO.phase", self.phase)
         for name, a in (("amp", amp), ("phase", phase)):
             if a.shape != shape:
-                raise ValueError(
+                raise InputError(
                     f"ForceRAO.{name} must have shape (dof, freq, dir, vel) = {shape}, "
                     f"got {a.shape}"
                 )
         if np.any(amp < 0.0):
-            raise ValueError("ForceRAO.amp must be >= 0 (the phase carries the sign)")
+            raise InputError("ForceRAO.amp must be >= 0 (the phase carries the sign)")
         one_of("ForceRAO.heading_labels", self.heading_labels, ("as_tabulated", "mss_reversed"))
         for name, a in (
             ("freq", freq),
@@ -334,7 +334,7 @@ def _resolve_headings(labels: np.ndarray, amp: np.ndarray, headings: str):
             return labels, "as_tabulated"
         if abs(reversed_labels[c] - math.pi / 2) < 1.0e-2:
             return reversed_labels, "mss_reversed"
-    raise ValueError(
+    raise InputError(
         "headings='auto' could not place the beam-sea surge null at 90 deg with either the "
         "tabulated direction labels or pi - reversed(labels); pass headings='as_tabulated' "
         "or headings='mss_reversed' explicitly"
@@ -377,24 +377,24 @@ def load_force_rao(path=None, headings: str = "auto") -> ForceRAO:
         try:
             text = Path(path).read_text(encoding="utf-8")
         except OSError as exc:
-            raise ValueError(f"cannot read force RAO file {where}: {exc}") from None
+            raise InputError(f"cannot read force RAO file {where}: {exc}") from None
     try:
         raw = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ValueError(f"force RAO file {where} is not valid JSON: {exc}") from None
+        raise InputError(f"force RAO file {where} is not valid JSON: {exc}") from None
     if not isinstance(raw, dict):
-        raise ValueError(f"force RAO file {where} must hold a JSON object")
+        raise InputError(f"force RAO file {where} must hold a JSON object")
     for key in ("dof_order", "axes", "amp", "phase"):
         if key not in raw:
-            raise ValueError(f"force RAO file {where} lacks the key {key!r}")
+            raise InputError(f"force RAO file {where} lacks the key {key!r}")
     if list(raw["dof_order"]) != list(DOFS):
-        raise ValueError(f"{where}: dof_order must be {list(DOFS)}, got {raw['dof_order']!r}")
+        raise InputError(f"{where}: dof_order must be {list(DOFS)}, got {raw['dof_order']!r}")
     axes = raw["axes"]
     if not isinstance(axes, dict):
-        raise ValueError(f"{where}: axes must be an object")
+        raise InputError(f"{where}: axes must be an object")
     for key in ("freq_rad_s", "dir_rad", "vel_m_s"):
         if key not in axes:
-            raise ValueError(f"{where}: axes lacks the key {key!r}")
+            raise InputError(f"{where}: axes lacks the key {key!r}")
     freq = finite_array(f"{where}: axes.freq_rad_s", axes["freq_rad_s"], ndim=1)
     labels = _snap_degrees(finite_array(f"{where}: axes.dir_rad", axes["dir_rad"], ndim=1))
     speed = finite_array(f"{where}: axes.vel_m_s", axes["vel_m_s"], ndim=1)
@@ -405,15 +405,15 @@ def load_force_rao(path=None, headings: str = "auto") -> ForceRAO:
         try:
             a = np.asarray(raw[key], dtype=float)
         except (TypeError, ValueError):
-            raise ValueError(
+            raise InputError(
                 f"{where}: {key} must be a numeric array of shape {shape} (ragged or "
                 "non-numeric entries found)"
             ) from None
         if a.shape != shape:
-            raise ValueError(f"{where}: {key} must have shape {shape}, got {a.shape}")
+            raise InputError(f"{where}: {key} must have shape {shape}, got {a.shape}")
         arrays[key] = finite_array(f"{where}: {key}", a)
     if np.any(arrays["amp"] < 0.0):
-        raise ValueError(f"{where}: amp must be >= 0")
+        raise InputError(f"{where}: amp must be >= 0")
     heading, how = _resolve_headings(labels, arrays["amp"], headings)
     return ForceRAO(
         freq,
@@ -482,9 +482,9 @@ def interpolate(rao: ForceRAO, dof: str, omega, heading, speed):
     u_in = np.asarray(speed, dtype=float)
     for name, a in (("omega", w_in), ("heading", b_in), ("speed", u_in)):
         if not np.all(np.isfinite(a)):
-            raise ValueError(f"{name} must be finite, got {a!r}")
+            raise InputError(f"{name} must be finite, got {a!r}")
     if np.any(w_in < 0.0):
-        raise ValueError(f"omega must be >= 0 (a wave frequency), got {w_in!r}")
+        raise InputError(f"omega must be >= 0 (a wave frequency), got {w_in!r}")
     w, b, u = np.broadcast_arrays(w_in, b_in, u_in)
     scalar = w.ndim == 0
     w, b, u = (np.atleast_1d(a).ravel() for a in (w, b, u))
@@ -533,18 +533,18 @@ def _components(components):
         amplitude = finite_array("components.amplitude", components.amplitude, ndim=1)
         phase = finite_array("components.phase", components.phase, ndim=1)
     except AttributeError as exc:
-        raise ValueError(
+        raise InputError(
             f"components must have attributes omega, amplitude and phase ({exc})"
         ) from None
     if not (omega.shape == amplitude.shape == phase.shape):
-        raise ValueError(
+        raise InputError(
             "components.omega, amplitude and phase must share one shape, got "
             f"{omega.shape}, {amplitude.shape}, {phase.shape}"
         )
     if np.any(omega < 0.0):
-        raise ValueError("components.omega must be >= 0 (wave frequencies)")
+        raise InputError("components.omega must be >= 0 (wave frequencies)")
     if np.any(amplitude < 0.0):
-        raise ValueError("components.amplitude must be >= 0")
+        raise InputError("components.amplitude must be >= 0")
     return omega, amplitude, phase
 
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .validation import positive, positive_int
+from .validation import InputError, positive, positive_int
 
 
 @dataclass(frozen=True)
@@ -52,7 +52,7 @@ class TwinRudder:
         positive("rudder.lift_slope", self.lift_slope)
         positive("rudder.stall_angle", self.stall_angle)
         if not isinstance(self.stall, bool):
-            raise ValueError(f"rudder.stall must be true or false, got {self.stall!r}")
+            raise InputError(f"rudder.stall must be true or false, got {self.stall!r}")
 
     @property
     def total_area(self) -> float:

@@ -25,7 +25,7 @@ import numpy as np
 
 from .spectra import SeaState
 from .units import G_STANDARD
-from .validation import finite, finite_array, positive
+from .validation import InputError, finite, finite_array, positive
 
 
 def wave_number(omega, g=G_STANDARD):
@@ -101,13 +101,13 @@ class WaveComponents:
             object.__setattr__(self, name, a)
             shapes.add(a.shape)
         if len(shapes) != 1:
-            raise ValueError(f"WaveComponents arrays must share one shape, got {sorted(shapes)}")
+            raise InputError(f"WaveComponents arrays must share one shape, got {sorted(shapes)}")
         if np.any(self.omega <= 0.0):
-            raise ValueError(f"WaveComponents.omega must be > 0, got {self.omega!r}")
+            raise InputError(f"WaveComponents.omega must be > 0, got {self.omega!r}")
         if np.any(self.amplitude < 0.0):
-            raise ValueError(f"WaveComponents.amplitude must be >= 0, got {self.amplitude!r}")
+            raise InputError(f"WaveComponents.amplitude must be >= 0, got {self.amplitude!r}")
         if np.any(self.d_omega <= 0.0):
-            raise ValueError(f"WaveComponents.d_omega must be > 0, got {self.d_omega!r}")
+            raise InputError(f"WaveComponents.d_omega must be > 0, got {self.d_omega!r}")
 
     @property
     def n_components(self) -> int:
@@ -148,7 +148,7 @@ def realise(sea: SeaState, rng) -> WaveComponents:
     """
     if not isinstance(rng, np.random.Generator):
         if isinstance(rng, bool) or not isinstance(rng, (int, np.integer)):
-            raise ValueError(f"rng must be a numpy.random.Generator or an int seed, got {rng!r}")
+            raise InputError(f"rng must be a numpy.random.Generator or an int seed, got {rng!r}")
         rng = np.random.default_rng(int(rng))
     n = sea.n_components
     lo, hi = sea.band

@@ -18,7 +18,7 @@ import numpy as np
 from ._jit import kernel, maximum, minimum, sign, tanh
 from .steering import SteeringModel
 from .units import wrap
-from .validation import finite, one_of, positive
+from .validation import InputError, finite, one_of, positive
 
 GAIN_UNITS = {"deg": np.pi / 180.0, "rad": 1.0}
 """Scale from a gain's angle unit to radians.
@@ -101,10 +101,10 @@ class SlidingSurface:
         """The surface of eq 18 for design model ``model`` and feedback gain ``k`` (1/s)."""
         h1 = finite("h1", h1)
         if h1 == 0.0:
-            raise ValueError("h1 must be non-zero, got 0.0")
+            raise InputError("h1 must be non-zero, got 0.0")
         surface = cls(h1=h1, h2=(k - model.a1) * h1)
         if surface.h2 / surface.h1 <= 0.0:
-            raise ValueError(
+            raise InputError(
                 f"k must exceed a1 so that the sliding dynamics are stable "
                 f"(k - a1 > 0), got k={k!r}, a1={model.a1!r}"
             )
@@ -157,4 +157,4 @@ class AdaptiveGainBounds:
         positive("eta_min", self.low)
         positive("eta_max", self.high)
         if self.low > self.high:
-            raise ValueError(f"eta_min must be <= eta_max, got {self.low!r} > {self.high!r}")
+            raise InputError(f"eta_min must be <= eta_max, got {self.low!r} > {self.high!r}")

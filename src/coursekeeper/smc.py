@@ -29,7 +29,7 @@ from .sliding import (
     switching_kernel,
 )
 from .steering import SteeringModel
-from .validation import finite, non_negative, one_of, positive
+from .validation import InputError, finite, non_negative, one_of, positive
 
 
 @kernel
@@ -92,7 +92,7 @@ class _SlidingModeLaw(Autopilot):
         gain_units: str = "deg",
     ):
         if not isinstance(design, SteeringModel):
-            raise ValueError(f"design must be a SteeringModel, got {design!r}")
+            raise InputError(f"design must be a SteeringModel, got {design!r}")
         self.design = design
         self.k = finite("k", k)
         self.gain_units = one_of("gain_units", gain_units, ("deg", "rad"))
@@ -213,7 +213,7 @@ class AdaptiveSlidingModeAutopilot(_SlidingModeLaw):
             positive("eta_min", eta_min) * scale, positive("eta_max", eta_max) * scale
         )
         if not (eta_min <= eta0 <= eta_max):
-            raise ValueError(f"eta0 must lie in [eta_min, eta_max] = [{eta_min}, {eta_max}], "
+            raise InputError(f"eta0 must lie in [eta_min, eta_max] = [{eta_min}, {eta_max}], "
                              f"got {eta0!r}")
         super().__init__(design, **settings)
 

@@ -27,7 +27,7 @@ from functools import lru_cache, partial
 import numpy as np
 from scipy import integrate, optimize
 
-from .validation import finite, non_negative, one_of, positive, positive_int
+from .validation import InputError, finite, non_negative, one_of, positive, positive_int
 
 ITTC_A = 173.0
 """Numerator constant of the ITTC spectrum (eq 10), m^2 s^-4 per (m^2 s^4)."""
@@ -177,7 +177,7 @@ def jonswap(omega, hs, tp, gamma=3.3, sigma_a=0.07, sigma_b=0.09):
     """
     gamma = finite("gamma", gamma)
     if gamma < 1.0:
-        raise ValueError(f"gamma must be >= 1, got {gamma!r}")
+        raise InputError(f"gamma must be >= 1, got {gamma!r}")
     sigma_a = positive("sigma_a", sigma_a)
     sigma_b = positive("sigma_b", sigma_b)
     s_pm = pierson_moskowitz(omega, hs, tp)
@@ -206,7 +206,7 @@ def spectral_moment(spectrum_values, omega, n=0):
     s = np.asarray(spectrum_values, dtype=float)
     w = np.asarray(omega, dtype=float)
     if s.shape != w.shape:
-        raise ValueError(f"spectrum_values and omega must share a shape, got {s.shape}, {w.shape}")
+        raise InputError(f"spectrum_values and omega must share a shape, got {s.shape}, {w.shape}")
     return float(integrate.trapezoid(w**n * s, w))
 
 
@@ -300,12 +300,12 @@ class SeaState:
         object.__setattr__(self, "heading", finite("heading", self.heading))
         object.__setattr__(self, "n_components", positive_int("n_components", self.n_components))
         if not isinstance(self.random_frequencies, (bool, np.bool_)):
-            raise ValueError(
+            raise InputError(
                 f"random_frequencies must be a bool, got {self.random_frequencies!r}"
             )
         gamma = finite("gamma", self.gamma)
         if gamma < 1.0:
-            raise ValueError(f"gamma must be >= 1, got {self.gamma!r}")
+            raise InputError(f"gamma must be >= 1, got {self.gamma!r}")
         object.__setattr__(self, "gamma", gamma)
         for name in ("omega_min", "omega_max"):
             value = getattr(self, name)
@@ -313,7 +313,7 @@ class SeaState:
                 object.__setattr__(self, name, positive(name, value))
         lo, hi = self.band
         if not hi > lo:
-            raise ValueError(f"omega_max must be > omega_min, got {hi!r} <= {lo!r}")
+            raise InputError(f"omega_max must be > omega_min, got {hi!r} <= {lo!r}")
 
     @property
     def peak_frequency(self) -> float:

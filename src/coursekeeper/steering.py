@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._jit import kernel, maximum, minimum
-from .validation import finite, positive
+from .validation import InputError, finite, positive
 
 PLANT_PARAMS = ("a1", "a2", "a3", "a4", "stall_angle")
 """Layout of :meth:`SteeringModel.kernel_params` (``stall_angle`` is ``inf`` if none)."""
@@ -50,7 +50,7 @@ class SteeringModel:
         for name in ("a1", "a2", "a3", "a4"):
             object.__setattr__(self, name, finite(f"steering.{name}", getattr(self, name)))
         if self.a3 == 0.0:
-            raise ValueError("steering.a3 must be non-zero (the rudder must act), got 0.0")
+            raise InputError("steering.a3 must be non-zero (the rudder must act), got 0.0")
         positive("steering.a4", self.a4)
         if self.stall_angle is not None:
             positive("steering.stall_angle", self.stall_angle)

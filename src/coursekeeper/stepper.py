@@ -38,7 +38,7 @@ from .closed_loop import (
 )
 from .steering import SteeringModel
 from .truth import I_PSI, I_R, FourDofVessel, four_dof_rhs, initial_state
-from .validation import finite, positive
+from .validation import InputError, finite, positive
 from .wave_load import WaveLoad
 
 CHANNELS = ("sway", "roll", "yaw")
@@ -53,7 +53,7 @@ def _load_arrays(loads, n_ships):
         if w is None:
             continue
         if not isinstance(w, WaveLoad):
-            raise ValueError(f"loads must be WaveLoad objects or None, got {w!r}")
+            raise InputError(f"loads must be WaveLoad objects or None, got {w!r}")
         for a, src in zip(arrays, (w.omega_e, w.cos_amp, w.sin_amp, w.phase), strict=True):
             a[i, :w.n_components] = src
     return arrays
@@ -64,7 +64,7 @@ def _channel(load, name: str):
     if load is None:
         return None
     if not isinstance(load, dict) or not set(load) <= set(CHANNELS):
-        raise ValueError(f"truth-model loads must be dicts with keys from {CHANNELS} "
+        raise InputError(f"truth-model loads must be dicts with keys from {CHANNELS} "
                          f"(or None), got {load!r}")
     return load.get(name)
 
@@ -91,13 +91,13 @@ class HeldRudderFleet:
     def __init__(self, plant: SteeringModel, loads, actuator: RudderActuator | None = None, *,
                  dt: float = 0.05, psi0=0.0, r0=0.0):
         if not isinstance(plant, (SteeringModel, FourDofVessel)):
-            raise ValueError(f"plant must be a SteeringModel or a FourDofVessel, got {plant!r}")
+            raise InputError(f"plant must be a SteeringModel or a FourDofVessel, got {plant!r}")
         self.actuator = RudderActuator() if actuator is None else actuator
         if not isinstance(self.actuator, RudderActuator):
-            raise ValueError(f"actuator must be a RudderActuator, got {actuator!r}")
+            raise InputError(f"actuator must be a RudderActuator, got {actuator!r}")
         loads = list(loads)
         if not loads:
-            raise ValueError("loads must name at least one ship (None for calm water)")
+            raise InputError("loads must name at least one ship (None for calm water)")
         self.plant, self.dt, self.n_ships = plant, positive("dt", dt), len(loads)
         self._plant_p = plant.kernel_params()
         self._act_p = self.actuator.kernel_params()
@@ -125,7 +125,7 @@ class HeldRudderFleet:
     def _column(self, name, value) -> np.ndarray:
         a = np.asarray(value, dtype=float).ravel()
         if a.size not in (1, self.n_ships) or not np.all(np.isfinite(a)):
-            raise ValueError(f"{name} must be finite, one value or one per ship, got {value!r}")
+            raise InputError(f"{name} must be finite, one value or one per ship, got {value!r}")
         return np.broadcast_to(a, (self.n_ships,)).copy()
 
     @property
@@ -160,7 +160,7 @@ class HeldRudderFleet:
         self.order = self._column("order", orders)
         n = int(round(positive("duration", duration) / self.dt))
         if n < 1 or abs(n * self.dt - duration) > 1e-9 * duration:
-            raise ValueError(f"duration must be a whole number of dt={self.dt!r}, got {duration!r}")
+            raise InputError(f"duration must be a whole number of dt={self.dt!r}, got {duration!r}")
         for _ in range(n):
             self._rk4_step()
 
@@ -174,7 +174,7 @@ class HeldRudderFleet:
         for w, part in zip(self._waves, parts, strict=True):
             omega, cos_amp, sin_amp, phase = (a[0] for a in _load_arrays([part], 1))
             if omega.size > w.omega_e.shape[1]:
-                raise ValueError(f"load has {omega.size} components, more than the fleet's "
+                raise InputError(f"load has {omega.size} components, more than the fleet's "
                                  f"{w.omega_e.shape[1]}")
             m = omega.size
             for a, src in zip((w.omega_e, w.cos_amp, w.sin_amp, w.phase),
@@ -242,7 +242,7 @@ class HeldRudderShip(HeldRudderFleet):
     def __init__(self, plant, load=None, actuator: RudderActuator | None = None, *,
                  dt: float = 0.05, psi0: float = 0.0, r0: float = 0.0):
         if load is not None and not isinstance(load, (WaveLoad, dict)):
-            raise ValueError(f"load must be a WaveLoad, a dict of WaveLoads or None, "
+            raise InputError(f"load must be a WaveLoad, a dict of WaveLoads or None, "
                              f"got {load!r}")
         super().__init__(plant, [load], actuator, dt=dt, psi0=finite("psi0", psi0),
                          r0=finite("r0", r0))

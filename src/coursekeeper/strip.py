@@ -56,7 +56,7 @@ import numpy as np
 from .hull import HullSections
 from .sea import WaveComponents, encounter_frequency, wave_number
 from .units import G_STANDARD
-from .validation import finite_array, one_of, positive, positive_int
+from .validation import InputError, finite_array, one_of, positive, positive_int
 from .wave_load import WaveLoad
 
 RHO_NAVAL_VESSEL = 1014.0
@@ -68,7 +68,7 @@ DEPTH_FACTORS = ("exact", "paper")
 def _wave_number_array(k):
     kk = finite_array("k", k)
     if np.any(kk < 0.0):
-        raise ValueError(f"k must be >= 0, got {kk!r}")
+        raise InputError(f"k must be >= 0, got {kk!r}")
     return kk
 
 
@@ -103,7 +103,7 @@ def depth_factor_values(k, draught, depth_factor="exact"):
 
 def _prepare(k, heading, hull):
     if not isinstance(hull, HullSections):
-        raise ValueError(f"hull must be a HullSections, got {type(hull).__name__}")
+        raise InputError(f"hull must be a HullSections, got {type(hull).__name__}")
     kk = _wave_number_array(k)
     beta = finite_array("heading", heading)
     kk, beta = np.broadcast_arrays(kk, beta)
@@ -235,7 +235,7 @@ def numerical_box_yaw_moment(k, heading, hull, theta0, rho=RHO_NAVAL_VESSEL, g=G
     rho = positive("rho", rho)
     g = positive("g", g)
     if not isinstance(hull, HullSections):
-        raise ValueError(f"hull must be a HullSections, got {type(hull).__name__}")
+        raise InputError(f"hull must be a HullSections, got {type(hull).__name__}")
     kk = _wave_number_array(k)
     kk, beta, th = np.broadcast_arrays(kk, finite_array("heading", heading),
                                        finite_array("theta0", theta0))

@@ -12,15 +12,24 @@ import math
 import numpy as np
 
 
+class InputError(ValueError):
+    """Bad input from a user: a parameter, an option, a configuration or a file.
+
+    The command line turns exactly this type (and its subclasses) into a one-line
+    message and exit code 2; any other exception is a bug and keeps its traceback.
+    It is a ``ValueError``, so library callers may catch either.
+    """
+
+
 def _as_float(name: str, value) -> float:
     if isinstance(value, bool):
-        raise ValueError(f"{name} must be a number, got {value!r}")
+        raise InputError(f"{name} must be a number, got {value!r}")
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
+        raise InputError(f"{name} must be a number, got {value!r}") from None
     if not math.isfinite(x):
-        raise ValueError(f"{name} must be finite, got {value!r}")
+        raise InputError(f"{name} must be finite, got {value!r}")
     return x
 
 
@@ -33,7 +42,7 @@ def positive(name: str, value) -> float:
     """Return ``value`` as a finite float > 0 or raise ``ValueError`` naming ``name``."""
     x = _as_float(name, value)
     if x <= 0.0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
+        raise InputError(f"{name} must be > 0, got {value!r}")
     return x
 
 
@@ -41,7 +50,7 @@ def non_negative(name: str, value) -> float:
     """Return ``value`` as a finite float >= 0 or raise ``ValueError`` naming ``name``."""
     x = _as_float(name, value)
     if x < 0.0:
-        raise ValueError(f"{name} must be >= 0, got {value!r}")
+        raise InputError(f"{name} must be >= 0, got {value!r}")
     return x
 
 
@@ -49,23 +58,23 @@ def in_range(name: str, value, low: float, high: float) -> float:
     """Return ``value`` as a float in ``[low, high]`` or raise ``ValueError``."""
     x = _as_float(name, value)
     if not (low <= x <= high):
-        raise ValueError(f"{name} must be in [{low}, {high}], got {value!r}")
+        raise InputError(f"{name} must be in [{low}, {high}], got {value!r}")
     return x
 
 
 def positive_int(name: str, value) -> int:
     """Return ``value`` as an int >= 1 or raise ``ValueError`` naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        raise InputError(f"{name} must be a positive integer, got {value!r}")
     if value < 1:
-        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        raise InputError(f"{name} must be a positive integer, got {value!r}")
     return int(value)
 
 
 def one_of(name: str, value, choices) -> str:
     """Return ``value`` if it is one of ``choices`` or raise ``ValueError``."""
     if value not in choices:
-        raise ValueError(f"{name} must be one of {sorted(choices)}, got {value!r}")
+        raise InputError(f"{name} must be one of {sorted(choices)}, got {value!r}")
     return value
 
 
@@ -74,9 +83,9 @@ def finite_array(name: str, value, ndim: int | None = None) -> np.ndarray:
     try:
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be numeric, got {value!r}") from None
+        raise InputError(f"{name} must be numeric, got {value!r}") from None
     if ndim is not None and a.ndim != ndim:
-        raise ValueError(f"{name} must be {ndim}-dimensional, got shape {a.shape}")
+        raise InputError(f"{name} must be {ndim}-dimensional, got shape {a.shape}")
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite, got {a!r}")
+        raise InputError(f"{name} must be finite, got {a!r}")
     return a

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field, fields, replace
 from .rudder import TwinRudder, rudder_force_and_moment
 from .steering import SteeringModel
 from .units import G_STANDARD, KNOT
-from .validation import finite, positive
+from .validation import InputError, finite, positive
 
 
 @dataclass(frozen=True)
@@ -105,12 +105,12 @@ class Vessel:
         if self.rudder_arm is not None:
             positive("vessel.rudder_arm", self.rudder_arm)
         if not isinstance(self.rudder, TwinRudder):
-            raise ValueError(f"vessel.rudder must be a TwinRudder, got {self.rudder!r}")
+            raise InputError(f"vessel.rudder must be a TwinRudder, got {self.rudder!r}")
         for f in fields(self):
             if f.name[:2] in ("Y_", "N_"):
                 finite(f"vessel.{f.name}", getattr(self, f.name))
         if self.izz - self.N_rdot <= 0.0:
-            raise ValueError(
+            raise InputError(
                 f"vessel.izz - vessel.N_rdot must be > 0 (yaw inertia with added inertia), "
                 f"got {self.izz - self.N_rdot!r}"
             )

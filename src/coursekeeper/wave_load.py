@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .validation import finite_array
+from .validation import InputError, finite_array
 
 
 @dataclass(frozen=True)
@@ -50,7 +50,7 @@ class WaveLoad:
             object.__setattr__(self, name, a)
         n = {a.shape for a in arrays.values()}
         if len(n) != 1:
-            raise ValueError(f"WaveLoad arrays must share one shape, got {sorted(n)}")
+            raise InputError(f"WaveLoad arrays must share one shape, got {sorted(n)}")
 
     @property
     def n_components(self) -> int:

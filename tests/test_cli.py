@@ -1,6 +1,7 @@
 """The command line end to end: files, reproducibility from config.toml, bad input."""
 
 import csv
+import os
 import json
 import tomllib
 
@@ -201,3 +202,56 @@ def test_simulate_the_truth_model(tmp_path, capsys):
                  "--out", str(tmp_path / "x")]) == 2
     assert main(["paper", "--plant", "4dof", "--out", str(tmp_path / "y")]) == 2
     assert "integrator must be 'rk4'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("options, names", [
+    (["--duration", "1e12"], "simulation.duration_s"),
+    (["--duration", "1e6", "--output-dt", "0.01"], "would store"),
+    (["--dt", "0.001", "--duration", "1e7", "--output-dt", "1000"], "hours"),
+    (["--components", "100000000"], "sea.components"),
+    (["--hs", "1e308"], "sea.hs_m"),
+    (["--hs", "nan"], "sea.hs_m"),
+    (["--speed", "-15"], "vessel.speed_kn"),
+    (["--rudder-limit", "inf"], "actuator.max_angle_deg"),
+    (["--plant", "4dof", "--disturbance", "strip"], "sea.disturbance"),
+    (["--controllers", "smc,lqr"], "simulation.controllers"),
+    (["--seed", "-1"], "sea.seed"),
+])
+def test_absurd_values_are_one_line_each(options, names, tmp_path, capsys):
+    """Refused up front, one short line naming the key, no folder, no traceback."""
+    assert main(["simulate", "--out", str(tmp_path / "o"), "--quiet", *options]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and names in err[0] and len(err[0]) < 400, err
+    assert err[0].startswith("error: ") and "Traceback" not in err[0]
+    assert not (tmp_path / "o").exists()
+
+
+def test_hostile_config_files(tmp_path, capsys):
+    folder = tmp_path / "cfg"
+    folder.mkdir()
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(bytes(range(256)) * 4)
+    big = tmp_path / "big.toml"
+    big.write_text("# padding\n" * 200_000)
+    fifo = tmp_path / "fifo.toml"
+    os.mkfifo(fifo)  # opening it would block: it must be refused before
+    cases = {str(folder): "is a folder", str(binary): "not UTF-8", str(big): "more than",
+             "/dev/zero": "not a regular file", str(fifo): "not a regular file",
+             "": "does not exist", str(tmp_path / "none.toml"): "does not exist"}
+    for path, why in cases.items():
+        assert main(["simulate", "--config", path, "--out", str(tmp_path / "o")]) == 2, path
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and why in err[0], (path, err)
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_bug_keeps_its_traceback(tmp_path, monkeypatch):
+    """Only input errors become exit 2: a ValueError from a bug propagates."""
+    import coursekeeper.paper
+
+    def bug(*args, **kwargs):
+        raise ValueError("an internal bug")
+    monkeypatch.setattr(coursekeeper.paper, "run_scenario", bug)
+    with pytest.raises(ValueError, match="an internal bug"):
+        main(["simulate", "--out", str(tmp_path / "o"), "--quiet"])
+    assert not (tmp_path / "o").exists()

@@ -255,3 +255,13 @@ def test_a_bug_keeps_its_traceback(tmp_path, monkeypatch):
     with pytest.raises(ValueError, match="an internal bug"):
         main(["simulate", "--out", str(tmp_path / "o"), "--quiet"])
     assert not (tmp_path / "o").exists()
+
+
+def test_configuration_reference_is_the_schema():
+    """docs/configuration.md documents every key's range: the table is the schema's own."""
+    from pathlib import Path
+
+    from coursekeeper.config import reference_table
+
+    doc = (Path(__file__).parent.parent / "docs" / "configuration.md").read_text()
+    assert reference_table() in doc

@@ -63,6 +63,8 @@ CONDITION_KEYS = {
 PLANTS = ("1dof", "4dof")
 CAMPAIGN_KEYS = {"duration_s": 600.0, "dt_s": 0.01, "chunk_size": 50, "samples": 0, "seed": 0,
                  "uncertainty": 0.0, "output_dt_s": None}
+MAX_RUNS = 10_000_000
+"""Most runs of one campaign (its plan is held in memory; split larger studies)."""
 DEFAULT_GRID = {"controller": ["asmc", "asmc_ndo"], "plant": ["1dof"], "seed": [1]}
 
 
@@ -137,10 +139,17 @@ def validate_campaign(raw: dict) -> dict:
             _check_value(problems, "random", key, int(b) if key == "seed" else float(b))
     if rand and not camp["samples"]:
         problems.append("random ranges are given but campaign.samples is 0")
+    lengths = [len(v) for v in grid.values() if isinstance(v, list)]
+    n_runs = math.prod(lengths) + (camp["samples"] if isinstance(camp["samples"], int) else 0)
+    if n_runs > MAX_RUNS:
+        problems.append(f"the campaign has {n_runs:.3g} runs (grid product plus "
+                        f"campaign.samples), more than {MAX_RUNS:,}: split it into campaigns")
+    if isinstance(camp["chunk_size"], int) and camp["chunk_size"] > 100_000:
+        problems.append(f"campaign.chunk_size must be in [1, 100000], got {camp['chunk_size']}")
     settings = {name: raw[name] for name in CONTROLLER_NAMES if name in raw}
     try:
         validate({**settings, "simulation": {"duration_s": camp["duration_s"],
-                                             "dt_s": camp["dt_s"],
+                                             "dt_s": camp["dt_s"], "controllers": ["smc"],
                                              "output_dt_s": camp["output_dt_s"] or camp["dt_s"]}}
                  if not problems else {})
     except ConfigError as exc:

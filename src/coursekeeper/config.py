@@ -11,6 +11,7 @@ The default configuration is the paper's Section IV (see :func:`paper_config`).
 from __future__ import annotations
 
 import copy
+import json
 import math
 import tomllib
 from dataclasses import dataclass
@@ -50,17 +51,24 @@ class ConfigError(InputError):
         super().__init__("; ".join(self.problems))
 
 
+def _described(check, text: str):
+    check.text = text  # the valid values, for the configuration reference
+    return check
+
+
 def _num(low=-math.inf, high=math.inf, low_open=False):
+    left = "(" if low_open else "["
+    span = f"{left}{low:g}, {high:g}]"
+
     def check(v):
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             return "must be a number"
         if not math.isfinite(v):
             return "must be finite"
         if (v <= low if low_open else v < low) or v > high:
-            left = "(" if low_open else "["
-            return f"must be in {left}{low:g}, {high:g}]"
+            return f"must be in {span}"
         return None
-    return check
+    return _described(check, f"number in {span}")
 
 
 def _int(low=1, high=None):
@@ -70,23 +78,42 @@ def _int(low=1, high=None):
         if high is not None and not low <= v <= high:
             return f"must be in [{low}, {high}]"
         return None if v >= low else f"must be >= {low}"
-    return check
+    return _described(check, f"integer in [{low}, {high}]" if high is not None
+                      else f"integer >= {low}")
 
 
 def _choice(*choices):
     def check(v):
         return None if v in choices else f"must be one of {list(choices)}"
-    return check
+    return _described(check, "one of " + ", ".join(f"`{c}`" for c in choices))
 
 
 def _bool(v):
     return None if isinstance(v, bool) else "must be true or false"
 
 
+_bool.text = "`true` or `false`"
+
+
 def _optional(check):
     def wrapped(v):
         return None if v is None else check(v)
-    return wrapped
+    return _described(wrapped, f"{check.text} (optional)")
+
+
+def _text(v):
+    return None if isinstance(v, str) and v and len(v) <= 100 else (
+        "must be a non-empty name of at most 100 characters")
+
+
+_text.text = "text, 1 to 100 characters"
+
+
+def _path(v):
+    return None if isinstance(v, str) and v else "must be a path"
+
+
+_path.text = "path of a CSV file"
 
 
 POSITIVE = _num(0.0, low_open=True)
@@ -102,8 +129,7 @@ def _in(low, high, low_open=False):
 # a typo (a wave height of 1e308, a speed of -15) is refused here with its key and value.
 SCHEMA = {
     "vessel": {
-        "name": ("naval_vessel", lambda v: None if isinstance(v, str) and v and len(v) <= 100
-                 else "must be a non-empty name of at most 100 characters"),
+        "name": ("naval_vessel", _text),
         "speed_kn": (15.0, _in(0.0, 60.0, low_open=True)),
         "rudder_arm_m": (None, _optional(_in(0.0, 500.0, low_open=True))),
         "rudder_stall": (False, _bool),
@@ -137,8 +163,7 @@ SCHEMA = {
         # (which needs sway force and roll moment too); see disturbance_source().
         "disturbance": ("auto", _choice("auto", "strip", "rao")),
         "depth_factor": ("exact", _choice("exact", "paper")),
-        "hull_csv": (None, _optional(lambda v: None if isinstance(v, str) and v
-                                     else "must be a path")),
+        "hull_csv": (None, _optional(_path)),
     },
     "actuator": {
         "max_angle_deg": (35.0, _in(0.0, 90.0, low_open=True)),
@@ -187,6 +212,21 @@ SCHEMA = {
         "kd": (None, _optional(_in(0.0, 1e6))),
     },
 }
+
+
+def reference_table() -> str:
+    """Every configuration key with its default and valid values, as a Markdown table.
+
+    ``docs/configuration.md`` holds this table (a test keeps the two equal).
+    """
+    lines = ["| key | default | valid values |", "|---|---|---|"]
+    for section, keys in SCHEMA.items():
+        for key, (default, check) in keys.items():
+            valid = ("non-empty list of distinct names from " + ", ".join(
+                f"`{n}`" for n in CONTROLLER_NAMES)) if check is None else check.text
+            shown = "-" if default is None else f"`{json.dumps(default)}`"
+            lines.append(f"| `{section}.{key}` | {shown} | {valid} |")
+    return "\n".join(lines) + "\n"
 
 
 def default_config() -> dict:

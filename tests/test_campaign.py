@@ -71,6 +71,8 @@ def test_interrupted_campaign_resumes_to_the_same_table(small, reference, tmp_pa
     assert not (out / "runs.csv").exists()
     # a process killed while writing leaves only a hidden temporary file behind
     (out / "chunks" / ".chunk-00002.json.x1y2z3.tmp").write_text('{"rows": [tru')
+    # a damaged finished chunk is computed again, not trusted
+    (out / "chunks" / "chunk-00000.json").write_text('{"digest": "x", "rows": [tru')
     run_campaign(small, out, progress=False)
     assert (out / "runs.csv").read_bytes() == (reference / "runs.csv").read_bytes()
     assert (out / "summary.csv").read_bytes() == (reference / "summary.csv").read_bytes()

@@ -294,6 +294,18 @@ def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
     return [rows[run["run_id"]] for run in runs]
 
 
+def _read_chunk(out: Path, index: int, digest: str) -> dict | None:
+    """The chunk file's content if it is whole and of plan ``digest``, else None."""
+    try:
+        data = json.loads(_chunk_path(out, index).read_text())
+    except (OSError, ValueError):
+        return None
+    if (not isinstance(data, dict) or data.get("digest") != digest
+            or not isinstance(data.get("rows"), list)):
+        return None
+    return data
+
+
 def _chunk_path(out: Path, index: int) -> Path:
     return out / "chunks" / f"chunk-{index:05d}.json"
 
@@ -353,13 +365,15 @@ def run_campaign(campaign: dict, out_dir, *, client=None, progress: bool = True,
                                                  "runs": len(runs)}, indent=2, default=str))
     size = campaign["campaign"]["chunk_size"]
     chunks = [runs[i:i + size] for i in range(0, len(runs), size)]
-    todo = [i for i in range(len(chunks)) if not _chunk_path(out, i).exists()]
+    # a chunk counts as done only if it reads back whole and is this plan's; a damaged one
+    # (a disk error, an edit) is this command's own file and is computed again
+    todo = [i for i in range(len(chunks)) if _read_chunk(out, i, digest) is None]
     bar = tqdm(total=len(runs), initial=len(runs) - sum(len(chunks[i]) for i in todo),
                unit="run", disable=not progress, desc="campaign")
 
     def finish(index, rows):
         path = _chunk_path(out, index)
-        if not path.exists():  # a chunk computed twice (a retried task) is written once
+        if _read_chunk(out, index, digest) is None:  # a retried task's chunk is written once
             atomic_write_text(path, json.dumps({"digest": digest, "rows": rows}))
         bar.update(len(rows))
         if on_chunk:
@@ -400,9 +414,9 @@ def assemble(out: Path, campaign: dict, runs: list[dict], digest: str) -> Path:
     rows = []
     size = campaign["campaign"]["chunk_size"]
     for i in range(0, math.ceil(len(runs) / size)):
-        data = json.loads(_chunk_path(out, i).read_text())
-        if data["digest"] != digest:
-            raise ConfigError([f"{_chunk_path(out, i)} belongs to another campaign"])
+        data = _read_chunk(out, i, digest)
+        if data is None:
+            raise RuntimeError(f"{_chunk_path(out, i)} is missing or damaged after the run")
         rows.extend(data["rows"])
     rows.sort(key=lambda r: r["run_id"])
     if [r["run_id"] for r in rows] != list(range(len(runs))):

@@ -1,8 +1,8 @@
 """The command line end to end: files, reproducibility from config.toml, bad input."""
 
 import csv
-import os
 import json
+import os
 import tomllib
 
 import numpy as np

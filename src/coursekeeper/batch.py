@@ -71,6 +71,8 @@ from .closed_loop import (
     controller_initial_state,
     controller_project,
     disturbance_estimate,
+    metric_accumulate,
+    metric_finish,
     metric_terms,
     rk4_step,
     wave_table_advance,
@@ -78,7 +80,7 @@ from .closed_loop import (
     wave_table_start,
 )
 from .labelled import SignalAttributes
-from .metrics import BASE_METRICS, metrics_from_sums
+from .metrics import ACCUMULATORS, BASE_METRICS, N_ACC, metrics_from_accumulators
 from .sliding import clip_kernel, sliding_variable
 from .steering import PLANT_PARAMS, SteeringModel
 from .units import wrap, wrap_angle
@@ -90,12 +92,6 @@ BACKENDS = ("auto", "numba", "numpy")
 
 USE_NUMBA: bool | None = None
 """None: use numba when it is importable; False: never (the numpy backend)."""
-
-ACCUMULATORS = ("sum_e2", "first_e2", "last_e2", "sum_delta2", "first_delta2", "last_delta2",
-                "max_abs_e", "max_abs_delta", "n_saturated", "travel", "sum_abs_err",
-                "sum_abs_d")
-"""Per-ship running sums of the streaming metrics (every step a sample)."""
-N_ACC = len(ACCUMULATORS)
 
 KIND_SIGNALS = {
     KIND_SMC: ("s", "eta_hat"),
@@ -168,7 +164,7 @@ LANES = 8
 
 # Rows of a block's lane table (rows x LANES): every per-ship number the step needs.
 R_Y = 0  # state r, psi, delta, x0, x1 (5 rows)
-R_SUMS = 5  # running metric sums of _accumulate (10 rows)
+R_SUMS = 5  # running metric sums of metric_accumulate (10 rows)
 R_PREV = 15  # rudder of the previous sample
 R_D0, R_DH, R_D1 = 16, 17, 18  # wave moment at t, t + dt/2, t + dt
 R_SP = 19  # setpoint at t, t + dt/2, t + dt (3 rows)
@@ -226,49 +222,9 @@ def _rk4_combine(kind, p, y, k1, k2, k3, k4, w):
     return r1, psi1, delta1, x0_1, x1_1
 
 
-@_jit.kernel
-def _accumulate(kind, p, y, applied, d0, sp0, prev, sums, first, max_angle):
-    """Running metric sums of one ship after the sample ``y`` at ``t`` (compiled loop).
-
-    ``sums`` is ``(sum_e2, first_e2, sum_delta2, first_delta2, max_abs_e,
-    max_abs_delta, n_saturated, travel, sum_abs_err, sum_abs_d)``; ``prev`` the rudder
-    of the previous sample, ``first`` True at the first sample.
-    """
-    d_hat = disturbance_estimate(kind, p, y[3], y[4], y[0])
-    e2, del2, abs_e, abs_del, sat, abs_err, abs_d = metric_terms(
-        wrap(y[1] - sp0), applied, d0, d_hat, max_angle)
-    first_e2 = e2 if first else sums[1]
-    first_del2 = del2 if first else sums[3]
-    travel = sums[7] if first else sums[7] + abs(applied - prev)
-    return (sums[0] + e2, first_e2, sums[2] + del2, first_del2, max(sums[4], abs_e),
-            max(sums[5], abs_del), sums[6] + sat, travel, sums[8] + abs_err, sums[9] + abs_d)
-
-
-@_jit.kernel
-def _finish(kind, p, act, y, d0, sp0, prev, sums, max_angle, out):
-    """The last sample's terms added to ``sums``, written to ``out`` (ACCUMULATORS)."""
-    cmd = controller_command(kind, p, y[3], y[4], y[0], y[1], sp0)
-    applied = applied_rudder(y[2], cmd, act)
-    d_hat = disturbance_estimate(kind, p, y[3], y[4], y[0])
-    e2, del2, abs_e, abs_del, sat, abs_err, abs_d = metric_terms(
-        wrap(y[1] - sp0), applied, d0, d_hat, max_angle)
-    out[0] = sums[0] + e2
-    out[1] = sums[1]
-    out[2] = e2
-    out[3] = sums[2] + del2
-    out[4] = sums[3]
-    out[5] = del2
-    out[6] = max(sums[4], abs_e)
-    out[7] = max(sums[5], abs_del)
-    out[8] = sums[6] + sat
-    out[9] = sums[7] + abs(applied - prev)
-    out[10] = sums[8] + abs_err
-    out[11] = sums[9] + abs_d
-
-
 def _lane_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, y0,
                setpoints, sp_table, use_table, dt, n_steps, every, resync, out_y, out_d,
-               store, acc, n_lanes):
+               store, out_psi, trace, acc, n_lanes):
     """All ships, all steps (compiled with numba, one specialisation per controller kind).
 
     Ships go in blocks of ``n_lanes`` (:data:`LANES`, fewer for a smaller batch),
@@ -291,7 +247,8 @@ def _lane_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, 
     is a run-time ``n_lanes`` so that a batch of one runs the same loop, scalar.
     Each ship computes exactly what it computes alone: same operations, same order.
     An incomplete last block repeats its last ship (computed again, the same values
-    stored again).
+    stored again). With ``trace`` the heading of every step goes to ``out_psi``
+    ``(ships, n_steps + 1)``; the metric sums go to ``acc`` whatever is stored.
     """
     n_ships = params.shape[0]
     n = omega_e.shape[1]
@@ -322,6 +279,8 @@ def _lane_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, 
                 for q in range(5):
                     out_y[i, 0, q] = lane[R_Y + q, g]
                 out_d[i, 0] = lane[R_D0, g]
+            if trace:
+                out_psi[i, 0] = lane[R_Y + 1, g]
         for k in range(n_steps):
             for g in range(n_lanes):
                 lane[R_DH, g], lane[R_D1, g] = wave_table_advance(waves[g])
@@ -347,7 +306,7 @@ def _lane_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, 
                                      sp_half)
                 s = _shifted(y, k3, dt)
                 k4 = closed_loop_rhs(kind, p, plant, act, s[0], s[1], s[2], s[3], s[4], d1, sp1)
-                sums = _accumulate(kind, p, y, k1[5], d0, sp0, lane[R_PREV, g],
+                sums = metric_accumulate(kind, p, y, k1[5], d0, sp0, lane[R_PREV, g],
                                    _lane10(lane, R_SUMS, g), first, max_angle)
                 for q in range(10):
                     lane[R_SUMS + q, g] = sums[q]
@@ -368,13 +327,16 @@ def _lane_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, 
                     for q in range(5):
                         out_y[i, m, q] = lane[R_Y + q, g]
                     out_d[i, m] = lane[R_D0, g]
+            if trace:
+                for g in range(n_lanes):
+                    out_psi[min(i0 + g, n_ships - 1), k + 1] = lane[R_Y + 1, g]
         for g in range(n_lanes):
             i = i0 + g
             if i < n_ships:
                 sp0 = lane[R_SP, g]
                 if use_table:
                     sp0 = sp_table[min(n_steps, last_row), 0]
-                _finish(kind, _lane_params(lane, R_P, g), act, _lane5(lane, R_Y, g),
+                metric_finish(kind, _lane_params(lane, R_P, g), act, _lane5(lane, R_Y, g),
                         lane[R_D0, g], sp0, lane[R_PREV, g], _lane10(lane, R_SUMS, g),
                         max_angle, acc[i])
 
@@ -402,14 +364,16 @@ def _compiled(kind: int):
         f2, f3 = numba.float64[:, ::1], numba.float64[:, :, ::1]
         f1, i64 = numba.float64[::1], numba.int64
         sig = (numba.types.literal(key), f2, f2, f1, f2, f2, f2, f2, f2, f1, f2,
-               numba.boolean, numba.float64, i64, i64, i64, f3, f2, numba.boolean, f2, i64)
+               numba.boolean, numba.float64, i64, i64, i64, f3, f2, numba.boolean, f2,
+               numba.boolean, f2, i64)
         with _jit.inline_threshold():
             _COMPILED[key] = dispatcher.compile(sig)
     return _COMPILED[key]
 
 
 def _numpy_loop(kind, params, plants, act, omega_e, cos_amp, sin_amp, phase, y0, setpoints,
-                sp_table, use_table, dt, n_steps, every, resync, out_y, out_d, store, acc):
+                sp_table, use_table, dt, n_steps, every, resync, out_y, out_d, store, out_psi,
+                trace, acc):
     """Same as :func:`_lane_loop`, vectorised over ships with numpy, looping over time."""
     p, plant = params.T, plants.T  # p[P_X] is an array of ships
     max_angle = act[0]
@@ -420,6 +384,8 @@ def _numpy_loop(kind, params, plants, act, omega_e, cos_amp, sin_amp, phase, y0,
     if store:
         out_y[:, 0] = y0
         out_d[:, 0] = d0
+    if trace:
+        out_psi[:, 0] = y0[:, 1]
     zeros = np.zeros(len(r))
     sum_e2, sum_del2, max_e, max_del, n_sat, travel, sum_err, sum_d = (zeros.copy()
                                                                        for _ in range(8))
@@ -455,6 +421,8 @@ def _numpy_loop(kind, params, plants, act, omega_e, cos_amp, sin_amp, phase, y0,
             m = (k + 1) // every
             out_y[:, m] = np.stack([r, psi, delta, x0, x1], axis=-1)
             out_d[:, m] = d0
+        if trace:
+            out_psi[:, k + 1] = psi
     if use_table:
         sp0 = sp_table[n_steps, 0]
     cmd = controller_command(kind, p, x0, x1, r, psi, sp0)
@@ -469,7 +437,7 @@ def _numpy_loop(kind, params, plants, act, omega_e, cos_amp, sin_amp, phase, y0,
 
 
 def run_engine(kind: int, params, plants, act, waves, y0, setpoints, sp_table, dt: float,
-               n_steps: int, every: int, store: bool, backend: str = "auto"):
+               n_steps: int, every: int, store: bool, backend: str = "auto", psi_trace=None):
     """Low-level entry: integrate prepared arrays; returns ``(y_out, d_out, acc)``.
 
     Parameters
@@ -497,24 +465,35 @@ def run_engine(kind: int, params, plants, act, waves, y0, setpoints, sp_table, d
     store : bool
         Keep the state every ``every`` steps.
     backend : {'auto', 'numba', 'numpy'}
+    psi_trace : ndarray, shape (ships, n_steps + 1), optional
+        Receives the heading of every step, rad (the step-response metrics of a
+        single run; a batch keeps none, so that its memory stays bounded).
 
     Returns
     -------
     y_out : ndarray, shape (ships, n_t, 5), or (ships, 0, 5) without ``store``
     d_out : ndarray, shape (ships, n_t), or (ships, 0)
     acc : ndarray, shape (ships, N_ACC)
-        Streaming-metric accumulators (:data:`ACCUMULATORS`).
+        Streaming-metric accumulators (:data:`~coursekeeper.metrics.ACCUMULATORS`),
+        every step a sample, whatever is stored.
     """
+    n_ships = np.shape(params)[0]
+    trace = psi_trace is not None
+    if trace and (np.shape(psi_trace) != (n_ships, n_steps + 1) or psi_trace.dtype != float
+                  or not psi_trace.flags.c_contiguous):
+        raise ValueError(f"psi_trace must be a C-contiguous float array of shape "
+                         f"{(n_ships, n_steps + 1)}, got {np.shape(psi_trace)}")
+    out_psi = psi_trace if trace else np.zeros((n_ships, 0))
     if resolve_backend(backend) == "numpy":
         return _run(_numpy_loop, kind, params, plants, act, waves, y0, setpoints, sp_table, dt,
-                    n_steps, every, store)
-    n_lanes = min(LANES, np.shape(params)[0])
+                    n_steps, every, store, out_psi, trace)
+    n_lanes = min(LANES, n_ships)
     return _run(_compiled(int(kind)), kind, params, plants, act, waves, y0, setpoints,
-                sp_table, dt, n_steps, every, store, n_lanes)
+                sp_table, dt, n_steps, every, store, out_psi, trace, n_lanes)
 
 
 def _run(loop, kind, params, plants, act, waves, y0, setpoints, sp_table, dt, n_steps, every,
-         store, *extra):
+         store, out_psi, trace, *extra):
     n_ships = params.shape[0]
     n_out = n_steps // every + 1 if store else 0
     out_y = np.zeros((n_ships, n_out, 5))
@@ -527,7 +506,7 @@ def _run(loop, kind, params, plants, act, waves, y0, setpoints, sp_table, dt, n_
          *(np.ascontiguousarray(w, dtype=float) for w in waves),
          np.ascontiguousarray(y0, dtype=float), np.ascontiguousarray(setpoints, dtype=float),
          table, bool(use_table), float(dt), int(n_steps), int(every), int(RESYNC_EVERY),
-         out_y, out_d, bool(store), acc, *extra)
+         out_y, out_d, bool(store), out_psi, bool(trace), acc, *extra)
     return out_y, out_d, acc
 
 
@@ -576,7 +555,8 @@ class BatchResult(SignalAttributes):
         if self.t is None:
             raise ValueError("this batch kept no time series; run it with output='timeseries'")
         signals = {name: values[i] for name, values in self.signals.items()}
-        return SimulationResult(self.t, signals, self.max_angle, dict(self.info, ship=i))
+        return SimulationResult(self.t, signals, self.max_angle, dict(self.info, ship=i),
+                                run_metrics=self.ship_metrics(i))
 
 
 def _ships_of(*sizes) -> int:
@@ -673,26 +653,6 @@ def _batch_signals(kind, params, act, t, y, d, psi_d) -> dict:
     if "integral" in names:
         signals["integral"] = x0
     return {k: np.asarray(v, dtype=float) for k, v in signals.items()}
-
-
-def metrics_from_accumulators(acc: np.ndarray, dt: float, n_steps: int, with_ndo: bool) -> dict:
-    """Finish the streaming metrics of :func:`run_engine` (see :mod:`coursekeeper.metrics`)."""
-    a = dict(zip(ACCUMULATORS, np.asarray(acc).T, strict=True))
-    n_samples = n_steps + 1
-    ndo = {}
-    if with_ndo:
-        ndo = {"mean_abs_error": a["sum_abs_err"] / n_samples,
-               "mean_abs_d": a["sum_abs_d"] / n_samples}
-    return metrics_from_sums(
-        yaw_cost=dt * (a["sum_e2"] - 0.5 * (a["first_e2"] + a["last_e2"])),
-        rudder_cost=dt * (a["sum_delta2"] - 0.5 * (a["first_delta2"] + a["last_delta2"])),
-        duration=n_steps * dt,
-        max_abs_error=a["max_abs_e"],
-        max_abs_delta=a["max_abs_delta"],
-        saturated_fraction=a["n_saturated"] / n_samples,
-        travel=a["travel"],
-        **ndo,
-    )
 
 
 def simulate_batch(
@@ -818,4 +778,5 @@ def cpu_count() -> int:
         return os.cpu_count() or 1
 
 
-__all__ = ["BASE_METRICS", "BatchResult", "run_engine", "simulate_batch", "step_counts"]
+__all__ = ["ACCUMULATORS", "BASE_METRICS", "BatchResult", "run_engine", "simulate_batch",
+           "step_counts"]

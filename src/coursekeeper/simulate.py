@@ -11,6 +11,13 @@ calls the kernels of :mod:`coursekeeper.closed_loop`. An autopilot without a
 kernel (``kernel_kind is None``) is integrated here in Python, with the same plant
 kernels and the same wave phase recurrence.
 
+Metrics are computed at every integration step while the run goes, whatever
+``output_dt`` is (see :mod:`coursekeeper.metrics`): the engine streams its sums;
+the Python loop and ``solve_ivp`` (on its dense output, at the steps ``k dt``) fold
+the signals of every step into a :class:`~coursekeeper.metrics.MetricStream`
+(:class:`~coursekeeper.metrics.StepSamples`), a chunk at a time. A heading change
+also keeps the heading of every step for the step-response metrics.
+
 State of one ship: ``[r, psi, (delta if the machinery has dynamics), xc...]``.
 Arrays are batch-first: ``(ships, time)`` for signals, ``(ships, n)`` for states.
 """
@@ -24,11 +31,16 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .actuator import RudderActuator
-from .autopilot import Autopilot
+from .autopilot import KIND_ASMC_NDO, KIND_NDO, Autopilot
 from .batch import run_engine, setpoint_table, step_counts
 from .closed_loop import RESYNC_EVERY, LoadPhasors, plant_rhs
 from .labelled import SignalAttributes
-from .metrics import compute_metrics
+from .metrics import (
+    StepSamples,
+    compute_metrics,
+    metrics_from_accumulators,
+    step_response_metrics,
+)
 from .steering import SteeringModel
 from .units import wrap_angle
 from .validation import finite, one_of
@@ -53,17 +65,68 @@ class SimulationResult(SignalAttributes):
     max_angle : float
         Rudder limit, rad (for the saturation metrics).
     info : dict
-        How the run was made (integrator, step, autopilot class, ...).
+        How the run was made (integrator, step ``dt``, ``output_dt``, autopilot class, ...).
+    run_metrics : dict of str to float, optional
+        The metrics accumulated at every integration step during the run (NaN where
+        undefined; see :mod:`coursekeeper.metrics`). None for a result assembled
+        from samples by hand: :meth:`metrics` then computes them from the samples.
+    heading_trace : ndarray, shape (n_steps + 1,), optional
+        Heading at every integration step, rad (kept for a heading change, for the
+        step-response metrics).
     """
 
     t: np.ndarray
     signals: dict
     max_angle: float
     info: dict = field(default_factory=dict)
+    run_metrics: dict | None = None
+    heading_trace: np.ndarray | None = None
 
     def metrics(self, step_change: float | None = None) -> dict:
-        """Performance metrics of the run (see :func:`coursekeeper.metrics.compute_metrics`)."""
-        return compute_metrics(self.t, self.signals, self.max_angle, step_change=step_change)
+        """Performance metrics of the run, at the integration rate.
+
+        Parameters
+        ----------
+        step_change : float, optional
+            Size of the heading change started at ``t = 0``, rad: adds rise time,
+            overshoot and settling time (:meth:`step_metrics`).
+
+        Returns
+        -------
+        dict of str to float
+            :attr:`run_metrics` (or, without them, the metrics of the stored samples,
+            :func:`coursekeeper.metrics.compute_metrics`); NaN where undefined.
+        """
+        if self.run_metrics is None:
+            out = compute_metrics(self.t, self.signals, self.max_angle)
+        else:
+            out = dict(self.run_metrics)
+        if step_change is not None:
+            out.update(self.step_metrics(step_change))
+        return out
+
+    def step_metrics(self, step_change: float) -> dict:
+        """Rise time (s), overshoot (%) and settling time (s) of a heading change, rad.
+
+        From :attr:`heading_trace` (every integration step); without one, from the
+        stored samples only if they are every step (``output_dt = dt``) or the result
+        says nothing of its step.
+
+        Raises
+        ------
+        ValueError
+            If the run kept no heading trace and its samples are coarser than ``dt``.
+        """
+        if self.heading_trace is not None:
+            psi = np.asarray(self.heading_trace)
+            t = np.arange(psi.size) * float(self.info["dt"])
+        else:
+            dt = self.info.get("dt")
+            if dt is not None and len(self.t) > 1 and (self.t[1] - self.t[0]) > dt * (1 + 1e-9):
+                raise ValueError("step-response metrics need the heading at every step: "
+                                 "simulate with heading_trace=True (or output_dt = dt)")
+            t, psi = self.t, np.asarray(self.signals["psi"])
+        return step_response_metrics(t, psi, float(psi[0]), float(psi[0]) + step_change)
 
 
 class _ClosedLoop:
@@ -129,6 +192,7 @@ def simulate(
     rtol: float = 1e-8,
     atol: float = 1e-10,
     method: str = "DOP853",
+    heading_trace: bool | None = None,
 ) -> SimulationResult:
     """Simulate one ship under one autopilot in one sea.
 
@@ -154,9 +218,15 @@ def simulate(
     integrator : {'rk4', 'solve_ivp'}
         Fixed-step RK4 or scipy's adaptive ``solve_ivp``.
     output_dt : float, optional
-        Interval between stored samples, s (a multiple of ``dt``).
+        Interval between stored samples, s (a multiple of ``dt``). The metrics do
+        not depend on it: they are computed at every step ``dt`` (with
+        ``solve_ivp``, on its dense output at the times ``k dt``).
     rtol, atol, method
         Tolerances and method for ``solve_ivp``.
+    heading_trace : bool, optional
+        Keep the heading of every step (8 bytes a step) for the step-response
+        metrics. Default: kept for a heading change (a setpoint other than ``psi0``,
+        or a schedule).
 
     Returns
     -------
@@ -178,28 +248,39 @@ def simulate(
     y0[0, 0], y0[0, 1] = finite("r0", r0), finite("psi0", psi0)
     y0[0, loop.i_xc:] = autopilot.initial_state()
     t_out = np.arange(0, n_steps + 1, every) * dt
+    if heading_trace is None:
+        heading_trace = callable(setpoint) or psi_d_of_t(0.0) != y0[0, 1]
+    grid = StepSamples(lambda t, y, d: _signals(loop, t, y, d, setpoint, psi_d_of_t), loop.n,
+                       actuator.max_angle, dt, n_steps, bool(heading_trace))
 
     if integrator == "rk4" and autopilot.kernel_kind is not None:
         y_out, d_out = _integrate_engine(loop, y0, load, setpoint, psi_d_of_t, dt, n_steps,
-                                         every)
+                                         every, grid)
     elif integrator == "rk4":
-        y_out, d_out = _integrate_rk4(loop, y0, load, psi_d_of_t, dt, n_steps, every)
+        y_out, d_out = _integrate_rk4(loop, y0, load, psi_d_of_t, dt, n_steps, every, grid)
     else:
-        y_out, d_out = _integrate_solve_ivp(loop, y0, load, psi_d_of_t, t_out, rtol, atol, method)
+        y_out, d_out = _integrate_solve_ivp(loop, y0, load, psi_d_of_t, t_out, rtol, atol, method,
+                                            grid)
 
     signals = _signals(loop, t_out, y_out[0], d_out[0], setpoint, psi_d_of_t)
     info = {
         "integrator": integrator,
         "dt": dt,
+        "output_dt": every * dt,
         "duration": duration,
         "autopilot": type(autopilot).__name__,
         "n_components": load.n_components,
     }
-    return SimulationResult(t_out, signals, actuator.max_angle, info)
+    return SimulationResult(t_out, signals, actuator.max_angle, info, run_metrics=grid.metrics,
+                            heading_trace=grid.trace)
 
 
-def _integrate_engine(loop, y0, load, setpoint, psi_d_of_t, dt, n_steps, every):
-    """RK4 through the batch engine, one ship; states mapped to this loop's layout."""
+def _integrate_engine(loop, y0, load, setpoint, psi_d_of_t, dt, n_steps, every, grid):
+    """RK4 through the batch engine, one ship; states mapped to this loop's layout.
+
+    The engine's streaming sums give ``grid.metrics``; the heading trace, if kept,
+    is written by the engine into ``grid.trace``.
+    """
     ap = loop.autopilot
     y5 = np.zeros((1, 5))
     y5[0, :2] = y0[0, :2]
@@ -210,9 +291,12 @@ def _integrate_engine(loop, y0, load, setpoint, psi_d_of_t, dt, n_steps, every):
     table = None if constant else setpoint_table(psi_d_of_t, dt, n_steps)
     sp = np.array([psi_d_of_t(0.0) if constant else 0.0])
     waves = tuple(a[None] for a in (load.omega_e, load.cos_amp, load.sin_amp, load.phase))
-    out5, d_out, _ = run_engine(ap.kernel_kind, ap.kernel_params()[None],
-                                loop.plant.kernel_params()[None], loop.act_params, waves, y5,
-                                sp, table, dt, n_steps, every, store=True)
+    trace = None if grid.trace is None else grid.trace[None]
+    out5, d_out, acc = run_engine(ap.kernel_kind, ap.kernel_params()[None],
+                                  loop.plant.kernel_params()[None], loop.act_params, waves, y5,
+                                  sp, table, dt, n_steps, every, store=True, psi_trace=trace)
+    grid.metrics = metrics_from_accumulators(acc[0], dt, n_steps,
+                                             ap.kernel_kind in (KIND_ASMC_NDO, KIND_NDO))
     y_out = np.empty(out5.shape[:2] + (loop.n,))
     y_out[..., :2] = out5[..., :2]
     if loop.i_delta is not None:
@@ -221,8 +305,11 @@ def _integrate_engine(loop, y0, load, setpoint, psi_d_of_t, dt, n_steps, every):
     return y_out, d_out
 
 
-def _integrate_rk4(loop, y0, load, psi_d_of_t, dt, n_steps, every):
-    """Python RK4 for an autopilot without a batch kernel (same recurrence for the sea)."""
+def _integrate_rk4(loop, y0, load, psi_d_of_t, dt, n_steps, every, grid):
+    """Python RK4 for an autopilot without a batch kernel (same recurrence for the sea).
+
+    Every step's state goes to ``grid`` (metrics at the integration rate).
+    """
     waves = LoadPhasors(load.omega_e[None], load.cos_amp[None], load.sin_amp[None],
                         load.phase[None], dt)
     y = y0.copy()
@@ -231,6 +318,7 @@ def _integrate_rk4(loop, y0, load, psi_d_of_t, dt, n_steps, every):
     d_out = np.empty((y.shape[0], n_out))
     d0 = waves.value()
     y_out[:, 0], d_out[:, 0] = y, d0
+    grid.push(y[0], d0[0])
     for k in range(n_steps):
         t = k * dt
         d_half, d1 = waves.advance()
@@ -244,23 +332,30 @@ def _integrate_rk4(loop, y0, load, psi_d_of_t, dt, n_steps, every):
             waves.resync((k + 1) * dt)
             d1 = waves.value()
         d0 = d1
+        grid.push(y[0], d1[0])
         if (k + 1) % every == 0:
             j = (k + 1) // every
             y_out[:, j], d_out[:, j] = y, d1
+    grid.finish()
     return y_out, d_out
 
 
-def _integrate_solve_ivp(loop, y0, load, psi_d_of_t, t_out, rtol, atol, method):
+def _integrate_solve_ivp(loop, y0, load, psi_d_of_t, t_out, rtol, atol, method, grid):
+    """``solve_ivp`` with dense output: samples at ``t_out``, metrics at every ``k dt``."""
     n = y0.shape[1]
 
     def rhs(t, y):
         return loop(t, y.reshape(1, n), load(t), psi_d_of_t(t)).ravel()
 
     sol = solve_ivp(rhs, (t_out[0], t_out[-1]), y0.ravel(), method=method, t_eval=t_out,
-                    rtol=rtol, atol=atol)
+                    rtol=rtol, atol=atol, dense_output=True)
     if not sol.success:
         raise RuntimeError(f"solve_ivp failed: {sol.message}")
     y_out = loop.project(sol.y.T[None])
+    for k0 in range(0, grid.n_steps + 1, grid.CHUNK):
+        t = np.arange(k0, min(k0 + grid.CHUNK, grid.n_steps + 1)) * grid.dt
+        grid.fold(loop.project(sol.sol(t).T), load(t))
+    grid.finish()
     return y_out, load(t_out)[None]
 
 

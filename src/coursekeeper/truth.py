@@ -37,7 +37,7 @@ import numpy as np
 
 from . import _jit
 from ._jit import kernel, maximum, minimum
-from .autopilot import N_CONTROL_PARAMS
+from .autopilot import KIND_ASMC_NDO, KIND_NDO, N_CONTROL_PARAMS
 from .closed_loop import (
     RESYNC_EVERY,
     WAVE_ROWS,
@@ -45,10 +45,13 @@ from .closed_loop import (
     controller_derivative,
     controller_project,
     machinery_rates,
+    metric_accumulate,
+    metric_finish,
     wave_table_advance,
     wave_table_init,
     wave_table_start,
 )
+from .metrics import N_ACC, StepSamples, metrics_from_accumulators
 from .validation import finite, one_of, positive
 from .vessel import NAVAL_VESSEL, Vessel
 
@@ -273,13 +276,13 @@ N_LOOP_STATE = 11
 
 @kernel
 def _loop_rates(kind, p, q, act, y, y_w, k_w, n_w, psi_d):
-    """Rates of the closed loop on the truth model (11 states) and the applied rudder."""
+    """Rates of the closed loop on the truth model (11 states), then the applied rudder."""
     r, psi, delta, x0, x1 = y[I_R], y[I_PSI], y[8], y[9], y[10]
     cmd = controller_command(kind, p, x0, x1, r, psi, psi_d)
     applied, delta_dot = machinery_rates(delta, cmd, act)
     rates = truth_rates(y[I_U], y[I_V], y[I_P], r, y[I_PHI], psi, applied, y_w, k_w, n_w, q)
     dx0, dx1 = controller_derivative(kind, p, x0, x1, r, psi, psi_d, applied)
-    return rates + (delta_dot, dx0, dx1)
+    return rates + (delta_dot, dx0, dx1, applied)
 
 
 @kernel
@@ -311,13 +314,16 @@ def _to_tuple(row, n):  # replaced by numba's to_fixed_tuple when compiling
 
 
 def _truth_loop(kind, p_row, q_row, act_row, omega_e, cos_amp, sin_amp, phase, y0, psi_d, dt,
-                n_steps, every, resync, out_y, out_d):
+                n_steps, every, resync, out_y, out_d, out_psi, trace, acc):
     """Fixed-step RK4 of an autopilot kind on the truth model (compiled, one ship).
 
     ``omega_e ... phase`` are ``(3, n)`` arrays: the sway, roll and yaw wave loads,
     advanced by the phase recurrence of :mod:`coursekeeper.closed_loop`. The state
     ``y0`` is the 11 loop states; ``out_y`` (n_t, 11) and ``out_d`` (n_t,) receive
-    the states and the wave yaw moment every ``every`` steps.
+    the states and the wave yaw moment every ``every`` steps; ``acc`` (N_ACC,) the
+    metric sums over every step (:data:`~coursekeeper.metrics.ACCUMULATORS`, the
+    kernels of the batch engine) and, with ``trace``, ``out_psi`` (n_steps + 1,) the
+    heading of every step.
     """
     n = omega_e.shape[1]
     p = _to_tuple(p_row, N_CONTROL_PARAMS)
@@ -335,10 +341,18 @@ def _truth_loop(kind, p_row, q_row, act_row, omega_e, cos_amp, sin_amp, phase, y
     for c in range(N_LOOP_STATE):
         out_y[0, c] = y[c]
     out_d[0] = f0[2]
+    if trace:
+        out_psi[0] = y[I_PSI]
+    max_angle = act[0]
+    sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    prev = 0.0
     for k in range(n_steps):
         for c in range(3):
             fh[c], f1[c] = wave_table_advance(waves[c])
         k1 = _loop_rates(kind, p, q, act, y, f0[0], f0[1], f0[2], psi_d)
+        sums = metric_accumulate(kind, p, (y[I_R], y[I_PSI], y[8], y[9], y[10]), k1[11], f0[2],
+                                 psi_d, prev, sums, k == 0, max_angle)
+        prev = k1[11]
         k2 = _loop_rates(kind, p, q, act, _shift11(y, k1, h), fh[0], fh[1], fh[2], psi_d)
         k3 = _loop_rates(kind, p, q, act, _shift11(y, k2, h), fh[0], fh[1], fh[2], psi_d)
         k4 = _loop_rates(kind, p, q, act, _shift11(y, k3, dt), f1[0], f1[1], f1[2], psi_d)
@@ -356,6 +370,10 @@ def _truth_loop(kind, p_row, q_row, act_row, omega_e, cos_amp, sin_amp, phase, y
             for c in range(N_LOOP_STATE):
                 out_y[m, c] = y[c]
             out_d[m] = f0[2]
+        if trace:
+            out_psi[k + 1] = y[I_PSI]
+    metric_finish(kind, p, act, (y[I_R], y[I_PSI], y[8], y[9], y[10]), f0[2], psi_d, prev, sums,
+                  max_angle, acc)
 
 
 _COMPILED: dict = {}
@@ -372,15 +390,19 @@ def _compiled(kind: int):
             _COMPILED["dispatcher"] = _jit.njit(_truth_loop, fastmath={"contract"})
         f1, f2, i64 = numba.float64[::1], numba.float64[:, ::1], numba.int64
         sig = (numba.types.literal(int(kind)), f1, f1, f1, f2, f2, f2, f2, f1, numba.float64,
-               numba.float64, i64, i64, i64, f2, f1)
+               numba.float64, i64, i64, i64, f2, f1, f1, numba.boolean, f1)
         with _jit.inline_threshold():
             _COMPILED[kind] = _COMPILED["dispatcher"].compile(sig)
     return _COMPILED[kind]
 
 
 def _integrate_compiled(model, autopilot, waves, actuator, y_py, lag, i_xc, setpoint, dt,
-                        n_steps, every):
-    """RK4 through :func:`_truth_loop`; states mapped from and to the Python layout."""
+                        n_steps, every, grid):
+    """RK4 through :func:`_truth_loop`; states mapped from and to the Python layout.
+
+    The loop's metric sums give ``grid.metrics``; it writes the heading trace, if
+    kept, into ``grid.trace``.
+    """
     y0 = np.zeros(N_LOOP_STATE)
     y0[:8] = y_py[:8]
     if lag:
@@ -389,12 +411,18 @@ def _integrate_compiled(model, autopilot, waves, actuator, y_py, lag, i_xc, setp
     n_out = n_steps // every + 1
     out = np.zeros((n_out, N_LOOP_STATE))
     d = np.zeros(n_out)
+    acc = np.zeros(N_ACC)
+    trace = grid.trace is not None
+    out_psi = grid.trace if trace else np.zeros(0)
     arrays = tuple(np.ascontiguousarray(a, dtype=float) for a in waves)
     _compiled(autopilot.kernel_kind)(
         int(autopilot.kernel_kind), np.ascontiguousarray(autopilot.kernel_params(), dtype=float),
         np.ascontiguousarray(model.kernel_params(), dtype=float),
         np.ascontiguousarray(actuator.kernel_params(), dtype=float), *arrays, y0,
-        float(setpoint), float(dt), int(n_steps), int(every), int(RESYNC_EVERY), out, d)
+        float(setpoint), float(dt), int(n_steps), int(every), int(RESYNC_EVERY), out, d,
+        out_psi, trace, acc)
+    grid.metrics = metrics_from_accumulators(acc, dt, n_steps,
+                                             autopilot.kernel_kind in (KIND_ASMC_NDO, KIND_NDO))
     ys = np.empty((n_out, y_py.size))
     ys[:, :8] = out[:, :8]
     if lag:
@@ -417,7 +445,7 @@ def _wave_tables(sway, roll, yaw):
 def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None,
                    actuator=None, duration: float = 600.0, dt: float = 0.01,
                    setpoint: float = 0.0, psi0: float = 0.0, output_dt: float | None = None,
-                   engine: str = "auto"):
+                   engine: str = "auto", heading_trace: bool | None = None):
     """Closed loop of an autopilot on the truth model (fixed-step RK4).
 
     The autopilot is the same object as on the 1-DOF plant and sees only heading
@@ -448,6 +476,13 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
     engine : {'auto', 'numba', 'numpy'}
         Compiled loop when possible (``auto``), required (``numba``), or the Python
         loop (``numpy``).
+    heading_trace : bool, optional
+        Keep the heading of every step for the step-response metrics (default: for
+        a heading change, ``setpoint != psi0``).
+
+    Metrics are computed at every step ``dt`` whatever ``output_dt`` is: streamed
+    by the compiled loop, folded a chunk at a time by the Python loop
+    (:class:`~coursekeeper.metrics.StepSamples`).
 
     Returns
     -------
@@ -495,34 +530,45 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
     if engine == "numba" and not compiled:
         raise ValueError("engine='numba' needs numba and an autopilot with a kernel "
                          "(kernel_kind)")
+    def signals_of(t, ys, ds):
+        xc, r, psi = ys[:, i_xc:], ys[:, I_R], ys[:, I_PSI]
+        psi_d = np.full(len(t), setpoint)
+        cmd = np.asarray(autopilot.command(t, xc, psi, r, psi_d), dtype=float)
+        signals = {"psi": psi, "r": r, "psi_d": psi_d, "heading_error": wrap_angle(psi - psi_d),
+                   "delta_cmd": cmd, "delta": actuator.saturate(ys[:, 8] if lag else cmd),
+                   "d": ds, "u": ys[:, I_U], "v": ys[:, I_V], "p": ys[:, I_P],
+                   "phi": ys[:, I_PHI]}
+        for name, value in autopilot.diagnostics(t, xc, psi, r, psi_d).items():
+            signals[name] = np.asarray(value, dtype=float)
+        return signals
+
+    if heading_trace is None:
+        heading_trace = setpoint != float(psi0)
+    grid = StepSamples(signals_of, y.size, actuator.max_angle, dt, n_steps, bool(heading_trace))
     if compiled:
         ys, ds = _integrate_compiled(model, autopilot, _wave_tables(sway, roll, yaw), actuator,
-                                     y, lag, i_xc, setpoint, dt, n_steps, every)
-        n_out = len(ds)
+                                     y, lag, i_xc, setpoint, dt, n_steps, every, grid)
     else:
-        ys, ds = _integrate_python(rhs, waves, autopilot, y, i_xc, dt, n_steps, every)
-        n_out = len(ds)
-    t_out = np.arange(n_out) * every * dt
-    xc, r, psi = ys[:, i_xc:], ys[:, I_R], ys[:, I_PSI]
-    psi_d = np.full(n_out, setpoint)
-    cmd = np.asarray(autopilot.command(t_out, xc, psi, r, psi_d), dtype=float)
-    signals = {"psi": psi, "r": r, "psi_d": psi_d, "heading_error": wrap_angle(psi - psi_d),
-               "delta_cmd": cmd, "delta": actuator.saturate(ys[:, 8] if lag else cmd), "d": ds,
-               "u": ys[:, I_U], "v": ys[:, I_V], "p": ys[:, I_P], "phi": ys[:, I_PHI]}
-    for name, value in autopilot.diagnostics(t_out, xc, psi, r, psi_d).items():
-        signals[name] = np.asarray(value, dtype=float)
-    info = {"integrator": "rk4", "dt": dt, "duration": float(duration), "plant": "4dof",
-            "autopilot": type(autopilot).__name__, "engine": "numba" if compiled else "numpy"}
-    return SimulationResult(t_out, signals, actuator.max_angle, info)
+        ys, ds = _integrate_python(rhs, waves, autopilot, y, i_xc, dt, n_steps, every, grid)
+    t_out = np.arange(len(ds)) * every * dt
+    info = {"integrator": "rk4", "dt": dt, "output_dt": every * dt, "duration": float(duration),
+            "plant": "4dof", "autopilot": type(autopilot).__name__,
+            "engine": "numba" if compiled else "numpy"}
+    return SimulationResult(t_out, signals_of(t_out, ys, ds), actuator.max_angle, info,
+                            run_metrics=grid.metrics, heading_trace=grid.trace)
 
 
-def _integrate_python(rhs, waves, autopilot, y, i_xc, dt, n_steps, every):
-    """Plain Python RK4 (any autopilot, no numba): the reference for the compiled loop."""
+def _integrate_python(rhs, waves, autopilot, y, i_xc, dt, n_steps, every, grid):
+    """Plain Python RK4 (any autopilot, no numba): the reference for the compiled loop.
+
+    Every step's state goes to ``grid`` (metrics at the integration rate).
+    """
     n_out = n_steps // every + 1
     ys = np.empty((n_out, y.size))
     ds = np.empty(n_out)
     ys[0], w0 = y, waves(0.0)
     ds[0] = w0[2]
+    grid.push(y, w0[2])
     for k in range(n_steps):
         t = k * dt
         wh, w1 = waves(t + 0.5 * dt), waves(t + dt)
@@ -533,6 +579,8 @@ def _integrate_python(rhs, waves, autopilot, y, i_xc, dt, n_steps, every):
         y = y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         y[i_xc:] = autopilot.project(y[i_xc:])
         w0 = w1
+        grid.push(y, w1[2])
         if (k + 1) % every == 0:
             ys[(k + 1) // every], ds[(k + 1) // every] = y, w1[2]
+    grid.finish()
     return ys, ds

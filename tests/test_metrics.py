@@ -237,3 +237,76 @@ def test_a_change_that_never_settles_has_no_settling_or_rise_time(load):
     assert doc["overshoot_pct"] == 0.0
     assert set(STEP_METRICS) <= set(doc)
 
+
+def _scenario(**simulation):
+    from coursekeeper.config import build_scenario, default_config, merge
+
+    return build_scenario(merge(default_config(), {"simulation": {"duration_s": 20.0,
+                                                                   **simulation}}))
+
+
+def test_metrics_document_states_what_was_run():
+    from coursekeeper.paper import controller_metrics, metrics_document, run_scenario
+
+    # 4dof: the truth model runs in the RAO loads, whatever sea.disturbance says
+    sc = _scenario(plant="4dof", controllers=["asmc_ndo"], output_dt_s=1.0)
+    assert sc.config["sea"]["disturbance"] == "strip"
+    results = run_scenario(sc)
+    doc = metrics_document(sc, controller_metrics(results), [])
+    assert doc["simulation"] == {"plant": "4dof", "integrator": "rk4", "dt_s": 0.01,
+                                 "output_dt_s": 1.0, "duration_s": 20.0,
+                                 "metrics_sampling": "every integration step (dt_s)"}
+    assert doc["sea"]["disturbance"] == "rao"
+    assert doc["sea"]["disturbance_configured"] == "strip"
+    yaw = rao_wave_loads(sc.components, sc.sea.heading, sc.vessel.speed)["yaw"]
+    assert doc["sea"]["yaw_moment_rms_n_m"] == pytest.approx(np.sqrt(yaw.variance), rel=1e-12)
+    strip_rms = np.sqrt(sc.load.variance)
+    assert abs(doc["sea"]["yaw_moment_rms_n_m"] / strip_rms - 1.0) > 0.2  # not the strip one
+    # the RMS recorded is that of the moment the run applied (sampled every 1 s here)
+    applied = results["asmc_ndo"].d
+    assert np.sqrt(np.mean(applied**2)) == pytest.approx(doc["sea"]["yaw_moment_rms_n_m"],
+                                                         rel=0.5)
+    # 1dof: the configured source and its load
+    sc1 = _scenario(controllers=["smc"], integrator="solve_ivp")
+    doc1 = metrics_document(sc1, {}, [])
+    assert doc1["simulation"]["plant"] == "1dof"
+    assert doc1["simulation"]["integrator"] == "solve_ivp"
+    assert doc1["sea"]["disturbance"] == "strip"
+    assert doc1["sea"]["yaw_moment_rms_n_m"] == pytest.approx(strip_rms, rel=1e-12)
+
+
+def test_metrics_document_carries_null_with_reason_in_calm_water():
+    from coursekeeper.config import build_scenario, default_config, merge
+    from coursekeeper.paper import controller_metrics, metrics_document, run_scenario
+
+    sc = build_scenario(merge(default_config(), {
+        "sea": {"hs_m": 0.0}, "simulation": {"duration_s": 10.0,
+                                             "controllers": ["asmc", "asmc_ndo"]}}))
+    metrics = controller_metrics(run_scenario(sc))
+    # a NaN added afterwards (as the simulate command adds step metrics) becomes null too
+    metrics["asmc"]["settling_time_s"] = float("nan")
+    doc = metrics_document(sc, metrics, [])
+    text = json.dumps(doc, allow_nan=False)  # valid JSON: no NaN anywhere
+    ndo = json.loads(text)["controllers"]["asmc_ndo"]
+    assert ndo["ndo_error_fraction"] is None
+    assert ndo["undefined"]["ndo_error_fraction"] == "no wave yaw moment (mean |d| = 0)"
+    assert isinstance(ndo["yaw_cost"], float)
+    asmc = doc["controllers"]["asmc"]
+    assert asmc["settling_time_s"] is None and "settling_time_s" in asmc["undefined"]
+    assert "ndo_error_fraction" not in asmc
+
+
+def test_claims_with_a_run_that_never_settles():
+    from coursekeeper.paper import evaluate_claims
+
+    ok = {"yaw_cost": 1.0, "rudder_cost": 1.0, "ndo_error_fraction": None}
+    claims = evaluate_claims({"asmc": ok, "asmc_ndo": ok},
+                             {"smc": None, "asmc": 30.0, "asmc_ndo": 12.5})
+    assert [c["claim"] for c in claims][-1].startswith("ASMC+NDO converges")
+    assert not any("estimation error" in c["claim"] for c in claims)  # undefined: no claim
+    conv = claims[-1]
+    assert conv["ours"] == "asmc_ndo" and conv["holds"]
+    assert conv["settling_time_s"]["smc"] is None and set(conv["undefined"]) == {"smc"}
+    json.dumps(claims, allow_nan=False)
+    none = evaluate_claims({}, {"asmc": None, "asmc_ndo": None})[-1]
+    assert none["ours"] == "none settled" and not none["holds"]

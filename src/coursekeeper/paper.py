@@ -21,6 +21,7 @@ import numpy as np
 
 from . import plots
 from .config import Scenario, build_scenario, dumps_config
+from .metrics import UNDEFINED_REASONS, document_metrics
 from .simulate import simulate
 from .units import m_s_to_knots
 
@@ -74,12 +75,16 @@ def run_scenario(scenario: Scenario, *, progress=None) -> dict:
 
 
 def controller_metrics(results: dict) -> dict:
-    """Metrics of each run, as plain floats (NaN where undefined is dropped)."""
-    out = {}
-    for name, res in results.items():
-        m = res.metrics()
-        out[name] = {k: float(v) for k, v in m.items() if np.isfinite(v)}
-    return out
+    """Metrics of each run, fit for ``metrics.json``.
+
+    Returns
+    -------
+    dict of str to dict
+        Per controller, every metric (computed at the integration rate) as a float,
+        or ``None`` where undefined with the reason under ``"undefined"``
+        (:func:`coursekeeper.metrics.document_metrics`).
+    """
+    return {name: document_metrics(res.metrics()) for name, res in results.items()}
 
 
 def pct_change(new: float, old: float) -> float:
@@ -105,7 +110,7 @@ def evaluate_claims(metrics: dict, convergence: dict | None = None) -> list:
         claims.append({"claim": "at 3 % more rudder cost", "paper": 3.0, "ours": rud,
                        "unit": "%", "criterion": "ours <= 6 % (twice the claim)",
                        "holds": bool(rud <= 6.0)})
-        if "ndo_error_fraction" in ndo:
+        if ndo.get("ndo_error_fraction") is not None:
             e = 100.0 * ndo["ndo_error_fraction"]
             claims.append({"claim": "the NDO's mean estimation error is about 5 % of the "
                                     "disturbance's mean amplitude",
@@ -113,17 +118,35 @@ def evaluate_claims(metrics: dict, convergence: dict | None = None) -> list:
                            "criterion": "2.5 % <= ours <= 10 %",
                            "holds": bool(2.5 <= e <= 10.0)})
     if convergence:
-        fastest = min(convergence, key=lambda k: convergence[k])
-        claims.append({"claim": "ASMC+NDO converges fastest to the reference heading",
-                       "paper": "asmc_ndo", "ours": fastest, "unit": "fastest settling",
-                       "criterion": "smallest settling time after a 10 deg heading change",
-                       "settling_time_s": convergence,
-                       "holds": fastest == "asmc_ndo"})
+        settled = {k: v for k, v in convergence.items() if v is not None}
+        fastest = min(settled, key=lambda k: settled[k]) if settled else "none settled"
+        claim = {"claim": "ASMC+NDO converges fastest to the reference heading",
+                 "paper": "asmc_ndo", "ours": fastest, "unit": "fastest settling",
+                 "criterion": "smallest settling time after a 10 deg heading change",
+                 "settling_time_s": dict(convergence),
+                 "holds": fastest == "asmc_ndo"}
+        never = [k for k, v in convergence.items() if v is None]
+        if never:
+            claim["undefined"] = {k: UNDEFINED_REASONS["settling_time_s"] for k in never}
+        claims.append(claim)
     return claims
 
 
 def convergence_times(scenario: Scenario, change_deg: float = 10.0) -> dict:
-    """Settling time (s) of each sliding-mode autopilot after a heading change in the sea."""
+    """Settling time of each sliding-mode autopilot after a heading change in the sea.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The sea, plant and autopilots (run for at most 120 s).
+    change_deg : float
+        Heading change, deg.
+
+    Returns
+    -------
+    dict of str to float or None
+        Settling time, s, at the integration rate; None for a run that never settles.
+    """
     out = {}
     for name, autopilot in scenario.autopilots.items():
         if name == "pid":
@@ -133,14 +156,45 @@ def convergence_times(scenario: Scenario, change_deg: float = 10.0) -> dict:
                        dt=scenario.dt, output_dt=scenario.output_dt,
                        setpoint=np.deg2rad(change_deg))
         m = res.metrics(step_change=np.deg2rad(change_deg))
-        out[name] = float(m["settling_time_s"]) if np.isfinite(m["settling_time_s"]) else 1e9
+        out[name] = float(m["settling_time_s"]) if np.isfinite(m["settling_time_s"]) else None
     return out
 
 
+def _applied_loads(scenario: Scenario) -> tuple[str, object]:
+    """The disturbance source and yaw-moment load a scenario's runs actually apply.
+
+    The truth model (``simulation.plant = "4dof"``) runs in the RAO sway, roll and yaw
+    loads whatever ``sea.disturbance`` says (as :func:`run_scenario`); eq 9 in
+    ``scenario.load``.
+    """
+    if scenario.config["simulation"]["plant"] == "4dof":
+        from .rao import rao_wave_loads
+
+        loads = rao_wave_loads(scenario.components, scenario.sea.heading, scenario.vessel.speed)
+        return "rao", loads["yaw"]
+    return scenario.config["sea"]["disturbance"], scenario.load
+
+
 def metrics_document(scenario: Scenario, metrics: dict, claims: list) -> dict:
-    """The ``metrics.json`` content."""
+    """The ``metrics.json`` content: what was run, and its metrics and claims.
+
+    ``simulation`` records the plant, integrator, step and output interval (the
+    metrics are computed at every step, whatever the output interval);
+    ``sea.disturbance`` and ``sea.yaw_moment_rms_n_m`` are those of the load the runs
+    applied (the RAO yaw moment on the truth model, whatever ``sea.disturbance``
+    was configured to). Controller metrics are floats, or ``null`` with a reason
+    (:func:`coursekeeper.metrics.document_metrics`).
+    """
     s, sea, plant = scenario.config["sea"], scenario.sea, scenario.plant
+    sim = scenario.config["simulation"]
+    four_dof = sim["plant"] == "4dof"
+    disturbance, yaw_load = _applied_loads(scenario)
     return {
+        "simulation": {"plant": sim["plant"],
+                       "integrator": "rk4" if four_dof else scenario.integrator,
+                       "dt_s": scenario.dt, "output_dt_s": scenario.output_dt,
+                       "duration_s": scenario.duration,
+                       "metrics_sampling": "every integration step (dt_s)"},
         "vessel": {"name": scenario.vessel.name, "source": scenario.vessel.source,
                    "speed_m_s": scenario.vessel.speed,
                    "speed_kn": float(m_s_to_knots(scenario.vessel.speed)),
@@ -148,10 +202,10 @@ def metrics_document(scenario: Scenario, metrics: dict, claims: list) -> dict:
         "sea": {"spectrum": sea.spectrum, "hs_m": sea.hs, "period_s": sea.period,
                 "heading_deg": float(np.rad2deg(sea.heading)),
                 "components": sea.n_components, "seed": s["seed"],
-                "disturbance": s["disturbance"],
+                "disturbance": disturbance, "disturbance_configured": s["disturbance"],
                 "hs_from_m0_m": float(4.0 * np.sqrt(scenario.components.variance)),
-                "yaw_moment_rms_n_m": float(np.sqrt(scenario.load.variance))},
-        "controllers": metrics,
+                "yaw_moment_rms_n_m": float(np.sqrt(yaw_load.variance))},
+        "controllers": {name: document_metrics(m) for name, m in metrics.items()},
         "claims": claims,
     }
 
@@ -162,14 +216,14 @@ def _write_table1(path_md, path_csv, metrics):
         w = csv.writer(fh)
         w.writerow(["controller", *cols])
         for name, m in metrics.items():
-            w.writerow([name, *[repr(m[c]) if c in m else "" for c in cols]])
+            w.writerow([name, *[repr(m[c]) if m.get(c) is not None else "" for c in cols]])
     head = "| controller | " + " | ".join(cols) + " |"
     lines = ["# Table 1: cost values of the simulation", "",
              "Costs are integrals over the run in rad^2 s: yaw cost = int e^2 dt, "
              "rudder cost = int delta^2 dt (applied rudder).", "", head,
              "|" + "---|" * (len(cols) + 1)]
     for name, m in metrics.items():
-        cells = [f"{m[c]:.4g}" if c in m else "" for c in cols]
+        cells = [("n/a" if m[c] is None else f"{m[c]:.4g}") if c in m else "" for c in cols]
         label = plots.LABELS.get(name, name)
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     Path(path_md).write_text("\n".join(lines) + "\n")

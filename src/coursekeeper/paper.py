@@ -21,7 +21,6 @@ import numpy as np
 
 from . import plots
 from .config import Scenario, build_scenario, dumps_config
-from .metrics import UNDEFINED_REASONS, document_metrics
 from .simulate import simulate
 from .units import m_s_to_knots
 
@@ -84,6 +83,8 @@ def controller_metrics(results: dict) -> dict:
         or ``None`` where undefined with the reason under ``"undefined"``
         (:func:`coursekeeper.metrics.document_metrics`).
     """
+    from .metrics import document_metrics
+
     return {name: document_metrics(res.metrics()) for name, res in results.items()}
 
 
@@ -127,6 +128,8 @@ def evaluate_claims(metrics: dict, convergence: dict | None = None) -> list:
                  "holds": fastest == "asmc_ndo"}
         never = [k for k, v in convergence.items() if v is None]
         if never:
+            from .metrics import UNDEFINED_REASONS
+
             claim["undefined"] = {k: UNDEFINED_REASONS["settling_time_s"] for k in never}
         claims.append(claim)
     return claims
@@ -185,6 +188,8 @@ def metrics_document(scenario: Scenario, metrics: dict, claims: list) -> dict:
     was configured to). Controller metrics are floats, or ``null`` with a reason
     (:func:`coursekeeper.metrics.document_metrics`).
     """
+    from .metrics import document_metrics
+
     s, sea, plant = scenario.config["sea"], scenario.sea, scenario.plant
     sim = scenario.config["simulation"]
     four_dof = sim["plant"] == "4dof"

@@ -250,24 +250,23 @@ def test_metrics_document_states_what_was_run():
 
     # 4dof: the truth model runs in the RAO loads, whatever sea.disturbance says
     sc = _scenario(plant="4dof", controllers=["asmc_ndo"], output_dt_s=1.0)
-    assert sc.config["sea"]["disturbance"] == "strip"
     results = run_scenario(sc)
     doc = metrics_document(sc, controller_metrics(results), [])
     assert doc["simulation"] == {"plant": "4dof", "integrator": "rk4", "dt_s": 0.01,
                                  "output_dt_s": 1.0, "duration_s": 20.0,
                                  "metrics_sampling": "every integration step (dt_s)"}
     assert doc["sea"]["disturbance"] == "rao"
-    assert doc["sea"]["disturbance_configured"] == "strip"
+    assert doc["sea"]["disturbance_configured"] == sc.config["sea"]["disturbance"]
     yaw = rao_wave_loads(sc.components, sc.sea.heading, sc.vessel.speed)["yaw"]
     assert doc["sea"]["yaw_moment_rms_n_m"] == pytest.approx(np.sqrt(yaw.variance), rel=1e-12)
-    strip_rms = np.sqrt(sc.load.variance)
+    sc1 = _scenario(controllers=["smc"], integrator="solve_ivp")
+    strip_rms = np.sqrt(sc1.load.variance)
     assert abs(doc["sea"]["yaw_moment_rms_n_m"] / strip_rms - 1.0) > 0.2  # not the strip one
     # the RMS recorded is that of the moment the run applied (sampled every 1 s here)
     applied = results["asmc_ndo"].d
     assert np.sqrt(np.mean(applied**2)) == pytest.approx(doc["sea"]["yaw_moment_rms_n_m"],
                                                          rel=0.5)
-    # 1dof: the configured source and its load
-    sc1 = _scenario(controllers=["smc"], integrator="solve_ivp")
+    # 1dof: the configured source (strip theory by default) and its load
     doc1 = metrics_document(sc1, {}, [])
     assert doc1["simulation"]["plant"] == "1dof"
     assert doc1["simulation"]["integrator"] == "solve_ivp"

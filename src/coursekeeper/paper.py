@@ -168,14 +168,15 @@ def _applied_loads(scenario: Scenario) -> tuple[str, object]:
 
     The truth model (``simulation.plant = "4dof"``) runs in the RAO sway, roll and yaw
     loads whatever ``sea.disturbance`` says (as :func:`run_scenario`); eq 9 in
-    ``scenario.load``.
+    ``scenario.load``, from strip theory unless the RAO table was chosen (a source
+    ``"auto"`` is strip theory on eq 9).
     """
     if scenario.config["simulation"]["plant"] == "4dof":
         from .rao import rao_wave_loads
 
         loads = rao_wave_loads(scenario.components, scenario.sea.heading, scenario.vessel.speed)
         return "rao", loads["yaw"]
-    return scenario.config["sea"]["disturbance"], scenario.load
+    return ("rao" if scenario.config["sea"]["disturbance"] == "rao" else "strip"), scenario.load
 
 
 def metrics_document(scenario: Scenario, metrics: dict, claims: list) -> dict:

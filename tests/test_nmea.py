@@ -63,9 +63,10 @@ def test_sensor_sentences_to_si_with_the_package_signs():
     [
         ("$HEHDT,274.07,T*00", "checksum"),
         ("$HEHDT,274.07,T", "checksum"),
-        ("not nmea at all", "could not parse"),
+        ("not nmea at all", "must run from '\\$' or '!' to a '\\*hh' checksum"),
         (sentence("HDT", "abc", "T"), "HDT.heading must be a number"),
-        (sentence("HDT", "400.0", "T"), r"HDT.heading must lie in \[0.0, 360.0\]"),
+        (sentence("HDT", "400.0", "T"), r"HDT.heading must lie in \[0.0, 360.0\)"),
+        (sentence("HDT", "360.0", "T"), r"HDT.heading must lie in \[0.0, 360.0\)"),
         (sentence("ROT", "1.0", "X", talker="TI"), "ROT.status must be 'A' or 'V'"),
         (sentence("HDG", "100", "2", "N", "3", "W"), "HDG.dev_dir must be 'E' or 'W'"),
     ],
@@ -94,7 +95,7 @@ def feed_state(pilot, t, psi, r, rudder=None):
 
 
 def test_autopilot_holds_the_engage_heading_and_obeys_hsc():
-    pilot = NmeaAutopilot(SlidingModeAutopilot(MODEL))
+    pilot = NmeaAutopilot(SlidingModeAutopilot(MODEL), accept_hsc=True)
     assert pilot.order(0.0) is None and pilot.status == "no heading"
     feed_state(pilot, 0.0, 30 * DEG, 0.0)
     assert pilot.order(0.0) == pytest.approx(0.0, abs=1e-12)  # holds 30 deg: no error
@@ -260,16 +261,16 @@ def test_alarms_off_heading_and_sensor_loss_as_alr_sentences():
         return {int(m.alarm_id): m.condition
                 for m in map(pynmea2.parse, pilot.alarm_sentences(t, utc=noon))}
 
-    assert states(0.0) == {1: "V", 2: "A", 3: "V"}  # nothing heard yet: sensor alarm
+    assert states(0.0) == {1: "V", 2: "A", 3: "V", 4: "V"}  # nothing heard yet: sensor alarm
     feed_state(pilot, 1.0, 3 * DEG, 0.0)
     pilot.order(1.0)
-    assert states(1.0) == {1: "V", 2: "V", 3: "V"}
+    assert states(1.0) == {1: "V", 2: "V", 3: "V", 4: "V"}
     feed_state(pilot, 2.0, 8 * DEG, 0.0)
     assert states(2.0)[1] == "A"  # 8 deg off a 0 deg setpoint, limit 5
     lines = pilot.alarm_sentences(2.5, utc=noon)
     off = pynmea2.parse(lines[0])
     assert off.description == "OFF HEADING" and off.timestamp == "115959.50"  # raised at t=2
-    assert states(3.0) == {1: "V", 2: "A", 3: "V"}  # heading stale: no off-heading verdict
+    assert states(3.0) == {1: "V", 2: "A", 3: "V", 4: "V"}  # heading stale: no off-heading verdict
     ship = NmeaShip(HeldRudderShip(MODEL))
     ship.obey("\r\n".join([rudder_order_sentence(0.1), *lines]))
     assert ship.order == pytest.approx(0.1, abs=1e-4) and ship.errors == 0

@@ -1,0 +1,309 @@
+"""Issue 9, the NMEA autopilot: no input can crash, freeze or take it over.
+
+Frame checks before pynmea2, plausibility, the rate-of-turn check, the policy
+(talkers, HSC), canonical sentences out, and fuzzing of everything read.
+"""
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pynmea2")
+import pynmea2  # noqa: E402
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from coursekeeper.bench import make_loads  # noqa: E402
+from coursekeeper.nmea import (  # noqa: E402
+    MAX_LENGTH,
+    ROT_UNIT,
+    NmeaAutopilot,
+    NmeaError,
+    format_sentence,
+    heading_field,
+    parse_rudder_order,
+    parse_sentence,
+    rudder_order_sentence,
+    ship_sentences,
+    steady_turn_rate,
+)
+from coursekeeper.pid import PIDAutopilot  # noqa: E402
+from coursekeeper.realtime import NmeaShip, run_lockstep  # noqa: E402
+from coursekeeper.smc import AdaptiveSlidingModeAutopilot  # noqa: E402
+from coursekeeper.stepper import HeldRudderShip  # noqa: E402
+from coursekeeper.vessel import NAVAL_VESSEL  # noqa: E402
+from coursekeeper.wave_load import WaveLoad  # noqa: E402
+
+MODEL = NAVAL_VESSEL.steering_model()
+DEG = np.pi / 180
+FUZZ = settings(max_examples=300, deadline=None, derandomize=True, database=None,
+                suppress_health_check=[HealthCheck.too_slow])
+
+
+def checksummed(body, start="$"):
+    """A sentence with a correct checksum around any body (so it gets past the check)."""
+    check = 0
+    for ch in body:
+        check ^= ord(ch)
+    return f"{start}{body}*{check:02X}"
+
+
+def pilot_fed(t, psi_deg=30.0, rot=0.0, **settings):
+    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL), **settings)
+    pilot.feed(format_sentence("HE", "HDT", [f"{psi_deg:.2f}", "T"]), t)
+    pilot.feed(format_sentence("TI", "ROT", [f"{rot:.2f}", "A"]), t)
+    return pilot
+
+
+@pytest.mark.parametrize("line", ["$PASH*0A", "$PSXN*15", "$PTNL*06", "$PUBX", "$AGIIQ,HDT",
+                                  checksummed("AGIIQ,HDT"), checksummed("PASH"),
+                                  checksummed("GPHDT"), "!AIVDM,1,1,,A,13aE,0*00"])
+def test_known_pynmea2_crashers_are_refused_or_ignored_never_raised(line):
+    pilot = pilot_fed(0.0)
+    read = pilot.feed_text(line + "\r\n" + format_sentence("HE", "HDT", ["31.0", "T"]), 0.1)
+    assert pilot.errors + read == 2  # the bad line counted or ignored; the good one read
+    assert pilot._latest["heading"][0] == pytest.approx(31.0 * DEG)
+
+
+@pytest.mark.parametrize("field", ["1_0", "nan", "inf", "-inf", "1e3", "0x10", " 12", "12 ",
+                                   "+-1", "1.2.3", "\u0661\u0662", "."])
+def test_numbers_only_in_nmea_decimal_form(field):
+    with pytest.raises(NmeaError, match="must be a number|printable ASCII"):
+        parse_sentence(checksummed(f"HEHDT,{field},T"))
+
+
+@pytest.mark.parametrize("field, degrees", [("12", 12.0), ("+12.", 12.0), ("-.5", -0.5),
+                                            ("0.25", 0.25)])
+def test_decimal_forms_accepted(field, degrees):
+    assert parse_sentence(checksummed(f"TIROT,{field},A")).value == pytest.approx(
+        degrees * ROT_UNIT)
+
+
+@pytest.mark.parametrize("line, match", [
+    ("$HEHDT,1.0,T*" + "0" * 80, "longer than 82"),
+    ("$HEHDT,1.\x00,T*00", "printable ASCII"),
+    ("$HEHDT,1.\u00e9,T*00", "printable ASCII"),
+    ("HEHDT,1.0,T*00", r"from '\$' or '!'"),
+    ("$HEHDT,1.0,T*0G", r"'\*hh' checksum"),
+])
+def test_frame_checks_name_the_reason(line, match):
+    with pytest.raises(NmeaError, match=match):
+        parse_sentence(line)
+
+
+def test_an_82_character_sentence_is_read_83_refused():
+    body = "HEHDT,0" + "0" * 67 + ".0,T"  # with '$' and '*hh': 82 characters
+    ok = checksummed(body)
+    assert len(ok) == MAX_LENGTH and parse_sentence(ok).value == pytest.approx(0.0)
+    with pytest.raises(NmeaError, match="longer than 82"):
+        parse_sentence(checksummed(body.replace(".0,T", ".00,T")))
+
+
+@pytest.mark.parametrize("size", [12_000, 60_000])
+def test_long_hostile_lines_never_reach_pynmea2(size, monkeypatch):
+    """pynmea2 takes 1.7 s on the 12 KB line (quadratic regex); the length check first."""
+    calls = []
+    monkeypatch.setattr(pynmea2, "parse", lambda *a, **k: calls.append(a))
+    pilot = NmeaAutopilot(PIDAutopilot.tuned(MODEL))
+    line = "$IIHDT," + " " * size + "*Z"
+    start = time.perf_counter()
+    assert pilot.feed_text(line, 0.0) == 0
+    elapsed = time.perf_counter() - start
+    assert calls == [] and pilot.errors == 1
+    assert elapsed < 0.05  # generous: freeze detection only (measured: 0.03 ms)
+
+
+def test_headings_are_canonical_never_360_or_minus_zero():
+    assert heading_field(359.9996) == "0.000" and heading_field(-1e-20) == "0.000"
+    assert heading_field(-0.0001) == "0.000" and heading_field(359.9994) == "359.999"
+    assert heading_field(720.5) == "0.500"
+    lines = ship_sentences(-1e-9, -1e-12, 1e-12)
+    assert lines[0].split(",")[1] == "0.000"
+    assert lines[1].split(",")[1] == "0.000" and lines[2].split(",")[1] == "0.00"
+    for line in lines:
+        assert "-0.0" not in line and parse_sentence(line) is not None
+    assert rudder_order_sentence(-1e-9).split(",")[1] == "0.00"
+    assert rudder_order_sentence(0.0).split(",")[1] == "0.00"
+    for bad in (math.nan, math.inf):
+        assert ",V," in rudder_order_sentence(bad)
+        assert parse_rudder_order(rudder_order_sentence(bad)) is None
+    hdt, rot, rsa = ship_sentences(math.nan, math.inf, math.nan)
+    assert not parse_sentence(hdt).valid and not parse_sentence(rot).valid
+    assert not parse_sentence(rsa).valid
+
+
+def test_hdg_true_heading_wraps_into_0_360():
+    hdg = parse_sentence(format_sentence("HC", "HDG", ["359.5", "0.5", "E", "0.0", "E"]))
+    assert hdg.value == 0.0
+
+
+def test_steady_turn_rate_solves_eq_9_at_full_rudder():
+    r = steady_turn_rate(MODEL, 35 * DEG)
+    assert MODEL.a1 * r + MODEL.a2 * r * abs(r) + abs(MODEL.a3) * 35 * DEG == pytest.approx(
+        0.0, abs=1e-12)
+    assert np.rad2deg(r) == pytest.approx(5.17, abs=0.01)
+    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL))
+    assert pilot.max_rate == pytest.approx(3 * r)
+    assert NmeaAutopilot(PIDAutopilot.tuned(MODEL)).max_rate == pytest.approx(10 * DEG)
+
+
+def test_implausible_rate_and_rudder_are_refused():
+    pilot = pilot_fed(0.0, rot=300.0)
+    assert pilot._latest["yaw_rate"][0] == pytest.approx(300 * ROT_UNIT)
+    for line in (format_sentence("TI", "ROT", ["-99999", "A"]),
+                 format_sentence("TI", "ROT", ["931", "A"]),
+                 format_sentence("RC", "RSA", ["40.1", "A", "", ""])):
+        with pytest.raises(NmeaError, match="beyond"):
+            pilot.feed(line, 0.1)
+    assert pilot._latest["yaw_rate"][0] == pytest.approx(300 * ROT_UNIT)  # unchanged
+    assert pilot.feed(format_sentence("RC", "RSA", ["39.9", "A", "", ""]), 0.1).valid
+
+
+@pytest.fixture(scope="module")
+def wave_load():
+    return WaveLoad(*(a[0] for a in make_loads(1, components=60, seed=3)))
+
+
+def test_an_absurd_rate_of_turn_at_20_hz_does_not_drive_the_ship_off_course(wave_load):
+    hostile = format_sentence("II", "ROT", ["-99999", "A"])
+    ship = NmeaShip(HeldRudderShip(MODEL, wave_load, dt=0.05, psi0=5 * DEG))
+    honest = ship.sentences
+    ship.sentences = lambda: [*honest(), hostile]  # after the true one: it would win
+    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL), setpoint=0.0)
+    out = run_lockstep(pilot, ship, rate=20.0, duration=60.0)
+    assert pilot.errors == len(out["t"]) and np.all(np.isfinite(out["order"]))
+    assert np.max(np.abs(out["psi"][out["t"] > 30])) < 0.5 * DEG
+
+
+def test_a_plausible_but_wrong_rate_of_turn_stops_the_steering_with_the_alarm():
+    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL), setpoint=0.0)
+    tripped = None
+    for k in range(200):  # 10 s at 20 Hz: steady heading, a rate gyro stuck at +20 deg/min
+        t = 0.05 * k
+        pilot.feed(format_sentence("HE", "HDT", ["0.0", "T"]), t)
+        pilot.feed(format_sentence("TI", "ROT", ["20.0", "A"]), t)
+        order = pilot.order(t)
+        if order is None and tripped is None:
+            tripped = t
+    assert tripped is not None and 3.5 <= tripped <= 4.1  # one full window (4 s)
+    assert pilot.status == "rate of turn disagrees with heading"
+    assert pilot.alarms(10.0)["sensor"] and ",V," in pilot.sentence(10.0)
+    def agree(k0, k1):
+        for k in range(k0, k1):
+            pilot.feed(format_sentence("HE", "HDT", ["0.0", "T"]), 0.05 * k)
+            pilot.feed(format_sentence("TI", "ROT", ["0.0", "A"]), 0.05 * k)
+
+    agree(230, 300)  # after a 1.5 s gap (the check starts afresh): 3.5 s of agreement
+    assert pilot.order(0.05 * 299) is None  # not a full window yet: the fault holds
+    agree(300, 320)  # 4.5 s
+    assert pilot.order(0.05 * 319) is not None and pilot.status == "steering"
+
+
+@pytest.mark.parametrize("rate", [10.0, 20.0])
+def test_noisy_sensors_and_wave_yaw_never_trip_the_rate_check(rate, wave_load):
+    """Gyro 0.2 deg, rate gyro 5 deg/min, the paper's sea, a 30 deg turn then hold."""
+    ship = NmeaShip(HeldRudderShip(MODEL, wave_load, dt=0.05, psi0=30 * DEG),
+                    heading_noise=0.2 * DEG, rate_noise=5 * ROT_UNIT, rng=11)
+    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL), setpoint=0.0)
+    out = run_lockstep(pilot, ship, rate=rate, duration=300.0)
+    assert np.all(np.isfinite(out["order"])) and pilot.status == "steering"
+
+
+def test_talker_filters_and_hsc_policy():
+    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL), setpoint=0.0,
+                          talkers={"heading": ["HE"], "yaw_rate": "TI"})
+    assert pilot.feed(format_sentence("GP", "HDT", ["90.0", "T"]), 0.0) is None
+    assert pilot.feed(format_sentence("HE", "HDT", ["10.0", "T"]), 0.0).valid
+    assert pilot.feed(format_sentence("HE", "ROT", ["1.0", "A"]), 0.0) is None
+    hsc = format_sentence("EC", "HSC", ["45.0", "T", "", "M"])
+    assert pilot.feed(hsc, 0.0) is None and pilot.setpoint == 0.0  # not accepted
+    assert pilot.ignored == 3 and pilot.errors == 0
+    with pytest.raises(ValueError, match="talkers"):
+        NmeaAutopilot(PIDAutopilot.tuned(MODEL), talkers={"heading": ["he"]})
+    with pytest.raises(ValueError, match="quantity"):
+        NmeaAutopilot(PIDAutopilot.tuned(MODEL), talkers={"course": ["HE"]})
+    with pytest.raises(ValueError, match="accept_hsc"):
+        NmeaAutopilot(PIDAutopilot.tuned(MODEL), accept_hsc="yes")
+
+
+def test_an_accepted_hsc_change_is_recorded_and_raises_an_alarm_for_10_s():
+    pilot = pilot_fed(0.0, accept_hsc=True, setpoint=0.0)
+    hsc = format_sentence("EC", "HSC", ["45.0", "T", "", "M"])
+    pilot.feed(hsc, 1.0, sender=("127.0.0.1", 5000))
+    pilot.feed(hsc, 1.1)  # the same setpoint again: no change
+    assert pilot.setpoint == pytest.approx(45 * DEG) and pilot.hsc_changes == 1
+    assert pilot.last_hsc == (1.0, 0.0, pytest.approx(45 * DEG), ("127.0.0.1", 5000))
+    assert pilot.alarms(1.0)["hsc"] and pilot.alarms(11.0)["hsc"]
+    assert not pilot.alarms(11.1)["hsc"]
+    alr = pynmea2.parse(pilot.alarm_sentences(2.0)[3])
+    assert alr.alarm_id == "004" and alr.description == "SETPOINT CHANGED BY HSC"
+
+
+def test_a_long_pause_does_not_make_the_law_catch_up():
+    pilot = pilot_fed(0.0, setpoint=0.0)
+    pilot.order(0.0)
+    pilot.feed(format_sentence("HE", "HDT", ["30.0", "T"]), 3600.0)
+    pilot.feed(format_sentence("TI", "ROT", ["0.0", "A"]), 3600.0)
+    start = time.perf_counter()
+    assert pilot.order(3600.0) is not None
+    assert time.perf_counter() - start < 0.05  # not an hour of RK4 steps (freeze detection)
+
+
+# --- fuzzing ---------------------------------------------------------------------
+
+ABSURD = ["", "nan", "inf", "-inf", "1e3", "1_0", "-99999", "99999999999999999999", "360",
+          "359.9999", "-0.0", "+", ".", "A", "V", "T", "E", "W", "X", "0", "-1", "90.1", "35"]
+KINDS = ["HDT", "HDG", "ROT", "RSA", "HSC", "ROR", "ALR", "GLL", "XDR", "TXT"]
+field = st.one_of(st.sampled_from(ABSURD), st.integers(-10**6, 10**6).map(str),
+                  st.floats(allow_nan=True, allow_infinity=True).map(str),
+                  st.text(alphabet=st.characters(min_codepoint=32, max_codepoint=126,
+                                                 blacklist_characters="$!*,"), max_size=6))
+talker_sentence = st.builds(lambda talker, kind, fields: checksummed(
+    f"{talker}{kind}," + ",".join(fields)), st.sampled_from(["HE", "TI", "II", "RC", "EC", "GP"]),
+    st.sampled_from(KINDS), st.lists(field, max_size=8))
+proprietary = st.builds(lambda name, fields: checksummed("P" + name + "".join(
+    "," + f for f in fields)), st.text(alphabet="ABCDEFGHIJKLMNOPQRSTUVWXYZ", max_size=4),
+    st.lists(field, max_size=3))
+query = st.builds(lambda a, b, kind: checksummed(f"{a}{b}Q,{kind}"),
+                  st.sampled_from(["AG", "II"]), st.sampled_from(["HE", "AG"]),
+                  st.sampled_from(KINDS))
+honest = st.builds(lambda psi, rot: ship_sentences(psi, rot, 0.0)[:2],
+                   st.floats(-10, 10), st.floats(-0.05, 0.05))
+truncated = st.builds(lambda line, n: line[:n], talker_sentence, st.integers(0, 40))
+long_line = st.builds(lambda n, c: checksummed("IIHDT," + c * n), st.integers(77, 20_000),
+                      st.sampled_from([" ", "1", ","]))
+garbage = st.one_of(st.text(max_size=100),
+                    st.binary(max_size=200).map(lambda b: b.decode("ascii", errors="replace")))
+line = st.one_of(talker_sentence, proprietary, query, truncated, long_line, garbage)
+datagram = st.one_of(st.lists(line, max_size=5).map("\r\n".join),
+                     honest.map("\r\n".join), garbage)
+
+
+def check_order(pilot, t):
+    order = pilot.order(t)
+    assert order is None or (math.isfinite(order) and abs(order) <= pilot.max_angle)
+    value = parse_rudder_order(pilot.sentence_for(order))
+    assert value is None or (math.isfinite(value) and abs(value) <= pilot.max_angle + 1e-4)
+    pilot.alarm_sentences(t)
+
+
+@FUZZ
+@given(st.lists(datagram, min_size=1, max_size=12))
+def test_fuzzed_datagrams_never_raise_nor_give_a_bad_order(datagrams):
+    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL), accept_hsc=True,
+                          max_angle=20 * DEG)
+    for k, text in enumerate(datagrams):
+        pilot.feed_text(text, 0.05 * k)
+        check_order(pilot, 0.05 * k)
+
+
+@FUZZ
+@given(line)
+def test_fuzzed_lines_parse_or_raise_nmea_error_only(text):
+    for parse in (parse_sentence, parse_rudder_order):
+        try:
+            parse(text)
+        except NmeaError:
+            pass

@@ -188,7 +188,9 @@ def test_udp_loops_talk_to_each_other_on_loopback(wave_load):
 
 
 def test_address_parsing_and_cli_errors(capsys):
-    assert parse_address(":10110") == ("0.0.0.0", 10110)
+    assert parse_address(":10110") == ("127.0.0.1", 10110)  # this machine unless told
+    assert parse_address("0.0.0.0:10110") == ("0.0.0.0", 10110)
+    assert parse_address("[::1]:10110") == ("::1", 10110)
     assert parse_address("10.0.0.5:2000") == ("10.0.0.5", 2000)
     with pytest.raises(ValueError, match="--send must be HOST:PORT"):
         parse_address("nowhere", "--send")

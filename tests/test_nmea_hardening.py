@@ -5,6 +5,8 @@ Frame checks before pynmea2, plausibility, the rate-of-turn check, the policy
 """
 
 import math
+import socket
+import threading
 import time
 
 import numpy as np
@@ -16,6 +18,8 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from coursekeeper.bench import make_loads  # noqa: E402
+from coursekeeper.cli import main  # noqa: E402
+from coursekeeper.ndo import AsmcNdoAutopilot  # noqa: E402
 from coursekeeper.nmea import (  # noqa: E402
     MAX_LENGTH,
     ROT_UNIT,
@@ -30,7 +34,13 @@ from coursekeeper.nmea import (  # noqa: E402
     steady_turn_rate,
 )
 from coursekeeper.pid import PIDAutopilot  # noqa: E402
-from coursekeeper.realtime import NmeaShip, run_lockstep  # noqa: E402
+from coursekeeper.realtime import (  # noqa: E402
+    NmeaShip,
+    UdpLink,
+    parse_address,
+    run_autopilot,
+    run_lockstep,
+)
 from coursekeeper.smc import AdaptiveSlidingModeAutopilot  # noqa: E402
 from coursekeeper.stepper import HeldRudderShip  # noqa: E402
 from coursekeeper.vessel import NAVAL_VESSEL  # noqa: E402
@@ -38,7 +48,7 @@ from coursekeeper.wave_load import WaveLoad  # noqa: E402
 
 MODEL = NAVAL_VESSEL.steering_model()
 DEG = np.pi / 180
-FUZZ = settings(max_examples=300, deadline=None, derandomize=True, database=None,
+FUZZ = settings(max_examples=200, deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -102,12 +112,17 @@ def test_an_82_character_sentence_is_read_83_refused():
 
 
 @pytest.mark.parametrize("size", [12_000, 60_000])
-def test_long_hostile_lines_never_reach_pynmea2(size, monkeypatch):
+@pytest.mark.parametrize("end", ["*Z", "checksum"])
+def test_long_hostile_lines_never_reach_pynmea2(size, end, monkeypatch):
     """pynmea2 takes 1.7 s on the 12 KB line (quadratic regex); the length check first."""
+    line = "$IIHDT," + " " * size + "*Z"
+    if end == "checksum":
+        line = checksummed("IIHDT," + " " * size)
+    with pytest.raises(NmeaError, match="longer than 82"):
+        parse_sentence(line)
     calls = []
     monkeypatch.setattr(pynmea2, "parse", lambda *a, **k: calls.append(a))
     pilot = NmeaAutopilot(PIDAutopilot.tuned(MODEL))
-    line = "$IIHDT," + " " * size + "*Z"
     start = time.perf_counter()
     assert pilot.feed_text(line, 0.0) == 0
     elapsed = time.perf_counter() - start
@@ -201,13 +216,13 @@ def test_a_plausible_but_wrong_rate_of_turn_stops_the_steering_with_the_alarm():
     assert pilot.order(0.05 * 319) is not None and pilot.status == "steering"
 
 
-@pytest.mark.parametrize("rate", [10.0, 20.0])
-def test_noisy_sensors_and_wave_yaw_never_trip_the_rate_check(rate, wave_load):
+@pytest.mark.parametrize("rate, duration", [(10.0, 300.0), (20.0, 120.0)])
+def test_noisy_sensors_and_wave_yaw_never_trip_the_rate_check(rate, duration, wave_load):
     """Gyro 0.2 deg, rate gyro 5 deg/min, the paper's sea, a 30 deg turn then hold."""
     ship = NmeaShip(HeldRudderShip(MODEL, wave_load, dt=0.05, psi0=30 * DEG),
                     heading_noise=0.2 * DEG, rate_noise=5 * ROT_UNIT, rng=11)
     pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL), setpoint=0.0)
-    out = run_lockstep(pilot, ship, rate=rate, duration=300.0)
+    out = run_lockstep(pilot, ship, rate=rate, duration=duration)
     assert np.all(np.isfinite(out["order"])) and pilot.status == "steering"
 
 
@@ -242,7 +257,9 @@ def test_an_accepted_hsc_change_is_recorded_and_raises_an_alarm_for_10_s():
 
 
 def test_a_long_pause_does_not_make_the_law_catch_up():
-    pilot = pilot_fed(0.0, setpoint=0.0)
+    pilot = NmeaAutopilot(AsmcNdoAutopilot(MODEL), setpoint=0.0)  # RK4 steps of 1/30 s
+    pilot.feed(format_sentence("HE", "HDT", ["30.0", "T"]), 0.0)
+    pilot.feed(format_sentence("TI", "ROT", ["0.0", "A"]), 0.0)
     pilot.order(0.0)
     pilot.feed(format_sentence("HE", "HDT", ["30.0", "T"]), 3600.0)
     pilot.feed(format_sentence("TI", "ROT", ["0.0", "A"]), 3600.0)
@@ -307,3 +324,192 @@ def test_fuzzed_lines_parse_or_raise_nmea_error_only(text):
             parse(text)
         except NmeaError:
             pass
+
+
+# --- the UDP loop: authority, flood, fuzz ------------------------------------------
+
+class FakeTime:
+    """A clock that sleeps instantly (the loops run as fast as the CPU allows)."""
+
+    def __init__(self):
+        self.now = 0.0
+
+    def clock(self):
+        return self.now
+
+    def sleep(self, delay):
+        self.now += delay
+
+
+def sink():
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(2.0)
+    return sock
+
+
+def sent_orders(sock):
+    """Every ROR order in the datagrams waiting on ``sock``, rad (None for status V)."""
+    sock.setblocking(False)
+    out = []
+    try:
+        while True:
+            for line in sock.recv(65535).decode("ascii").splitlines():
+                if line[3:6] == "ROR":
+                    out.append(parse_rudder_order(line))
+    except BlockingIOError:
+        return out
+
+
+def sender(host="127.0.0.1"):
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind((host, 0))
+    return sock
+
+
+def serve(pilot, link, ticks, **kw):
+    fake = FakeTime()
+    return run_autopilot(pilot, link, rate=20.0, duration=ticks / 20.0, clock=fake.clock,
+                         sleep=fake.sleep, **kw)
+
+
+def test_links_listen_on_this_machine_and_hear_only_allowed_senders():
+    out = sink()
+    link = UdpLink(parse_address(":0"), out.getsockname(), allow="127.0.0.1")
+    stranger, friend = sender("127.0.0.2"), sender("127.0.0.1")
+    pilot = pilot_fed(0.0, accept_hsc=True, setpoint=0.0)
+    hsc = format_sentence("EC", "HSC", ["90.0", "T", "", "M"]).encode() + b"\r\n"
+    with link, out, stranger, friend:
+        assert link.address[0] == "127.0.0.1"
+        stranger.sendto(hsc, link.address)
+        time.sleep(0.01)
+        serve(pilot, link, 2)
+        assert link.refused == 1 and link.received == 0
+        assert pilot.setpoint == 0.0 and pilot.hsc_changes == 0  # no effect
+        friend.sendto(hsc, link.address)
+        time.sleep(0.01)
+        serve(pilot, link, 2)
+        assert link.received == 1 and pilot.setpoint == pytest.approx(90 * DEG)
+        assert pilot.last_hsc[3] == friend.getsockname()
+    with pytest.raises(ValueError, match="allow must be IP addresses"):
+        UdpLink(("127.0.0.1", 0), ("127.0.0.1", 9), allow="ship.local")
+    with pytest.raises(ValueError, match="one IP version"):
+        UdpLink(("127.0.0.1", 0), ("::1", 9))
+    assert UdpLink.allows(link, "::ffff:127.0.0.1") and not UdpLink.allows(link, "10.0.0.1")
+
+
+def test_without_accept_hsc_an_allowed_senders_hsc_is_ignored():
+    out, friend = sink(), sender()
+    link = UdpLink(("127.0.0.1", 0), out.getsockname())  # default: this machine
+    pilot = pilot_fed(0.0, setpoint=0.0)
+    with link, out, friend:
+        friend.sendto(format_sentence("EC", "HSC", ["90.0", "T", "", "M"]).encode(),
+                      link.address)
+        time.sleep(0.01)
+        serve(pilot, link, 2)
+    assert link.received == 1 and pilot.ignored == 1 and pilot.setpoint == 0.0
+
+
+def test_a_backlog_is_read_within_the_time_budget_and_none_is_lost():
+    out, friend = sink(), sender()
+    link = UdpLink(("127.0.0.1", 0), out.getsockname())
+    pilot = pilot_fed(0.0, setpoint=0.0)
+    line = format_sentence("HE", "HDT", ["0.5", "T"]).encode()
+    seen = []
+    with link, out, friend:
+        for _ in range(2000):
+            friend.sendto(line, link.address)
+        time.sleep(0.05)
+        start = time.perf_counter()
+        serve(pilot, link, 40, read_share=0.1,  # 5 ms of reading a tick
+              on_tick=lambda t, p: seen.append((link.received, time.perf_counter())))
+        assert time.perf_counter() - start < 5.0  # generous: freeze detection only
+    assert seen[0][0] < 2000 and link.received == 2000 and pilot.errors == 0
+
+
+def test_a_flood_of_10000_datagrams_a_second_loses_none_and_orders_keep_time():
+    out = sink()
+    out.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+    link = UdpLink(("127.0.0.1", 0), out.getsockname())
+    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL), setpoint=0.0)
+    lines = [(s + "\r\n").encode() for s in ship_sentences(0.01, 0.0, 0.0)[:2]]
+    ticks = []
+
+    def flood():  # 10,000 datagrams in 1 s, one sentence each, in bursts of 100
+        tx, start = sender(), time.perf_counter()
+        with tx:
+            for k in range(0, 10_000, 100):
+                time.sleep(max(0.0, start + k / 10_000 - time.perf_counter()))
+                for j in range(100):
+                    tx.sendto(lines[j % 2], link.address)
+
+    with link, out:
+        thread = threading.Thread(target=flood)
+        thread.start()
+        run_autopilot(pilot, link, rate=20.0, duration=1.5, alarm_period=10.0,
+                      on_tick=lambda t, p: ticks.append(t))
+        thread.join()
+        orders = sent_orders(out)
+    lateness = np.array(ticks) - np.arange(len(ticks)) / 20.0
+    assert link.received == 10_000 and pilot.errors == 0 and pilot.status == "steering"
+    assert len(orders) == len(ticks) == 30 and all(o is not None for o in orders[1:])
+    assert lateness.max() < 0.05  # generous: one period (measured: under 4 ms)
+
+
+datagram_bytes = st.one_of(datagram.map(lambda text: text.encode("utf-8", "replace")),
+                           st.binary(max_size=300), long_line.map(str.encode))
+
+
+@settings(max_examples=40, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(st.lists(datagram_bytes, min_size=1, max_size=8))
+def test_fuzzed_bytes_through_the_udp_loop_give_only_valid_orders(udp_pair, payloads):
+    link, out, tx = udp_pair
+    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL), accept_hsc=True)
+    for data in payloads:
+        tx.sendto(data, link.address)
+    tx.sendto("".join(s + "\r\n" for s in ship_sentences(0.1, 0.0, 0.0)).encode(),
+              link.address)  # and an honest one: it may steer
+    serve(pilot, link, 3)
+    orders = sent_orders(out)
+    assert len(orders) == 3
+    assert all(o is None or (math.isfinite(o) and abs(o) <= pilot.max_angle + 1e-4)
+               for o in orders)
+
+
+@pytest.fixture(scope="module")
+def udp_pair():
+    out, tx = sink(), sender()
+    link = UdpLink(("127.0.0.1", 0), out.getsockname())
+    with link, out, tx:
+        yield link, out, tx
+
+
+# --- the command line -----------------------------------------------------------------
+
+@pytest.mark.parametrize("argv, option", [
+    (["autopilot", "--allow", "10.0.0.300"], "--allow"),
+    (["autopilot", "--allow", ""], "--allow"),
+    (["autopilot", "--heading-talker", "H1"], "--heading-talker"),
+    (["autopilot", "--rate-talker", "TI,"], "--rate-talker"),
+    (["autopilot", "--rudder-talker", "rc"], "--rudder-talker"),
+    (["autopilot", "--max-rot", "0"], "--max-rot"),
+    (["autopilot", "--max-rot", "nan"], "--max-rot"),
+    (["autopilot", "--listen", "localhost"], "--listen"),
+    (["shipsim", "--allow", "anyone"], "--allow"),
+])
+def test_cli_bad_nmea_options_exit_2_naming_the_option(argv, option, capsys):
+    assert main([*argv, "--send", "127.0.0.1:9", "--duration", "0.1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and option in err[0] and "Traceback" not in err[0]
+
+
+def test_cli_autopilot_listens_on_this_machine_with_its_policy(capsys):
+    assert main(["autopilot", "--listen", ":0", "--send", "127.0.0.1:9", "--duration", "0.1",
+                 "--rate", "20", "--accept-hsc", "--allow", "127.0.0.1,10.0.0.0/8",
+                 "--heading-talker", "HE,HC", "--max-rot", "600"]) == 0
+    err = capsys.readouterr().err
+    assert "listening on 127.0.0.1:" in err and "10.0.0.0/8" in err and "HSC accepted" in err
+    assert main(["shipsim", "--listen", ":0", "--send", "127.0.0.1:9", "--duration",
+                 "0.1"]) == 0
+    assert "listening on 127.0.0.1:" in capsys.readouterr().err

@@ -86,8 +86,21 @@ def build_parser() -> argparse.ArgumentParser:
     man.add_argument("--quiet", action="store_true")
     ap = sub.add_parser("autopilot", help="real-time autopilot on NMEA 0183 over UDP "
                         "(HDT/HDG, ROT, RSA, HSC in; ROR out)")
-    ap.add_argument("--listen", default=":10110", help="HOST:PORT to receive sentences on "
-                    "(default :10110)")
+    ap.add_argument("--listen", default="127.0.0.1:10110", help="HOST:PORT to receive "
+                    "sentences on (default 127.0.0.1:10110, this machine; 0.0.0.0:PORT for "
+                    "every interface)")
+    ap.add_argument("--allow", help="senders read, comma list of IP addresses or networks "
+                    "(default: this machine only, 127.0.0.0/8 and ::1)")
+    ap.add_argument("--accept-hsc", dest="accept_hsc", action="store_true",
+                    help="take HSC heading commands from allowed senders as the setpoint "
+                    "(default: ignored); each change is logged and raises an ALR alarm")
+    for flag, what in (("--heading-talker", "HDT/HDG"), ("--rate-talker", "ROT"),
+                       ("--rudder-talker", "RSA")):
+        ap.add_argument(flag, help=f"read {what} only from these talkers, comma list "
+                        f"(e.g. HE,HC; default: any)")
+    ap.add_argument("--max-rot", dest="max_rot", type=float, help="largest rate of turn "
+                    "read, deg/min (default: 3 times the design model's steady turn at "
+                    "full rudder)")
     ap.add_argument("--send", required=True, help="HOST:PORT the rudder orders go to")
     ap.add_argument("--controller", default="asmc_ndo", help="smc | asmc | asmc_ndo | pid")
     ap.add_argument("--config", help="TOML configuration (controller settings, design model)")
@@ -100,8 +113,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--quiet", action="store_true", help="no status lines")
     ship = sub.add_parser("shipsim", help="simulated ship on NMEA 0183 over UDP (sends HDT, "
                           "ROT, RSA; obeys ROR), for trying an autopilot")
-    ship.add_argument("--listen", default=":10111", help="HOST:PORT for rudder orders "
-                      "(default :10111)")
+    ship.add_argument("--listen", default="127.0.0.1:10111", help="HOST:PORT for rudder "
+                      "orders (default 127.0.0.1:10111, this machine)")
+    ship.add_argument("--allow", help="senders obeyed, comma list of IP addresses or "
+                      "networks (default: this machine only, 127.0.0.0/8 and ::1)")
     ship.add_argument("--send", required=True, help="HOST:PORT the sensor sentences go to")
     ship.add_argument("--config", help="TOML configuration (vessel, sea, actuator)")
     for flag, kind, text in (("--seed", int, "sea realisation seed"),
@@ -303,6 +318,13 @@ def _cmd_autopilot(args, say):
                          f"{args.controller!r}")
     if not args.timeout > 0:
         raise UsageError(f"--timeout must be > 0, got {args.timeout}")
+    if args.max_rot is not None and not args.max_rot > 0:
+        raise UsageError(f"--max-rot must be > 0 deg/min, got {args.max_rot}")
+    allow = None if args.allow is None else realtime.parse_networks(args.allow, "--allow")
+    talkers = {q: nmea.parse_talkers(text, flag) for q, text, flag in (
+        ("heading", args.heading_talker, "--heading-talker"),
+        ("yaw_rate", args.rate_talker, "--rate-talker"),
+        ("rudder", args.rudder_talker, "--rudder-talker")) if text is not None}
     design = build_scenario(config).plant  # the design model of the configured vessel
     law = make_autopilot(args.controller, config, design)
     if args.rate * law.max_step < 0.5:
@@ -310,19 +332,29 @@ def _cmd_autopilot(args, say):
             f"(a T = {1 / (law.max_step * args.rate):.1f} > 2): the sampled loop oscillates; "
             f"raise --rate above {0.5 / law.max_step:g} Hz")
     setpoint = None if args.setpoint is None else float(np.deg2rad(args.setpoint))
-    pilot = nmea.NmeaAutopilot(law, setpoint=setpoint, timeout=args.timeout)
-    last = [-1.0]
+    pilot = nmea.NmeaAutopilot(law, setpoint=setpoint, timeout=args.timeout, design=design,
+                               accept_hsc=args.accept_hsc, talkers=talkers,
+                               max_rate=None if args.max_rot is None
+                               else float(np.deg2rad(args.max_rot)) / 60.0)
+    last, changes = [-1.0], [0]
 
     def report(t, p):
+        if p.hsc_changes != changes[0]:  # every accepted heading command, at once
+            changes[0] = p.hsc_changes
+            _, old, new, sender = p.last_hsc
+            was = "-" if old is None else f"{np.rad2deg(old):.1f}"
+            say(f"setpoint {was} -> {np.rad2deg(new):.1f} deg by HSC from {sender[0]}")
         if t - last[0] >= 1.0:
             last[0] = t
             e = p.heading_error(t)
             err = "-" if e is None else f"{np.rad2deg(e):+.2f} deg"
-            say(f"{p.status}: heading error {err}, refused sentences {p.errors}")
+            say(f"{p.status}: heading error {err}, refused sentences {p.errors}, "
+                f"ignored {p.ignored}, datagrams refused {link.refused}")
 
-    with realtime.UdpLink(listen, send) as link:
-        say(f"autopilot {args.controller}: listening on {link.address[0]}:{link.address[1]}, "
-            f"orders to {send[0]}:{send[1]}, {args.rate:g} Hz")
+    with realtime.UdpLink(listen, send, allow=allow) as link:
+        say(f"autopilot {args.controller}: listening on {link.address[0]}:{link.address[1]} "
+            f"(senders {', '.join(map(str, link.allow))}), orders to {send[0]}:{send[1]}, "
+            f"{args.rate:g} Hz, HSC {'accepted' if args.accept_hsc else 'ignored'}")
         realtime.run_autopilot(pilot, link, rate=args.rate, duration=args.duration,
                                on_tick=report)
 
@@ -339,6 +371,7 @@ def _cmd_shipsim(args, say):
     listen, send = _address(args.listen, "--listen"), _address(args.send, "--send")
     if not args.rate > 0 or (args.duration is not None and not args.duration > 0):
         raise UsageError(f"--rate and --duration must be > 0, got {args.rate}, {args.duration}")
+    allow = None if args.allow is None else realtime.parse_networks(args.allow, "--allow")
     config = _config_from_args(args)
     scenario = build_scenario(config)
     period = 1.0 / args.rate
@@ -366,8 +399,9 @@ def _cmd_shipsim(args, say):
             say(f"t {s.ship.t:7.1f} s: heading {np.rad2deg(s.ship.psi) % 360:7.2f} deg, "
                 f"rudder {np.rad2deg(s.ship.rudder):+6.2f} deg")
 
-    with realtime.UdpLink(listen, send) as link:
-        say(f"ship: listening on {link.address[0]}:{link.address[1]}, sensors to "
+    with realtime.UdpLink(listen, send, allow=allow) as link:
+        say(f"ship: listening on {link.address[0]}:{link.address[1]} (senders "
+            f"{', '.join(map(str, link.allow))}), sensors to "
             f"{send[0]}:{send[1]}, {args.rate:g} Hz")
         realtime.run_ship(ship, link, rate=args.rate, duration=args.duration, on_tick=report)
 

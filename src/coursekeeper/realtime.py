@@ -3,8 +3,8 @@
 Three pieces, each small:
 
 * :class:`UdpLink` — one UDP socket that receives NMEA datagrams on ``listen``
-  and sends to ``send`` (the usual transport of NMEA 0183 on a ship's network,
-  e.g. port 10110);
+  from allowed senders only (this machine unless told) and sends to ``send`` (the
+  usual transport of NMEA 0183 on a ship's network, e.g. port 10110);
 * :class:`NmeaShip` — the 1-DOF ship in waves (:class:`~coursekeeper.stepper.HeldRudderShip`)
   that talks like a ship: it sends ``HDT``, ``ROT`` and ``RSA`` and obeys ``ROR``
   rudder orders (a stand-in for the real sensors and steering gear);
@@ -19,6 +19,7 @@ loops without waiting on them more than needed.
 
 from __future__ import annotations
 
+import ipaddress
 import math
 import socket
 import time
@@ -31,10 +32,16 @@ from .stepper import HeldRudderShip
 from .validation import non_negative, positive
 
 MAX_DATAGRAM = 65507
+LOOPBACK = (ipaddress.ip_network("127.0.0.0/8"), ipaddress.ip_network("::1/128"))
+"""Senders accepted by default: this machine only."""
+RECEIVE_BUFFER = 4 * 1024 * 1024
+"""Socket receive buffer asked for, bytes (the kernel caps it at ``net.core.rmem_max``):
+room for thousands of datagrams between two ticks."""
 
 
 def parse_address(text: str, name: str = "address") -> tuple[str, int]:
-    """``"HOST:PORT"`` (``":PORT"`` for all interfaces) as ``(host, port)``.
+    """``"HOST:PORT"`` as ``(host, port)``; ``":PORT"`` is this machine (127.0.0.1), and
+    ``"0.0.0.0:PORT"`` every interface; ``"[::1]:PORT"`` for IPv6.
 
     Raises
     ------
@@ -44,24 +51,73 @@ def parse_address(text: str, name: str = "address") -> tuple[str, int]:
     host, sep, port = str(text).rpartition(":")
     if not sep or not port.isdigit() or not 0 <= int(port) <= 65535:
         raise ValueError(f"{name} must be HOST:PORT with a port in 0..65535, got {text!r}")
-    return host or "0.0.0.0", int(port)
+    if host.startswith("[") and host.endswith("]"):
+        host = host[1:-1]
+    return host or "127.0.0.1", int(port)
+
+
+def parse_networks(text, name: str = "allow") -> tuple:
+    """Sender addresses or networks (``"10.0.0.5,192.168.1.0/24,::1"``) as a tuple of
+    :mod:`ipaddress` networks; also takes an iterable of strings or networks.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name`` and the item that is not an IP address or network.
+    """
+    items = str(text).split(",") if isinstance(text, str) else list(text)
+    out = []
+    for item in items:
+        try:
+            out.append(ipaddress.ip_network(item.strip() if isinstance(item, str) else item,
+                                            strict=False))
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be IP addresses or networks (e.g. 10.0.0.5,"
+                             f"192.168.1.0/24), got {item!r}") from None
+    if not out:
+        raise ValueError(f"{name} must name at least one address, got {text!r}")
+    return tuple(out)
+
+
+def _family(host: str) -> int:
+    return socket.AF_INET6 if ":" in host else socket.AF_INET
 
 
 class UdpLink:
-    """A UDP socket bound to ``listen`` that sends to ``send``.
+    """A UDP socket bound to ``listen`` that sends to ``send`` and hears only ``allow``.
 
     Parameters
     ----------
     listen : (str, int)
         Address to receive on (port 0: any free port, see :attr:`address`).
     send : (str, int)
-        Address datagrams are sent to.
+        Address datagrams are sent to (same IP version as ``listen``).
+    allow : str or iterable, optional
+        Sender addresses or networks whose datagrams are read (see
+        :func:`parse_networks`); others are dropped and counted in :attr:`refused`.
+        Default: this machine only (:data:`LOOPBACK`); ``"0.0.0.0/0,::/0"`` for anyone.
+    receive_buffer : int
+        Socket receive buffer asked for, bytes (:data:`RECEIVE_BUFFER`).
     """
 
-    def __init__(self, listen: tuple[str, int], send: tuple[str, int]):
+    def __init__(self, listen: tuple[str, int], send: tuple[str, int], *, allow=None,
+                 receive_buffer: int = RECEIVE_BUFFER):
         self.send_to = send
-        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.allow = LOOPBACK if allow is None else parse_networks(allow)
+        self._verdicts: dict[str, bool] = {}  # sender host: allowed (a bounded cache)
+        self.received = 0
+        """Datagrams read from allowed senders."""
+        self.refused = 0
+        """Datagrams dropped: not from an allowed sender."""
+        self.send_errors = 0
+        """Datagrams that could not be sent (a full buffer, no route)."""
+        family = _family(listen[0])
+        if _family(send[0]) != family:
+            raise ValueError(f"cannot send to {send[0]} from a socket on {listen[0]}: "
+                             f"one IP version for both")
+        self._sock = socket.socket(family, socket.SOCK_DGRAM)
         try:
+            self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, int(receive_buffer))
             self._sock.bind(listen)
         except OSError as exc:
             self._sock.close()
@@ -71,19 +127,45 @@ class UdpLink:
     @property
     def address(self) -> tuple[str, int]:
         """The address actually bound."""
-        return self._sock.getsockname()
+        return self._sock.getsockname()[:2]
 
-    def receive(self) -> list[str]:
-        """Every datagram waiting, decoded as ASCII (undecodable bytes replaced)."""
-        out = []
-        while True:
+    def allows(self, host: str) -> bool:
+        """Whether datagrams from ``host`` (an IP address as text) are read."""
+        verdict = self._verdicts.get(host)
+        if verdict is None:
             try:
-                data = self._sock.recv(MAX_DATAGRAM)
+                ip = ipaddress.ip_address(host.partition("%")[0])  # no IPv6 scope
+            except ValueError:
+                ip = None
+            if ip is not None and ip.version == 6 and ip.ipv4_mapped is not None:
+                ip = ip.ipv4_mapped
+            verdict = ip is not None and any(ip in net for net in self.allow
+                                             if net.version == ip.version)
+            if len(self._verdicts) > 4096:  # spoofed floods: bounded memory
+                self._verdicts.clear()
+            self._verdicts[host] = verdict
+        return verdict
+
+    def receive_from(self, until: float | None = None):
+        """Yield ``(text, sender)`` for every datagram waiting from an allowed sender,
+        decoded as ASCII (undecodable bytes replaced), until none is left or
+        :func:`time.perf_counter` passes ``until`` (the rest stays queued)."""
+        while until is None or time.perf_counter() < until:
+            try:
+                data, sender = self._sock.recvfrom(MAX_DATAGRAM)
             except (BlockingIOError, InterruptedError):
-                return out
+                return
             except ConnectionRefusedError:  # an ICMP echo of an earlier send: nobody listens
                 continue
-            out.append(data.decode("ascii", errors="replace"))
+            if not self.allows(sender[0]):
+                self.refused += 1
+                continue
+            self.received += 1
+            yield data.decode("ascii", errors="replace"), sender[:2]
+
+    def receive(self, until: float | None = None) -> list[str]:
+        """Every datagram waiting from an allowed sender, decoded (see :meth:`receive_from`)."""
+        return [text for text, _ in self.receive_from(until)]
 
     def send(self, lines: list[str]) -> None:
         """Send the sentences as one datagram, CR LF terminated (NMEA 0183 framing)."""
@@ -92,6 +174,8 @@ class UdpLink:
                               self.send_to)
         except ConnectionRefusedError:  # the peer is not up yet: NMEA is fire and forget
             pass
+        except OSError:  # a full buffer, no route: this order is lost, the next one goes
+            self.send_errors += 1
 
     def close(self) -> None:
         self._sock.close()
@@ -227,21 +311,34 @@ def _loop(tick: Callable[[float], None], rate: float, duration: float | None,
     return ticks
 
 
+def _drain(link: UdpLink, handle: Callable, budget: float) -> None:
+    """Hand every waiting datagram to ``handle(text, sender)``, for at most ``budget``
+    seconds of work (reading and handling); the rest stays queued for the next tick."""
+    for text, sender in link.receive_from(until=time.perf_counter() + budget):
+        handle(text, sender)
+
+
 def run_autopilot(pilot: NmeaAutopilot, link: UdpLink, *, rate: float = 10.0,
                   duration: float | None = None, clock=time.monotonic, sleep=time.sleep,
-                  on_tick: Callable | None = None, alarm_period: float = 1.0) -> int:
+                  on_tick: Callable | None = None, alarm_period: float = 1.0,
+                  read_share: float = 0.5) -> int:
     """Serve the autopilot on a link: read sentences, send one ``ROR`` per tick and the
     ``ALR`` alarm states every ``alarm_period`` seconds.
+
+    Each tick reads every datagram waiting, but for at most ``read_share`` of the
+    period (0.5: 25 ms at 20 Hz), so that a flood cannot delay the orders; what is
+    left stays in the socket's buffer for the next tick (and beyond that buffer
+    the kernel drops datagrams).
 
     Returns the number of ticks (runs until ``duration`` s, or forever if None).
     ``on_tick(t, pilot)`` is called after each tick (logging).
     """
     positive("alarm_period", alarm_period)
+    budget = positive("read_share", read_share) / positive("rate", rate)
     last_alarm = [-math.inf]
 
     def tick(t):
-        for text in link.receive():
-            pilot.feed_text(text, t)
+        _drain(link, lambda text, sender: pilot.feed_text(text, t, sender), budget)
         lines = [pilot.sentence(t)]
         if t - last_alarm[0] >= alarm_period:
             last_alarm[0] = t
@@ -255,13 +352,14 @@ def run_autopilot(pilot: NmeaAutopilot, link: UdpLink, *, rate: float = 10.0,
 
 def run_ship(ship: NmeaShip, link: UdpLink, *, rate: float = 10.0,
              duration: float | None = None, clock=time.monotonic, sleep=time.sleep,
-             on_tick: Callable | None = None) -> int:
-    """Serve the simulated ship on a link: obey orders, move ``1/rate``, send sensors."""
+             on_tick: Callable | None = None, read_share: float = 0.5) -> int:
+    """Serve the simulated ship on a link: obey orders, move ``1/rate``, send sensors
+    (reading for at most ``read_share`` of the period, as :func:`run_autopilot`)."""
     period = 1.0 / positive("rate", rate)
+    budget = positive("read_share", read_share) * period
 
     def tick(t):
-        for text in link.receive():
-            ship.obey(text)
+        _drain(link, lambda text, sender: ship.obey(text), budget)
         ship.advance(period)
         link.send(ship.sentences())
         if on_tick is not None:

@@ -324,6 +324,9 @@ def test_fuzzed_lines_parse_or_raise_nmea_error_only(text):
             parse(text)
         except NmeaError:
             pass
+    ship = NmeaShip(HeldRudderShip(MODEL))
+    ship.obey(text + "\r\n" + text.replace("ROR", "XXX"))
+    assert math.isfinite(ship.order) and abs(ship.order) <= 90 * DEG
 
 
 # --- the UDP loop: authority, flood, fuzz ------------------------------------------
@@ -425,6 +428,18 @@ def test_a_backlog_is_read_within_the_time_budget_and_none_is_lost():
               on_tick=lambda t, p: seen.append((link.received, time.perf_counter())))
         assert time.perf_counter() - start < 5.0  # generous: freeze detection only
     assert seen[0][0] < 2000 and link.received == 2000 and pilot.errors == 0
+
+
+def test_one_datagram_feeds_at_most_64_sentences():
+    out, friend = sink(), sender()
+    link = UdpLink(("127.0.0.1", 0), out.getsockname())
+    pilot = pilot_fed(0.0, setpoint=0.0)
+    line = format_sentence("HE", "HDT", ["0.5", "T"])
+    with link, out, friend:
+        friend.sendto("\r\n".join([line] * 1000).encode(), link.address)
+        time.sleep(0.01)
+        serve(pilot, link, 1)
+    assert link.received == 1 and pilot.errors == 1000 - 64
 
 
 def test_a_flood_of_10000_datagrams_a_second_loses_none_and_orders_keep_time():

@@ -492,13 +492,19 @@ class NmeaAutopilot:
             self.setpoint = value
         return reading
 
-    def feed_text(self, text: str, t: float, sender=None) -> int:
+    def feed_text(self, text: str, t: float, sender=None, max_lines: int | None = None) -> int:
         """Feed every line of ``text`` (a datagram); malformed lines are counted in
-        :attr:`errors` and skipped. Returns the number of lines read."""
+        :attr:`errors` and skipped. Returns the number of lines read.
+
+        ``max_lines`` caps the sentences read from one text (the rest are counted
+        in :attr:`errors`), which bounds the work one datagram can cause.
+        """
+        lines = [line for line in text.splitlines() if line.strip()]
+        if max_lines is not None and len(lines) > max_lines:
+            self.errors += len(lines) - max_lines
+            lines = lines[:max_lines]
         count = 0
-        for line in text.splitlines():
-            if not line.strip():
-                continue
+        for line in lines:
             try:
                 self.feed(line, t, sender)
                 count += 1

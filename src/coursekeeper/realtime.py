@@ -34,6 +34,9 @@ from .validation import non_negative, positive
 MAX_DATAGRAM = 65507
 LOOPBACK = (ipaddress.ip_network("127.0.0.0/8"), ipaddress.ip_network("::1/128"))
 """Senders accepted by default: this machine only."""
+DATAGRAM_LINES = 64
+"""Most sentences read from one datagram (IEC 61162-450 sends one a datagram): a
+64 KB datagram of 3,600 sentences would cost 22 ms, 64 cost under 1 ms."""
 RECEIVE_BUFFER = 4 * 1024 * 1024
 """Socket receive buffer asked for, bytes (the kernel caps it at ``net.core.rmem_max``):
 room for thousands of datagrams between two ticks."""
@@ -328,7 +331,8 @@ def run_autopilot(pilot: NmeaAutopilot, link: UdpLink, *, rate: float = 10.0,
     Each tick reads every datagram waiting, but for at most ``read_share`` of the
     period (0.5: 25 ms at 20 Hz), so that a flood cannot delay the orders; what is
     left stays in the socket's buffer for the next tick (and beyond that buffer
-    the kernel drops datagrams).
+    the kernel drops datagrams). At most :data:`DATAGRAM_LINES` sentences are read
+    from one datagram (the rest are counted as refused).
 
     Returns the number of ticks (runs until ``duration`` s, or forever if None).
     ``on_tick(t, pilot)`` is called after each tick (logging).
@@ -338,7 +342,8 @@ def run_autopilot(pilot: NmeaAutopilot, link: UdpLink, *, rate: float = 10.0,
     last_alarm = [-math.inf]
 
     def tick(t):
-        _drain(link, lambda text, sender: pilot.feed_text(text, t, sender), budget)
+        _drain(link, lambda text, sender: pilot.feed_text(text, t, sender, DATAGRAM_LINES),
+               budget)
         lines = [pilot.sentence(t)]
         if t - last_alarm[0] >= alarm_period:
             last_alarm[0] = t

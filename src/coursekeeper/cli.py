@@ -89,15 +89,15 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--listen", default="127.0.0.1:10110", help="HOST:PORT to receive "
                     "sentences on (default 127.0.0.1:10110, this machine; 0.0.0.0:PORT for "
                     "every interface)")
-    ap.add_argument("--allow", help="senders read, comma list of IP addresses or networks "
-                    "(default: this machine only, 127.0.0.0/8 and ::1)")
+    ap.add_argument("--allow", metavar="ADDR,...", help="senders read, comma list of IP "
+                    "addresses or networks (default: this machine only, 127.0.0.0/8 and ::1)")
     ap.add_argument("--accept-hsc", dest="accept_hsc", action="store_true",
                     help="take HSC heading commands from allowed senders as the setpoint "
                     "(default: ignored); each change is logged and raises an ALR alarm")
     for flag, what in (("--heading-talker", "HDT/HDG"), ("--rate-talker", "ROT"),
                        ("--rudder-talker", "RSA")):
-        ap.add_argument(flag, help=f"read {what} only from these talkers, comma list "
-                        f"(e.g. HE,HC; default: any)")
+        ap.add_argument(flag, metavar="TALKER,...", help=f"read {what} only from these "
+                        f"talkers, comma list (e.g. HE,HC; default: any)")
     ap.add_argument("--max-rot", dest="max_rot", type=float, help="largest rate of turn "
                     "read, deg/min (default: 3 times the design model's steady turn at "
                     "full rudder)")
@@ -105,7 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--controller", default="asmc_ndo", help="smc | asmc | asmc_ndo | pid")
     ap.add_argument("--config", help="TOML configuration (controller settings, design model)")
     ap.add_argument("--setpoint", type=float, help="heading setpoint, deg true (default: the "
-                    "heading when it engages; an HSC sentence overrides)")
+                    "heading when it engages; an accepted HSC overrides)")
     ap.add_argument("--rate", type=float, default=20.0, help="control rate, Hz (default 20)")
     ap.add_argument("--duration", type=float, help="stop after this many seconds")
     ap.add_argument("--timeout", type=float, default=1.0,
@@ -115,8 +115,9 @@ def build_parser() -> argparse.ArgumentParser:
                           "ROT, RSA; obeys ROR), for trying an autopilot")
     ship.add_argument("--listen", default="127.0.0.1:10111", help="HOST:PORT for rudder "
                       "orders (default 127.0.0.1:10111, this machine)")
-    ship.add_argument("--allow", help="senders obeyed, comma list of IP addresses or "
-                      "networks (default: this machine only, 127.0.0.0/8 and ::1)")
+    ship.add_argument("--allow", metavar="ADDR,...", help="senders obeyed, comma list of "
+                      "IP addresses or networks (default: this machine only, 127.0.0.0/8 "
+                      "and ::1)")
     ship.add_argument("--send", required=True, help="HOST:PORT the sensor sentences go to")
     ship.add_argument("--config", help="TOML configuration (vessel, sea, actuator)")
     for flag, kind, text in (("--seed", int, "sea realisation seed"),

@@ -84,7 +84,7 @@ from .metrics import ACCUMULATORS, BASE_METRICS, N_ACC, metrics_from_accumulator
 from .sliding import clip_kernel, sliding_variable
 from .steering import PLANT_PARAMS, SteeringModel
 from .units import wrap, wrap_angle
-from .validation import one_of, positive
+from .validation import InputError, one_of, positive
 from .wave_load import WaveLoad
 
 OUTPUTS = ("metrics", "timeseries")
@@ -118,7 +118,7 @@ def resolve_backend(backend: str = "auto") -> str:
     if backend == "auto":
         return "numba" if numba_enabled() else "numpy"
     if backend == "numba" and not _jit.numba_available():
-        raise ValueError("backend='numba' needs numba installed (pip install numba)")
+        raise InputError("backend='numba' needs numba installed (pip install numba)")
     return backend
 
 
@@ -135,10 +135,10 @@ def step_counts(duration: float, dt: float, output_dt: float | None) -> tuple[in
     duration, dt = positive("duration", duration), positive("dt", dt)
     n_steps = int(round(duration / dt))
     if n_steps < 1 or abs(n_steps * dt - duration) > 1e-9 * duration:
-        raise ValueError(f"duration must be a whole number of steps dt={dt!r}, got {duration!r}")
+        raise InputError(f"duration must be a whole number of steps dt={dt!r}, got {duration!r}")
     every = 1 if output_dt is None else int(round(positive("output_dt", output_dt) / dt))
     if every < 1 or abs(every * dt - (output_dt or dt)) > 1e-9 * dt:
-        raise ValueError(f"output_dt must be a multiple of dt={dt!r}, got {output_dt!r}")
+        raise InputError(f"output_dt must be a multiple of dt={dt!r}, got {output_dt!r}")
     return n_steps, every
 
 
@@ -153,7 +153,7 @@ def setpoint_table(psi_d_of_t: Callable, dt: float, n_steps: int) -> np.ndarray:
         table[k] = psi_d_of_t(t), psi_d_of_t(t + 0.5 * dt), psi_d_of_t(t + dt)
     table[n_steps] = psi_d_of_t(n_steps * dt)
     if not np.all(np.isfinite(table)):
-        raise ValueError("setpoint must be finite at every time")
+        raise InputError("setpoint must be finite at every time")
     return table
 
 
@@ -553,7 +553,7 @@ class BatchResult(SignalAttributes):
         from .simulate import SimulationResult
 
         if self.t is None:
-            raise ValueError("this batch kept no time series; run it with output='timeseries'")
+            raise InputError("this batch kept no time series; run it with output='timeseries'")
         signals = {name: values[i] for name, values in self.signals.items()}
         return SimulationResult(self.t, signals, self.max_angle, dict(self.info, ship=i),
                                 run_metrics=self.ship_metrics(i))
@@ -562,7 +562,7 @@ class BatchResult(SignalAttributes):
 def _ships_of(*sizes) -> int:
     sizes = {s for s in sizes if s != 1}
     if len(sizes) > 1:
-        raise ValueError(f"inputs disagree on the number of ships: {sorted(sizes)}")
+        raise InputError(f"inputs disagree on the number of ships: {sorted(sizes)}")
     return sizes.pop() if sizes else 1
 
 
@@ -577,23 +577,23 @@ def _controller(autopilots):
             names = {v: k for k, v in KIND_NAMES.items()}
             kind = names[one_of("autopilot kind", kind, tuple(names))]
         if int(kind) not in KIND_NAMES:
-            raise ValueError(f"autopilot kind must be one of {sorted(KIND_NAMES)}, got {kind!r}")
+            raise InputError(f"autopilot kind must be one of {sorted(KIND_NAMES)}, got {kind!r}")
         params = np.atleast_2d(np.asarray(params, dtype=float))
         if params.ndim != 2 or params.shape[1] != N_CONTROL_PARAMS:
-            raise ValueError(f"autopilot params must have shape (ships, {N_CONTROL_PARAMS}) "
+            raise InputError(f"autopilot params must have shape (ships, {N_CONTROL_PARAMS}) "
                              f"laid out as CONTROL_PARAMS, got {params.shape}")
         if not np.all(np.isfinite(params)):
-            raise ValueError("autopilot params must be finite")
+            raise InputError("autopilot params must be finite")
         return int(kind), params, controller_initial_state(int(kind), params)
     autopilots = list(autopilots)
     if not autopilots or not all(isinstance(a, Autopilot) for a in autopilots):
-        raise ValueError(f"autopilots must be Autopilot objects, got {autopilots!r}")
+        raise InputError(f"autopilots must be Autopilot objects, got {autopilots!r}")
     kinds = {a.kernel_kind for a in autopilots}
     if None in kinds:
         missing = sorted({type(a).__name__ for a in autopilots if a.kernel_kind is None})
-        raise ValueError(f"every autopilot must have a batch kernel (kernel_kind), got {missing}")
+        raise InputError(f"every autopilot must have a batch kernel (kernel_kind), got {missing}")
     if len(kinds) > 1:
-        raise ValueError(f"one controller kind per batch, got {sorted(kinds)}")
+        raise InputError(f"one controller kind per batch, got {sorted(kinds)}")
     params = np.stack([a.kernel_params() for a in autopilots])
     x = np.zeros((len(autopilots), 2))
     for i, a in enumerate(autopilots):
@@ -610,13 +610,13 @@ def _wave_arrays(loads):
     elif isinstance(loads, tuple) and len(loads) == 4 and not isinstance(loads[0], WaveLoad):
         arrays = [np.atleast_2d(np.asarray(a, dtype=float)) for a in loads]
         if len({a.shape for a in arrays}) != 1 or arrays[0].ndim != 2:
-            raise ValueError("loads as arrays must be four (ships, n) arrays of one shape")
+            raise InputError("loads as arrays must be four (ships, n) arrays of one shape")
         if not all(np.all(np.isfinite(a)) for a in arrays):
-            raise ValueError("loads must be finite")
+            raise InputError("loads must be finite")
         return tuple(arrays)
     loads = list(loads)
     if not all(isinstance(w, WaveLoad) for w in loads):
-        raise ValueError("loads must be WaveLoad objects")
+        raise InputError("loads must be WaveLoad objects")
     n = max(w.n_components for w in loads)
     arrays = tuple(np.zeros((len(loads), n)) for _ in range(4))
     for i, w in enumerate(loads):
@@ -629,7 +629,7 @@ def _wave_arrays(loads):
 def _column(name: str, value, n_ships: int) -> np.ndarray:
     a = np.asarray(value, dtype=float).ravel()
     if a.size not in (1, n_ships) or not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite, a number or one per ship, got {value!r}")
+        raise InputError(f"{name} must be finite, a number or one per ship, got {value!r}")
     return np.broadcast_to(a, (n_ships,)).copy()
 
 
@@ -717,11 +717,11 @@ def simulate_batch(
     kind, params, x_init = _controller(autopilots)
     plants = [plants] if isinstance(plants, SteeringModel) else list(plants)
     if not plants or not all(isinstance(pl, SteeringModel) for pl in plants):
-        raise ValueError(f"plants must be SteeringModel objects, got {plants!r}")
+        raise InputError(f"plants must be SteeringModel objects, got {plants!r}")
     waves = _wave_arrays(loads)
     actuator = RudderActuator() if actuator is None else actuator
     if not isinstance(actuator, RudderActuator):
-        raise ValueError(f"actuator must be a RudderActuator, got {actuator!r}")
+        raise InputError(f"actuator must be a RudderActuator, got {actuator!r}")
     table = None
     if callable(setpoints):
         table = setpoint_table(setpoints, dt, n_steps)

@@ -45,6 +45,7 @@ from __future__ import annotations
 import numpy as np
 
 from .units import rad2deg
+from .validation import InputError
 
 SAT_TOLERANCE = 1e-9
 """A rudder counts as on its stop at ``|delta| >= max_angle (1 - SAT_TOLERANCE)``."""
@@ -88,7 +89,7 @@ def step_response_metrics(t, psi, psi_start: float, psi_target: float) -> dict:
     """
     change = psi_target - psi_start
     if change == 0.0:
-        raise ValueError("step_change must be non-zero for step-response metrics, got 0.0")
+        raise InputError("step_change must be non-zero for step-response metrics, got 0.0")
     progress = (np.asarray(psi) - psi_start) / change  # 0 -> 1
     def first_time(level):
         idx = np.flatnonzero(progress >= level)

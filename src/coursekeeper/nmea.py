@@ -54,7 +54,7 @@ import pynmea2
 from .autopilot import Autopilot
 from .steering import SteeringModel
 from .units import wrap_angle
-from .validation import finite, positive
+from .validation import InputError, finite, positive
 
 DEG = math.pi / 180.0
 ROT_UNIT = DEG / 60.0
@@ -111,7 +111,7 @@ FALLBACK_MAX_RATE = 10.0 * DEG
 """Bound on the rate of turn read, rad/s, when the control law has no design model."""
 
 
-class NmeaError(ValueError):
+class NmeaError(InputError):
     """A sentence that cannot be read (checksum, syntax, a field out of range)."""
 
 
@@ -393,13 +393,13 @@ class NmeaAutopilot:
                  design: SteeringModel | None = None, rate_check_window: float = 4.0,
                  rate_tolerance: float = 12.0 * ROT_UNIT, hsc_alarm_time: float = 10.0):
         if not isinstance(autopilot, Autopilot):
-            raise ValueError(f"autopilot must be an Autopilot, got {autopilot!r}")
+            raise InputError(f"autopilot must be an Autopilot, got {autopilot!r}")
         if not _is_talker(talker):
-            raise ValueError(f"talker must be two letters, got {talker!r}")
+            raise InputError(f"talker must be two letters, got {talker!r}")
         if source not in ("B", "P", "S", "C", "E", "W"):
-            raise ValueError(f"source must be one of B, P, S, C, E, W, got {source!r}")
+            raise InputError(f"source must be one of B, P, S, C, E, W, got {source!r}")
         if not isinstance(accept_hsc, bool):
-            raise ValueError(f"accept_hsc must be True or False, got {accept_hsc!r}")
+            raise InputError(f"accept_hsc must be True or False, got {accept_hsc!r}")
         self.autopilot = autopilot
         self.max_angle = positive("max_angle", max_angle)
         self.timeout = positive("timeout", timeout)
@@ -409,7 +409,7 @@ class NmeaAutopilot:
         self.talkers = _talker_policy(talkers)
         design = getattr(autopilot, "design", None) if design is None else design
         if design is not None and not isinstance(design, SteeringModel):
-            raise ValueError(f"design must be a SteeringModel, got {design!r}")
+            raise InputError(f"design must be a SteeringModel, got {design!r}")
         if max_rate is None:
             steady = math.inf if design is None else steady_turn_rate(design, self.max_angle)
             max_rate = 3.0 * steady if math.isfinite(steady) else FALLBACK_MAX_RATE
@@ -650,16 +650,16 @@ def _talker_policy(talkers) -> dict:
     if talkers is None:
         return {}
     if not isinstance(talkers, dict):
-        raise ValueError(f"talkers must be a dict of quantity to talker identifiers, "
+        raise InputError(f"talkers must be a dict of quantity to talker identifiers, "
                          f"got {talkers!r}")
     out = {}
     for quantity, names in talkers.items():
         if quantity not in QUANTITIES:
-            raise ValueError(f"talkers: quantity must be one of {', '.join(QUANTITIES)}, "
+            raise InputError(f"talkers: quantity must be one of {', '.join(QUANTITIES)}, "
                              f"got {quantity!r}")
         names = (names,) if isinstance(names, str) else tuple(names)
         if not names or not all(_is_talker(n) and n.isupper() for n in names):
-            raise ValueError(f"talkers[{quantity!r}] must be two capital letters each, "
+            raise InputError(f"talkers[{quantity!r}] must be two capital letters each, "
                              f"got {names!r}")
         out[quantity] = frozenset(names)
     return out
@@ -676,7 +676,7 @@ def parse_talkers(text: str, name: str = "talkers") -> tuple[str, ...]:
     names = tuple(n.strip() for n in str(text).split(","))
     for n in names:
         if not (_is_talker(n) and n.isupper()):
-            raise ValueError(f"{name} must be talker identifiers of two capital letters "
+            raise InputError(f"{name} must be talker identifiers of two capital letters "
                              f"(e.g. HE,HC), got {n!r}")
     return names
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from .nmea import NmeaAutopilot, NmeaError, parse_rudder_order, ship_sentences
 from .stepper import HeldRudderShip
-from .validation import non_negative, positive
+from .validation import InputError, non_negative, positive
 
 MAX_DATAGRAM = 65507
 LOOPBACK = (ipaddress.ip_network("127.0.0.0/8"), ipaddress.ip_network("::1/128"))
@@ -53,7 +53,7 @@ def parse_address(text: str, name: str = "address") -> tuple[str, int]:
     """
     host, sep, port = str(text).rpartition(":")
     if not sep or not port.isdigit() or not 0 <= int(port) <= 65535:
-        raise ValueError(f"{name} must be HOST:PORT with a port in 0..65535, got {text!r}")
+        raise InputError(f"{name} must be HOST:PORT with a port in 0..65535, got {text!r}")
     if host.startswith("[") and host.endswith("]"):
         host = host[1:-1]
     return host or "127.0.0.1", int(port)
@@ -75,10 +75,10 @@ def parse_networks(text, name: str = "allow") -> tuple:
             out.append(ipaddress.ip_network(item.strip() if isinstance(item, str) else item,
                                             strict=False))
         except (TypeError, ValueError):
-            raise ValueError(f"{name} must be IP addresses or networks (e.g. 10.0.0.5,"
+            raise InputError(f"{name} must be IP addresses or networks (e.g. 10.0.0.5,"
                              f"192.168.1.0/24), got {item!r}") from None
     if not out:
-        raise ValueError(f"{name} must name at least one address, got {text!r}")
+        raise InputError(f"{name} must name at least one address, got {text!r}")
     return tuple(out)
 
 
@@ -116,7 +116,7 @@ class UdpLink:
         """Datagrams that could not be sent (a full buffer, no route)."""
         family = _family(listen[0])
         if _family(send[0]) != family:
-            raise ValueError(f"cannot send to {send[0]} from a socket on {listen[0]}: "
+            raise InputError(f"cannot send to {send[0]} from a socket on {listen[0]}: "
                              f"one IP version for both")
         self._sock = socket.socket(family, socket.SOCK_DGRAM)
         try:
@@ -124,7 +124,7 @@ class UdpLink:
             self._sock.bind(listen)
         except OSError as exc:
             self._sock.close()
-            raise ValueError(f"cannot listen on {listen[0]}:{listen[1]}: {exc.strerror}") from None
+            raise InputError(f"cannot listen on {listen[0]}:{listen[1]}: {exc.strerror}") from None
         self._sock.setblocking(False)
 
     @property
@@ -215,12 +215,12 @@ class NmeaShip:
     def __init__(self, ship: HeldRudderShip, *, talker: str = "II", heading_noise: float = 0.0,
                  rate_noise: float = 0.0, rng=None):
         if not isinstance(ship, HeldRudderShip):
-            raise ValueError(f"ship must be a HeldRudderShip, got {ship!r}")
+            raise InputError(f"ship must be a HeldRudderShip, got {ship!r}")
         self.ship, self.talker = ship, talker
         self.heading_noise = non_negative("heading_noise", heading_noise)
         self.rate_noise = non_negative("rate_noise", rate_noise)
         if (self.heading_noise or self.rate_noise) and rng is None:
-            raise ValueError("rng must be given (a seed or a numpy Generator) with sensor noise")
+            raise InputError("rng must be given (a seed or a numpy Generator) with sensor noise")
         self.rng = None if rng is None else np.random.default_rng(rng)
         self.order = 0.0
         self.errors = 0
@@ -280,7 +280,7 @@ def run_lockstep(pilot: NmeaAutopilot, ship: NmeaShip, *, rate: float = 10.0,
     period = 1.0 / positive("rate", rate)
     n = int(round(positive("duration", duration) * rate))
     if latency < 0:
-        raise ValueError(f"latency must be >= 0 ticks, got {latency!r}")
+        raise InputError(f"latency must be >= 0 ticks, got {latency!r}")
     pipe: list[str] = []
     rows = np.empty((n + 1, 5))
     for k in range(n + 1):

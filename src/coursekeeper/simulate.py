@@ -43,7 +43,7 @@ from .metrics import (
 )
 from .steering import SteeringModel
 from .units import wrap_angle
-from .validation import finite, one_of
+from .validation import InputError, finite, one_of
 from .wave_load import WaveLoad
 
 INTEGRATORS = ("rk4", "solve_ivp")
@@ -123,7 +123,7 @@ class SimulationResult(SignalAttributes):
         else:
             dt = self.info.get("dt")
             if dt is not None and len(self.t) > 1 and (self.t[1] - self.t[0]) > dt * (1 + 1e-9):
-                raise ValueError("step-response metrics need the heading at every step: "
+                raise InputError("step-response metrics need the heading at every step: "
                                  "simulate with heading_trace=True (or output_dt = dt)")
             t, psi = self.t, np.asarray(self.signals["psi"])
         return step_response_metrics(t, psi, float(psi[0]), float(psi[0]) + step_change)
@@ -233,9 +233,9 @@ def simulate(
     SimulationResult
     """
     if not isinstance(plant, SteeringModel):
-        raise ValueError(f"plant must be a SteeringModel, got {plant!r}")
+        raise InputError(f"plant must be a SteeringModel, got {plant!r}")
     if not isinstance(autopilot, Autopilot):
-        raise ValueError(f"autopilot must be an Autopilot, got {autopilot!r}")
+        raise InputError(f"autopilot must be an Autopilot, got {autopilot!r}")
     integrator = one_of("integrator", integrator, INTEGRATORS)
     n_steps, every = step_counts(duration, dt, output_dt)
     duration, dt = float(duration), float(dt)

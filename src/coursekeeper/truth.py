@@ -52,7 +52,7 @@ from .closed_loop import (
     wave_table_start,
 )
 from .metrics import N_ACC, StepSamples, metrics_from_accumulators
-from .validation import finite, one_of, positive
+from .validation import InputError, finite, one_of, positive
 from .vessel import NAVAL_VESSEL, Vessel
 
 STATE_NAMES = ("u", "v", "p", "r", "phi", "psi", "x", "y")
@@ -121,14 +121,14 @@ class FourDofVessel:
 
     def __post_init__(self):
         if not isinstance(self.vessel, Vessel):
-            raise ValueError(f"truth.vessel must be a Vessel, got {self.vessel!r}")
+            raise InputError(f"truth.vessel must be a Vessel, got {self.vessel!r}")
         for name in ("ixx", "gm", "vcg", "rudder_z"):
             positive(f"truth.{name}", getattr(self, name))
         for name, value in self.__dict__.items():
             if name[:2] in ("X_", "Y_", "K_", "N_"):
                 finite(f"truth.{name}", value)
         if np.linalg.cond(self.mass_matrix) > 1e12:
-            raise ValueError("truth mass matrix is singular; check ixx and the added masses")
+            raise InputError("truth mass matrix is singular; check ixx and the added masses")
 
     @property
     def zg(self) -> float:
@@ -497,7 +497,7 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
     from .wave_load import WaveLoad
 
     if not isinstance(model, FourDofVessel):
-        raise ValueError(f"model must be a FourDofVessel, got {model!r}")
+        raise InputError(f"model must be a FourDofVessel, got {model!r}")
     n_steps, every = step_counts(duration, dt, output_dt)
     engine = one_of("engine", engine, ("auto", "numba", "numpy"))
     actuator = RudderActuator() if actuator is None else actuator
@@ -528,7 +528,7 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
     compiled = (engine != "numpy" and autopilot.kernel_kind is not None
                 and _jit.numba_available())
     if engine == "numba" and not compiled:
-        raise ValueError("engine='numba' needs numba and an autopilot with a kernel "
+        raise InputError("engine='numba' needs numba and an autopilot with a kernel "
                          "(kernel_kind)")
     def signals_of(t, ys, ds):
         xc, r, psi = ys[:, i_xc:], ys[:, I_R], ys[:, I_PSI]

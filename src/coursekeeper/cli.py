@@ -1,5 +1,5 @@
 """Command line: ``coursekeeper paper``, ``simulate``, ``campaign``, ``manoeuvres``, ``bench``,
-``autopilot`` and ``shipsim`` (NMEA 0183 over UDP).
+``autopilot`` and ``shipsim`` (NMEA 0183 over UDP), ``hydro`` (BEM excitation table).
 
 Bad input exits with code 2 and one line per problem naming the option or key,
 without a traceback and before any output folder is created.
@@ -57,7 +57,8 @@ def _add_scenario_options(p):
     p.add_argument("--dt", type=float, help="RK4 step, s")
     p.add_argument("--output-dt", dest="output_dt", type=float, help="stored sample step, s")
     p.add_argument("--integrator", help="rk4 | solve_ivp")
-    p.add_argument("--disturbance", help="strip | rao (wave yaw moment source)")
+    p.add_argument("--disturbance", help="strip | rao | bem (wave yaw moment source: strip "
+                   "theory, VERES RAO table, capytaine BEM table)")
     p.add_argument("--controllers", type=_controllers, help="comma list: smc,asmc,asmc_ndo,pid")
     p.add_argument("--setpoint", type=float, help="heading setpoint, deg (heading change)")
     p.add_argument("--rudder-limit", dest="rudder_limit", type=float, help="rudder limit, deg")
@@ -121,7 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
                              ("--heading", float, "encounter angle, deg (180 = head seas)"),
                              ("--spectrum", str, "ittc | pm | jonswap"),
                              ("--components", int, "number of wave components"),
-                             ("--disturbance", str, "strip | rao"),
+                             ("--disturbance", str, "strip | rao | bem"),
                              ("--speed", float, "ship speed, kn"),
                              ("--duration", float, "stop after this many seconds"),
                              ("--dt", float, "RK4 step, s (default: 1/rate in steps of at "
@@ -139,6 +140,30 @@ def build_parser() -> argparse.ArgumentParser:
                       help="rate-of-turn noise, standard deviation in deg/min (default 0)")
     ship.add_argument("--noise-seed", dest="noise_seed", type=int, default=0,
                       help="seed of the sensor noise (default 0)")
+    hydro = sub.add_parser("hydro", help="BEM wave excitation table of a hull (capytaine; "
+                           "pip install 'coursekeeper[bem]')")
+    hydro.add_argument("--out", required=True, help="JSON table to write (read by "
+                       "sea.bem_table)")
+    hydro.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+    src = hydro.add_mutually_exclusive_group()
+    src.add_argument("--hull-csv", dest="hull_csv", help="section table CSV (x,breadth,draught; "
+                     "x from the AP); default: the naval vessel's stand-in hull")
+    src.add_argument("--mesh", help="mesh file capytaine reads (x forward, y port, z up, z = 0 "
+                     "waterline); its immersed part is used")
+    hydro.add_argument("--x-origin", dest="x_origin", type=float, default=None,
+                       help="body origin: from the AP for --hull-csv (default 23.79 m), or its "
+                       "x in the mesh file's coordinates for --mesh (default 0)")
+    hydro.add_argument("--omega", default="0.2:3.0:41",
+                       help="wave frequencies MIN:MAX:N, rad/s (default 0.2:3.0:41)")
+    hydro.add_argument("--headings", default="0:180:13",
+                       help="encounter angles MIN:MAX:N, deg (0 following, 180 head seas; "
+                       "default 0:180:13)")
+    hydro.add_argument("--panels", default="60,8,4",
+                       help="panels NX,NY,NZ along, across, down (sections; default 60,8,4)")
+    hydro.add_argument("--rho", type=float, default=1014.0, help="water density, kg/m^3")
+    hydro.add_argument("--no-lid", dest="lid", action="store_false",
+                       help="no waterplane lid (irregular frequencies are then not removed)")
+    hydro.add_argument("--quiet", action="store_true", help="no progress bar")
     bench = sub.add_parser("bench", help="measure simulation speed")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.add_argument("--ships", type=int, default=2000)
@@ -273,6 +298,60 @@ def _cmd_manoeuvres(args, say):
     say(f"wrote {args.out}")
 
 
+def _grid(text, option, low, high):
+    """``MIN:MAX:N`` of an option as an evenly spaced grid within [low, high]."""
+    import numpy as np
+
+    try:
+        lo, hi, n = text.split(":")
+        lo, hi, n = float(lo), float(hi), int(n)
+    except ValueError:
+        raise UsageError(f"{option} must be MIN:MAX:N, got {text!r}") from None
+    if not (low <= lo and hi <= high and (lo < hi if n > 1 else lo == hi) and 1 <= n <= 500):
+        raise UsageError(f"{option} must have {low} <= MIN < MAX <= {high} and 1 <= N <= 500, "
+                         f"got {text!r}")
+    return np.linspace(lo, hi, n)
+
+
+def _cmd_hydro(args, say):
+    from pathlib import Path
+
+    from .bem import compute_table, save_table
+    from .hull import NAVAL_VESSEL_X_ORIGIN_FROM_AP, load_sections_csv
+
+    out = Path(args.out)
+    if out.exists() and not args.overwrite:
+        raise UsageError(f"--out {out} exists; pass --overwrite to replace it")
+    if out.parent and not out.parent.is_dir():
+        raise UsageError(f"--out: no folder {out.parent}")
+    omegas = _grid(args.omega, "--omega", 1e-3, 20.0)
+    headings = _grid(args.headings, "--headings", 0.0, 180.0)
+    try:
+        panels = tuple(int(v) for v in args.panels.split(","))
+    except ValueError:
+        panels = ()
+    if len(panels) != 3 or not all(1 <= p <= 400 for p in panels):
+        raise UsageError(f"--panels must be NX,NY,NZ with each in [1, 400], got {args.panels!r}")
+    if not 500.0 <= args.rho <= 1100.0:
+        raise UsageError(f"--rho must be in [500, 1100] kg/m^3, got {args.rho}")
+    hull = None
+    if args.hull_csv is not None:
+        origin = NAVAL_VESSEL_X_ORIGIN_FROM_AP if args.x_origin is None else args.x_origin
+        try:
+            hull = load_sections_csv(args.hull_csv, x_origin_from_ap=origin)
+        except OSError as exc:
+            raise UsageError(f"--hull-csv: cannot read {args.hull_csv}: {exc}") from None
+    say(f"hydro: {len(omegas)} frequencies x {len(headings)} headings, "
+        f"{'mesh ' + args.mesh if args.mesh else (hull.name if hull else 'naval vessel')}")
+    doc = compute_table(hull, mesh_file=args.mesh,
+                        mesh_x_origin=0.0 if args.x_origin is None else args.x_origin,
+                        omegas=omegas, headings_deg=headings, resolution=panels, lid=args.lid,
+                        rho=args.rho, progress=not args.quiet)
+    save_table(doc, out)
+    say(f"hydro: {doc['meta']['hull_panels']} hull + {doc['meta']['lid_panels']} lid panels, "
+        f"solved in {doc['meta']['solve_seconds']:.1f} s; wrote {out}")
+
+
 def _cmd_bench(args, say):
     try:
         from .bench import run_benchmark
@@ -403,7 +482,8 @@ def main(argv=None) -> int:
             lambda msg: print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr))
         commands = {"paper": _cmd_paper, "simulate": _cmd_simulate, "campaign": _cmd_campaign,
                     "manoeuvres": _cmd_manoeuvres, "bench": _cmd_bench,
-                    "autopilot": _cmd_autopilot, "shipsim": _cmd_shipsim}
+                    "autopilot": _cmd_autopilot, "shipsim": _cmd_shipsim,
+                    "hydro": _cmd_hydro}
         commands[args.command](args, say)
     except UsageError as exc:
         print(f"error: {_one_line(exc)}", file=sys.stderr)

@@ -116,6 +116,13 @@ def _path(v):
 _path.text = "path of a CSV file"
 
 
+def _json_path(v):
+    return _path(v)
+
+
+_json_path.text = "path of a JSON excitation table (from `coursekeeper hydro`)"
+
+
 POSITIVE = _num(0.0, low_open=True)
 FINITE = _num()
 
@@ -161,9 +168,11 @@ SCHEMA = {
         "gamma": (3.3, _in(1.0, 20.0)),
         # "auto": strip theory on the 1-DOF model, the RAO table on the 4-DOF truth model
         # (which needs sway force and roll moment too); see disturbance_source().
-        "disturbance": ("auto", _choice("auto", "strip", "rao")),
+        # "bem": the capytaine excitation table (coursekeeper.bem; bem_table or packaged).
+        "disturbance": ("auto", _choice("auto", "strip", "rao", "bem")),
         "depth_factor": ("exact", _choice("exact", "paper")),
         "hull_csv": (None, _optional(_path)),
+        "bem_table": (None, _optional(_json_path)),
     },
     "actuator": {
         "max_angle_deg": (35.0, _in(0.0, 90.0, low_open=True)),
@@ -291,9 +300,9 @@ def validate(config: dict) -> dict:
                         f"got {sim['output_dt_s']!r}")
     sea = full["sea"]
     if sim["plant"] == "4dof" and sea["disturbance"] == "strip":
-        problems.append(f"sea.disturbance must be 'rao' (or 'auto') with simulation.plant = "
-                        f"'4dof': the truth model needs the sway force and roll moment of the "
-                        f"RAO table, got {sea['disturbance']!r}")
+        problems.append(f"sea.disturbance must be 'rao', 'bem' (or 'auto') with "
+                        f"simulation.plant = '4dof': the truth model needs the sway force and "
+                        f"roll moment of a force table, got {sea['disturbance']!r}")
     if not problems:
         problems.extend(run_size_problems(full))
     for name in ("asmc", "asmc_ndo"):
@@ -369,7 +378,7 @@ MAX_CONFIG_BYTES = 1 << 20
 
 
 def disturbance_source(config: dict) -> str:
-    """The wave-load source a checked configuration runs: ``"strip"`` or ``"rao"``.
+    """The wave-load source a checked configuration runs: ``"strip"``, ``"rao"`` or ``"bem"``.
 
     ``sea.disturbance = "auto"`` (the default) is strip theory on the 1-DOF model and
     the RAO table on the 4-DOF truth model, whose sway and roll loads only the RAO
@@ -519,6 +528,7 @@ def build_scenario(config: dict) -> Scenario:
     import numpy as np
 
     from .actuator import RudderActuator
+    from .bem import bem_wave_load, load_bem_table
     from .hull import load_sections_csv, naval_vessel_sections, parametric_hull
     from .rao import rao_wave_load
     from .rudder import TwinRudder
@@ -540,7 +550,15 @@ def build_scenario(config: dict) -> Scenario:
                    random_frequencies=s["random_frequencies"], gamma=s["gamma"])
     components = realise(sea, np.random.default_rng(s["seed"]))
     own_ship = bool(_vessel_overrides(v)) or v["name"] != "naval_vessel"
-    if disturbance_source(config) == "rao":
+    source = disturbance_source(config)
+    if source == "bem":
+        if own_ship and not s.get("bem_table"):
+            raise ConfigError([f"sea.disturbance = 'bem' without sea.bem_table uses the naval "
+                               f"vessel's packaged table; for vessel.name = {v['name']!r} make "
+                               f"one with 'coursekeeper hydro' and set sea.bem_table"])
+        table = load_bem_table(s["bem_table"]) if s.get("bem_table") else None
+        load = bem_wave_load(components, sea.heading, vessel.speed, table)
+    elif source == "rao":
         if own_ship:
             raise ConfigError([f"sea.disturbance = 'rao' uses the naval vessel's RAO table; "
                                f"for vessel.name = {v['name']!r} with its own data use 'strip'"])

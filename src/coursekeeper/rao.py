@@ -382,6 +382,26 @@ def load_force_rao(path=None, headings: str = "auto") -> ForceRAO:
         raw = json.loads(text)
     except json.JSONDecodeError as exc:
         raise InputError(f"force RAO file {where} is not valid JSON: {exc}") from None
+    return force_rao_from_dict(raw, where, headings)
+
+
+def force_rao_from_dict(raw, where: str = "force RAO table", headings: str = "auto") -> ForceRAO:
+    """Check and convert the parsed JSON object of a force RAO file.
+
+    Parameters
+    ----------
+    raw : dict
+        The keys of :func:`load_force_rao`'s file (extra keys are ignored).
+    where : str
+        Name of the source, for messages.
+    headings : {"auto", "as_tabulated", "mss_reversed"}
+        See :func:`load_force_rao`.
+
+    Returns
+    -------
+    ForceRAO
+    """
+    one_of("headings", headings, HEADING_CHOICES)
     if not isinstance(raw, dict):
         raise InputError(f"force RAO file {where} must hold a JSON object")
     for key in ("dof_order", "axes", "amp", "phase"):

@@ -284,3 +284,19 @@ def test_packaged_files_stay_small():
     ref = bem.resources.files("coursekeeper") / "data" / bem._PACKAGED
     assert len(ref.read_bytes()) < 1_000_000
     assert default_force_rao().speed.size == 5  # the VERES table is untouched
+
+
+def test_gym_environment_takes_the_bem_loads():
+    pytest.importorskip("gymnasium")
+    from coursekeeper.gym_env import CourseKeepingEnv
+
+    for plant in ("1dof", "4dof"):
+        env = CourseKeepingEnv(plant=plant, loads_source="bem", episode_s=5.0)
+        env.reset(seed=4)
+        yaw = env.load if plant == "1dof" else env.load["yaw"]
+        comps = realise(env.sea, np.random.default_rng(4))
+        assert isinstance(yaw, WaveLoad) and yaw.n_components == comps.omega.size
+        obs, *_ = env.step(np.zeros(env.action_space.shape, dtype=env.action_space.dtype))
+        assert np.all(np.isfinite(obs))
+    with pytest.raises(ValueError, match="strip"):
+        CourseKeepingEnv(plant="4dof", loads_source="strip")

@@ -110,6 +110,10 @@ class CourseKeepingEnv(gym.Env):
         (rad) and yaw rate (rad/s), as a gyrocompass and a rate gyro would add
         (0: exact observations). The reward uses the true heading error.
     render_mode : {None, 'ansi'}
+    loads_source : {'auto', 'strip', 'rao', 'bem'}
+        Wave-load source: ``'auto'`` is the strip moment on ``'1dof'`` and the RAO
+        table on ``'4dof'``; ``'bem'`` the capytaine excitation table
+        (:mod:`coursekeeper.bem`, the paper's vessel only); ``'strip'`` only on ``'1dof'``.
     """
 
     metadata = {"render_modes": ["ansi"], "render_fps": 2}
@@ -120,7 +124,7 @@ class CourseKeepingEnv(gym.Env):
                  control_dt: float = 0.5, dt: float = 0.05, episode_s: float = 600.0,
                  initial_error: float = np.deg2rad(10.0), rudder_weight: float = 0.1,
                  heading_noise: float = 0.0, rate_noise: float = 0.0,
-                 render_mode: str | None = None):
+                 render_mode: str | None = None, loads_source: str = "auto"):
         if sea is not None and not isinstance(sea, SeaState):
             raise InputError(f"sea must be a SeaState or None, got {sea!r}")
         if not isinstance(vessel, Vessel):
@@ -155,6 +159,16 @@ class CourseKeepingEnv(gym.Env):
             raise InputError("plant='4dof' needs the paper's vessel (the truth model's surge and "
                              "roll coefficients are the naval vessel's)")
         self.plant = vessel.steering_model() if plant == "1dof" else FourDofVessel(vessel=vessel)
+        source = one_of("loads_source", loads_source, ("auto", "strip", "rao", "bem"))
+        if source == "auto":
+            source = "strip" if plant == "1dof" else "rao"
+        if source == "strip" and plant == "4dof":
+            raise InputError("loads_source='strip' gives only the yaw moment; plant='4dof' "
+                             "needs 'rao' or 'bem'")
+        if source in ("rao", "bem") and vessel != NAVAL_VESSEL:
+            raise InputError(f"loads_source={source!r} uses the naval vessel's tables; "
+                             "use 'strip' for another vessel")
+        self.loads_source = source
         """The simulated ship: eq 9 (SteeringModel) or the truth model (FourDofVessel)."""
         limit = self.actuator.max_angle
         self.observation_space = spaces.Box(
@@ -188,9 +202,14 @@ class CourseKeepingEnv(gym.Env):
         if self.sea is None:
             return setpoint, psi0, None
         components = realise(self.sea, rng)
-        if isinstance(self.plant, FourDofVessel):  # sway, roll and yaw loads, shared phases
-            return setpoint, psi0, rao_wave_loads(components, self.sea.heading,
-                                                  self.vessel.speed)
+        if self.loads_source in ("rao", "bem"):
+            from .bem import bem_wave_loads
+
+            make = rao_wave_loads if self.loads_source == "rao" else bem_wave_loads
+            loads = make(components, self.sea.heading, self.vessel.speed)
+            if isinstance(self.plant, FourDofVessel):  # sway, roll and yaw, shared phases
+                return setpoint, psi0, loads
+            return setpoint, psi0, loads["yaw"]
         load = strip_wave_load(components, self.sea.heading, self.vessel.speed, self.hull,
                                rho=self.vessel.rho, g=self.vessel.g)  # yaw moment, eq 14
         return setpoint, psi0, load

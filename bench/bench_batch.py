@@ -24,7 +24,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # idle BLAS threads would sp
 
 import numpy as np  # noqa: E402
 
-from coursekeeper.bench import make_loads, measure_memory, run_benchmark, time_batch  # noqa: E402
+from coursekeeper.apps.bench import make_loads, measure_memory, run_benchmark, time_batch  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 

@@ -5,19 +5,20 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from coursekeeper import _jit, batch
-from coursekeeper.actuator import RudderActuator
-from coursekeeper.autopilot import CONTROL_PARAMS, KIND_ASMC_NDO, N_CONTROL_PARAMS
-from coursekeeper.batch import simulate_batch
-from coursekeeper.bench import make_loads, run_benchmark
-from coursekeeper.metrics import compute_metrics
-from coursekeeper.ndo import AsmcNdoAutopilot, NonlinearDisturbanceObserver
-from coursekeeper.pid import PIDAutopilot
-from coursekeeper.simulate import simulate
-from coursekeeper.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
-from coursekeeper.steering import SteeringModel
-from coursekeeper.vessel import NAVAL_VESSEL
-from coursekeeper.wave_load import WaveLoad
+from coursekeeper.apps.bench import make_loads, run_benchmark
+from coursekeeper.autopilots.base import CONTROL_PARAMS, KIND_ASMC_NDO, N_CONTROL_PARAMS
+from coursekeeper.autopilots.ndo import AsmcNdoAutopilot, NonlinearDisturbanceObserver
+from coursekeeper.autopilots.pid import PIDAutopilot
+from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
+from coursekeeper.engine import batch
+from coursekeeper.engine.batch import simulate_batch
+from coursekeeper.engine.metrics import compute_metrics
+from coursekeeper.engine.simulate import simulate
+from coursekeeper.numerics import jit as _jit
+from coursekeeper.ship.actuator import RudderActuator
+from coursekeeper.ship.steering import SteeringModel
+from coursekeeper.ship.vessel import NAVAL_VESSEL
+from coursekeeper.waves.wave_load import WaveLoad
 
 MODEL = NAVAL_VESSEL.steering_model()
 DEG = np.pi / 180

@@ -10,13 +10,13 @@ import math
 import numpy as np
 import pytest
 
-from coursekeeper import bem
-from coursekeeper.hull import box_hull, naval_vessel_sections
-from coursekeeper.rao import DOFS, ForceRAO, default_force_rao, rao_wave_loads
-from coursekeeper.sea import realise
-from coursekeeper.spectra import SeaState
-from coursekeeper.strip import strip_yaw_coefficients
-from coursekeeper.wave_load import WaveLoad
+from coursekeeper.ship.hull import box_hull, naval_vessel_sections
+from coursekeeper.waves import bem
+from coursekeeper.waves.rao import DOFS, ForceRAO, default_force_rao, rao_wave_loads
+from coursekeeper.waves.sea import realise
+from coursekeeper.waves.spectra import SeaState
+from coursekeeper.waves.strip import strip_yaw_coefficients
+from coursekeeper.waves.wave_load import WaveLoad
 
 G = 9.81
 COARSE = (20, 4, 2)
@@ -232,7 +232,13 @@ def test_source_comparison_table_and_figure(tmp_path):
 
 
 def test_config_bem_source_and_4dof():
-    from coursekeeper.config import ConfigError, build_scenario, default_config, merge, validate
+    from coursekeeper.apps.config import (
+        ConfigError,
+        build_scenario,
+        default_config,
+        merge,
+        validate,
+    )
 
     cfg = merge(default_config(), {"sea": {"disturbance": "bem"}})
     sc = build_scenario(cfg)
@@ -254,8 +260,8 @@ def _write_gdf(path, vertices, faces):
 
 def test_hydro_command_writes_a_table_the_config_reads(tmp_path):
     pytest.importorskip("capytaine")
-    from coursekeeper.cli import main
-    from coursekeeper.config import build_scenario, default_config, merge
+    from coursekeeper.apps.cli import main
+    from coursekeeper.apps.config import build_scenario, default_config, merge
 
     out = tmp_path / "table.json"
     argv = ["hydro", "--out", str(out), "--omega", "0.6:1.2:3", "--headings", "0:180:5",

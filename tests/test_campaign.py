@@ -6,15 +6,15 @@ import signal
 import numpy as np
 import pytest
 
-from coursekeeper.campaign import (
+from coursekeeper.apps.campaign import (
     load_campaign,
     plan_runs,
     run_campaign,
     summarise,
     validate_campaign,
 )
-from coursekeeper.cli import main
-from coursekeeper.config import ConfigError
+from coursekeeper.apps.cli import main
+from coursekeeper.apps.config import ConfigError
 
 SMALL = {
     "campaign": {"duration_s": 20.0, "dt_s": 0.05, "chunk_size": 3, "uncertainty": 0.2,

@@ -8,8 +8,8 @@ import tomllib
 import numpy as np
 import pytest
 
-from coursekeeper.cli import main
-from coursekeeper.config import ConfigError, default_config, validate
+from coursekeeper.apps.cli import main
+from coursekeeper.apps.config import ConfigError, default_config, validate
 
 SHORT = ["--duration", "20", "--dt", "0.02", "--output-dt", "0.1", "--report-seeds", "1",
          "--quiet"]
@@ -142,10 +142,10 @@ def test_help_does_not_import_the_compiler():
     import subprocess
     import sys
 
-    code = ("import sys, contextlib, io\nfrom coursekeeper.cli import main\n"
+    code = ("import sys, contextlib, io\nfrom coursekeeper.apps.cli import main\n"
             "with contextlib.redirect_stdout(io.StringIO()):\n"
             "    try:\n        main(['--help'])\n    except SystemExit:\n        pass\n"
-            "import coursekeeper.batch, coursekeeper.simulate\n"
+            "import coursekeeper.engine.batch, coursekeeper.engine.simulate\n"
             "print('numba' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
@@ -178,9 +178,9 @@ def test_simulate_your_own_vessel(tmp_path, capsys):
 
 def test_simulate_the_truth_model(tmp_path, capsys):
     """--plant 4dof: the same outputs from the truth model, with surge, sway, roll."""
-    from coursekeeper.config import build_scenario
-    from coursekeeper.rao import rao_wave_loads
-    from coursekeeper.truth import FourDofVessel, simulate_truth
+    from coursekeeper.apps.config import build_scenario
+    from coursekeeper.ship.truth import FourDofVessel, simulate_truth
+    from coursekeeper.waves.rao import rao_wave_loads
 
     out = tmp_path / "truth"
     assert main(["simulate", "--plant", "4dof", "--controllers", "asmc_ndo", "--duration", "30",
@@ -247,11 +247,11 @@ def test_hostile_config_files(tmp_path, capsys):
 
 def test_a_bug_keeps_its_traceback(tmp_path, monkeypatch):
     """Only input errors become exit 2: a ValueError from a bug propagates."""
-    import coursekeeper.paper
+    import coursekeeper.apps.paper
 
     def bug(*args, **kwargs):
         raise ValueError("an internal bug")
-    monkeypatch.setattr(coursekeeper.paper, "run_scenario", bug)
+    monkeypatch.setattr(coursekeeper.apps.paper, "run_scenario", bug)
     with pytest.raises(ValueError, match="an internal bug"):
         main(["simulate", "--out", str(tmp_path / "o"), "--quiet"])
     assert not (tmp_path / "o").exists()
@@ -261,7 +261,7 @@ def test_configuration_reference_is_the_schema():
     """docs/configuration.md documents every key's range: the table is the schema's own."""
     from pathlib import Path
 
-    from coursekeeper.config import reference_table
+    from coursekeeper.apps.config import reference_table
 
     doc = (Path(__file__).parent.parent / "docs" / "configuration.md").read_text()
     assert reference_table() in doc

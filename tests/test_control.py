@@ -5,15 +5,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from coursekeeper.actuator import RudderActuator
-from coursekeeper.ndo import AsmcNdoAutopilot, NonlinearDisturbanceObserver
-from coursekeeper.pid import PIDAutopilot
-from coursekeeper.simulate import simulate
-from coursekeeper.sliding import SlidingSurface, linearising_rudder, project_rate
-from coursekeeper.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
+from coursekeeper.autopilots.ndo import AsmcNdoAutopilot, NonlinearDisturbanceObserver
+from coursekeeper.autopilots.pid import PIDAutopilot
+from coursekeeper.autopilots.sliding import SlidingSurface, linearising_rudder, project_rate
+from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
+from coursekeeper.engine.simulate import simulate
+from coursekeeper.ship.actuator import RudderActuator
+from coursekeeper.ship.vessel import NAVAL_VESSEL
 from coursekeeper.units import wrap_angle
-from coursekeeper.vessel import NAVAL_VESSEL
-from coursekeeper.wave_load import WaveLoad
+from coursekeeper.waves.wave_load import WaveLoad
 
 MODEL = NAVAL_VESSEL.steering_model()
 DEG = np.pi / 180
@@ -269,7 +269,7 @@ def test_sign_switching_option():
 
 def test_adaptation_dead_zone_rate():
     """Rate zero inside the dead zone, (|s| - s0)/alpha outside, the paper's |s|/alpha at 0."""
-    from coursekeeper.smc import adaptation_rate
+    from coursekeeper.autopilots.smc import adaptation_rate
 
     s = np.linspace(-0.01, 0.01, 201)
     lo, hi = 1 * DEG, 10 * DEG
@@ -285,10 +285,10 @@ def test_adaptation_dead_zone_rate():
 
 def test_dead_zone_stops_the_gain_drift_in_waves():
     """The paper's law climbs to eta_max in the paper's sea; a 0.2 deg/s zone holds it lower."""
-    from coursekeeper.hull import naval_vessel_sections
-    from coursekeeper.sea import realise
-    from coursekeeper.spectra import SeaState
-    from coursekeeper.strip import strip_wave_load
+    from coursekeeper.ship.hull import naval_vessel_sections
+    from coursekeeper.waves.sea import realise
+    from coursekeeper.waves.spectra import SeaState
+    from coursekeeper.waves.strip import strip_wave_load
 
     sea = SeaState()
     load = strip_wave_load(realise(sea, rng=np.random.default_rng(1)), sea.heading,

@@ -28,8 +28,8 @@ def test_python_snippet_runs(code, tmp_path, monkeypatch, capsys):
 
 @pytest.mark.parametrize("text", blocks("toml"))
 def test_toml_snippet_is_a_valid_configuration(text):
-    from coursekeeper.campaign import validate_campaign
-    from coursekeeper.config import validate
+    from coursekeeper.apps.campaign import validate_campaign
+    from coursekeeper.apps.config import validate
 
     data = tomllib.loads(text)
     if "campaign" in data or "grid" in data:

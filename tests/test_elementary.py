@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from coursekeeper import _jit
-from coursekeeper.elementary import TANH_SMALL, fast_tanh, pow2
+from coursekeeper.numerics import jit as _jit
+from coursekeeper.numerics.elementary import TANH_SMALL, fast_tanh, pow2
 
 
 def ulps(got, want):

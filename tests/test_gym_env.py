@@ -8,10 +8,10 @@ from scipy.integrate import solve_ivp
 
 gymnasium = pytest.importorskip("gymnasium")
 
-from coursekeeper.actuator import RudderActuator  # noqa: E402
 from coursekeeper.gym_env import ENV_ID, CourseKeepingEnv  # noqa: E402
-from coursekeeper.steering import yaw_acceleration  # noqa: E402
-from coursekeeper.vessel import NAVAL_VESSEL  # noqa: E402
+from coursekeeper.ship.actuator import RudderActuator  # noqa: E402
+from coursekeeper.ship.steering import yaw_acceleration  # noqa: E402
+from coursekeeper.ship.vessel import NAVAL_VESSEL  # noqa: E402
 
 MODEL = NAVAL_VESSEL.steering_model()
 DEG = np.pi / 180
@@ -191,7 +191,7 @@ def test_the_truth_model_environment():
     """plant='4dof': the surge-sway-roll-yaw ship in RAO loads, same API and checks."""
     from gymnasium.utils.env_checker import check_env
 
-    from coursekeeper.truth import FourDofVessel
+    from coursekeeper.ship.truth import FourDofVessel
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")

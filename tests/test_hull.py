@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from coursekeeper.hull import (
+from coursekeeper.ship.hull import (
     NAVAL_VESSEL_LCG_FROM_AP,
     NAVAL_VESSEL_X_ORIGIN_FROM_AP,
     HullSections,

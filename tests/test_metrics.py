@@ -10,10 +10,12 @@ import json
 import numpy as np
 import pytest
 
-from coursekeeper import _jit
-from coursekeeper.batch import simulate_batch
-from coursekeeper.bench import make_loads
-from coursekeeper.metrics import (
+from coursekeeper.apps.bench import make_loads
+from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
+from coursekeeper.autopilots.pid import PIDAutopilot
+from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
+from coursekeeper.engine.batch import simulate_batch
+from coursekeeper.engine.metrics import (
     STEP_METRICS,
     UNDEFINED_REASONS,
     MetricStream,
@@ -21,16 +23,14 @@ from coursekeeper.metrics import (
     document_metrics,
     step_response_metrics,
 )
-from coursekeeper.ndo import AsmcNdoAutopilot
-from coursekeeper.pid import PIDAutopilot
-from coursekeeper.rao import rao_wave_loads
-from coursekeeper.sea import realise
-from coursekeeper.simulate import simulate
-from coursekeeper.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
-from coursekeeper.spectra import SeaState
-from coursekeeper.truth import FourDofVessel, simulate_truth
-from coursekeeper.vessel import NAVAL_VESSEL
-from coursekeeper.wave_load import WaveLoad
+from coursekeeper.engine.simulate import simulate
+from coursekeeper.numerics import jit as _jit
+from coursekeeper.ship.truth import FourDofVessel, simulate_truth
+from coursekeeper.ship.vessel import NAVAL_VESSEL
+from coursekeeper.waves.rao import rao_wave_loads
+from coursekeeper.waves.sea import realise
+from coursekeeper.waves.spectra import SeaState
+from coursekeeper.waves.wave_load import WaveLoad
 
 MODEL = NAVAL_VESSEL.steering_model()
 DEG = np.pi / 180
@@ -239,14 +239,14 @@ def test_a_change_that_never_settles_has_no_settling_or_rise_time(load):
 
 
 def _scenario(**simulation):
-    from coursekeeper.config import build_scenario, default_config, merge
+    from coursekeeper.apps.config import build_scenario, default_config, merge
 
     return build_scenario(merge(default_config(), {"simulation": {"duration_s": 20.0,
                                                                    **simulation}}))
 
 
 def test_metrics_document_states_what_was_run():
-    from coursekeeper.paper import controller_metrics, metrics_document, run_scenario
+    from coursekeeper.apps.paper import controller_metrics, metrics_document, run_scenario
 
     # 4dof: the truth model runs in the RAO loads, whatever sea.disturbance says
     sc = _scenario(plant="4dof", controllers=["asmc_ndo"], output_dt_s=1.0)
@@ -275,8 +275,8 @@ def test_metrics_document_states_what_was_run():
 
 
 def test_metrics_document_carries_null_with_reason_in_calm_water():
-    from coursekeeper.config import build_scenario, default_config, merge
-    from coursekeeper.paper import controller_metrics, metrics_document, run_scenario
+    from coursekeeper.apps.config import build_scenario, default_config, merge
+    from coursekeeper.apps.paper import controller_metrics, metrics_document, run_scenario
 
     sc = build_scenario(merge(default_config(), {
         "sea": {"hs_m": 0.0}, "simulation": {"duration_s": 10.0,
@@ -296,7 +296,7 @@ def test_metrics_document_carries_null_with_reason_in_calm_water():
 
 
 def test_claims_with_a_run_that_never_settles():
-    from coursekeeper.paper import evaluate_claims
+    from coursekeeper.apps.paper import evaluate_claims
 
     ok = {"yaw_cost": 1.0, "rudder_cost": 1.0, "ndo_error_fraction": None}
     claims = evaluate_claims({"asmc": ok, "asmc_ndo": ok},

@@ -7,10 +7,14 @@ import pytest
 
 pytest.importorskip("pynmea2")
 
-from coursekeeper.bench import make_loads  # noqa: E402
-from coursekeeper.cli import main  # noqa: E402
-from coursekeeper.ndo import AsmcNdoAutopilot  # noqa: E402
-from coursekeeper.nmea import (  # noqa: E402
+from coursekeeper.apps.bench import make_loads  # noqa: E402
+from coursekeeper.apps.cli import main  # noqa: E402
+from coursekeeper.autopilots.ndo import AsmcNdoAutopilot  # noqa: E402
+from coursekeeper.autopilots.pid import PIDAutopilot  # noqa: E402
+from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot  # noqa: E402
+from coursekeeper.engine.simulate import simulate  # noqa: E402
+from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
+from coursekeeper.nmea.autopilot import (  # noqa: E402
     ROT_UNIT,
     NmeaAutopilot,
     NmeaError,
@@ -19,8 +23,7 @@ from coursekeeper.nmea import (  # noqa: E402
     parse_sentence,
     rudder_order_sentence,
 )
-from coursekeeper.pid import PIDAutopilot  # noqa: E402
-from coursekeeper.realtime import (  # noqa: E402
+from coursekeeper.nmea.realtime import (  # noqa: E402
     NmeaShip,
     UdpLink,
     parse_address,
@@ -28,11 +31,8 @@ from coursekeeper.realtime import (  # noqa: E402
     run_lockstep,
     run_ship,
 )
-from coursekeeper.simulate import simulate  # noqa: E402
-from coursekeeper.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot  # noqa: E402
-from coursekeeper.stepper import HeldRudderShip  # noqa: E402
-from coursekeeper.vessel import NAVAL_VESSEL  # noqa: E402
-from coursekeeper.wave_load import WaveLoad  # noqa: E402
+from coursekeeper.ship.vessel import NAVAL_VESSEL  # noqa: E402
+from coursekeeper.waves.wave_load import WaveLoad  # noqa: E402
 
 MODEL = NAVAL_VESSEL.steering_model()
 DEG = np.pi / 180
@@ -235,10 +235,10 @@ def test_a_non_finite_order_is_never_sent():
 
 def test_the_nmea_autopilot_keeps_the_truth_model_on_course():
     """The simulated NMEA ship can be the surge-sway-roll-yaw truth model."""
-    from coursekeeper.rao import rao_wave_loads
-    from coursekeeper.sea import realise
-    from coursekeeper.spectra import SeaState
-    from coursekeeper.truth import FourDofVessel
+    from coursekeeper.ship.truth import FourDofVessel
+    from coursekeeper.waves.rao import rao_wave_loads
+    from coursekeeper.waves.sea import realise
+    from coursekeeper.waves.spectra import SeaState
 
     sea = SeaState()
     loads = rao_wave_loads(realise(sea, 1), sea.heading, NAVAL_VESSEL.speed)

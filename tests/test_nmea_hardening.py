@@ -17,10 +17,13 @@ import pynmea2  # noqa: E402
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from coursekeeper.bench import make_loads  # noqa: E402
-from coursekeeper.cli import main  # noqa: E402
-from coursekeeper.ndo import AsmcNdoAutopilot  # noqa: E402
-from coursekeeper.nmea import (  # noqa: E402
+from coursekeeper.apps.bench import make_loads  # noqa: E402
+from coursekeeper.apps.cli import main  # noqa: E402
+from coursekeeper.autopilots.ndo import AsmcNdoAutopilot  # noqa: E402
+from coursekeeper.autopilots.pid import PIDAutopilot  # noqa: E402
+from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot  # noqa: E402
+from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
+from coursekeeper.nmea.autopilot import (  # noqa: E402
     MAX_LENGTH,
     ROT_UNIT,
     NmeaAutopilot,
@@ -33,18 +36,15 @@ from coursekeeper.nmea import (  # noqa: E402
     ship_sentences,
     steady_turn_rate,
 )
-from coursekeeper.pid import PIDAutopilot  # noqa: E402
-from coursekeeper.realtime import (  # noqa: E402
+from coursekeeper.nmea.realtime import (  # noqa: E402
     NmeaShip,
     UdpLink,
     parse_address,
     run_autopilot,
     run_lockstep,
 )
-from coursekeeper.smc import AdaptiveSlidingModeAutopilot  # noqa: E402
-from coursekeeper.stepper import HeldRudderShip  # noqa: E402
-from coursekeeper.vessel import NAVAL_VESSEL  # noqa: E402
-from coursekeeper.wave_load import WaveLoad  # noqa: E402
+from coursekeeper.ship.vessel import NAVAL_VESSEL  # noqa: E402
+from coursekeeper.waves.wave_load import WaveLoad  # noqa: E402
 
 MODEL = NAVAL_VESSEL.steering_model()
 DEG = np.pi / 180

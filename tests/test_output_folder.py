@@ -6,10 +6,10 @@ import stat
 
 import pytest
 
-import coursekeeper.paper
-from coursekeeper.campaign import run_campaign, validate_campaign
-from coursekeeper.cli import main
-from coursekeeper.output_folder import MANIFEST_NAME, OutputFolder
+import coursekeeper.apps.paper
+from coursekeeper.apps.campaign import run_campaign, validate_campaign
+from coursekeeper.apps.cli import main
+from coursekeeper.apps.output_folder import MANIFEST_NAME, OutputFolder
 from coursekeeper.validation import InputError
 
 FAST = ["--duration", "2", "--dt", "0.02", "--output-dt", "0.1", "--controllers", "smc",
@@ -31,7 +31,7 @@ def no_simulation(monkeypatch):
     """Fail the test if a simulation starts (refusals must come before any work)."""
     def boom(*args, **kwargs):
         raise AssertionError("a simulation ran although the destination is refused")
-    monkeypatch.setattr(coursekeeper.paper, "run_scenario", boom)
+    monkeypatch.setattr(coursekeeper.apps.paper, "run_scenario", boom)
 
 
 def test_missing_folder_and_parents_are_made_with_ordinary_permissions(tmp_path):
@@ -150,7 +150,7 @@ def test_unwritable_destination_is_refused_before_any_simulation(tmp_path, capsy
 def test_failure_mid_run_leaves_nothing_behind(tmp_path, monkeypatch):
     def broken(*args, **kwargs):
         raise RuntimeError("disk full")  # a failure while writing, not an input error
-    monkeypatch.setattr(coursekeeper.paper, "write_paper_files", broken)
+    monkeypatch.setattr(coursekeeper.apps.paper, "write_paper_files", broken)
     with pytest.raises(RuntimeError):
         simulate(tmp_path / "new" / "results")
     assert list(tmp_path.iterdir()) == []  # no staging folder, no made parents

@@ -1,4 +1,4 @@
-"""Tests of the VERES force-RAO table and the wave loads built from it (coursekeeper.rao)."""
+"""Tests of the VERES force-RAO table and the wave loads built from it (coursekeeper.waves.rao)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from coursekeeper.rao import (
+from coursekeeper.units import G_STANDARD
+from coursekeeper.waves.rao import (
     DOFS,
     ForceRAO,
     interpolate,
@@ -19,9 +20,8 @@ from coursekeeper.rao import (
     rao_wave_load,
     rao_wave_loads,
 )
-from coursekeeper.sea import WaveComponents
-from coursekeeper.units import G_STANDARD
-from coursekeeper.wave_load import WaveLoad
+from coursekeeper.waves.sea import WaveComponents
+from coursekeeper.waves.wave_load import WaveLoad
 
 RHO = 1014.0  # kg/m^3, the vessel data's density
 U_PAPER = 15.0 * 1852.0 / 3600.0  # 7.7167 m/s

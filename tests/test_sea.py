@@ -7,15 +7,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from coursekeeper.sea import (
+from coursekeeper.units import G_STANDARD, KNOT
+from coursekeeper.waves.sea import (
     WaveComponents,
     elevation,
     encounter_frequency,
     realise,
     wave_number,
 )
-from coursekeeper.spectra import SeaState
-from coursekeeper.units import G_STANDARD, KNOT
+from coursekeeper.waves.spectra import SeaState
 
 
 def test_components_follow_eq_11_on_band_centres():

@@ -3,16 +3,16 @@
 import numpy as np
 import pytest
 
-from coursekeeper.actuator import RudderActuator
-from coursekeeper.hull import naval_vessel_sections
-from coursekeeper.metrics import step_response_metrics
-from coursekeeper.ndo import AsmcNdoAutopilot
-from coursekeeper.sea import realise
-from coursekeeper.simulate import simulate
-from coursekeeper.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
-from coursekeeper.spectra import SeaState
-from coursekeeper.strip import strip_wave_load
-from coursekeeper.vessel import NAVAL_VESSEL
+from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
+from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
+from coursekeeper.engine.metrics import step_response_metrics
+from coursekeeper.engine.simulate import simulate
+from coursekeeper.ship.actuator import RudderActuator
+from coursekeeper.ship.hull import naval_vessel_sections
+from coursekeeper.ship.vessel import NAVAL_VESSEL
+from coursekeeper.waves.sea import realise
+from coursekeeper.waves.spectra import SeaState
+from coursekeeper.waves.strip import strip_wave_load
 
 MODEL = NAVAL_VESSEL.steering_model()
 DEG = np.pi / 180
@@ -99,7 +99,7 @@ def test_metrics_closed_forms():
     e = 0.1 * np.sin(2 * np.pi * t)
     signals = {"heading_error": e, "delta": np.full_like(t, 0.2), "psi": e,
                "d": np.ones_like(t), "d_hat": np.full_like(t, 0.95)}
-    m = __import__("coursekeeper.metrics", fromlist=["x"]).compute_metrics(t, signals, 0.2)
+    m = __import__("coursekeeper.engine.metrics", fromlist=["x"]).compute_metrics(t, signals, 0.2)
     assert m["yaw_cost"] == pytest.approx(0.01 * 10 / 2, rel=1e-6)
     assert m["rudder_cost"] == pytest.approx(0.04 * 10, rel=1e-9)
     assert m["psi_rms_deg"] == pytest.approx(np.rad2deg(0.1 / np.sqrt(2)), rel=1e-6)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import integrate, special
 
-from coursekeeper.spectra import (
+from coursekeeper.waves.spectra import (
     BAND_TAIL_FRACTION,
     SeaState,
     ittc,

@@ -4,15 +4,15 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from coursekeeper.actuator import RudderActuator
-from coursekeeper.bench import make_loads
-from coursekeeper.rao import rao_wave_loads
-from coursekeeper.sea import realise
-from coursekeeper.spectra import SeaState
-from coursekeeper.stepper import HeldRudderFleet, HeldRudderShip
-from coursekeeper.truth import FourDofVessel, four_dof_rhs, initial_state
-from coursekeeper.vessel import NAVAL_VESSEL
-from coursekeeper.wave_load import WaveLoad
+from coursekeeper.apps.bench import make_loads
+from coursekeeper.engine.stepper import HeldRudderFleet, HeldRudderShip
+from coursekeeper.ship.actuator import RudderActuator
+from coursekeeper.ship.truth import FourDofVessel, four_dof_rhs, initial_state
+from coursekeeper.ship.vessel import NAVAL_VESSEL
+from coursekeeper.waves.rao import rao_wave_loads
+from coursekeeper.waves.sea import realise
+from coursekeeper.waves.spectra import SeaState
+from coursekeeper.waves.wave_load import WaveLoad
 
 MODEL = NAVAL_VESSEL.steering_model()
 TRUTH = FourDofVessel()

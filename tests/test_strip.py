@@ -6,17 +6,17 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from coursekeeper.hull import HullSections, box_hull, parametric_hull
-from coursekeeper.sea import WaveComponents, encounter_frequency, realise, wave_number
-from coursekeeper.spectra import SeaState
-from coursekeeper.strip import (
+from coursekeeper.ship.hull import HullSections, box_hull, parametric_hull
+from coursekeeper.units import G_STANDARD, KNOT
+from coursekeeper.waves.sea import WaveComponents, encounter_frequency, realise, wave_number
+from coursekeeper.waves.spectra import SeaState
+from coursekeeper.waves.strip import (
     depth_factor_values,
     numerical_box_yaw_moment,
     printed_strip_yaw_coefficients,
     strip_wave_load,
     strip_yaw_coefficients,
 )
-from coursekeeper.units import G_STANDARD, KNOT
 
 RHO = 1014.0
 RHO_G = RHO * G_STANDARD

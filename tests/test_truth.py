@@ -3,14 +3,14 @@
 import numpy as np
 import pytest
 
-from coursekeeper import _jit
-from coursekeeper.actuator import RudderActuator
-from coursekeeper.manoeuvres import imo_check, turning_circle, zigzag
-from coursekeeper.ndo import AsmcNdoAutopilot
-from coursekeeper.pid import PIDAutopilot
-from coursekeeper.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
-from coursekeeper.truth import FourDofVessel, four_dof_rhs, initial_state, simulate_truth
-from coursekeeper.vessel import NAVAL_VESSEL
+from coursekeeper.apps.manoeuvres import imo_check, turning_circle, zigzag
+from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
+from coursekeeper.autopilots.pid import PIDAutopilot
+from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
+from coursekeeper.numerics import jit as _jit
+from coursekeeper.ship.actuator import RudderActuator
+from coursekeeper.ship.truth import FourDofVessel, four_dof_rhs, initial_state, simulate_truth
+from coursekeeper.ship.vessel import NAVAL_VESSEL
 
 ONE_DOF = NAVAL_VESSEL.steering_model()
 U = NAVAL_VESSEL.speed
@@ -99,7 +99,7 @@ def test_zigzag_overshoot_is_the_heading_peak_beyond_the_switch():
 
 
 def test_manoeuvres_command_writes_figures_and_imo_table(tmp_path):
-    from coursekeeper.cli import main
+    from coursekeeper.apps.cli import main
 
     assert main(["manoeuvres", "--out", str(tmp_path / "m"), "--quiet"]) == 0
     for name in ("turning_circle.png", "zigzag.png", "manoeuvres.json", "manoeuvres.md"):
@@ -108,9 +108,9 @@ def test_manoeuvres_command_writes_figures_and_imo_table(tmp_path):
 
 
 def _rao_loads(seed=1):
-    from coursekeeper.rao import rao_wave_loads
-    from coursekeeper.sea import realise
-    from coursekeeper.spectra import SeaState
+    from coursekeeper.waves.rao import rao_wave_loads
+    from coursekeeper.waves.sea import realise
+    from coursekeeper.waves.spectra import SeaState
 
     sea = SeaState()
     return rao_wave_loads(realise(sea, seed), sea.heading, NAVAL_VESSEL.speed)

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from coursekeeper.rudder import TwinRudder, rudder_force_and_moment
-from coursekeeper.steering import SteeringModel, steering_rhs, yaw_acceleration
+from coursekeeper.ship.rudder import TwinRudder, rudder_force_and_moment
+from coursekeeper.ship.steering import SteeringModel, steering_rhs, yaw_acceleration
+from coursekeeper.ship.vessel import NAVAL_VESSEL, Vessel, nomoto_time_constant
 from coursekeeper.units import KNOT
-from coursekeeper.vessel import NAVAL_VESSEL, Vessel, nomoto_time_constant
 
 
 def test_coefficients_match_hand_calculation():

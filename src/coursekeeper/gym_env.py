@@ -3,15 +3,15 @@
 ``CourseKeepingEnv`` is the paper's closed loop with the autopilot taken out: the
 agent is the autopilot. It sees the heading error, the yaw rate and the rudder
 angle reached, and orders a rudder angle; the plant is eq 9 (the 1-DOF steering
-model of :mod:`coursekeeper.steering`) under the wave yaw moment of eq 14, the
+model of :mod:`coursekeeper.ship.steering`) under the wave yaw moment of eq 14, the
 twin rudders saturate at their limit, and optional rudder machinery adds a rate
 limit and a lag. Everything is SI and radians.
 
 Dynamics
     Between two actions (every ``control_dt`` seconds, zero-order hold) the plant,
     the machinery and the heading are integrated by fixed-step RK4 at ``dt``
-    (:class:`~coursekeeper.stepper.HeldRudderShip`: the kernels of
-    :mod:`coursekeeper.closed_loop`, the same functions as every other engine of
+    (:class:`~coursekeeper.engine.stepper.HeldRudderShip`: the kernels of
+    :mod:`coursekeeper.engine.closed_loop`, the same functions as every other engine of
     the package, and the wave moment advanced by its phase recurrence).
 
 Observation, ``Box(3,)`` float64
@@ -54,17 +54,17 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector.utils import batch_space
 
-from .actuator import RudderActuator
-from .hull import HullSections, naval_vessel_sections, parametric_hull
-from .rao import rao_wave_loads
-from .sea import realise
-from .spectra import SeaState
-from .stepper import HeldRudderFleet, HeldRudderShip
-from .strip import strip_wave_load
-from .truth import FourDofVessel
-from .units import wrap_angle
-from .validation import InputError, finite, non_negative, one_of, positive
-from .vessel import NAVAL_VESSEL, Vessel
+from coursekeeper.engine.stepper import HeldRudderFleet, HeldRudderShip
+from coursekeeper.ship.actuator import RudderActuator
+from coursekeeper.ship.hull import HullSections, naval_vessel_sections, parametric_hull
+from coursekeeper.ship.truth import FourDofVessel
+from coursekeeper.ship.vessel import NAVAL_VESSEL, Vessel
+from coursekeeper.units import wrap_angle
+from coursekeeper.validation import InputError, finite, non_negative, one_of, positive
+from coursekeeper.waves.rao import rao_wave_loads
+from coursekeeper.waves.sea import realise
+from coursekeeper.waves.spectra import SeaState
+from coursekeeper.waves.strip import strip_wave_load
 
 ENV_ID = "coursekeeper/CourseKeeping-v0"
 
@@ -88,7 +88,7 @@ class CourseKeepingEnv(gym.Env):
         The ship (the paper's naval vessel at 15 kn).
     plant : {'1dof', '4dof'}
         Eq 9 under the strip-theory yaw moment, or the surge-sway-roll-yaw truth
-        model (:class:`~coursekeeper.truth.FourDofVessel`) under the RAO table's
+        model (:class:`~coursekeeper.ship.truth.FourDofVessel`) under the RAO table's
         sway, roll and yaw loads of the same sea (the paper's vessel only).
     actuator : RudderActuator, optional
         Rudder machinery (35 deg saturation only, by default).
@@ -113,7 +113,7 @@ class CourseKeepingEnv(gym.Env):
     loads_source : {'auto', 'strip', 'rao', 'bem'}
         Wave-load source: ``'auto'`` is the strip moment on ``'1dof'`` and the RAO
         table on ``'4dof'``; ``'bem'`` the capytaine excitation table
-        (:mod:`coursekeeper.bem`, the paper's vessel only); ``'strip'`` only on ``'1dof'``.
+        (:mod:`coursekeeper.waves.bem`, the paper's vessel only); ``'strip'`` only on ``'1dof'``.
     """
 
     metadata = {"render_modes": ["ansi"], "render_fps": 2}
@@ -176,7 +176,7 @@ class CourseKeepingEnv(gym.Env):
             high=np.array([np.pi, MAX_YAW_RATE, limit]), dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self.ship = None
-        """The :class:`~coursekeeper.stepper.HeldRudderShip` of the current episode."""
+        """The :class:`~coursekeeper.engine.stepper.HeldRudderShip` of the current episode."""
 
     # --- Gymnasium API -----------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -203,7 +203,7 @@ class CourseKeepingEnv(gym.Env):
             return setpoint, psi0, None
         components = realise(self.sea, rng)
         if self.loads_source in ("rao", "bem"):
-            from .bem import bem_wave_loads
+            from coursekeeper.waves.bem import bem_wave_loads
 
             make = rao_wave_loads if self.loads_source == "rao" else bem_wave_loads
             loads = make(components, self.sea.heading, self.vessel.speed)
@@ -263,7 +263,7 @@ class CourseKeepingEnv(gym.Env):
 class CourseKeepingVectorEnv(gym.vector.VectorEnv):
     """``num_envs`` course-keeping environments advanced together (numpy over ships).
 
-    The ships share one :class:`~coursekeeper.stepper.HeldRudderFleet`; each has its
+    The ships share one :class:`~coursekeeper.engine.stepper.HeldRudderFleet`; each has its
     own seeded generator, sea and start, drawn exactly as :class:`CourseKeepingEnv`
     draws them, so environment ``i`` after ``reset(seed=s)`` follows the single
     environment reset with seed ``s + i``, step for step. An environment whose
@@ -293,7 +293,7 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.fleet = None
-        """The :class:`~coursekeeper.stepper.HeldRudderFleet` of the current episodes."""
+        """The :class:`~coursekeeper.engine.stepper.HeldRudderFleet` of the current episodes."""
 
     def reset(self, *, seed=None, options: dict | None = None):
         """Start every environment; ``seed`` an int (env ``i`` gets ``seed + i``) or a list."""

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._jit import kernel
+from coursekeeper.numerics.jit import kernel
 
 KNOT = 1852.0 / 3600.0
 """One knot in m/s (exact, by definition of the international nautical mile)."""

@@ -1,0 +1,231 @@
+"""Benchmark of the batch engine, with its baselines measured in the same run.
+
+:func:`run_benchmark` times, in one process:
+
+* a batch of ``ships`` ASMC+NDO ships (each its own sea realisation of the paper's
+  ITTC sea, ``components`` wave components, metrics only) — ship-steps per second,
+  a ship-step being one RK4 step of one ship, wave sum included;
+* the single run: SMC, ASMC and ASMC+NDO for ``single_duration`` seconds each,
+  warm (wall time of the three, s);
+* the baselines: a plain per-step Python loop of the same model (the numpy backend
+  with one ship) and scipy's ``solve_ivp`` (DOP853, rtol 1e-8) on the same problem,
+  in steps of ``dt`` per second of wall time;
+
+and reports the ratios, the peak resident memory and the machine, as one JSON-ready
+dict. :func:`measure_memory` runs a metrics-only batch in a fresh process and
+returns its peak resident memory.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
+from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
+from coursekeeper.engine import batch
+from coursekeeper.engine.simulate import simulate
+from coursekeeper.ship.hull import naval_vessel_sections
+from coursekeeper.ship.vessel import NAVAL_VESSEL
+from coursekeeper.waves.sea import realise
+from coursekeeper.waves.spectra import SeaState
+from coursekeeper.waves.strip import strip_wave_load
+
+
+def make_loads(ships: int, components: int = 60, seed: int = 0):
+    """Wave loads of ``ships`` independent realisations of the paper's sea.
+
+    Each ship gets its own random-phase realisation (seed ``seed + i``) of the ITTC
+    sea (Hs 4 m, T1 8 s, 135 deg) with ``components`` components, turned into a yaw
+    moment by strip theory at the vessel's speed.
+
+    Returns
+    -------
+    tuple of 4 ndarray, each shape (ships, components)
+        ``(omega_e, cos_amp, sin_amp, phase)`` for
+        :func:`~coursekeeper.engine.batch.simulate_batch`.
+    """
+    sea = SeaState(n_components=components)
+    hull = naval_vessel_sections()
+    arrays = tuple(np.empty((ships, components)) for _ in range(4))
+    for i in range(ships):
+        load = strip_wave_load(realise(sea, seed + i), sea.heading, NAVAL_VESSEL.speed, hull)
+        for a, src in zip(arrays, (load.omega_e, load.cos_amp, load.sin_amp, load.phase),
+                          strict=True):
+            a[i] = src
+    return arrays
+
+
+def _one_load(loads, i: int = 0):
+    from coursekeeper.waves.wave_load import WaveLoad
+
+    return WaveLoad(*(a[i] for a in loads))
+
+
+def peak_rss_mb() -> float:
+    """Peak resident memory of this process so far, MB (Linux ``ru_maxrss``)."""
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / 1024.0 if sys.platform != "darwin" else peak / 2**20
+
+
+def machine_info() -> dict:
+    """Processor, cores, threads and library versions of this run."""
+    cpu = platform.processor() or ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    info = {"cpu": cpu, "cores": batch.cpu_count(), "python": platform.python_version(),
+            "numpy": np.__version__, "platform": platform.platform(),
+            "backend": batch.resolve_backend("auto"), "threads": batch.numba_threads()}
+    if info["backend"] == "numba":
+        from coursekeeper.numerics import jit as _jit
+
+        info["numba"] = _jit.import_numba().__version__
+        info["vector_bits"] = 512 if _jit.prefer_wide_vectors() else 256
+    return info
+
+
+def _time(fn, repeat: int = 1) -> float:
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def time_batch(ships: int, duration: float, components: int = 60, dt: float = 0.01,
+               loads=None, repeat: int = 1, backend: str = "auto") -> float:
+    """Best wall time (s) of an ASMC+NDO metrics-only batch of ``ships`` x ``duration``."""
+    model = NAVAL_VESSEL.steering_model()
+    loads = make_loads(ships, components) if loads is None else loads
+    ap = AsmcNdoAutopilot(model)
+    return _time(lambda: batch.simulate_batch(model, ap, loads=loads, duration=duration, dt=dt,
+                                              backend=backend), repeat)
+
+
+def run_benchmark(ships: int = 2000, duration: float = 60.0, components: int = 60, *,
+                  dt: float = 0.01, single_duration: float = 600.0,
+                  baseline_duration: float = 10.0, repeat: int = 3,
+                  memory_ships: int | None = None, memory_duration: float = 600.0) -> dict:
+    """Measure the batch, the single run and the baselines in one process.
+
+    Parameters
+    ----------
+    ships : int
+        Ships of the timed batch (ASMC+NDO, metrics only).
+    duration : float
+        Simulated time of each batch ship, s.
+    components : int
+        Wave components per ship.
+    dt : float
+        RK4 step, s (also the step unit of the baselines).
+    single_duration : float
+        Simulated time of each of the three single runs, s (the paper's 600).
+    baseline_duration : float
+        Simulated time of the Python-loop and ``solve_ivp`` baselines, s.
+    repeat : int
+        Timings are the best of ``repeat`` (after one warm-up, which also compiles).
+    memory_ships : int, optional
+        If given, also run a metrics-only batch of this many ships for
+        ``memory_duration`` seconds in a fresh process and report its peak RSS
+        (``memory`` entry).
+    memory_duration : float
+        Simulated time of that memory run, s.
+
+    Returns
+    -------
+    dict
+        ``{"batch": {ships, steps, components, seconds, ship_steps_per_s},
+        "single_run_s", "single_run": {...}, "baselines": {python_loop_steps_per_s,
+        solve_ivp_steps_per_s}, "ratios": {batch_vs_python_loop,
+        single_vs_python_loop}, "peak_rss_mb", "machine": {...}}`` (plus ``memory``).
+    """
+    model = NAVAL_VESSEL.steering_model()
+    n_steps, _ = batch.step_counts(duration, dt, None)
+    loads = make_loads(ships, components)
+    load0 = _one_load(loads)
+    ap = AsmcNdoAutopilot(model)
+    batch.simulate_batch(model, ap, loads=tuple(a[:2] for a in loads), duration=10 * dt, dt=dt)
+    batch_s = time_batch(ships, duration, components, dt, loads=loads, repeat=repeat)
+
+    controllers = (SlidingModeAutopilot(model), AdaptiveSlidingModeAutopilot(model),
+                   AsmcNdoAutopilot(model))
+
+    def single():
+        for c in controllers:
+            simulate(model, c, load=load0, duration=single_duration, dt=dt)
+
+    single()  # warm
+    single_s = _time(single, repeat)
+    single_steps = len(controllers) * batch.step_counts(single_duration, dt, None)[0]
+
+    base_steps = batch.step_counts(baseline_duration, dt, None)[0]
+    loop_s = _time(lambda: batch.simulate_batch(model, ap, loads=load0, dt=dt,
+                                                duration=baseline_duration, backend="numpy"))
+    ivp_s = _time(lambda: simulate(model, ap, load=load0, dt=dt, duration=baseline_duration,
+                                   integrator="solve_ivp"))
+    loop_rate, ivp_rate = base_steps / loop_s, base_steps / ivp_s
+    batch_rate = ships * n_steps / batch_s
+    out = {
+        "batch": {"ships": ships, "steps": n_steps, "components": components, "dt": dt,
+                  "controller": "asmc_ndo", "output": "metrics", "seconds": batch_s,
+                  "ship_steps_per_s": batch_rate},
+        "single_run_s": single_s,
+        "single_run": {"controllers": [type(c).__name__ for c in controllers],
+                       "duration_s": single_duration, "steps_per_s": single_steps / single_s},
+        "baselines": {"python_loop_steps_per_s": loop_rate, "solve_ivp_steps_per_s": ivp_rate,
+                      "duration_s": baseline_duration},
+        "ratios": {"batch_vs_python_loop": batch_rate / loop_rate,
+                   "single_vs_python_loop": (single_steps / single_s) / loop_rate,
+                   "batch_vs_solve_ivp": batch_rate / ivp_rate},
+        "peak_rss_mb": peak_rss_mb(),
+        "machine": machine_info(),
+    }
+    if memory_ships:
+        out["memory"] = measure_memory(memory_ships, memory_duration, components, dt)
+    return out
+
+
+_MEMORY_SCRIPT = """
+import json, sys, time
+from coursekeeper.apps.bench import make_loads, peak_rss_mb
+from coursekeeper.engine.batch import simulate_batch
+from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
+from coursekeeper.ship.vessel import NAVAL_VESSEL
+ships, duration, components, dt = int(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3]), \\
+    float(sys.argv[4])
+model = NAVAL_VESSEL.steering_model()
+loads = make_loads(ships, components)
+t0 = time.perf_counter()
+res = simulate_batch(model, AsmcNdoAutopilot(model), loads=loads, duration=duration, dt=dt)
+seconds = time.perf_counter() - t0
+print(json.dumps({"ships": ships, "duration_s": duration, "components": components,
+                  "seconds": seconds, "ship_steps_per_s": ships * res.info["steps"] / seconds,
+                  "peak_rss_mb": peak_rss_mb()}))
+"""
+
+
+def measure_memory(ships: int = 100_000, duration: float = 600.0, components: int = 60,
+                   dt: float = 0.01) -> dict:
+    """Peak resident memory (MB) of a metrics-only ASMC+NDO batch, in a fresh process.
+
+    Returns the child's ``{"ships", "duration_s", "components", "seconds",
+    "ship_steps_per_s", "peak_rss_mb"}``.
+    """
+    cmd = [sys.executable, "-c", _MEMORY_SCRIPT, str(ships), str(duration), str(components),
+           str(dt)]
+    done = subprocess.run(cmd, capture_output=True, text=True, check=True, env=dict(os.environ))
+    return json.loads(done.stdout.strip().splitlines()[-1])

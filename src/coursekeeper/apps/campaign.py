@@ -1,0 +1,531 @@
+"""Campaigns: many seas, headings, speeds, plants and controllers, resumable and distributable.
+
+A campaign file (TOML) names a grid and/or a random sample of run conditions::
+
+    [campaign]
+    duration_s = 600.0      # every run
+    dt_s = 0.01
+    chunk_size = 50         # runs per finished, atomically written chunk
+    samples = 0             # random runs in addition to the grid
+    seed = 0                # seeds the random sample and the model-uncertainty draws
+    uncertainty = 0.0       # +- relative error on each of a1..a4 of the design model
+
+    [grid]                  # lists; the runs are their cartesian product
+    hs_m = [2.0, 4.0]
+    heading_deg = [90.0, 135.0, 180.0]
+    controller = ["asmc", "asmc_ndo"]
+    seed = [1, 2, 3]
+
+    [random]                # [low, high] ranges drawn uniformly per random run
+    hs_m = [1.0, 6.0]
+
+    [asmc_ndo]              # controller settings, as in a run configuration
+    a = 30.0
+
+Condition keys: ``hs_m``, ``period_s``, ``spectrum``, ``heading_deg``, ``speed_kn``,
+``seed`` (sea realisation), ``plant`` (``"1dof"`` eq 9 or ``"4dof"`` truth model),
+``controller`` (``smc``, ``asmc``, ``asmc_ndo``, ``pid``), ``max_angle_deg``, and
+controller settings as ``"<controller>.<key>"`` (for example ``"asmc_ndo.a"``).
+
+The plan (the list of runs) is a pure function of the file, so an interrupted
+campaign resumes by running only the chunks whose files are missing, and the final
+table equals an uninterrupted run's.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from coursekeeper.apps.config import (
+    CONTROLLER_NAMES,
+    SCHEMA,
+    ConfigError,
+    default_config,
+    merge,
+    read_toml,
+    validate,
+)
+from coursekeeper.apps.output_folder import OutputFolder, ordinary_mode
+
+CONDITION_KEYS = {
+    "hs_m": ("sea", "hs_m"), "period_s": ("sea", "period_s"), "spectrum": ("sea", "spectrum"),
+    "heading_deg": ("sea", "heading_deg"), "speed_kn": ("vessel", "speed_kn"),
+    "seed": ("sea", "seed"), "max_angle_deg": ("actuator", "max_angle_deg"),
+}
+PLANTS = ("1dof", "4dof")
+CAMPAIGN_KEYS = {"duration_s": 600.0, "dt_s": 0.01, "chunk_size": 50, "samples": 0, "seed": 0,
+                 "uncertainty": 0.0, "output_dt_s": None}
+MAX_RUNS = 10_000_000
+"""Most runs of one campaign (its plan is held in memory; split larger studies)."""
+DEFAULT_GRID = {"controller": ["asmc", "asmc_ndo"], "plant": ["1dof"], "seed": [1]}
+
+
+def _check_value(problems, where, key, value):
+    """Check one condition value against the run-configuration schema."""
+    if key == "plant":
+        if value not in PLANTS:
+            problems.append(f"{where}.plant must be one of {list(PLANTS)}, got {value!r}")
+        return
+    if key == "controller":
+        if value not in CONTROLLER_NAMES:
+            problems.append(f"{where}.controller must be one of {list(CONTROLLER_NAMES)}, "
+                            f"got {value!r}")
+        return
+    if "." in key:
+        section, name = key.split(".", 1)
+    elif key in CONDITION_KEYS:
+        section, name = CONDITION_KEYS[key]
+    else:
+        problems.append(f"unknown key {where}.{key} = {value!r}")
+        return
+    if section not in SCHEMA or name not in SCHEMA[section]:
+        problems.append(f"unknown key {where}.{key} = {value!r}")
+        return
+    check = SCHEMA[section][name][1]
+    why = check(value) if check else None
+    if why:
+        problems.append(f"{where}.{key} {why}, got {value!r}")
+
+
+def validate_campaign(raw: dict) -> dict:
+    """Check a campaign table and complete it; every problem is reported at once."""
+    problems = []
+    known = {"campaign", "grid", "random", *CONTROLLER_NAMES}
+    for section in raw:
+        if section not in known:
+            problems.append(f"unknown section [{section}] (known: {', '.join(sorted(known))})")
+    camp = dict(CAMPAIGN_KEYS)
+    for key, value in raw.get("campaign", {}).items():
+        if key not in CAMPAIGN_KEYS:
+            problems.append(f"unknown key campaign.{key} = {value!r}")
+            continue
+        camp[key] = value
+    for key in ("duration_s", "dt_s"):
+        v = camp[key]
+        bad = isinstance(v, bool) or not isinstance(v, (int, float))
+        if bad or not math.isfinite(v) or v <= 0:
+            problems.append(f"campaign.{key} must be a number > 0, got {v!r}")
+    for key, low in (("chunk_size", 1), ("samples", 0), ("seed", 0)):
+        v = camp[key]
+        if isinstance(v, bool) or not isinstance(v, int) or v < low:
+            problems.append(f"campaign.{key} must be an integer >= {low}, got {v!r}")
+    u = camp["uncertainty"]
+    if isinstance(u, bool) or not isinstance(u, (int, float)) or not 0.0 <= u < 1.0:
+        problems.append(f"campaign.uncertainty must be in [0, 1), got {u!r}")
+    grid = {**DEFAULT_GRID, **raw.get("grid", {})}
+    for key, values in grid.items():
+        if not isinstance(values, list) or not values:
+            problems.append(f"grid.{key} must be a non-empty list, got {values!r}")
+            continue
+        for value in values:
+            _check_value(problems, "grid", key, value)
+    rand = raw.get("random", {})
+    for key, bounds in rand.items():
+        if key in ("plant", "controller", "spectrum") or not (
+                isinstance(bounds, list) and len(bounds) == 2
+                and all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds)
+                and bounds[0] <= bounds[1]):
+            problems.append(f"random.{key} must be a [low, high] pair of numbers, got {bounds!r}")
+            continue
+        for b in bounds:
+            _check_value(problems, "random", key, int(b) if key == "seed" else float(b))
+    if rand and not camp["samples"]:
+        problems.append("random ranges are given but campaign.samples is 0")
+    lengths = [len(v) for v in grid.values() if isinstance(v, list)]
+    n_runs = math.prod(lengths) + (camp["samples"] if isinstance(camp["samples"], int) else 0)
+    if n_runs > MAX_RUNS:
+        problems.append(f"the campaign has {n_runs:.3g} runs (grid product plus "
+                        f"campaign.samples), more than {MAX_RUNS:,}: split it into campaigns")
+    if isinstance(camp["chunk_size"], int) and camp["chunk_size"] > 100_000:
+        problems.append(f"campaign.chunk_size must be in [1, 100000], got {camp['chunk_size']}")
+    settings = {name: raw[name] for name in CONTROLLER_NAMES if name in raw}
+    try:
+        validate({**settings, "simulation": {"duration_s": camp["duration_s"],
+                                             "dt_s": camp["dt_s"], "controllers": ["smc"],
+                                             "output_dt_s": camp["output_dt_s"] or camp["dt_s"]}}
+                 if not problems else {})
+    except ConfigError as exc:
+        problems.extend(exc.problems)
+    if problems:
+        raise ConfigError(problems)
+    return {"campaign": camp, "grid": grid, "random": rand, "settings": settings}
+
+
+def load_campaign(path) -> dict:
+    """Read and check a campaign TOML file."""
+    return validate_campaign(read_toml(path, "campaign"))
+
+
+def plan_runs(campaign: dict) -> list[dict]:
+    """The ordered list of runs: the grid's product, then the random sample.
+
+    Each run carries its conditions and the uncertainty factors of its design model,
+    drawn from ``campaign.seed`` and the run's index, so the plan is reproducible.
+    """
+    grid = campaign["grid"]
+    keys = sorted(grid)
+    combos = itertools.product(*(grid[k] for k in keys))
+    runs = [dict(zip(keys, combo, strict=True)) for combo in combos]
+    camp = campaign["campaign"]
+    rng = np.random.default_rng([camp["seed"], 0])
+    base = {k: v[0] for k, v in grid.items()}
+    for _ in range(camp["samples"]):
+        run = dict(base)
+        run["controller"] = grid["controller"][rng.integers(len(grid["controller"]))]
+        run["plant"] = grid["plant"][rng.integers(len(grid["plant"]))]
+        for key, (low, high) in sorted(campaign["random"].items()):
+            run[key] = int(rng.integers(int(low), int(high) + 1)) if key == "seed" else float(
+                rng.uniform(low, high))
+        runs.append(run)
+    u = camp["uncertainty"]
+    for i, run in enumerate(runs):
+        run["run_id"] = i
+        draw = np.random.default_rng([camp["seed"], 1, i]).uniform(-u, u, 4) if u else np.zeros(4)
+        for j, f in enumerate(draw, 1):
+            run[f"design_a{j}_factor"] = float(1.0 + f)
+    return runs
+
+
+def run_config(campaign: dict, run: dict) -> dict:
+    """The full run configuration (see :mod:`coursekeeper.apps.config`) of one planned run."""
+    camp = campaign["campaign"]
+    overrides = {"simulation": {"duration_s": camp["duration_s"], "dt_s": camp["dt_s"],
+                                "output_dt_s": camp["output_dt_s"] or camp["dt_s"],
+                                "controllers": [run["controller"]],
+                                "plant": run.get("plant", "1dof")}}
+    for name, table in campaign["settings"].items():
+        overrides.setdefault(name, {}).update(table)
+    for key, value in run.items():
+        if key in CONDITION_KEYS:
+            section, name = CONDITION_KEYS[key]
+        elif "." in key:
+            section, name = key.split(".", 1)
+        else:
+            continue
+        overrides.setdefault(section, {})[name] = value
+    return validate(merge(default_config(), overrides))
+
+
+def plan_digest(campaign: dict, runs: list[dict]) -> str:
+    """A fingerprint of the plan: resuming with another plan is refused."""
+    text = json.dumps({"campaign": campaign, "runs": runs}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+CAMPAIGN_FILES = ("plan.json", "runs.csv", "summary.csv", "*.png", "chunks/chunk-*.json",
+                  ".*.tmp", "chunks/.chunk-*.tmp")
+"""What a campaign writes into its folder (shell patterns, recorded in its manifest)."""
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write a file so that it exists whole or not at all (temp file + rename).
+
+    The file gets the user's ordinary permissions (``tempfile`` alone makes it private).
+    """
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        ordinary_mode(tmp, folder=False)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+# --- running ------------------------------------------------------------------------------
+def _build_run(campaign: dict, run: dict):
+    """Plant, design model, autopilot, loads and actuator of one run (SI objects)."""
+    from coursekeeper.apps.config import build_scenario, make_autopilot
+
+    config = run_config(campaign, run)
+    scenario = build_scenario(merge(config, {"simulation": {"controllers": ["smc"]}}))
+    f = [run[f"design_a{j}_factor"] for j in range(1, 5)]
+    design = scenario.plant.scaled(*f)  # the controller's model, with its errors
+    autopilot = make_autopilot(run["controller"], config, design)
+    return config, scenario, autopilot
+
+
+def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
+    """Simulate a chunk of runs and return one row (inputs + metrics) per run.
+
+    1-DOF runs of one controller go through the batch engine together; truth-model
+    runs are integrated one by one (:func:`coursekeeper.ship.truth.simulate_truth`, compiled).
+    Pure: the same runs give the same rows, wherever they are computed.
+    """
+    from coursekeeper.engine.batch import simulate_batch
+    from coursekeeper.ship.truth import FourDofVessel, simulate_truth
+    from coursekeeper.waves.rao import rao_wave_loads
+
+    camp = campaign["campaign"]
+    rows = {}
+    groups = {}
+    for run in runs:
+        config, scenario, autopilot = _build_run(campaign, run)
+        if run["plant"] == "4dof":
+            truth = FourDofVessel(vessel=scenario.vessel)
+            loads = rao_wave_loads(scenario.components, scenario.sea.heading,
+                                   scenario.vessel.speed)
+            res = simulate_truth(truth, autopilot, loads=loads, actuator=scenario.actuator,
+                                 duration=camp["duration_s"], dt=camp["dt_s"])
+            rows[run["run_id"]] = {**run, **res.metrics()}
+        else:
+            key = (run["controller"], config["actuator"]["max_angle_deg"])
+            groups.setdefault(key, []).append((run, scenario, autopilot))
+    for members in groups.values():
+        batch = simulate_batch([s.plant for _, s, _ in members], [a for _, _, a in members],
+                               loads=[s.load for _, s, _ in members],
+                               actuator=members[0][1].actuator, duration=camp["duration_s"],
+                               dt=camp["dt_s"], output="metrics")
+        for i, (run, _, _) in enumerate(members):
+            rows[run["run_id"]] = {**run, **batch.ship_metrics(i)}
+    return [rows[run["run_id"]] for run in runs]
+
+
+def _read_chunk(out: Path, index: int, digest: str) -> dict | None:
+    """The chunk file's content if it is whole and of plan ``digest``, else None."""
+    try:
+        data = json.loads(_chunk_path(out, index).read_text())
+    except (OSError, ValueError):
+        return None
+    if (not isinstance(data, dict) or data.get("digest") != digest
+            or not isinstance(data.get("rows"), list)):
+        return None
+    return data
+
+
+def _chunk_path(out: Path, index: int) -> Path:
+    return out / "chunks" / f"chunk-{index:05d}.json"
+
+
+def campaign_folder(out_dir, *, overwrite: bool = False) -> OutputFolder:
+    """The checked output folder of a campaign (new, empty, or a campaign's own).
+
+    Made before anything runs (and before any cluster starts), so that a refused
+    or unwritable destination costs nothing; see :mod:`coursekeeper.apps.output_folder`.
+    """
+    return OutputFolder(out_dir, "campaign", resume=True, overwrite=overwrite,
+                        patterns=CAMPAIGN_FILES)
+
+
+def run_campaign(campaign: dict, out_dir, *, client=None, progress: bool = True,
+                 on_chunk=None, overwrite: bool = False) -> Path:
+    """Run (or resume) a campaign into ``out_dir`` and assemble its tables and figures.
+
+    Parameters
+    ----------
+    campaign : dict
+        A checked campaign (:func:`validate_campaign`).
+    out_dir : path or OutputFolder
+        Output folder (new, empty, or this campaign's own, which resumes); chunks are
+        written to ``out_dir/chunks`` as they finish.
+    client : dask.distributed.Client, optional
+        Run the chunks as tasks on this Dask cluster; in-process otherwise.
+    progress : bool
+        Show a progress bar with an ETA (tqdm).
+    on_chunk : callable, optional
+        Called with the chunk index after each chunk is written (used by tests to
+        interrupt a campaign).
+    overwrite : bool
+        Start over in a folder that holds another campaign (its files are deleted,
+        nothing else); without it such a folder is refused.
+    """
+    from tqdm.auto import tqdm
+
+    folder = out_dir if isinstance(out_dir, OutputFolder) else campaign_folder(
+        out_dir, overwrite=overwrite)
+    out = folder.path
+    runs = plan_runs(campaign)
+    digest = plan_digest(campaign, runs)
+    plan_file = out / "plan.json"
+    old = _read_plan(plan_file)
+    if old is not None and old.get("digest") != digest:
+        if not folder.overwrite:
+            raise ConfigError([f"{out} holds another campaign (plan {old.get('digest')}, this "
+                               f"one {digest}): use another --out, or --overwrite to start "
+                               f"over"])
+        folder.clear()
+        old = None
+    (out / "chunks").mkdir(exist_ok=True)
+    ordinary_mode(out / "chunks", folder=True)
+    if old is None:
+        atomic_write_text(plan_file, json.dumps({"digest": digest, "campaign": campaign,
+                                                 "runs": len(runs)}, indent=2, default=str))
+    size = campaign["campaign"]["chunk_size"]
+    chunks = [runs[i:i + size] for i in range(0, len(runs), size)]
+    # a chunk counts as done only if it reads back whole and is this plan's; a damaged one
+    # (a disk error, an edit) is this command's own file and is computed again
+    todo = [i for i in range(len(chunks)) if _read_chunk(out, i, digest) is None]
+    bar = tqdm(total=len(runs), initial=len(runs) - sum(len(chunks[i]) for i in todo),
+               unit="run", disable=not progress, desc="campaign")
+
+    def finish(index, rows):
+        path = _chunk_path(out, index)
+        if _read_chunk(out, index, digest) is None:  # a retried task's chunk is written once
+            atomic_write_text(path, json.dumps({"digest": digest, "rows": rows}))
+        bar.update(len(rows))
+        if on_chunk:
+            on_chunk(index)
+
+    try:
+        if client is None:
+            for i in todo:
+                finish(i, run_chunk(campaign, chunks[i]))
+        else:
+            from distributed import as_completed
+
+            futures = {client.submit(run_chunk, campaign, chunks[i], key=f"chunk-{digest}-{i}",
+                                     pure=False, retries=3): i for i in todo}
+            for future in as_completed(futures):
+                finish(futures[future], future.result())
+    finally:
+        bar.close()
+    assemble(out, campaign, runs, digest)
+    return folder.commit()
+
+
+def _read_plan(path: Path) -> dict | None:
+    """A campaign folder's plan, or None if it has none; a damaged one is refused."""
+    if not path.exists():
+        return None
+    try:
+        plan = json.loads(path.read_text())
+    except (OSError, ValueError):
+        plan = None
+    if not isinstance(plan, dict):
+        raise ConfigError([f"{path} is damaged (not a campaign plan): use another --out"])
+    return plan
+
+
+def assemble(out: Path, campaign: dict, runs: list[dict], digest: str) -> Path:
+    """Gather every chunk into ``runs.csv``, ``summary.csv`` and the figures."""
+    rows = []
+    size = campaign["campaign"]["chunk_size"]
+    for i in range(0, math.ceil(len(runs) / size)):
+        data = _read_chunk(out, i, digest)
+        if data is None:
+            raise RuntimeError(f"{_chunk_path(out, i)} is missing or damaged after the run")
+        rows.extend(data["rows"])
+    rows.sort(key=lambda r: r["run_id"])
+    if [r["run_id"] for r in rows] != list(range(len(runs))):
+        raise RuntimeError("campaign rows are missing or duplicated")
+    columns = list(dict.fromkeys(k for r in rows for k in r))
+    atomic_write_text(out / "runs.csv", _csv(rows, columns))
+    summary = summarise(rows)
+    atomic_write_text(out / "summary.csv", _csv(summary, list(summary[0]) if summary else []))
+    campaign_figures(rows, out)
+    return out
+
+
+def _csv(rows, columns) -> str:
+    import csv
+    import io
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    for r in rows:
+        w.writerow([repr(r[c]) if isinstance(r.get(c), float) else r.get(c, "") for c in columns])
+    return buf.getvalue()
+
+
+SUMMARY_METRICS = ("psi_rms_deg", "yaw_cost", "rudder_cost", "delta_rms_deg",
+                   "saturated_fraction")
+CONDITION_COLUMNS = ("plant", "controller", "spectrum", "hs_m", "period_s", "heading_deg",
+                     "speed_kn", "max_angle_deg")
+
+
+def summarise(rows: list[dict]) -> list[dict]:
+    """Mean and 95 % confidence interval of each metric per controller and condition.
+
+    Runs that differ only in their sea seed, random draws and model-uncertainty
+    factors are pooled. The interval is ``mean +- t(0.975, n-1) s / sqrt(n)``.
+    """
+    from scipy import stats
+
+    keys = [c for c in CONDITION_COLUMNS if any(c in r for r in rows)]
+    groups = {}
+    for r in rows:
+        groups.setdefault(tuple(r.get(k) for k in keys), []).append(r)
+    out = []
+    def order(item):  # numbers numerically, names alphabetically
+        return [(0, v, "") if isinstance(v, (int, float)) else (1, 0, str(v)) for v in item[0]]
+
+    for cond, members in sorted(groups.items(), key=order):
+        row = dict(zip(keys, cond, strict=True))
+        row["runs"] = len(members)
+        for m in SUMMARY_METRICS:
+            v = np.array([r[m] for r in members], dtype=float)
+            mean = float(v.mean())
+            half = (float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / np.sqrt(v.size))
+                    if v.size > 1 else float("nan"))
+            row[f"{m}_mean"], row[f"{m}_ci95"] = mean, half
+        out.append(row)
+    return out
+
+
+def campaign_figures(rows: list[dict], out: Path) -> None:
+    """Yaw RMS against encounter angle (polar) and wave height; rudder vs yaw cost."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from coursekeeper.apps.plots import COLOURS, LABELS
+
+    controllers = list(dict.fromkeys(r["controller"] for r in rows))
+
+    def grouped(x_key):
+        for c in controllers:
+            xs = sorted({r.get(x_key) for r in rows if r["controller"] == c})
+            ys = [np.mean([r["psi_rms_deg"] for r in rows
+                           if r["controller"] == c and r.get(x_key) == x]) for x in xs]
+            yield c, np.array(xs, dtype=float), np.array(ys)
+
+    fig = plt.figure(figsize=(6, 6))
+    ax = fig.add_subplot(projection="polar")
+    for c, xs, ys in grouped("heading_deg"):
+        ax.plot(np.deg2rad(xs), ys, marker="o", label=LABELS.get(c, c), color=COLOURS.get(c))
+    ax.set_theta_zero_location("N")
+    ax.set_theta_direction(-1)
+    ax.set_title("heading error RMS [deg] against encounter angle\n(0 = following, "
+                 "180 = head seas)")
+    ax.legend(loc="lower left", fontsize=8)
+    fig.savefig(out / "yaw_rms_polar.png", dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for c, xs, ys in grouped("hs_m"):
+        ax.plot(xs, ys, marker="o", label=LABELS.get(c, c), color=COLOURS.get(c))
+    ax.set(xlabel="significant wave height Hs [m]", ylabel="heading error RMS [deg]",
+           title="heading error against wave height (mean over the other conditions)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "yaw_rms_vs_hs.png", dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 5))
+    for c in controllers:
+        mine = [r for r in rows if r["controller"] == c]
+        ax.scatter([r["yaw_cost"] for r in mine], [r["rudder_cost"] for r in mine], s=12,
+                   alpha=0.6, label=LABELS.get(c, c), color=COLOURS.get(c))
+    ax.set(xscale="log", xlabel="yaw cost ∫e² dt [rad² s]", ylabel="rudder cost ∫δ² dt [rad² s]",
+           title="rudder cost against yaw cost, one point per run")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "rudder_vs_yaw_cost.png", dpi=110)
+    plt.close(fig)

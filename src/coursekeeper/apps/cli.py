@@ -1,0 +1,552 @@
+"""Command line: ``coursekeeper paper``, ``simulate``, ``campaign``, ``manoeuvres``, ``bench``,
+``autopilot`` and ``shipsim`` (NMEA 0183 over UDP), ``hydro`` (BEM excitation table).
+
+Bad input exits with code 2 and one line per problem naming the option or key,
+without a traceback and before any output folder is created.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+from coursekeeper.validation import InputError
+
+OPTION_KEYS = {
+    # option dest: (section, key)
+    "seed": ("sea", "seed"), "hs": ("sea", "hs_m"), "period": ("sea", "period_s"),
+    "heading": ("sea", "heading_deg"), "spectrum": ("sea", "spectrum"),
+    "components": ("sea", "components"), "disturbance": ("sea", "disturbance"),
+    "speed": ("vessel", "speed_kn"), "duration": ("simulation", "duration_s"),
+    "dt": ("simulation", "dt_s"), "output_dt": ("simulation", "output_dt_s"),
+    "integrator": ("simulation", "integrator"), "setpoint": ("simulation", "setpoint_deg"),
+    "rudder_limit": ("actuator", "max_angle_deg"), "plant": ("simulation", "plant"),
+}
+
+
+class UsageError(InputError):
+    """Bad command-line input: printed as one line per problem, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own errors: same exit code 2, no usage dump
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _controllers(text):
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    return names
+
+
+def _add_scenario_options(p):
+    p.add_argument("--config", help="TOML configuration file (defaults: the paper's Section IV)")
+    p.add_argument("--out", default="results", help="output folder (default: results); "
+                   "made if missing, refused if it holds anything coursekeeper did not write")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a previous output of the same command in --out")
+    p.add_argument("--seed", type=int, help="sea realisation seed")
+    p.add_argument("--hs", type=float, help="significant wave height, m")
+    p.add_argument("--period", type=float, help="wave period, s (T1 for ITTC, Tp otherwise)")
+    p.add_argument("--heading", type=float, help="encounter angle, deg (180 = head seas)")
+    p.add_argument("--spectrum", help="ittc | pm | jonswap")
+    p.add_argument("--components", type=int, help="number of wave components")
+    p.add_argument("--speed", type=float, help="ship speed, kn")
+    p.add_argument("--duration", type=float, help="simulated time, s")
+    p.add_argument("--dt", type=float, help="RK4 step, s")
+    p.add_argument("--output-dt", dest="output_dt", type=float, help="stored sample step, s")
+    p.add_argument("--integrator", help="rk4 | solve_ivp")
+    p.add_argument("--disturbance", help="strip | rao | bem (wave yaw moment source: strip "
+                   "theory, VERES RAO table, capytaine BEM table)")
+    p.add_argument("--controllers", type=_controllers, help="comma list: smc,asmc,asmc_ndo,pid")
+    p.add_argument("--setpoint", type=float, help="heading setpoint, deg (heading change)")
+    p.add_argument("--rudder-limit", dest="rudder_limit", type=float, help="rudder limit, deg")
+    p.add_argument("--quiet", action="store_true", help="no progress messages")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="coursekeeper", description="Ship course-keeping autopilots: "
+                     "SMC, ASMC, ASMC+NDO and PID on a naval vessel in an ITTC sea.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    paper = sub.add_parser("paper", help="reproduce the paper's Section IV (figures, "
+                           "Table 1, metrics, report)")
+    _add_scenario_options(paper)
+    paper.add_argument("--report-seeds", dest="report_seeds", type=int, default=3,
+                       help="seeds per point of the report's sweeps (default 3)")
+    sim = sub.add_parser("simulate", help="one run of any configuration")
+    _add_scenario_options(sim)
+    sim.add_argument("--plant", help="1dof (eq 9, default) | 4dof (surge-sway-roll-yaw truth "
+                     "model in RAO wave forces)")
+    camp = sub.add_parser("campaign", help="many runs over a grid/random sample of conditions "
+                          "(resumable; local or Dask)")
+    camp.add_argument("config", help="campaign TOML file")
+    camp.add_argument("--out", required=True, help="output folder (resumes if it holds "
+                      "this campaign)")
+    camp.add_argument("--overwrite", action="store_true",
+                      help="start over in an --out that holds another campaign")
+    camp.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. "
+                      "tcp://10.0.0.5:8786")
+    camp.add_argument("--workers", type=int, help="start a local Dask cluster of N workers")
+    camp.add_argument("--quiet", action="store_true", help="no progress bar")
+    man = sub.add_parser("manoeuvres", help="turning circle and zig-zags of both plant "
+                         "models with the IMO criteria")
+    man.add_argument("--out", default="manoeuvres", help="output folder (default: "
+                     "manoeuvres)")
+    man.add_argument("--overwrite", action="store_true",
+                     help="replace a previous manoeuvres output in --out")
+    man.add_argument("--quiet", action="store_true", help="no progress messages")
+    ap = sub.add_parser("autopilot", help="real-time autopilot on NMEA 0183 over UDP "
+                        "(HDT/HDG, ROT, RSA, HSC in; ROR out)")
+    ap.add_argument("--listen", default="127.0.0.1:10110", help="HOST:PORT to receive "
+                    "sentences on (default 127.0.0.1:10110, this machine; 0.0.0.0:PORT for "
+                    "every interface)")
+    ap.add_argument("--allow", metavar="ADDR,...", help="senders read, comma list of IP "
+                    "addresses or networks (default: this machine only, 127.0.0.0/8 and ::1)")
+    ap.add_argument("--accept-hsc", dest="accept_hsc", action="store_true",
+                    help="take HSC heading commands from allowed senders as the setpoint "
+                    "(default: ignored); each change is logged and raises an ALR alarm")
+    for flag, what in (("--heading-talker", "HDT/HDG"), ("--rate-talker", "ROT"),
+                       ("--rudder-talker", "RSA")):
+        ap.add_argument(flag, metavar="TALKER,...", help=f"read {what} only from these "
+                        f"talkers, comma list (e.g. HE,HC; default: any)")
+    ap.add_argument("--max-rot", dest="max_rot", type=float, help="largest rate of turn "
+                    "read, deg/min (default: 3 times the design model's steady turn at "
+                    "full rudder)")
+    ap.add_argument("--send", required=True, help="HOST:PORT the rudder orders go to")
+    ap.add_argument("--controller", default="asmc_ndo", help="smc | asmc | asmc_ndo | pid")
+    ap.add_argument("--config", help="TOML configuration (controller settings, design model)")
+    ap.add_argument("--setpoint", type=float, help="heading setpoint, deg true (default: the "
+                    "heading when it engages; an accepted HSC overrides)")
+    ap.add_argument("--rate", type=float, default=20.0, help="control rate, Hz (default 20)")
+    ap.add_argument("--duration", type=float, help="stop after this many seconds")
+    ap.add_argument("--timeout", type=float, default=1.0,
+                    help="sensor age beyond which it stops steering, s (default 1)")
+    ap.add_argument("--quiet", action="store_true", help="no status lines")
+    ship = sub.add_parser("shipsim", help="simulated ship on NMEA 0183 over UDP (sends HDT, "
+                          "ROT, RSA; obeys ROR), for trying an autopilot")
+    ship.add_argument("--listen", default="127.0.0.1:10111", help="HOST:PORT for rudder "
+                      "orders (default 127.0.0.1:10111, this machine)")
+    ship.add_argument("--allow", metavar="ADDR,...", help="senders obeyed, comma list of "
+                      "IP addresses or networks (default: this machine only, 127.0.0.0/8 "
+                      "and ::1)")
+    ship.add_argument("--send", required=True, help="HOST:PORT the sensor sentences go to")
+    ship.add_argument("--config", help="TOML configuration (vessel, sea, actuator)")
+    for flag, kind, text in (("--seed", int, "sea realisation seed"),
+                             ("--hs", float, "significant wave height, m"),
+                             ("--period", float, "wave period, s"),
+                             ("--heading", float, "encounter angle, deg (180 = head seas)"),
+                             ("--spectrum", str, "ittc | pm | jonswap"),
+                             ("--components", int, "number of wave components"),
+                             ("--disturbance", str, "strip | rao | bem"),
+                             ("--speed", float, "ship speed, kn"),
+                             ("--duration", float, "stop after this many seconds"),
+                             ("--dt", float, "RK4 step, s (default: 1/rate in steps of at "
+                              "most 0.05 s)")):
+        ship.add_argument(flag, type=kind, help=text)
+    ship.add_argument("--rudder-limit", dest="rudder_limit", type=float, help="rudder limit, deg")
+    ship.add_argument("--plant", help="1dof (eq 9, default) | 4dof (surge-sway-roll-yaw truth "
+                      "model in RAO wave forces)")
+    ship.add_argument("--quiet", action="store_true", help="no status lines")
+    ship.add_argument("--psi0", type=float, default=10.0, help="initial heading, deg")
+    ship.add_argument("--rate", type=float, default=20.0, help="sentence rate, Hz (default 20)")
+    ship.add_argument("--heading-noise", dest="heading_noise", type=float, default=0.0,
+                      help="gyro noise, standard deviation in deg (default 0)")
+    ship.add_argument("--rot-noise", dest="rot_noise", type=float, default=0.0,
+                      help="rate-of-turn noise, standard deviation in deg/min (default 0)")
+    ship.add_argument("--noise-seed", dest="noise_seed", type=int, default=0,
+                      help="seed of the sensor noise (default 0)")
+    hydro = sub.add_parser("hydro", help="BEM wave excitation table of a hull (capytaine; "
+                           "pip install 'coursekeeper[bem]')")
+    hydro.add_argument("--out", required=True, help="JSON table to write (read by "
+                       "sea.bem_table)")
+    hydro.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+    src = hydro.add_mutually_exclusive_group()
+    src.add_argument("--hull-csv", dest="hull_csv", help="section table CSV (x,breadth,draught; "
+                     "x from the AP); default: the naval vessel's stand-in hull")
+    src.add_argument("--mesh", help="mesh file capytaine reads (x forward, y port, z up, z = 0 "
+                     "waterline); its immersed part is used")
+    hydro.add_argument("--x-origin", dest="x_origin", type=float, default=None,
+                       help="body origin: from the AP for --hull-csv (default 23.79 m), or its "
+                       "x in the mesh file's coordinates for --mesh (default 0)")
+    hydro.add_argument("--omega", default="0.2:3.0:41",
+                       help="wave frequencies MIN:MAX:N, rad/s (default 0.2:3.0:41)")
+    hydro.add_argument("--headings", default="0:180:13",
+                       help="encounter angles MIN:MAX:N, deg (0 following, 180 head seas; "
+                       "default 0:180:13)")
+    hydro.add_argument("--panels", default="60,8,4",
+                       help="panels NX,NY,NZ along, across, down (sections; default 60,8,4)")
+    hydro.add_argument("--rho", type=float, default=1014.0, help="water density, kg/m^3")
+    hydro.add_argument("--no-lid", dest="lid", action="store_false",
+                       help="no waterplane lid (irregular frequencies are then not removed)")
+    hydro.add_argument("--quiet", action="store_true", help="no progress bar")
+    bench = sub.add_parser("bench", help="measure simulation speed")
+    bench.add_argument("--json", action="store_true", help="print one JSON object")
+    bench.add_argument("--ships", type=int, default=2000)
+    bench.add_argument("--duration", type=float, default=60.0)
+    return parser
+
+
+def _config_from_args(args) -> dict:
+    from coursekeeper.apps.config import merge, read_toml, validate
+
+    # the file is validated together with the options, once: an option may settle what
+    # the file left to its default (sea.disturbance = "auto" follows simulation.plant)
+    config = read_toml(args.config, "config") if args.config is not None else {}
+    overrides = {}
+    for dest, (section, key) in OPTION_KEYS.items():
+        value = getattr(args, dest, None)
+        if value is not None:
+            overrides.setdefault(section, {})[key] = value
+    if getattr(args, "controllers", None) is not None:
+        overrides.setdefault("simulation", {})["controllers"] = args.controllers
+    return validate(merge(config, overrides))
+
+
+def _option_names(problems):
+    """Name the command-line option beside the configuration key it set."""
+    flags = {f"{s}.{k}": "--" + d.replace("_", "-") for d, (s, k) in OPTION_KEYS.items()}
+    flags["simulation.controllers"] = "--controllers"
+    out = []
+    for p in problems:
+        key = next((k for k in flags if p.startswith(k + " ")), None)
+        out.append(f"{p} (option {flags[key]} or key {key})" if key else p)
+    return out
+
+
+def _cmd_paper(args, say):
+    from coursekeeper.apps.output_folder import OutputFolder
+    from coursekeeper.apps.paper import metrics_document, run_paper, write_paper_files
+    from coursekeeper.apps.report import experiment_figures, render_report, run_experiments
+
+    if not 1 <= args.report_seeds <= 100:
+        raise UsageError(f"--report-seeds must be in [1, 100], got {args.report_seeds}")
+    config = _config_from_args(args)
+    if config["simulation"]["plant"] != "1dof":
+        raise UsageError("paper reproduces Section IV on the 1-DOF model (simulation.plant = "
+                         "'1dof'); run the truth model with: coursekeeper simulate --plant 4dof")
+    with OutputFolder(args.out, "paper", overwrite=args.overwrite) as staging:
+        scenario, results, document = run_paper(config, progress=say)
+        seeds = tuple(range(config["sea"]["seed"], config["sea"]["seed"] + args.report_seeds))
+        exp = run_experiments(config, seeds=seeds, progress=say)
+        document = metrics_document(scenario, document["controllers"], document["claims"])
+        document["report_experiments"] = exp
+        write_paper_files(staging, scenario, results, document,
+                          render_report(document, exp, scenario.config),
+                          extra_figures=experiment_figures(exp))
+    out = args.out
+    for c in document["claims"]:
+        say(f"claim: {c['claim']}: paper {c['paper']}, ours "
+            f"{c['ours'] if isinstance(c['ours'], str) else round(c['ours'], 2)} "
+            f"-> {'holds' if c['holds'] else 'does not hold'}")
+    say(f"wrote {out}")
+
+
+def _cmd_simulate(args, say):
+    from coursekeeper.apps.config import build_scenario
+    from coursekeeper.apps.output_folder import OutputFolder
+    from coursekeeper.apps.paper import (
+        controller_metrics,
+        metrics_document,
+        run_scenario,
+        write_paper_files,
+    )
+
+    config = _config_from_args(args)
+    scenario = build_scenario(config)
+    with OutputFolder(args.out, "simulate", overwrite=args.overwrite) as staging:
+        results = run_scenario(scenario, progress=say)
+        metrics = controller_metrics(results)
+        step = scenario.setpoint - scenario.psi0
+        if step != 0.0:
+            for name, res in results.items():
+                m = res.metrics(step_change=step)
+                metrics[name].update({k: m[k] for k in ("rise_time_s", "overshoot_pct",
+                                                        "settling_time_s")})
+        document = metrics_document(scenario, metrics, [])
+        lines = ["# Simulation", "", f"Configuration: see config.toml. Controllers: "
+                 f"{', '.join(results)}.", "", "See table1.md for the metrics.", ""]
+        write_paper_files(staging, scenario, results, document, "\n".join(lines))
+    say(f"wrote {args.out}")
+
+
+def _cmd_campaign(args, say):
+    from coursekeeper.apps.campaign import campaign_folder, load_campaign, run_campaign
+
+    if args.scheduler and args.workers:
+        raise UsageError("give --scheduler or --workers, not both")
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    campaign = load_campaign(args.config)
+    folder = campaign_folder(args.out, overwrite=args.overwrite)  # before any cluster starts
+    client = cluster = None
+    try:
+        if args.scheduler or args.workers:
+            try:
+                from distributed import Client, LocalCluster
+            except ImportError:
+                raise UsageError("--scheduler/--workers need dask: pip install "
+                                 "'coursekeeper[dask]'") from None
+            if args.scheduler:
+                client = Client(args.scheduler)
+            else:
+                cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1,
+                                       processes=True, host="127.0.0.1",
+                                       dashboard_address=None)
+                client = Client(cluster)
+            say(f"dask: {client}")
+        out = run_campaign(campaign, folder, client=client, progress=not args.quiet)
+    except KeyboardInterrupt:
+        print("interrupted: finished chunks are kept; run the same command to resume",
+              file=sys.stderr)
+        raise
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    say(f"wrote {out}/runs.csv, summary.csv and figures")
+
+
+def _cmd_manoeuvres(args, say):
+    from coursekeeper.apps.manoeuvres import manoeuvre_report
+
+    doc = manoeuvre_report(args.out, overwrite=args.overwrite)
+    for label, d in doc.items():
+        ok = all(row["passes"] for row in d["imo"].values())
+        say(f"{label}: tactical diameter {d['tactical_diameter_m']:.0f} m, "
+            f"IMO criteria {'met' if ok else 'NOT met'}")
+    say(f"wrote {args.out}")
+
+
+def _grid(text, option, low, high):
+    """``MIN:MAX:N`` of an option as an evenly spaced grid within [low, high]."""
+    import numpy as np
+
+    try:
+        lo, hi, n = text.split(":")
+        lo, hi, n = float(lo), float(hi), int(n)
+    except ValueError:
+        raise UsageError(f"{option} must be MIN:MAX:N, got {text!r}") from None
+    if not (low <= lo and hi <= high and (lo < hi if n > 1 else lo == hi) and 1 <= n <= 500):
+        raise UsageError(f"{option} must have {low} <= MIN < MAX <= {high} and 1 <= N <= 500, "
+                         f"got {text!r}")
+    return np.linspace(lo, hi, n)
+
+
+def _cmd_hydro(args, say):
+    from pathlib import Path
+
+    from coursekeeper.ship.hull import NAVAL_VESSEL_X_ORIGIN_FROM_AP, load_sections_csv
+    from coursekeeper.waves.bem import compute_table, save_table
+
+    out = Path(args.out)
+    if out.exists() and not args.overwrite:
+        raise UsageError(f"--out {out} exists; pass --overwrite to replace it")
+    if out.parent and not out.parent.is_dir():
+        raise UsageError(f"--out: no folder {out.parent}")
+    omegas = _grid(args.omega, "--omega", 1e-3, 20.0)
+    headings = _grid(args.headings, "--headings", 0.0, 180.0)
+    try:
+        panels = tuple(int(v) for v in args.panels.split(","))
+    except ValueError:
+        panels = ()
+    if len(panels) != 3 or not all(1 <= p <= 400 for p in panels):
+        raise UsageError(f"--panels must be NX,NY,NZ with each in [1, 400], got {args.panels!r}")
+    if not 500.0 <= args.rho <= 1100.0:
+        raise UsageError(f"--rho must be in [500, 1100] kg/m^3, got {args.rho}")
+    hull = None
+    if args.hull_csv is not None:
+        origin = NAVAL_VESSEL_X_ORIGIN_FROM_AP if args.x_origin is None else args.x_origin
+        try:
+            hull = load_sections_csv(args.hull_csv, x_origin_from_ap=origin)
+        except OSError as exc:
+            raise UsageError(f"--hull-csv: cannot read {args.hull_csv}: {exc}") from None
+    say(f"hydro: {len(omegas)} frequencies x {len(headings)} headings, "
+        f"{'mesh ' + args.mesh if args.mesh else (hull.name if hull else 'naval vessel')}")
+    doc = compute_table(hull, mesh_file=args.mesh,
+                        mesh_x_origin=0.0 if args.x_origin is None else args.x_origin,
+                        omegas=omegas, headings_deg=headings, resolution=panels, lid=args.lid,
+                        rho=args.rho, progress=not args.quiet)
+    save_table(doc, out)
+    say(f"hydro: {doc['meta']['hull_panels']} hull + {doc['meta']['lid_panels']} lid panels, "
+        f"solved in {doc['meta']['solve_seconds']:.1f} s; wrote {out}")
+
+
+def _cmd_bench(args, say):
+    try:
+        from coursekeeper.apps.bench import run_benchmark
+    except ImportError as exc:
+        raise UsageError(f"bench: the benchmark needs the batch engine ({exc})") from None
+    if not 1 <= args.ships <= 1_000_000:
+        raise UsageError(f"--ships must be in [1, 1000000], got {args.ships}")
+    if not 0 < args.duration <= 3600:  # also refuses NaN
+        raise UsageError(f"--duration must be in (0, 3600] s, got {args.duration}")
+    result = run_benchmark(ships=args.ships, duration=args.duration)
+    print(json.dumps(result, indent=None if args.json else 2))
+
+
+def _address(text, option):
+    from coursekeeper.nmea.realtime import parse_address
+
+    try:
+        return parse_address(text, option)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def _nmea_modules():
+    try:
+        from coursekeeper.nmea import autopilot as nmea
+        from coursekeeper.nmea import realtime
+    except ImportError as exc:
+        raise UsageError(f"NMEA needs pynmea2 ({exc}): pip install 'coursekeeper[nmea]'") from None
+    return nmea, realtime
+
+
+def _cmd_autopilot(args, say):
+    import numpy as np
+
+    from coursekeeper.apps.config import (
+        build_scenario,
+        default_config,
+        load_config,
+        make_autopilot,
+        validate,
+    )
+
+    nmea, realtime = _nmea_modules()
+    listen, send = _address(args.listen, "--listen"), _address(args.send, "--send")
+    if not args.rate > 0 or (args.duration is not None and not args.duration > 0):
+        raise UsageError(f"--rate and --duration must be > 0, got {args.rate}, {args.duration}")
+    config = validate(load_config(args.config) if args.config else default_config())
+    if args.controller not in ("smc", "asmc", "asmc_ndo", "pid"):
+        raise UsageError(f"--controller must be smc, asmc, asmc_ndo or pid, got "
+                         f"{args.controller!r}")
+    if not args.timeout > 0:
+        raise UsageError(f"--timeout must be > 0, got {args.timeout}")
+    if args.max_rot is not None and not args.max_rot > 0:
+        raise UsageError(f"--max-rot must be > 0 deg/min, got {args.max_rot}")
+    allow = None if args.allow is None else realtime.parse_networks(args.allow, "--allow")
+    talkers = {q: nmea.parse_talkers(text, flag) for q, text, flag in (
+        ("heading", args.heading_talker, "--heading-talker"),
+        ("yaw_rate", args.rate_talker, "--rate-talker"),
+        ("rudder", args.rudder_talker, "--rudder-talker")) if text is not None}
+    design = build_scenario(config).plant  # the design model of the configured vessel
+    law = make_autopilot(args.controller, config, design)
+    if args.rate * law.max_step < 0.5:
+        say(f"warning: observer gain {1 / law.max_step:g} 1/s at {args.rate:g} Hz "
+            f"(a T = {1 / (law.max_step * args.rate):.1f} > 2): the sampled loop oscillates; "
+            f"raise --rate above {0.5 / law.max_step:g} Hz")
+    setpoint = None if args.setpoint is None else float(np.deg2rad(args.setpoint))
+    pilot = nmea.NmeaAutopilot(law, setpoint=setpoint, timeout=args.timeout, design=design,
+                               accept_hsc=args.accept_hsc, talkers=talkers,
+                               max_rate=None if args.max_rot is None
+                               else float(np.deg2rad(args.max_rot)) / 60.0)
+    last, changes = [-1.0], [0]
+
+    def report(t, p):
+        if p.hsc_changes != changes[0]:  # every accepted heading command, at once
+            changes[0] = p.hsc_changes
+            _, old, new, sender = p.last_hsc
+            was = "-" if old is None else f"{np.rad2deg(old):.1f}"
+            say(f"setpoint {was} -> {np.rad2deg(new):.1f} deg by HSC from {sender[0]}")
+        if t - last[0] >= 1.0:
+            last[0] = t
+            e = p.heading_error(t)
+            err = "-" if e is None else f"{np.rad2deg(e):+.2f} deg"
+            say(f"{p.status}: heading error {err}, refused sentences {p.errors}, "
+                f"ignored {p.ignored}, datagrams refused {link.refused}")
+
+    with realtime.UdpLink(listen, send, allow=allow) as link:
+        say(f"autopilot {args.controller}: listening on {link.address[0]}:{link.address[1]} "
+            f"(senders {', '.join(map(str, link.allow))}), orders to {send[0]}:{send[1]}, "
+            f"{args.rate:g} Hz, HSC {'accepted' if args.accept_hsc else 'ignored'}")
+        realtime.run_autopilot(pilot, link, rate=args.rate, duration=args.duration,
+                               on_tick=report)
+
+
+def _cmd_shipsim(args, say):
+    import math
+
+    import numpy as np
+
+    from coursekeeper.apps.config import build_scenario
+    from coursekeeper.engine.stepper import HeldRudderShip
+
+    _, realtime = _nmea_modules()
+    listen, send = _address(args.listen, "--listen"), _address(args.send, "--send")
+    if not args.rate > 0 or (args.duration is not None and not args.duration > 0):
+        raise UsageError(f"--rate and --duration must be > 0, got {args.rate}, {args.duration}")
+    allow = None if args.allow is None else realtime.parse_networks(args.allow, "--allow")
+    config = _config_from_args(args)
+    scenario = build_scenario(config)
+    period = 1.0 / args.rate
+    dt = period / math.ceil(period / (args.dt or 0.05) - 1e-9)  # divides the period
+    if args.heading_noise < 0 or args.rot_noise < 0:
+        raise UsageError(f"--heading-noise and --rot-noise must be >= 0, got "
+                         f"{args.heading_noise}, {args.rot_noise}")
+    if config["simulation"]["plant"] == "4dof":
+        from coursekeeper.ship.truth import FourDofVessel
+        from coursekeeper.waves.rao import rao_wave_loads
+
+        plant = FourDofVessel(vessel=scenario.vessel)
+        load = rao_wave_loads(scenario.components, scenario.sea.heading, scenario.vessel.speed)
+    else:
+        plant, load = scenario.plant, scenario.load
+    ship = realtime.NmeaShip(
+        HeldRudderShip(plant, load, scenario.actuator, dt=dt, psi0=np.deg2rad(args.psi0)),
+        heading_noise=np.deg2rad(args.heading_noise),
+        rate_noise=np.deg2rad(args.rot_noise) / 60.0, rng=args.noise_seed)
+    last = [-1.0]
+
+    def report(t, s):
+        if t - last[0] >= 1.0:
+            last[0] = t
+            say(f"t {s.ship.t:7.1f} s: heading {np.rad2deg(s.ship.psi) % 360:7.2f} deg, "
+                f"rudder {np.rad2deg(s.ship.rudder):+6.2f} deg")
+
+    with realtime.UdpLink(listen, send, allow=allow) as link:
+        say(f"ship: listening on {link.address[0]}:{link.address[1]} (senders "
+            f"{', '.join(map(str, link.allow))}), sensors to "
+            f"{send[0]}:{send[1]}, {args.rate:g} Hz")
+        realtime.run_ship(ship, link, rate=args.rate, duration=args.duration, on_tick=report)
+
+
+def _one_line(exc) -> str:
+    """An error message on one line, at most 300 characters (values may be long)."""
+    text = " ".join(str(exc).split())
+    return text if len(text) <= 300 else text[:297] + "..."
+
+
+def main(argv=None) -> int:
+    from coursekeeper.apps.config import ConfigError
+
+    t0 = time.perf_counter()
+    try:
+        args = build_parser().parse_args(argv)
+        say = (lambda msg: None) if getattr(args, "quiet", False) else (
+            lambda msg: print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr))
+        commands = {"paper": _cmd_paper, "simulate": _cmd_simulate, "campaign": _cmd_campaign,
+                    "manoeuvres": _cmd_manoeuvres, "bench": _cmd_bench,
+                    "autopilot": _cmd_autopilot, "shipsim": _cmd_shipsim,
+                    "hydro": _cmd_hydro}
+        commands[args.command](args, say)
+    except UsageError as exc:
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except ConfigError as exc:
+        for line in _option_names(exc.problems):
+            print(f"error: {_one_line(line)}", file=sys.stderr)
+        return 2
+    except InputError as exc:  # a validated dataclass or file reader refused a value
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

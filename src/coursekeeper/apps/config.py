@@ -1,0 +1,588 @@
+"""Run configuration: a TOML file in people's units, checked before any work starts.
+
+Degrees, knots and seconds live here (the edge); :func:`build_scenario` turns a
+checked configuration into SI objects. Every problem in a configuration is
+reported at once, one line per problem naming the key and the value, by
+:class:`ConfigError`.
+
+The default configuration is the paper's Section IV (see :func:`paper_config`).
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+
+import tomli_w
+
+from coursekeeper.validation import InputError
+
+CONTROLLER_NAMES = ("smc", "asmc", "asmc_ndo", "pid")
+"""Autopilots known to the configuration (``pid`` is the baseline, not in the paper)."""
+
+MAX_COMPONENTS = 10_000
+"""Most wave components a sea may have (60 in the paper; 10,000 resolve any spectrum)."""
+
+MAX_STORED_VALUES = 200_000_000
+"""Most stored signal values of one run (about 1.6 GB of float64, more as CSV text)."""
+
+MAX_WORK = 1e12
+"""Most integration work of one run, in step x (components + 45) units.
+
+The compiled engine does about 3e8 of these a second on one core (measured on the
+2-core development machine), so this is about an hour; the numpy engine is slower.
+"""
+
+WORK_RATE = 3e8
+"""Step x (components + 45) units per second of the compiled engine, for estimates."""
+
+SIGNALS_PER_CONTROLLER = 16
+"""Stored signals of one controller's run (an upper bound, for the memory estimate)."""
+
+
+class ConfigError(InputError):
+    """A configuration with one or more problems; ``problems`` lists them."""
+
+    def __init__(self, problems: list[str]):
+        self.problems = list(problems)
+        super().__init__("; ".join(self.problems))
+
+
+def _described(check, text: str):
+    check.text = text  # the valid values, for the configuration reference
+    return check
+
+
+def _num(low=-math.inf, high=math.inf, low_open=False):
+    left = "(" if low_open else "["
+    span = f"{left}{low:g}, {high:g}]"
+
+    def check(v):
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            return "must be a number"
+        if not math.isfinite(v):
+            return "must be finite"
+        if (v <= low if low_open else v < low) or v > high:
+            return f"must be in {span}"
+        return None
+    return _described(check, f"number in {span}")
+
+
+def _int(low=1, high=None):
+    def check(v):
+        if isinstance(v, bool) or not isinstance(v, int):
+            return "must be an integer"
+        if high is not None and not low <= v <= high:
+            return f"must be in [{low}, {high}]"
+        return None if v >= low else f"must be >= {low}"
+    return _described(check, f"integer in [{low}, {high}]" if high is not None
+                      else f"integer >= {low}")
+
+
+def _choice(*choices):
+    def check(v):
+        return None if v in choices else f"must be one of {list(choices)}"
+    return _described(check, "one of " + ", ".join(f"`{c}`" for c in choices))
+
+
+def _bool(v):
+    return None if isinstance(v, bool) else "must be true or false"
+
+
+_bool.text = "`true` or `false`"
+
+
+def _optional(check):
+    def wrapped(v):
+        return None if v is None else check(v)
+    return _described(wrapped, f"{check.text} (optional)")
+
+
+def _text(v):
+    return None if isinstance(v, str) and v and len(v) <= 100 else (
+        "must be a non-empty name of at most 100 characters")
+
+
+_text.text = "text, 1 to 100 characters"
+
+
+def _path(v):
+    return None if isinstance(v, str) and v else "must be a path"
+
+
+_path.text = "path of a CSV file"
+
+
+def _json_path(v):
+    return _path(v)
+
+
+_json_path.text = "path of a JSON excitation table (from `coursekeeper hydro`)"
+
+
+POSITIVE = _num(0.0, low_open=True)
+FINITE = _num()
+
+
+def _in(low, high, low_open=False):
+    return _num(low, high, low_open=low_open)
+
+
+# section -> key -> (default, check). ``None`` defaults are optional keys. Every number has
+# a physical range: wide enough for any ship and sea this toolkit models, narrow enough that
+# a typo (a wave height of 1e308, a speed of -15) is refused here with its key and value.
+SCHEMA = {
+    "vessel": {
+        "name": ("naval_vessel", _text),
+        "speed_kn": (15.0, _in(0.0, 60.0, low_open=True)),
+        "rudder_arm_m": (None, _optional(_in(0.0, 500.0, low_open=True))),
+        "rudder_stall": (False, _bool),
+        # Your own ship: any of these replaces the naval vessel's value (SI units).
+        "lpp_m": (None, _optional(_in(1.0, 500.0))),
+        "beam_m": (None, _optional(_in(0.1, 100.0))),
+        "draught_m": (None, _optional(_in(0.1, 40.0))),
+        "displacement_m3": (None, _optional(_in(0.0, 1e6, low_open=True))),
+        "rho_kg_m3": (None, _optional(_in(950.0, 1100.0))),
+        "izz_kg_m2": (None, _optional(_in(0.0, 1e15, low_open=True))),
+        "xg_m": (None, _optional(_in(-250.0, 250.0))),
+        "lcg_m": (None, _optional(_in(-500.0, 500.0))),
+        "rudder_count": (None, _optional(_int(1, 8))),
+        "rudder_area_m2": (None, _optional(_in(0.0, 500.0, low_open=True))),
+        "rudder_lift_slope_per_deg": (None, _optional(_in(0.0, 1.0, low_open=True))),
+        "rudder_stall_deg": (None, _optional(_in(0.0, 90.0, low_open=True))),
+        **{name: (None, _optional(_in(-1e15, 1e15))) for name in (
+            "Y_vdot", "Y_rdot", "Y_uv", "Y_ur", "Y_vv", "Y_vr", "Y_rv", "Y_rr",
+            "N_vdot", "N_rdot", "N_uv", "N_ur", "N_rr", "N_rv", "N_vv")},
+    },
+    "sea": {
+        "spectrum": ("ittc", _choice("ittc", "pm", "jonswap")),
+        "hs_m": (4.0, _in(0.0, 30.0)),
+        "period_s": (8.0, _in(1.0, 30.0)),
+        "heading_deg": (135.0, _in(0.0, 360.0)),
+        "components": (60, _int(1, MAX_COMPONENTS)),
+        "seed": (1, _int(0, 2**63 - 1)),
+        "random_frequencies": (False, _bool),
+        "gamma": (3.3, _in(1.0, 20.0)),
+        # "auto": strip theory on the 1-DOF model, the RAO table on the 4-DOF truth model
+        # (which needs sway force and roll moment too); see disturbance_source().
+        # "bem": the capytaine excitation table (coursekeeper.waves.bem; bem_table or packaged).
+        "disturbance": ("auto", _choice("auto", "strip", "rao", "bem")),
+        "depth_factor": ("exact", _choice("exact", "paper")),
+        "hull_csv": (None, _optional(_path)),
+        "bem_table": (None, _optional(_json_path)),
+    },
+    "actuator": {
+        "max_angle_deg": (35.0, _in(0.0, 90.0, low_open=True)),
+        "max_rate_deg_s": (None, _optional(_in(0.0, 100.0, low_open=True))),
+        "time_constant_s": (None, _optional(_in(0.0, 100.0, low_open=True))),
+    },
+    "simulation": {
+        "duration_s": (600.0, _in(0.0, 1e7, low_open=True)),
+        "dt_s": (0.01, _in(0.0, 1.0, low_open=True)),
+        "output_dt_s": (0.1, _in(0.0, 1e7, low_open=True)),
+        "integrator": ("rk4", _choice("rk4", "solve_ivp")),
+        "plant": ("1dof", _choice("1dof", "4dof")),
+        "psi0_deg": (0.0, _in(-360.0, 360.0)),
+        "setpoint_deg": (0.0, _in(-360.0, 360.0)),
+        "controllers": (list(CONTROLLER_NAMES), None),  # checked separately
+    },
+    "smc": {
+        "eta": (2.0, _in(0.0, 1e6, low_open=True)), "k": (0.1, _in(-1e6, 1e6)),
+        "phi": (1.0, _in(0.0, 1e6, low_open=True)),
+        "switching": ("tanh", _choice("tanh", "sign")),
+        "gain_units": ("deg", _choice("deg", "rad")),
+    },
+    "asmc": {
+        "eta0": (2.5, _in(0.0, 1e6, low_open=True)), "alpha": (0.5, _in(0.0, 1e6, low_open=True)),
+        "eta_min": (1.0, _in(0.0, 1e6, low_open=True)),
+        "eta_max": (10.0, _in(0.0, 1e6, low_open=True)), "dead_zone": (0.0, _in(0.0, 1e6)),
+        "k": (0.1, _in(-1e6, 1e6)), "phi": (1.0, _in(0.0, 1e6, low_open=True)),
+        "switching": ("tanh", _choice("tanh", "sign")),
+        "gain_units": ("deg", _choice("deg", "rad")),
+    },
+    "asmc_ndo": {
+        "eta0": (2.0, _in(0.0, 1e6, low_open=True)), "alpha": (0.5, _in(0.0, 1e6, low_open=True)),
+        "eta_min": (1.0, _in(0.0, 1e6, low_open=True)),
+        "eta_max": (10.0, _in(0.0, 1e6, low_open=True)), "dead_zone": (0.0, _in(0.0, 1e6)),
+        "a": (30.0, _in(0.0, 1e4, low_open=True)),
+        "k": (0.1, _in(-1e6, 1e6)), "phi": (1.0, _in(0.0, 1e6, low_open=True)),
+        "switching": ("tanh", _choice("tanh", "sign")),
+        "gain_units": ("deg", _choice("deg", "rad")),
+    },
+    "pid": {
+        "bandwidth_rad_s": (0.2, _in(0.0, 100.0, low_open=True)),
+        "damping": (1.0, _in(0.0, 100.0, low_open=True)),
+        "integral_ratio": (0.1, _in(0.0, 100.0, low_open=True)),
+        "kp": (None, _optional(_in(0.0, 1e6, low_open=True))),
+        "ki": (None, _optional(_in(0.0, 1e6))),
+        "kd": (None, _optional(_in(0.0, 1e6))),
+    },
+}
+
+
+def reference_table() -> str:
+    """Every configuration key with its default and valid values, as a Markdown table.
+
+    ``docs/configuration.md`` holds this table (a test keeps the two equal).
+    """
+    lines = ["| key | default | valid values |", "|---|---|---|"]
+    for section, keys in SCHEMA.items():
+        for key, (default, check) in keys.items():
+            valid = ("non-empty list of distinct names from " + ", ".join(
+                f"`{n}`" for n in CONTROLLER_NAMES)) if check is None else check.text
+            shown = "-" if default is None else f"`{json.dumps(default)}`"
+            lines.append(f"| `{section}.{key}` | {shown} | {valid} |")
+    return "\n".join(lines) + "\n"
+
+
+def default_config() -> dict:
+    """The complete default configuration (the paper's Section IV), as a plain dict."""
+    return {sec: {k: copy.deepcopy(v[0]) for k, v in keys.items() if v[0] is not None}
+            for sec, keys in SCHEMA.items()}
+
+
+paper_config = default_config
+
+
+def validate(config: dict) -> dict:
+    """Check a (partial) configuration and return it completed with the defaults.
+
+    Raises
+    ------
+    ConfigError
+        Listing every unknown section or key, wrong type and out-of-range value,
+        each naming ``section.key`` and the value.
+    """
+    problems = []
+    if not isinstance(config, dict):
+        raise ConfigError([f"configuration must be a table, got {config!r}"])
+    full = default_config()
+    for section, table in config.items():
+        if section not in SCHEMA:
+            problems.append(f"unknown section [{section}] (known: {', '.join(SCHEMA)})")
+            continue
+        if not isinstance(table, dict):
+            problems.append(f"[{section}] must be a table, got {table!r}")
+            continue
+        for key, value in table.items():
+            if key not in SCHEMA[section]:
+                problems.append(f"unknown key {section}.{key} = {value!r}")
+                continue
+            check = SCHEMA[section][key][1]
+            why = check(value) if check is not None else None
+            if why:
+                problems.append(f"{section}.{key} {why}, got {value!r}")
+            else:
+                full[section][key] = value
+    names = full["simulation"]["controllers"]
+    if (not isinstance(names, list) or not names
+            or any(n not in CONTROLLER_NAMES for n in names) or len(set(names)) != len(names)):
+        problems.append(f"simulation.controllers must be a non-empty list of distinct names "
+                        f"from {list(CONTROLLER_NAMES)}, got {names!r}")
+    sim = full["simulation"]
+    for key in ("duration_s", "output_dt_s"):
+        ratio = sim[key] / sim["dt_s"]
+        if abs(ratio - round(ratio)) > 1e-6 * max(ratio, 1.0) or round(ratio) < 1:
+            problems.append(f"simulation.{key} must be a whole multiple of simulation.dt_s "
+                            f"= {sim['dt_s']!r}, got {sim[key]!r}")
+    if sim["plant"] == "4dof" and sim["integrator"] != "rk4":
+        problems.append(f"simulation.integrator must be 'rk4' with simulation.plant = '4dof', "
+                        f"got {sim['integrator']!r}")
+    if sim["plant"] == "4dof" and _vessel_overrides(full["vessel"]):
+        problems.append("simulation.plant = '4dof' needs the paper's vessel (the truth model's "
+                        "surge and roll coefficients are the naval vessel's), got [vessel] "
+                        f"overrides {sorted(_vessel_overrides(full['vessel']))}")
+    if sim["output_dt_s"] > sim["duration_s"]:
+        problems.append(f"simulation.output_dt_s must not exceed simulation.duration_s, "
+                        f"got {sim['output_dt_s']!r}")
+    sea = full["sea"]
+    if sim["plant"] == "4dof" and sea["disturbance"] == "strip":
+        problems.append(f"sea.disturbance must be 'rao', 'bem' (or 'auto') with "
+                        f"simulation.plant = '4dof': the truth model needs the sway force and "
+                        f"roll moment of a force table, got {sea['disturbance']!r}")
+    if not problems:
+        problems.extend(run_size_problems(full))
+    for name in ("asmc", "asmc_ndo"):
+        c = full[name]
+        if c["eta_min"] > c["eta_max"]:
+            problems.append(f"{name}.eta_min must be <= {name}.eta_max, got "
+                            f"{c['eta_min']!r} > {c['eta_max']!r}")
+        elif not c["eta_min"] <= c["eta0"] <= c["eta_max"]:
+            problems.append(f"{name}.eta0 must lie in [eta_min, eta_max], got {c['eta0']!r}")
+    pid = full["pid"]
+    given = [pid.get(k) is not None for k in ("kp", "ki", "kd")]
+    if any(given) and not all(given):
+        problems.append("pid.kp, pid.ki and pid.kd must be given together (or none, to tune)")
+    if problems:
+        raise ConfigError(problems)
+    return full
+
+
+def _size_text(n_bytes: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if n_bytes < 1024 or unit == "PiB":
+            return f"{n_bytes:.3g} {unit}"
+        n_bytes /= 1024
+    raise AssertionError("unreachable")
+
+
+def _time_text(seconds: float) -> str:
+    for unit, size in (("days", 86400.0), ("hours", 3600.0), ("minutes", 60.0)):
+        if seconds >= size:
+            return f"{seconds / size:.3g} {unit}"
+    return f"{seconds:.3g} s"
+
+
+def run_size_problems(config: dict) -> list[str]:
+    """Refuse a run whose memory or time would be absurd, with the estimate.
+
+    Parameters
+    ----------
+    config : dict
+        A completed configuration (every key present).
+
+    Returns
+    -------
+    list of str
+        One line per problem (empty if the run is of a sane size): the stored
+        values against :data:`MAX_STORED_VALUES` and the integration work against
+        :data:`MAX_WORK`, each naming the keys to change.
+    """
+    sim, sea = config["simulation"], config["sea"]
+    n_ctrl = len(sim["controllers"])
+    problems = []
+    samples = sim["duration_s"] / sim["output_dt_s"] + 1.0
+    values = samples * n_ctrl * SIGNALS_PER_CONTROLLER
+    if values > MAX_STORED_VALUES:
+        problems.append(
+            f"simulation.duration_s = {sim['duration_s']:g} with simulation.output_dt_s = "
+            f"{sim['output_dt_s']:g} would store {samples * n_ctrl:.3g} samples "
+            f"({_size_text(values * 8.0)}, more as CSV): lower it or raise output_dt_s")
+    steps = sim["duration_s"] / sim["dt_s"]
+    work = steps * n_ctrl * (sea["components"] + 45)
+    if work > MAX_WORK:
+        problems.append(
+            f"simulation.duration_s = {sim['duration_s']:g} at simulation.dt_s = "
+            f"{sim['dt_s']:g} with sea.components = {sea['components']} and "
+            f"{n_ctrl} controller(s) is {steps * n_ctrl:.3g} integration steps, about "
+            f"{_time_text(work / WORK_RATE)} even on the compiled engine: shorten it, raise "
+            f"dt_s or use fewer components")
+    return problems
+
+
+MAX_CONFIG_BYTES = 1 << 20
+"""Largest configuration or campaign file read (1 MiB; real ones are a few KiB)."""
+
+
+def disturbance_source(config: dict) -> str:
+    """The wave-load source a checked configuration runs: ``"strip"``, ``"rao"`` or ``"bem"``.
+
+    ``sea.disturbance = "auto"`` (the default) is strip theory on the 1-DOF model and
+    the RAO table on the 4-DOF truth model, whose sway and roll loads only the RAO
+    table gives.
+    """
+    chosen = config["sea"]["disturbance"]
+    if chosen != "auto":
+        return chosen
+    return "rao" if config["simulation"]["plant"] == "4dof" else "strip"
+
+
+def read_toml(path, what: str = "config") -> dict:
+    """Parse a TOML file; any problem with the file is a :class:`ConfigError`.
+
+    A missing file, a folder, a device, an unreadable, oversized or non-UTF-8 file
+    and malformed TOML are each refused in one line naming the file.
+    """
+    import os
+    import stat
+
+    name = f"{what} file {os.fspath(path)!r}"
+    try:
+        info = os.stat(path)  # before opening: opening a FIFO would block
+        if stat.S_ISDIR(info.st_mode):
+            raise IsADirectoryError
+        if not stat.S_ISREG(info.st_mode):
+            raise ConfigError([f"{name} is not a regular file"])
+        if info.st_size > MAX_CONFIG_BYTES:
+            raise ConfigError([f"{name} is {_size_text(info.st_size)}, more than a "
+                               f"configuration can be ({_size_text(MAX_CONFIG_BYTES)})"])
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_CONFIG_BYTES + 1)
+    except ConfigError:
+        raise
+    except (FileNotFoundError, NotADirectoryError):
+        raise ConfigError([f"{name} does not exist"]) from None
+    except IsADirectoryError:
+        raise ConfigError([f"{name} is a folder, not a file"]) from None
+    except PermissionError:
+        raise ConfigError([f"{name} cannot be read (permission denied)"]) from None
+    except (OSError, ValueError) as exc:  # ValueError: a NUL in the path
+        raise ConfigError([f"{name} cannot be read: {getattr(exc, 'strerror', None) or exc}"]
+                          ) from None
+    if len(data) > MAX_CONFIG_BYTES:
+        raise ConfigError([f"{name} grew beyond {_size_text(MAX_CONFIG_BYTES)} while read"])
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError([f"{name} is not UTF-8 text (byte {exc.start}); is it a TOML "
+                           f"file?"]) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError([f"{name} is not valid TOML: {exc}"]) from None
+
+
+def load_config(path) -> dict:
+    """Read, check and complete a TOML configuration file."""
+    return validate(read_toml(path, "config"))
+
+
+def dumps_config(config: dict) -> str:
+    """The configuration as TOML text (optional keys left unset are omitted)."""
+    clean = {s: {k: v for k, v in t.items() if v is not None} for s, t in config.items()}
+    return tomli_w.dumps(clean)
+
+
+def merge(config: dict, overrides: dict) -> dict:
+    """A copy of ``config`` with ``{section: {key: value}}`` overrides applied."""
+    out = copy.deepcopy(config)
+    for section, table in overrides.items():
+        out.setdefault(section, {}).update(table)
+    return out
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A checked configuration turned into SI objects (see :func:`build_scenario`)."""
+
+    config: dict
+    vessel: object
+    plant: object
+    sea: object
+    components: object
+    load: object
+    actuator: object
+    autopilots: dict
+    duration: float
+    dt: float
+    output_dt: float
+    integrator: str
+    psi0: float
+    setpoint: float
+
+
+def make_autopilot(name: str, config: dict, design):
+    """Build the autopilot ``name`` from its configuration section."""
+    from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
+    from coursekeeper.autopilots.pid import PIDAutopilot
+    from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
+
+    c = dict(config[name])
+    if name == "smc":
+        return SlidingModeAutopilot(design, **c)
+    if name == "asmc":
+        return AdaptiveSlidingModeAutopilot(design, **c)
+    if name == "asmc_ndo":
+        return AsmcNdoAutopilot(design, **c)
+    if name == "pid":
+        if c.get("kp") is not None:
+            return PIDAutopilot(kp=c["kp"], ki=c["ki"], kd=c["kd"])
+        return PIDAutopilot.tuned(design, bandwidth=c["bandwidth_rad_s"], damping=c["damping"],
+                                  integral_ratio=c["integral_ratio"])
+    raise InputError(f"controller must be one of {list(CONTROLLER_NAMES)}, got {name!r}")
+
+
+_VESSEL_KEYS = {"lpp_m": "lpp", "beam_m": "beam", "draught_m": "draught",
+                "displacement_m3": "displacement", "rho_kg_m3": "rho", "izz_kg_m2": "izz",
+                "xg_m": "xg", "lcg_m": "lcg"}
+
+
+def _vessel_overrides(v: dict) -> dict:
+    """Vessel fields given in the configuration (SI), by their dataclass names."""
+    out = {field: v[key] for key, field in _VESSEL_KEYS.items() if v.get(key) is not None}
+    out.update({k: val for k, val in v.items() if k[:2] in ("Y_", "N_") and val is not None})
+    return out
+
+
+def _rudder(v: dict, rudder_cls):
+    """The twin rudder of the configuration (degrees converted here, at the edge)."""
+    import math
+
+    kw = {"stall": v["rudder_stall"]}
+    if v.get("rudder_count") is not None:
+        kw["count"] = v["rudder_count"]
+    if v.get("rudder_area_m2") is not None:
+        kw["area"] = v["rudder_area_m2"]
+    if v.get("rudder_lift_slope_per_deg") is not None:
+        kw["lift_slope"] = v["rudder_lift_slope_per_deg"] * 180.0 / math.pi
+    if v.get("rudder_stall_deg") is not None:
+        kw["stall_angle"] = math.radians(v["rudder_stall_deg"])
+    return rudder_cls(**kw)
+
+
+def build_scenario(config: dict) -> Scenario:
+    """Turn a configuration into vessel, sea realisation, wave load and autopilots (SI)."""
+    import numpy as np
+
+    from coursekeeper.ship.actuator import RudderActuator
+    from coursekeeper.ship.hull import load_sections_csv, naval_vessel_sections, parametric_hull
+    from coursekeeper.ship.rudder import TwinRudder
+    from coursekeeper.ship.vessel import Vessel
+    from coursekeeper.units import KNOT
+    from coursekeeper.waves.bem import bem_wave_load, load_bem_table
+    from coursekeeper.waves.rao import rao_wave_load
+    from coursekeeper.waves.sea import realise
+    from coursekeeper.waves.spectra import SeaState
+    from coursekeeper.waves.strip import strip_wave_load
+
+    config = validate(config)
+    v, s, a, sim = config["vessel"], config["sea"], config["actuator"], config["simulation"]
+    vessel = Vessel(speed=v["speed_kn"] * KNOT, rudder_arm=v.get("rudder_arm_m"),
+                    rudder=_rudder(v, TwinRudder), **_vessel_overrides(v),
+                    **({} if v["name"] == "naval_vessel" else
+                       {"name": v["name"], "source": "user configuration ([vessel])"}))
+    plant = vessel.steering_model()
+    sea = SeaState(spectrum=s["spectrum"], hs=s["hs_m"], period=s["period_s"],
+                   heading=np.deg2rad(s["heading_deg"]), n_components=s["components"],
+                   random_frequencies=s["random_frequencies"], gamma=s["gamma"])
+    components = realise(sea, np.random.default_rng(s["seed"]))
+    own_ship = bool(_vessel_overrides(v)) or v["name"] != "naval_vessel"
+    source = disturbance_source(config)
+    if source == "bem":
+        if own_ship and not s.get("bem_table"):
+            raise ConfigError([f"sea.disturbance = 'bem' without sea.bem_table uses the naval "
+                               f"vessel's packaged table; for vessel.name = {v['name']!r} make "
+                               f"one with 'coursekeeper hydro' and set sea.bem_table"])
+        table = load_bem_table(s["bem_table"]) if s.get("bem_table") else None
+        load = bem_wave_load(components, sea.heading, vessel.speed, table)
+    elif source == "rao":
+        if own_ship:
+            raise ConfigError([f"sea.disturbance = 'rao' uses the naval vessel's RAO table; "
+                               f"for vessel.name = {v['name']!r} with its own data use 'strip'"])
+        load = rao_wave_load(components, sea.heading, vessel.speed)
+    else:
+        if s.get("hull_csv"):
+            hull = load_sections_csv(s["hull_csv"], x_origin_from_ap=vessel.lcg - vessel.xg)
+        elif own_ship:  # a stand-in hull of the user's dimensions, floating level
+            hull = parametric_hull(vessel.lpp, vessel.beam, vessel.draught, vessel.displacement,
+                                   x_origin_from_ap=vessel.lcg - vessel.xg,
+                                   lcb_from_ap=vessel.lcg, name=f"{v['name']} parametric")
+        else:
+            hull = naval_vessel_sections()
+        load = strip_wave_load(components, sea.heading, vessel.speed, hull, rho=vessel.rho,
+                               depth_factor=s["depth_factor"])
+    actuator = RudderActuator(
+        max_angle=np.deg2rad(a["max_angle_deg"]),
+        max_rate=None if a.get("max_rate_deg_s") is None else np.deg2rad(a["max_rate_deg_s"]),
+        time_constant=a.get("time_constant_s"),
+    )
+    autopilots = {name: make_autopilot(name, config, plant) for name in sim["controllers"]}
+    return Scenario(
+        config=config, vessel=vessel, plant=plant, sea=sea, components=components, load=load,
+        actuator=actuator, autopilots=autopilots, duration=sim["duration_s"], dt=sim["dt_s"],
+        output_dt=sim["output_dt_s"], integrator=sim["integrator"],
+        psi0=np.deg2rad(sim["psi0_deg"]), setpoint=np.deg2rad(sim["setpoint_deg"]),
+    )

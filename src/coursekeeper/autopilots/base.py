@@ -1,0 +1,194 @@
+"""The autopilot interface shared by every controller.
+
+An autopilot is written twice over the same equations, without copying them:
+
+* as **pure laws** on arrays (any leading batch shape), used by the simulator,
+  which integrates the controller's continuous states together with the plant::
+
+      delta_cmd = command(t, xc, psi, r, psi_d)
+      xc'       = derivative(t, xc, psi, r, psi_d, delta_applied)
+
+* as a **stateful step** for real time (:meth:`Autopilot.step`), which keeps the
+  controller state privately and advances it by the time elapsed since the last
+  call (explicit Euler over the measured interval).
+
+``delta_applied`` is the rudder angle actually reached, after saturation and
+machinery, as a rudder-angle sensor reports it: observers and anti-windup must see
+that, not the command.
+
+Both forms call the same *kernels* (plain-arithmetic functions in
+:mod:`coursekeeper.autopilots.sliding`, :mod:`~coursekeeper.autopilots.smc`,
+:mod:`~coursekeeper.autopilots.ndo`, :mod:`~coursekeeper.autopilots.pid`), and so does
+the batch engine (:mod:`coursekeeper.engine.batch`),
+which runs many ships with different settings in one compiled loop. For that, an
+autopilot packs itself into an integer :attr:`Autopilot.kernel_kind` and a flat
+float vector :meth:`Autopilot.kernel_params` laid out as :data:`CONTROL_PARAMS`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from coursekeeper.validation import InputError, finite
+
+KIND_SMC, KIND_ASMC, KIND_ASMC_NDO, KIND_PID, KIND_NDO = 1, 2, 3, 4, 5
+"""Integer kinds of the built-in controllers (:attr:`Autopilot.kernel_kind`)."""
+
+KIND_NAMES = {KIND_SMC: "smc", KIND_ASMC: "asmc", KIND_ASMC_NDO: "asmc_ndo", KIND_PID: "pid",
+              KIND_NDO: "ndo"}
+"""Short name of each kind."""
+
+KIND_N_STATES = {KIND_SMC: 0, KIND_ASMC: 1, KIND_ASMC_NDO: 2, KIND_PID: 1, KIND_NDO: 1}
+"""Number of controller states of each kind."""
+
+CONTROL_PARAMS = (
+    "a1", "a2", "a3", "a4",  # design model (eq 9): 1/s, 1/rad, 1/s^2, 1/(kg m^2)
+    "k", "h1", "h2", "phi", "use_sign",  # surface (1/s, -, 1/s), boundary layer rad/s, 0|1
+    "eta", "eta_min", "eta_max", "alpha", "eta0",  # switching gains rad/s^2, alpha s^2
+    "a",  # NDO gain, 1/s
+    "kp", "ki", "kd", "tracking_time",  # PID: rad/rad, 1/s, s, s
+    "dead_zone",  # adaptation dead zone on |s|, rad/s (0: the paper's law)
+)
+"""Layout of :meth:`Autopilot.kernel_params`: one vector for every kind, unused
+entries zero. Angles and gains are in radians whatever ``gain_units`` was used."""
+
+(P_A1, P_A2, P_A3, P_A4, P_K, P_H1, P_H2, P_PHI, P_USE_SIGN, P_ETA, P_ETA_MIN, P_ETA_MAX,
+ P_ALPHA, P_ETA0, P_A, P_KP, P_KI, P_KD, P_TT, P_DEAD_ZONE) = range(len(CONTROL_PARAMS))
+N_CONTROL_PARAMS = len(CONTROL_PARAMS)
+
+
+def pack_params(**values) -> np.ndarray:
+    """A :data:`CONTROL_PARAMS` vector with the named entries set, the others zero."""
+    p = np.zeros(N_CONTROL_PARAMS)
+    for name, value in values.items():
+        p[CONTROL_PARAMS.index(name)] = value
+    p.setflags(write=False)
+    return p
+
+
+class Autopilot:
+    """Base class: subclasses define the laws and the size of their state."""
+
+    n_states: int = 0
+    state_names: tuple[str, ...] = ()
+    kernel_kind: int | None = None
+    """Integer kind of the batch engine (``KIND_*``); None for a controller that has
+    no kernel (it can still be simulated one ship at a time in Python)."""
+
+    @property
+    def max_step(self) -> float:
+        """Longest step, s, by which :meth:`step` integrates the controller state at once
+        (``inf``: any; an observer of gain ``a`` needs steps of about ``1/a``)."""
+        return math.inf
+
+    def kernel_params(self) -> np.ndarray:
+        """Settings (with the design model ``a1..a4``) as a :data:`CONTROL_PARAMS` vector.
+
+        Returns
+        -------
+        ndarray, shape (N_CONTROL_PARAMS,)
+            Read-only float vector; gains in radian units.
+        """
+        raise NotImplementedError(f"{type(self).__name__} has no batch kernel")
+
+    # --- pure laws (override) -------------------------------------------------
+    def initial_state(self) -> np.ndarray:
+        """Initial controller state, shape ``(n_states,)``."""
+        return np.zeros(self.n_states)
+
+    def command(self, t, xc, psi, r, psi_d):
+        """Commanded rudder angle, rad, before saturation."""
+        raise NotImplementedError
+
+    def derivative(self, t, xc, psi, r, psi_d, delta_applied):
+        """Time derivative of the controller state, shape ``(..., n_states)``."""
+        return np.zeros(np.shape(xc))
+
+    def project(self, xc):
+        """Map a state back onto its admissible set (e.g. adaptive-gain bounds)."""
+        return xc
+
+    def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
+        """Internal signals for logging (sliding variable, gain, estimate ...)."""
+        return {}
+
+    # --- stateful real-time use ----------------------------------------------
+    def reset(self) -> None:
+        """Forget all memory: the next :meth:`step` starts from the initial state."""
+        self._xc = self.initial_state()
+        self._last = None  # (t, psi, r, psi_d, delta_applied) of the previous call
+
+    def step(self, t: float, psi: float, r: float, psi_d: float, delta_applied=None) -> float:
+        """Advance to time ``t`` and return the rudder command.
+
+        Parameters
+        ----------
+        t : float
+            Time of the measurements, s (monotonically non-decreasing).
+        psi : float
+            Measured heading, rad (gyrocompass).
+        r : float
+            Measured yaw rate, rad/s (rate gyro).
+        psi_d : float
+            Heading setpoint, rad.
+        delta_applied : float, optional
+            Rudder angle reached, rad, as the rudder-angle sensor reads it. Without
+            it, the previous command is assumed to have been reached.
+
+        Returns
+        -------
+        float
+            Commanded rudder angle, rad (saturate it in the actuator).
+        """
+        if not hasattr(self, "_xc"):
+            self.reset()
+        t = finite("t", t)
+        psi, r, psi_d = finite("psi", psi), finite("r", r), finite("psi_d", psi_d)
+        if self._last is not None:
+            t0, psi0, r0, psi_d0, applied0, cmd0 = self._last
+            if t < t0:
+                raise InputError(f"t must not go backwards: got {t!r} after {t0!r}")
+            if delta_applied is not None:  # the sensor reading describes the interval
+                applied0 = finite("delta_applied", delta_applied)
+            elif applied0 is None:
+                applied0 = cmd0
+            self._xc = self._integrate_state(t0, t, psi0, r0, psi_d0, applied0)
+        cmd = float(self.command(t, self._xc, psi, r, psi_d))
+        self._last = (t, psi, r, psi_d, delta_applied, cmd)
+        return cmd
+
+    def _integrate_state(self, t0, t, psi, r, psi_d, applied) -> np.ndarray:
+        """Controller state at ``t`` from ``t0``, the measurements held (zero-order hold).
+
+        Classical RK4 in ``ceil((t - t0) / max_step)`` equal steps, projected after
+        each: a stiff observer (``a = 30`` 1/s) stays stable and accurate at any
+        control rate, where one Euler step of 0.1 s would diverge (``a dt > 2``).
+        """
+        span = t - t0
+        xc = np.asarray(self._xc, dtype=float)
+        if span <= 0.0 or self.n_states == 0:
+            return xc
+        n = max(1, math.ceil(span / self.max_step - 1e-9))
+        h = span / n
+        for i in range(n):
+            ti = t0 + i * h
+
+            def f(x, ti=ti):
+                return np.asarray(self.derivative(ti, x, psi, r, psi_d, applied), dtype=float)
+
+            k1 = f(xc)
+            k2 = f(xc + 0.5 * h * k1)
+            k3 = f(xc + 0.5 * h * k2)
+            k4 = f(xc + h * k3)
+            xc = np.asarray(self.project(xc + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)),
+                            dtype=float)
+        return xc
+
+    @property
+    def state(self) -> np.ndarray:
+        """A copy of the private controller state of the real-time :meth:`step`."""
+        if not hasattr(self, "_xc"):
+            self.reset()
+        return np.array(self._xc, copy=True)

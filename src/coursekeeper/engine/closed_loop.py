@@ -1,0 +1,451 @@
+"""The closed loop as kernels: one implementation for the single run and the batch.
+
+Everything the time loop computes is here, written as kernels (plain arithmetic
+and numpy ufuncs, see :mod:`coursekeeper.numerics.jit`) that run unchanged
+
+* in numpy on arrays of ships (the batch engine's fallback, the post-hoc signals,
+  the ``solve_ivp`` right-hand side), and
+* inside the numba-compiled batch loop, one ship at a time, on scalars.
+
+Contents: controller dispatch by integer kind (:func:`controller_command`,
+:func:`controller_derivative`, :func:`controller_project`) over the laws of
+:mod:`~coursekeeper.autopilots.smc`, :mod:`~coursekeeper.autopilots.ndo`,
+:mod:`~coursekeeper.autopilots.pid`; the
+plant and rudder machinery (:func:`plant_rhs`); the closed-loop right-hand side and
+one RK4 step on the state ``(r, psi, delta, x0, x1)``; the wave-moment phase
+recurrence (:func:`phasor_start`, :func:`phasor_rotation`, :func:`phasor_advance`, the
+wave tables of the compiled loops and their numpy counterpart :class:`LoadPhasors`);
+the per-sample metric terms and their running sums (:func:`metric_accumulate`,
+:func:`metric_finish`).
+
+Parameter containers are indexed, never unpacked by name: ``p[P_K]`` is a scalar
+when ``p`` is one ship's :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` row (compiled
+loop) and an array of ships when ``p`` is the transposed ``(n_params, ships)``
+table (numpy). ``plant`` (:data:`~coursekeeper.ship.steering.PLANT_PARAMS`) works the
+same way; ``act`` (:data:`~coursekeeper.ship.actuator.ACTUATOR_PARAMS`) is shared.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coursekeeper.autopilots.base import (
+    KIND_ASMC,
+    KIND_ASMC_NDO,
+    KIND_NDO,
+    KIND_PID,
+    KIND_SMC,
+    P_A,
+    P_A1,
+    P_A2,
+    P_A3,
+    P_A4,
+    P_ALPHA,
+    P_DEAD_ZONE,
+    P_ETA,
+    P_ETA0,
+    P_ETA_MAX,
+    P_ETA_MIN,
+    P_H1,
+    P_H2,
+    P_K,
+    P_KD,
+    P_KI,
+    P_KP,
+    P_PHI,
+    P_TT,
+    P_USE_SIGN,
+)
+from coursekeeper.autopilots.ndo import ndo_derivative_kernel, ndo_estimate
+from coursekeeper.autopilots.pid import pid_command, pid_derivative
+from coursekeeper.autopilots.sliding import clip_kernel, sliding_variable
+from coursekeeper.autopilots.smc import adaptation_rate, sliding_mode_rudder
+from coursekeeper.engine.metrics import SAT_TOLERANCE
+from coursekeeper.numerics.jit import kernel
+from coursekeeper.ship.actuator import rudder_rate_kernel, saturate_kernel
+from coursekeeper.ship.steering import yaw_acceleration_kernel
+from coursekeeper.units import wrap
+
+ACT_MAX, ACT_LAG, ACT_RATE, ACT_DYN = 0, 1, 2, 3
+"""Indices into :meth:`~coursekeeper.ship.actuator.RudderActuator.kernel_params`."""
+
+STATE_NAMES = ("r", "psi", "delta", "x0", "x1")
+"""Engine state of one ship: yaw rate (rad/s), heading (rad), rudder machinery state
+(rad; unused without machinery dynamics) and up to two controller states."""
+
+RESYNC_EVERY = 1000
+"""Steps between exact re-evaluations of the wave phasors (bounds rounding drift)."""
+
+
+# --- controllers by kind --------------------------------------------------------------
+@kernel
+def controller_command(kind, p, x0, x1, r, psi, psi_d):
+    """Rudder command of controller ``kind`` (``KIND_*``), rad, before saturation.
+
+    Parameters
+    ----------
+    kind : int
+        Controller kind.
+    p : indexable
+        :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` (see the module docstring).
+    x0, x1 : float or ndarray
+        Controller states (``eta_hat`` rad/s^2, ``zbar`` rad/s^2, integral rad).
+    r, psi, psi_d : float or ndarray
+        Yaw rate (rad/s), heading and setpoint (rad).
+    """
+    if kind == KIND_PID:
+        return pid_command(x0, r, psi, psi_d, p[P_KP], p[P_KD])
+    if kind == KIND_NDO:
+        return 0.0 * r
+    eta = p[P_ETA]
+    estimate = 0.0
+    if kind == KIND_ASMC or kind == KIND_ASMC_NDO:
+        eta = clip_kernel(x0, p[P_ETA_MIN], p[P_ETA_MAX])
+    if kind == KIND_ASMC_NDO:
+        estimate = ndo_estimate(x1, r, p[P_A])
+    return sliding_mode_rudder(r, psi, psi_d, eta, estimate, p[P_K], p[P_H1], p[P_H2],
+                               p[P_PHI], p[P_USE_SIGN], p[P_A2], p[P_A3])
+
+
+@kernel
+def controller_derivative(kind, p, x0, x1, r, psi, psi_d, applied):
+    """Rates ``(x0', x1')`` of the controller states of ``kind``.
+
+    ``applied`` is the rudder angle reached (rad), as the observer and the
+    anti-windup see it.
+    """
+    zero = 0.0 * r
+    if kind == KIND_SMC:
+        return zero, zero
+    if kind == KIND_PID:
+        rate = pid_derivative(x0, r, psi, psi_d, applied, p[P_KP], p[P_KI], p[P_KD], p[P_TT])
+        return rate, zero
+    if kind == KIND_NDO:
+        return ndo_derivative_kernel(x0, r, applied, p[P_A1], p[P_A2], p[P_A3], p[P_A]), zero
+    eta = clip_kernel(x0, p[P_ETA_MIN], p[P_ETA_MAX])
+    s = sliding_variable(r, psi, psi_d, p[P_H1], p[P_H2])
+    d_eta = adaptation_rate(s, eta, p[P_ALPHA], p[P_ETA_MIN], p[P_ETA_MAX],
+                            p[P_DEAD_ZONE])  # eqs 26-27
+    if kind == KIND_ASMC:
+        return d_eta, zero
+    return d_eta, ndo_derivative_kernel(x1, r, applied, p[P_A1], p[P_A2], p[P_A3], p[P_A])
+
+
+@kernel
+def controller_project(kind, p, x0, x1):
+    """Controller states mapped back onto their admissible set (eq 27 bounds)."""
+    if kind == KIND_ASMC or kind == KIND_ASMC_NDO:
+        return clip_kernel(x0, p[P_ETA_MIN], p[P_ETA_MAX]), x1
+    return x0, x1
+
+
+@kernel
+def disturbance_estimate(kind, p, x0, x1, r):
+    """NDO estimate ``d_hat`` (N m) of an observer kind; zero for the others."""
+    if kind == KIND_ASMC_NDO:
+        return ndo_estimate(x1, r, p[P_A]) * (1.0 / p[P_A4])
+    if kind == KIND_NDO:
+        return ndo_estimate(x0, r, p[P_A]) * (1.0 / p[P_A4])
+    return 0.0 * r
+
+
+def controller_initial_state(kind: int, params: np.ndarray) -> np.ndarray:
+    """Initial ``(x0, x1)`` of each ship, shape ``(ships, 2)``, from its parameters."""
+    params = np.atleast_2d(params)
+    x = np.zeros((params.shape[0], 2))
+    if kind in (KIND_ASMC, KIND_ASMC_NDO):
+        x[:, 0] = params[:, P_ETA0]
+    return x
+
+
+# --- plant, machinery, closed loop, RK4 ----------------------------------------------
+@kernel
+def applied_rudder(delta, cmd, act):
+    """Rudder reached, rad: the machinery state, or the command, saturated.
+
+    Written as an exact blend on the 0/1 flag ``has_dynamics`` (the unused term is
+    multiplied by zero) rather than a branch, so that compiled loops vectorise.
+    """
+    dyn = act[ACT_DYN]
+    return saturate_kernel(delta * dyn + cmd * (1.0 - dyn), act[ACT_MAX])
+
+
+@kernel
+def machinery_rates(delta, cmd, act):
+    """Rudder machinery under command ``cmd``: ``(delta_applied (rad), delta' (rad/s))``.
+
+    ``delta'`` is zero without machinery dynamics (the applied angle is then the
+    saturated command). Shared by every plant: eq 9 here, the truth model in
+    :mod:`coursekeeper.ship.truth` and :mod:`coursekeeper.engine.stepper`.
+    """
+    applied = applied_rudder(delta, cmd, act)
+    delta_dot = rudder_rate_kernel(delta, cmd, act[ACT_MAX], act[ACT_LAG],
+                                   act[ACT_RATE]) * act[ACT_DYN]
+    return applied, delta_dot
+
+
+@kernel
+def plant_rhs(r, delta, cmd, d, plant, act):
+    """Plant (eq 9) and rudder machinery under command ``cmd``.
+
+    Returns
+    -------
+    tuple
+        ``(r', delta', delta_applied)``: rad/s^2, rad/s (zero without machinery
+        dynamics), rad.
+    """
+    applied, delta_dot = machinery_rates(delta, cmd, act)
+    r_dot = yaw_acceleration_kernel(r, applied, d, plant[0], plant[1], plant[2], plant[3],
+                                    plant[4])  # eq 9
+    return r_dot, delta_dot, applied
+
+
+@kernel
+def closed_loop_rhs(kind, p, plant, act, r, psi, delta, x0, x1, d, psi_d):
+    """Right-hand side of the closed loop for state ``(r, psi, delta, x0, x1)``.
+
+    ``d`` is the wave moment (N m) and ``psi_d`` the setpoint (rad) at that time.
+    Returns the five rates and the applied rudder angle (rad).
+    """
+    cmd = controller_command(kind, p, x0, x1, r, psi, psi_d)
+    r_dot, delta_dot, applied = plant_rhs(r, delta, cmd, d, plant, act)
+    dx0, dx1 = controller_derivative(kind, p, x0, x1, r, psi, psi_d, applied)
+    return r_dot, r, delta_dot, dx0, dx1, applied  # eqs 9, 3, machinery, controller
+
+
+@kernel
+def rk4_step(kind, p, plant, act, r, psi, delta, x0, x1, d0, d_half, d1, sp0, sp_half, sp1,
+             dt):
+    """One classical RK4 step of the closed loop, then the controller projection.
+
+    Parameters
+    ----------
+    kind, p, plant, act
+        Controller kind and parameters, plant and actuator (module docstring).
+    r, psi, delta, x0, x1 : float or ndarray
+        State at ``t``.
+    d0, d_half, d1 : float or ndarray
+        Wave moment at ``t``, ``t + dt/2``, ``t + dt``, N m.
+    sp0, sp_half, sp1 : float or ndarray
+        Setpoint at the same times, rad.
+    dt : float
+        Step, s.
+
+    Returns
+    -------
+    tuple
+        State at ``t + dt`` (five entries) and the applied rudder at ``t`` (rad).
+    """
+    h = 0.5 * dt
+    k1 = closed_loop_rhs(kind, p, plant, act, r, psi, delta, x0, x1, d0, sp0)
+    k2 = closed_loop_rhs(kind, p, plant, act, r + h * k1[0], psi + h * k1[1],
+                         delta + h * k1[2], x0 + h * k1[3], x1 + h * k1[4], d_half, sp_half)
+    k3 = closed_loop_rhs(kind, p, plant, act, r + h * k2[0], psi + h * k2[1],
+                         delta + h * k2[2], x0 + h * k2[3], x1 + h * k2[4], d_half, sp_half)
+    k4 = closed_loop_rhs(kind, p, plant, act, r + dt * k3[0], psi + dt * k3[1],
+                         delta + dt * k3[2], x0 + dt * k3[3], x1 + dt * k3[4], d1, sp1)
+    w = dt / 6.0
+    r1 = r + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+    psi1 = psi + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+    delta1 = delta + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+    x0_1 = x0 + w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
+    x1_1 = x1 + w * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4])
+    x0_1, x1_1 = controller_project(kind, p, x0_1, x1_1)
+    return r1, psi1, delta1, x0_1, x1_1, k1[5]
+
+
+# --- metrics ------------------------------------------------------------------------------
+@kernel
+def metric_terms(heading_error, delta, d, d_hat, max_angle):
+    """Per-sample terms of the metrics of :mod:`coursekeeper.engine.metrics`.
+
+    Returns ``(e^2, delta^2, |e|, |delta|, saturated (0/1), |d - d_hat|, |d|)``.
+    """
+    abs_delta = np.abs(delta)
+    saturated = 1.0 * (abs_delta >= max_angle * (1.0 - SAT_TOLERANCE))
+    return (heading_error * heading_error, delta * delta, np.abs(heading_error), abs_delta,
+            saturated, np.abs(d - d_hat), np.abs(d))
+
+
+@kernel
+def metric_accumulate(kind, p, y, applied, d0, sp0, prev, sums, first, max_angle):
+    """Running metric sums of one ship after the sample ``y = (r, psi, delta, x0, x1)`` at ``t``.
+
+    ``sums`` is ``(sum_e2, first_e2, sum_delta2, first_delta2, max_abs_e,
+    max_abs_delta, n_saturated, travel, sum_abs_err, sum_abs_d)``; ``prev`` the rudder
+    of the previous sample, ``first`` True at the first sample.
+    """
+    d_hat = disturbance_estimate(kind, p, y[3], y[4], y[0])
+    e2, del2, abs_e, abs_del, sat, abs_err, abs_d = metric_terms(
+        wrap(y[1] - sp0), applied, d0, d_hat, max_angle)
+    first_e2 = e2 if first else sums[1]
+    first_del2 = del2 if first else sums[3]
+    travel = sums[7] if first else sums[7] + abs(applied - prev)
+    return (sums[0] + e2, first_e2, sums[2] + del2, first_del2, max(sums[4], abs_e),
+            max(sums[5], abs_del), sums[6] + sat, travel, sums[8] + abs_err, sums[9] + abs_d)
+
+
+@kernel
+def metric_finish(kind, p, act, y, d0, sp0, prev, sums, max_angle, out):
+    """The last sample's terms added to ``sums``, written to ``out``.
+
+    ``out`` is laid out as :data:`~coursekeeper.engine.metrics.ACCUMULATORS`.
+    """
+    cmd = controller_command(kind, p, y[3], y[4], y[0], y[1], sp0)
+    applied = applied_rudder(y[2], cmd, act)
+    d_hat = disturbance_estimate(kind, p, y[3], y[4], y[0])
+    e2, del2, abs_e, abs_del, sat, abs_err, abs_d = metric_terms(
+        wrap(y[1] - sp0), applied, d0, d_hat, max_angle)
+    out[0] = sums[0] + e2
+    out[1] = sums[1]
+    out[2] = e2
+    out[3] = sums[2] + del2
+    out[4] = sums[3]
+    out[5] = del2
+    out[6] = max(sums[4], abs_e)
+    out[7] = max(sums[5], abs_del)
+    out[8] = sums[6] + sat
+    out[9] = sums[7] + abs(applied - prev)
+    out[10] = sums[8] + abs_err
+    out[11] = sums[9] + abs_d
+
+
+# --- waves: the phase recurrence ------------------------------------------------------
+@kernel
+def phasor_start(omega_e, cos_amp, sin_amp, phase, t):
+    """Amplitude-weighted phasor ``(C - iS) exp(i (w_e t + eps))`` at time ``t``.
+
+    Its real part is the component's moment ``C cos + S sin`` of eq 14, N m.
+    Returns ``(real, imag)``.
+    """
+    theta = omega_e * t + phase
+    c = np.cos(theta)
+    s = np.sin(theta)
+    return cos_amp * c + sin_amp * s, cos_amp * s - sin_amp * c
+
+
+@kernel
+def phasor_rotation(omega_e, tau):
+    """Rotation of a phasor over ``tau`` seconds, ``exp(i w_e tau)``: ``(cos, sin)``."""
+    angle = omega_e * tau
+    return np.cos(angle), np.sin(angle)
+
+
+@kernel
+def phasor_rotate(re, im, rot_re, rot_im):
+    """Complex product ``(re + i im)(rot_re + i rot_im)``: ``(real, imag)``."""
+    return re * rot_re - im * rot_im, re * rot_im + im * rot_re
+
+
+@kernel
+def phasor_advance(re, im, half_re, half_im, full_re, full_im):
+    """One step of the recurrence for one component.
+
+    The moment at the half step is the real part of the phasor turned by
+    ``exp(i w_e dt/2)`` (only that real part is formed); the phasor itself is
+    turned by ``exp(i w_e dt)`` in one product, so a step costs two products, not
+    two rotations and a half.
+
+    Returns
+    -------
+    tuple
+        ``(moment at t + dt/2 (N m), real, imag)`` of the phasor at ``t + dt``.
+    """
+    f_re, f_im = phasor_rotate(re, im, full_re, full_im)
+    return re * half_re - im * half_im, f_re, f_im
+
+
+WAVE_ROWS = 6
+"""Rows of a wave table (compiled loops): phasor ``re``, ``im``; the rotation over half a
+step ``cos``, ``sin``; over a full step ``cos``, ``sin``. Shape ``(WAVE_ROWS, n)``."""
+
+
+@kernel
+def wave_table_start(table, omega_e, cos_amp, sin_amp, phase, t):
+    """Set a wave table's phasors from the exact phase at ``t`` (s); the moment then, N m.
+
+    Only the first ``len(omega_e)`` columns are set (padding columns stay zero).
+    """
+    total = 0.0
+    for j in range(omega_e.shape[0]):
+        table[0, j], table[1, j] = phasor_start(omega_e[j], cos_amp[j], sin_amp[j], phase[j], t)
+        total += table[0, j]
+    return total
+
+
+@kernel
+def wave_table_init(table, omega_e, cos_amp, sin_amp, phase, dt):
+    """Fill a wave table for the step ``dt`` (s) and start it at ``t = 0``; the moment, N m."""
+    for j in range(omega_e.shape[0]):
+        table[2, j], table[3, j] = phasor_rotation(omega_e[j], 0.5 * dt)
+        table[4, j], table[5, j] = phasor_rotation(omega_e[j], dt)
+    return wave_table_start(table, omega_e, cos_amp, sin_amp, phase, 0.0)
+
+
+@kernel(fastmath={"reassoc", "contract"})
+def wave_table_advance(table):
+    """One step of a wave table (:func:`phasor_advance` on every column).
+
+    Returns the moments at ``t + dt/2`` and ``t + dt``, N m. The sums over components
+    may be reassociated and the products fused (``fastmath`` on this kernel only), so
+    that the loop vectorises; the order of a sum of wave components is arbitrary.
+    """
+    d_half = 0.0
+    d_full = 0.0
+    for j in range(table.shape[1]):
+        h_re, f_re, f_im = phasor_advance(table[0, j], table[1, j], table[2, j], table[3, j],
+                                          table[4, j], table[5, j])
+        table[0, j] = f_re
+        table[1, j] = f_im
+        d_half += h_re
+        d_full += f_re
+    return d_half, d_full
+
+
+class LoadPhasors:
+    """Wave moment by the phase recurrence, numpy form, for a batch of ships.
+
+    Memory O(ships x components), no table in time. Each component is kept as the
+    phasor ``(C - iS) exp(i (w_e t + eps))``, turned by ``exp(i w_e dt)`` each step
+    (:func:`phasor_advance`, which also gives the half step); the moment is the sum
+    of the real parts.
+    :meth:`resync` re-evaluates the phasors from the exact phase, which the engines
+    do every :data:`RESYNC_EVERY` steps, so rounding cannot accumulate over hours.
+    The compiled engine runs the same kernels per ship.
+
+    Parameters
+    ----------
+    omega_e, cos_amp, sin_amp, phase : ndarray, shape (ships, n)
+        Components of :class:`~coursekeeper.waves.wave_load.WaveLoad` (rad/s, N m, N m, rad).
+    dt : float
+        Time step, s.
+    """
+
+    def __init__(self, omega_e, cos_amp, sin_amp, phase, dt):
+        self.omega_e, self.cos_amp, self.sin_amp, self.phase = omega_e, cos_amp, sin_amp, phase
+        self.dt = dt
+        self.half = phasor_rotation(omega_e, 0.5 * dt)
+        self.full = phasor_rotation(omega_e, dt)
+        self.resync(0.0)
+
+    def value(self) -> np.ndarray:
+        """Moment now, N m, shape (ships,)."""
+        return self.re.sum(axis=-1)
+
+    def advance(self):
+        """Advance one full step; return the moment at the half and the full step, N m."""
+        h_re, self.re, self.im = phasor_advance(self.re, self.im, *self.half, *self.full)
+        return h_re.sum(axis=-1), self.value()
+
+    def resync(self, t: float) -> None:
+        """Reset the phasors from the exact phase at time ``t`` (s)."""
+        self.re, self.im = phasor_start(self.omega_e, self.cos_amp, self.sin_amp, self.phase, t)
+
+    def reset_row(self, i: int, t: float) -> None:
+        """Recompute ship ``i``'s rotations and phasors (at ``t``, s) after its
+        components were replaced in place; the other ships are untouched."""
+        w = self.omega_e[i]
+        for rot, tau in ((self.half, 0.5 * self.dt), (self.full, self.dt)):
+            rot[0][i], rot[1][i] = phasor_rotation(w, tau)
+        self.re[i], self.im[i] = phasor_start(w, self.cos_amp[i], self.sin_amp[i],
+                                              self.phase[i], t)

@@ -1,0 +1,406 @@
+"""Performance metrics of a course-keeping run, at the integration rate.
+
+Metrics are properties of the run, not of how often it was sampled for output.
+Every simulator in the package (the batch engine and its batch of one in
+:func:`coursekeeper.engine.simulate.simulate`, the Python RK4 loop, ``solve_ivp`` on its
+dense output, the truth model's compiled and numpy loops) accumulates them at every
+integration step ``dt`` while it runs, whatever ``output_dt`` is, in the
+:data:`ACCUMULATORS` layout, and finishes them with :func:`metrics_from_accumulators`.
+Costs are in SI (rad^2 s); the ``_deg`` metrics are in degrees for people.
+
+* ``yaw_cost`` = integral of ``e^2 dt`` with ``e = wrap(psi - psi_d)``, rad^2 s
+  (the heading part of the paper's Table 1), by the trapezoidal rule over every step,
+* ``rudder_cost`` = integral of ``delta^2 dt`` (applied rudder), rad^2 s,
+* RMS and max of heading error and rudder, the fraction of steps on the stops,
+  the rudder travel (total angle swept, step to step), and
+* ``ndo_error_fraction`` = mean |d - d_hat| / mean |d| where an estimate exists,
+* for a heading change: rise time (10 % to 90 %), overshoot (% of the change) and
+  settling time (last entry into a band of 2 % of the change, at least 0.5 deg),
+  from the heading at every integration step (:func:`step_response_metrics`).
+
+Step-response metrics: a single run keeps its *heading trace* (psi at every step,
+8 bytes a step: 60 000 samples for 600 s at 0.01 s) when it is a heading change (a
+setpoint other than the initial heading, or a schedule) or when asked
+(``heading_trace=True``), and the step metrics are computed from it after the run
+for the change asked. A batch keeps no trace (its memory stays independent of the
+duration); the step metrics of a batch ship need ``output_dt = dt``.
+
+:func:`compute_metrics` computes the same metrics from stored samples (any spacing):
+the reference the streaming sums are tested against.
+
+Undefined metrics. A metric that has no meaning for a run is NaN in the dicts the
+simulators return (numbers stay numbers for tables and sweeps), and ``null`` with
+its reason in documents (``metrics.json``): :func:`document_metrics` turns a dict of
+metrics into finite floats or ``None``, with a sibling key ``"undefined"`` mapping
+each ``None`` metric to a sentence from :data:`UNDEFINED_REASONS`, e.g.::
+
+    {"yaw_cost": 0.012, ..., "ndo_error_fraction": null,
+     "undefined": {"ndo_error_fraction": "no wave yaw moment (mean |d| = 0)"}}
+
+The ``"undefined"`` key is absent when every metric is defined.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coursekeeper.units import rad2deg
+from coursekeeper.validation import InputError
+
+SAT_TOLERANCE = 1e-9
+"""A rudder counts as on its stop at ``|delta| >= max_angle (1 - SAT_TOLERANCE)``."""
+
+ACCUMULATORS = ("sum_e2", "first_e2", "last_e2", "sum_delta2", "first_delta2", "last_delta2",
+                "max_abs_e", "max_abs_delta", "n_saturated", "travel", "sum_abs_err",
+                "sum_abs_d")
+"""Running sums of the streaming metrics of one run (every integration step a sample):
+sums of ``e^2`` and ``delta^2`` (rad^2) with their first and last terms (for the
+trapezoid), largest ``|e|`` and ``|delta|`` (rad), steps on the stops, rudder travel
+(rad), sums of ``|d - d_hat|`` and ``|d|`` (N m)."""
+N_ACC = len(ACCUMULATORS)
+
+STEP_METRICS = ("rise_time_s", "overshoot_pct", "settling_time_s")
+"""Metrics of a heading change (:func:`step_response_metrics`)."""
+
+UNDEFINED_REASONS = {
+    "ndo_error_fraction": "no wave yaw moment (mean |d| = 0)",
+    "rise_time_s": "the heading never reached 90 % of the change",
+    "settling_time_s": "the heading was outside the settling band (2 % of the change, at "
+                       "least 0.5 deg) at the end of the run: it never settled",
+}
+"""Why a metric is undefined (NaN), by name: the only way each can be undefined."""
+
+
+def _trapezoid(y, t):
+    return float(np.trapezoid(y, t)) if hasattr(np, "trapezoid") else float(np.trapz(y, t))
+
+
+def step_response_metrics(t, psi, psi_start: float, psi_target: float) -> dict:
+    """Rise time (s), overshoot (% of the change) and settling time (s) of a heading change.
+
+    Parameters
+    ----------
+    t : ndarray
+        Times, s.
+    psi : ndarray
+        Heading, rad (unwrapped around the manoeuvre).
+    psi_start, psi_target : float
+        Heading before and after the change, rad.
+    """
+    change = psi_target - psi_start
+    if change == 0.0:
+        raise InputError("step_change must be non-zero for step-response metrics, got 0.0")
+    progress = (np.asarray(psi) - psi_start) / change  # 0 -> 1
+    def first_time(level):
+        idx = np.flatnonzero(progress >= level)
+        return float(t[idx[0]]) if idx.size else float("nan")
+    band = max(0.02 * abs(change), np.deg2rad(0.5))
+    outside = np.flatnonzero(np.abs(np.asarray(psi) - psi_target) > band)
+    if outside.size == 0:
+        settling = float(t[0])
+    elif outside[-1] == len(t) - 1:
+        settling = float("nan")
+    else:
+        settling = float(t[outside[-1] + 1])
+    return {
+        "rise_time_s": first_time(0.9) - first_time(0.1),
+        "overshoot_pct": float(max(0.0, (progress.max() - 1.0) * 100.0)),
+        "settling_time_s": settling,
+    }
+
+
+BASE_METRICS = ("yaw_cost", "rudder_cost", "psi_rms_deg", "psi_max_deg", "delta_rms_deg",
+                "delta_max_deg", "saturated_fraction", "rudder_travel_deg")
+"""Metrics of every run; ``ndo_error_fraction`` is added where an NDO estimate exists."""
+
+
+def metrics_from_sums(*, yaw_cost, rudder_cost, duration, max_abs_error, max_abs_delta,
+                      saturated_fraction, travel, mean_abs_error=None, mean_abs_d=None) -> dict:
+    """Finish the metrics from integrals, extremes and means (scalars or arrays of ships).
+
+    Parameters
+    ----------
+    yaw_cost, rudder_cost : float or ndarray
+        Trapezoid integrals of ``e^2`` and ``delta^2``, rad^2 s.
+    duration : float
+        Length of the run, s.
+    max_abs_error, max_abs_delta : float or ndarray
+        Largest ``|e|`` and ``|delta|``, rad.
+    saturated_fraction : float or ndarray
+        Fraction of samples on the stops.
+    travel : float or ndarray
+        Sum of ``|delta_k+1 - delta_k|``, rad.
+    mean_abs_error, mean_abs_d : float or ndarray, optional
+        Means of ``|d - d_hat|`` and ``|d|``, N m (for ``ndo_error_fraction``).
+
+    Returns
+    -------
+    dict of str to float or ndarray
+    """
+    out = {
+        "yaw_cost": yaw_cost,
+        "rudder_cost": rudder_cost,
+        "psi_rms_deg": rad2deg(np.sqrt(yaw_cost / duration)),
+        "psi_max_deg": rad2deg(max_abs_error),
+        "delta_rms_deg": rad2deg(np.sqrt(rudder_cost / duration)),
+        "delta_max_deg": rad2deg(max_abs_delta),
+        "saturated_fraction": saturated_fraction,
+        "rudder_travel_deg": rad2deg(travel),
+    }
+    if mean_abs_error is not None:
+        mean_abs_d = np.asarray(mean_abs_d, dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.asarray(mean_abs_error, dtype=float) / mean_abs_d
+        out["ndo_error_fraction"] = np.where(mean_abs_d > 0, ratio, np.nan)
+    if np.ndim(yaw_cost) == 0:
+        out = {k: float(v) for k, v in out.items()}
+    return out
+
+
+def compute_metrics(t, signals: dict, max_angle: float, step_change: float | None = None) -> dict:
+    """Metrics of one run from its labelled signals.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n_t,)
+        Times, s.
+    signals : dict
+        At least ``heading_error`` (rad), ``delta`` (rad); optionally ``d`` and
+        ``d_hat`` (N m), ``psi`` (rad).
+    max_angle : float
+        Rudder limit, rad.
+    step_change : float, optional
+        Size of a heading change started at ``t[0]``, rad, for the step metrics.
+
+    Returns
+    -------
+    dict of str to float
+    """
+    e = np.asarray(signals["heading_error"])
+    delta = np.asarray(signals["delta"])
+    ndo = {}
+    if "d" in signals and "d_hat" in signals:
+        d, d_hat = np.asarray(signals["d"]), np.asarray(signals["d_hat"])
+        ndo = {"mean_abs_error": float(np.mean(np.abs(d - d_hat))),
+               "mean_abs_d": float(np.mean(np.abs(d)))}
+    out = metrics_from_sums(
+        yaw_cost=_trapezoid(e**2, t),
+        rudder_cost=_trapezoid(delta**2, t),
+        duration=float(t[-1] - t[0]),
+        max_abs_error=float(np.max(np.abs(e))),
+        max_abs_delta=float(np.max(np.abs(delta))),
+        saturated_fraction=float(np.mean(np.abs(delta) >= max_angle * (1.0 - SAT_TOLERANCE))),
+        travel=float(np.sum(np.abs(np.diff(delta)))),
+        **ndo,
+    )
+    if step_change is not None:
+        psi = np.asarray(signals["psi"])
+        out.update(step_response_metrics(t, psi, float(psi[0]), float(psi[0]) + step_change))
+    return out
+
+
+def metrics_from_accumulators(acc, dt: float, n_steps: int, with_ndo: bool) -> dict:
+    """Finish the streaming metrics from their running sums.
+
+    Parameters
+    ----------
+    acc : ndarray, shape (N_ACC,) or (ships, N_ACC)
+        Running sums in the :data:`ACCUMULATORS` layout, over ``n_steps + 1``
+        samples ``dt`` apart.
+    dt : float
+        Integration step, s.
+    n_steps : int
+        Number of steps (the run lasts ``n_steps dt``).
+    with_ndo : bool
+        Add ``ndo_error_fraction`` (the run has a disturbance estimate).
+
+    Returns
+    -------
+    dict of str to float (one run) or ndarray (ships)
+    """
+    a = dict(zip(ACCUMULATORS, np.asarray(acc, dtype=float).T, strict=True))
+    n_samples = n_steps + 1
+    ndo = {}
+    if with_ndo:
+        ndo = {"mean_abs_error": a["sum_abs_err"] / n_samples,
+               "mean_abs_d": a["sum_abs_d"] / n_samples}
+    return metrics_from_sums(
+        yaw_cost=dt * (a["sum_e2"] - 0.5 * (a["first_e2"] + a["last_e2"])),
+        rudder_cost=dt * (a["sum_delta2"] - 0.5 * (a["first_delta2"] + a["last_delta2"])),
+        duration=n_steps * dt,
+        max_abs_error=a["max_abs_e"],
+        max_abs_delta=a["max_abs_delta"],
+        saturated_fraction=a["n_saturated"] / n_samples,
+        travel=a["travel"],
+        **ndo,
+    )
+
+
+class MetricStream:
+    """Running metric sums of one run fed with consecutive samples, chunk by chunk.
+
+    The Python counterpart of the compiled loops' accumulators (same
+    :data:`ACCUMULATORS` layout, same per-sample terms
+    :func:`coursekeeper.engine.closed_loop.metric_terms`), for the loops that evaluate
+    their signals in numpy: feed it the samples of every integration step in order,
+    in chunks of any size, then :meth:`metrics`. Memory is one chunk.
+
+    Parameters
+    ----------
+    max_angle : float
+        Rudder limit, rad.
+    dt : float
+        Interval between samples (the integration step), s.
+    with_ndo : bool
+        The run has a disturbance estimate (``ndo_error_fraction``).
+    """
+
+    def __init__(self, max_angle: float, dt: float, with_ndo: bool):
+        self.max_angle, self.dt, self.with_ndo = float(max_angle), float(dt), bool(with_ndo)
+        self.acc = np.zeros(N_ACC)
+        self.n_samples = 0
+        self._prev = 0.0
+
+    def add(self, heading_error, delta, d=None, d_hat=None) -> None:
+        """Add consecutive samples: heading error (rad), applied rudder (rad), and the
+        wave yaw moment and its estimate (N m) if the run has one."""
+        from coursekeeper.engine.closed_loop import metric_terms
+
+        e = np.asarray(heading_error, dtype=float)
+        delta = np.asarray(delta, dtype=float)
+        if e.size == 0:
+            return
+        d = np.zeros_like(e) if d is None else np.asarray(d, dtype=float)
+        d_hat = np.zeros_like(e) if d_hat is None else np.asarray(d_hat, dtype=float)
+        e2, del2, abs_e, abs_del, sat, abs_err, abs_d = (
+            np.broadcast_to(v, e.shape)
+            for v in metric_terms(e, delta, d, d_hat, self.max_angle))
+        a = dict(zip(ACCUMULATORS, range(N_ACC), strict=True))
+        acc = self.acc
+        if self.n_samples == 0:
+            acc[a["first_e2"]], acc[a["first_delta2"]] = e2[0], del2[0]
+            travel = np.sum(np.abs(np.diff(delta)))
+        else:
+            travel = abs(delta[0] - self._prev) + np.sum(np.abs(np.diff(delta)))
+        acc[a["last_e2"]], acc[a["last_delta2"]] = e2[-1], del2[-1]
+        acc[a["sum_e2"]] += np.sum(e2)
+        acc[a["sum_delta2"]] += np.sum(del2)
+        acc[a["max_abs_e"]] = max(acc[a["max_abs_e"]], np.max(abs_e))
+        acc[a["max_abs_delta"]] = max(acc[a["max_abs_delta"]], np.max(abs_del))
+        acc[a["n_saturated"]] += np.sum(sat)
+        acc[a["travel"]] += travel
+        acc[a["sum_abs_err"]] += np.sum(abs_err)
+        acc[a["sum_abs_d"]] += np.sum(abs_d)
+        self._prev = delta[-1]
+        self.n_samples += e.size
+
+    def metrics(self) -> dict:
+        """The metrics of the samples added so far (at least two)."""
+        if self.n_samples < 2:
+            raise ValueError(f"metrics need at least two samples, got {self.n_samples}")
+        return metrics_from_accumulators(self.acc, self.dt, self.n_samples - 1, self.with_ndo)
+
+
+class StepSamples:
+    """The samples of every integration step of one run: metric sums and heading trace.
+
+    Loops that compute their signals in numpy :meth:`push` each step's state (or
+    :meth:`fold` a chunk of consecutive ones); the signals are derived
+    :data:`CHUNK` steps at a time by ``signals(t, y, d)`` and folded into a
+    :class:`MetricStream`, so memory is one chunk (plus the heading trace if kept).
+    Compiled loops stream their own sums and set :attr:`metrics` and fill
+    :attr:`trace` directly.
+
+    Parameters
+    ----------
+    signals : callable
+        ``signals(t, y, d)`` of times ``(m,)`` (s), states ``(m, n)`` and wave yaw
+        moments ``(m,)`` (N m) to a dict with at least ``psi``, ``heading_error``,
+        ``delta`` (rad), ``d`` and, for an observer, ``d_hat`` (N m).
+    n_states : int
+        Length of a state.
+    max_angle : float
+        Rudder limit, rad.
+    dt : float
+        Integration step, s.
+    n_steps : int
+        Number of steps of the run.
+    trace : bool
+        Keep the heading of every step (:attr:`trace`, rad).
+    """
+
+    CHUNK = 4096
+    """Steps whose signals are derived at once."""
+
+    def __init__(self, signals, n_states: int, max_angle: float, dt: float, n_steps: int,
+                 trace: bool):
+        self.signals, self.dt, self.n_steps = signals, float(dt), int(n_steps)
+        self.stream = MetricStream(max_angle, dt, with_ndo=False)
+        self.trace = np.empty(n_steps + 1) if trace else None
+        self.metrics = None
+        self._y = np.empty((self.CHUNK, n_states))
+        self._d = np.empty(self.CHUNK)
+        self._k0 = 0  # step index of the next sample folded
+        self._m = 0  # samples waiting in the buffers
+
+    def push(self, y, d) -> None:
+        """One step's state ``y`` (shape (n,)) and wave yaw moment ``d`` (N m), in order."""
+        self._y[self._m], self._d[self._m] = y, d
+        self._m += 1
+        if self._m == self.CHUNK:
+            self.flush()
+
+    def flush(self) -> None:
+        """Fold the buffered samples."""
+        if self._m:
+            m, self._m = self._m, 0
+            self.fold(self._y[:m], self._d[:m])
+
+    def fold(self, y, d) -> None:
+        """Fold consecutive samples: states ``(m, n)`` and wave yaw moments ``(m,)``, N m."""
+        k0, m = self._k0, len(d)
+        sig = self.signals(np.arange(k0, k0 + m) * self.dt, y, d)
+        self.stream.with_ndo = "d_hat" in sig
+        self.stream.add(sig["heading_error"], sig["delta"], sig["d"], sig.get("d_hat"))
+        if self.trace is not None:
+            self.trace[k0:k0 + m] = sig["psi"]
+        self._k0 = k0 + m
+
+    def finish(self) -> dict:
+        """Every step folded: compute and return :attr:`metrics`."""
+        self.flush()
+        if self._k0 != self.n_steps + 1:  # pragma: no cover - a loop bug
+            raise RuntimeError(f"folded {self._k0} samples for {self.n_steps} steps")
+        self.metrics = self.stream.metrics()
+        return self.metrics
+
+
+def document_metrics(metrics: dict) -> dict:
+    """One run's metrics made fit for a document: finite floats, or None with a reason.
+
+    Parameters
+    ----------
+    metrics : dict
+        Metric name to number (NaN where undefined) or None; may already hold an
+        ``"undefined"`` dict of reasons (kept: the function is idempotent).
+
+    Returns
+    -------
+    dict
+        Every metric as a float or ``None``; when any is ``None``, the key
+        ``"undefined"`` maps each such metric to why (:data:`UNDEFINED_REASONS`).
+    """
+    reasons = dict(metrics.get("undefined", {}))
+    out = {}
+    for name, value in metrics.items():
+        if name == "undefined":
+            continue
+        if value is None or not np.isfinite(value):
+            out[name] = None
+            reasons.setdefault(name, UNDEFINED_REASONS.get(name, "not a finite number"))
+        else:
+            out[name] = float(value)
+    reasons = {k: v for k, v in reasons.items() if out.get(k, 0.0) is None}
+    if reasons:
+        out["undefined"] = reasons
+    return out

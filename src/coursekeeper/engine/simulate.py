@@ -1,0 +1,381 @@
+"""The closed-loop simulator: vessel, sea, autopilot and rudder machinery in one run.
+
+:func:`simulate` integrates the plant (eq 9), the rudder machinery and the
+autopilot's continuous states (adaptive gain, observer, integrator) as one ODE, by
+fixed-step RK4 (default) or by ``scipy.integrate.solve_ivp`` (the paper's
+"variable step" method), and returns a labelled :class:`SimulationResult`.
+
+The RK4 run of a built-in autopilot is a batch of one: it goes through the batch
+engine of :mod:`coursekeeper.engine.batch` (compiled with numba when installed), which
+calls the kernels of :mod:`coursekeeper.engine.closed_loop`. An autopilot without a
+kernel (``kernel_kind is None``) is integrated here in Python, with the same plant
+kernels and the same wave phase recurrence.
+
+Metrics are computed at every integration step while the run goes, whatever
+``output_dt`` is (see :mod:`coursekeeper.engine.metrics`): the engine streams its sums;
+the Python loop and ``solve_ivp`` (on its dense output, at the steps ``k dt``) fold
+the signals of every step into a :class:`~coursekeeper.engine.metrics.MetricStream`
+(:class:`~coursekeeper.engine.metrics.StepSamples`), a chunk at a time. A heading change
+also keeps the heading of every step for the step-response metrics.
+
+State of one ship: ``[r, psi, (delta if the machinery has dynamics), xc...]``.
+Arrays are batch-first: ``(ships, time)`` for signals, ``(ships, n)`` for states.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from coursekeeper.autopilots.base import KIND_ASMC_NDO, KIND_NDO, Autopilot
+from coursekeeper.engine.batch import run_engine, setpoint_table, step_counts
+from coursekeeper.engine.closed_loop import RESYNC_EVERY, LoadPhasors, plant_rhs
+from coursekeeper.engine.metrics import (
+    StepSamples,
+    compute_metrics,
+    metrics_from_accumulators,
+    step_response_metrics,
+)
+from coursekeeper.engine.results import SignalAttributes
+from coursekeeper.ship.actuator import RudderActuator
+from coursekeeper.ship.steering import SteeringModel
+from coursekeeper.units import wrap_angle
+from coursekeeper.validation import InputError, finite, one_of
+from coursekeeper.waves.wave_load import WaveLoad
+
+INTEGRATORS = ("rk4", "solve_ivp")
+
+
+@dataclass(frozen=True)
+class SimulationResult(SignalAttributes):
+    """Time series of one closed-loop run, labelled.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n_t,)
+        Output times, s.
+    signals : dict of str to ndarray, each shape (n_t,)
+        ``psi`` (rad), ``r`` (rad/s), ``psi_d`` (rad), ``heading_error`` (rad,
+        wrapped), ``delta_cmd`` (rad, before saturation), ``delta`` (rad, applied),
+        ``d`` (N m), and the autopilot's own signals: ``s`` (rad/s), ``eta_hat``
+        (rad/s^2), ``d_hat`` (N m), ``integral`` (rad) where it has them.
+    max_angle : float
+        Rudder limit, rad (for the saturation metrics).
+    info : dict
+        How the run was made (integrator, step ``dt``, ``output_dt``, autopilot class, ...).
+    run_metrics : dict of str to float, optional
+        The metrics accumulated at every integration step during the run (NaN where
+        undefined; see :mod:`coursekeeper.engine.metrics`). None for a result assembled
+        from samples by hand: :meth:`metrics` then computes them from the samples.
+    heading_trace : ndarray, shape (n_steps + 1,), optional
+        Heading at every integration step, rad (kept for a heading change, for the
+        step-response metrics).
+    """
+
+    t: np.ndarray
+    signals: dict
+    max_angle: float
+    info: dict = field(default_factory=dict)
+    run_metrics: dict | None = None
+    heading_trace: np.ndarray | None = None
+
+    def metrics(self, step_change: float | None = None) -> dict:
+        """Performance metrics of the run, at the integration rate.
+
+        Parameters
+        ----------
+        step_change : float, optional
+            Size of the heading change started at ``t = 0``, rad: adds rise time,
+            overshoot and settling time (:meth:`step_metrics`).
+
+        Returns
+        -------
+        dict of str to float
+            :attr:`run_metrics` (or, without them, the metrics of the stored samples,
+            :func:`coursekeeper.engine.metrics.compute_metrics`); NaN where undefined.
+        """
+        if self.run_metrics is None:
+            out = compute_metrics(self.t, self.signals, self.max_angle)
+        else:
+            out = dict(self.run_metrics)
+        if step_change is not None:
+            out.update(self.step_metrics(step_change))
+        return out
+
+    def step_metrics(self, step_change: float) -> dict:
+        """Rise time (s), overshoot (%) and settling time (s) of a heading change, rad.
+
+        From :attr:`heading_trace` (every integration step); without one, from the
+        stored samples only if they are every step (``output_dt = dt``) or the result
+        says nothing of its step.
+
+        Raises
+        ------
+        ValueError
+            If the run kept no heading trace and its samples are coarser than ``dt``.
+        """
+        if self.heading_trace is not None:
+            psi = np.asarray(self.heading_trace)
+            t = np.arange(psi.size) * float(self.info["dt"])
+        else:
+            dt = self.info.get("dt")
+            if dt is not None and len(self.t) > 1 and (self.t[1] - self.t[0]) > dt * (1 + 1e-9):
+                raise InputError("step-response metrics need the heading at every step: "
+                                 "simulate with heading_trace=True (or output_dt = dt)")
+            t, psi = self.t, np.asarray(self.signals["psi"])
+        return step_response_metrics(t, psi, float(psi[0]), float(psi[0]) + step_change)
+
+
+class _ClosedLoop:
+    """Right-hand side of the closed loop for a batch of ships (built once per run)."""
+
+    def __init__(self, plant: SteeringModel, autopilot: Autopilot, actuator: RudderActuator):
+        self.plant, self.autopilot, self.actuator = plant, autopilot, actuator
+        self.plant_params = plant.kernel_params()
+        self.act_params = actuator.kernel_params()
+        self.i_delta = 2 if actuator.has_dynamics else None
+        self.i_xc = 3 if actuator.has_dynamics else 2
+        self.n = self.i_xc + autopilot.n_states
+
+    def split(self, y):
+        return y[..., 0], y[..., 1], y[..., self.i_xc:]
+
+    def applied_rudder(self, y, cmd):
+        """Rudder reached: the machinery state, or the saturated command."""
+        if self.i_delta is None:
+            return self.actuator.saturate(cmd)
+        return self.actuator.saturate(y[..., self.i_delta])
+
+    def __call__(self, t, y, d, psi_d):
+        r, psi, xc = self.split(y)
+        cmd = self.autopilot.command(t, xc, psi, r, psi_d)
+        delta = y[..., self.i_delta] if self.i_delta is not None else 0.0 * r
+        r_dot, delta_dot, applied = plant_rhs(r, delta, cmd, d, self.plant_params,
+                                              self.act_params)  # eq 9, machinery
+        dy = np.empty_like(y)
+        dy[..., 0] = r_dot
+        dy[..., 1] = r  # eq 3
+        if self.i_delta is not None:
+            dy[..., self.i_delta] = delta_dot
+        dy[..., self.i_xc:] = self.autopilot.derivative(t, xc, psi, r, psi_d, applied)
+        return dy
+
+    def project(self, y):
+        y = y.copy()
+        y[..., self.i_xc:] = self.autopilot.project(y[..., self.i_xc:])
+        return y
+
+
+def _setpoint_function(setpoint) -> Callable:
+    if callable(setpoint):
+        return setpoint
+    value = finite("setpoint", setpoint)
+    return lambda t: value
+
+
+def simulate(
+    plant: SteeringModel,
+    autopilot: Autopilot,
+    *,
+    load: WaveLoad | None = None,
+    actuator: RudderActuator | None = None,
+    duration: float = 600.0,
+    dt: float = 0.01,
+    setpoint: float | Callable = 0.0,
+    psi0: float = 0.0,
+    r0: float = 0.0,
+    integrator: str = "rk4",
+    output_dt: float | None = None,
+    rtol: float = 1e-8,
+    atol: float = 1e-10,
+    method: str = "DOP853",
+    heading_trace: bool | None = None,
+) -> SimulationResult:
+    """Simulate one ship under one autopilot in one sea.
+
+    Parameters
+    ----------
+    plant : SteeringModel
+        The ship that is steered (eq 9 coefficients; may differ from the
+        autopilot's design model to test robustness).
+    autopilot : Autopilot
+        The controller; its real-time memory is not touched.
+    load : WaveLoad, optional
+        Wave yaw moment (eq 14); calm water if omitted.
+    actuator : RudderActuator, optional
+        Rudder machinery (35 deg saturation only, by default).
+    duration : float
+        Length of the run, s.
+    dt : float
+        RK4 step, s (also the output step unless ``output_dt`` is given).
+    setpoint : float or callable
+        Heading setpoint ``psi_d``, rad, or a function ``psi_d(t)``.
+    psi0, r0 : float
+        Initial heading, rad, and yaw rate, rad/s.
+    integrator : {'rk4', 'solve_ivp'}
+        Fixed-step RK4 or scipy's adaptive ``solve_ivp``.
+    output_dt : float, optional
+        Interval between stored samples, s (a multiple of ``dt``). The metrics do
+        not depend on it: they are computed at every step ``dt`` (with
+        ``solve_ivp``, on its dense output at the times ``k dt``).
+    rtol, atol, method
+        Tolerances and method for ``solve_ivp``.
+    heading_trace : bool, optional
+        Keep the heading of every step (8 bytes a step) for the step-response
+        metrics. Default: kept for a heading change (a setpoint other than ``psi0``,
+        or a schedule).
+
+    Returns
+    -------
+    SimulationResult
+    """
+    if not isinstance(plant, SteeringModel):
+        raise InputError(f"plant must be a SteeringModel, got {plant!r}")
+    if not isinstance(autopilot, Autopilot):
+        raise InputError(f"autopilot must be an Autopilot, got {autopilot!r}")
+    integrator = one_of("integrator", integrator, INTEGRATORS)
+    n_steps, every = step_counts(duration, dt, output_dt)
+    duration, dt = float(duration), float(dt)
+    load = WaveLoad.calm() if load is None else load
+    actuator = RudderActuator() if actuator is None else actuator
+    loop = _ClosedLoop(plant, autopilot, actuator)
+    psi_d_of_t = _setpoint_function(setpoint)
+
+    y0 = np.zeros((1, loop.n))
+    y0[0, 0], y0[0, 1] = finite("r0", r0), finite("psi0", psi0)
+    y0[0, loop.i_xc:] = autopilot.initial_state()
+    t_out = np.arange(0, n_steps + 1, every) * dt
+    if heading_trace is None:
+        heading_trace = callable(setpoint) or psi_d_of_t(0.0) != y0[0, 1]
+    grid = StepSamples(lambda t, y, d: _signals(loop, t, y, d, setpoint, psi_d_of_t), loop.n,
+                       actuator.max_angle, dt, n_steps, bool(heading_trace))
+
+    if integrator == "rk4" and autopilot.kernel_kind is not None:
+        y_out, d_out = _integrate_engine(loop, y0, load, setpoint, psi_d_of_t, dt, n_steps,
+                                         every, grid)
+    elif integrator == "rk4":
+        y_out, d_out = _integrate_rk4(loop, y0, load, psi_d_of_t, dt, n_steps, every, grid)
+    else:
+        y_out, d_out = _integrate_solve_ivp(loop, y0, load, psi_d_of_t, t_out, rtol, atol, method,
+                                            grid)
+
+    signals = _signals(loop, t_out, y_out[0], d_out[0], setpoint, psi_d_of_t)
+    info = {
+        "integrator": integrator,
+        "dt": dt,
+        "output_dt": every * dt,
+        "duration": duration,
+        "autopilot": type(autopilot).__name__,
+        "n_components": load.n_components,
+    }
+    return SimulationResult(t_out, signals, actuator.max_angle, info, run_metrics=grid.metrics,
+                            heading_trace=grid.trace)
+
+
+def _integrate_engine(loop, y0, load, setpoint, psi_d_of_t, dt, n_steps, every, grid):
+    """RK4 through the batch engine, one ship; states mapped to this loop's layout.
+
+    The engine's streaming sums give ``grid.metrics``; the heading trace, if kept,
+    is written by the engine into ``grid.trace``.
+    """
+    ap = loop.autopilot
+    y5 = np.zeros((1, 5))
+    y5[0, :2] = y0[0, :2]
+    if loop.i_delta is not None:
+        y5[0, 2] = y0[0, loop.i_delta]
+    y5[0, 3:3 + ap.n_states] = y0[0, loop.i_xc:]
+    constant = not callable(setpoint)
+    table = None if constant else setpoint_table(psi_d_of_t, dt, n_steps)
+    sp = np.array([psi_d_of_t(0.0) if constant else 0.0])
+    waves = tuple(a[None] for a in (load.omega_e, load.cos_amp, load.sin_amp, load.phase))
+    trace = None if grid.trace is None else grid.trace[None]
+    out5, d_out, acc = run_engine(ap.kernel_kind, ap.kernel_params()[None],
+                                  loop.plant.kernel_params()[None], loop.act_params, waves, y5,
+                                  sp, table, dt, n_steps, every, store=True, psi_trace=trace)
+    grid.metrics = metrics_from_accumulators(acc[0], dt, n_steps,
+                                             ap.kernel_kind in (KIND_ASMC_NDO, KIND_NDO))
+    y_out = np.empty(out5.shape[:2] + (loop.n,))
+    y_out[..., :2] = out5[..., :2]
+    if loop.i_delta is not None:
+        y_out[..., loop.i_delta] = out5[..., 2]
+    y_out[..., loop.i_xc:] = out5[..., 3:3 + ap.n_states]
+    return y_out, d_out
+
+
+def _integrate_rk4(loop, y0, load, psi_d_of_t, dt, n_steps, every, grid):
+    """Python RK4 for an autopilot without a batch kernel (same recurrence for the sea).
+
+    Every step's state goes to ``grid`` (metrics at the integration rate).
+    """
+    waves = LoadPhasors(load.omega_e[None], load.cos_amp[None], load.sin_amp[None],
+                        load.phase[None], dt)
+    y = y0.copy()
+    n_out = n_steps // every + 1
+    y_out = np.empty((y.shape[0], n_out, y.shape[1]))
+    d_out = np.empty((y.shape[0], n_out))
+    d0 = waves.value()
+    y_out[:, 0], d_out[:, 0] = y, d0
+    grid.push(y[0], d0[0])
+    for k in range(n_steps):
+        t = k * dt
+        d_half, d1 = waves.advance()
+        psi_d0, psi_dh, psi_d1 = psi_d_of_t(t), psi_d_of_t(t + 0.5 * dt), psi_d_of_t(t + dt)
+        k1 = loop(t, y, d0, psi_d0)
+        k2 = loop(t + 0.5 * dt, y + 0.5 * dt * k1, d_half, psi_dh)
+        k3 = loop(t + 0.5 * dt, y + 0.5 * dt * k2, d_half, psi_dh)
+        k4 = loop(t + dt, y + dt * k3, d1, psi_d1)
+        y = loop.project(y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
+        if (k + 1) % RESYNC_EVERY == 0:
+            waves.resync((k + 1) * dt)
+            d1 = waves.value()
+        d0 = d1
+        grid.push(y[0], d1[0])
+        if (k + 1) % every == 0:
+            j = (k + 1) // every
+            y_out[:, j], d_out[:, j] = y, d1
+    grid.finish()
+    return y_out, d_out
+
+
+def _integrate_solve_ivp(loop, y0, load, psi_d_of_t, t_out, rtol, atol, method, grid):
+    """``solve_ivp`` with dense output: samples at ``t_out``, metrics at every ``k dt``."""
+    n = y0.shape[1]
+
+    def rhs(t, y):
+        return loop(t, y.reshape(1, n), load(t), psi_d_of_t(t)).ravel()
+
+    sol = solve_ivp(rhs, (t_out[0], t_out[-1]), y0.ravel(), method=method, t_eval=t_out,
+                    rtol=rtol, atol=atol, dense_output=True)
+    if not sol.success:
+        raise RuntimeError(f"solve_ivp failed: {sol.message}")
+    y_out = loop.project(sol.y.T[None])
+    for k0 in range(0, grid.n_steps + 1, grid.CHUNK):
+        t = np.arange(k0, min(k0 + grid.CHUNK, grid.n_steps + 1)) * grid.dt
+        grid.fold(loop.project(sol.sol(t).T), load(t))
+    grid.finish()
+    return y_out, load(t_out)[None]
+
+
+def _signals(loop: _ClosedLoop, t, y, d, setpoint, psi_d_of_t) -> dict:
+    """Derive every logged signal from the stored states (vectorised over time)."""
+    r, psi, xc = loop.split(y)
+    if callable(setpoint):  # a schedule is only known sample by sample
+        psi_d = np.array([psi_d_of_t(ti) for ti in t], dtype=float)
+    else:
+        psi_d = np.full(t.shape, psi_d_of_t(0.0))
+    cmd = loop.autopilot.command(t, xc, psi, r, psi_d)
+    signals = {
+        "psi": psi,
+        "r": r,
+        "psi_d": psi_d,
+        "heading_error": wrap_angle(psi - psi_d),
+        "delta_cmd": np.asarray(cmd, dtype=float),
+        "delta": loop.applied_rudder(y, cmd),
+        "d": d,
+    }
+    for name, value in loop.autopilot.diagnostics(t, xc, psi, r, psi_d).items():
+        signals[name] = np.asarray(value, dtype=float)
+    return signals

@@ -1,0 +1,722 @@
+"""NMEA 0183 for the autopilot core: sensor sentences in, rudder orders out.
+
+Parsing and checksums are `pynmea2`_'s; this module maps the sentences an
+autopilot needs onto SI quantities and builds :class:`NmeaAutopilot`, which wraps
+any :class:`~coursekeeper.autopilots.base.Autopilot` (its real-time
+:meth:`~coursekeeper.autopilots.base.Autopilot.step`).
+
+In (a checksum is required on every sentence):
+
+======  ==========================================  =============================
+HDT     heading, true (deg)                          heading ``psi`` (rad)
+HDG     magnetic heading, deviation, variation       ``psi`` = magnetic + dev + var
+ROT     rate of turn (deg/min, ``-`` = bow to port)  yaw rate ``r`` (rad/s)
+RSA     starboard (or single) rudder sensor angle    rudder reached (rad)
+HSC     heading steering command, true (deg)         setpoint ``psi_d`` (rad)
+======  ==========================================  =============================
+
+Out: ``ROR`` (rudder order status) with the same order for both rudders, status
+``A``, or ``V`` with the rudder amidships when the autopilot is not steering; and
+``ALR`` alarms (:meth:`NmeaAutopilot.alarm_sentences`): off heading (the heading
+error beyond a set limit, the off-heading alarm of IMO MSC.64(67) Annex 3), heading
+or rate-of-turn sensor lost, controller fault.
+
+Signs. NMEA gives rudder angles and rates of turn positive when the bow turns
+to starboard. In eq 9 a positive rudder angle turns the bow to port (``a3 < 0``),
+so ``delta (rad) = -radians(RSA)`` and ``ROR = -degrees(delta)``; heading and
+rate of turn share the package's sign (``psi`` clockwise from north,
+``r = psi'``).
+
+Other sentence types, queries and proprietary sentences are ignored
+(:func:`parse_sentence` returns None). A malformed sentence raises
+:class:`NmeaError` naming the sentence, the field and the value; so does anything
+outside NMEA 0183's frame, checked before `pynmea2`_ sees the line (its regular
+expression takes quadratic time on long lines): at most :data:`MAX_LENGTH` (82)
+characters from ``$`` or ``!`` to the ``*hh`` checksum, printable ASCII only.
+Numbers must be in NMEA's decimal form (``-12.5``, ``.5``): Python's ``float``
+would also take ``1_0``, ``nan``, ``inf`` and ``1e3``.
+
+.. _pynmea2: https://github.com/Knio/pynmea2
+"""
+
+from __future__ import annotations
+
+import datetime
+import math
+import re
+from collections import deque
+from dataclasses import dataclass
+from decimal import Decimal
+
+import numpy as np
+import pynmea2
+
+from coursekeeper.autopilots.base import Autopilot
+from coursekeeper.ship.steering import SteeringModel
+from coursekeeper.units import wrap_angle
+from coursekeeper.validation import InputError, finite, positive
+
+DEG = math.pi / 180.0
+ROT_UNIT = DEG / 60.0
+"""One degree per minute in rad/s (the unit of ROT)."""
+
+QUANTITIES = ("heading", "yaw_rate", "rudder", "setpoint")
+
+MAX_LENGTH = 82
+"""Longest sentence of NMEA 0183, characters from ``$`` or ``!`` to the checksum
+(CR LF excluded)."""
+
+_FRAME = re.compile(r"[$!][ -~]*\*[0-9A-Fa-f]{2}")  # start, printable body, *hh
+_DECIMAL = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)")  # NMEA's numbers only
+
+
+class ROR(pynmea2.TalkerSentence):
+    """Rudder Order Status (NMEA 0183; not in pynmea2, declared here its way).
+
+    Orders in degrees, ``-`` = bow turns to port; statuses ``A`` (valid) or ``V``;
+    command source ``B`` (bridge), ``P``/``S`` (port/starboard wing), ``C`` (engine
+    control room), ``E`` (engine side) or ``W`` (wing).
+    """
+
+    fields = (
+        ("Starboard (or single) rudder order", "starboard", Decimal),
+        ("Starboard status", "starboard_status"),
+        ("Port rudder order", "port", Decimal),
+        ("Port status", "port_status"),
+        ("Command source location", "source"),
+    )
+
+
+class ALR(pynmea2.TalkerSentence):
+    """Set Alarm State (NMEA 0183; not in pynmea2, declared here its way).
+
+    Time of the last change (``hhmmss.ss`` UTC), alarm number, condition ``A``
+    (threshold exceeded) or ``V`` (not), acknowledge state ``A`` or ``V``, text.
+    """
+
+    fields = (
+        ("Time of alarm condition change, UTC", "timestamp"),
+        ("Unique alarm number", "alarm_id"),
+        ("Alarm condition", "condition"),
+        ("Alarm acknowledge state", "acknowledged"),
+        ("Alarm description text", "description"),
+    )
+
+
+ALARMS = {"off_heading": (1, "OFF HEADING"), "sensor": (2, "HEADING OR ROT SENSOR LOST"),
+          "fault": (3, "AUTOPILOT CONTROLLER FAULT"), "hsc": (4, "SETPOINT CHANGED BY HSC")}
+"""Alarm names, their ``ALR`` numbers and texts."""
+
+FALLBACK_MAX_RATE = 10.0 * DEG
+"""Bound on the rate of turn read, rad/s, when the control law has no design model."""
+
+
+class NmeaError(InputError):
+    """A sentence that cannot be read (checksum, syntax, a field out of range)."""
+
+
+@dataclass(frozen=True)
+class Reading:
+    """One quantity read from one sentence.
+
+    Attributes
+    ----------
+    quantity : {'heading', 'yaw_rate', 'rudder', 'setpoint'}
+    value : float or None
+        SI value (rad or rad/s); None when the sentence marks it invalid or empty.
+    sentence : str
+        Sentence type it came from (``"HDT"`` ...).
+    talker : str
+        Talker identifier of the sentence (``"HE"`` ...).
+    """
+
+    quantity: str
+    value: float | None
+    sentence: str
+    talker: str = ""
+
+    @property
+    def valid(self) -> bool:
+        """True if the sentence carried a usable value."""
+        return self.value is not None
+
+
+def _show(text: str) -> str:
+    """A line for an error message: at most 40 characters of it."""
+    return repr(text) if len(text) <= 40 else repr(text[:40]) + f"... ({len(text)} characters)"
+
+
+def _raw(msg, field: str) -> str:
+    """The field as sent (pynmea2's typed attributes would convert it with ``float``)."""
+    i = type(msg).name_to_idx[field]
+    return msg.data[i] if i < len(msg.data) else ""
+
+
+def _number(msg, field: str, low: float, high: float, *, below: bool = False) -> float | None:
+    """A decimal field in ``[low, high]`` (``[low, high)`` if ``below``), None if empty."""
+    raw = _raw(msg, field)
+    if raw == "":
+        return None
+    if not _DECIMAL.fullmatch(raw):
+        raise NmeaError(f"{msg.sentence_type}.{field} must be a number, got {raw!r}")
+    value = float(raw)
+    if not (low <= value <= high) or (below and value == high):
+        bracket = ")" if below else "]"
+        raise NmeaError(f"{msg.sentence_type}.{field} must lie in [{low}, {high}{bracket}, "
+                        f"got {raw!r}")
+    return value
+
+
+def _signed(msg, value_field: str, dir_field: str, limit: float) -> float | None:
+    """A deviation or variation with its E/W letter, east positive, deg."""
+    value = _number(msg, value_field, 0.0, limit)
+    if value is None:
+        return None
+    direction = _raw(msg, dir_field).upper()
+    if direction not in ("E", "W"):
+        raise NmeaError(f"{msg.sentence_type}.{dir_field} must be 'E' or 'W', got {direction!r}")
+    return value if direction == "E" else -value
+
+
+def _valid(msg, field: str) -> bool:
+    status = _raw(msg, field).upper()
+    if status not in ("A", "V"):
+        raise NmeaError(f"{msg.sentence_type}.{field} must be 'A' or 'V', got {status!r}")
+    return status == "A"
+
+
+def _message(line: str):
+    """The pynmea2 sentence of a line, after the frame checks; None for an unknown type.
+
+    Raises
+    ------
+    NmeaError
+        Longer than :data:`MAX_LENGTH`, not printable ASCII, no ``$``/``!`` start or
+        ``*hh`` end, bad checksum, or anything pynmea2 cannot parse.
+    """
+    text = line.strip()
+    # Before pynmea2: its regular expression backtracks quadratically on long lines
+    # (1.7 s for 12 KB), and a line beyond 82 characters is not NMEA 0183 anyway.
+    if len(text) > MAX_LENGTH:
+        raise NmeaError(f"sentence longer than {MAX_LENGTH} characters: {_show(text)}")
+    if not (text.isascii() and text.isprintable()):
+        raise NmeaError(f"sentence must be printable ASCII, got {_show(text)}")
+    if not _FRAME.fullmatch(text):
+        raise NmeaError(f"sentence must run from '$' or '!' to a '*hh' checksum, got "
+                        f"{_show(text)}")
+    try:
+        return pynmea2.parse(text, check=True)
+    except pynmea2.SentenceTypeError:
+        return None
+    except (pynmea2.ChecksumError, pynmea2.ParseError) as exc:
+        raise NmeaError(f"bad NMEA sentence {_show(text)}: {exc.args[0]}") from None
+    except Exception as exc:  # pynmea2 itself fails on some input (IndexError on '$PASH*0A')
+        raise NmeaError(f"unreadable NMEA sentence {_show(text)} "
+                        f"({type(exc).__name__} in pynmea2)") from None
+
+
+def parse_sentence(line: str) -> Reading | None:
+    """Read one NMEA 0183 sentence (with its checksum).
+
+    Parameters
+    ----------
+    line : str
+        One sentence, e.g. ``"$HEHDT,274.07,T*19"`` (surrounding whitespace ignored).
+
+    Returns
+    -------
+    Reading or None
+        The quantity it carries, in SI; None for a sentence type the autopilot
+        does not use (including ``ROR``, which it sends, queries and proprietary
+        sentences).
+
+    Raises
+    ------
+    NmeaError
+        Outside the frame (length, characters, checksum), bad syntax, a field not
+        in decimal form or out of range (headings in ``[0, 360)`` deg).
+    """
+    msg = _message(line)
+    if not isinstance(msg, pynmea2.TalkerSentence):  # queries, proprietary sentences
+        return None
+    kind, talker = msg.sentence_type, msg.talker
+    if kind == "HDT":
+        value = _number(msg, "heading", 0.0, 360.0, below=True)
+        return Reading("heading", None if value is None else value * DEG, kind, talker)
+    if kind == "HDG":
+        magnetic = _number(msg, "heading", 0.0, 360.0, below=True)
+        deviation = _signed(msg, "deviation", "dev_dir", 180.0)
+        variation = _signed(msg, "variation", "var_dir", 180.0)
+        if magnetic is None or variation is None:  # no true heading without the variation
+            return Reading("heading", None, kind, talker)
+        true = (magnetic + (deviation or 0.0) + variation) % 360.0
+        return Reading("heading", (0.0 if true == 360.0 else true) * DEG, kind, talker)
+    if kind == "ROT":
+        value = _number(msg, "rate_of_turn", -1e5, 1e5)
+        ok = _valid(msg, "status")
+        return Reading("yaw_rate", value * ROT_UNIT if ok and value is not None else None,
+                       kind, talker)
+    if kind == "RSA":
+        value = _number(msg, "rsa_starboard", -90.0, 90.0)
+        ok = _valid(msg, "rsa_starboard_status")
+        return Reading("rudder", -value * DEG if ok and value is not None else None, kind,
+                       talker)
+    if kind == "HSC":
+        value = _number(msg, "heading_true", 0.0, 360.0, below=True)
+        return Reading("setpoint", None if value is None else value * DEG, kind, talker)
+    return None
+
+
+def fixed(value: float, digits: int) -> str:
+    """``value`` with ``digits`` decimals, never ``-0.00`` (NMEA's canonical form)."""
+    text = f"{value:.{digits}f}"
+    return text[1:] if text.startswith("-") and float(text) == 0.0 else text
+
+
+def heading_field(degrees: float, digits: int = 3) -> str:
+    """A heading in ``[0, 360)`` with ``digits`` decimals: 359.9996 deg is ``0.000``."""
+    text = fixed(degrees % 360.0, digits)
+    return fixed(0.0, digits) if float(text) >= 360.0 else text
+
+
+def format_sentence(talker: str, kind: str, fields) -> str:
+    """One sentence with its checksum, e.g. ``format_sentence("HE", "HDT", ["274.07", "T"])``."""
+    return str(pynmea2.TalkerSentence.sentence_types[kind](talker, kind, [str(f) for f in fields]))
+
+
+def rudder_order_sentence(order: float | None, *, talker: str = "AG", source: str = "B") -> str:
+    """``ROR`` for a rudder order (rad, eq-9 sign), or amidships with status ``V`` for None
+    (or a non-finite order: a non-number never reaches the steering gear)."""
+    if order is None or not math.isfinite(order):
+        return format_sentence(talker, "ROR", ["0.0", "V", "0.0", "V", source])
+    value = fixed(-order / DEG, 2)
+    return format_sentence(talker, "ROR", [value, "A", value, "A", source])
+
+
+def steady_turn_rate(model: SteeringModel, max_angle: float) -> float:
+    """Steady rate of turn of eq 9 at full rudder in calm water, rad/s.
+
+    The positive root of ``a1 r + a2 r|r| + |a3| delta_max = 0``, with ``delta_max``
+    the rudder limit (or the stall angle, if smaller); ``inf`` if there is none (a
+    course-unstable model without quadratic damping).
+
+    Parameters
+    ----------
+    model : SteeringModel
+        Design model (eq 9).
+    max_angle : float
+        Rudder limit, rad.
+    """
+    delta = min(max_angle, model.stall_angle or math.inf)
+    c, a1, a2 = abs(model.a3) * delta, model.a1, model.a2
+    if a2 < 0.0:
+        return (a1 + math.sqrt(a1 * a1 - 4.0 * a2 * c)) / (-2.0 * a2)
+    if a2 == 0.0 and a1 < 0.0:
+        return -c / a1
+    return math.inf
+
+
+class NmeaAutopilot:
+    """An autopilot that reads NMEA sentences and writes rudder orders.
+
+    Feed it every sentence as it arrives (:meth:`feed`, with the receive time);
+    ask it for the rudder order at the control instants (:meth:`order` or
+    :meth:`sentence`). It steers only with a fresh, valid heading and rate of turn:
+    if either is missing, invalid or older than ``timeout``, or the rate of turn
+    disagrees with the heading's own change (below), the order is None (amidships,
+    ``ROR`` status ``V``), the controller is reset, and it re-engages from its
+    initial state once both are back. The setpoint is the latest accepted ``HSC``
+    (only with ``accept_hsc``), else the one given, else the first valid heading
+    (heading hold on engage).
+
+    Readings are refused (counted in :attr:`errors`, never acted on) when
+    malformed, a rate of turn beyond ``max_rate`` or a rudder angle beyond
+    ``rudder_range``. Well-formed sentences the policy does not take (a talker
+    not in ``talkers``, an ``HSC`` without ``accept_hsc``) are counted in
+    :attr:`ignored`.
+
+    Rate-of-turn check: the heading minus the integral of the rate of turn
+    (trapezoidal) is fitted by a straight line over the last ``rate_check_window``
+    seconds of headings; a slope beyond ``rate_tolerance`` marks the rate of turn
+    invalid (sensor alarm) until a full window agrees again. The defaults (4 s,
+    12 deg/min) leave gyro noise of 0.2 deg with rate noise of 5 deg/min at 10 or
+    20 Hz below 7.2 deg/min in an hour (slope standard deviation 1.3 to 1.8
+    deg/min); wave yaw cancels in the difference. Over 1 s the same noise gives
+    slopes of 9 to 13 deg/min standard deviation: a bias of 20 deg/min could not be
+    told from noise. It needs headings at 2 Hz or more (8 in the window).
+
+    Parameters
+    ----------
+    autopilot : Autopilot
+        The control law (any kind; its state is private to this object).
+    max_angle : float
+        Rudder limit, rad: orders are saturated to it (35 deg).
+    setpoint : float, optional
+        Heading setpoint, rad.
+    timeout : float
+        Age beyond which a heading or rate of turn is stale, s.
+    talker : str
+        Talker identifier of the sentences written (``"AG"``, autopilot general).
+    source : str
+        ``ROR`` command source location (``"B"``, bridge).
+    off_heading_limit : float
+        Heading error beyond which the off-heading alarm is raised, rad (10 deg).
+    accept_hsc : bool
+        Take heading commands (``HSC``) as the setpoint (default False: ignored).
+        Each change is recorded (:attr:`last_hsc`) and raises the ``hsc`` alarm for
+        ``hsc_alarm_time``.
+    talkers : dict, optional
+        ``{quantity: talker identifiers}`` for any of ``"heading"``, ``"yaw_rate"``,
+        ``"rudder"``, ``"setpoint"``: only those talkers are read for it
+        (default: any).
+    max_rate : float, optional
+        Largest rate of turn read, rad/s (default: 3 times the design model's
+        :func:`steady_turn_rate` at ``max_angle``, 15.5 deg/s for the naval vessel;
+        :data:`FALLBACK_MAX_RATE` for a law without a design model).
+    rudder_range : float, optional
+        Largest rudder angle read, rad (default ``max_angle`` + 5 deg, at most 90 deg).
+    design : SteeringModel, optional
+        Design model for ``max_rate`` (default: the law's ``design``, if any).
+    rate_check_window : float
+        Span of the rate-of-turn check, s (4).
+    rate_tolerance : float
+        Largest disagreement between rate of turn and heading, rad/s (12 deg/min).
+    hsc_alarm_time : float
+        How long the ``hsc`` alarm stays raised after a change of setpoint, s (10).
+    """
+
+    def __init__(self, autopilot: Autopilot, *, max_angle: float = np.deg2rad(35.0),
+                 setpoint: float | None = None, timeout: float = 1.0, talker: str = "AG",
+                 source: str = "B", off_heading_limit: float = np.deg2rad(10.0),
+                 accept_hsc: bool = False, talkers: dict | None = None,
+                 max_rate: float | None = None, rudder_range: float | None = None,
+                 design: SteeringModel | None = None, rate_check_window: float = 4.0,
+                 rate_tolerance: float = 12.0 * ROT_UNIT, hsc_alarm_time: float = 10.0):
+        if not isinstance(autopilot, Autopilot):
+            raise InputError(f"autopilot must be an Autopilot, got {autopilot!r}")
+        if not _is_talker(talker):
+            raise InputError(f"talker must be two letters, got {talker!r}")
+        if source not in ("B", "P", "S", "C", "E", "W"):
+            raise InputError(f"source must be one of B, P, S, C, E, W, got {source!r}")
+        if not isinstance(accept_hsc, bool):
+            raise InputError(f"accept_hsc must be True or False, got {accept_hsc!r}")
+        self.autopilot = autopilot
+        self.max_angle = positive("max_angle", max_angle)
+        self.timeout = positive("timeout", timeout)
+        self.off_heading_limit = positive("off_heading_limit", off_heading_limit)
+        self.talker, self.source = talker, source
+        self.accept_hsc = accept_hsc
+        self.talkers = _talker_policy(talkers)
+        design = getattr(autopilot, "design", None) if design is None else design
+        if design is not None and not isinstance(design, SteeringModel):
+            raise InputError(f"design must be a SteeringModel, got {design!r}")
+        if max_rate is None:
+            steady = math.inf if design is None else steady_turn_rate(design, self.max_angle)
+            max_rate = 3.0 * steady if math.isfinite(steady) else FALLBACK_MAX_RATE
+        self.max_rate = positive("max_rate", max_rate)
+        if rudder_range is None:
+            rudder_range = min(self.max_angle + 5.0 * DEG, 90.0 * DEG)
+        self.rudder_range = positive("rudder_range", rudder_range)
+        self.rate_check_window = positive("rate_check_window", rate_check_window)
+        self.rate_tolerance = positive("rate_tolerance", rate_tolerance)
+        self.hsc_alarm_time = positive("hsc_alarm_time", hsc_alarm_time)
+        self._given_setpoint = None if setpoint is None else finite("setpoint", setpoint)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every reading and the controller's memory."""
+        self.autopilot.reset()
+        self._latest = {q: (None, -math.inf) for q in QUANTITIES}  # value, receive time
+        self.setpoint = self._given_setpoint
+        self.engaged = False
+        self._last_order = -math.inf
+        self._status = "no heading"
+        self._alarm_since = {name: None for name in ALARMS}  # t the condition last changed
+        self._alarm_state = {name: False for name in ALARMS}
+        self._rot_integral = None  # (integral of ROT, rad; last ROT, rad/s; its time, s)
+        self._innovation = deque()  # (t, heading - integral of ROT), at most 50 a second
+        self._rate_agrees = True
+        self.errors = 0
+        """Count of sentences refused (malformed or implausible) by :meth:`feed_text`."""
+        self.ignored = 0
+        """Count of well-formed sentences the policy does not take (talker, ``HSC``)."""
+        self.hsc_changes = 0
+        """Count of setpoint changes by ``HSC``."""
+        self.last_hsc = None
+        """The last setpoint change by ``HSC``: ``(t, old setpoint or None, new, sender)``
+        (s, rad, rad, the sender's address or None)."""
+
+    def feed(self, line: str, t: float, sender=None) -> Reading | None:
+        """Read one sentence received at time ``t`` (s); returns what it carried, or None
+        if nothing was taken from it.
+
+        Parameters
+        ----------
+        line : str
+            One sentence.
+        t : float
+            Receive time, s.
+        sender : optional
+            Who sent it (e.g. the ``(host, port)`` of a datagram), recorded with an
+            accepted ``HSC``.
+
+        Raises
+        ------
+        NmeaError
+            For a malformed or implausible sentence (the readings held are unchanged).
+        """
+        t = finite("t", t)
+        reading = parse_sentence(line)
+        if reading is None:
+            return None
+        quantity, value = reading.quantity, reading.value
+        allowed = self.talkers.get(quantity)
+        if (allowed is not None and reading.talker not in allowed) or (
+                quantity == "setpoint" and not self.accept_hsc):
+            self.ignored += 1
+            return None
+        if quantity == "yaw_rate" and value is not None and abs(value) > self.max_rate:
+            raise NmeaError(f"ROT.rate_of_turn beyond {self.max_rate / ROT_UNIT:.0f} deg/min, "
+                            f"got {value / ROT_UNIT:g}")
+        if quantity == "rudder" and value is not None and abs(value) > self.rudder_range:
+            raise NmeaError(f"RSA.rsa_starboard beyond {self.rudder_range / DEG:g} deg, "
+                            f"got {-value / DEG:g}")
+        self._latest[quantity] = (value, t)
+        if quantity == "yaw_rate":
+            self._integrate_rate(value, t)
+        elif quantity == "heading":
+            self._check_rate(value, t)
+        elif quantity == "setpoint" and value is not None and value != self.setpoint:
+            self.last_hsc = (t, self.setpoint, value, sender)
+            self.hsc_changes += 1
+            self.setpoint = value
+        return reading
+
+    def feed_text(self, text: str, t: float, sender=None, max_lines: int | None = None) -> int:
+        """Feed every line of ``text`` (a datagram); malformed lines are counted in
+        :attr:`errors` and skipped. Returns the number of lines read.
+
+        ``max_lines`` caps the sentences read from one text (the rest are counted
+        in :attr:`errors`), which bounds the work one datagram can cause.
+        """
+        lines = [line for line in text.splitlines() if line.strip()]
+        if max_lines is not None and len(lines) > max_lines:
+            self.errors += len(lines) - max_lines
+            lines = lines[:max_lines]
+        count = 0
+        for line in lines:
+            try:
+                self.feed(line, t, sender)
+                count += 1
+            except NmeaError:
+                self.errors += 1
+        return count
+
+    def _integrate_rate(self, r: float | None, t: float) -> None:
+        held = self._rot_integral
+        if r is None or held is None or not 0.0 <= t - held[2] <= self.timeout:
+            self._innovation.clear()  # a gap in the integral: start the check afresh
+            self._rot_integral = None if r is None else (0.0, r, t)
+            return
+        integral, r0, t0 = held
+        self._rot_integral = (integral + 0.5 * (r0 + r) * (t - t0), r, t)
+
+    def _check_rate(self, psi: float | None, t: float) -> None:
+        """Add a heading to the rate-of-turn check and judge it over a full window."""
+        held, history = self._rot_integral, self._innovation
+        if psi is None or held is None or not 0.0 <= t - held[2] <= self.timeout:
+            history.clear()
+            return
+        if history and t - history[-1][0] < 0.02:  # bounded work and memory under a flood
+            return
+        integral, r0, t0 = held
+        e = psi - (integral + r0 * (t - t0))
+        if history:
+            e = history[-1][1] + float(wrap_angle(e - history[-1][1]))  # continuous
+        history.append((t, e))
+        while t - history[0][0] > self.rate_check_window:
+            history.popleft()
+        if len(history) >= 8 and t - history[0][0] >= 0.9 * self.rate_check_window:
+            ts, es = np.array(history).T
+            ts = ts - ts.mean()
+            slope = float(np.dot(ts, es - es.mean()) / np.dot(ts, ts))
+            # The verdict changes only on a full window: a gap does not clear a fault.
+            self._rate_agrees = abs(slope) <= self.rate_tolerance
+
+    def _fresh(self, quantity: str, t: float) -> float | None:
+        value, when = self._latest[quantity]
+        if quantity == "yaw_rate" and not self._rate_agrees:
+            return None
+        return value if value is not None and 0.0 <= t - when <= self.timeout else None
+
+    @property
+    def status(self) -> str:
+        """``"steering"``, or why not (``"no heading"``, ``"no rate of turn"``, ``"rate
+        of turn disagrees with heading"``, ``"controller fault"``: the law returned a
+        non-finite order)."""
+        return self._status
+
+    def order(self, t: float) -> float | None:
+        """Rudder order at time ``t`` (s), rad (eq-9 sign, saturated); None if not steering."""
+        t = finite("t", t)
+        psi, r = self._fresh("heading", t), self._fresh("yaw_rate", t)
+        if psi is None or r is None:
+            self._status = "no heading" if psi is None else (
+                "no rate of turn" if self._rate_agrees else "rate of turn disagrees with heading")
+            if self.engaged:
+                self.autopilot.reset()
+                self.engaged = False
+            return None
+        if self.setpoint is None:
+            self.setpoint = psi  # heading hold on engage
+        if self.engaged and not 0.0 <= t - self._last_order <= self.timeout:
+            self.autopilot.reset()  # no catching up on a long pause: that could take minutes
+        self.engaged = True
+        self._last_order = t
+        self._status = "steering"
+        rudder = self._fresh("rudder", t)
+        cmd = self.autopilot.step(t, psi, r, self.setpoint, delta_applied=rudder)
+        if not math.isfinite(cmd):  # never send a non-number to the steering gear
+            self._status = "controller fault"
+            self.autopilot.reset()
+            self.engaged = False
+            return None
+        return float(np.clip(cmd, -self.max_angle, self.max_angle))
+
+    def alarms(self, t: float) -> dict:
+        """Alarm conditions at time ``t`` (s): ``{"off_heading", "sensor", "fault",
+        "hsc"}`` to bool.
+
+        Off heading: a fresh heading more than ``off_heading_limit`` from the
+        setpoint. Sensor: no fresh, valid heading or rate of turn (or a rate of turn
+        that disagrees with the heading). Fault: the control law returned a
+        non-finite order (until it steers again). HSC: the setpoint was changed by
+        an ``HSC`` in the last ``hsc_alarm_time`` seconds.
+        """
+        e = self.heading_error(t)
+        changed = None if self.last_hsc is None else self.last_hsc[0]
+        state = {"off_heading": e is not None and abs(e) > self.off_heading_limit,
+                 "sensor": self._fresh("heading", t) is None or self._fresh("yaw_rate", t) is None,
+                 "fault": self._status == "controller fault",
+                 "hsc": changed is not None and 0.0 <= t - changed <= self.hsc_alarm_time}
+        for name, on in state.items():
+            if on != self._alarm_state[name] or self._alarm_since[name] is None:
+                self._alarm_state[name], self._alarm_since[name] = on, t
+        return state
+
+    def alarm_sentences(self, t: float, utc=None) -> list[str]:
+        """``ALR`` sentences of every alarm at time ``t`` (s), raised (``A``) or clear (``V``).
+
+        Parameters
+        ----------
+        t : float
+            Time, s (the clock of :meth:`feed`).
+        utc : datetime.datetime, optional
+            Wall-clock time stamped on the sentences (default: now, UTC).
+        """
+        state = self.alarms(t)
+        now = utc or datetime.datetime.now(datetime.UTC)
+        lines = []
+        for name, on in state.items():
+            number, text = ALARMS[name]
+            changed = now - datetime.timedelta(seconds=max(t - self._alarm_since[name], 0.0))
+            stamp = changed.strftime("%H%M%S.") + f"{changed.microsecond // 10000:02d}"
+            lines.append(format_sentence(self.talker, "ALR", [stamp, f"{number:03d}",
+                                                              "A" if on else "V", "V", text]))
+        return lines
+
+    def sentence(self, t: float) -> str:
+        """The ``ROR`` sentence of :meth:`order` at time ``t`` (s)."""
+        return self.sentence_for(self.order(t))
+
+    def sentence_for(self, order: float | None) -> str:
+        """The ``ROR`` sentence of an order (rad; None: amidships, status ``V``)."""
+        return rudder_order_sentence(order, talker=self.talker, source=self.source)
+
+    def heading_error(self, t: float) -> float | None:
+        """Wrapped heading error now, rad (None without a fresh heading or setpoint)."""
+        psi = self._fresh("heading", t)
+        if psi is None or self.setpoint is None:
+            return None
+        return float(wrap_angle(psi - self.setpoint))
+
+
+def _is_talker(text) -> bool:
+    return isinstance(text, str) and len(text) == 2 and text.isascii() and text.isalpha()
+
+
+def _talker_policy(talkers) -> dict:
+    """``{quantity: frozenset of talkers}`` from the ``talkers`` setting."""
+    if talkers is None:
+        return {}
+    if not isinstance(talkers, dict):
+        raise InputError(f"talkers must be a dict of quantity to talker identifiers, "
+                         f"got {talkers!r}")
+    out = {}
+    for quantity, names in talkers.items():
+        if quantity not in QUANTITIES:
+            raise InputError(f"talkers: quantity must be one of {', '.join(QUANTITIES)}, "
+                             f"got {quantity!r}")
+        names = (names,) if isinstance(names, str) else tuple(names)
+        if not names or not all(_is_talker(n) and n.isupper() for n in names):
+            raise InputError(f"talkers[{quantity!r}] must be two capital letters each, "
+                             f"got {names!r}")
+        out[quantity] = frozenset(names)
+    return out
+
+
+def parse_talkers(text: str, name: str = "talkers") -> tuple[str, ...]:
+    """A comma list of talker identifiers (``"HE,HC"``) as a tuple.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name`` and the item that is not two capital letters.
+    """
+    names = tuple(n.strip() for n in str(text).split(","))
+    for n in names:
+        if not (_is_talker(n) and n.isupper()):
+            raise InputError(f"{name} must be talker identifiers of two capital letters "
+                             f"(e.g. HE,HC), got {n!r}")
+    return names
+
+
+def ship_sentences(psi: float, r: float, rudder: float, *, talker: str = "II") -> list[str]:
+    """``HDT``, ``ROT`` and ``RSA`` sentences of a ship state (rad, rad/s, rad, eq-9 sign).
+
+    Canonical fields: headings in ``[0, 360)``, no ``-0.00``; a non-finite value is
+    sent empty (``ROT`` and ``RSA`` with status ``V``).
+    """
+    ok_r, ok_rudder = math.isfinite(r), math.isfinite(rudder)
+    return [
+        format_sentence(talker, "HDT", [heading_field(psi / DEG) if math.isfinite(psi) else "",
+                                        "T"]),
+        format_sentence(talker, "ROT", [fixed(r / ROT_UNIT, 3) if ok_r else "",
+                                        "A" if ok_r else "V"]),
+        format_sentence(talker, "RSA", [fixed(-rudder / DEG, 2) if ok_rudder else "",
+                                        "A" if ok_rudder else "V", "", ""]),
+    ]
+
+
+def parse_rudder_order(line: str) -> float | None:
+    """The starboard (or single) order of a ``ROR`` sentence, rad (eq-9 sign); None if
+    its status is ``V``.
+
+    Raises
+    ------
+    NmeaError
+        Not a valid ``ROR`` sentence (the frame checks of :func:`parse_sentence`,
+        the order in decimal form within 90 deg).
+    """
+    msg = _message(line)
+    if not isinstance(msg, pynmea2.TalkerSentence) or msg.sentence_type != "ROR":
+        raise NmeaError(f"expected a ROR sentence, got {_show(line.strip())}")
+    if not _valid(msg, "starboard_status"):
+        return None
+    value = _number(msg, "starboard", -90.0, 90.0)
+    return None if value is None else -value * DEG
+
+
+__all__ = ["MAX_LENGTH", "NmeaAutopilot", "NmeaError", "Reading", "fixed", "format_sentence",
+           "heading_field", "parse_rudder_order", "parse_sentence", "parse_talkers",
+           "rudder_order_sentence", "ship_sentences", "steady_turn_rate"]

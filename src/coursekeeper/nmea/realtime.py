@@ -1,0 +1,378 @@
+"""Real time: the NMEA autopilot and a simulated ship, over UDP or in lockstep.
+
+Three pieces, each small:
+
+* :class:`UdpLink` — one UDP socket that receives NMEA datagrams on ``listen``
+  from allowed senders only (this machine unless told) and sends to ``send`` (the
+  usual transport of NMEA 0183 on a ship's network, e.g. port 10110);
+* :class:`NmeaShip` — the 1-DOF ship in waves (:class:`~coursekeeper.engine.stepper.HeldRudderShip`)
+  that talks like a ship: it sends ``HDT``, ``ROT`` and ``RSA`` and obeys ``ROR``
+  rudder orders (a stand-in for the real sensors and steering gear);
+* the loops — :func:`run_autopilot` and :func:`run_ship` run either side on a
+  link at a fixed rate against the wall clock; :func:`run_lockstep` runs both
+  in one process in simulated time (no sockets, as fast as the CPU allows),
+  exchanging the very sentences they would send on the wire.
+
+The clock and the sleep function are parameters, so tests drive the real-time
+loops without waiting on them more than needed.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import math
+import socket
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from coursekeeper.engine.stepper import HeldRudderShip
+from coursekeeper.nmea.autopilot import (
+    NmeaAutopilot,
+    NmeaError,
+    parse_rudder_order,
+    ship_sentences,
+)
+from coursekeeper.validation import InputError, non_negative, positive
+
+MAX_DATAGRAM = 65507
+LOOPBACK = (ipaddress.ip_network("127.0.0.0/8"), ipaddress.ip_network("::1/128"))
+"""Senders accepted by default: this machine only."""
+DATAGRAM_LINES = 64
+"""Most sentences read from one datagram (IEC 61162-450 sends one a datagram): a
+64 KB datagram of 3,600 sentences would cost 22 ms, 64 cost under 1 ms."""
+RECEIVE_BUFFER = 4 * 1024 * 1024
+"""Socket receive buffer asked for, bytes (the kernel caps it at ``net.core.rmem_max``):
+room for thousands of datagrams between two ticks."""
+
+
+def parse_address(text: str, name: str = "address") -> tuple[str, int]:
+    """``"HOST:PORT"`` as ``(host, port)``; ``":PORT"`` is this machine (127.0.0.1), and
+    ``"0.0.0.0:PORT"`` every interface; ``"[::1]:PORT"`` for IPv6.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name`` and the text.
+    """
+    host, sep, port = str(text).rpartition(":")
+    if not sep or not port.isdigit() or not 0 <= int(port) <= 65535:
+        raise InputError(f"{name} must be HOST:PORT with a port in 0..65535, got {text!r}")
+    if host.startswith("[") and host.endswith("]"):
+        host = host[1:-1]
+    return host or "127.0.0.1", int(port)
+
+
+def parse_networks(text, name: str = "allow") -> tuple:
+    """Sender addresses or networks (``"10.0.0.5,192.168.1.0/24,::1"``) as a tuple of
+    :mod:`ipaddress` networks; also takes an iterable of strings or networks.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name`` and the item that is not an IP address or network.
+    """
+    items = str(text).split(",") if isinstance(text, str) else list(text)
+    out = []
+    for item in items:
+        try:
+            out.append(ipaddress.ip_network(item.strip() if isinstance(item, str) else item,
+                                            strict=False))
+        except (TypeError, ValueError):
+            raise InputError(f"{name} must be IP addresses or networks (e.g. 10.0.0.5,"
+                             f"192.168.1.0/24), got {item!r}") from None
+    if not out:
+        raise InputError(f"{name} must name at least one address, got {text!r}")
+    return tuple(out)
+
+
+def _family(host: str) -> int:
+    return socket.AF_INET6 if ":" in host else socket.AF_INET
+
+
+class UdpLink:
+    """A UDP socket bound to ``listen`` that sends to ``send`` and hears only ``allow``.
+
+    Parameters
+    ----------
+    listen : (str, int)
+        Address to receive on (port 0: any free port, see :attr:`address`).
+    send : (str, int)
+        Address datagrams are sent to (same IP version as ``listen``).
+    allow : str or iterable, optional
+        Sender addresses or networks whose datagrams are read (see
+        :func:`parse_networks`); others are dropped and counted in :attr:`refused`.
+        Default: this machine only (:data:`LOOPBACK`); ``"0.0.0.0/0,::/0"`` for anyone.
+    receive_buffer : int
+        Socket receive buffer asked for, bytes (:data:`RECEIVE_BUFFER`).
+    """
+
+    def __init__(self, listen: tuple[str, int], send: tuple[str, int], *, allow=None,
+                 receive_buffer: int = RECEIVE_BUFFER):
+        self.send_to = send
+        self.allow = LOOPBACK if allow is None else parse_networks(allow)
+        self._verdicts: dict[str, bool] = {}  # sender host: allowed (a bounded cache)
+        self.received = 0
+        """Datagrams read from allowed senders."""
+        self.refused = 0
+        """Datagrams dropped: not from an allowed sender."""
+        self.send_errors = 0
+        """Datagrams that could not be sent (a full buffer, no route)."""
+        family = _family(listen[0])
+        if _family(send[0]) != family:
+            raise InputError(f"cannot send to {send[0]} from a socket on {listen[0]}: "
+                             f"one IP version for both")
+        self._sock = socket.socket(family, socket.SOCK_DGRAM)
+        try:
+            self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, int(receive_buffer))
+            self._sock.bind(listen)
+        except OSError as exc:
+            self._sock.close()
+            raise InputError(f"cannot listen on {listen[0]}:{listen[1]}: {exc.strerror}") from None
+        self._sock.setblocking(False)
+
+    @property
+    def address(self) -> tuple[str, int]:
+        """The address actually bound."""
+        return self._sock.getsockname()[:2]
+
+    def allows(self, host: str) -> bool:
+        """Whether datagrams from ``host`` (an IP address as text) are read."""
+        verdict = self._verdicts.get(host)
+        if verdict is None:
+            try:
+                ip = ipaddress.ip_address(host.partition("%")[0])  # no IPv6 scope
+            except ValueError:
+                ip = None
+            if ip is not None and ip.version == 6 and ip.ipv4_mapped is not None:
+                ip = ip.ipv4_mapped
+            verdict = ip is not None and any(ip in net for net in self.allow
+                                             if net.version == ip.version)
+            if len(self._verdicts) > 4096:  # spoofed floods: bounded memory
+                self._verdicts.clear()
+            self._verdicts[host] = verdict
+        return verdict
+
+    def receive_from(self, until: float | None = None):
+        """Yield ``(text, sender)`` for every datagram waiting from an allowed sender,
+        decoded as ASCII (undecodable bytes replaced), until none is left or
+        :func:`time.perf_counter` passes ``until`` (the rest stays queued)."""
+        while until is None or time.perf_counter() < until:
+            try:
+                data, sender = self._sock.recvfrom(MAX_DATAGRAM)
+            except (BlockingIOError, InterruptedError):
+                return
+            except ConnectionRefusedError:  # an ICMP echo of an earlier send: nobody listens
+                continue
+            if not self.allows(sender[0]):
+                self.refused += 1
+                continue
+            self.received += 1
+            yield data.decode("ascii", errors="replace"), sender[:2]
+
+    def receive(self, until: float | None = None) -> list[str]:
+        """Every datagram waiting from an allowed sender, decoded (see :meth:`receive_from`)."""
+        return [text for text, _ in self.receive_from(until)]
+
+    def send(self, lines: list[str]) -> None:
+        """Send the sentences as one datagram, CR LF terminated (NMEA 0183 framing)."""
+        try:
+            self._sock.sendto("".join(f"{line}\r\n" for line in lines).encode("ascii"),
+                              self.send_to)
+        except ConnectionRefusedError:  # the peer is not up yet: NMEA is fire and forget
+            pass
+        except OSError:  # a full buffer, no route: this order is lost, the next one goes
+            self.send_errors += 1
+
+    def close(self) -> None:
+        self._sock.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+
+class NmeaShip:
+    """A simulated ship that speaks NMEA: sensor sentences out, rudder orders in.
+
+    Parameters
+    ----------
+    ship : HeldRudderShip
+        The plant (eq 9, machinery, waves).
+    talker : str
+        Talker identifier of its sentences (``"II"``, integrated instrumentation).
+    heading_noise, rate_noise : float
+        Standard deviations of white Gaussian noise added to each heading (rad) and
+        rate-of-turn (rad/s) reading sent; 0 (noise-free) by default.
+    rng : numpy.random.Generator or int, optional
+        Source of that noise (a seed, or a generator); required with noise.
+
+    Notes
+    -----
+    A ``ROR`` with status ``V`` (or no order yet) puts the rudder amidships;
+    malformed orders are counted in :attr:`errors` and ignored.
+    """
+
+    def __init__(self, ship: HeldRudderShip, *, talker: str = "II", heading_noise: float = 0.0,
+                 rate_noise: float = 0.0, rng=None):
+        if not isinstance(ship, HeldRudderShip):
+            raise InputError(f"ship must be a HeldRudderShip, got {ship!r}")
+        self.ship, self.talker = ship, talker
+        self.heading_noise = non_negative("heading_noise", heading_noise)
+        self.rate_noise = non_negative("rate_noise", rate_noise)
+        if (self.heading_noise or self.rate_noise) and rng is None:
+            raise InputError("rng must be given (a seed or a numpy Generator) with sensor noise")
+        self.rng = None if rng is None else np.random.default_rng(rng)
+        self.order = 0.0
+        self.errors = 0
+
+    def sentences(self) -> list[str]:
+        """``HDT``, ``ROT`` and ``RSA`` of the present state (with the sensor noise)."""
+        s = self.ship
+        psi, r = s.psi, s.r
+        if self.rng is not None:
+            psi += self.heading_noise * self.rng.standard_normal()
+            r += self.rate_noise * self.rng.standard_normal()
+        return ship_sentences(psi, r, s.rudder, talker=self.talker)
+
+    def obey(self, text: str) -> None:
+        """Take the last rudder order in ``text`` (one or more lines; other sentence
+        types, such as the autopilot's ``ALR`` alarms, are not for the steering gear)."""
+        for line in text.splitlines():
+            line = line.strip()
+            if not line or (line.startswith("$") and line[3:6] != "ROR"):
+                continue
+            try:
+                order = parse_rudder_order(line)
+            except NmeaError:
+                self.errors += 1
+                continue
+            self.order = 0.0 if order is None else order
+
+    def advance(self, duration: float) -> None:
+        """Move the ship for ``duration`` seconds under the current order."""
+        self.ship.advance(self.order, duration)
+
+
+def run_lockstep(pilot: NmeaAutopilot, ship: NmeaShip, *, rate: float = 10.0,
+                 duration: float = 60.0, latency: int = 0) -> dict:
+    """Autopilot and ship in one process, simulated time, sentences exchanged as text.
+
+    Each tick the ship's sentences are fed to the autopilot, whose ``ROR`` the ship
+    obeys (after ``latency`` ticks of delay), and the ship moves on by ``1/rate``.
+
+    Parameters
+    ----------
+    pilot : NmeaAutopilot
+    ship : NmeaShip
+    rate : float
+        Control rate, Hz (``1/rate`` a whole number of the ship's ``dt``).
+    duration : float
+        Simulated time, s.
+    latency : int
+        Ticks between an order leaving the autopilot and reaching the steering gear.
+
+    Returns
+    -------
+    dict of ndarray
+        ``t`` (s), ``psi`` (rad), ``r`` (rad/s), ``rudder`` (rad, reached) and
+        ``order`` (rad, NaN when the autopilot was not steering), one per tick.
+    """
+    period = 1.0 / positive("rate", rate)
+    n = int(round(positive("duration", duration) * rate))
+    if latency < 0:
+        raise InputError(f"latency must be >= 0 ticks, got {latency!r}")
+    pipe: list[str] = []
+    rows = np.empty((n + 1, 5))
+    for k in range(n + 1):
+        t = ship.ship.t
+        pilot.feed_text("\n".join(ship.sentences()), t)
+        order = pilot.order(t)
+        rows[k] = t, ship.ship.psi, ship.ship.r, ship.ship.rudder, np.nan if order is None \
+            else order
+        pipe.append(pilot.sentence_for(order))
+        if len(pipe) > latency:
+            ship.obey(pipe.pop(0))
+        if k < n:
+            ship.advance(period)
+    return dict(zip(("t", "psi", "r", "rudder", "order"), rows.T, strict=True))
+
+
+def _loop(tick: Callable[[float], None], rate: float, duration: float | None,
+          clock: Callable[[], float], sleep: Callable[[float], None]) -> int:
+    """Call ``tick(t)`` every ``1/rate`` s of ``clock`` until ``duration``; ticks done."""
+    period = 1.0 / positive("rate", rate)
+    if duration is not None:
+        positive("duration", duration)
+    start = clock()
+    ticks = 0
+    while duration is None or ticks * period < duration:
+        tick(clock() - start)
+        ticks += 1
+        delay = start + ticks * period - clock()
+        if delay > 0:
+            sleep(delay)
+    return ticks
+
+
+def _drain(link: UdpLink, handle: Callable, budget: float) -> None:
+    """Hand every waiting datagram to ``handle(text, sender)``, for at most ``budget``
+    seconds of work (reading and handling); the rest stays queued for the next tick."""
+    for text, sender in link.receive_from(until=time.perf_counter() + budget):
+        handle(text, sender)
+
+
+def run_autopilot(pilot: NmeaAutopilot, link: UdpLink, *, rate: float = 10.0,
+                  duration: float | None = None, clock=time.monotonic, sleep=time.sleep,
+                  on_tick: Callable | None = None, alarm_period: float = 1.0,
+                  read_share: float = 0.5) -> int:
+    """Serve the autopilot on a link: read sentences, send one ``ROR`` per tick and the
+    ``ALR`` alarm states every ``alarm_period`` seconds.
+
+    Each tick reads every datagram waiting, but for at most ``read_share`` of the
+    period (0.5: 25 ms at 20 Hz), so that a flood cannot delay the orders; what is
+    left stays in the socket's buffer for the next tick (and beyond that buffer
+    the kernel drops datagrams). At most :data:`DATAGRAM_LINES` sentences are read
+    from one datagram (the rest are counted as refused).
+
+    Returns the number of ticks (runs until ``duration`` s, or forever if None).
+    ``on_tick(t, pilot)`` is called after each tick (logging).
+    """
+    positive("alarm_period", alarm_period)
+    budget = positive("read_share", read_share) / positive("rate", rate)
+    last_alarm = [-math.inf]
+
+    def tick(t):
+        _drain(link, lambda text, sender: pilot.feed_text(text, t, sender, DATAGRAM_LINES),
+               budget)
+        lines = [pilot.sentence(t)]
+        if t - last_alarm[0] >= alarm_period:
+            last_alarm[0] = t
+            lines += pilot.alarm_sentences(t)
+        link.send(lines)
+        if on_tick is not None:
+            on_tick(t, pilot)
+
+    return _loop(tick, rate, duration, clock, sleep)
+
+
+def run_ship(ship: NmeaShip, link: UdpLink, *, rate: float = 10.0,
+             duration: float | None = None, clock=time.monotonic, sleep=time.sleep,
+             on_tick: Callable | None = None, read_share: float = 0.5) -> int:
+    """Serve the simulated ship on a link: obey orders, move ``1/rate``, send sensors
+    (reading for at most ``read_share`` of the period, as :func:`run_autopilot`)."""
+    period = 1.0 / positive("rate", rate)
+    budget = positive("read_share", read_share) * period
+
+    def tick(t):
+        _drain(link, lambda text, sender: ship.obey(text), budget)
+        ship.advance(period)
+        link.send(ship.sentences())
+        if on_tick is not None:
+            on_tick(t, ship)
+
+    return _loop(tick, rate, duration, clock, sleep)

@@ -1,0 +1,1 @@
+"""Numerical plumbing: the kernel registry (numpy or numba), inline elementary functions."""

@@ -1,0 +1,320 @@
+"""Optional numba compilation of the package's kernels, imported lazily.
+
+A *kernel* is a module-level function written with plain arithmetic and numpy
+ufuncs (``np.tanh``, ``np.abs``, ``np.floor``, ``np.minimum`` ...), so that one and
+the same source runs
+
+* in numpy, on scalars or on arrays of ships (the autopilot classes, the post-hoc
+  signals and the numpy fallback of the batch engine), and
+* inside numba nopython code, on scalars (the compiled batch loop).
+
+:func:`kernel` only records the function: nothing here imports numba until
+:func:`register_kernels` or :func:`njit` is called, so ``import coursekeeper`` stays
+light. :func:`register_kernels` hands every recorded kernel to
+``numba.extending.register_jitable``, which leaves the Python function untouched
+and teaches numba to compile it wherever compiled code calls it.
+
+:func:`minimum`, :func:`maximum`, :func:`sign`, :func:`select` and :func:`tanh` are
+the primitives whose compiled form differs from numba's own: a plain select
+instead of NaN-checking branches (same value for every non-NaN input), and for
+``tanh`` the inline arithmetic of :func:`coursekeeper.numerics.elementary.fast_tanh`
+instead of a call into the C library (within 2 ulp), so that loops vectorise.
+
+Vector width. LLVM targets 256-bit vectors on AVX-512 processors unless told
+otherwise (its ``prefer-256-bit`` tuning); the batch loop runs about 1.5 times
+faster with 512-bit ones. :func:`import_numba`, through which the package loads
+numba, therefore sets ``NUMBA_CPU_FEATURES`` to the host's features without that
+tuning, on AVX-512 hosts only and only if neither ``NUMBA_CPU_FEATURES`` nor
+``NUMBA_CPU_NAME`` is set already (set ``COURSEKEEPER_VECTOR_WIDTH=256`` to keep
+LLVM's choice). numba reads it when it builds its code generator, at the first
+compilation in the process: if other numba code compiled first, LLVM's default
+stays. It changes instruction selection only, never results.
+
+Compiled code is cached on disk (``cache=True``). numba validates a cache entry
+only against the file of the compiled function, not against the kernels it calls
+from other modules, so the cache lives in a folder named by a fingerprint of every
+kernel's source file, this file and the numba version: editing a kernel cannot
+resurrect a stale binary.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import inspect
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+_KERNELS: list = []
+_STATE = {"registered": False}
+
+NO_NUMBA_ENV = "COURSEKEEPER_NO_NUMBA"
+"""Environment variable: set to a non-empty value to never use numba."""
+
+VECTOR_WIDTH_ENV = "COURSEKEEPER_VECTOR_WIDTH"
+"""Environment variable: ``256`` keeps LLVM's preferred vector width (see above)."""
+
+CACHE_ENV = "COURSEKEEPER_CACHE_DIR"
+"""Environment variable: base folder of the compiled-code cache."""
+
+KERNEL_OPTIONS = {"error_model": "numpy", "fastmath": {"contract"}}
+"""numba options of every kernel: IEEE division (x/0 -> inf, as numpy) instead of
+Python's ZeroDivisionError checks, which would also block vectorisation."""
+
+INLINE = "never"
+"""numba-IR inlining of kernels: off. ``"always"`` makes the batch loop take minutes
+to compile and run slower; LLVM inlines them instead (:data:`INLINE_THRESHOLD`)."""
+
+INLINE_THRESHOLD = 5000
+"""LLVM inlining threshold while the batch loop compiles. At LLVM's default the
+closed-loop kernels stay out-of-line calls (several per RK4 stage, each passing its
+arguments through memory), about 25 % slower. :class:`inline_threshold` sets it for
+the duration of a compilation only."""
+
+DEFAULT_INLINE_THRESHOLD = 225
+"""LLVM's default ``-inline-threshold``, restored after a compilation."""
+
+
+def kernel(fn=None, **options):
+    """Record ``fn`` as a kernel (see the module docstring) and return it unchanged.
+
+    Used bare (``@kernel``) or with numba options for its compiled form
+    (``@kernel(fastmath={"reassoc"})``), which are added to :data:`KERNEL_OPTIONS`.
+    """
+    def record(f):
+        _KERNELS.append((f, {**KERNEL_OPTIONS, **options}))
+        return f
+
+    return record if fn is None else record(fn)
+
+
+def minimum(a, b):
+    """Elementwise minimum for kernels: :func:`numpy.minimum` in numpy.
+
+    Compiled, it is the select ``a if a < b else b`` (one ``minsd``): numba's own
+    scalar ``np.minimum`` checks for NaN with branches and costs several times more
+    in the inner loop. The two agree on every non-NaN input.
+    """
+    return np.minimum(a, b)
+
+
+def maximum(a, b):
+    """Elementwise maximum for kernels (see :func:`minimum`): :func:`numpy.maximum`."""
+    return np.maximum(a, b)
+
+
+def sign(x):
+    """Sign for kernels: :func:`numpy.sign` in numpy; a select when compiled."""
+    return np.sign(x)
+
+
+def select(cond, a, b):
+    """``a`` where ``cond``, else ``b``, for kernels: :func:`numpy.where` in numpy.
+
+    A 0-d result comes back as a numpy scalar. Compiled, it is ``a if cond else b``
+    (one select or blend instruction, no branch): both operands are computed, so
+    each must be harmless (finite) even where it is not chosen.
+    """
+    out = np.where(cond, a, b)
+    return out[()] if out.ndim == 0 else out
+
+
+def tanh(x):
+    """Hyperbolic tangent for kernels: :func:`numpy.tanh` in numpy.
+
+    Compiled, it is :func:`coursekeeper.numerics.elementary.fast_tanh` (plain arithmetic,
+    within 2 ulp of :func:`numpy.tanh`), which vectorises where a libm call cannot.
+    """
+    return np.tanh(x)
+
+
+def _register_primitives() -> None:
+    from numba.extending import overload
+
+    from coursekeeper.numerics.elementary import fast_tanh
+
+    @overload(select, jit_options=KERNEL_OPTIONS)
+    def _select(cond, a, b):
+        return lambda cond, a, b: a if cond else b
+
+    @overload(tanh, jit_options=KERNEL_OPTIONS)
+    def _tanh(x):
+        return lambda x: fast_tanh(x)
+
+    @overload(sign, jit_options=KERNEL_OPTIONS)
+    def _sign(x):
+        return lambda x: 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+    @overload(minimum, jit_options=KERNEL_OPTIONS)
+    def _minimum(a, b):
+        return lambda a, b: a if a < b else b
+
+    @overload(maximum, jit_options=KERNEL_OPTIONS)
+    def _maximum(a, b):
+        return lambda a, b: a if a > b else b
+
+
+def prefer_wide_vectors() -> bool:
+    """Ask numba for 512-bit vectors on an AVX-512 host (module docstring); True if set.
+
+    Sets ``NUMBA_CPU_FEATURES`` to the host's features plus ``-prefer-256-bit``
+    unless the user set it, or ``NUMBA_CPU_NAME``, or ``COURSEKEEPER_VECTOR_WIDTH=256``.
+    """
+    if os.environ.get(VECTOR_WIDTH_ENV, "").strip() == "256":
+        return False
+    current = os.environ.get("NUMBA_CPU_FEATURES")
+    if current is not None:
+        return current.endswith(",-prefer-256-bit")
+    if os.environ.get("NUMBA_CPU_NAME"):
+        return False
+    try:
+        import llvmlite.binding as ll
+
+        features = ll.get_host_cpu_features()
+    except (ImportError, RuntimeError):  # pragma: no cover - no host feature detection
+        return False
+    if not features.get("avx512f", False):
+        return False
+    os.environ["NUMBA_CPU_FEATURES"] = features.flatten() + ",-prefer-256-bit"
+    return True
+
+
+def import_numba():
+    """``import numba``, after :func:`prefer_wide_vectors`; the package's one way in."""
+    prefer_wide_vectors()
+    import numba
+
+    return numba
+
+
+def numba_available() -> bool:
+    """True if numba can be imported (checked without importing it) and is not disabled."""
+    if os.environ.get(NO_NUMBA_ENV):
+        return False
+    return importlib.util.find_spec("numba") is not None
+
+
+def register_kernels() -> None:
+    """Make every recorded kernel callable from numba-compiled code (idempotent)."""
+    if _STATE["registered"]:
+        return
+    import_numba()
+    from numba.extending import register_jitable
+
+    _register_primitives()
+    for fn, options in _KERNELS:
+        register_jitable(inline=INLINE, **options)(fn)
+    _STATE["registered"] = True
+
+
+def _fingerprint(extra_files=()) -> str:
+    numba = import_numba()
+
+    files = {inspect.getsourcefile(fn) for fn, _ in _KERNELS} | {str(f) for f in extra_files}
+    files.add(__file__)
+    digest = hashlib.sha256(numba.__version__.encode())
+    digest.update(sys.version.encode())
+    for name in sorted(f for f in files if f):
+        digest.update(name.encode())
+        digest.update(Path(name).read_bytes())
+    return digest.hexdigest()[:16]
+
+
+KEEP_CACHES = 8
+"""Fingerprinted cache folders kept side by side (the most recently used); older
+ones, left by earlier versions of the kernels, are removed."""
+
+
+def prune_caches(base: Path, current: Path, keep: int = KEEP_CACHES) -> list[Path]:
+    """Remove all but the ``keep`` most recently used ``numba-*`` folders under ``base``.
+
+    ``current`` (the folder in use) is always kept and counts as the newest. Errors
+    (a folder another process is removing, no permission) are ignored.
+
+    Returns
+    -------
+    list of Path
+        The folders removed.
+    """
+    try:
+        others = [p for p in base.glob("numba-*") if p.is_dir() and p != current]
+        others.sort(key=lambda p: p.stat().st_mtime, reverse=True)
+    except OSError:
+        return []
+    removed = others[max(keep - 1, 0):]
+    for folder in removed:
+        shutil.rmtree(folder, ignore_errors=True)
+    return removed
+
+
+def cache_dir(extra_files=()) -> Path:
+    """Folder of the compiled-code cache for the current kernel sources.
+
+    ``$COURSEKEEPER_CACHE_DIR``, else ``$NUMBA_CACHE_DIR``, else
+    ``$XDG_CACHE_HOME/coursekeeper`` (``~/.cache/coursekeeper``), with a
+    ``numba-<fingerprint>`` subfolder; a temporary folder if none is writable.
+    The folder's time stamp is renewed on each use, and once per process the
+    folders of older kernel versions beyond :data:`KEEP_CACHES` are removed
+    (:func:`prune_caches`), so that edits and upgrades do not pile up binaries.
+    """
+    base = os.environ.get(CACHE_ENV) or os.environ.get("NUMBA_CACHE_DIR")
+    if not base:
+        xdg = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        base = os.path.join(xdg, "coursekeeper")
+    path = Path(base) / f"numba-{_fingerprint(extra_files)}"
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+        os.utime(path)
+        if not _STATE.get("pruned"):
+            _STATE["pruned"] = True
+            prune_caches(path.parent, path)
+    except OSError:
+        path = Path(tempfile.gettempdir()) / "coursekeeper-numba" / path.name
+        path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+class inline_threshold:
+    """Context manager: LLVM's ``-inline-threshold`` set to ``value`` for its duration."""
+
+    def __init__(self, value: int = INLINE_THRESHOLD):
+        self.value = value
+
+    def __enter__(self):
+        import llvmlite.binding
+
+        llvmlite.binding.set_option("coursekeeper", f"-inline-threshold={self.value}")
+        return self
+
+    def __exit__(self, *exc):
+        import llvmlite.binding
+
+        llvmlite.binding.set_option("coursekeeper",
+                                    f"-inline-threshold={DEFAULT_INLINE_THRESHOLD}")
+        return False
+
+
+def njit(fn, **options):
+    """``numba.njit(fn, cache=True, **options)`` with the fingerprinted cache folder.
+
+    The kernels are registered first, so ``fn`` may call any of them.
+    """
+    numba = import_numba()
+    from numba.core import config
+
+    register_kernels()
+    options = {**KERNEL_OPTIONS, "cache": True, **options}
+    old = config.CACHE_DIR
+    config.CACHE_DIR = str(cache_dir([inspect.getsourcefile(fn)]))
+    try:
+        return numba.njit(**options)(fn)
+    finally:
+        config.CACHE_DIR = old

@@ -1,0 +1,92 @@
+"""A wave yaw moment as a sum of encounter-frequency components (paper eq 14).
+
+Both disturbance sources (the strip-theory Froude-Krylov moment of
+:mod:`coursekeeper.waves.strip` and the VERES force RAO of :mod:`coursekeeper.waves.rao`)
+reduce to the same object: for each regular wave component ``i``
+
+    d(t) = sum_i  C_i cos(w_e,i t + eps_i) + S_i sin(w_e,i t + eps_i)
+
+with ``C_i = d_i1 zeta_i`` and ``S_i = d_i2 zeta_i`` in N m. The simulator only
+ever sees a :class:`WaveLoad`, so the source is chosen once, outside the time loop.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from coursekeeper.validation import InputError, finite_array
+
+
+@dataclass(frozen=True)
+class WaveLoad:
+    """Yaw moment components of one sea realisation, seen by the moving ship.
+
+    Parameters
+    ----------
+    omega_e : ndarray, shape (n,)
+        Encounter frequency of each component, rad/s (may be negative in
+        following seas; eq 13).
+    cos_amp : ndarray, shape (n,)
+        In-phase amplitude ``d_i1 zeta_i``, N m (eq 14).
+    sin_amp : ndarray, shape (n,)
+        Quadrature amplitude ``d_i2 zeta_i``, N m (eq 14).
+    phase : ndarray, shape (n,)
+        Random phase ``eps_i`` of the component, rad (eq 12).
+    """
+
+    omega_e: np.ndarray
+    cos_amp: np.ndarray
+    sin_amp: np.ndarray
+    phase: np.ndarray
+
+    def __post_init__(self):
+        arrays = {}
+        for name in ("omega_e", "cos_amp", "sin_amp", "phase"):
+            a = finite_array(f"WaveLoad.{name}", getattr(self, name), ndim=1)
+            a.setflags(write=False)
+            arrays[name] = a
+            object.__setattr__(self, name, a)
+        n = {a.shape for a in arrays.values()}
+        if len(n) != 1:
+            raise InputError(f"WaveLoad arrays must share one shape, got {sorted(n)}")
+
+    @property
+    def n_components(self) -> int:
+        """Number of regular wave components."""
+        return self.omega_e.shape[0]
+
+    @property
+    def amplitude(self) -> np.ndarray:
+        """Amplitude of each moment component, ``sqrt(C^2 + S^2)``, N m."""
+        return np.hypot(self.cos_amp, self.sin_amp)
+
+    @property
+    def variance(self) -> float:
+        """Expected variance of ``d(t)`` over time, ``sum (C^2 + S^2) / 2``, (N m)^2."""
+        return float(0.5 * np.sum(self.cos_amp**2 + self.sin_amp**2))
+
+    def __call__(self, t):
+        """Evaluate the yaw moment, eq 14.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Time, s.
+
+        Returns
+        -------
+        float or ndarray
+            Yaw moment ``d(t)``, N m, of the shape of ``t``.
+        """
+        tt = np.asarray(t, dtype=float)
+        arg = tt[..., None] * self.omega_e + self.phase
+        d = np.cos(arg) @ self.cos_amp + np.sin(arg) @ self.sin_amp
+        return float(d) if tt.ndim == 0 else d
+
+    @classmethod
+    def calm(cls) -> WaveLoad:
+        """A load with no components: calm water, ``d(t) = 0``."""
+        z = np.zeros(0)
+        return cls(z, z, z, z)

@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from coursekeeper.apps import wave_sources
 from coursekeeper.ship.hull import box_hull, naval_vessel_sections
 from coursekeeper.waves import bem
 from coursekeeper.waves.rao import DOFS, ForceRAO, default_force_rao, rao_wave_loads
@@ -209,7 +210,7 @@ def test_bem_rms_at_the_paper_sea():
     the FK part matches the strip source and diffraction adds 80 %, but it lies 28 % below
     the VERES band (the stand-in's sections are not the real hull's); see docs/wave_loads.md.
     """
-    data = bem.source_comparison(headings_deg=[135.0], rao_headings_deg=(135.0,),
+    data = wave_sources.source_comparison(headings_deg=[135.0], rao_headings_deg=(135.0,),
                                  frequencies=[0.5, 1.0])
     rms = {s: data["yaw_rms"][s][0] for s in data["sources"]}
     assert rms["veres"] == pytest.approx(1.79e6, rel=0.01)
@@ -221,13 +222,13 @@ def test_bem_rms_at_the_paper_sea():
 
 
 def test_source_comparison_table_and_figure(tmp_path):
-    data = bem.source_comparison()
+    data = wave_sources.source_comparison()
     assert set(data["rao_amplitude"]) == {90.0, 135.0, 180.0}
     rms = data["yaw_rms"]["bem"]
     assert np.all(rms[[0, -1]] < 1e-4 * rms.max())  # nothing in head/following seas
-    md = bem.comparison_markdown(data)
+    md = wave_sources.comparison_markdown(data)
     assert len(md.strip().splitlines()) == 2 + len(data["headings_deg"])
-    png = bem.draw(tmp_path, data)
+    png = wave_sources.draw(tmp_path, data)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

@@ -179,7 +179,8 @@ def test_simulate_your_own_vessel(tmp_path, capsys):
 def test_simulate_the_truth_model(tmp_path, capsys):
     """--plant 4dof: the same outputs from the truth model, with surge, sway, roll."""
     from coursekeeper.apps.config import build_scenario
-    from coursekeeper.ship.truth import FourDofVessel, simulate_truth
+    from coursekeeper.engine.truth_loop import simulate_truth
+    from coursekeeper.ship.truth import FourDofVessel
     from coursekeeper.waves.rao import rao_wave_loads
 
     out = tmp_path / "truth"

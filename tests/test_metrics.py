@@ -24,8 +24,9 @@ from coursekeeper.engine.metrics import (
     step_response_metrics,
 )
 from coursekeeper.engine.simulate import simulate
+from coursekeeper.engine.truth_loop import simulate_truth
 from coursekeeper.numerics import jit as _jit
-from coursekeeper.ship.truth import FourDofVessel, simulate_truth
+from coursekeeper.ship.truth import FourDofVessel
 from coursekeeper.ship.vessel import NAVAL_VESSEL
 from coursekeeper.waves.rao import rao_wave_loads
 from coursekeeper.waves.sea import realise

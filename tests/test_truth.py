@@ -7,9 +7,10 @@ from coursekeeper.apps.manoeuvres import imo_check, turning_circle, zigzag
 from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
 from coursekeeper.autopilots.pid import PIDAutopilot
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
+from coursekeeper.engine.truth_loop import simulate_truth
 from coursekeeper.numerics import jit as _jit
 from coursekeeper.ship.actuator import RudderActuator
-from coursekeeper.ship.truth import FourDofVessel, four_dof_rhs, initial_state, simulate_truth
+from coursekeeper.ship.truth import FourDofVessel, four_dof_rhs, initial_state
 from coursekeeper.ship.vessel import NAVAL_VESSEL
 
 ONE_DOF = NAVAL_VESSEL.steering_model()

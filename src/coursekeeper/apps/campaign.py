@@ -262,11 +262,13 @@ def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
     """Simulate a chunk of runs and return one row (inputs + metrics) per run.
 
     1-DOF runs of one controller go through the batch engine together; truth-model
-    runs are integrated one by one (:func:`coursekeeper.ship.truth.simulate_truth`, compiled).
+    runs are integrated one by one
+    (:func:`coursekeeper.engine.truth_loop.simulate_truth`, compiled).
     Pure: the same runs give the same rows, wherever they are computed.
     """
     from coursekeeper.engine.batch import simulate_batch
-    from coursekeeper.ship.truth import FourDofVessel, simulate_truth
+    from coursekeeper.engine.truth_loop import simulate_truth
+    from coursekeeper.ship.truth import FourDofVessel
     from coursekeeper.waves.rao import rao_wave_loads
 
     camp = campaign["campaign"]

@@ -38,7 +38,7 @@ def run_scenario(scenario: Scenario, *, progress=None) -> dict:
     """Simulate every autopilot of ``scenario``; returns ``{name: SimulationResult}``.
 
     With ``simulation.plant = "4dof"`` the autopilots (designed on eq 9) steer the
-    surge-sway-roll-yaw truth model (:func:`coursekeeper.ship.truth.simulate_truth`) in
+    surge-sway-roll-yaw truth model (:func:`coursekeeper.engine.truth_loop.simulate_truth`) in
     the sway, roll and yaw wave forces of the RAO table for the same sea
     realisation; the results then also carry ``u``, ``v``, ``p`` and ``phi``.
     """
@@ -53,7 +53,7 @@ def run_scenario(scenario: Scenario, *, progress=None) -> dict:
     for i, (name, autopilot) in enumerate(scenario.autopilots.items(), 1):
         t0 = time.perf_counter()
         if truth is not None:
-            from coursekeeper.ship.truth import simulate_truth
+            from coursekeeper.engine.truth_loop import simulate_truth
 
             results[name] = simulate_truth(
                 truth, autopilot, loads=loads, actuator=scenario.actuator,

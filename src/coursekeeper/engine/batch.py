@@ -70,15 +70,20 @@ from coursekeeper.engine.closed_loop import (
     controller_initial_state,
     controller_project,
     disturbance_estimate,
-    metric_accumulate,
-    metric_finish,
-    metric_terms,
     rk4_step,
     wave_table_advance,
     wave_table_init,
     wave_table_start,
 )
-from coursekeeper.engine.metrics import ACCUMULATORS, BASE_METRICS, N_ACC, metrics_from_accumulators
+from coursekeeper.engine.metrics import (
+    ACCUMULATORS,
+    BASE_METRICS,
+    N_ACC,
+    metric_accumulate,
+    metric_finish,
+    metric_terms,
+    metrics_from_accumulators,
+)
 from coursekeeper.engine.results import SignalAttributes
 from coursekeeper.numerics import jit as _jit
 from coursekeeper.ship.actuator import RudderActuator

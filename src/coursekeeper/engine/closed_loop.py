@@ -15,8 +15,8 @@ plant and rudder machinery (:func:`plant_rhs`); the closed-loop right-hand side 
 one RK4 step on the state ``(r, psi, delta, x0, x1)``; the wave-moment phase
 recurrence (:func:`phasor_start`, :func:`phasor_rotation`, :func:`phasor_advance`, the
 wave tables of the compiled loops and their numpy counterpart :class:`LoadPhasors`);
-the per-sample metric terms and their running sums (:func:`metric_accumulate`,
-:func:`metric_finish`).
+(the per-sample metric terms and their running sums are in
+:mod:`coursekeeper.engine.metrics`).
 
 Parameter containers are indexed, never unpacked by name: ``p[P_K]`` is a scalar
 when ``p`` is one ship's :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` row (compiled
@@ -60,11 +60,9 @@ from coursekeeper.autopilots.ndo import ndo_derivative_kernel, ndo_estimate
 from coursekeeper.autopilots.pid import pid_command, pid_derivative
 from coursekeeper.autopilots.sliding import clip_kernel, sliding_variable
 from coursekeeper.autopilots.smc import adaptation_rate, sliding_mode_rudder
-from coursekeeper.engine.metrics import SAT_TOLERANCE
 from coursekeeper.numerics.jit import kernel
 from coursekeeper.ship.actuator import rudder_rate_kernel, saturate_kernel
 from coursekeeper.ship.steering import yaw_acceleration_kernel
-from coursekeeper.units import wrap
 
 ACT_MAX, ACT_LAG, ACT_RATE, ACT_DYN = 0, 1, 2, 3
 """Indices into :meth:`~coursekeeper.ship.actuator.RudderActuator.kernel_params`."""
@@ -252,62 +250,6 @@ def rk4_step(kind, p, plant, act, r, psi, delta, x0, x1, d0, d_half, d1, sp0, sp
     x1_1 = x1 + w * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4])
     x0_1, x1_1 = controller_project(kind, p, x0_1, x1_1)
     return r1, psi1, delta1, x0_1, x1_1, k1[5]
-
-
-# --- metrics ------------------------------------------------------------------------------
-@kernel
-def metric_terms(heading_error, delta, d, d_hat, max_angle):
-    """Per-sample terms of the metrics of :mod:`coursekeeper.engine.metrics`.
-
-    Returns ``(e^2, delta^2, |e|, |delta|, saturated (0/1), |d - d_hat|, |d|)``.
-    """
-    abs_delta = np.abs(delta)
-    saturated = 1.0 * (abs_delta >= max_angle * (1.0 - SAT_TOLERANCE))
-    return (heading_error * heading_error, delta * delta, np.abs(heading_error), abs_delta,
-            saturated, np.abs(d - d_hat), np.abs(d))
-
-
-@kernel
-def metric_accumulate(kind, p, y, applied, d0, sp0, prev, sums, first, max_angle):
-    """Running metric sums of one ship after the sample ``y = (r, psi, delta, x0, x1)`` at ``t``.
-
-    ``sums`` is ``(sum_e2, first_e2, sum_delta2, first_delta2, max_abs_e,
-    max_abs_delta, n_saturated, travel, sum_abs_err, sum_abs_d)``; ``prev`` the rudder
-    of the previous sample, ``first`` True at the first sample.
-    """
-    d_hat = disturbance_estimate(kind, p, y[3], y[4], y[0])
-    e2, del2, abs_e, abs_del, sat, abs_err, abs_d = metric_terms(
-        wrap(y[1] - sp0), applied, d0, d_hat, max_angle)
-    first_e2 = e2 if first else sums[1]
-    first_del2 = del2 if first else sums[3]
-    travel = sums[7] if first else sums[7] + abs(applied - prev)
-    return (sums[0] + e2, first_e2, sums[2] + del2, first_del2, max(sums[4], abs_e),
-            max(sums[5], abs_del), sums[6] + sat, travel, sums[8] + abs_err, sums[9] + abs_d)
-
-
-@kernel
-def metric_finish(kind, p, act, y, d0, sp0, prev, sums, max_angle, out):
-    """The last sample's terms added to ``sums``, written to ``out``.
-
-    ``out`` is laid out as :data:`~coursekeeper.engine.metrics.ACCUMULATORS`.
-    """
-    cmd = controller_command(kind, p, y[3], y[4], y[0], y[1], sp0)
-    applied = applied_rudder(y[2], cmd, act)
-    d_hat = disturbance_estimate(kind, p, y[3], y[4], y[0])
-    e2, del2, abs_e, abs_del, sat, abs_err, abs_d = metric_terms(
-        wrap(y[1] - sp0), applied, d0, d_hat, max_angle)
-    out[0] = sums[0] + e2
-    out[1] = sums[1]
-    out[2] = e2
-    out[3] = sums[2] + del2
-    out[4] = sums[3]
-    out[5] = del2
-    out[6] = max(sums[4], abs_e)
-    out[7] = max(sums[5], abs_del)
-    out[8] = sums[6] + sat
-    out[9] = sums[7] + abs(applied - prev)
-    out[10] = sums[8] + abs_err
-    out[11] = sums[9] + abs_d
 
 
 # --- waves: the phase recurrence ------------------------------------------------------

@@ -44,7 +44,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from coursekeeper.units import rad2deg
+from coursekeeper.engine.closed_loop import (
+    applied_rudder,
+    controller_command,
+    disturbance_estimate,
+)
+from coursekeeper.numerics.jit import kernel
+from coursekeeper.units import rad2deg, wrap
 from coursekeeper.validation import InputError
 
 SAT_TOLERANCE = 1e-9
@@ -241,7 +247,7 @@ class MetricStream:
 
     The Python counterpart of the compiled loops' accumulators (same
     :data:`ACCUMULATORS` layout, same per-sample terms
-    :func:`coursekeeper.engine.closed_loop.metric_terms`), for the loops that evaluate
+    :func:`metric_terms`), for the loops that evaluate
     their signals in numpy: feed it the samples of every integration step in order,
     in chunks of any size, then :meth:`metrics`. Memory is one chunk.
 
@@ -264,7 +270,6 @@ class MetricStream:
     def add(self, heading_error, delta, d=None, d_hat=None) -> None:
         """Add consecutive samples: heading error (rad), applied rudder (rad), and the
         wave yaw moment and its estimate (N m) if the run has one."""
-        from coursekeeper.engine.closed_loop import metric_terms
 
         e = np.asarray(heading_error, dtype=float)
         delta = np.asarray(delta, dtype=float)
@@ -404,3 +409,59 @@ def document_metrics(metrics: dict) -> dict:
     if reasons:
         out["undefined"] = reasons
     return out
+
+
+# --- the running sums, as kernels for the compiled loops -----------------------------
+@kernel
+def metric_terms(heading_error, delta, d, d_hat, max_angle):
+    """Per-sample terms of the metrics of :mod:`coursekeeper.engine.metrics`.
+
+    Returns ``(e^2, delta^2, |e|, |delta|, saturated (0/1), |d - d_hat|, |d|)``.
+    """
+    abs_delta = np.abs(delta)
+    saturated = 1.0 * (abs_delta >= max_angle * (1.0 - SAT_TOLERANCE))
+    return (heading_error * heading_error, delta * delta, np.abs(heading_error), abs_delta,
+            saturated, np.abs(d - d_hat), np.abs(d))
+
+
+@kernel
+def metric_accumulate(kind, p, y, applied, d0, sp0, prev, sums, first, max_angle):
+    """Running metric sums of one ship after the sample ``y = (r, psi, delta, x0, x1)`` at ``t``.
+
+    ``sums`` is ``(sum_e2, first_e2, sum_delta2, first_delta2, max_abs_e,
+    max_abs_delta, n_saturated, travel, sum_abs_err, sum_abs_d)``; ``prev`` the rudder
+    of the previous sample, ``first`` True at the first sample.
+    """
+    d_hat = disturbance_estimate(kind, p, y[3], y[4], y[0])
+    e2, del2, abs_e, abs_del, sat, abs_err, abs_d = metric_terms(
+        wrap(y[1] - sp0), applied, d0, d_hat, max_angle)
+    first_e2 = e2 if first else sums[1]
+    first_del2 = del2 if first else sums[3]
+    travel = sums[7] if first else sums[7] + abs(applied - prev)
+    return (sums[0] + e2, first_e2, sums[2] + del2, first_del2, max(sums[4], abs_e),
+            max(sums[5], abs_del), sums[6] + sat, travel, sums[8] + abs_err, sums[9] + abs_d)
+
+
+@kernel
+def metric_finish(kind, p, act, y, d0, sp0, prev, sums, max_angle, out):
+    """The last sample's terms added to ``sums``, written to ``out``.
+
+    ``out`` is laid out as :data:`~coursekeeper.engine.metrics.ACCUMULATORS`.
+    """
+    cmd = controller_command(kind, p, y[3], y[4], y[0], y[1], sp0)
+    applied = applied_rudder(y[2], cmd, act)
+    d_hat = disturbance_estimate(kind, p, y[3], y[4], y[0])
+    e2, del2, abs_e, abs_del, sat, abs_err, abs_d = metric_terms(
+        wrap(y[1] - sp0), applied, d0, d_hat, max_angle)
+    out[0] = sums[0] + e2
+    out[1] = sums[1]
+    out[2] = e2
+    out[3] = sums[2] + del2
+    out[4] = sums[3]
+    out[5] = del2
+    out[6] = max(sums[4], abs_e)
+    out[7] = max(sums[5], abs_del)
+    out[8] = sums[6] + sat
+    out[9] = sums[7] + abs(applied - prev)
+    out[10] = sums[8] + abs_err
+    out[11] = sums[9] + abs_d

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from coursekeeper.numerics import jit as _jit
-from coursekeeper.numerics.elementary import TANH_SMALL, fast_tanh, pow2
+from coursekeeper.numerics.elementary import TANH_SMALL, fast_tanh, pow2, tanh
 
 
 def ulps(got, want):
@@ -53,10 +53,10 @@ def test_compiled_tanh_is_the_inline_arithmetic_within_two_ulp(points):
     def compiled(x):
         out = np.empty_like(x)
         for i in range(x.size):
-            out[i] = _jit.tanh(x[i])
+            out[i] = tanh(x[i])
         return out
 
     got = compiled(points)
     assert ulps(got, np.tanh(points)).max() <= 2.0
     assert ulps(got, fast_tanh(points)).max() <= 2.0
-    np.testing.assert_array_equal(_jit.tanh(points), np.tanh(points))
+    np.testing.assert_array_equal(tanh(points), np.tanh(points))

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from coursekeeper.numerics.jit import kernel, maximum, minimum, sign, tanh
+from coursekeeper.numerics.elementary import tanh
+from coursekeeper.numerics.jit import kernel, maximum, minimum, sign
 from coursekeeper.ship.steering import SteeringModel
 from coursekeeper.units import wrap
 from coursekeeper.validation import InputError, finite, one_of, positive
@@ -46,7 +47,7 @@ def tanh_switch(s, phi):
 
     Written ``tanh(s (1/phi))``: compiled, the reciprocal of a constant ``phi`` is
     computed once per run, not once per step (divisions dominate the loop's cost).
-    Compiled, ``tanh`` is inline arithmetic (:func:`coursekeeper.numerics.jit.tanh`).
+    Compiled, ``tanh`` is inline arithmetic (:func:`coursekeeper.numerics.elementary.tanh`).
     """
     return tanh(s * (1.0 / phi))
 

@@ -84,7 +84,7 @@ from coursekeeper.engine.metrics import (
     metric_terms,
     metrics_from_accumulators,
 )
-from coursekeeper.engine.results import SignalAttributes
+from coursekeeper.engine.results import SignalAttributes, SimulationResult
 from coursekeeper.numerics import jit as _jit
 from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.ship.steering import PLANT_PARAMS, SteeringModel
@@ -528,7 +528,7 @@ class BatchResult(SignalAttributes):
     t : ndarray, shape (n_t,), or None
         Output times, s (None with ``output="metrics"``).
     signals : dict of str to ndarray, each shape (ships, n_t)
-        As :class:`~coursekeeper.engine.simulate.SimulationResult` (empty for metrics only).
+        As :class:`~coursekeeper.engine.results.SimulationResult` (empty for metrics only).
     max_angle : float
         Rudder limit, rad.
     info : dict
@@ -554,8 +554,7 @@ class BatchResult(SignalAttributes):
         return {name: float(values[i]) for name, values in self.metrics.items()}
 
     def ship(self, i: int):
-        """Ship ``i`` as a :class:`~coursekeeper.engine.simulate.SimulationResult` (time series)."""
-        from coursekeeper.engine.simulate import SimulationResult
+        """Ship ``i`` as a :class:`~coursekeeper.engine.results.SimulationResult` (time series)."""
 
         if self.t is None:
             raise InputError("this batch kept no time series; run it with output='timeseries'")

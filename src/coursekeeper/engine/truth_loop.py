@@ -31,6 +31,7 @@ from coursekeeper.engine.metrics import (
     metric_finish,
     metrics_from_accumulators,
 )
+from coursekeeper.engine.results import SimulationResult
 from coursekeeper.numerics import jit as _jit
 from coursekeeper.numerics.jit import kernel
 from coursekeeper.ship.truth import (
@@ -265,12 +266,11 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
 
     Returns
     -------
-    coursekeeper.engine.simulate.SimulationResult
+    coursekeeper.engine.results.SimulationResult
         With the signals of :func:`coursekeeper.engine.simulate.simulate` plus ``u``, ``v``
         (m/s), ``p`` (rad/s) and ``phi`` (rad).
     """
     from coursekeeper.engine.batch import step_counts
-    from coursekeeper.engine.simulate import SimulationResult
     from coursekeeper.ship.actuator import RudderActuator
     from coursekeeper.units import wrap_angle
     from coursekeeper.waves.wave_load import WaveLoad

@@ -6,8 +6,8 @@ no vector maths library), and in the batch loop that one call per RK4 stage is
 what keeps eight ships from sharing one set of vector instructions.
 :func:`fast_tanh` is the same function written with multiplications, one division,
 ``floor``, ``abs`` and selects only, so that the compiler vectorises it with the
-rest of the loop. :func:`coursekeeper.numerics.jit.tanh` is ``numpy.tanh`` in numpy and
-this function when compiled.
+rest of the loop. :func:`tanh`, which the kernels call, is ``numpy.tanh`` in numpy and
+:func:`fast_tanh` when compiled.
 
 It is a kernel (:mod:`coursekeeper.numerics.jit`): the same source runs in numpy, where
 the tests compare it with :func:`numpy.tanh` on millions of points (within 2 ulp).
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coursekeeper.numerics.jit import kernel, minimum, select
+from coursekeeper.numerics.jit import compiled_form, kernel, minimum, select
 
 TANH_SMALL = 0.625
 """Below this ``|x|`` :func:`fast_tanh` uses its rational form, above it the exponential."""
@@ -120,3 +120,17 @@ def fast_tanh(x):
     b = select(small, xs, -1.0)
     magnitude = a + b * (select(small, n_small, n_large) / select(small, d_small, d_large))
     return np.copysign(magnitude, x)
+
+
+def tanh(x):
+    """Hyperbolic tangent for kernels: :func:`numpy.tanh` in numpy.
+
+    Compiled, it is :func:`fast_tanh` (plain arithmetic, within 2 ulp of
+    :func:`numpy.tanh`), which vectorises where a libm call cannot.
+    """
+    return np.tanh(x)
+
+
+@compiled_form(tanh)
+def _tanh(x):
+    return lambda x: fast_tanh(x)

@@ -14,11 +14,11 @@ light. :func:`register_kernels` hands every recorded kernel to
 ``numba.extending.register_jitable``, which leaves the Python function untouched
 and teaches numba to compile it wherever compiled code calls it.
 
-:func:`minimum`, :func:`maximum`, :func:`sign`, :func:`select` and :func:`tanh` are
-the primitives whose compiled form differs from numba's own: a plain select
-instead of NaN-checking branches (same value for every non-NaN input), and for
-``tanh`` the inline arithmetic of :func:`coursekeeper.numerics.elementary.fast_tanh`
-instead of a call into the C library (within 2 ulp), so that loops vectorise.
+:func:`minimum`, :func:`maximum`, :func:`sign` and :func:`select` are primitives whose
+compiled form differs from numba's own: a plain select instead of NaN-checking
+branches (same value for every non-NaN input). :func:`compiled_form` records such
+forms; :mod:`coursekeeper.numerics.elementary` adds ``tanh`` (inline arithmetic instead
+of a call into the C library, within 2 ulp, so that loops vectorise) the same way.
 
 Vector width. LLVM targets 256-bit vectors on AVX-512 processors unless told
 otherwise (its ``prefer-256-bit`` tuning); the batch loop runs about 1.5 times
@@ -124,39 +124,51 @@ def select(cond, a, b):
     return out[()] if out.ndim == 0 else out
 
 
-def tanh(x):
-    """Hyperbolic tangent for kernels: :func:`numpy.tanh` in numpy.
+def compiled_form(fn):
+    """Record the decorated typing function as ``fn``'s form in compiled code.
 
-    Compiled, it is :func:`coursekeeper.numerics.elementary.fast_tanh` (plain arithmetic,
-    within 2 ulp of :func:`numpy.tanh`), which vectorises where a libm call cannot.
+    ``@compiled_form(select)`` over ``def _select(cond, a, b): return lambda cond, a, b:
+    ...`` makes numba compile calls of :func:`select` to the returned function
+    (``numba.extending.overload``, registered by :func:`register_kernels`); the numpy
+    form is ``fn`` itself. Lower modules register their own primitives this way (as
+    :mod:`coursekeeper.numerics.elementary` does for ``tanh``), so this module imports
+    none of them.
     """
-    return np.tanh(x)
+    def record(typing_function):
+        _COMPILED_FORMS.append((fn, typing_function))
+        return typing_function
+
+    return record
+
+
+_COMPILED_FORMS: list = []
+
+
+@compiled_form(select)
+def _select(cond, a, b):
+    return lambda cond, a, b: a if cond else b
+
+
+@compiled_form(sign)
+def _sign(x):
+    return lambda x: 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+
+@compiled_form(minimum)
+def _minimum(a, b):
+    return lambda a, b: a if a < b else b
+
+
+@compiled_form(maximum)
+def _maximum(a, b):
+    return lambda a, b: a if a > b else b
 
 
 def _register_primitives() -> None:
     from numba.extending import overload
 
-    from coursekeeper.numerics.elementary import fast_tanh
-
-    @overload(select, jit_options=KERNEL_OPTIONS)
-    def _select(cond, a, b):
-        return lambda cond, a, b: a if cond else b
-
-    @overload(tanh, jit_options=KERNEL_OPTIONS)
-    def _tanh(x):
-        return lambda x: fast_tanh(x)
-
-    @overload(sign, jit_options=KERNEL_OPTIONS)
-    def _sign(x):
-        return lambda x: 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
-
-    @overload(minimum, jit_options=KERNEL_OPTIONS)
-    def _minimum(a, b):
-        return lambda a, b: a if a < b else b
-
-    @overload(maximum, jit_options=KERNEL_OPTIONS)
-    def _maximum(a, b):
-        return lambda a, b: a if a > b else b
+    for fn, typing_function in _COMPILED_FORMS:
+        overload(fn, jit_options=KERNEL_OPTIONS)(typing_function)
 
 
 def prefer_wide_vectors() -> bool:

@@ -12,6 +12,7 @@ import json
 import sys
 import time
 
+from coursekeeper.autopilots.registry import NAMES as CONTROLLER_NAMES
 from coursekeeper.validation import InputError
 
 OPTION_KEYS = {
@@ -59,7 +60,8 @@ def _add_scenario_options(p):
     p.add_argument("--integrator", help="rk4 | solve_ivp")
     p.add_argument("--disturbance", help="strip | rao | bem (wave yaw moment source: strip "
                    "theory, VERES RAO table, capytaine BEM table)")
-    p.add_argument("--controllers", type=_controllers, help="comma list: smc,asmc,asmc_ndo,pid")
+    p.add_argument("--controllers", type=_controllers,
+                   help="comma list of " + ",".join(CONTROLLER_NAMES))
     p.add_argument("--setpoint", type=float, help="heading setpoint, deg (heading change)")
     p.add_argument("--rudder-limit", dest="rudder_limit", type=float, help="rudder limit, deg")
     p.add_argument("--quiet", action="store_true", help="no progress messages")
@@ -114,7 +116,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "read, deg/min (default: 3 times the design model's steady turn at "
                     "full rudder)")
     ap.add_argument("--send", required=True, help="HOST:PORT the rudder orders go to")
-    ap.add_argument("--controller", default="asmc_ndo", help="smc | asmc | asmc_ndo | pid")
+    ap.add_argument("--controller", default="asmc_ndo", help=" | ".join(CONTROLLER_NAMES))
     ap.add_argument("--config", help="TOML configuration (controller settings, design model)")
     ap.add_argument("--setpoint", type=float, help="heading setpoint, deg true (default: the "
                     "heading when it engages; an accepted HSC overrides)")
@@ -420,8 +422,8 @@ def _cmd_autopilot(args, say):
     if not args.rate > 0 or (args.duration is not None and not args.duration > 0):
         raise UsageError(f"--rate and --duration must be > 0, got {args.rate}, {args.duration}")
     config = validate(load_config(args.config) if args.config else default_config())
-    if args.controller not in ("smc", "asmc", "asmc_ndo", "pid"):
-        raise UsageError(f"--controller must be smc, asmc, asmc_ndo or pid, got "
+    if args.controller not in CONTROLLER_NAMES:
+        raise UsageError(f"--controller must be one of {', '.join(CONTROLLER_NAMES)}, got "
                          f"{args.controller!r}")
     if not args.timeout > 0:
         raise UsageError(f"--timeout must be > 0, got {args.timeout}")

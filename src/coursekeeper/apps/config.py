@@ -18,9 +18,10 @@ from dataclasses import dataclass
 
 import tomli_w
 
+from coursekeeper.autopilots import registry
 from coursekeeper.validation import InputError
 
-CONTROLLER_NAMES = ("smc", "asmc", "asmc_ndo", "pid")
+CONTROLLER_NAMES = registry.NAMES
 """Autopilots known to the configuration (``pid`` is the baseline, not in the paper)."""
 
 MAX_COMPONENTS = 10_000
@@ -131,6 +132,19 @@ def _in(low, high, low_open=False):
     return _num(low, high, low_open=low_open)
 
 
+SETTING_KEYS = {"bandwidth_rad_s": "bandwidth"}
+"""Configuration keys that differ from the autopilot's keyword (a unit suffix)."""
+
+
+def _controller_section(name: str, checks: dict) -> dict:
+    """A controller's schema section: defaults from its class (the registry), checks here."""
+    settings = registry.defaults(name)
+    params = {SETTING_KEYS.get(key, key) for key in checks}
+    if params != set(settings):  # every setting has a range, every range a setting
+        raise RuntimeError(f"[{name}] checks {sorted(params)} != settings {sorted(settings)}")
+    return {key: (settings[SETTING_KEYS.get(key, key)], check) for key, check in checks.items()}
+
+
 # section -> key -> (default, check). ``None`` defaults are optional keys. Every number has
 # a physical range: wide enough for any ship and sea this toolkit models, narrow enough that
 # a typo (a wave height of 1e308, a speed of -15) is refused here with its key and value.
@@ -189,33 +203,27 @@ SCHEMA = {
         "setpoint_deg": (0.0, _in(-360.0, 360.0)),
         "controllers": (list(CONTROLLER_NAMES), None),  # checked separately
     },
-    "smc": {
-        "eta": (2.0, _in(0.0, 1e6, low_open=True)), "k": (0.1, _in(-1e6, 1e6)),
-        "phi": (1.0, _in(0.0, 1e6, low_open=True)),
-        "switching": ("tanh", _choice("tanh", "sign")),
-        "gain_units": ("deg", _choice("deg", "rad")),
-    },
-    "asmc": {
-        "eta0": (2.5, _in(0.0, 1e6, low_open=True)), "alpha": (0.5, _in(0.0, 1e6, low_open=True)),
-        "eta_min": (1.0, _in(0.0, 1e6, low_open=True)),
-        "eta_max": (10.0, _in(0.0, 1e6, low_open=True)), "dead_zone": (0.0, _in(0.0, 1e6)),
-        "k": (0.1, _in(-1e6, 1e6)), "phi": (1.0, _in(0.0, 1e6, low_open=True)),
-        "switching": ("tanh", _choice("tanh", "sign")),
-        "gain_units": ("deg", _choice("deg", "rad")),
-    },
-    "asmc_ndo": {
-        "eta0": (2.0, _in(0.0, 1e6, low_open=True)), "alpha": (0.5, _in(0.0, 1e6, low_open=True)),
-        "eta_min": (1.0, _in(0.0, 1e6, low_open=True)),
-        "eta_max": (10.0, _in(0.0, 1e6, low_open=True)), "dead_zone": (0.0, _in(0.0, 1e6)),
-        "a": (30.0, _in(0.0, 1e4, low_open=True)),
-        "k": (0.1, _in(-1e6, 1e6)), "phi": (1.0, _in(0.0, 1e6, low_open=True)),
-        "switching": ("tanh", _choice("tanh", "sign")),
-        "gain_units": ("deg", _choice("deg", "rad")),
-    },
+    "smc": _controller_section("smc", {
+        "eta": _in(0.0, 1e6, low_open=True), "k": _in(-1e6, 1e6),
+        "phi": _in(0.0, 1e6, low_open=True), "switching": _choice("tanh", "sign"),
+        "gain_units": _choice("deg", "rad")}),
+    "asmc": _controller_section("asmc", {
+        "eta0": _in(0.0, 1e6, low_open=True), "alpha": _in(0.0, 1e6, low_open=True),
+        "eta_min": _in(0.0, 1e6, low_open=True), "eta_max": _in(0.0, 1e6, low_open=True),
+        "dead_zone": _in(0.0, 1e6), "k": _in(-1e6, 1e6), "phi": _in(0.0, 1e6, low_open=True),
+        "switching": _choice("tanh", "sign"), "gain_units": _choice("deg", "rad")}),
+    "asmc_ndo": _controller_section("asmc_ndo", {
+        "eta0": _in(0.0, 1e6, low_open=True), "alpha": _in(0.0, 1e6, low_open=True),
+        "eta_min": _in(0.0, 1e6, low_open=True), "eta_max": _in(0.0, 1e6, low_open=True),
+        "dead_zone": _in(0.0, 1e6), "a": _in(0.0, 1e4, low_open=True), "k": _in(-1e6, 1e6),
+        "phi": _in(0.0, 1e6, low_open=True), "switching": _choice("tanh", "sign"),
+        "gain_units": _choice("deg", "rad")}),
     "pid": {
-        "bandwidth_rad_s": (0.2, _in(0.0, 100.0, low_open=True)),
-        "damping": (1.0, _in(0.0, 100.0, low_open=True)),
-        "integral_ratio": (0.1, _in(0.0, 100.0, low_open=True)),
+        **_controller_section("pid", {
+            "bandwidth_rad_s": _in(0.0, 100.0, low_open=True),
+            "damping": _in(0.0, 100.0, low_open=True),
+            "integral_ratio": _in(0.0, 100.0, low_open=True)}),
+        # explicit gains replace the tuning rule (all three or none)
         "kp": (None, _optional(_in(0.0, 1e6, low_open=True))),
         "ki": (None, _optional(_in(0.0, 1e6))),
         "kd": (None, _optional(_in(0.0, 1e6))),
@@ -475,24 +483,24 @@ class Scenario:
 
 
 def make_autopilot(name: str, config: dict, design):
-    """Build the autopilot ``name`` from its configuration section."""
-    from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
-    from coursekeeper.autopilots.pid import PIDAutopilot
-    from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
+    """Build the autopilot ``name`` from its configuration section.
 
-    c = dict(config[name])
-    if name == "smc":
-        return SlidingModeAutopilot(design, **c)
-    if name == "asmc":
-        return AdaptiveSlidingModeAutopilot(design, **c)
-    if name == "asmc_ndo":
-        return AsmcNdoAutopilot(design, **c)
-    if name == "pid":
-        if c.get("kp") is not None:
-            return PIDAutopilot(kp=c["kp"], ki=c["ki"], kd=c["kd"])
-        return PIDAutopilot.tuned(design, bandwidth=c["bandwidth_rad_s"], damping=c["damping"],
-                                  integral_ratio=c["integral_ratio"])
-    raise InputError(f"controller must be one of {list(CONTROLLER_NAMES)}, got {name!r}")
+    Parameters
+    ----------
+    name : str
+        A controller name (:data:`CONTROLLER_NAMES`).
+    config : dict
+        A checked configuration; its ``[name]`` section gives the settings.
+    design : SteeringModel
+        The design model (eq 9).
+
+    Returns
+    -------
+    Autopilot
+        As :func:`coursekeeper.autopilots.registry.make` builds it.
+    """
+    settings = {SETTING_KEYS.get(k, k): v for k, v in config[name].items() if v is not None}
+    return registry.make(name, design, **settings)
 
 
 _VESSEL_KEYS = {"lpp_m": "lpp", "beam_m": "beam", "draught_m": "draught",

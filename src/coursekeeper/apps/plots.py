@@ -11,8 +11,10 @@ matplotlib.use("Agg")  # files only, no screen needed
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-LABELS = {"smc": "SMC", "asmc": "ASMC", "asmc_ndo": "ASMC+NDO", "pid": "PID (baseline)"}
-COLOURS = {"smc": "tab:blue", "asmc": "tab:orange", "asmc_ndo": "tab:green", "pid": "tab:gray"}
+from coursekeeper.autopilots.registry import CONTROLLERS  # noqa: E402
+
+LABELS = {name: spec.label for name, spec in CONTROLLERS.items()}
+COLOURS = {name: spec.colour for name, spec in CONTROLLERS.items()}
 
 
 def _finish(fig, path):

@@ -76,6 +76,8 @@ class Autopilot:
     kernel_kind: int | None = None
     """Integer kind of the batch engine (``KIND_*``); None for a controller that has
     no kernel (it can still be simulated one ship at a time in Python)."""
+    signal_names: tuple[str, ...] = ()
+    """Names of the signals :meth:`diagnostics` returns (logged by every engine)."""
 
     @property
     def max_step(self) -> float:

@@ -95,6 +95,7 @@ class NonlinearDisturbanceObserver(Autopilot):
     n_states = 1
     state_names = ("zbar",)
     kernel_kind = KIND_NDO
+    signal_names = ("d_hat",)
 
     def __init__(self, design: SteeringModel, *, a: float = 30.0):
         if not isinstance(design, SteeringModel):
@@ -155,6 +156,7 @@ class AsmcNdoAutopilot(AdaptiveSlidingModeAutopilot):
     n_states = 2
     state_names = ("eta_hat", "zbar")
     kernel_kind = KIND_ASMC_NDO
+    signal_names = ("s", "eta_hat", "d_hat")
 
     def __init__(self, design: SteeringModel, *, eta0: float = 2.0, a: float = 30.0, **settings):
         self.a = positive("a", a)

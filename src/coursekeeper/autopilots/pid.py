@@ -72,6 +72,7 @@ class PIDAutopilot(Autopilot):
     n_states = 1
     state_names = ("integral",)
     kernel_kind = KIND_PID
+    signal_names = ("integral",)
 
     def __init__(self, kp: float = 0.6, ki: float = 0.01, kd: float = 1.0,
                  tracking_time: float | None = None):
@@ -87,7 +88,7 @@ class PIDAutopilot(Autopilot):
         self.reset()
 
     @classmethod
-    def tuned(cls, design: SteeringModel, bandwidth: float = 0.2, damping: float = 0.9,
+    def tuned(cls, design: SteeringModel, bandwidth: float = 0.2, damping: float = 1.0,
               integral_ratio: float = 0.1) -> PIDAutopilot:
         """Pole placement on the linearised eq 9 (``r' = a1 r + a3 delta``).
 

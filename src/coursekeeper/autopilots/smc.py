@@ -147,6 +147,7 @@ class SlidingModeAutopilot(_SlidingModeLaw):
     """
 
     kernel_kind = KIND_SMC
+    signal_names = ("s", "eta_hat")
 
     def __init__(self, design: SteeringModel, *, eta: float = 2.0, **settings):
         super().__init__(design, **settings)
@@ -193,6 +194,7 @@ class AdaptiveSlidingModeAutopilot(_SlidingModeLaw):
     n_states = 1
     state_names = ("eta_hat",)
     kernel_kind = KIND_ASMC
+    signal_names = ("s", "eta_hat")
 
     def __init__(
         self,

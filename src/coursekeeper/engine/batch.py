@@ -45,11 +45,9 @@ import numpy as np
 
 from coursekeeper.autopilots.base import (
     CONTROL_PARAMS,
-    KIND_ASMC,
     KIND_ASMC_NDO,
     KIND_NAMES,
     KIND_NDO,
-    KIND_PID,
     KIND_SMC,
     N_CONTROL_PARAMS,
     P_ETA,
@@ -59,6 +57,7 @@ from coursekeeper.autopilots.base import (
     P_H2,
     Autopilot,
 )
+from coursekeeper.autopilots.registry import signal_names
 from coursekeeper.autopilots.sliding import clip_kernel, sliding_variable
 from coursekeeper.engine.closed_loop import (
     RESYNC_EVERY,
@@ -98,14 +97,8 @@ BACKENDS = ("auto", "numba", "numpy")
 USE_NUMBA: bool | None = None
 """None: use numba when it is importable; False: never (the numpy backend)."""
 
-KIND_SIGNALS = {
-    KIND_SMC: ("s", "eta_hat"),
-    KIND_ASMC: ("s", "eta_hat"),
-    KIND_ASMC_NDO: ("s", "eta_hat", "d_hat"),
-    KIND_PID: ("integral",),
-    KIND_NDO: ("d_hat",),
-}
-"""Controller signals of each kind (as the autopilot classes' ``diagnostics``)."""
+KIND_SIGNALS = signal_names()
+"""Controller signals of each kind (the classes' ``signal_names``, from the registry)."""
 
 prange = range  # replaced by numba.prange when the compiled loop is built
 N_PLANT = len(PLANT_PARAMS)

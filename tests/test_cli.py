@@ -266,3 +266,24 @@ def test_configuration_reference_is_the_schema():
 
     doc = (Path(__file__).parent.parent / "docs" / "configuration.md").read_text()
     assert reference_table() in doc
+
+
+@pytest.mark.parametrize("source", ["rao", "bem"])
+def test_the_truth_model_runs_in_the_configured_table(source, tmp_path):
+    """--plant 4dof uses the chosen table's sway, roll and yaw loads, and says so."""
+    from coursekeeper.apps.config import build_scenario
+    from coursekeeper.waves.bem import bem_wave_loads
+    from coursekeeper.waves.rao import rao_wave_loads
+
+    out = tmp_path / source
+    assert main(["simulate", "--plant", "4dof", "--disturbance", source, "--controllers",
+                 "smc", "--duration", "2", "--out", str(out), "--quiet"]) == 0
+    doc = json.loads((out / "metrics.json").read_text())
+    scenario = build_scenario(validate(tomllib.loads((out / "config.toml").read_text())))
+    make = rao_wave_loads if source == "rao" else bem_wave_loads
+    expected = make(scenario.components, scenario.sea.heading, scenario.vessel.speed)
+    for channel in ("sway", "roll", "yaw"):
+        np.testing.assert_array_equal(scenario.truth_loads[channel].cos_amp,
+                                      expected[channel].cos_amp)
+    assert doc["sea"]["disturbance"] == source
+    assert doc["sea"]["yaw_moment_rms_n_m"] == pytest.approx(np.sqrt(expected["yaw"].variance))

@@ -268,8 +268,6 @@ def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
     """
     from coursekeeper.engine.batch import simulate_batch
     from coursekeeper.engine.truth_loop import simulate_truth
-    from coursekeeper.ship.truth import FourDofVessel
-    from coursekeeper.waves.rao import rao_wave_loads
 
     camp = campaign["campaign"]
     rows = {}
@@ -277,10 +275,8 @@ def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
     for run in runs:
         config, scenario, autopilot = _build_run(campaign, run)
         if run["plant"] == "4dof":
-            truth = FourDofVessel(vessel=scenario.vessel)
-            loads = rao_wave_loads(scenario.components, scenario.sea.heading,
-                                   scenario.vessel.speed)
-            res = simulate_truth(truth, autopilot, loads=loads, actuator=scenario.actuator,
+            res = simulate_truth(scenario.truth, autopilot, loads=scenario.truth_loads,
+                                 actuator=scenario.actuator,
                                  duration=camp["duration_s"], dt=camp["dt_s"])
             rows[run["run_id"]] = {**run, **res.metrics()}
         else:

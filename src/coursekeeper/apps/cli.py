@@ -488,14 +488,7 @@ def _cmd_shipsim(args, say):
     if args.heading_noise < 0 or args.rot_noise < 0:
         raise UsageError(f"--heading-noise and --rot-noise must be >= 0, got "
                          f"{args.heading_noise}, {args.rot_noise}")
-    if config["simulation"]["plant"] == "4dof":
-        from coursekeeper.ship.truth import FourDofVessel
-        from coursekeeper.waves.rao import rao_wave_loads
-
-        plant = FourDofVessel(vessel=scenario.vessel)
-        load = rao_wave_loads(scenario.components, scenario.sea.heading, scenario.vessel.speed)
-    else:
-        plant, load = scenario.plant, scenario.load
+    plant, load = scenario.simulated_plant, scenario.simulated_loads
     ship = realtime.NmeaShip(
         HeldRudderShip(plant, load, scenario.actuator, dt=dt, psi0=np.deg2rad(args.psi0)),
         heading_noise=np.deg2rad(args.heading_noise),

@@ -15,11 +15,21 @@ import json
 import math
 import tomllib
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import tomli_w
 
 from coursekeeper.autopilots import registry
 from coursekeeper.validation import InputError
+
+if TYPE_CHECKING:  # the scenario's types, imported only where it is built
+    from coursekeeper.ship.actuator import RudderActuator
+    from coursekeeper.ship.steering import SteeringModel
+    from coursekeeper.ship.truth import FourDofVessel
+    from coursekeeper.ship.vessel import Vessel
+    from coursekeeper.waves.sea import WaveComponents
+    from coursekeeper.waves.spectra import SeaState
+    from coursekeeper.waves.wave_load import WaveLoad
 
 CONTROLLER_NAMES = registry.NAMES
 """Autopilots known to the configuration (``pid`` is the baseline, not in the paper)."""
@@ -464,15 +474,49 @@ def merge(config: dict, overrides: dict) -> dict:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A checked configuration turned into SI objects (see :func:`build_scenario`)."""
+    """A checked configuration turned into SI objects (see :func:`build_scenario`).
+
+    Every front end (``paper``, ``simulate``, campaigns, ``shipsim``) runs what the
+    scenario holds: :attr:`simulated_plant` in :attr:`simulated_loads`, built once here.
+
+    Attributes
+    ----------
+    config : dict
+        The checked, completed configuration.
+    vessel : Vessel
+        The ship's data (SI).
+    plant : SteeringModel
+        Eq 9 of the vessel at its speed: the autopilots' design model, and the plant of
+        1-DOF runs.
+    sea : SeaState
+        The sea state.
+    components : WaveComponents
+        Its seeded realisation (eqs 11-12).
+    load : WaveLoad
+        The wave yaw moment of the configured source (eq 14, the RAO or BEM table).
+    actuator : RudderActuator
+        The rudder machinery.
+    autopilots : dict of str to Autopilot
+        The configured autopilots, designed on :attr:`plant`.
+    duration, dt, output_dt : float
+        Run length, integration step and stored sample step, s.
+    integrator : str
+        ``"rk4"`` or ``"solve_ivp"``.
+    psi0, setpoint : float
+        Initial heading and heading setpoint, rad.
+    truth : FourDofVessel or None
+        The surge-sway-roll-yaw truth model when ``simulation.plant = "4dof"``.
+    truth_loads : dict of str to WaveLoad or None
+        Its sway, roll and yaw loads (shared phases) from the configured table.
+    """
 
     config: dict
-    vessel: object
-    plant: object
-    sea: object
-    components: object
-    load: object
-    actuator: object
+    vessel: Vessel
+    plant: SteeringModel
+    sea: SeaState
+    components: WaveComponents
+    load: WaveLoad
+    actuator: RudderActuator
     autopilots: dict
     duration: float
     dt: float
@@ -480,6 +524,18 @@ class Scenario:
     integrator: str
     psi0: float
     setpoint: float
+    truth: FourDofVessel | None = None
+    truth_loads: dict | None = None
+
+    @property
+    def simulated_plant(self):
+        """The plant the runs steer: :attr:`truth` if set, else :attr:`plant`."""
+        return self.plant if self.truth is None else self.truth
+
+    @property
+    def simulated_loads(self):
+        """The wave loads of :attr:`simulated_plant` (a dict for the truth model)."""
+        return self.load if self.truth is None else self.truth_loads
 
 
 def make_autopilot(name: str, config: dict, design):
@@ -538,10 +594,11 @@ def build_scenario(config: dict) -> Scenario:
     from coursekeeper.ship.actuator import RudderActuator
     from coursekeeper.ship.hull import load_sections_csv, naval_vessel_sections, parametric_hull
     from coursekeeper.ship.rudder import TwinRudder
+    from coursekeeper.ship.truth import FourDofVessel
     from coursekeeper.ship.vessel import Vessel
     from coursekeeper.units import KNOT
-    from coursekeeper.waves.bem import bem_wave_load, load_bem_table
-    from coursekeeper.waves.rao import rao_wave_load
+    from coursekeeper.waves.bem import bem_wave_loads, load_bem_table
+    from coursekeeper.waves.rao import rao_wave_loads
     from coursekeeper.waves.sea import realise
     from coursekeeper.waves.spectra import SeaState
     from coursekeeper.waves.strip import strip_wave_load
@@ -565,12 +622,12 @@ def build_scenario(config: dict) -> Scenario:
                                f"vessel's packaged table; for vessel.name = {v['name']!r} make "
                                f"one with 'coursekeeper hydro' and set sea.bem_table"])
         table = load_bem_table(s["bem_table"]) if s.get("bem_table") else None
-        load = bem_wave_load(components, sea.heading, vessel.speed, table)
+        loads = bem_wave_loads(components, sea.heading, vessel.speed, table)
     elif source == "rao":
         if own_ship:
             raise ConfigError([f"sea.disturbance = 'rao' uses the naval vessel's RAO table; "
                                f"for vessel.name = {v['name']!r} with its own data use 'strip'"])
-        load = rao_wave_load(components, sea.heading, vessel.speed)
+        loads = rao_wave_loads(components, sea.heading, vessel.speed)
     else:
         if s.get("hull_csv"):
             hull = load_sections_csv(s["hull_csv"], x_origin_from_ap=vessel.lcg - vessel.xg)
@@ -580,8 +637,9 @@ def build_scenario(config: dict) -> Scenario:
                                    lcb_from_ap=vessel.lcg, name=f"{v['name']} parametric")
         else:
             hull = naval_vessel_sections()
-        load = strip_wave_load(components, sea.heading, vessel.speed, hull, rho=vessel.rho,
-                               depth_factor=s["depth_factor"])
+        loads = {"yaw": strip_wave_load(components, sea.heading, vessel.speed, hull,
+                                        rho=vessel.rho, depth_factor=s["depth_factor"])}
+    truth = FourDofVessel(vessel=vessel) if sim["plant"] == "4dof" else None
     actuator = RudderActuator(
         max_angle=np.deg2rad(a["max_angle_deg"]),
         max_rate=None if a.get("max_rate_deg_s") is None else np.deg2rad(a["max_rate_deg_s"]),
@@ -589,7 +647,8 @@ def build_scenario(config: dict) -> Scenario:
     )
     autopilots = {name: make_autopilot(name, config, plant) for name in sim["controllers"]}
     return Scenario(
-        config=config, vessel=vessel, plant=plant, sea=sea, components=components, load=load,
+        config=config, vessel=vessel, plant=plant, sea=sea, components=components,
+        load=loads["yaw"], truth=truth, truth_loads=None if truth is None else loads,
         actuator=actuator, autopilots=autopilots, duration=sim["duration_s"], dt=sim["dt_s"],
         output_dt=sim["output_dt_s"], integrator=sim["integrator"],
         psi0=np.deg2rad(sim["psi0_deg"]), setpoint=np.deg2rad(sim["setpoint_deg"]),

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from coursekeeper.apps import plots
-from coursekeeper.apps.config import Scenario, build_scenario, dumps_config
+from coursekeeper.apps.config import Scenario, build_scenario, disturbance_source, dumps_config
 from coursekeeper.apps.output_folder import OutputFolder
 from coursekeeper.engine.simulate import simulate
 from coursekeeper.units import m_s_to_knots
@@ -39,16 +39,11 @@ def run_scenario(scenario: Scenario, *, progress=None) -> dict:
 
     With ``simulation.plant = "4dof"`` the autopilots (designed on eq 9) steer the
     surge-sway-roll-yaw truth model (:func:`coursekeeper.engine.truth_loop.simulate_truth`) in
-    the sway, roll and yaw wave forces of the RAO table for the same sea
-    realisation; the results then also carry ``u``, ``v``, ``p`` and ``phi``.
+    the sway, roll and yaw wave forces of the configured table (RAO or BEM) for the
+    same sea realisation (``scenario.truth_loads``); the results then also carry
+    ``u``, ``v``, ``p`` and ``phi``.
     """
-    truth = loads = None
-    if scenario.config["simulation"]["plant"] == "4dof":
-        from coursekeeper.ship.truth import FourDofVessel
-        from coursekeeper.waves.rao import rao_wave_loads
-
-        truth = FourDofVessel(vessel=scenario.vessel)
-        loads = rao_wave_loads(scenario.components, scenario.sea.heading, scenario.vessel.speed)
+    truth, loads = scenario.truth, scenario.truth_loads
     results = {}
     for i, (name, autopilot) in enumerate(scenario.autopilots.items(), 1):
         t0 = time.perf_counter()
@@ -164,17 +159,10 @@ def convergence_times(scenario: Scenario, change_deg: float = 10.0) -> dict:
 def _applied_loads(scenario: Scenario) -> tuple[str, object]:
     """The disturbance source and yaw-moment load a scenario's runs actually apply.
 
-    The truth model (``simulation.plant = "4dof"``) runs in the RAO sway, roll and yaw
-    loads whatever ``sea.disturbance`` says (as :func:`run_scenario`); eq 9 in
-    ``scenario.load``, from strip theory unless the RAO table was chosen (a source
-    ``"auto"`` is strip theory on eq 9).
+    ``sea.disturbance = "auto"`` is strip theory on eq 9 and the RAO table on the truth
+    model; the yaw moment is ``scenario.load`` (the truth model's yaw channel for 4dof).
     """
-    if scenario.config["simulation"]["plant"] == "4dof":
-        from coursekeeper.waves.rao import rao_wave_loads
-
-        loads = rao_wave_loads(scenario.components, scenario.sea.heading, scenario.vessel.speed)
-        return "rao", loads["yaw"]
-    return ("rao" if scenario.config["sea"]["disturbance"] == "rao" else "strip"), scenario.load
+    return disturbance_source(scenario.config), scenario.load
 
 
 def metrics_document(scenario: Scenario, metrics: dict, claims: list) -> dict:

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from coursekeeper.numerics.rk4 import rk4_step
 from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.ship.steering import SteeringModel, yaw_acceleration
 from coursekeeper.ship.truth import (
@@ -88,17 +89,13 @@ def _run(plant: _Plant, rudder_order, duration, dt, actuator):
     xs[0] = x
     order = 0.0
 
-    def f(x, order):
+    def f(t, x, order):
         delta = actuator.saturate(x[-1])
         return np.concatenate([plant.f(x[:-1], delta), [actuator.derivative(x[-1], order)]])
 
     for k in range(n):
         order = rudder_order(k * dt, x, order)
-        k1 = f(x, order)
-        k2 = f(x + 0.5 * dt * k1, order)
-        k3 = f(x + 0.5 * dt * k2, order)
-        k4 = f(x + dt * k3, order)
-        x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = rk4_step(f, k * dt, x, dt, ((order,),) * 3)
         xs[k + 1] = x
     return np.arange(n + 1) * dt, xs
 

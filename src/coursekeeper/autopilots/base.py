@@ -31,6 +31,7 @@ import math
 
 import numpy as np
 
+from coursekeeper.numerics.rk4 import rk4_step
 from coursekeeper.validation import InputError, finite
 
 KIND_SMC, KIND_ASMC, KIND_ASMC_NDO, KIND_PID, KIND_NDO = 1, 2, 3, 4, 5
@@ -174,18 +175,11 @@ class Autopilot:
             return xc
         n = max(1, math.ceil(span / self.max_step - 1e-9))
         h = span / n
+        def f(ti, x):  # the measurements are held over the sample interval
+            return np.asarray(self.derivative(ti, x, psi, r, psi_d, applied), dtype=float)
+
         for i in range(n):
-            ti = t0 + i * h
-
-            def f(x, ti=ti):
-                return np.asarray(self.derivative(ti, x, psi, r, psi_d, applied), dtype=float)
-
-            k1 = f(xc)
-            k2 = f(xc + 0.5 * h * k1)
-            k3 = f(xc + 0.5 * h * k2)
-            k4 = f(xc + h * k3)
-            xc = np.asarray(self.project(xc + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)),
-                            dtype=float)
+            xc = np.asarray(self.project(rk4_step(f, t0 + i * h, xc, h)), dtype=float)
         return xc
 
     @property

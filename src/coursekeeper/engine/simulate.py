@@ -37,6 +37,7 @@ from coursekeeper.engine.metrics import (
     metrics_from_accumulators,
 )
 from coursekeeper.engine.results import SimulationResult
+from coursekeeper.numerics.rk4 import rk4_step
 from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.ship.steering import SteeringModel
 from coursekeeper.units import wrap_angle
@@ -240,11 +241,8 @@ def _integrate_rk4(loop, y0, load, psi_d_of_t, dt, n_steps, every, grid):
         t = k * dt
         d_half, d1 = waves.advance()
         psi_d0, psi_dh, psi_d1 = psi_d_of_t(t), psi_d_of_t(t + 0.5 * dt), psi_d_of_t(t + dt)
-        k1 = loop(t, y, d0, psi_d0)
-        k2 = loop(t + 0.5 * dt, y + 0.5 * dt * k1, d_half, psi_dh)
-        k3 = loop(t + 0.5 * dt, y + 0.5 * dt * k2, d_half, psi_dh)
-        k4 = loop(t + dt, y + dt * k3, d1, psi_d1)
-        y = loop.project(y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
+        y = loop.project(rk4_step(loop, t, y, dt, ((d0, psi_d0), (d_half, psi_dh),
+                                                   (d1, psi_d1))))
         if (k + 1) % RESYNC_EVERY == 0:
             waves.resync((k + 1) * dt)
             d1 = waves.value()

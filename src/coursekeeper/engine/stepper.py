@@ -35,6 +35,7 @@ from coursekeeper.engine.closed_loop import (
     machinery_rates,
     plant_rhs,
 )
+from coursekeeper.numerics.rk4 import rk4_step
 from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.ship.steering import SteeringModel
 from coursekeeper.ship.truth import I_PSI, I_R, FourDofVessel, four_dof_rhs, initial_state
@@ -206,12 +207,8 @@ class HeldRudderFleet:
     def _rk4_step(self):
         h = self.dt
         halves, nexts = zip(*(w.advance() for w in self._waves), strict=True)
-        y = self.state
-        k1 = self._rates(y, self._f)
-        k2 = self._rates(y + 0.5 * h * k1, halves)
-        k3 = self._rates(y + 0.5 * h * k2, halves)
-        k4 = self._rates(y + h * k3, nexts)
-        self.state = y + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        self.state = rk4_step(lambda t, y, f: self._rates(y, f), self.t, self.state, h,
+                              ((self._f,), (halves,), (nexts,)))
         self._steps += 1
         nexts = list(nexts)
         if self._steps % RESYNC_EVERY == 0:  # exact phases: no drift over long runs

@@ -34,6 +34,7 @@ from coursekeeper.engine.metrics import (
 from coursekeeper.engine.results import SimulationResult
 from coursekeeper.numerics import jit as _jit
 from coursekeeper.numerics.jit import kernel
+from coursekeeper.numerics.rk4 import rk4_step
 from coursekeeper.ship.truth import (
     I_P,
     I_PHI,
@@ -351,11 +352,7 @@ def _integrate_python(rhs, waves, autopilot, y, i_xc, dt, n_steps, every, grid):
     for k in range(n_steps):
         t = k * dt
         wh, w1 = waves(t + 0.5 * dt), waves(t + dt)
-        k1 = rhs(t, y, w0)
-        k2 = rhs(t + 0.5 * dt, y + 0.5 * dt * k1, wh)
-        k3 = rhs(t + 0.5 * dt, y + 0.5 * dt * k2, wh)
-        k4 = rhs(t + dt, y + dt * k3, w1)
-        y = y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        y = rk4_step(rhs, t, y, dt, ((w0,), (wh,), (w1,)))
         y[i_xc:] = autopilot.project(y[i_xc:])
         w0 = w1
         grid.push(y, w1[2])

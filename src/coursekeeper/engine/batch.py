@@ -89,7 +89,7 @@ from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.ship.steering import PLANT_PARAMS, SteeringModel
 from coursekeeper.units import wrap, wrap_angle
 from coursekeeper.validation import InputError, one_of, positive
-from coursekeeper.waves.wave_load import WaveLoad
+from coursekeeper.waves.wave_load import WaveLoad, stack_loads
 
 OUTPUTS = ("metrics", "timeseries")
 BACKENDS = ("auto", "numba", "numpy")
@@ -614,13 +614,7 @@ def _wave_arrays(loads):
     loads = list(loads)
     if not all(isinstance(w, WaveLoad) for w in loads):
         raise InputError("loads must be WaveLoad objects")
-    n = max(w.n_components for w in loads)
-    arrays = tuple(np.zeros((len(loads), n)) for _ in range(4))
-    for i, w in enumerate(loads):
-        m = w.n_components
-        for a, src in zip(arrays, (w.omega_e, w.cos_amp, w.sin_amp, w.phase), strict=True):
-            a[i, :m] = src
-    return arrays
+    return stack_loads(loads)
 
 
 def _column(name: str, value, n_ships: int) -> np.ndarray:

@@ -40,24 +40,10 @@ from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.ship.steering import SteeringModel
 from coursekeeper.ship.truth import I_PSI, I_R, FourDofVessel, four_dof_rhs, initial_state
 from coursekeeper.validation import InputError, finite, positive
-from coursekeeper.waves.wave_load import WaveLoad
+from coursekeeper.waves.wave_load import WaveLoad, stack_loads
 
 CHANNELS = ("sway", "roll", "yaw")
 """Wave-load channels of the truth model, in :func:`~coursekeeper.ship.truth.four_dof_rhs` order."""
-
-
-def _load_arrays(loads, n_ships):
-    """Four ``(ships, n)`` arrays from WaveLoads (None: calm), zero-padded to the longest."""
-    n = max((w.n_components for w in loads if w is not None), default=0)
-    arrays = tuple(np.zeros((n_ships, n)) for _ in range(4))
-    for i, w in enumerate(loads):
-        if w is None:
-            continue
-        if not isinstance(w, WaveLoad):
-            raise InputError(f"loads must be WaveLoad objects or None, got {w!r}")
-        for a, src in zip(arrays, (w.omega_e, w.cos_amp, w.sin_amp, w.phase), strict=True):
-            a[i, :w.n_components] = src
-    return arrays
 
 
 def _channel(load, name: str):
@@ -112,7 +98,7 @@ class HeldRudderFleet:
             self.i_r, self.i_psi, self.i_delta, self._rates = 0, 1, 2, self._one_dof_rates
             channels = [loads]
             self._start = np.zeros(2)
-        self._waves = [LoadPhasors(*_load_arrays(c, self.n_ships), self.dt) for c in channels]
+        self._waves = [LoadPhasors(*stack_loads(c), self.dt) for c in channels]
         self.state = np.zeros((self.n_ships, self._start.size + 1))
         """Plant state and machinery rudder angle (rad) of each ship (module docstring)."""
         self.state[:, :-1] = self._start
@@ -173,7 +159,7 @@ class HeldRudderFleet:
         """
         parts = [_channel(load, c) for c in CHANNELS] if self.truth else [load]
         for w, part in zip(self._waves, parts, strict=True):
-            omega, cos_amp, sin_amp, phase = (a[0] for a in _load_arrays([part], 1))
+            omega, cos_amp, sin_amp, phase = (a[0] for a in stack_loads([part]))
             if omega.size > w.omega_e.shape[1]:
                 raise InputError(f"load has {omega.size} components, more than the fleet's "
                                  f"{w.omega_e.shape[1]}")

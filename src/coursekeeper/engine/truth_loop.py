@@ -212,17 +212,6 @@ def _integrate_compiled(model, autopilot, waves, actuator, y_py, lag, i_xc, setp
     return ys, d
 
 
-def _wave_tables(sway, roll, yaw):
-    """``(omega_e, cos_amp, sin_amp, phase)``, each ``(3, n)``: the three loads, zero-padded
-    to the longest (padding components have zero amplitude and add exact zeros)."""
-    n = max(w.n_components for w in (sway, roll, yaw))
-    tables = tuple(np.zeros((3, n)) for _ in range(4))
-    for c, w in enumerate((sway, roll, yaw)):
-        for a, src in zip(tables, (w.omega_e, w.cos_amp, w.sin_amp, w.phase), strict=True):
-            a[c, :w.n_components] = src
-    return tables
-
-
 def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None,
                    actuator=None, duration: float = 600.0, dt: float = 0.01,
                    setpoint: float = 0.0, psi0: float = 0.0, output_dt: float | None = None,
@@ -274,7 +263,7 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
     from coursekeeper.engine.batch import step_counts
     from coursekeeper.ship.actuator import RudderActuator
     from coursekeeper.units import wrap_angle
-    from coursekeeper.waves.wave_load import WaveLoad
+    from coursekeeper.waves.wave_load import WaveLoad, stack_loads
 
     if not isinstance(model, FourDofVessel):
         raise InputError(f"model must be a FourDofVessel, got {model!r}")
@@ -326,7 +315,7 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
         heading_trace = setpoint != float(psi0)
     grid = StepSamples(signals_of, y.size, actuator.max_angle, dt, n_steps, bool(heading_trace))
     if compiled:
-        ys, ds = _integrate_compiled(model, autopilot, _wave_tables(sway, roll, yaw), actuator,
+        ys, ds = _integrate_compiled(model, autopilot, stack_loads((sway, roll, yaw)), actuator,
                                      y, lag, i_xc, setpoint, dt, n_steps, every, grid)
     else:
         ys, ds = _integrate_python(rhs, waves, autopilot, y, i_xc, dt, n_steps, every, grid)

@@ -90,3 +90,36 @@ class WaveLoad:
         """A load with no components: calm water, ``d(t) = 0``."""
         z = np.zeros(0)
         return cls(z, z, z, z)
+
+
+def stack_loads(loads) -> tuple:
+    """The loads of many ships (or channels) as four zero-padded arrays.
+
+    Parameters
+    ----------
+    loads : sequence of WaveLoad or None
+        One load per row; None is calm water (no components).
+
+    Returns
+    -------
+    tuple of 4 ndarray, each shape (len(loads), n_max)
+        ``(omega_e, cos_amp, sin_amp, phase)`` (rad/s, N m, N m, rad), each row padded
+        with zeros to the most components of any load: a padding component has zero
+        amplitude and adds exact zeros to the wave sum.
+
+    Raises
+    ------
+    InputError
+        If an entry is neither a WaveLoad nor None.
+    """
+    loads = list(loads)
+    for w in loads:
+        if w is not None and not isinstance(w, WaveLoad):
+            raise InputError(f"loads must be WaveLoad objects or None, got {w!r}")
+    n = max((w.n_components for w in loads if w is not None), default=0)
+    arrays = tuple(np.zeros((len(loads), n)) for _ in range(4))
+    for i, w in enumerate(loads):
+        if w is not None:
+            for a, src in zip(arrays, (w.omega_e, w.cos_amp, w.sin_amp, w.phase), strict=True):
+                a[i, :w.n_components] = src
+    return arrays

@@ -83,11 +83,11 @@ from coursekeeper.engine.metrics import (
     metric_terms,
     metrics_from_accumulators,
 )
-from coursekeeper.engine.results import SignalAttributes, SimulationResult
+from coursekeeper.engine.results import SignalAttributes, SimulationResult, loop_signals
 from coursekeeper.numerics import jit as _jit
 from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.ship.steering import PLANT_PARAMS, SteeringModel
-from coursekeeper.units import wrap, wrap_angle
+from coursekeeper.units import wrap
 from coursekeeper.validation import InputError, one_of, positive
 from coursekeeper.waves.wave_load import WaveLoad, stack_loads
 
@@ -628,12 +628,8 @@ def _batch_signals(kind, params, act, t, y, d, psi_d) -> dict:
     """Every logged signal from stored states, vectorised over ships and time."""
     r, psi, delta, x0, x1 = (y[..., q] for q in range(5))
     p = params.T[:, :, None]
-    cmd = controller_command(kind, p, x0, x1, r, psi, psi_d)
-    signals = {
-        "psi": psi, "r": r, "psi_d": psi_d, "heading_error": wrap_angle(psi - psi_d),
-        "delta_cmd": np.asarray(cmd, dtype=float), "delta": applied_rudder(delta, cmd, act),
-        "d": d,
-    }
+    cmd = np.asarray(controller_command(kind, p, x0, x1, r, psi, psi_d), dtype=float)
+    signals = {}  # the controller's own, from its kernels (the classes' diagnostics)
     names = KIND_SIGNALS[kind]
     if "s" in names:
         signals["s"] = sliding_variable(r, psi, psi_d, p[P_H1], p[P_H2])
@@ -643,7 +639,7 @@ def _batch_signals(kind, params, act, t, y, d, psi_d) -> dict:
         signals["d_hat"] = disturbance_estimate(kind, p, x0, x1, r)
     if "integral" in names:
         signals["integral"] = x0
-    return {k: np.asarray(v, dtype=float) for k, v in signals.items()}
+    return loop_signals(psi, r, psi_d, cmd, applied_rudder(delta, cmd, act), d, signals)
 
 
 def simulate_batch(

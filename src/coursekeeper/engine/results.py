@@ -15,6 +15,7 @@ from coursekeeper.engine.metrics import (
     compute_metrics,
     step_response_metrics,
 )
+from coursekeeper.units import wrap_angle
 from coursekeeper.validation import InputError
 
 
@@ -109,3 +110,35 @@ class SimulationResult(SignalAttributes):
                                  "simulate with heading_trace=True (or output_dt = dt)")
             t, psi = self.t, np.asarray(self.signals["psi"])
         return step_response_metrics(t, psi, float(psi[0]), float(psi[0]) + step_change)
+
+
+def loop_signals(psi, r, psi_d, delta_cmd, delta, d, controller_signals=None, **plant) -> dict:
+    """The logged signals of a closed-loop run, named as every result names them.
+
+    The one place where the signal set is defined, for the single run, the batch and
+    the truth model (arrays of any matching shape: time, or ships x time).
+
+    Parameters
+    ----------
+    psi, r, psi_d : ndarray
+        Heading (rad), yaw rate (rad/s) and setpoint (rad).
+    delta_cmd, delta : ndarray
+        Rudder order before saturation and rudder applied, rad.
+    d : ndarray
+        Wave yaw moment, N m.
+    controller_signals : dict, optional
+        The autopilot's own signals (``s``, ``eta_hat``, ``d_hat``, ``integral``).
+    **plant
+        Further plant states (the truth model's ``u``, ``v``, ``p``, ``phi``).
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``psi``, ``r``, ``psi_d``, ``heading_error`` (``wrap(psi - psi_d)``, rad),
+        ``delta_cmd``, ``delta``, ``d``, then the controller's and the plant's signals,
+        all as float arrays.
+    """
+    signals = {"psi": psi, "r": r, "psi_d": psi_d, "heading_error": wrap_angle(psi - psi_d),
+               "delta_cmd": delta_cmd, "delta": delta, "d": d,
+               **(controller_signals or {}), **plant}
+    return {k: np.asarray(v, dtype=float) for k, v in signals.items()}

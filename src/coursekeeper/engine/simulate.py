@@ -36,11 +36,10 @@ from coursekeeper.engine.metrics import (
     StepSamples,
     metrics_from_accumulators,
 )
-from coursekeeper.engine.results import SimulationResult
+from coursekeeper.engine.results import SimulationResult, loop_signals
 from coursekeeper.numerics.rk4 import rk4_step
 from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.ship.steering import SteeringModel
-from coursekeeper.units import wrap_angle
 from coursekeeper.validation import InputError, finite, one_of
 from coursekeeper.waves.wave_load import WaveLoad
 
@@ -281,16 +280,6 @@ def _signals(loop: _ClosedLoop, t, y, d, setpoint, psi_d_of_t) -> dict:
         psi_d = np.array([psi_d_of_t(ti) for ti in t], dtype=float)
     else:
         psi_d = np.full(t.shape, psi_d_of_t(0.0))
-    cmd = loop.autopilot.command(t, xc, psi, r, psi_d)
-    signals = {
-        "psi": psi,
-        "r": r,
-        "psi_d": psi_d,
-        "heading_error": wrap_angle(psi - psi_d),
-        "delta_cmd": np.asarray(cmd, dtype=float),
-        "delta": loop.applied_rudder(y, cmd),
-        "d": d,
-    }
-    for name, value in loop.autopilot.diagnostics(t, xc, psi, r, psi_d).items():
-        signals[name] = np.asarray(value, dtype=float)
-    return signals
+    cmd = np.asarray(loop.autopilot.command(t, xc, psi, r, psi_d), dtype=float)
+    return loop_signals(psi, r, psi_d, cmd, loop.applied_rudder(y, cmd), d,
+                        loop.autopilot.diagnostics(t, xc, psi, r, psi_d))

@@ -31,7 +31,7 @@ from coursekeeper.engine.metrics import (
     metric_finish,
     metrics_from_accumulators,
 )
-from coursekeeper.engine.results import SimulationResult
+from coursekeeper.engine.results import SimulationResult, loop_signals
 from coursekeeper.numerics import jit as _jit
 from coursekeeper.numerics.jit import kernel
 from coursekeeper.numerics.rk4 import rk4_step
@@ -262,7 +262,6 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
     """
     from coursekeeper.engine.batch import step_counts
     from coursekeeper.ship.actuator import RudderActuator
-    from coursekeeper.units import wrap_angle
     from coursekeeper.waves.wave_load import WaveLoad, stack_loads
 
     if not isinstance(model, FourDofVessel):
@@ -303,13 +302,9 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
         xc, r, psi = ys[:, i_xc:], ys[:, I_R], ys[:, I_PSI]
         psi_d = np.full(len(t), setpoint)
         cmd = np.asarray(autopilot.command(t, xc, psi, r, psi_d), dtype=float)
-        signals = {"psi": psi, "r": r, "psi_d": psi_d, "heading_error": wrap_angle(psi - psi_d),
-                   "delta_cmd": cmd, "delta": actuator.saturate(ys[:, 8] if lag else cmd),
-                   "d": ds, "u": ys[:, I_U], "v": ys[:, I_V], "p": ys[:, I_P],
-                   "phi": ys[:, I_PHI]}
-        for name, value in autopilot.diagnostics(t, xc, psi, r, psi_d).items():
-            signals[name] = np.asarray(value, dtype=float)
-        return signals
+        return loop_signals(psi, r, psi_d, cmd, actuator.saturate(ys[:, 8] if lag else cmd), ds,
+                            autopilot.diagnostics(t, xc, psi, r, psi_d),
+                            u=ys[:, I_U], v=ys[:, I_V], p=ys[:, I_P], phi=ys[:, I_PHI])
 
     if heading_trace is None:
         heading_trace = setpoint != float(psi0)

@@ -353,3 +353,6 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
 
 gym.register(id=ENV_ID, entry_point="coursekeeper.gym_env:CourseKeepingEnv",
              vector_entry_point="coursekeeper.gym_env:CourseKeepingVectorEnv")
+
+
+__all__ = ["ENV_ID", "MAX_YAW_RATE", "PAPER_SEA", "CourseKeepingEnv", "CourseKeepingVectorEnv"]

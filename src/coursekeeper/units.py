@@ -68,3 +68,7 @@ deg = np.deg2rad
 """Degrees to radians (alias of :func:`numpy.deg2rad`, for edges only)."""
 rad2deg = np.rad2deg
 """Radians to degrees (alias of :func:`numpy.rad2deg`, for edges only)."""
+
+
+__all__ = ["G_STANDARD", "INV_TWO_PI", "KNOT", "TWO_PI", "deg", "knots_to_m_s", "m_s_to_knots",
+           "rad2deg", "wrap", "wrap_angle"]

@@ -89,3 +89,7 @@ def finite_array(name: str, value, ndim: int | None = None) -> np.ndarray:
     if not np.all(np.isfinite(a)):
         raise InputError(f"{name} must be finite, got {a!r}")
     return a
+
+
+__all__ = ["InputError", "finite", "finite_array", "in_range", "non_negative", "one_of", "positive",
+           "positive_int"]

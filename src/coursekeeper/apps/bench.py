@@ -229,3 +229,7 @@ def measure_memory(ships: int = 100_000, duration: float = 600.0, components: in
            str(dt)]
     done = subprocess.run(cmd, capture_output=True, text=True, check=True, env=dict(os.environ))
     return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+__all__ = ["machine_info", "make_loads", "measure_memory", "peak_rss_mb", "run_benchmark",
+           "time_batch"]

@@ -531,3 +531,9 @@ def campaign_figures(rows: list[dict], out: Path) -> None:
     fig.tight_layout()
     fig.savefig(out / "rudder_vs_yaw_cost.png", dpi=110)
     plt.close(fig)
+
+
+__all__ = ["CAMPAIGN_FILES", "CAMPAIGN_KEYS", "CONDITION_COLUMNS", "CONDITION_KEYS", "DEFAULT_GRID",
+           "MAX_RUNS", "PLANTS", "SUMMARY_METRICS", "assemble", "atomic_write_text",
+           "campaign_figures", "campaign_folder", "load_campaign", "plan_digest", "plan_runs",
+           "run_campaign", "run_chunk", "run_config", "summarise", "validate_campaign"]

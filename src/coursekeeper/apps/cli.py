@@ -550,3 +550,6 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+__all__ = ["OPTION_KEYS", "UsageError", "build_parser", "main"]

@@ -586,3 +586,10 @@ def build_scenario(config: dict) -> Scenario:
         output_dt=sim["output_dt_s"], integrator=sim["integrator"],
         psi0=np.deg2rad(sim["psi0_deg"]), setpoint=np.deg2rad(sim["setpoint_deg"]),
     )
+
+
+__all__ = ["CONTROLLER_NAMES", "FINITE", "MAX_COMPONENTS", "MAX_CONFIG_BYTES", "MAX_STORED_VALUES",
+           "MAX_WORK", "POSITIVE", "SCHEMA", "SIGNALS_PER_CONTROLLER", "WORK_RATE", "ConfigError",
+           "Scenario", "build_scenario", "default_config", "disturbance_source", "dumps_config",
+           "load_config", "make_autopilot", "merge", "paper_config", "read_toml", "reference_table",
+           "run_size_problems", "validate"]

@@ -300,3 +300,7 @@ def _manoeuvre_files(out, dt: float) -> dict:
         lines.append(f"| {name} | | " + " | ".join(cells) + " |")
     (out / "manoeuvres.md").write_text("\n".join(lines) + "\n")
     return doc
+
+
+__all__ = ["IMO", "MANOEUVRE_ACTUATOR", "TurningCircle", "ZigZag", "imo_check", "manoeuvre_report",
+           "turning_circle", "zigzag"]

@@ -340,3 +340,7 @@ class OutputFolder:
             self.commit()
         elif not self.resume:
             self.abort()
+
+
+__all__ = ["MANIFEST_NAME", "OutputFolder", "foreign_entries", "ordinary_mode", "read_manifest",
+           "write_manifest"]

@@ -293,3 +293,8 @@ def run_paper(config: dict, *, progress=None) -> tuple[Scenario, dict, dict]:
     convergence = convergence_times(scenario) if "asmc_ndo" in scenario.autopilots else None
     claims = evaluate_claims(metrics, convergence)
     return scenario, results, metrics_document(scenario, metrics, claims)
+
+
+__all__ = ["METRIC_COLUMNS", "PAPER_CLAIMS", "controller_metrics", "convergence_times",
+           "evaluate_claims", "metrics_document", "pct_change", "run_paper", "run_scenario",
+           "write_paper_files", "write_paper_outputs"]

@@ -93,3 +93,7 @@ def figure_sweep(x, series, path, xlabel, title):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     _finish(fig, path)
+
+
+__all__ = ["COLOURS", "LABELS", "figure_ndo", "figure_rudder", "figure_sliding", "figure_sweep",
+           "figure_yaw"]

@@ -238,3 +238,7 @@ def render_report(document, exp, config) -> str:
               "on a parametric stand-in hull; the VERES RAO includes diffraction, which is why it "
               "is about twice as large.", ""]
     return "\n".join(lines)
+
+
+__all__ = ["experiment_figures", "printed_equation_loads", "render_report", "run_experiments",
+           "summarise", "sweep"]

@@ -212,3 +212,6 @@ def draw(folder, data: dict | None = None, name: str = "wave_load_sources.png") 
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
+
+
+__all__ = ["SOURCES", "SOURCE_LABELS", "comparison_markdown", "draw", "source_comparison"]

@@ -10,7 +10,8 @@ An autopilot is written twice over the same equations, without copying them:
 
 * as a **stateful step** for real time (:meth:`Autopilot.step`), which keeps the
   controller state privately and advances it by the time elapsed since the last
-  call (explicit Euler over the measured interval).
+  call (classical RK4 over the measured interval, the measurements of the previous call
+  held, in steps of at most :attr:`Autopilot.max_step`, projected after each step).
 
 ``delta_applied`` is the rudder angle actually reached, after saturation and
 machinery, as a rudder-angle sensor reports it: observers and anti-windup must see
@@ -99,19 +100,89 @@ class Autopilot:
         return np.zeros(self.n_states)
 
     def command(self, t, xc, psi, r, psi_d):
-        """Commanded rudder angle, rad, before saturation."""
+        """Commanded rudder angle, rad, before saturation.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        xc : ndarray, shape (..., n_states)
+            Controller state (see :attr:`state_names`).
+        psi : float or ndarray
+            Heading, rad.
+        r : float or ndarray
+            Yaw rate, rad/s.
+        psi_d : float or ndarray
+            Heading setpoint, rad.
+
+        Returns
+        -------
+        float or ndarray
+            Rudder command, rad, of the broadcast shape of the inputs.
+        """
         raise NotImplementedError
 
     def derivative(self, t, xc, psi, r, psi_d, delta_applied):
-        """Time derivative of the controller state, shape ``(..., n_states)``."""
+        """Time derivative of the controller state, shape ``(..., n_states)``.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        xc : ndarray, shape (..., n_states)
+            Controller state (see :attr:`state_names`).
+        psi : float or ndarray
+            Heading, rad.
+        r : float or ndarray
+            Yaw rate, rad/s.
+        psi_d : float or ndarray
+            Heading setpoint, rad.
+        delta_applied : float or ndarray
+            Rudder angle reached after saturation and machinery, rad.
+
+        Returns
+        -------
+        ndarray, shape (..., n_states)
+            ``d xc / dt``, in the state's units per second.
+        """
         return np.zeros(np.shape(xc))
 
     def project(self, xc):
-        """Map a state back onto its admissible set (e.g. adaptive-gain bounds)."""
+        """Map a state back onto its admissible set (e.g. adaptive-gain bounds).
+
+        Parameters
+        ----------
+        xc : ndarray, shape (..., n_states)
+            Controller state.
+
+        Returns
+        -------
+        ndarray, shape (..., n_states)
+            The projected state (``xc`` itself when there is nothing to project).
+        """
         return xc
 
     def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
-        """Internal signals for logging (sliding variable, gain, estimate ...)."""
+        """Internal signals for logging (sliding variable, gain, estimate ...).
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        xc : ndarray, shape (..., n_states)
+            Controller state.
+        psi : float or ndarray
+            Heading, rad.
+        r : float or ndarray
+            Yaw rate, rad/s.
+        psi_d : float or ndarray
+            Heading setpoint, rad.
+
+        Returns
+        -------
+        dict of str to ndarray
+            One entry per name of :attr:`signal_names`, SI units.
+        """
         return {}
 
     # --- stateful real-time use ----------------------------------------------
@@ -192,3 +263,10 @@ class Autopilot:
         if not hasattr(self, "_xc"):
             self.reset()
         return np.array(self._xc, copy=True)
+
+
+__all__ = ["CONTROL_PARAMS", "KIND_ASMC", "KIND_ASMC_NDO", "KIND_NAMES", "KIND_NDO",
+           "KIND_N_STATES", "KIND_PID", "KIND_SMC", "N_CONTROL_PARAMS", "P_A", "P_A1", "P_A2",
+           "P_A3", "P_A4", "P_ALPHA", "P_DEAD_ZONE", "P_ETA", "P_ETA0", "P_ETA_MAX", "P_ETA_MIN",
+           "P_H1", "P_H2", "P_K", "P_KD", "P_KI", "P_KP", "P_PHI", "P_TT", "P_USE_SIGN",
+           "Autopilot", "pack_params"]

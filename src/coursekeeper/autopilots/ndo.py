@@ -72,7 +72,17 @@ def ndo_derivative(zbar, r, delta_applied, model: SteeringModel, a: float):
 
 @kernel
 def ndo_estimate(zbar, r, a):
-    """Scaled estimate ``a4 d_hat = zbar + a r`` (eq 42 x a4), rad/s^2."""
+    """Scaled estimate ``a4 d_hat = zbar + a r`` (eq 42 x a4), rad/s^2.
+
+    Parameters
+    ----------
+    zbar : float or ndarray
+        Scaled observer state ``a4 z``, rad/s^2.
+    r : float or ndarray
+        Measured yaw rate, rad/s.
+    a : float
+        Observer gain, 1/s.
+    """
     return zbar + a * r
 
 
@@ -126,7 +136,15 @@ class NonlinearDisturbanceObserver(Autopilot):
         ]
 
     def estimate(self, xc, r):
-        """Disturbance estimate ``d_hat``, N m (eq 42)."""
+        """Disturbance estimate ``d_hat``, N m (eq 42).
+
+        Parameters
+        ----------
+        xc : ndarray, shape (..., 1)
+            Observer state ``[zbar]``, rad/s^2.
+        r : float or ndarray
+            Measured yaw rate, rad/s.
+        """
         return ndo_estimate(np.asarray(xc)[..., 0], r, self.a) * (1.0 / self.design.a4)
 
     def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
@@ -195,3 +213,7 @@ class AsmcNdoAutopilot(AdaptiveSlidingModeAutopilot):
         out = super().diagnostics(t, xc, psi, r, psi_d)
         out["d_hat"] = ndo_estimate(np.asarray(xc)[..., 1], r, self.a) * (1.0 / self.design.a4)
         return out
+
+
+__all__ = ["AsmcNdoAutopilot", "NonlinearDisturbanceObserver", "ndo_derivative",
+           "ndo_derivative_kernel", "ndo_estimate"]

@@ -48,6 +48,21 @@ def pid_derivative(q, r, psi, psi_d, delta_applied, kp, ki, kd, tracking_time):
     """Integrator rate with back-calculation anti-windup (kernel), rad/s.
 
     ``q' = ki e + (delta_applied - delta_cmd) / Tt``, with ``Tt`` the tracking time, s.
+
+    Parameters
+    ----------
+    q : float or ndarray
+        Integrator state, rad.
+    r : float or ndarray
+        Yaw rate, rad/s.
+    psi, psi_d : float or ndarray
+        Heading and setpoint, rad.
+    delta_applied : float or ndarray
+        Rudder angle reached after saturation and machinery, rad.
+    kp, ki, kd : float
+        Proportional (rad/rad), integral (1/s) and derivative (s) gains.
+    tracking_time : float
+        Anti-windup tracking time ``Tt``, s (> 0).
     """
     cmd = pid_command(q, r, psi, psi_d, kp, kd)
     return ki * wrap(psi - psi_d) + (delta_applied - cmd) * (1.0 / tracking_time)
@@ -94,6 +109,21 @@ class PIDAutopilot(Autopilot):
         The PD part places the closed-loop poles of ``s^2 + (-a1 - a3 kd) s - a3 kp``
         at natural frequency ``bandwidth`` (rad/s) and damping ``damping``; the
         integral acts ``integral_ratio`` times slower (``ki = kp bandwidth x ratio``).
+
+        Parameters
+        ----------
+        design : SteeringModel
+            Design model of eq 9 (its ``a1``, 1/s, and ``a3``, 1/s^2, are used).
+        bandwidth : float, optional
+            Closed-loop natural frequency, rad/s (default 0.2).
+        damping : float, optional
+            Closed-loop damping ratio, dimensionless (default 0.9).
+        integral_ratio : float, optional
+            Integral corner as a fraction of ``bandwidth``, dimensionless (default 0.1).
+
+        Returns
+        -------
+        PIDAutopilot
         """
         wn, zeta = positive("bandwidth", bandwidth), positive("damping", damping)
         kp = wn**2 / -design.a3
@@ -117,3 +147,6 @@ class PIDAutopilot(Autopilot):
 
     def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
         return {"integral": np.asarray(xc)[..., 0]}
+
+
+__all__ = ["PIDAutopilot", "pid_command", "pid_derivative"]

@@ -37,7 +37,18 @@ way. ``k``, ``alpha`` and the NDO gain ``a`` do not depend on the angle unit.
 
 
 def angle_scale(gain_units: str) -> float:
-    """Factor that converts a gain given in ``gain_units`` ('deg' or 'rad') to rad."""
+    """Factor that converts a gain given in ``gain_units`` to radian units.
+
+    Parameters
+    ----------
+    gain_units : {'deg', 'rad'}
+        Angle unit in which the gains are stated (:data:`GAIN_UNITS`).
+
+    Returns
+    -------
+    float
+        ``pi/180`` for 'deg', 1 for 'rad'.
+    """
     return GAIN_UNITS[one_of("gain_units", gain_units, GAIN_UNITS)]
 
 
@@ -48,13 +59,29 @@ def tanh_switch(s, phi):
     Written ``tanh(s (1/phi))``: compiled, the reciprocal of a constant ``phi`` is
     computed once per run, not once per step (divisions dominate the loop's cost).
     Compiled, ``tanh`` is inline arithmetic (:func:`coursekeeper.numerics.elementary.tanh`).
+
+    Parameters
+    ----------
+    s : float or ndarray
+        Sliding variable, rad/s (eq 18).
+    phi : float or ndarray
+        Boundary-layer width, rad/s (> 0).
     """
     return tanh(s * (1.0 / phi))
 
 
 @kernel
 def sign_switch(s, phi):
-    """Ideal switching function ``sgn(s)`` (eqs 21-25); ``phi`` is unused."""
+    """Ideal switching function ``sgn(s)`` (eqs 21-25).
+
+    Parameters
+    ----------
+    s : float or ndarray
+        Sliding variable, rad/s (eq 18).
+    phi : float or ndarray
+        Boundary-layer width, rad/s; unused (kept for the signature of
+        :func:`tanh_switch`).
+    """
     return sign(s)
 
 
@@ -68,13 +95,34 @@ def switching_kernel(s, phi, use_sign):
     """``tanh(s/phi)`` if ``use_sign`` is 0, ``sgn(s)`` if it is 1 (kernel).
 
     The blend is exact: the unused term is multiplied by an exact zero.
+
+    Parameters
+    ----------
+    s : float or ndarray
+        Sliding variable, rad/s (eq 18).
+    phi : float or ndarray
+        Boundary-layer width, rad/s (> 0).
+    use_sign : float or ndarray
+        0.0 for ``tanh`` (eq 31), 1.0 for ``sgn`` (eq 24) (:data:`SWITCHING_CODE`).
     """
     return tanh_switch(s, phi) * (1.0 - use_sign) + sign_switch(s, phi) * use_sign
 
 
 @kernel
 def sliding_variable(r, psi, psi_d, h1, h2):
-    """Sliding variable of eq 18 (kernel), rad/s: ``h1 r + h2 wrap(psi - psi_d)``."""
+    """Sliding variable of eq 18 (kernel), rad/s: ``h1 r + h2 wrap(psi - psi_d)``.
+
+    Parameters
+    ----------
+    r : float or ndarray
+        Yaw rate, rad/s.
+    psi, psi_d : float or ndarray
+        Heading and heading setpoint, rad; their difference is wrapped to [-pi, pi).
+    h1 : float or ndarray
+        Yaw-rate weight of the surface, dimensionless.
+    h2 : float or ndarray
+        Heading-error weight, 1/s.
+    """
     return h1 * r + h2 * wrap(psi - psi_d)
 
 
@@ -99,7 +147,21 @@ class SlidingSurface:
 
     @classmethod
     def from_design(cls, model: SteeringModel, k: float, h1: float = 1.0) -> SlidingSurface:
-        """The surface of eq 18 for design model ``model`` and feedback gain ``k`` (1/s)."""
+        """The surface of eq 18 for a design model and a feedback gain: ``h2 = (k - a1) h1``.
+
+        Parameters
+        ----------
+        model : SteeringModel
+            Design model of eq 9 (its ``a1``, 1/s, is used).
+        k : float
+            State-feedback gain of eq 19, 1/s; must exceed ``a1`` for stable sliding.
+        h1 : float, optional
+            Scale of the surface, dimensionless, non-zero (default 1).
+
+        Returns
+        -------
+        SlidingSurface
+        """
         h1 = finite("h1", h1)
         if h1 == 0.0:
             raise InputError("h1 must be non-zero, got 0.0")
@@ -112,7 +174,20 @@ class SlidingSurface:
         return surface
 
     def closed_loop_matrix(self, model: SteeringModel, k: float) -> np.ndarray:
-        """``A_c = A - B k^T`` of eq 20."""
+        """``A_c = A - B k^T`` of eq 20, on the state ``[r, psi - psi_d]``.
+
+        Parameters
+        ----------
+        model : SteeringModel
+            Design model of eq 9 (its ``a1``, 1/s, is used).
+        k : float
+            State-feedback gain of eq 19, 1/s.
+
+        Returns
+        -------
+        ndarray, shape (2, 2)
+            ``[[a1 - k, 0], [1, 0]]``, 1/s in the first row.
+        """
         return np.array([[model.a1 - k, 0.0], [1.0, 0.0]])
 
     def __call__(self, r, psi, psi_d):
@@ -122,12 +197,34 @@ class SlidingSurface:
 
 @kernel
 def linearising_rudder_kernel(u, r, a2, a3):
-    """Eq 15 from flat coefficients (kernel): ``(u - a2 r|r|) / a3``, rad."""
+    """Eq 15 from flat coefficients (kernel): ``(u - a2 r|r|) / a3``, rad.
+
+    Parameters
+    ----------
+    u : float or ndarray
+        Desired yaw acceleration of the linearised plant, rad/s^2.
+    r : float or ndarray
+        Yaw rate, rad/s.
+    a2 : float or ndarray
+        Nonlinear yaw-damping coefficient of eq 9, 1/rad.
+    a3 : float or ndarray
+        Rudder-effectiveness coefficient of eq 9, 1/s^2 (non-zero).
+    """
     return (u - a2 * r * np.abs(r)) * (1.0 / a3)
 
 
 def linearising_rudder(u, r, model: SteeringModel):
-    """Rudder angle that turns eq 9 into ``r' = a1 r + u + a4 d`` (eq 15), rad."""
+    """Rudder angle that turns eq 9 into ``r' = a1 r + u + a4 d`` (eq 15), rad.
+
+    Parameters
+    ----------
+    u : float or ndarray
+        Desired yaw acceleration of the linearised plant, rad/s^2.
+    r : float or ndarray
+        Yaw rate, rad/s.
+    model : SteeringModel
+        Design model of eq 9 (its ``a2``, ``a3`` are used).
+    """
     return linearising_rudder_kernel(u, r, model.a2, model.a3)
 
 
@@ -136,6 +233,15 @@ def project_rate(value, rate, low, high):
     """Projection operator of eq 27 on an adaptation rate (kernel).
 
     The rate is zeroed where it would push ``value`` out of ``[low, high]``.
+
+    Parameters
+    ----------
+    value : float or ndarray
+        Current adaptive gain, rad/s^2.
+    rate : float or ndarray
+        Its unprojected rate of change, rad/s^3.
+    low, high : float or ndarray
+        Projection bounds ``eta_min``, ``eta_max``, rad/s^2.
     """
     stop = ((value >= high) & (rate > 0)) | ((value <= low) & (rate < 0))
     return rate * (1.0 - stop)
@@ -143,13 +249,29 @@ def project_rate(value, rate, low, high):
 
 @kernel
 def clip_kernel(value, low, high):
-    """``clip(value, low, high)`` as ``minimum(maximum(value, low), high)`` (kernel)."""
+    """``clip(value, low, high)`` as ``minimum(maximum(value, low), high)`` (kernel).
+
+    Parameters
+    ----------
+    value : float or ndarray
+        Value to clip, any unit.
+    low, high : float or ndarray
+        Bounds, in the unit of ``value``.
+    """
     return minimum(maximum(value, low), high)
 
 
 @dataclass(frozen=True)
 class AdaptiveGainBounds:
-    """Projection bounds ``[eta_min, eta_max]`` of eq 27, rad/s^2."""
+    """Projection bounds ``[eta_min, eta_max]`` of eq 27, rad/s^2.
+
+    Parameters
+    ----------
+    low : float
+        Lower bound ``eta_min``, rad/s^2 (> 0).
+    high : float
+        Upper bound ``eta_max``, rad/s^2 (>= ``low``).
+    """
 
     low: float
     high: float
@@ -159,3 +281,8 @@ class AdaptiveGainBounds:
         positive("eta_max", self.high)
         if self.low > self.high:
             raise InputError(f"eta_min must be <= eta_max, got {self.low!r} > {self.high!r}")
+
+
+__all__ = ["GAIN_UNITS", "SWITCHING", "SWITCHING_CODE", "AdaptiveGainBounds", "SlidingSurface",
+           "angle_scale", "clip_kernel", "linearising_rudder", "linearising_rudder_kernel",
+           "project_rate", "sign_switch", "sliding_variable", "switching_kernel", "tanh_switch"]

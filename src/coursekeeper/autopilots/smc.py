@@ -74,6 +74,19 @@ def adaptation_rate(s, eta, alpha, low, high, dead_zone):
     variable stays within ``s0``, the classic remedy against the drift of an
     adaptive gain driven by a persistent disturbance (Ioannou & Sun, *Robust
     Adaptive Control*, 1996, sec. 8.5.4). ``s0 = 0`` is the paper's law exactly.
+
+    Parameters
+    ----------
+    s : float or ndarray
+        Sliding variable, rad/s (eq 18).
+    eta : float or ndarray
+        Current adaptive gain ``eta_hat``, rad/s^2.
+    alpha : float
+        Adaptation constant of eq 26, s^2 (> 0; larger adapts slower).
+    low, high : float
+        Projection bounds ``eta_min``, ``eta_max`` of eq 27, rad/s^2.
+    dead_zone : float
+        Dead zone ``s0`` on ``|s|``, rad/s (0: the paper's law).
     """
     return project_rate(eta, maximum(np.abs(s) - dead_zone, 0.0) * (1.0 / alpha), low, high)
 
@@ -250,3 +263,7 @@ class AdaptiveSlidingModeAutopilot(_SlidingModeLaw):
 
     def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
         return {"s": self.surface(r, psi, psi_d), "eta_hat": self._gain(xc)}
+
+
+__all__ = ["AdaptiveSlidingModeAutopilot", "SlidingModeAutopilot", "adaptation_rate",
+           "sliding_mode_rudder"]

@@ -782,5 +782,8 @@ def cpu_count() -> int:
         return os.cpu_count() or 1
 
 
-__all__ = ["ACCUMULATORS", "BASE_METRICS", "BatchResult", "run_engine", "simulate_batch",
+__all__ = ["ACCUMULATORS", "BASE_METRICS", "BACKENDS", "KIND_SIGNALS", "LANES", "N_ACT", "N_PLANT",
+           "N_ROWS", "OUTPUTS", "R_D0", "R_D1", "R_DH", "R_P", "R_PL", "R_PREV", "R_SP", "R_SUMS",
+           "R_Y", "USE_NUMBA", "WAVE_PAD", "BatchResult", "cpu_count", "numba_enabled",
+           "numba_threads", "resolve_backend", "run_engine", "setpoint_table", "simulate_batch",
            "step_counts"]

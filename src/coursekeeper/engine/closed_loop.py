@@ -109,8 +109,23 @@ def controller_command(kind, p, x0, x1, r, psi, psi_d):
 def controller_derivative(kind, p, x0, x1, r, psi, psi_d, applied):
     """Rates ``(x0', x1')`` of the controller states of ``kind``.
 
-    ``applied`` is the rudder angle reached (rad), as the observer and the
-    anti-windup see it.
+    Parameters
+    ----------
+    kind : int
+        Controller kind (``KIND_*`` of :mod:`coursekeeper.autopilots.base`).
+    p : indexable
+        :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` (see the module docstring).
+    x0, x1 : float or ndarray
+        Controller states (``eta_hat`` rad/s^2, ``zbar`` rad/s^2, integral rad).
+    r, psi, psi_d : float or ndarray
+        Yaw rate (rad/s), heading and setpoint (rad).
+    applied : float or ndarray
+        Rudder angle reached, rad, as the observer and the anti-windup see it.
+
+    Returns
+    -------
+    tuple
+        ``(x0', x1')``, in the states' units per second (zero for absent states).
     """
     zero = 0.0 * r
     if kind == KIND_SMC:
@@ -131,7 +146,23 @@ def controller_derivative(kind, p, x0, x1, r, psi, psi_d, applied):
 
 @kernel
 def controller_project(kind, p, x0, x1):
-    """Controller states mapped back onto their admissible set (eq 27 bounds)."""
+    """Controller states mapped back onto their admissible set (eq 27 bounds).
+
+    Parameters
+    ----------
+    kind : int
+        Controller kind (``KIND_*`` of :mod:`coursekeeper.autopilots.base`).
+    p : indexable
+        :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` (see the module docstring).
+    x0, x1 : float or ndarray
+        Controller states (``eta_hat`` rad/s^2, ``zbar`` rad/s^2, integral rad).
+
+    Returns
+    -------
+    tuple
+        ``(x0, x1)`` projected: ``eta_hat`` clipped to ``[eta_min, eta_max]`` for the
+        adaptive kinds, unchanged otherwise.
+    """
     if kind == KIND_ASMC or kind == KIND_ASMC_NDO:
         return clip_kernel(x0, p[P_ETA_MIN], p[P_ETA_MAX]), x1
     return x0, x1
@@ -139,7 +170,19 @@ def controller_project(kind, p, x0, x1):
 
 @kernel
 def disturbance_estimate(kind, p, x0, x1, r):
-    """NDO estimate ``d_hat`` (N m) of an observer kind; zero for the others."""
+    """NDO estimate ``d_hat`` (N m, eq 42) of an observer kind; zero for the others.
+
+    Parameters
+    ----------
+    kind : int
+        Controller kind (``KIND_*`` of :mod:`coursekeeper.autopilots.base`).
+    p : indexable
+        :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` (see the module docstring).
+    x0, x1 : float or ndarray
+        Controller states (``eta_hat`` rad/s^2, ``zbar`` rad/s^2, integral rad).
+    r : float or ndarray
+        Yaw rate, rad/s.
+    """
     if kind == KIND_ASMC_NDO:
         return ndo_estimate(x1, r, p[P_A]) * (1.0 / p[P_A4])
     if kind == KIND_NDO:
@@ -148,7 +191,16 @@ def disturbance_estimate(kind, p, x0, x1, r):
 
 
 def controller_initial_state(kind: int, params: np.ndarray) -> np.ndarray:
-    """Initial ``(x0, x1)`` of each ship, shape ``(ships, 2)``, from its parameters."""
+    """Initial ``(x0, x1)`` of each ship, shape ``(ships, 2)``, from its parameters.
+
+    Parameters
+    ----------
+    kind : int
+        Controller kind (``KIND_*``).
+    params : ndarray, shape (ships, N_CONTROL_PARAMS) or (N_CONTROL_PARAMS,)
+        :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` rows; the adaptive kinds
+        start ``eta_hat`` at ``eta0``, rad/s^2, every other state at zero.
+    """
     params = np.atleast_2d(params)
     x = np.zeros((params.shape[0], 2))
     if kind in (KIND_ASMC, KIND_ASMC_NDO):
@@ -163,6 +215,16 @@ def applied_rudder(delta, cmd, act):
 
     Written as an exact blend on the 0/1 flag ``has_dynamics`` (the unused term is
     multiplied by zero) rather than a branch, so that compiled loops vectorise.
+
+    Parameters
+    ----------
+    delta : float or ndarray
+        Rudder machinery state, rad (used only with machinery dynamics).
+    cmd : float or ndarray
+        Rudder command, rad.
+    act : indexable
+        :data:`~coursekeeper.ship.actuator.ACTUATOR_PARAMS`: saturation angle (rad), lag
+        (s), rate limit (rad/s), machinery-dynamics flag (0 or 1).
     """
     dyn = act[ACT_DYN]
     return saturate_kernel(delta * dyn + cmd * (1.0 - dyn), act[ACT_MAX])
@@ -175,6 +237,16 @@ def machinery_rates(delta, cmd, act):
     ``delta'`` is zero without machinery dynamics (the applied angle is then the
     saturated command). Shared by every plant: eq 9 here, the truth model in
     :mod:`coursekeeper.ship.truth` and :mod:`coursekeeper.engine.stepper`.
+
+    Parameters
+    ----------
+    delta : float or ndarray
+        Rudder machinery state, rad.
+    cmd : float or ndarray
+        Rudder command, rad.
+    act : indexable
+        :data:`~coursekeeper.ship.actuator.ACTUATOR_PARAMS`: saturation angle (rad), lag
+        (s), rate limit (rad/s), machinery-dynamics flag (0 or 1).
     """
     applied = applied_rudder(delta, cmd, act)
     delta_dot = rudder_rate_kernel(delta, cmd, act[ACT_MAX], act[ACT_LAG],
@@ -185,6 +257,23 @@ def machinery_rates(delta, cmd, act):
 @kernel
 def plant_rhs(r, delta, cmd, d, plant, act):
     """Plant (eq 9) and rudder machinery under command ``cmd``.
+
+    Parameters
+    ----------
+    r : float or ndarray
+        Yaw rate, rad/s.
+    delta : float or ndarray
+        Rudder machinery state, rad.
+    cmd : float or ndarray
+        Rudder command, rad.
+    d : float or ndarray
+        Wave yaw moment, N m.
+    plant : indexable
+        :data:`~coursekeeper.ship.steering.PLANT_PARAMS`: ``a1`` (1/s), ``a2`` (1/rad),
+        ``a3`` (1/s^2), ``a4`` (1/(kg m^2)) of eq 9 and the rudder stall angle (rad).
+    act : indexable
+        :data:`~coursekeeper.ship.actuator.ACTUATOR_PARAMS`: saturation angle (rad), lag
+        (s), rate limit (rad/s), machinery-dynamics flag (0 or 1).
 
     Returns
     -------
@@ -202,8 +291,32 @@ def plant_rhs(r, delta, cmd, d, plant, act):
 def closed_loop_rhs(kind, p, plant, act, r, psi, delta, x0, x1, d, psi_d):
     """Right-hand side of the closed loop for state ``(r, psi, delta, x0, x1)``.
 
-    ``d`` is the wave moment (N m) and ``psi_d`` the setpoint (rad) at that time.
-    Returns the five rates and the applied rudder angle (rad).
+    Parameters
+    ----------
+    kind : int
+        Controller kind (``KIND_*`` of :mod:`coursekeeper.autopilots.base`).
+    p : indexable
+        :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` (see the module docstring).
+    plant : indexable
+        :data:`~coursekeeper.ship.steering.PLANT_PARAMS`: ``a1`` (1/s), ``a2`` (1/rad),
+        ``a3`` (1/s^2), ``a4`` (1/(kg m^2)) of eq 9 and the rudder stall angle (rad).
+    act : indexable
+        :data:`~coursekeeper.ship.actuator.ACTUATOR_PARAMS`: saturation angle (rad), lag
+        (s), rate limit (rad/s), machinery-dynamics flag (0 or 1).
+    r, psi, delta : float or ndarray
+        Yaw rate (rad/s), heading (rad), rudder machinery state (rad).
+    x0, x1 : float or ndarray
+        Controller states (``eta_hat`` rad/s^2, ``zbar`` rad/s^2, integral rad).
+    d : float or ndarray
+        Wave yaw moment at that time, N m.
+    psi_d : float or ndarray
+        Heading setpoint at that time, rad.
+
+    Returns
+    -------
+    tuple
+        ``(r', psi', delta', x0', x1', delta_applied)``: the five rates (eqs 9, 3,
+        machinery, controller) and the applied rudder angle, rad.
     """
     cmd = controller_command(kind, p, x0, x1, r, psi, psi_d)
     r_dot, delta_dot, applied = plant_rhs(r, delta, cmd, d, plant, act)
@@ -258,7 +371,22 @@ def phasor_start(omega_e, cos_amp, sin_amp, phase, t):
     """Amplitude-weighted phasor ``(C - iS) exp(i (w_e t + eps))`` at time ``t``.
 
     Its real part is the component's moment ``C cos + S sin`` of eq 14, N m.
-    Returns ``(real, imag)``.
+
+    Parameters
+    ----------
+    omega_e : float or ndarray
+        Encounter frequency, rad/s (eq 13).
+    cos_amp, sin_amp : float or ndarray
+        Moment amplitudes ``C``, ``S``, N m (eq 14).
+    phase : float or ndarray
+        Random phase ``eps``, rad.
+    t : float
+        Time, s.
+
+    Returns
+    -------
+    tuple
+        ``(real, imag)`` of the phasor, N m.
     """
     theta = omega_e * t + phase
     c = np.cos(theta)
@@ -268,14 +396,30 @@ def phasor_start(omega_e, cos_amp, sin_amp, phase, t):
 
 @kernel
 def phasor_rotation(omega_e, tau):
-    """Rotation of a phasor over ``tau`` seconds, ``exp(i w_e tau)``: ``(cos, sin)``."""
+    """Rotation of a phasor over ``tau`` seconds, ``exp(i w_e tau)``: ``(cos, sin)``.
+
+    Parameters
+    ----------
+    omega_e : float or ndarray
+        Encounter frequency, rad/s.
+    tau : float
+        Time interval, s.
+    """
     angle = omega_e * tau
     return np.cos(angle), np.sin(angle)
 
 
 @kernel
 def phasor_rotate(re, im, rot_re, rot_im):
-    """Complex product ``(re + i im)(rot_re + i rot_im)``: ``(real, imag)``."""
+    """Complex product ``(re + i im)(rot_re + i rot_im)``: ``(real, imag)``.
+
+    Parameters
+    ----------
+    re, im : float or ndarray
+        Phasor, N m.
+    rot_re, rot_im : float or ndarray
+        Unit rotation ``(cos, sin)``, dimensionless.
+    """
     return re * rot_re - im * rot_im, re * rot_im + im * rot_re
 
 
@@ -287,6 +431,15 @@ def phasor_advance(re, im, half_re, half_im, full_re, full_im):
     ``exp(i w_e dt/2)`` (only that real part is formed); the phasor itself is
     turned by ``exp(i w_e dt)`` in one product, so a step costs two products, not
     two rotations and a half.
+
+    Parameters
+    ----------
+    re, im : float or ndarray
+        Phasor at ``t``, N m.
+    half_re, half_im : float or ndarray
+        Rotation over half a step, ``exp(i w_e dt/2)`` (:func:`phasor_rotation`).
+    full_re, full_im : float or ndarray
+        Rotation over a full step, ``exp(i w_e dt)``.
 
     Returns
     -------
@@ -307,6 +460,19 @@ def wave_table_start(table, omega_e, cos_amp, sin_amp, phase, t):
     """Set a wave table's phasors from the exact phase at ``t`` (s); the moment then, N m.
 
     Only the first ``len(omega_e)`` columns are set (padding columns stay zero).
+
+    Parameters
+    ----------
+    table : ndarray, shape (WAVE_ROWS, m)
+        Wave table (:data:`WAVE_ROWS`), ``m >= n``; rows 0-1 are written in place.
+    omega_e : ndarray, shape (n,)
+        Encounter frequencies of the components, rad/s (eq 13).
+    cos_amp, sin_amp : ndarray, shape (n,)
+        Moment amplitudes ``C``, ``S`` of the components, N m (eq 14).
+    phase : ndarray, shape (n,)
+        Random phases ``eps``, rad.
+    t : float
+        Time, s.
     """
     total = 0.0
     for j in range(omega_e.shape[0]):
@@ -317,7 +483,21 @@ def wave_table_start(table, omega_e, cos_amp, sin_amp, phase, t):
 
 @kernel
 def wave_table_init(table, omega_e, cos_amp, sin_amp, phase, dt):
-    """Fill a wave table for the step ``dt`` (s) and start it at ``t = 0``; the moment, N m."""
+    """Fill a wave table for the step ``dt`` (s) and start it at ``t = 0``; the moment, N m.
+
+    Parameters
+    ----------
+    table : ndarray, shape (WAVE_ROWS, m)
+        Wave table (:data:`WAVE_ROWS`), ``m >= n``, written in place.
+    omega_e : ndarray, shape (n,)
+        Encounter frequencies of the components, rad/s (eq 13).
+    cos_amp, sin_amp : ndarray, shape (n,)
+        Moment amplitudes ``C``, ``S`` of the components, N m (eq 14).
+    phase : ndarray, shape (n,)
+        Random phases ``eps``, rad.
+    dt : float
+        Time step, s.
+    """
     for j in range(omega_e.shape[0]):
         table[2, j], table[3, j] = phasor_rotation(omega_e[j], 0.5 * dt)
         table[4, j], table[5, j] = phasor_rotation(omega_e[j], dt)
@@ -331,6 +511,12 @@ def wave_table_advance(table):
     Returns the moments at ``t + dt/2`` and ``t + dt``, N m. The sums over components
     may be reassociated and the products fused (``fastmath`` on this kernel only), so
     that the loop vectorises; the order of a sum of wave components is arbitrary.
+
+    Parameters
+    ----------
+    table : ndarray, shape (WAVE_ROWS, m)
+        Wave table filled by :func:`wave_table_init`; its phasors (rows 0-1) are advanced
+        in place.
     """
     d_half = 0.0
     d_full = 0.0
@@ -380,14 +566,36 @@ class LoadPhasors:
         return h_re.sum(axis=-1), self.value()
 
     def resync(self, t: float) -> None:
-        """Reset the phasors from the exact phase at time ``t`` (s)."""
+        """Reset the phasors from the exact phase at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        """
         self.re, self.im = phasor_start(self.omega_e, self.cos_amp, self.sin_amp, self.phase, t)
 
     def reset_row(self, i: int, t: float) -> None:
-        """Recompute ship ``i``'s rotations and phasors (at ``t``, s) after its
-        components were replaced in place; the other ships are untouched."""
+        """Recompute ship ``i``'s rotations and phasors after its components were
+        replaced in place; the other ships are untouched.
+
+        Parameters
+        ----------
+        i : int
+            Ship (row) index.
+        t : float
+            Time at which its phasors restart, s.
+        """
         w = self.omega_e[i]
         for rot, tau in ((self.half, 0.5 * self.dt), (self.full, self.dt)):
             rot[0][i], rot[1][i] = phasor_rotation(w, tau)
         self.re[i], self.im[i] = phasor_start(w, self.cos_amp[i], self.sin_amp[i],
                                               self.phase[i], t)
+
+
+__all__ = ["ACT_DYN", "ACT_LAG", "ACT_MAX", "ACT_RATE", "RESYNC_EVERY", "STATE_NAMES", "WAVE_ROWS",
+           "LoadPhasors", "applied_rudder", "closed_loop_rhs", "controller_command",
+           "controller_derivative", "controller_initial_state", "controller_project",
+           "disturbance_estimate", "machinery_rates", "phasor_advance", "phasor_rotate",
+           "phasor_rotation", "phasor_start", "plant_rhs", "rk4_step", "wave_table_advance",
+           "wave_table_init", "wave_table_start"]

@@ -465,3 +465,9 @@ def metric_finish(kind, p, act, y, d0, sp0, prev, sums, max_angle, out):
     out[9] = sums[7] + abs(applied - prev)
     out[10] = sums[8] + abs_err
     out[11] = sums[9] + abs_d
+
+
+__all__ = ["ACCUMULATORS", "BASE_METRICS", "N_ACC", "SAT_TOLERANCE", "STEP_METRICS",
+           "UNDEFINED_REASONS", "MetricStream", "StepSamples", "compute_metrics",
+           "document_metrics", "metric_accumulate", "metric_finish", "metric_terms",
+           "metrics_from_accumulators", "metrics_from_sums", "step_response_metrics"]

@@ -109,3 +109,6 @@ class SimulationResult(SignalAttributes):
                                  "simulate with heading_trace=True (or output_dt = dt)")
             t, psi = self.t, np.asarray(self.signals["psi"])
         return step_response_metrics(t, psi, float(psi[0]), float(psi[0]) + step_change)
+
+
+__all__ = ["SignalAttributes", "SimulationResult"]

@@ -296,3 +296,6 @@ def _signals(loop: _ClosedLoop, t, y, d, setpoint, psi_d_of_t) -> dict:
     for name, value in loop.autopilot.diagnostics(t, xc, psi, r, psi_d).items():
         signals[name] = np.asarray(value, dtype=float)
     return signals
+
+
+__all__ = ["INTEGRATORS", "simulate"]

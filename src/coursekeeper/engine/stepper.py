@@ -276,3 +276,6 @@ class HeldRudderShip(HeldRudderFleet):
     def advance(self, order: float, duration: float) -> None:
         """Hold the rudder ``order`` (rad) for ``duration`` seconds (a whole number of ``dt``)."""
         super().advance(finite("order", order), duration)
+
+
+__all__ = ["CHANNELS", "HeldRudderFleet", "HeldRudderShip"]

@@ -363,3 +363,6 @@ def _integrate_python(rhs, waves, autopilot, y, i_xc, dt, n_steps, every, grid):
             ys[(k + 1) // every], ds[(k + 1) // every] = y, w1[2]
     grid.finish()
     return ys, ds
+
+
+__all__ = ["N_LOOP_STATE", "simulate_truth"]

@@ -717,6 +717,7 @@ def parse_rudder_order(line: str) -> float | None:
     return None if value is None else -value * DEG
 
 
-__all__ = ["MAX_LENGTH", "NmeaAutopilot", "NmeaError", "Reading", "fixed", "format_sentence",
+__all__ = ["ALARMS", "ALR", "DEG", "FALLBACK_MAX_RATE", "MAX_LENGTH", "QUANTITIES", "ROR",
+           "ROT_UNIT", "NmeaAutopilot", "NmeaError", "Reading", "fixed", "format_sentence",
            "heading_field", "parse_rudder_order", "parse_sentence", "parse_talkers",
            "rudder_order_sentence", "ship_sentences", "steady_turn_rate"]

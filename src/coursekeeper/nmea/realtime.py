@@ -376,3 +376,7 @@ def run_ship(ship: NmeaShip, link: UdpLink, *, rate: float = 10.0,
             on_tick(t, ship)
 
     return _loop(tick, rate, duration, clock, sleep)
+
+
+__all__ = ["DATAGRAM_LINES", "LOOPBACK", "MAX_DATAGRAM", "RECEIVE_BUFFER", "NmeaShip", "UdpLink",
+           "parse_address", "parse_networks", "run_autopilot", "run_lockstep", "run_ship"]

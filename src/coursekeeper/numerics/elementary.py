@@ -134,3 +134,6 @@ def tanh(x):
 @compiled_form(tanh)
 def _tanh(x):
     return lambda x: fast_tanh(x)
+
+
+__all__ = ["TANH_SATURATE", "TANH_SMALL", "fast_tanh", "pow2", "tanh"]

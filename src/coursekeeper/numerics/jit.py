@@ -330,3 +330,10 @@ def njit(fn, **options):
         return numba.njit(**options)(fn)
     finally:
         config.CACHE_DIR = old
+
+
+__all__ = ["CACHE_ENV", "DEFAULT_INLINE_THRESHOLD", "INLINE", "INLINE_THRESHOLD", "KEEP_CACHES",
+           "KERNEL_OPTIONS", "NO_NUMBA_ENV", "VECTOR_WIDTH_ENV", "cache_dir", "compiled_form",
+           "import_numba", "inline_threshold", "kernel", "maximum", "minimum", "njit",
+           "numba_available", "prefer_wide_vectors", "prune_caches", "register_kernels", "select",
+           "sign"]

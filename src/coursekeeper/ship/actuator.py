@@ -113,3 +113,6 @@ class RudderActuator:
         rate = np.inf if self.max_rate is None else self.max_rate
         return rudder_rate_kernel(np.asarray(delta, dtype=float), delta_cmd, self.max_angle,
                                   self.lag, rate)
+
+
+__all__ = ["ACTUATOR_PARAMS", "RudderActuator", "rudder_rate_kernel", "saturate_kernel"]

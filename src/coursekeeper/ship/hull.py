@@ -426,3 +426,9 @@ def naval_vessel_sections(x_origin_from_ap=NAVAL_VESSEL_X_ORIGIN_FROM_AP):
     ref = resources.files("coursekeeper") / "data" / NAVAL_VESSEL_SECTIONS_CSV
     with resources.as_file(ref) as p:
         return load_sections_csv(p, x_origin_from_ap, name="naval vessel parametric stand-in")
+
+
+__all__ = ["CSV_COLUMNS", "NAVAL_VESSEL_LCG_FROM_AP", "NAVAL_VESSEL_SECTIONS_CSV",
+           "NAVAL_VESSEL_XG", "NAVAL_VESSEL_X_ORIGIN_FROM_AP", "HullSections", "box_hull",
+           "load_sections_csv", "naval_vessel_sections", "parametric_hull",
+           "parametric_hull_parameters", "save_sections_csv"]

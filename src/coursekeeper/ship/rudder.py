@@ -110,3 +110,6 @@ def rudder_force_and_moment(delta, speed, rudder: TwinRudder, rho: float, arm: f
     """
     y_c = 0.5 * rho * rudder.total_area * rudder.lift_coefficient(delta) * speed**2  # eq 6
     return y_c, -y_c * arm  # eq 7
+
+
+__all__ = ["TwinRudder", "rudder_force_and_moment"]

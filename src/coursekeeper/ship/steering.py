@@ -147,3 +147,7 @@ def steering_rhs(t, x, u, model: SteeringModel):
     u = np.asarray(u, dtype=float)
     r = x[..., 0]
     return np.stack([yaw_acceleration(r, u[..., 0], u[..., 1], model), r], axis=-1)
+
+
+__all__ = ["PLANT_PARAMS", "SteeringModel", "steering_rhs", "yaw_acceleration",
+           "yaw_acceleration_kernel"]

@@ -255,3 +255,13 @@ def initial_state(model: FourDofVessel, psi0: float = 0.0, batch: int | None = N
     x = np.zeros(8)
     x[I_U], x[I_PSI] = model.vessel.speed, psi0
     return x if batch is None else np.tile(x, (batch, 1))
+
+
+__all__ = ["I_P", "I_PHI", "I_PSI", "I_R", "I_U", "I_V", "I_X", "I_Y", "N_TRUTH_PARAMS",
+           "STATE_NAMES", "TRUTH_PARAMS", "T_ARM", "T_K_P", "T_K_PHI", "T_K_PHI3", "T_K_PHI_UR",
+           "T_K_PHI_UU", "T_K_PHI_UV", "T_K_PP", "T_K_RR", "T_K_RV", "T_K_UP", "T_K_UR", "T_K_UV",
+           "T_K_VR", "T_K_VV", "T_LIFT", "T_M", "T_MINV", "T_N_PHI_UR", "T_N_PHI_UU", "T_N_PHI_UV",
+           "T_N_RR", "T_N_RV", "T_N_UR", "T_N_UV", "T_N_VV", "T_RUDDER_Z", "T_STALL", "T_THRUST",
+           "T_XG", "T_X_UU", "T_X_VR", "T_Y_PHI_UR", "T_Y_PHI_UU", "T_Y_PHI_UV", "T_Y_RV", "T_Y_UR",
+           "T_Y_UV", "T_Y_VR", "T_Y_VV", "T_ZG", "FourDofVessel", "four_dof_rhs", "initial_state",
+           "truth_rates"]

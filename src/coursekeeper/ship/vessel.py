@@ -180,4 +180,4 @@ def turning_rate_gain(model: SteeringModel) -> float:
     return float(-model.a3 / model.a1)
 
 
-__all__ = ["Vessel", "NAVAL_VESSEL", "nomoto_time_constant", "turning_rate_gain"]
+__all__ = ["NAVAL_VESSEL", "Vessel", "nomoto_time_constant", "turning_rate_gain"]

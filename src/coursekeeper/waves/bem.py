@@ -606,3 +606,10 @@ def bem_wave_load(components, heading, speed, table: ForceRAO | None = None, dof
     See :func:`bem_wave_loads`.
     """
     return bem_wave_loads(components, heading, speed, table, dofs=(dof,), g=g)[dof]
+
+
+__all__ = ["CAPYTAINE_DOFS", "COMPARISON_FREQUENCIES", "DEFAULT_FREQUENCIES", "DEFAULT_HEADINGS",
+           "DEFAULT_HEADINGS_DEG", "DEFAULT_RESOLUTION", "FRAME_SIGN", "MIDSHIP_FROM_ORIGIN",
+           "PAPER_SPEED", "RHO", "bem_wave_load", "bem_wave_loads", "capytaine_to_rao",
+           "compute_table", "default_bem_table", "floating_body", "hull_mesh", "lid_mesh",
+           "load_bem_table", "lofted_sections", "save_table", "solve_excitation", "table_document"]

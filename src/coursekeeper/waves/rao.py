@@ -635,3 +635,8 @@ def rao_wave_load(
         The yaw moment in N m (or the chosen DOF's force/moment).
     """
     return rao_wave_loads(components, heading, speed, dofs=(dof,), rao=rao, g=g)[dof]
+
+
+__all__ = ["DOFS", "HEADING_CHOICES", "LONG_WAVE_EXPONENT", "MIRROR_SIGN", "ForceRAO",
+           "default_force_rao", "force_rao_from_dict", "interpolate", "load_force_rao",
+           "rao_wave_load", "rao_wave_loads"]

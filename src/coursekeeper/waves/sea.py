@@ -199,3 +199,6 @@ def elevation(components: WaveComponents, t, x=0.0, y=0.0, heading=0.0, speed=0.
     )
     zeta = np.cos(arg) @ components.amplitude  # eq 12
     return float(zeta) if zeta.ndim == 0 else zeta
+
+
+__all__ = ["WaveComponents", "elevation", "encounter_frequency", "realise", "wave_number"]

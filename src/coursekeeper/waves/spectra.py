@@ -363,3 +363,8 @@ class SeaState:
             self.spectrum_function, lo, hi, points=pts, epsabs=0.0, epsrel=1e-10, limit=400
         )
         return float(val)
+
+
+__all__ = ["BAND_TAIL_FRACTION", "ITTC_A", "ITTC_B", "SPECTRA", "SeaState", "ittc",
+           "ittc_peak_frequency", "jonswap", "jonswap_dnv_factor", "mean_period",
+           "pierson_moskowitz", "spectral_moment"]

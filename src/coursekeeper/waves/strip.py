@@ -253,3 +253,7 @@ def numerical_box_yaw_moment(k, heading, hull, theta0, rho=RHO_NAVAL_VESSEL, g=G
     p_port = rho * g * np.exp(-kk * z) * np.cos(along + across)  # y = -B/2
     p_stbd = rho * g * np.exp(-kk * z) * np.cos(along - across)  # y = +B/2
     return np.sum(x * (p_port - p_stbd) * weight, axis=(-3, -2, -1))
+
+
+__all__ = ["DEPTH_FACTORS", "RHO_NAVAL_VESSEL", "depth_factor_values", "numerical_box_yaw_moment",
+           "printed_strip_yaw_coefficients", "strip_wave_load", "strip_yaw_coefficients"]

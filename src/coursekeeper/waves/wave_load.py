@@ -90,3 +90,6 @@ class WaveLoad:
         """A load with no components: calm water, ``d(t) = 0``."""
         z = np.zeros(0)
         return cls(z, z, z, z)
+
+
+__all__ = ["WaveLoad"]

@@ -1,0 +1,98 @@
+"""The public API: the package re-exports the main names, every module declares ``__all__``,
+and importing the package pulls in no heavy or optional dependency."""
+
+import importlib
+import inspect
+import json
+import pkgutil
+import subprocess
+import sys
+
+import pytest
+
+import coursekeeper
+
+# Modules that need an optional dependency at import time, and that dependency.
+OPTIONAL = {
+    "coursekeeper.gym_env": "gymnasium",
+    "coursekeeper.nmea.autopilot": "pynmea2",
+    "coursekeeper.nmea.realtime": "pynmea2",
+}
+
+MODULES = sorted(["coursekeeper"] + [
+    m.name for m in pkgutil.walk_packages(coursekeeper.__path__, "coursekeeper.")])
+
+# What ``import coursekeeper`` must not import: the compiler, plotting, scipy's statistics
+# (slow to import) and every optional dependency.
+FORBIDDEN = ("numba", "matplotlib", "scipy.stats", "pynmea2", "gymnasium", "capytaine", "dask")
+
+
+def import_or_skip(name):
+    """Import module ``name``, skipping the test when its optional dependency is missing."""
+    if name in OPTIONAL:
+        pytest.importorskip(OPTIONAL[name])
+    return importlib.import_module(name)
+
+
+def test_import_is_light():
+    code = ("import json, sys; import coursekeeper; "
+            f"print(json.dumps([m for m in {FORBIDDEN!r} if m in sys.modules]))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert json.loads(out.stdout) == []
+
+
+def test_top_level_names():
+    expected = {"NAVAL_VESSEL", "Vessel", "SeaState", "realise", "strip_wave_load",
+                "rao_wave_load", "naval_vessel_sections", "SlidingModeAutopilot",
+                "AdaptiveSlidingModeAutopilot", "AsmcNdoAutopilot", "PIDAutopilot", "simulate",
+                "simulate_batch", "SimulationResult", "InputError", "wrap_angle", "__version__"}
+    assert expected <= set(coursekeeper.__all__)
+    from coursekeeper.engine.simulate import simulate
+    from coursekeeper.ship.vessel import NAVAL_VESSEL
+    assert coursekeeper.simulate is simulate
+    assert coursekeeper.NAVAL_VESSEL is NAVAL_VESSEL
+
+
+def test_readme_example_from_the_top_level():
+    import numpy as np
+
+    from coursekeeper import (
+        NAVAL_VESSEL,
+        AsmcNdoAutopilot,
+        SeaState,
+        naval_vessel_sections,
+        realise,
+        simulate,
+        strip_wave_load,
+    )
+    ship = NAVAL_VESSEL.steering_model()
+    sea = SeaState(hs=4.0, period=8.0, heading=np.deg2rad(135))
+    load = strip_wave_load(realise(sea, rng=np.random.default_rng(1)), sea.heading,
+                           NAVAL_VESSEL.speed, naval_vessel_sections())
+    result = simulate(ship, AsmcNdoAutopilot(ship), load=load, duration=5.0)
+    assert np.isfinite(result.metrics()["yaw_cost"])
+
+
+def test_submodules_stay_modules():
+    """A re-export must not shadow a submodule of the same name."""
+    for name in MODULES:
+        package, _, leaf = name.rpartition(".")
+        if package and name not in OPTIONAL:
+            importlib.import_module(name)
+            assert inspect.ismodule(getattr(importlib.import_module(package), leaf)), name
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_module_declares_all(name):
+    module = import_or_skip(name)
+    assert hasattr(module, "__all__"), f"{name} has no __all__"
+    assert len(set(module.__all__)) == len(module.__all__), f"{name}.__all__ repeats a name"
+    missing = [n for n in module.__all__ if not hasattr(module, n)]
+    assert missing == [], f"{name}.__all__ lists undefined names {missing}"
+    # Every public function and class defined in the module is exported; private helpers
+    # start with an underscore.
+    unlisted = [n for n, obj in vars(module).items()
+                if not n.startswith("_") and (inspect.isfunction(obj) or inspect.isclass(obj))
+                and obj.__module__ == name and obj.__name__ == n and n not in module.__all__]
+    assert unlisted == [], f"{name} defines public names not in __all__: {unlisted}"

@@ -29,6 +29,11 @@ def wrap(angle):
 
     Plain arithmetic, so it runs on scalars, arrays and in compiled code; an angle
     already in ``[-pi, pi)`` comes back unchanged, bit for bit.
+
+    Parameters
+    ----------
+    angle : float or ndarray
+        Angle, rad.
     """
     return angle - TWO_PI * np.floor((angle + np.pi) * INV_TWO_PI)
 
@@ -55,12 +60,24 @@ def wrap_angle(angle):
 
 
 def knots_to_m_s(speed_kn):
-    """Convert a speed from knots to m/s."""
+    """Convert a speed from knots to m/s (1 kn = 1852/3600 m/s).
+
+    Parameters
+    ----------
+    speed_kn : float or ndarray
+        Speed, kn.
+    """
     return np.asarray(speed_kn, dtype=float) * KNOT
 
 
 def m_s_to_knots(speed_m_s):
-    """Convert a speed from m/s to knots."""
+    """Convert a speed from m/s to knots.
+
+    Parameters
+    ----------
+    speed_m_s : float or ndarray
+        Speed, m/s.
+    """
     return np.asarray(speed_m_s, dtype=float) / KNOT
 
 

@@ -34,12 +34,28 @@ def _as_float(name: str, value) -> float:
 
 
 def finite(name: str, value) -> float:
-    """Return ``value`` as a finite float or raise ``ValueError`` naming ``name``."""
+    """Return ``value`` as a finite float or raise :class:`InputError` naming ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Name of the quantity, for the error message (an option or configuration key).
+    value : object
+        Value to check.
+    """
     return _as_float(name, value)
 
 
 def positive(name: str, value) -> float:
-    """Return ``value`` as a finite float > 0 or raise ``ValueError`` naming ``name``."""
+    """Return ``value`` as a finite float > 0 or raise :class:`InputError` naming ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Name of the quantity, for the error message (an option or configuration key).
+    value : object
+        Value to check.
+    """
     x = _as_float(name, value)
     if x <= 0.0:
         raise InputError(f"{name} must be > 0, got {value!r}")
@@ -47,7 +63,15 @@ def positive(name: str, value) -> float:
 
 
 def non_negative(name: str, value) -> float:
-    """Return ``value`` as a finite float >= 0 or raise ``ValueError`` naming ``name``."""
+    """Return ``value`` as a finite float >= 0 or raise :class:`InputError` naming ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Name of the quantity, for the error message (an option or configuration key).
+    value : object
+        Value to check.
+    """
     x = _as_float(name, value)
     if x < 0.0:
         raise InputError(f"{name} must be >= 0, got {value!r}")
@@ -55,7 +79,17 @@ def non_negative(name: str, value) -> float:
 
 
 def in_range(name: str, value, low: float, high: float) -> float:
-    """Return ``value`` as a float in ``[low, high]`` or raise ``ValueError``."""
+    """Return ``value`` as a float in ``[low, high]`` or raise :class:`InputError`.
+
+    Parameters
+    ----------
+    name : str
+        Name of the quantity, for the error message (an option or configuration key).
+    value : object
+        Value to check.
+    low, high : float
+        Bounds, inclusive, in the unit of ``value``.
+    """
     x = _as_float(name, value)
     if not (low <= x <= high):
         raise InputError(f"{name} must be in [{low}, {high}], got {value!r}")
@@ -63,7 +97,15 @@ def in_range(name: str, value, low: float, high: float) -> float:
 
 
 def positive_int(name: str, value) -> int:
-    """Return ``value`` as an int >= 1 or raise ``ValueError`` naming ``name``."""
+    """Return ``value`` as an int >= 1 or raise :class:`InputError` naming ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Name of the quantity, for the error message (an option or configuration key).
+    value : object
+        Value to check.
+    """
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise InputError(f"{name} must be a positive integer, got {value!r}")
     if value < 1:
@@ -72,14 +114,34 @@ def positive_int(name: str, value) -> int:
 
 
 def one_of(name: str, value, choices) -> str:
-    """Return ``value`` if it is one of ``choices`` or raise ``ValueError``."""
+    """Return ``value`` if it is one of ``choices`` or raise :class:`InputError`.
+
+    Parameters
+    ----------
+    name : str
+        Name of the quantity, for the error message (an option or configuration key).
+    value : object
+        Value to check.
+    choices : iterable of str
+        Admissible values.
+    """
     if value not in choices:
         raise InputError(f"{name} must be one of {sorted(choices)}, got {value!r}")
     return value
 
 
 def finite_array(name: str, value, ndim: int | None = None) -> np.ndarray:
-    """Return ``value`` as a float array with only finite entries."""
+    """Return ``value`` as a float array with only finite entries, or raise :class:`InputError`.
+
+    Parameters
+    ----------
+    name : str
+        Name of the quantity, for the error message (an option or configuration key).
+    value : object
+        Value to check.
+    ndim : int, optional
+        Number of dimensions required (any if None).
+    """
     try:
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError):

@@ -118,7 +118,15 @@ def numba_enabled() -> bool:
 
 
 def resolve_backend(backend: str = "auto") -> str:
-    """``"numba"`` or ``"numpy"`` for a requested backend."""
+    """``"numba"`` or ``"numpy"`` for a requested backend.
+
+    Parameters
+    ----------
+    backend : {"auto", "numba", "numpy"}, optional
+        Requested backend; "auto" is numba when it is importable and enabled
+        (:data:`USE_NUMBA`), else numpy; "numba" without numba installed is an
+        :class:`~coursekeeper.validation.InputError`.
+    """
     backend = one_of("backend", backend, BACKENDS)
     if backend == "auto":
         return "numba" if numba_enabled() else "numpy"
@@ -151,6 +159,20 @@ def setpoint_table(psi_d_of_t: Callable, dt: float, n_steps: int) -> np.ndarray:
     """Setpoint at ``t``, ``t + dt/2``, ``t + dt`` of every step ``t = k dt``, rad.
 
     Row ``n_steps`` holds ``psi_d(n_steps dt)`` in column 0 (the final sample).
+
+    Parameters
+    ----------
+    psi_d_of_t : callable
+        Heading setpoint ``psi_d(t)``, rad, of the time ``t``, s (scalar or array).
+    dt : float
+        Integration step, s.
+    n_steps : int
+        Number of steps.
+
+    Returns
+    -------
+    ndarray, shape (n_steps + 1, 3)
+        Setpoints, rad.
     """
     table = np.empty((n_steps + 1, 3))
     for k in range(n_steps):
@@ -550,11 +572,23 @@ class BatchResult(SignalAttributes):
         return int(self.info["ships"])
 
     def ship_metrics(self, i: int) -> dict:
-        """Metrics of ship ``i`` as plain floats."""
+        """Metrics of ship ``i`` as plain floats.
+
+        Parameters
+        ----------
+        i : int
+            Ship index, ``0 <= i < n_ships``.
+        """
         return {name: float(values[i]) for name, values in self.metrics.items()}
 
     def ship(self, i: int):
-        """Ship ``i`` as a :class:`~coursekeeper.engine.results.SimulationResult` (time series)."""
+        """Ship ``i`` as a :class:`~coursekeeper.engine.results.SimulationResult` (time series).
+
+        Parameters
+        ----------
+        i : int
+            Ship index, ``0 <= i < n_ships``.
+        """
 
         if self.t is None:
             raise InputError("this batch kept no time series; run it with output='timeseries'")

@@ -268,8 +268,17 @@ class MetricStream:
         self._prev = 0.0
 
     def add(self, heading_error, delta, d=None, d_hat=None) -> None:
-        """Add consecutive samples: heading error (rad), applied rudder (rad), and the
-        wave yaw moment and its estimate (N m) if the run has one."""
+        """Add consecutive samples.
+
+        Parameters
+        ----------
+        heading_error : ndarray
+            Heading error ``psi - psi_d``, rad, wrapped.
+        delta : ndarray
+            Applied rudder angle, rad.
+        d, d_hat : ndarray, optional
+            Wave yaw moment and its NDO estimate, N m, if the run has one.
+        """
 
         e = np.asarray(heading_error, dtype=float)
         delta = np.asarray(delta, dtype=float)
@@ -349,7 +358,15 @@ class StepSamples:
         self._m = 0  # samples waiting in the buffers
 
     def push(self, y, d) -> None:
-        """One step's state ``y`` (shape (n,)) and wave yaw moment ``d`` (N m), in order."""
+        """One step's state and wave yaw moment, in order.
+
+        Parameters
+        ----------
+        y : ndarray, shape (n,)
+            Engine state at the step (e.g. ``(r, psi, delta, x0, x1)``, SI).
+        d : float
+            Wave yaw moment at the step, N m.
+        """
         self._y[self._m], self._d[self._m] = y, d
         self._m += 1
         if self._m == self.CHUNK:
@@ -362,7 +379,15 @@ class StepSamples:
             self.fold(self._y[:m], self._d[:m])
 
     def fold(self, y, d) -> None:
-        """Fold consecutive samples: states ``(m, n)`` and wave yaw moments ``(m,)``, N m."""
+        """Fold consecutive samples.
+
+        Parameters
+        ----------
+        y : ndarray, shape (m, n)
+            Engine states of ``m`` consecutive steps (SI).
+        d : ndarray, shape (m,)
+            Wave yaw moments at those steps, N m.
+        """
         k0, m = self._k0, len(d)
         sig = self.signals(np.arange(k0, k0 + m) * self.dt, y, d)
         self.stream.with_ndo = "d_hat" in sig
@@ -416,7 +441,22 @@ def document_metrics(metrics: dict) -> dict:
 def metric_terms(heading_error, delta, d, d_hat, max_angle):
     """Per-sample terms of the metrics of :mod:`coursekeeper.engine.metrics`.
 
-    Returns ``(e^2, delta^2, |e|, |delta|, saturated (0/1), |d - d_hat|, |d|)``.
+    Parameters
+    ----------
+    heading_error : float or ndarray
+        Heading error ``e``, rad, wrapped.
+    delta : float or ndarray
+        Applied rudder angle, rad.
+    d, d_hat : float or ndarray
+        Wave yaw moment and its estimate, N m.
+    max_angle : float
+        Rudder limit, rad: ``|delta| >= max_angle (1 - SAT_TOLERANCE)`` counts as
+        saturated.
+
+    Returns
+    -------
+    tuple
+        ``(e^2, delta^2, |e|, |delta|, saturated (0/1), |d - d_hat|, |d|)``.
     """
     abs_delta = np.abs(delta)
     saturated = 1.0 * (abs_delta >= max_angle * (1.0 - SAT_TOLERANCE))
@@ -428,9 +468,36 @@ def metric_terms(heading_error, delta, d, d_hat, max_angle):
 def metric_accumulate(kind, p, y, applied, d0, sp0, prev, sums, first, max_angle):
     """Running metric sums of one ship after the sample ``y = (r, psi, delta, x0, x1)`` at ``t``.
 
-    ``sums`` is ``(sum_e2, first_e2, sum_delta2, first_delta2, max_abs_e,
-    max_abs_delta, n_saturated, travel, sum_abs_err, sum_abs_d)``; ``prev`` the rudder
-    of the previous sample, ``first`` True at the first sample.
+    Parameters
+    ----------
+    kind : int
+        Controller kind (``KIND_*`` of :mod:`coursekeeper.autopilots.base`).
+    p : indexable
+        :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` of the ship.
+    y : indexable
+        State ``(r, psi, delta, x0, x1)`` at the sample (rad/s, rad, rad, controller
+        states).
+    applied : float
+        Applied rudder angle at the sample, rad.
+    d0 : float
+        Wave yaw moment at the sample, N m.
+    sp0 : float
+        Heading setpoint at the sample, rad.
+    prev : float
+        Applied rudder angle of the previous sample, rad (for the rudder travel).
+    sums : tuple
+        Running sums ``(sum_e2, first_e2, sum_delta2, first_delta2, max_abs_e,
+        max_abs_delta, n_saturated, travel, sum_abs_err, sum_abs_d)`` (rad^2, rad,
+        count, N m) before this sample.
+    first : bool
+        True at the first sample (then ``prev`` is ignored).
+    max_angle : float
+        Rudder limit, rad (for the saturation count).
+
+    Returns
+    -------
+    tuple
+        The updated ``sums``.
     """
     d_hat = disturbance_estimate(kind, p, y[3], y[4], y[0])
     e2, del2, abs_e, abs_del, sat, abs_err, abs_d = metric_terms(
@@ -446,7 +513,31 @@ def metric_accumulate(kind, p, y, applied, d0, sp0, prev, sums, first, max_angle
 def metric_finish(kind, p, act, y, d0, sp0, prev, sums, max_angle, out):
     """The last sample's terms added to ``sums``, written to ``out``.
 
-    ``out`` is laid out as :data:`~coursekeeper.engine.metrics.ACCUMULATORS`.
+    Parameters
+    ----------
+    kind : int
+        Controller kind (``KIND_*`` of :mod:`coursekeeper.autopilots.base`).
+    p : indexable
+        :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` of the ship.
+    act : indexable
+        :data:`~coursekeeper.ship.actuator.ACTUATOR_PARAMS` (for the applied rudder).
+    y : indexable
+        State ``(r, psi, delta, x0, x1)`` at the sample (rad/s, rad, rad, controller
+        states).
+    d0 : float
+        Wave yaw moment at the last sample, N m.
+    sp0 : float
+        Heading setpoint at the last sample, rad.
+    prev : float
+        Applied rudder angle of the previous sample, rad.
+    sums : tuple
+        Running sums ``(sum_e2, first_e2, sum_delta2, first_delta2, max_abs_e,
+        max_abs_delta, n_saturated, travel, sum_abs_err, sum_abs_d)`` (rad^2, rad,
+        count, N m) before this sample.
+    max_angle : float
+        Rudder limit, rad.
+    out : ndarray, shape (N_ACC,)
+        Written in place, laid out as :data:`~coursekeeper.engine.metrics.ACCUMULATORS`.
     """
     cmd = controller_command(kind, p, y[3], y[4], y[0], y[1], sp0)
     applied = applied_rudder(y[2], cmd, act)

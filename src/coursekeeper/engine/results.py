@@ -94,6 +94,11 @@ class SimulationResult(SignalAttributes):
         stored samples only if they are every step (``output_dt = dt``) or the result
         says nothing of its step.
 
+        Parameters
+        ----------
+        step_change : float
+            Size of the heading change started at ``t = 0``, rad.
+
         Raises
         ------
         ValueError

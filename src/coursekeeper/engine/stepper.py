@@ -155,8 +155,15 @@ class HeldRudderFleet:
                           dtype=float)
 
     def advance(self, orders, duration: float) -> None:
-        """Hold the rudder ``orders`` (rad, one or one per ship) for ``duration`` seconds
-        (a whole number of ``dt``)."""
+        """Hold the rudder orders for a time, every ship advanced together.
+
+        Parameters
+        ----------
+        orders : float or ndarray, shape (ships,)
+            Rudder orders, rad: one for all ships, or one per ship.
+        duration : float
+            Time to hold them, s (a whole number of ``dt``).
+        """
         self.order = self._column("order", orders)
         n = int(round(positive("duration", duration) / self.dt))
         if n < 1 or abs(n * self.dt - duration) > 1e-9 * duration:
@@ -169,6 +176,18 @@ class HeldRudderFleet:
 
         Its components are shifted in phase by ``-w_e t`` so that, on the fleet's
         common clock, its sea starts now exactly as it would at ``t = 0``.
+
+        Parameters
+        ----------
+        i : int
+            Ship index.
+        load : WaveLoad or dict
+            Its new sea: the wave yaw moment, or for the truth-model fleet the loads of
+            its channels (:data:`CHANNELS`); at most as many components as the fleet's.
+        psi0 : float, optional
+            Initial heading, rad.
+        r0 : float, optional
+            Initial yaw rate, rad/s.
         """
         parts = [_channel(load, c) for c in CHANNELS] if self.truth else [load]
         for w, part in zip(self._waves, parts, strict=True):
@@ -274,7 +293,15 @@ class HeldRudderShip(HeldRudderFleet):
         return float(self.order[0])
 
     def advance(self, order: float, duration: float) -> None:
-        """Hold the rudder ``order`` (rad) for ``duration`` seconds (a whole number of ``dt``)."""
+        """Hold a rudder order for a time.
+
+        Parameters
+        ----------
+        order : float
+            Rudder order, rad.
+        duration : float
+            Time to hold it, s (a whole number of ``dt``).
+        """
         super().advance(finite("order", order), duration)
 
 

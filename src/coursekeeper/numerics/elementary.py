@@ -127,6 +127,11 @@ def tanh(x):
 
     Compiled, it is :func:`fast_tanh` (plain arithmetic, within 2 ulp of
     :func:`numpy.tanh`), which vectorises where a libm call cannot.
+
+    Parameters
+    ----------
+    x : float or ndarray
+        Argument, dimensionless.
     """
     return np.tanh(x)
 

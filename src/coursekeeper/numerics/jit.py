@@ -85,6 +85,13 @@ def kernel(fn=None, **options):
 
     Used bare (``@kernel``) or with numba options for its compiled form
     (``@kernel(fastmath={"reassoc"})``), which are added to :data:`KERNEL_OPTIONS`.
+
+    Parameters
+    ----------
+    fn : callable, optional
+        The kernel; None when used with options (then a decorator is returned).
+    **options
+        numba options for the compiled form of this kernel only.
     """
     def record(f):
         _KERNELS.append((f, {**KERNEL_OPTIONS, **options}))
@@ -99,17 +106,34 @@ def minimum(a, b):
     Compiled, it is the select ``a if a < b else b`` (one ``minsd``): numba's own
     scalar ``np.minimum`` checks for NaN with branches and costs several times more
     in the inner loop. The two agree on every non-NaN input.
+
+    Parameters
+    ----------
+    a, b : float or ndarray
+        Operands, of one unit.
     """
     return np.minimum(a, b)
 
 
 def maximum(a, b):
-    """Elementwise maximum for kernels (see :func:`minimum`): :func:`numpy.maximum`."""
+    """Elementwise maximum for kernels (see :func:`minimum`): :func:`numpy.maximum`.
+
+    Parameters
+    ----------
+    a, b : float or ndarray
+        Operands, of one unit.
+    """
     return np.maximum(a, b)
 
 
 def sign(x):
-    """Sign for kernels: :func:`numpy.sign` in numpy; a select when compiled."""
+    """Sign for kernels: :func:`numpy.sign` in numpy; a select when compiled.
+
+    Parameters
+    ----------
+    x : float or ndarray
+        Argument.
+    """
     return np.sign(x)
 
 
@@ -119,6 +143,13 @@ def select(cond, a, b):
     A 0-d result comes back as a numpy scalar. Compiled, it is ``a if cond else b``
     (one select or blend instruction, no branch): both operands are computed, so
     each must be harmless (finite) even where it is not chosen.
+
+    Parameters
+    ----------
+    cond : bool or ndarray of bool
+        Condition.
+    a, b : float or ndarray
+        Values taken where ``cond`` is true and where it is false.
     """
     out = np.where(cond, a, b)
     return out[()] if out.ndim == 0 else out
@@ -133,6 +164,11 @@ def compiled_form(fn):
     form is ``fn`` itself. Lower modules register their own primitives this way (as
     :mod:`coursekeeper.numerics.elementary` does for ``tanh``), so this module imports
     none of them.
+
+    Parameters
+    ----------
+    fn : callable
+        The numpy primitive whose compiled form the decorated function gives.
     """
     def record(typing_function):
         _COMPILED_FORMS.append((fn, typing_function))
@@ -248,6 +284,15 @@ def prune_caches(base: Path, current: Path, keep: int = KEEP_CACHES) -> list[Pat
     ``current`` (the folder in use) is always kept and counts as the newest. Errors
     (a folder another process is removing, no permission) are ignored.
 
+    Parameters
+    ----------
+    base : Path
+        Folder holding the ``numba-<fingerprint>`` cache folders.
+    current : Path
+        Cache folder in use.
+    keep : int, optional
+        Number of folders kept (default :data:`KEEP_CACHES`).
+
     Returns
     -------
     list of Path
@@ -273,6 +318,12 @@ def cache_dir(extra_files=()) -> Path:
     The folder's time stamp is renewed on each use, and once per process the
     folders of older kernel versions beyond :data:`KEEP_CACHES` are removed
     (:func:`prune_caches`), so that edits and upgrades do not pile up binaries.
+
+    Parameters
+    ----------
+    extra_files : iterable of str or Path, optional
+        Source files hashed into the fingerprint besides the kernels' modules (the
+        module of the function being compiled).
     """
     base = os.environ.get(CACHE_ENV) or os.environ.get("NUMBA_CACHE_DIR")
     if not base:
@@ -295,7 +346,14 @@ def cache_dir(extra_files=()) -> Path:
 
 
 class inline_threshold:
-    """Context manager: LLVM's ``-inline-threshold`` set to ``value`` for its duration."""
+    """Context manager: LLVM's ``-inline-threshold`` set to ``value`` for its duration.
+
+    Parameters
+    ----------
+    value : int, optional
+        Inline threshold while the context is active (default :data:`INLINE_THRESHOLD`);
+        on exit it returns to :data:`DEFAULT_INLINE_THRESHOLD`.
+    """
 
     def __init__(self, value: int = INLINE_THRESHOLD):
         self.value = value
@@ -318,6 +376,13 @@ def njit(fn, **options):
     """``numba.njit(fn, cache=True, **options)`` with the fingerprinted cache folder.
 
     The kernels are registered first, so ``fn`` may call any of them.
+
+    Parameters
+    ----------
+    fn : callable
+        Function to compile.
+    **options
+        Further options of ``numba.njit``.
     """
     numba = import_numba()
     from numba.core import config

@@ -31,7 +31,15 @@ ACTUATOR_PARAMS = ("max_angle", "lag", "max_rate", "has_dynamics")
 
 @kernel
 def saturate_kernel(delta, max_angle):
-    """Clip a rudder angle to ``[-max_angle, max_angle]`` (kernel), rad."""
+    """Clip a rudder angle to ``[-max_angle, max_angle]`` (kernel), rad.
+
+    Parameters
+    ----------
+    delta : float or ndarray
+        Rudder angle, rad.
+    max_angle : float or ndarray
+        Saturation angle, rad (> 0).
+    """
     return minimum(maximum(delta, -max_angle), max_angle)
 
 
@@ -105,11 +113,27 @@ class RudderActuator:
         return np.array([self.max_angle, self.lag, rate, float(self.has_dynamics)])
 
     def saturate(self, delta):
-        """Clip a rudder angle to ``[-max_angle, max_angle]``, rad."""
+        """Clip a rudder angle to ``[-max_angle, max_angle]``, rad.
+
+        Parameters
+        ----------
+        delta : float or ndarray
+            Rudder angle, rad.
+        """
         return saturate_kernel(np.asarray(delta, dtype=float), self.max_angle)
 
     def derivative(self, delta, delta_cmd):
-        """Rate of the applied rudder angle, rad/s (only with dynamics)."""
+        """Rate of the applied rudder angle, rad/s (only with dynamics).
+
+        First-order lag towards the saturated command, limited to ``max_rate``.
+
+        Parameters
+        ----------
+        delta : float or ndarray
+            Rudder angle reached, rad.
+        delta_cmd : float or ndarray
+            Rudder command, rad.
+        """
         rate = np.inf if self.max_rate is None else self.max_rate
         return rudder_rate_kernel(np.asarray(delta, dtype=float), delta_cmd, self.max_angle,
                                   self.lag, rate)

@@ -132,6 +132,15 @@ class HullSections:
         Each old section is split into ``factor`` equal sub-sections with its
         own breadth and draught, so the geometry (and the exact pressure
         integral) is unchanged while the strip sum is refined.
+
+        Parameters
+        ----------
+        factor : int
+            Number of sub-sections per section (>= 1).
+
+        Returns
+        -------
+        HullSections
         """
         m = positive_int("factor", factor)
         e = self.edges
@@ -256,7 +265,26 @@ def parametric_hull_parameters(
 ):
     """The shape exponents ``(p, q)`` of :func:`parametric_hull` (dimensionless).
 
-    Parameters are those of :func:`parametric_hull` (m, m^3).
+    Parameters
+    ----------
+    lpp : float
+        Length between perpendiculars, m.
+    beam : float
+        Maximum breadth, m.
+    draught : float
+        Maximum draught, m.
+    displacement : float
+        Displaced volume, m^3 (< ``lpp beam draught``).
+    n_sections : int
+        Number of equal sections (>= 2).
+    lcb_from_ap : float or None
+        Target longitudinal centre of buoyancy from the AP, m; None for ``q = 1``
+        (symmetric, LCB at midship).
+
+    Returns
+    -------
+    tuple of float
+        ``(p, q)``: fullness and fore-aft asymmetry exponents.
     """
     lpp = positive("lpp", lpp)
     beam = positive("beam", beam)
@@ -422,6 +450,16 @@ def naval_vessel_sections(x_origin_from_ap=NAVAL_VESSEL_X_ORIGIN_FROM_AP):
     LCG, as it must for the ship to float without trim. (The symmetric default of
     :func:`parametric_hull` puts it at midship, 5.34 m ahead of the LCG, and gives an
     18 % smaller yaw moment RMS in the paper's sea.)
+
+    Parameters
+    ----------
+    x_origin_from_ap : float, optional
+        Position of the body-frame origin from the AP, m, subtracted from the section
+        positions (default :data:`NAVAL_VESSEL_X_ORIGIN_FROM_AP`, 23.79 m).
+
+    Returns
+    -------
+    HullSections
     """
     ref = resources.files("coursekeeper") / "data" / NAVAL_VESSEL_SECTIONS_CSV
     with resources.as_file(ref) as p:

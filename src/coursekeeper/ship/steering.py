@@ -56,7 +56,18 @@ class SteeringModel:
             positive("steering.stall_angle", self.stall_angle)
 
     def scaled(self, f1: float = 1.0, f2: float = 1.0, f3: float = 1.0, f4: float = 1.0):
-        """A copy with each coefficient multiplied by a factor (model uncertainty)."""
+        """A copy with each coefficient multiplied by a factor (model uncertainty).
+
+        Parameters
+        ----------
+        f1, f2, f3, f4 : float, optional
+            Factors on ``a1``, ``a2``, ``a3``, ``a4``, dimensionless (default 1).
+
+        Returns
+        -------
+        SteeringModel
+            The scaled model, with the same stall angle.
+        """
         return SteeringModel(
             self.a1 * f1, self.a2 * f2, self.a3 * f3, self.a4 * f4, self.stall_angle
         )
@@ -74,7 +85,14 @@ class SteeringModel:
         return np.array([self.a1, self.a2, self.a3, self.a4, stall], dtype=float)
 
     def rudder_acceleration(self, delta):
-        """Yaw acceleration produced by the rudder, ``a3 delta`` (with stall), rad/s^2."""
+        """Yaw acceleration produced by the rudder, ``a3 delta`` (with stall), rad/s^2.
+
+        Parameters
+        ----------
+        delta : float or ndarray
+            Applied rudder angle, rad; beyond the stall angle the lift stays at its
+            stall value.
+        """
         if self.stall_angle is not None:
             delta = np.clip(delta, -self.stall_angle, self.stall_angle)
         return self.a3 * delta

@@ -70,7 +70,58 @@ class FourDofVessel:
     """Coefficients of the surge-sway-roll-yaw model (SI; see ``NOTES.md``).
 
     The sway-yaw derivatives, mass, ``Izz``, ``xG``, rudder and speed come from
-    ``vessel``; the rest are the surge, roll and coupling terms of the same source.
+    ``vessel``; the rest are the surge, roll and coupling terms of the same source
+    (MSS ``navalvessel.m``, Perez 2005), dimensional, in the body frame (x forward,
+    y starboard, z down). Each force term multiplies the product its name lists
+    (``Y_phi_uv`` multiplies ``phi |u v|``, ``K_up`` multiplies ``|u| p``, ...; see
+    :func:`truth_rates`).
+
+    Parameters
+    ----------
+    vessel : Vessel
+        The 1-DOF data set: speed, mass, ``Izz``, ``xG``, sway-yaw derivatives, rudders.
+    ixx : float
+        Roll moment of inertia, kg m^2.
+    gm : float
+        Transverse metacentric height, m.
+    vcg : float
+        Height of the centre of gravity above the keel, m.
+    rudder_z : float
+        Depth of the rudder force's point of action below the waterline (z down), m;
+        its roll lever.
+    X_udot : float
+        Surge added-mass derivative, kg.
+    X_uu : float
+        Surge resistance ``X_uu u |u|``, kg/m.
+    X_vr_per_mass : float
+        Sway-yaw surge term ``X_vr v r`` as a fraction of the mass, dimensionless.
+    Y_pdot : float
+        Sway force per roll acceleration, kg m.
+    Y_phi_uv, Y_phi_uu : float
+        Heel-induced sway force per ``phi |u v|`` and ``phi u^2``, kg/m.
+    Y_phi_ur : float
+        Heel-induced sway force per ``phi |u r|``, kg.
+    K_vdot : float
+        Roll moment per sway acceleration, kg m.
+    K_pdot, K_rdot : float
+        Roll added inertia and roll moment per yaw acceleration, kg m^2.
+    K_uv, K_vv, K_phi_uv, K_phi_uu : float
+        Roll moment per ``|u| v``, ``v |v|``, ``phi |u v|``, ``phi u^2``, kg.
+    K_ur, K_vr, K_rv, K_phi_ur, K_up : float
+        Roll moment per ``u r``, ``v |r|``, ``r |v|``, ``phi |u r|``, ``|u| p``, kg m.
+    K_rr, K_pp : float
+        Roll moment per ``r |r|`` and ``p |p|``, kg m^2.
+    K_p : float
+        Linear roll damping, N m s (kg m^2/s).
+    K_phi_per_mg, K_phi3_per_mg : float
+        Hydrodynamic heel moment per ``phi`` and ``phi^3``, divided by the weight
+        ``m g``, m (the hydrostatic ``-m g GM phi`` is added from ``gm``).
+    N_pdot : float
+        Yaw moment per roll acceleration, kg m^2.
+    N_phi_uv, N_phi_uu : float
+        Heel-induced yaw moment per ``phi |u v|`` and ``phi u |u|``, kg.
+    N_phi_ur : float
+        Heel-induced yaw moment per ``phi u |r|``, kg m.
     """
 
     vessel: Vessel = field(default_factory=lambda: NAVAL_VESSEL)
@@ -251,7 +302,22 @@ def four_dof_rhs(t, x, u, model: FourDofVessel, params=None):
 
 
 def initial_state(model: FourDofVessel, psi0: float = 0.0, batch: int | None = None):
-    """Straight running at the nominal speed, heading ``psi0`` (rad)."""
+    """Straight running at the nominal speed, heading ``psi0`` (rad).
+
+    Parameters
+    ----------
+    model : FourDofVessel
+        The truth model (its vessel's speed, m/s, is the initial surge).
+    psi0 : float, optional
+        Initial heading, rad (default 0).
+    batch : int, optional
+        Number of ships; None for a single state.
+
+    Returns
+    -------
+    ndarray, shape (8,) or (batch, 8)
+        ``[u, v, p, r, phi, psi, x, y]`` (SI, see :func:`four_dof_rhs`).
+    """
     x = np.zeros(8)
     x[I_U], x[I_PSI] = model.vessel.speed, psi0
     return x if batch is None else np.tile(x, (batch, 1))

@@ -139,7 +139,17 @@ class Vessel:
         return float(n_c)
 
     def with_speed(self, speed: float) -> Vessel:
-        """The same vessel at another forward speed (m/s)."""
+        """The same vessel at another forward speed.
+
+        Parameters
+        ----------
+        speed : float
+            Forward speed, m/s (> 0); the derivatives stay dimensional as given.
+
+        Returns
+        -------
+        Vessel
+        """
         return replace(self, speed=speed)
 
     def steering_model(self) -> SteeringModel:
@@ -171,12 +181,24 @@ NAVAL_VESSEL = Vessel()
 
 
 def nomoto_time_constant(model: SteeringModel) -> float:
-    """First-order Nomoto time constant ``T = -1/a1`` of the linearised model, s."""
+    """First-order Nomoto time constant ``T = -1/a1`` of the linearised model, s.
+
+    Parameters
+    ----------
+    model : SteeringModel
+        Steering model of eq 9 (``a1 < 0``, 1/s).
+    """
     return float(-1.0 / model.a1)
 
 
 def turning_rate_gain(model: SteeringModel) -> float:
-    """Nomoto gain ``K = -a3/a1`` of the linearised model, 1/s (negative: see rudder)."""
+    """Nomoto gain ``K = -a3/a1`` of the linearised model, 1/s (negative: see rudder).
+
+    Parameters
+    ----------
+    model : SteeringModel
+        Steering model of eq 9 (``a1``, 1/s; ``a3``, 1/s^2).
+    """
     return float(-model.a3 / model.a1)
 
 

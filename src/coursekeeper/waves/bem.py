@@ -248,6 +248,15 @@ def lid_mesh(hull: HullSections, n_x: int = 60, n_y: int = 8):
     Same stations as :func:`hull_mesh`; normals point down (into the hull), as
     capytaine expects of a ``lid_mesh``.
 
+    Parameters
+    ----------
+    hull : HullSections
+        Section table, body frame, m.
+    n_x : int, optional
+        Panels along the hull.
+    n_y : int, optional
+        Panels across the waterplane.
+
     Returns
     -------
     vertices : ndarray, shape (n_v, 3)
@@ -447,6 +456,20 @@ def table_document(total, froude_krylov, omegas, headings, *, source: str, meta:
     ``vel_m_s = [0]``), ``amp``, ``phase`` (shape ``[6][freq][dir][1]``, the total
     excitation, phase unwrapped along frequency). Added: ``froude_krylov`` (its
     own ``amp`` and ``phase``), ``reference_point``, ``conventions`` and ``meta``.
+
+    Parameters
+    ----------
+    total, froude_krylov : ndarray of complex, shape (6, n_omega, n_heading)
+        Excitation per unit wave amplitude, N/m or N m/m, body frame, lead convention
+        (:func:`solve_excitation`): the total, and its Froude-Krylov part.
+    omegas : array_like, shape (n_omega,)
+        Wave frequencies, rad/s.
+    headings : array_like, shape (n_heading,)
+        Encounter angles ``beta``, rad (0 following .. pi head seas).
+    source : str
+        Description of where the table comes from (hull, mesh, solver).
+    meta : dict, optional
+        Extra provenance (mesh, solve time, machine, versions), stored under ``meta``.
     """
     exc = _as_force_rao(total, omegas, headings, source)
     fkr = _as_force_rao(froude_krylov, omegas, headings, source)
@@ -478,8 +501,30 @@ def compute_table(hull: HullSections | None = None, *, mesh_file=None, mesh_x_or
                   g: float = G_STANDARD, progress: bool = False) -> dict:
     """Mesh a hull, solve the diffraction problems and return the table's JSON object.
 
-    Parameters are those of :func:`floating_body` and :func:`solve_excitation`
-    (``headings_deg`` in degrees, 0 following .. 180 head seas, within [0, 180]).
+    Parameters
+    ----------
+    hull : HullSections, optional
+        Section table (body frame, m), meshed by :func:`hull_mesh`. Default: the
+        naval vessel's stand-in hull, unless ``mesh_file`` is given.
+    mesh_file : str or Path, optional
+        A mesh file capytaine reads, in capytaine's frame (see :func:`floating_body`).
+    mesh_x_origin : float, optional
+        x of the body origin in the mesh file's coordinates, m.
+    omegas : array_like, optional
+        Wave frequencies, rad/s (> 0; default :data:`DEFAULT_FREQUENCIES`).
+    headings_deg : array_like, optional
+        Encounter angles, deg (0 following .. 180 head seas, within [0, 180]; the
+        configuration edge, converted to rad inside).
+    resolution : tuple of int, optional
+        ``(n_x, n_y, n_z)`` of :func:`hull_mesh` (section tables only).
+    lid : bool, optional
+        Add a waterplane lid against irregular frequencies (default True).
+    rho : float, optional
+        Water density, kg/m^3.
+    g : float, optional
+        Gravity, m/s^2.
+    progress : bool, optional
+        Show a progress bar over the frequencies.
 
     Returns
     -------
@@ -514,7 +559,15 @@ def compute_table(hull: HullSections | None = None, *, mesh_file=None, mesh_x_or
 
 
 def save_table(document: dict, path) -> Path:
-    """Write a table's JSON object (compact) to ``path``; returns the path."""
+    """Write a table's JSON object (compact) to ``path``; returns the path.
+
+    Parameters
+    ----------
+    document : dict
+        JSON object of :func:`table_document`.
+    path : str or Path
+        File to write.
+    """
     path = Path(path)
     path.write_text(json.dumps(document, separators=(",", ":")) + "\n", encoding="utf-8")
     return path
@@ -563,7 +616,13 @@ def load_bem_table(path=None, part: str = "excitation") -> ForceRAO:
 
 @functools.lru_cache(maxsize=2)
 def default_bem_table(part: str = "excitation") -> ForceRAO:
-    """The packaged naval-vessel excitation table, loaded once and cached."""
+    """The packaged naval-vessel excitation table, loaded once and cached.
+
+    Parameters
+    ----------
+    part : {"excitation", "froude_krylov"}, optional
+        The total excitation (default), or its Froude-Krylov part.
+    """
     return load_bem_table(None, part)
 
 
@@ -603,7 +662,27 @@ def bem_wave_load(components, heading, speed, table: ForceRAO | None = None, dof
                   g: float = G_STANDARD):
     """First-order BEM wave load of one DOF (default the yaw moment ``d`` of eq 14), N m.
 
-    See :func:`bem_wave_loads`.
+    See :func:`bem_wave_loads`; this returns its single entry.
+
+    Parameters
+    ----------
+    components : coursekeeper.waves.sea.WaveComponents
+        Sea realisation (wave frequencies rad/s, amplitudes m, phases rad).
+    heading : float
+        Encounter angle ``beta``, rad (pi head seas).
+    speed : float
+        Forward speed, m/s (encounter frequency only).
+    table : ForceRAO, optional
+        Excitation table; default the packaged naval-vessel table.
+    dof : str, optional
+        DOF name of :data:`coursekeeper.waves.rao.DOFS` (default "yaw").
+    g : float, optional
+        Gravity, m/s^2.
+
+    Returns
+    -------
+    WaveLoad
+        Force in N or moment in N m about the body origin (waterline).
     """
     return bem_wave_loads(components, heading, speed, table, dofs=(dof,), g=g)[dof]
 

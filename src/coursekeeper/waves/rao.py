@@ -268,7 +268,13 @@ class ForceRAO:
 
     @staticmethod
     def dof_index(dof: str) -> int:
-        """Index of a DOF name in :data:`DOFS`."""
+        """Index of a DOF name in :data:`DOFS`.
+
+        Parameters
+        ----------
+        dof : str
+            One of :data:`DOFS` ("surge", "sway", "heave", "roll", "pitch", "yaw").
+        """
         return DOFS.index(one_of("dof", dof, DOFS))
 
     def moved_reference(self, dx: float, dz: float = 0.0) -> ForceRAO:
@@ -628,6 +634,22 @@ def rao_wave_load(
     """First-order wave load of one DOF (default: the yaw moment ``d`` of eq 14).
 
     See :func:`rao_wave_loads`; this returns its single entry.
+
+    Parameters
+    ----------
+    components : object
+        Sea realisation with 1-D arrays ``omega`` (wave frequency, rad/s),
+        ``amplitude`` (m) and ``phase`` (rad), e.g. ``coursekeeper.waves.sea.WaveComponents``.
+    heading : float
+        Encounter angle ``beta``, rad (pi head seas).
+    speed : float
+        Forward speed, m/s.
+    rao : ForceRAO, optional
+        Table; default the packaged naval-vessel table.
+    dof : str, optional
+        DOF name of :data:`DOFS` (default "yaw").
+    g : float, optional
+        Acceleration of gravity, m/s^2.
 
     Returns
     -------

@@ -143,6 +143,11 @@ def jonswap_dnv_factor(gamma):
 
     Given for comparison only: :func:`jonswap` normalises numerically instead.
     For ``gamma = 3.3`` the approximation is within 0.3 % of the exact factor.
+
+    Parameters
+    ----------
+    gamma : float or ndarray
+        JONSWAP peak-enhancement factor, dimensionless (>= 1).
     """
     return 1.0 - 0.287 * math.log(positive("gamma", gamma))
 
@@ -211,12 +216,26 @@ def spectral_moment(spectrum_values, omega, n=0):
 
 
 def ittc_peak_frequency(t1):
-    """Peak frequency of the ITTC spectrum, ``(4 * 691 / 5)^(1/4) / t1``, rad/s (t1 in s)."""
+    """Peak frequency of the ITTC spectrum, ``(4 * 691 / 5)^(1/4) / t1``, rad/s.
+
+    Parameters
+    ----------
+    t1 : float or ndarray
+        Mean (centroid) wave period ``T1``, s.
+    """
     return (4.0 * ITTC_B / 5.0) ** 0.25 / positive("t1", t1)
 
 
 def mean_period(spectrum_values, omega):
-    """Mean (centroid) period ``T1 = 2 pi m0 / m1``, s, from a spectrum on a grid (rad/s)."""
+    """Mean (centroid) period ``T1 = 2 pi m0 / m1``, s, from a spectrum on a grid.
+
+    Parameters
+    ----------
+    spectrum_values : ndarray
+        Spectral density on the grid, m^2 s/rad.
+    omega : ndarray
+        Wave-frequency grid, rad/s, increasing.
+    """
     return 2.0 * math.pi * spectral_moment(spectrum_values, omega, 0) / spectral_moment(
         spectrum_values, omega, 1
     )
@@ -347,11 +366,24 @@ class SeaState:
         return partial(jonswap, hs=self.hs, tp=self.period, gamma=self.gamma)
 
     def spectrum_values(self, omega):
-        """Spectral density of this sea, m^2 s/rad, at wave frequencies ``omega`` (rad/s)."""
+        """Spectral density of this sea, m^2 s/rad (eq 10 for the ITTC spectrum).
+
+        Parameters
+        ----------
+        omega : float or ndarray
+            Wave frequencies, rad/s.
+        """
         return self.spectrum_function(omega)
 
     def m0(self, band_only: bool = False) -> float:
-        """Zeroth spectral moment, m^2: all frequencies, or only the band if ``band_only``."""
+        """Zeroth spectral moment ``m0 = int S dw``, m^2 (``Hs = 4 sqrt(m0)``).
+
+        Parameters
+        ----------
+        band_only : bool, optional
+            Integrate only over :attr:`band`, the band the realisation samples
+            (default: all frequencies).
+        """
         if self.hs == 0.0:
             return 0.0
         lo, hi = self.band if band_only else (0.0, np.inf)

@@ -155,7 +155,23 @@ def printed_strip_yaw_coefficients(k, heading, hull, rho=RHO_NAVAL_VESSEL, g=G_S
     ``d2 = 2 rho g sum exp(-k T/2) T x sin[k B sin(b/2)] sin(k x cos b) dx``.
     Its ``sin(b/2)`` misprint gives a moment in head seas; see the module docstring.
 
-    Parameters and returns are those of :func:`strip_yaw_coefficients` (N m/m).
+    Parameters
+    ----------
+    k : float or array_like
+        Wave number, rad/m (>= 0).
+    heading : float or array_like
+        Encounter angle ``beta``, rad (``pi`` head seas); broadcast with ``k``.
+    hull : HullSections
+        Box sections ``x_j``, ``B_j``, ``T_j``, ``dx_j`` in the body frame, m.
+    rho : float, optional
+        Water density, kg/m^3.
+    g : float, optional
+        Gravity, m/s^2.
+
+    Returns
+    -------
+    d1, d2 : ndarray
+        Per unit wave amplitude, N m/m, of the broadcast shape of ``k`` and ``heading``.
     """
     rho = positive("rho", rho)
     g = positive("g", g)

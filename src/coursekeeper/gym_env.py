@@ -180,7 +180,17 @@ class CourseKeepingEnv(gym.Env):
 
     # --- Gymnasium API -----------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        """New sea realisation and start; returns ``(observation, info)``."""
+        """New sea realisation and start; returns ``(observation, info)``.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Seed of the episode's random generator (sea phases, initial heading).
+        options : dict, optional
+            ``"setpoint"``: heading setpoint, rad (default 0); ``"psi0"``: initial
+            heading, rad (default: the setpoint plus a uniform draw within
+            ``initial_error``).
+        """
         super().reset(seed=seed)
         self.setpoint, psi0, self.load = self._draw_episode(self.np_random, options)
         self.ship = HeldRudderShip(self.plant, self.load, self.actuator, dt=self.dt, psi0=psi0)
@@ -229,7 +239,13 @@ class CourseKeepingEnv(gym.Env):
         return -(e * e + self.rudder_weight * rudder * rudder) * self.control_dt
 
     def step(self, action):
-        """Hold the rudder order for ``control_dt``; returns the Gymnasium 5-tuple."""
+        """Hold the rudder order for ``control_dt``; returns the Gymnasium 5-tuple.
+
+        Parameters
+        ----------
+        action : array_like, shape (1,)
+            Rudder order as a fraction of the rudder limit, in ``[-1, 1]`` (clipped).
+        """
         if self.ship is None:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(action, dtype=float).reshape(-1)
@@ -296,7 +312,18 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         """The :class:`~coursekeeper.engine.stepper.HeldRudderFleet` of the current episodes."""
 
     def reset(self, *, seed=None, options: dict | None = None):
-        """Start every environment; ``seed`` an int (env ``i`` gets ``seed + i``) or a list."""
+        """Start every environment; returns ``(observations, infos)``.
+
+        Parameters
+        ----------
+        seed : int or list of int, optional
+            One seed (environment ``i`` gets ``seed + i``) or one per environment.
+        options : dict, optional
+            ``"setpoint"``: heading setpoint, rad (default 0); ``"psi0"``: initial
+            heading, rad (default: the setpoint plus a uniform draw within
+            ``initial_error``).
+            The same for every environment.
+        """
         if seed is None or isinstance(seed, (int, np.integer)):
             seeds = [None if seed is None else int(seed) + i for i in range(self.num_envs)]
         else:
@@ -313,7 +340,13 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         return self._observations(), self._infos()
 
     def step(self, actions):
-        """Advance every environment by ``control_dt``; the Gymnasium vector 5-tuple."""
+        """Advance every environment by ``control_dt``; the Gymnasium vector 5-tuple.
+
+        Parameters
+        ----------
+        actions : array_like, shape (num_envs, 1)
+            Rudder orders as fractions of the rudder limit, in ``[-1, 1]`` (clipped).
+        """
         if self.fleet is None:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(actions, dtype=float).reshape(self.num_envs, -1)

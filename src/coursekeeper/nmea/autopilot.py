@@ -76,6 +76,15 @@ class ROR(pynmea2.TalkerSentence):
     Orders in degrees, ``-`` = bow turns to port; statuses ``A`` (valid) or ``V``;
     command source ``B`` (bridge), ``P``/``S`` (port/starboard wing), ``C`` (engine
     control room), ``E`` (engine side) or ``W`` (wing).
+
+    Parameters
+    ----------
+    talker : str
+        Talker identifier, two capital letters (``"AG"`` ...).
+    sentence_type : str
+        Sentence type, ``"ROR"``.
+    data : list of str
+        The fields, in the order of :attr:`fields`.
     """
 
     fields = (
@@ -92,6 +101,15 @@ class ALR(pynmea2.TalkerSentence):
 
     Time of the last change (``hhmmss.ss`` UTC), alarm number, condition ``A``
     (threshold exceeded) or ``V`` (not), acknowledge state ``A`` or ``V``, text.
+
+    Parameters
+    ----------
+    talker : str
+        Talker identifier, two capital letters (``"AG"`` ...).
+    sentence_type : str
+        Sentence type, ``"ALR"``.
+    data : list of str
+        The fields, in the order of :attr:`fields`.
     """
 
     fields = (
@@ -268,25 +286,61 @@ def parse_sentence(line: str) -> Reading | None:
 
 
 def fixed(value: float, digits: int) -> str:
-    """``value`` with ``digits`` decimals, never ``-0.00`` (NMEA's canonical form)."""
+    """``value`` with ``digits`` decimals, never ``-0.00`` (NMEA's canonical form).
+
+    Parameters
+    ----------
+    value : float
+        Number to format, in the field's unit (degrees, deg/min ...).
+    digits : int
+        Decimals.
+    """
     text = f"{value:.{digits}f}"
     return text[1:] if text.startswith("-") and float(text) == 0.0 else text
 
 
 def heading_field(degrees: float, digits: int = 3) -> str:
-    """A heading in ``[0, 360)`` with ``digits`` decimals: 359.9996 deg is ``0.000``."""
+    """A heading in ``[0, 360)`` with ``digits`` decimals: 359.9996 deg is ``0.000``.
+
+    Parameters
+    ----------
+    degrees : float
+        Heading, deg (NMEA's unit; any value, wrapped).
+    digits : int, optional
+        Decimals (default 3).
+    """
     text = fixed(degrees % 360.0, digits)
     return fixed(0.0, digits) if float(text) >= 360.0 else text
 
 
 def format_sentence(talker: str, kind: str, fields) -> str:
-    """One sentence with its checksum, e.g. ``format_sentence("HE", "HDT", ["274.07", "T"])``."""
+    """One sentence with its checksum, e.g. ``format_sentence("HE", "HDT", ["274.07", "T"])``.
+
+    Parameters
+    ----------
+    talker : str
+        Talker identifier, two capital letters.
+    kind : str
+        Sentence type (``"HDT"``, ``"ROR"`` ...).
+    fields : iterable of str
+        The fields, already formatted.
+    """
     return str(pynmea2.TalkerSentence.sentence_types[kind](talker, kind, [str(f) for f in fields]))
 
 
 def rudder_order_sentence(order: float | None, *, talker: str = "AG", source: str = "B") -> str:
     """``ROR`` for a rudder order (rad, eq-9 sign), or amidships with status ``V`` for None
-    (or a non-finite order: a non-number never reaches the steering gear)."""
+    (or a non-finite order: a non-number never reaches the steering gear).
+
+    Parameters
+    ----------
+    order : float or None
+        Rudder order, rad (eq-9 sign: positive turns the bow to port); sent in degrees.
+    talker : str, optional
+        Talker identifier (default ``"AG"``, autopilot general).
+    source : str, optional
+        Command source location (default ``"B"``, bridge).
+    """
     if order is None or not math.isfinite(order):
         return format_sentence(talker, "ROR", ["0.0", "V", "0.0", "V", source])
     value = fixed(-order / DEG, 2)
@@ -496,8 +550,17 @@ class NmeaAutopilot:
         """Feed every line of ``text`` (a datagram); malformed lines are counted in
         :attr:`errors` and skipped. Returns the number of lines read.
 
-        ``max_lines`` caps the sentences read from one text (the rest are counted
-        in :attr:`errors`), which bounds the work one datagram can cause.
+        Parameters
+        ----------
+        text : str
+            One or more sentences, one a line.
+        t : float
+            Time of reception, s.
+        sender : optional
+            Who sent it (e.g. the ``(host, port)`` of a datagram), see :meth:`feed`.
+        max_lines : int, optional
+            Cap on the sentences read from one text (the rest are counted in
+            :attr:`errors`), which bounds the work one datagram can cause.
         """
         lines = [line for line in text.splitlines() if line.strip()]
         if max_lines is not None and len(lines) > max_lines:
@@ -557,7 +620,13 @@ class NmeaAutopilot:
         return self._status
 
     def order(self, t: float) -> float | None:
-        """Rudder order at time ``t`` (s), rad (eq-9 sign, saturated); None if not steering."""
+        """Rudder order at time ``t``, rad (eq-9 sign, saturated); None if not steering.
+
+        Parameters
+        ----------
+        t : float
+            Time now, s (the clock the readings were fed with).
+        """
         t = finite("t", t)
         psi, r = self._fresh("heading", t), self._fresh("yaw_rate", t)
         if psi is None or r is None:
@@ -592,6 +661,11 @@ class NmeaAutopilot:
         that disagrees with the heading). Fault: the control law returned a
         non-finite order (until it steers again). HSC: the setpoint was changed by
         an ``HSC`` in the last ``hsc_alarm_time`` seconds.
+
+        Parameters
+        ----------
+        t : float
+            Time now, s (the clock the readings were fed with).
         """
         e = self.heading_error(t)
         changed = None if self.last_hsc is None else self.last_hsc[0]
@@ -626,15 +700,34 @@ class NmeaAutopilot:
         return lines
 
     def sentence(self, t: float) -> str:
-        """The ``ROR`` sentence of :meth:`order` at time ``t`` (s)."""
+        """The ``ROR`` sentence of :meth:`order` at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time now, s (the clock the readings were fed with).
+        """
         return self.sentence_for(self.order(t))
 
     def sentence_for(self, order: float | None) -> str:
-        """The ``ROR`` sentence of an order (rad; None: amidships, status ``V``)."""
+        """The ``ROR`` sentence of an order.
+
+        Parameters
+        ----------
+        order : float or None
+            Rudder order, rad (eq-9 sign); None: amidships, status ``V``.
+        """
         return rudder_order_sentence(order, talker=self.talker, source=self.source)
 
     def heading_error(self, t: float) -> float | None:
-        """Wrapped heading error now, rad (None without a fresh heading or setpoint)."""
+        """Wrapped heading error ``psi - psi_d``, rad (None without a fresh heading or
+        setpoint).
+
+        Parameters
+        ----------
+        t : float
+            Time now, s (the clock the readings were fed with).
+        """
         psi = self._fresh("heading", t)
         if psi is None or self.setpoint is None:
             return None
@@ -668,6 +761,13 @@ def _talker_policy(talkers) -> dict:
 def parse_talkers(text: str, name: str = "talkers") -> tuple[str, ...]:
     """A comma list of talker identifiers (``"HE,HC"``) as a tuple.
 
+    Parameters
+    ----------
+    text : str
+        The list.
+    name : str, optional
+        Option name, for the error message.
+
     Raises
     ------
     ValueError
@@ -686,6 +786,17 @@ def ship_sentences(psi: float, r: float, rudder: float, *, talker: str = "II") -
 
     Canonical fields: headings in ``[0, 360)``, no ``-0.00``; a non-finite value is
     sent empty (``ROT`` and ``RSA`` with status ``V``).
+
+    Parameters
+    ----------
+    psi : float
+        Heading, rad.
+    r : float
+        Yaw rate, rad/s (sent in deg/min).
+    rudder : float
+        Rudder angle, rad (eq-9 sign; sent in degrees, NMEA sign).
+    talker : str, optional
+        Talker identifier (default ``"II"``, integrated instrumentation).
     """
     ok_r, ok_rudder = math.isfinite(r), math.isfinite(rudder)
     return [
@@ -701,6 +812,11 @@ def ship_sentences(psi: float, r: float, rudder: float, *, talker: str = "II") -
 def parse_rudder_order(line: str) -> float | None:
     """The starboard (or single) order of a ``ROR`` sentence, rad (eq-9 sign); None if
     its status is ``V``.
+
+    Parameters
+    ----------
+    line : str
+        One sentence.
 
     Raises
     ------

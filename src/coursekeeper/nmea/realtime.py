@@ -51,6 +51,13 @@ def parse_address(text: str, name: str = "address") -> tuple[str, int]:
     """``"HOST:PORT"`` as ``(host, port)``; ``":PORT"`` is this machine (127.0.0.1), and
     ``"0.0.0.0:PORT"`` every interface; ``"[::1]:PORT"`` for IPv6.
 
+    Parameters
+    ----------
+    text : str
+        The address.
+    name : str, optional
+        Option name, for the error message.
+
     Raises
     ------
     ValueError
@@ -67,6 +74,13 @@ def parse_address(text: str, name: str = "address") -> tuple[str, int]:
 def parse_networks(text, name: str = "allow") -> tuple:
     """Sender addresses or networks (``"10.0.0.5,192.168.1.0/24,::1"``) as a tuple of
     :mod:`ipaddress` networks; also takes an iterable of strings or networks.
+
+    Parameters
+    ----------
+    text : str or iterable
+        The list.
+    name : str, optional
+        Option name, for the error message.
 
     Raises
     ------
@@ -138,7 +152,13 @@ class UdpLink:
         return self._sock.getsockname()[:2]
 
     def allows(self, host: str) -> bool:
-        """Whether datagrams from ``host`` (an IP address as text) are read."""
+        """Whether datagrams from ``host`` are read.
+
+        Parameters
+        ----------
+        host : str
+            Sender's IP address, as text.
+        """
         verdict = self._verdicts.get(host)
         if verdict is None:
             try:
@@ -157,7 +177,13 @@ class UdpLink:
     def receive_from(self, until: float | None = None):
         """Yield ``(text, sender)`` for every datagram waiting from an allowed sender,
         decoded as ASCII (undecodable bytes replaced), until none is left or
-        :func:`time.perf_counter` passes ``until`` (the rest stays queued)."""
+        :func:`time.perf_counter` passes ``until`` (the rest stays queued).
+
+        Parameters
+        ----------
+        until : float, optional
+            Deadline on :func:`time.perf_counter`, s; None reads all that is waiting.
+        """
         while until is None or time.perf_counter() < until:
             try:
                 data, sender = self._sock.recvfrom(MAX_DATAGRAM)
@@ -172,11 +198,23 @@ class UdpLink:
             yield data.decode("ascii", errors="replace"), sender[:2]
 
     def receive(self, until: float | None = None) -> list[str]:
-        """Every datagram waiting from an allowed sender, decoded (see :meth:`receive_from`)."""
+        """Every datagram waiting from an allowed sender, decoded (see :meth:`receive_from`).
+
+        Parameters
+        ----------
+        until : float, optional
+            Deadline on :func:`time.perf_counter`, s; None reads all that is waiting.
+        """
         return [text for text, _ in self.receive_from(until)]
 
     def send(self, lines: list[str]) -> None:
-        """Send the sentences as one datagram, CR LF terminated (NMEA 0183 framing)."""
+        """Send the sentences as one datagram, CR LF terminated (NMEA 0183 framing).
+
+        Parameters
+        ----------
+        lines : list of str
+            Sentences, without line ends.
+        """
         try:
             self._sock.sendto("".join(f"{line}\r\n" for line in lines).encode("ascii"),
                               self.send_to)
@@ -186,6 +224,7 @@ class UdpLink:
             self.send_errors += 1
 
     def close(self) -> None:
+        """Close the socket."""
         self._sock.close()
 
     def __enter__(self):
@@ -241,7 +280,13 @@ class NmeaShip:
 
     def obey(self, text: str) -> None:
         """Take the last rudder order in ``text`` (one or more lines; other sentence
-        types, such as the autopilot's ``ALR`` alarms, are not for the steering gear)."""
+        types, such as the autopilot's ``ALR`` alarms, are not for the steering gear).
+
+        Parameters
+        ----------
+        text : str
+            Received sentences, one a line.
+        """
         for line in text.splitlines():
             line = line.strip()
             if not line or (line.startswith("$") and line[3:6] != "ROR"):
@@ -254,7 +299,13 @@ class NmeaShip:
             self.order = 0.0 if order is None else order
 
     def advance(self, duration: float) -> None:
-        """Move the ship for ``duration`` seconds under the current order."""
+        """Move the ship under the current order.
+
+        Parameters
+        ----------
+        duration : float
+            Time, s.
+        """
         self.ship.advance(self.order, duration)
 
 
@@ -339,8 +390,31 @@ def run_autopilot(pilot: NmeaAutopilot, link: UdpLink, *, rate: float = 10.0,
     the kernel drops datagrams). At most :data:`DATAGRAM_LINES` sentences are read
     from one datagram (the rest are counted as refused).
 
-    Returns the number of ticks (runs until ``duration`` s, or forever if None).
-    ``on_tick(t, pilot)`` is called after each tick (logging).
+    Parameters
+    ----------
+    pilot : NmeaAutopilot
+        The autopilot.
+    link : UdpLink
+        The UDP link.
+    rate : float, optional
+        Ticks per second, Hz (default 10).
+    duration : float, optional
+        Run time, s; None runs until interrupted.
+    clock : callable, optional
+        Monotonic clock returning s (default :func:`time.monotonic`).
+    sleep : callable, optional
+        Sleep for a number of seconds (default :func:`time.sleep`).
+    on_tick : callable, optional
+        ``on_tick(t, pilot)``, called after each tick (logging).
+    alarm_period : float, optional
+        Time between ``ALR`` alarm sentences, s.
+    read_share : float, optional
+        Largest share of a tick spent reading datagrams, dimensionless in (0, 1].
+
+    Returns
+    -------
+    int
+        Number of ticks.
     """
     positive("alarm_period", alarm_period)
     budget = positive("read_share", read_share) / positive("rate", rate)
@@ -364,7 +438,32 @@ def run_ship(ship: NmeaShip, link: UdpLink, *, rate: float = 10.0,
              duration: float | None = None, clock=time.monotonic, sleep=time.sleep,
              on_tick: Callable | None = None, read_share: float = 0.5) -> int:
     """Serve the simulated ship on a link: obey orders, move ``1/rate``, send sensors
-    (reading for at most ``read_share`` of the period, as :func:`run_autopilot`)."""
+    (reading for at most ``read_share`` of the period, as :func:`run_autopilot`).
+
+    Parameters
+    ----------
+    ship : NmeaShip
+        The simulated ship.
+    link : UdpLink
+        The UDP link.
+    rate : float, optional
+        Ticks per second, Hz (default 10).
+    duration : float, optional
+        Run time, s; None runs until interrupted.
+    clock : callable, optional
+        Monotonic clock returning s (default :func:`time.monotonic`).
+    sleep : callable, optional
+        Sleep for a number of seconds (default :func:`time.sleep`).
+    on_tick : callable, optional
+        ``on_tick(t, ship)``, called after each tick (logging).
+    read_share : float, optional
+        Largest share of a tick spent reading datagrams, dimensionless in (0, 1].
+
+    Returns
+    -------
+    int
+        Number of ticks.
+    """
     period = 1.0 / positive("rate", rate)
     budget = positive("read_share", read_share) * period
 

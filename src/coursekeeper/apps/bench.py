@@ -46,6 +46,15 @@ def make_loads(ships: int, components: int = 60, seed: int = 0):
     sea (Hs 4 m, T1 8 s, 135 deg) with ``components`` components, turned into a yaw
     moment by strip theory at the vessel's speed.
 
+    Parameters
+    ----------
+    ships : int
+        Number of ships.
+    components : int, optional
+        Wave components per ship.
+    seed : int, optional
+        Seed of the first ship.
+
     Returns
     -------
     tuple of 4 ndarray, each shape (ships, components)
@@ -108,7 +117,25 @@ def _time(fn, repeat: int = 1) -> float:
 
 def time_batch(ships: int, duration: float, components: int = 60, dt: float = 0.01,
                loads=None, repeat: int = 1, backend: str = "auto") -> float:
-    """Best wall time (s) of an ASMC+NDO metrics-only batch of ``ships`` x ``duration``."""
+    """Best wall time (s) of an ASMC+NDO metrics-only batch of ``ships`` x ``duration``.
+
+    Parameters
+    ----------
+    ships : int
+        Number of ships.
+    duration : float
+        Simulated time per ship, s.
+    components : int, optional
+        Wave components per ship.
+    dt : float, optional
+        RK4 step, s.
+    loads : tuple, optional
+        Loads of :func:`make_loads` (made here if None).
+    repeat : int, optional
+        Runs timed; the best is returned.
+    backend : {"auto", "numba", "numpy"}, optional
+        Engine backend (:func:`~coursekeeper.engine.batch.resolve_backend`).
+    """
     model = NAVAL_VESSEL.steering_model()
     loads = make_loads(ships, components) if loads is None else loads
     ap = AsmcNdoAutopilot(model)
@@ -224,6 +251,17 @@ def measure_memory(ships: int = 100_000, duration: float = 600.0, components: in
 
     Returns the child's ``{"ships", "duration_s", "components", "seconds",
     "ship_steps_per_s", "peak_rss_mb"}``.
+
+    Parameters
+    ----------
+    ships : int, optional
+        Number of ships.
+    duration : float, optional
+        Simulated time per ship, s.
+    components : int, optional
+        Wave components per ship.
+    dt : float, optional
+        RK4 step, s.
     """
     cmd = [sys.executable, "-c", _MEMORY_SCRIPT, str(ships), str(duration), str(components),
            str(dt)]

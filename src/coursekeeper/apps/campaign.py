@@ -96,7 +96,13 @@ def _check_value(problems, where, key, value):
 
 
 def validate_campaign(raw: dict) -> dict:
-    """Check a campaign table and complete it; every problem is reported at once."""
+    """Check a campaign table and complete it; every problem is reported at once.
+
+    Parameters
+    ----------
+    raw : dict
+        The parsed campaign TOML.
+    """
     problems = []
     known = {"campaign", "grid", "random", *CONTROLLER_NAMES}
     for section in raw:
@@ -160,7 +166,13 @@ def validate_campaign(raw: dict) -> dict:
 
 
 def load_campaign(path) -> dict:
-    """Read and check a campaign TOML file."""
+    """Read and check a campaign TOML file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+    """
     return validate_campaign(read_toml(path, "campaign"))
 
 
@@ -169,6 +181,11 @@ def plan_runs(campaign: dict) -> list[dict]:
 
     Each run carries its conditions and the uncertainty factors of its design model,
     drawn from ``campaign.seed`` and the run's index, so the plan is reproducible.
+
+    Parameters
+    ----------
+    campaign : dict
+        Checked campaign table (:func:`validate_campaign`).
     """
     grid = campaign["grid"]
     keys = sorted(grid)
@@ -195,7 +212,15 @@ def plan_runs(campaign: dict) -> list[dict]:
 
 
 def run_config(campaign: dict, run: dict) -> dict:
-    """The full run configuration (see :mod:`coursekeeper.apps.config`) of one planned run."""
+    """The full run configuration (see :mod:`coursekeeper.apps.config`) of one planned run.
+
+    Parameters
+    ----------
+    campaign : dict
+        Checked campaign table (:func:`validate_campaign`).
+    run : dict
+        One entry of :func:`plan_runs`.
+    """
     camp = campaign["campaign"]
     overrides = {"simulation": {"duration_s": camp["duration_s"], "dt_s": camp["dt_s"],
                                 "output_dt_s": camp["output_dt_s"] or camp["dt_s"],
@@ -215,7 +240,15 @@ def run_config(campaign: dict, run: dict) -> dict:
 
 
 def plan_digest(campaign: dict, runs: list[dict]) -> str:
-    """A fingerprint of the plan: resuming with another plan is refused."""
+    """A fingerprint of the plan: resuming with another plan is refused.
+
+    Parameters
+    ----------
+    campaign : dict
+        Checked campaign table (:func:`validate_campaign`).
+    runs : list of dict
+        Planned runs (:func:`plan_runs`).
+    """
     text = json.dumps({"campaign": campaign, "runs": runs}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -229,6 +262,13 @@ def atomic_write_text(path: Path, text: str) -> None:
     """Write a file so that it exists whole or not at all (temp file + rename).
 
     The file gets the user's ordinary permissions (``tempfile`` alone makes it private).
+
+    Parameters
+    ----------
+    path : Path
+        File to write.
+    text : str
+        Its content (UTF-8).
     """
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -265,6 +305,13 @@ def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
     runs are integrated one by one
     (:func:`coursekeeper.engine.truth_loop.simulate_truth`, compiled).
     Pure: the same runs give the same rows, wherever they are computed.
+
+    Parameters
+    ----------
+    campaign : dict
+        Checked campaign table (:func:`validate_campaign`).
+    runs : list of dict
+        The chunk's planned runs (entries of :func:`plan_runs`).
     """
     from coursekeeper.engine.batch import simulate_batch
     from coursekeeper.engine.truth_loop import simulate_truth
@@ -317,6 +364,13 @@ def campaign_folder(out_dir, *, overwrite: bool = False) -> OutputFolder:
 
     Made before anything runs (and before any cluster starts), so that a refused
     or unwritable destination costs nothing; see :mod:`coursekeeper.apps.output_folder`.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Output folder.
+    overwrite : bool, optional
+        Start over in a folder that holds another campaign.
     """
     return OutputFolder(out_dir, "campaign", resume=True, overwrite=overwrite,
                         patterns=CAMPAIGN_FILES)
@@ -412,7 +466,19 @@ def _read_plan(path: Path) -> dict | None:
 
 
 def assemble(out: Path, campaign: dict, runs: list[dict], digest: str) -> Path:
-    """Gather every chunk into ``runs.csv``, ``summary.csv`` and the figures."""
+    """Gather every chunk into ``runs.csv``, ``summary.csv`` and the figures.
+
+    Parameters
+    ----------
+    out : Path
+        The campaign's output folder, holding its chunks.
+    campaign : dict
+        Checked campaign table (:func:`validate_campaign`).
+    runs : list of dict
+        Planned runs (:func:`plan_runs`).
+    digest : str
+        The plan's fingerprint (:func:`plan_digest`).
+    """
     rows = []
     size = campaign["campaign"]["chunk_size"]
     for i in range(0, math.ceil(len(runs) / size)):
@@ -454,6 +520,11 @@ def summarise(rows: list[dict]) -> list[dict]:
 
     Runs that differ only in their sea seed, random draws and model-uncertainty
     factors are pooled. The interval is ``mean +- t(0.975, n-1) s / sqrt(n)``.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of ``runs.csv``.
     """
     from scipy import stats
 
@@ -479,7 +550,15 @@ def summarise(rows: list[dict]) -> list[dict]:
 
 
 def campaign_figures(rows: list[dict], out: Path) -> None:
-    """Yaw RMS against encounter angle (polar) and wave height; rudder vs yaw cost."""
+    """Yaw RMS against encounter angle (polar) and wave height; rudder vs yaw cost.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of ``runs.csv`` (inputs and metrics of every run).
+    out : Path
+        Folder the PNG figures are written to.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

@@ -66,6 +66,8 @@ def _add_scenario_options(p):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``coursekeeper`` command and its subcommands (``paper``,
+    ``simulate``, ``campaign``, ``manoeuvres``, ``autopilot``, ``shipsim`` ...)."""
     parser = _Parser(prog="coursekeeper", description="Ship course-keeping autopilots: "
                      "SMC, ASMC, ASMC+NDO and PID on a naval vessel in an ITTC sea.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -520,6 +522,19 @@ def _one_line(exc) -> str:
 
 
 def main(argv=None) -> int:
+    """The ``coursekeeper`` command: parse the arguments and run the subcommand.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments after the program name (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        Exit status: 0 on success, 2 for bad input (one line per problem on stderr),
+        130 when interrupted.
+    """
     from coursekeeper.apps.config import ConfigError
 
     t0 = time.perf_counter()

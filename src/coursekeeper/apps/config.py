@@ -44,7 +44,13 @@ SIGNALS_PER_CONTROLLER = 16
 
 
 class ConfigError(InputError):
-    """A configuration with one or more problems; ``problems`` lists them."""
+    """A configuration with one or more problems; ``problems`` lists them.
+
+    Parameters
+    ----------
+    problems : list of str
+        One line per problem, each naming ``section.key`` (joined into the message).
+    """
 
     def __init__(self, problems: list[str]):
         self.problems = list(problems)
@@ -250,6 +256,12 @@ paper_config = default_config
 def validate(config: dict) -> dict:
     """Check a (partial) configuration and return it completed with the defaults.
 
+    Parameters
+    ----------
+    config : dict
+        Configuration: sections of keys, in the configuration file's units (degrees,
+        knots at the edges).
+
     Raises
     ------
     ConfigError
@@ -383,6 +395,11 @@ def disturbance_source(config: dict) -> str:
     ``sea.disturbance = "auto"`` (the default) is strip theory on the 1-DOF model and
     the RAO table on the 4-DOF truth model, whose sway and roll loads only the RAO
     table gives.
+
+    Parameters
+    ----------
+    config : dict
+        Checked configuration (:func:`validate`).
     """
     chosen = config["sea"]["disturbance"]
     if chosen != "auto":
@@ -395,6 +412,13 @@ def read_toml(path, what: str = "config") -> dict:
 
     A missing file, a folder, a device, an unreadable, oversized or non-UTF-8 file
     and malformed TOML are each refused in one line naming the file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    what : str, optional
+        What the file is, for the messages (``"config"``, ``"campaign"`` ...).
     """
     import os
     import stat
@@ -436,18 +460,40 @@ def read_toml(path, what: str = "config") -> dict:
 
 
 def load_config(path) -> dict:
-    """Read, check and complete a TOML configuration file."""
+    """Read, check and complete a TOML configuration file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+    """
     return validate(read_toml(path, "config"))
 
 
 def dumps_config(config: dict) -> str:
-    """The configuration as TOML text (optional keys left unset are omitted)."""
+    """The configuration as TOML text (optional keys left unset are omitted).
+
+    Parameters
+    ----------
+    config : dict
+        Configuration: sections of keys, in the configuration file's units (degrees,
+        knots at the edges).
+    """
     clean = {s: {k: v for k, v in t.items() if v is not None} for s, t in config.items()}
     return tomli_w.dumps(clean)
 
 
 def merge(config: dict, overrides: dict) -> dict:
-    """A copy of ``config`` with ``{section: {key: value}}`` overrides applied."""
+    """A copy of ``config`` with ``{section: {key: value}}`` overrides applied.
+
+    Parameters
+    ----------
+    config : dict
+        Configuration: sections of keys, in the configuration file's units (degrees,
+        knots at the edges).
+    overrides : dict
+        ``{section: {key: value}}``, in the same units.
+    """
     out = copy.deepcopy(config)
     for section, table in overrides.items():
         out.setdefault(section, {}).update(table)
@@ -456,7 +502,35 @@ def merge(config: dict, overrides: dict) -> dict:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A checked configuration turned into SI objects (see :func:`build_scenario`)."""
+    """A checked configuration turned into SI objects (see :func:`build_scenario`).
+
+    Parameters
+    ----------
+    config : dict
+        The checked configuration it was built from.
+    vessel : Vessel
+        The ship.
+    plant : SteeringModel
+        Its steering model of eq 9 (also the autopilots' design model).
+    sea : SeaState
+        The sea.
+    components : WaveComponents
+        The seeded sea realisation.
+    load : WaveLoad
+        The wave yaw moment ``d`` (N m) from the configured source.
+    actuator : RudderActuator
+        Rudder machinery.
+    autopilots : dict of str to Autopilot
+        The controllers run, by name.
+    duration, dt, output_dt : float
+        Run length, integration step and output interval, s.
+    integrator : str
+        ``"rk4"`` or ``"solve_ivp"``.
+    psi0 : float
+        Initial heading, rad.
+    setpoint : float
+        Heading setpoint, rad.
+    """
 
     config: dict
     vessel: object
@@ -475,7 +549,17 @@ class Scenario:
 
 
 def make_autopilot(name: str, config: dict, design):
-    """Build the autopilot ``name`` from its configuration section."""
+    """Build the autopilot ``name`` from its configuration section.
+
+    Parameters
+    ----------
+    name : {"smc", "asmc", "asmc_ndo", "pid"}
+        Controller (:data:`CONTROLLER_NAMES`), also its section's name.
+    config : dict
+        Checked configuration.
+    design : SteeringModel
+        Design model of eq 9.
+    """
     from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
     from coursekeeper.autopilots.pid import PIDAutopilot
     from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
@@ -524,7 +608,14 @@ def _rudder(v: dict, rudder_cls):
 
 
 def build_scenario(config: dict) -> Scenario:
-    """Turn a configuration into vessel, sea realisation, wave load and autopilots (SI)."""
+    """Turn a configuration into vessel, sea realisation, wave load and autopilots (SI).
+
+    Parameters
+    ----------
+    config : dict
+        Checked configuration (:func:`validate`); degrees and knots become radians
+        and m/s here.
+    """
     import numpy as np
 
     from coursekeeper.ship.actuator import RudderActuator

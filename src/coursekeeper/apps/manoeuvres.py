@@ -105,7 +105,31 @@ def _run(plant: _Plant, rudder_order, duration, dt, actuator):
 
 @dataclass(frozen=True)
 class TurningCircle:
-    """Result of a turning-circle manoeuvre (SI; heading change measured from the start)."""
+    """Result of a turning-circle manoeuvre (SI; heading change measured from the start).
+
+    Parameters
+    ----------
+    t : ndarray
+        Times, s.
+    x, y : ndarray
+        Track in the earth frame, m (x along the initial course).
+    psi : ndarray
+        Heading, rad.
+    delta : ndarray
+        Applied rudder angle, rad.
+    advance : float
+        Distance along the initial course at a 90 deg heading change, m.
+    transfer : float
+        Distance across it at a 90 deg heading change, m.
+    tactical_diameter : float
+        Distance across the initial course at a 180 deg heading change, m.
+    steady_yaw_rate : float
+        Yaw rate at the end of the run, rad/s.
+    steady_speed : float
+        Speed at the end of the run, m/s.
+    steady_heel : float or None
+        Heel at the end of the run, rad (None for the 1-DOF model, which has no roll).
+    """
 
     t: np.ndarray
     x: np.ndarray
@@ -142,8 +166,12 @@ def turning_circle(model, *, speed: float | None = None, rudder: float = np.deg2
         Plant (for the 1-DOF model give ``speed``, m/s).
     rudder : float
         Rudder angle held, rad (negative: turn to starboard).
+    speed : float, optional
+        Forward speed of the 1-DOF model, m/s (the truth model has its own).
     duration, dt : float
         Length and RK4 step, s.
+    actuator : RudderActuator, optional
+        Rudder machinery (default :data:`MANOEUVRE_ACTUATOR`: 20 deg/s, 0.2 s lag).
     """
     plant = _Plant(model, speed)
     t, xs = _run(plant, lambda t, x, o: rudder, duration, dt, actuator)
@@ -163,7 +191,19 @@ def turning_circle(model, *, speed: float | None = None, rudder: float = np.deg2
 
 @dataclass(frozen=True)
 class ZigZag:
-    """Result of a zig-zag manoeuvre; overshoots in rad."""
+    """Result of a zig-zag manoeuvre.
+
+    Parameters
+    ----------
+    t : ndarray
+        Times, s.
+    psi : ndarray
+        Heading change from the start, rad.
+    delta : ndarray
+        Applied rudder angle, rad.
+    overshoots : tuple of float
+        Heading excursions beyond the switching angle after each reversal, rad.
+    """
 
     t: np.ndarray
     psi: np.ndarray
@@ -179,6 +219,21 @@ def zigzag(model, *, speed: float | None = None, rudder: float = np.deg2rad(20.0
     The rudder is reversed each time the heading change passes ``switch`` in the
     direction it is turning; an overshoot is the heading excursion beyond
     ``switch`` after a reversal.
+
+    Parameters
+    ----------
+    model : SteeringModel or FourDofVessel
+        Plant (for the 1-DOF model give ``speed``, m/s).
+    speed : float, optional
+        Forward speed of the 1-DOF model, m/s.
+    rudder : float, optional
+        Rudder angle, rad (20 deg by default).
+    switch : float, optional
+        Heading change at which the rudder is reversed, rad (20 deg by default).
+    duration, dt : float, optional
+        Length and RK4 step, s.
+    actuator : RudderActuator, optional
+        Rudder machinery (default :data:`MANOEUVRE_ACTUATOR`: 20 deg/s, 0.2 s lag).
     """
     plant = _Plant(model, speed)
     state = {"sign": -1.0, "reversed_at": []}  # -1: rudder to starboard, turning to starboard
@@ -207,7 +262,17 @@ def zigzag(model, *, speed: float | None = None, rudder: float = np.deg2rad(20.0
 
 
 def imo_check(lpp: float, circle: TurningCircle, zz10: ZigZag, zz20: ZigZag) -> dict:
-    """Measured values beside the IMO limits, with pass/fail."""
+    """Measured values beside the IMO limits (MSC.137(76)), with pass/fail.
+
+    Parameters
+    ----------
+    lpp : float
+        Length between perpendiculars, m (the limits scale with it).
+    circle : TurningCircle
+        The 35 deg turning circle.
+    zz10, zz20 : ZigZag
+        The 10/10 and 20/20 zig-zags.
+    """
     rows = {
         "advance_per_L": circle.advance / lpp,
         "tactical_diameter_per_L": circle.tactical_diameter / lpp,
@@ -226,6 +291,15 @@ def manoeuvre_report(out_dir, *, dt: float = 0.05, overwrite: bool = False) -> d
     ``manoeuvres.md`` into ``out_dir`` (whole or not at all; a previous output is
     replaced only with ``overwrite``, see :mod:`coursekeeper.apps.output_folder`) and
     returns the JSON content.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Output folder.
+    dt : float, optional
+        RK4 step, s.
+    overwrite : bool, optional
+        Replace a previous output of this command in ``out_dir``.
     """
     from coursekeeper.apps.output_folder import OutputFolder
 

@@ -50,12 +50,26 @@ def _umask() -> int:
 
 
 def ordinary_mode(path, *, folder: bool) -> None:
-    """Give ``path`` the permissions of a file or folder made under the user's umask."""
+    """Give ``path`` the permissions of a file or folder made under the user's umask.
+
+    Parameters
+    ----------
+    path : str or Path
+        File or folder.
+    folder : bool
+        Whether it is a folder (mode 0o777 less the umask, else 0o666 less the umask).
+    """
     os.chmod(path, (0o777 if folder else 0o666) & ~_umask())
 
 
 def read_manifest(folder) -> dict | None:
-    """The manifest of ``folder`` if it holds a valid one, else None (never raises)."""
+    """The manifest of ``folder`` if it holds a valid one, else None (never raises).
+
+    Parameters
+    ----------
+    folder : str or Path
+        The output folder.
+    """
     path = Path(folder) / MANIFEST_NAME
     try:
         if not path.is_file() or path.stat().st_size > 10 << 20:
@@ -73,7 +87,18 @@ def read_manifest(folder) -> dict | None:
 
 
 def write_manifest(folder, command: str, *, patterns=()) -> None:
-    """Write the manifest listing every file now in ``folder`` (relative POSIX paths)."""
+    """Write the manifest listing every file now in ``folder`` (relative POSIX paths).
+
+    Parameters
+    ----------
+    folder : str or Path
+        The output folder.
+    command : str
+        The command that wrote it (``"paper"``, ``"simulate"`` ...).
+    patterns : iterable of str, optional
+        :mod:`fnmatch` patterns of further entries the command owns (files it may add
+        later, as a resumable campaign does).
+    """
     folder = Path(folder)
     files = sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*")
                    if p.is_file() and p.name != MANIFEST_NAME)
@@ -91,7 +116,15 @@ def _contents(folder: Path) -> list[str]:
 
 def foreign_entries(folder, manifest: dict) -> list[str]:
     """Entries of ``folder`` that its manifest does not account for (files not written by
-    the command, links, foreign folders)."""
+    the command, links, foreign folders).
+
+    Parameters
+    ----------
+    folder : str or Path
+        The output folder.
+    manifest : dict
+        Its manifest (:func:`read_manifest`).
+    """
     folder = Path(folder)
     owned = set(manifest["files"]) | {MANIFEST_NAME}
     patterns = manifest.get("patterns", [])

@@ -41,6 +41,13 @@ def run_scenario(scenario: Scenario, *, progress=None) -> dict:
     surge-sway-roll-yaw truth model (:func:`coursekeeper.engine.truth_loop.simulate_truth`) in
     the sway, roll and yaw wave forces of the RAO table for the same sea
     realisation; the results then also carry ``u``, ``v``, ``p`` and ``phi``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Sea, plant and autopilots (:func:`~coursekeeper.apps.config.build_scenario`).
+    progress : callable, optional
+        Called with one line of text per run (progress messages); None: silent.
     """
     truth = loads = None
     if scenario.config["simulation"]["plant"] == "4dof":
@@ -74,6 +81,11 @@ def run_scenario(scenario: Scenario, *, progress=None) -> dict:
 def controller_metrics(results: dict) -> dict:
     """Metrics of each run, fit for ``metrics.json``.
 
+    Parameters
+    ----------
+    results : dict of str to SimulationResult
+        The runs, by controller name.
+
     Returns
     -------
     dict of str to dict
@@ -87,7 +99,13 @@ def controller_metrics(results: dict) -> dict:
 
 
 def pct_change(new: float, old: float) -> float:
-    """Relative change from ``old`` to ``new``, %."""
+    """Relative change from ``old`` to ``new``, %: ``100 (new - old) / old``.
+
+    Parameters
+    ----------
+    new, old : float
+        The two values, of one unit.
+    """
     return 100.0 * (new - old) / old
 
 
@@ -97,6 +115,14 @@ def evaluate_claims(metrics: dict, convergence: dict | None = None) -> list:
     ``holds`` is judged on the claim's substance: a yaw reduction at least half the
     claimed one; a rudder-cost increase of at most twice the claimed one; an NDO
     error within a factor two of 5 %; ASMC+NDO settling first after a heading change.
+
+    Parameters
+    ----------
+    metrics : dict of str to dict
+        Per-controller metrics (:func:`controller_metrics`).
+    convergence : dict, optional
+        Settling times after a heading change (:func:`convergence_times`); without
+        them the convergence claim is not judged.
     """
     claims = []
     if "asmc" in metrics and "asmc_ndo" in metrics:
@@ -186,6 +212,15 @@ def metrics_document(scenario: Scenario, metrics: dict, claims: list) -> dict:
     applied (the RAO yaw moment on the truth model, whatever ``sea.disturbance``
     was configured to). Controller metrics are floats, or ``null`` with a reason
     (:func:`coursekeeper.engine.metrics.document_metrics`).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        What was run.
+    metrics : dict of str to dict
+        Per-controller metrics (:func:`controller_metrics`).
+    claims : list
+        The claims judged by :func:`evaluate_claims`.
     """
     from coursekeeper.engine.metrics import document_metrics
 
@@ -255,7 +290,23 @@ def _write_timeseries(path, results):
 
 def write_paper_files(folder, scenario: Scenario, results: dict, document: dict,
                       report_text: str, extra_figures=None) -> None:
-    """Write every output file into the existing folder ``folder``."""
+    """Write every output file into the existing folder ``folder``.
+
+    Parameters
+    ----------
+    folder : Path
+        Existing folder.
+    scenario : Scenario
+        What was run (:func:`~coursekeeper.apps.config.build_scenario`).
+    results : dict of str to SimulationResult
+        The runs, by controller name (:func:`run_scenario`).
+    document : dict
+        The ``metrics.json`` content (:func:`metrics_document`).
+    report_text : str
+        The ``report.md`` content (Markdown).
+    extra_figures : iterable of callable, optional
+        Each called with the folder, to draw further figures into it.
+    """
     tmp = Path(folder)
     plots.figure_yaw(results, tmp / "fig3_yaw.png")
     plots.figure_rudder(results, tmp / "fig4_rudder.png", scenario.actuator.max_angle)
@@ -279,6 +330,25 @@ def write_paper_outputs(out_dir, scenario: Scenario, results: dict, document: di
     The folder rules of :class:`~coursekeeper.apps.output_folder.OutputFolder` apply:
     nothing the program did not write is deleted or overwritten, and a previous
     output of ``command`` is replaced only with ``overwrite=True``.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Output folder (made if missing).
+    scenario : Scenario
+        What was run (:func:`~coursekeeper.apps.config.build_scenario`).
+    results : dict of str to SimulationResult
+        The runs, by controller name (:func:`run_scenario`).
+    document : dict
+        The ``metrics.json`` content (:func:`metrics_document`).
+    report_text : str
+        The ``report.md`` content (Markdown).
+    extra_figures : iterable of callable, optional
+        Each called with the folder, to draw further figures into it.
+    command : str, optional
+        Name of the command recorded in the folder's manifest.
+    overwrite : bool, optional
+        Replace a previous output of ``command``.
     """
     with OutputFolder(out_dir, command, overwrite=overwrite) as staging:
         write_paper_files(staging, scenario, results, document, report_text, extra_figures)
@@ -286,7 +356,15 @@ def write_paper_outputs(out_dir, scenario: Scenario, results: dict, document: di
 
 
 def run_paper(config: dict, *, progress=None) -> tuple[Scenario, dict, dict]:
-    """Build the scenario, simulate it, and assemble ``metrics.json`` (no files)."""
+    """Build the scenario, simulate it, and assemble ``metrics.json`` (no files).
+
+    Parameters
+    ----------
+    config : dict
+        Checked configuration (:func:`~coursekeeper.apps.config.validate`).
+    progress : callable, optional
+        Called with one line of text per run (progress messages); None: silent.
+    """
     scenario = build_scenario(config)
     results = run_scenario(scenario, progress=progress)
     metrics = controller_metrics(results)

@@ -27,7 +27,15 @@ def _each(results):
 
 
 def figure_yaw(results, path):
-    """Figure 3: heading error of each autopilot, deg."""
+    """Figure 3: heading error of each autopilot, deg.
+
+    Parameters
+    ----------
+    results : dict of str to SimulationResult
+        The runs, by controller name.
+    path : str or Path
+        PNG file to write.
+    """
     fig, ax = plt.subplots(figsize=(8, 3.6))
     for _, res, style in _each(results):
         ax.plot(res.t, np.rad2deg(res.heading_error), **style)
@@ -39,7 +47,17 @@ def figure_yaw(results, path):
 
 
 def figure_rudder(results, path, max_angle):
-    """Figure 4: applied rudder angle, deg, with the limit."""
+    """Figure 4: applied rudder angle, deg, with the limit.
+
+    Parameters
+    ----------
+    results : dict of str to SimulationResult
+        The runs, by controller name.
+    path : str or Path
+        PNG file to write.
+    max_angle : float
+        Rudder limit, rad (drawn in degrees).
+    """
     fig, ax = plt.subplots(figsize=(8, 3.6))
     for _, res, style in _each(results):
         ax.plot(res.t, np.rad2deg(res.delta), **style)
@@ -53,7 +71,15 @@ def figure_rudder(results, path, max_angle):
 
 
 def figure_sliding(results, path):
-    """Figure 5: (a) sliding variable, deg/s; (b) switching gain estimate, deg/s^2."""
+    """Figure 5: (a) sliding variable, deg/s; (b) switching gain estimate, deg/s^2.
+
+    Parameters
+    ----------
+    results : dict of str to SimulationResult
+        The runs, by controller name.
+    path : str or Path
+        PNG file to write.
+    """
     fig, (a, b) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     for name, res, style in _each(results):
         if "s" in res.signals:
@@ -69,7 +95,15 @@ def figure_sliding(results, path):
 
 
 def figure_ndo(result, path):
-    """Figure 6: (a) wave yaw moment and NDO estimate, N m; (b) estimation error, N m."""
+    """Figure 6: (a) wave yaw moment and NDO estimate, N m; (b) estimation error, N m.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The ASMC+NDO run (with ``d`` and ``d_hat``).
+    path : str or Path
+        PNG file to write.
+    """
     fig, (a, b) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     a.plot(result.t, result.d / 1e6, lw=0.9, label="d (wave yaw moment)")
     a.plot(result.t, result.d_hat / 1e6, lw=0.9, ls="--", label="d̂ (NDO estimate)")
@@ -83,7 +117,22 @@ def figure_ndo(result, path):
 
 
 def figure_sweep(x, series, path, xlabel, title):
-    """A report figure: each series ``(label, mean, low, high)`` against ``x``."""
+    """A report figure: each series ``(label, mean, low, high)`` against ``x``.
+
+    Parameters
+    ----------
+    x : array_like
+        Abscissae, in the unit named by ``xlabel``.
+    series : iterable of tuple
+        ``(label, mean, low, high)``: legend text, and the mean and 95 % interval
+        bounds at each ``x``.
+    path : str or Path
+        PNG file to write.
+    xlabel : str
+        Label of the x axis, with its unit.
+    title : str
+        Figure title.
+    """
     fig, ax = plt.subplots(figsize=(7, 4))
     for label, mean, low, high in series:
         ax.plot(x, mean, marker="o", label=label)

@@ -49,7 +49,24 @@ def _stats(values):
 
 
 def sweep(config, section, key, values, seeds):
-    """ASMC vs ASMC+NDO over ``values`` of ``section.key`` and ``seeds``."""
+    """ASMC vs ASMC+NDO over ``values`` of ``section.key`` and ``seeds``.
+
+    Parameters
+    ----------
+    config : dict
+        Checked configuration (:func:`~coursekeeper.apps.config.validate`).
+    section, key : str
+        Configuration entry swept (e.g. ``"sea"``, ``"hs_m"``).
+    values : sequence
+        Its values, in the configuration's units.
+    seeds : sequence of int
+        Sea seeds run at each value.
+
+    Returns
+    -------
+    list of dict
+        One row per value and seed, with both controllers' metrics.
+    """
     rows = []
     for value in values:
         for seed in seeds:
@@ -61,14 +78,30 @@ def sweep(config, section, key, values, seeds):
 
 
 def summarise(rows, key, field):
-    """Mean and 95 % interval of ``field`` per value of ``key``."""
+    """Mean and 95 % interval of ``field`` per value of ``key``.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`sweep`.
+    key : str
+        Swept key, grouping the rows.
+    field : str
+        Metric summarised.
+    """
     values = sorted({r[key] for r in rows})
     stats = [_stats([r[field] for r in rows if r[key] == v]) for v in values]
     return values, stats
 
 
 def printed_equation_loads(config):
-    """Yaw-moment loads with each printed (uncorrected) equation, for comparison."""
+    """Yaw-moment loads with each printed (uncorrected) equation, for comparison.
+
+    Parameters
+    ----------
+    config : dict
+        Checked configuration (:func:`~coursekeeper.apps.config.validate`).
+    """
     sc = build_scenario(config)
     comp, sea, u = sc.components, sc.sea, sc.vessel.speed
     from coursekeeper.ship.hull import naval_vessel_sections
@@ -91,7 +124,21 @@ def printed_equation_loads(config):
 
 def run_experiments(config, *, seeds=(1, 2, 3), hs_values=(1.0, 2.0, 4.0, 6.0, 8.0, 10.0),
                     limits_deg=(10.0, 15.0, 20.0, 35.0), progress=None):
-    """Run every report experiment; returns a dict of tables."""
+    """Run every report experiment; returns a dict of tables.
+
+    Parameters
+    ----------
+    config : dict
+        Checked configuration (:func:`~coursekeeper.apps.config.validate`).
+    seeds : sequence of int, optional
+        Sea seeds per point of each sweep.
+    hs_values : sequence of float, optional
+        Significant wave heights of the NDO-benefit sweep, m.
+    limits_deg : sequence of float, optional
+        Rudder limits of the rudder-limit sweep, deg (configuration edge).
+    progress : callable, optional
+        Called with one line of text per step; None: silent.
+    """
     say = progress or (lambda msg: None)
     exp = {}
     say("report: NDO benefit against wave height")
@@ -136,7 +183,13 @@ def run_experiments(config, *, seeds=(1, 2, 3), hs_values=(1.0, 2.0, 4.0, 6.0, 8
 
 
 def experiment_figures(exp):
-    """Callables that draw the report's figures into a folder."""
+    """Callables that draw the report's figures into a folder.
+
+    Parameters
+    ----------
+    exp : dict
+        Tables of :func:`run_experiments`.
+    """
     def hs_figure(folder):
         for key, name, label in (("hs", "ndo_vs_hs.png", "significant wave height Hs [m]"),
                                  ("limit", "ndo_vs_rudder_limit.png", "rudder limit [deg]")):
@@ -156,7 +209,17 @@ def _fmt(x, nd=3):
 
 
 def render_report(document, exp, config) -> str:
-    """The ``report.md`` text."""
+    """The ``report.md`` text.
+
+    Parameters
+    ----------
+    document : dict
+        The ``metrics.json`` content (:func:`~coursekeeper.apps.paper.metrics_document`).
+    exp : dict
+        Tables of :func:`run_experiments`.
+    config : dict
+        Checked configuration (:func:`~coursekeeper.apps.config.validate`).
+    """
     sim = config["simulation"]
     lines = ["# Reproduction report: Section IV", "",
              f"Scenario: {document['vessel']['name']} at {document['vessel']['speed_kn']:.1f} kn, "

@@ -146,7 +146,13 @@ def source_comparison(config=None, seeds=(1,), *, headings_deg=DEFAULT_HEADINGS_
 
 
 def comparison_markdown(data: dict) -> str:
-    """The yaw-moment RMS of :func:`source_comparison` as a Markdown table (MN m)."""
+    """The yaw-moment RMS of :func:`source_comparison` as a Markdown table (MN m).
+
+    Parameters
+    ----------
+    data : dict
+        What :func:`source_comparison` returns.
+    """
     cols = data["sources"]
     lines = ["| heading [deg] | " + " | ".join(data["labels"][s] for s in cols) + " |",
              "|---:|" + "---:|" * len(cols)]

@@ -55,7 +55,13 @@ SIGNALS_PER_CONTROLLER = 16
 
 
 class ConfigError(InputError):
-    """A configuration with one or more problems; ``problems`` lists them."""
+    """A configuration with one or more problems; ``problems`` lists them.
+
+    Parameters
+    ----------
+    problems : list of str
+        One line per problem, each naming ``section.key`` (joined into the message).
+    """
 
     def __init__(self, problems: list[str]):
         self.problems = list(problems)
@@ -268,6 +274,12 @@ paper_config = default_config
 def validate(config: dict) -> dict:
     """Check a (partial) configuration and return it completed with the defaults.
 
+    Parameters
+    ----------
+    config : dict
+        Configuration: sections of keys, in the configuration file's units (degrees,
+        knots at the edges).
+
     Raises
     ------
     ConfigError
@@ -401,6 +413,11 @@ def disturbance_source(config: dict) -> str:
     ``sea.disturbance = "auto"`` (the default) is strip theory on the 1-DOF model and
     the RAO table on the 4-DOF truth model, whose sway and roll loads only the RAO
     table gives.
+
+    Parameters
+    ----------
+    config : dict
+        Checked configuration (:func:`validate`).
     """
     chosen = config["sea"]["disturbance"]
     if chosen != "auto":
@@ -413,6 +430,13 @@ def read_toml(path, what: str = "config") -> dict:
 
     A missing file, a folder, a device, an unreadable, oversized or non-UTF-8 file
     and malformed TOML are each refused in one line naming the file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    what : str, optional
+        What the file is, for the messages (``"config"``, ``"campaign"`` ...).
     """
     import os
     import stat
@@ -454,18 +478,40 @@ def read_toml(path, what: str = "config") -> dict:
 
 
 def load_config(path) -> dict:
-    """Read, check and complete a TOML configuration file."""
+    """Read, check and complete a TOML configuration file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+    """
     return validate(read_toml(path, "config"))
 
 
 def dumps_config(config: dict) -> str:
-    """The configuration as TOML text (optional keys left unset are omitted)."""
+    """The configuration as TOML text (optional keys left unset are omitted).
+
+    Parameters
+    ----------
+    config : dict
+        Configuration: sections of keys, in the configuration file's units (degrees,
+        knots at the edges).
+    """
     clean = {s: {k: v for k, v in t.items() if v is not None} for s, t in config.items()}
     return tomli_w.dumps(clean)
 
 
 def merge(config: dict, overrides: dict) -> dict:
-    """A copy of ``config`` with ``{section: {key: value}}`` overrides applied."""
+    """A copy of ``config`` with ``{section: {key: value}}`` overrides applied.
+
+    Parameters
+    ----------
+    config : dict
+        Configuration: sections of keys, in the configuration file's units (degrees,
+        knots at the edges).
+    overrides : dict
+        ``{section: {key: value}}``, in the same units.
+    """
     out = copy.deepcopy(config)
     for section, table in overrides.items():
         out.setdefault(section, {}).update(table)
@@ -588,7 +634,14 @@ def _rudder(v: dict, rudder_cls):
 
 
 def build_scenario(config: dict) -> Scenario:
-    """Turn a configuration into vessel, sea realisation, wave load and autopilots (SI)."""
+    """Turn a configuration into vessel, sea realisation, wave load and autopilots (SI).
+
+    Parameters
+    ----------
+    config : dict
+        Checked configuration (:func:`validate`); degrees and knots become radians
+        and m/s here.
+    """
     import numpy as np
 
     from coursekeeper.ship.actuator import RudderActuator
@@ -653,3 +706,10 @@ def build_scenario(config: dict) -> Scenario:
         output_dt=sim["output_dt_s"], integrator=sim["integrator"],
         psi0=np.deg2rad(sim["psi0_deg"]), setpoint=np.deg2rad(sim["setpoint_deg"]),
     )
+
+
+__all__ = ["CONTROLLER_NAMES", "FINITE", "MAX_COMPONENTS", "MAX_CONFIG_BYTES", "MAX_STORED_VALUES",
+           "MAX_WORK", "POSITIVE", "SCHEMA", "SIGNALS_PER_CONTROLLER", "WORK_RATE", "ConfigError",
+           "Scenario", "build_scenario", "default_config", "disturbance_source", "dumps_config",
+           "load_config", "make_autopilot", "merge", "paper_config", "read_toml", "reference_table",
+           "run_size_problems", "validate"]

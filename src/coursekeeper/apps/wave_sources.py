@@ -146,7 +146,13 @@ def source_comparison(config=None, seeds=(1,), *, headings_deg=DEFAULT_HEADINGS_
 
 
 def comparison_markdown(data: dict) -> str:
-    """The yaw-moment RMS of :func:`source_comparison` as a Markdown table (MN m)."""
+    """The yaw-moment RMS of :func:`source_comparison` as a Markdown table (MN m).
+
+    Parameters
+    ----------
+    data : dict
+        What :func:`source_comparison` returns.
+    """
     cols = data["sources"]
     lines = ["| heading [deg] | " + " | ".join(data["labels"][s] for s in cols) + " |",
              "|---:|" + "---:|" * len(cols)]
@@ -212,3 +218,6 @@ def draw(folder, data: dict | None = None, name: str = "wave_load_sources.png") 
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
+
+
+__all__ = ["SOURCES", "SOURCE_LABELS", "comparison_markdown", "draw", "source_comparison"]

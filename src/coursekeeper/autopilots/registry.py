@@ -25,7 +25,8 @@ from coursekeeper.autopilots.pid import PIDAutopilot
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
 from coursekeeper.validation import InputError
 
-__all__ = ["ControllerSpec", "CONTROLLERS", "NAMES", "defaults", "make", "spec", "signal_names"]
+__all__ = ["ControllerSpec", "CONTROLLERS", "NAMES", "OBSERVERS", "defaults", "make", "spec",
+           "signal_names"]
 
 
 @dataclass(frozen=True)
@@ -94,7 +95,13 @@ OBSERVERS = (NonlinearDisturbanceObserver,)
 
 
 def spec(name: str) -> ControllerSpec:
-    """The :class:`ControllerSpec` of ``name``; an unknown name is an :class:`InputError`."""
+    """The :class:`ControllerSpec` of ``name``; an unknown name is an :class:`InputError`.
+
+    Parameters
+    ----------
+    name : str
+        A controller name of :data:`NAMES`.
+    """
     if name not in CONTROLLERS:
         raise InputError(f"controller must be one of {list(NAMES)}, got {name!r}")
     return CONTROLLERS[name]

@@ -95,6 +95,11 @@ class SimulationResult(SignalAttributes):
         stored samples only if they are every step (``output_dt = dt``) or the result
         says nothing of its step.
 
+        Parameters
+        ----------
+        step_change : float
+            Size of the heading change started at ``t = 0``, rad.
+
         Raises
         ------
         ValueError
@@ -142,3 +147,6 @@ def loop_signals(psi, r, psi_d, delta_cmd, delta, d, controller_signals=None, **
                "delta_cmd": delta_cmd, "delta": delta, "d": d,
                **(controller_signals or {}), **plant}
     return {k: np.asarray(v, dtype=float) for k, v in signals.items()}
+
+
+__all__ = ["SignalAttributes", "SimulationResult", "loop_signals"]

@@ -283,3 +283,6 @@ def _signals(loop: _ClosedLoop, t, y, d, setpoint, psi_d_of_t) -> dict:
     cmd = np.asarray(loop.autopilot.command(t, xc, psi, r, psi_d), dtype=float)
     return loop_signals(psi, r, psi_d, cmd, loop.applied_rudder(y, cmd), d,
                         loop.autopilot.diagnostics(t, xc, psi, r, psi_d))
+
+
+__all__ = ["INTEGRATORS", "simulate"]

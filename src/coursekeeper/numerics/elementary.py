@@ -127,6 +127,11 @@ def tanh(x):
 
     Compiled, it is :func:`fast_tanh` (plain arithmetic, within 2 ulp of
     :func:`numpy.tanh`), which vectorises where a libm call cannot.
+
+    Parameters
+    ----------
+    x : float or ndarray
+        Argument, dimensionless.
     """
     return np.tanh(x)
 
@@ -134,3 +139,6 @@ def tanh(x):
 @compiled_form(tanh)
 def _tanh(x):
     return lambda x: fast_tanh(x)
+
+
+__all__ = ["TANH_SATURATE", "TANH_SMALL", "fast_tanh", "pow2", "tanh"]

@@ -123,3 +123,6 @@ def stack_loads(loads) -> tuple:
             for a, src in zip(arrays, (w.omega_e, w.cos_amp, w.sin_amp, w.phase), strict=True):
                 a[i, :w.n_components] = src
     return arrays
+
+
+__all__ = ["WaveLoad", "stack_loads"]

@@ -264,7 +264,7 @@ def test_configuration_reference_is_the_schema():
 
     from coursekeeper.apps.config import reference_table
 
-    doc = (Path(__file__).parent.parent / "docs" / "configuration.md").read_text()
+    doc = (Path(__file__).parents[2] / "docs" / "configuration.md").read_text()
     assert reference_table() in doc
 
 

@@ -202,6 +202,7 @@ def test_address_parsing_and_cli_errors(capsys):
     assert "--controller must be" in err and "hs_m" in err and "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_sensor_noise_makes_the_fast_observer_work_the_rudder(wave_load):
     """Gyro 0.1 deg and rate-of-turn 2 deg/min noise: the a = 30 observer turns it into
     rudder motion (more than doubles its RMS); a = 5 filters it. Same seed, same run."""

@@ -150,6 +150,7 @@ def dask_client():
     cluster.close()
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_the_in_process_table(small, reference, dask_client, tmp_path):
     out = tmp_path / "dask"
     run_campaign(small, out, client=dask_client, progress=False)

@@ -156,7 +156,7 @@ def test_numpy_fallback_equals_numba(monkeypatch, loads):
     assert_metrics_close(single_fallback.metrics(), single_native.metrics())
 
 
-@pytest.mark.skipif(not HAS_NUMBA, reason="a 3-hour run needs the compiled loop")
+@pytest.mark.numba
 def test_phase_recurrence_holds_over_three_hours(loads):
     res = simulate_batch(MODEL, AsmcNdoAutopilot(MODEL), loads=loads[0], duration=10800.0,
                          output="timeseries", output_dt=60.0)

@@ -99,6 +99,7 @@ def test_zigzag_overshoot_is_the_heading_peak_beyond_the_switch():
     assert z.overshoots[1] == pytest.approx(-trough - np.deg2rad(20.0), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_manoeuvres_command_writes_figures_and_imo_table(tmp_path):
     from coursekeeper.apps.cli import main
 
@@ -117,7 +118,7 @@ def _rao_loads(seed=1):
     return rao_wave_loads(realise(sea, seed), sea.heading, NAVAL_VESSEL.speed)
 
 
-@pytest.mark.skipif(not HAS_NUMBA, reason="needs numba")
+@pytest.mark.numba
 @pytest.mark.parametrize(
     "make, actuator",
     [

@@ -8,23 +8,13 @@ from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingMod
 from coursekeeper.engine.metrics import step_response_metrics
 from coursekeeper.engine.simulate import simulate
 from coursekeeper.ship.actuator import RudderActuator
-from coursekeeper.ship.hull import naval_vessel_sections
 from coursekeeper.ship.vessel import NAVAL_VESSEL
-from coursekeeper.waves.sea import realise
-from coursekeeper.waves.spectra import SeaState
-from coursekeeper.waves.strip import strip_wave_load
 
 MODEL = NAVAL_VESSEL.steering_model()
 DEG = np.pi / 180
 
 
-@pytest.fixture(scope="module")
-def paper_load():
-    sea = SeaState()  # ITTC, Hs 4 m, T1 8 s, 60 components, 135 deg
-    components = realise(sea, np.random.default_rng(1))
-    return strip_wave_load(components, sea.heading, NAVAL_VESSEL.speed, naval_vessel_sections())
-
-
+@pytest.mark.slow
 def test_rk4_agrees_with_solve_ivp_on_paper_scenario(paper_load):
     ap = AsmcNdoAutopilot(MODEL)
     rk4 = simulate(MODEL, ap, load=paper_load, duration=60.0, dt=0.01, output_dt=0.1)

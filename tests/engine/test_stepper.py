@@ -9,9 +9,6 @@ from coursekeeper.engine.stepper import HeldRudderFleet, HeldRudderShip
 from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.ship.truth import FourDofVessel, four_dof_rhs, initial_state
 from coursekeeper.ship.vessel import NAVAL_VESSEL
-from coursekeeper.waves.rao import rao_wave_loads
-from coursekeeper.waves.sea import realise
-from coursekeeper.waves.spectra import SeaState
 from coursekeeper.waves.wave_load import WaveLoad
 
 MODEL = NAVAL_VESSEL.steering_model()
@@ -20,9 +17,8 @@ DEG = np.pi / 180
 
 
 @pytest.fixture(scope="module")
-def rao_loads():
-    sea = SeaState()
-    return rao_wave_loads(realise(sea, 3), sea.heading, NAVAL_VESSEL.speed)
+def rao_loads(rao_loads_of):
+    return rao_loads_of(3)
 
 
 @pytest.mark.parametrize("waves", [False, True], ids=["calm", "waves"])

@@ -29,8 +29,6 @@ from coursekeeper.numerics import jit as _jit
 from coursekeeper.ship.truth import FourDofVessel
 from coursekeeper.ship.vessel import NAVAL_VESSEL
 from coursekeeper.waves.rao import rao_wave_loads
-from coursekeeper.waves.sea import realise
-from coursekeeper.waves.spectra import SeaState
 from coursekeeper.waves.wave_load import WaveLoad
 
 MODEL = NAVAL_VESSEL.steering_model()
@@ -62,9 +60,8 @@ def load():
 
 
 @pytest.fixture(scope="module")
-def rao_loads():
-    sea = SeaState()
-    return rao_wave_loads(realise(sea, 2), sea.heading, NAVAL_VESSEL.speed)
+def rao_loads(rao_loads_of):
+    return rao_loads_of(2)
 
 
 def assert_same_metrics(runs, step=CHANGE, rel=1e-9):
@@ -129,7 +126,7 @@ def test_solve_ivp_metrics_come_from_its_dense_output_at_every_step(load):
 
 @pytest.mark.parametrize("name", list(CONTROLLERS))
 @pytest.mark.parametrize("engine", [
-    pytest.param("numba", marks=pytest.mark.skipif(not HAS_NUMBA, reason="needs numba")),
+    pytest.param("numba", marks=pytest.mark.numba),
     "numpy"])
 def test_truth_model_metrics_do_not_depend_on_output_dt(name, engine, rao_loads):
     duration = 30.0 if engine == "numba" else 4.0

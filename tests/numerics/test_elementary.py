@@ -42,7 +42,7 @@ def test_fast_tanh_is_odd_and_saturates(points):
     assert fast_tanh(tiny) == tiny  # tanh(x) = x to double precision near 0
 
 
-@pytest.mark.skipif(not _jit.numba_available(), reason="needs numba")
+@pytest.mark.numba
 def test_compiled_tanh_is_the_inline_arithmetic_within_two_ulp(points):
     """Compiled kernels get fast_tanh (products may be fused there), numpy gets np.tanh."""
     import numba

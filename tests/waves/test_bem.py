@@ -133,6 +133,7 @@ def test_froude_krylov_box_barge_sway_closed_form():
     assert abs(fk[1, 0, 0] - expected) / abs(expected) < 0.01
 
 
+@pytest.mark.slow
 def test_mesh_refinement_converges():
     pytest.importorskip("capytaine")
     omega, beta = [1.0], [math.radians(135.0)]
@@ -145,6 +146,7 @@ def test_mesh_refinement_converges():
     assert d2 / abs(yaw[2]) < 0.02
 
 
+@pytest.mark.slow
 def test_packaged_table_equals_a_fresh_computation():
     """Three frequencies of the packaged table, solved again at its resolution, with lid."""
     pytest.importorskip("capytaine")
@@ -259,6 +261,7 @@ def _write_gdf(path, vertices, faces):
     path.write_text("\n".join(lines) + "\n")
 
 
+@pytest.mark.slow
 def test_hydro_command_writes_a_table_the_config_reads(tmp_path):
     pytest.importorskip("capytaine")
     from coursekeeper.apps.cli import main

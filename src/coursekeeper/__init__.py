@@ -12,7 +12,7 @@ re-exports its own main names. Importing the package needs neither numba, matplo
 any optional dependency (pynmea2, gymnasium, capytaine, dask).
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
 from coursekeeper.autopilots.pid import PIDAutopilot

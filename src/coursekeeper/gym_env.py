@@ -56,7 +56,7 @@ from gymnasium.vector.utils import batch_space
 
 from coursekeeper.engine.stepper import HeldRudderFleet, HeldRudderShip
 from coursekeeper.ship.actuator import RudderActuator
-from coursekeeper.ship.hull import HullSections, naval_vessel_sections, parametric_hull
+from coursekeeper.ship.hull import HullSections, stand_in_hull
 from coursekeeper.ship.truth import FourDofVessel
 from coursekeeper.ship.vessel import NAVAL_VESSEL, Vessel
 from coursekeeper.units import wrap_angle
@@ -145,12 +145,8 @@ class CourseKeepingEnv(gym.Env):
         self.heading_noise = non_negative("heading_noise", heading_noise)
         self.rate_noise = non_negative("rate_noise", rate_noise)
         self.sea, self.vessel, self.render_mode = sea, vessel, render_mode
-        if hull is None and vessel == NAVAL_VESSEL:
-            hull = naval_vessel_sections()
-        elif hull is None:  # level floating: the centre of buoyancy under the CG
-            hull = parametric_hull(vessel.lpp, vessel.beam, vessel.draught, vessel.displacement,
-                                   x_origin_from_ap=vessel.lcg - vessel.xg,
-                                   lcb_from_ap=vessel.lcg, name="vessel parametric")
+        if hull is None:  # the packaged table, or a stand-in of the vessel's size
+            hull = stand_in_hull(vessel)
         if not isinstance(hull, HullSections):
             raise InputError(f"hull must be HullSections, got {hull!r}")
         self.hull = hull

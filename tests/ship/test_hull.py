@@ -170,3 +170,18 @@ def test_packaged_example_is_the_parametric_hull():
     assert h.displacement == pytest.approx(357.0, rel=1e-9)
     lcb_from_ap = h.lcb + NAVAL_VESSEL_X_ORIGIN_FROM_AP
     assert lcb_from_ap == pytest.approx(NAVAL_VESSEL_LCG_FROM_AP, abs=1e-6)
+
+
+def test_stand_in_hull_is_the_packaged_table_for_the_naval_vessel_at_any_speed():
+    from coursekeeper.ship.hull import naval_vessel_sections, stand_in_hull
+    from coursekeeper.ship.vessel import NAVAL_VESSEL, Vessel
+
+    for vessel in (NAVAL_VESSEL, NAVAL_VESSEL.with_speed(4.0)):
+        hull = stand_in_hull(vessel)
+        assert hull.name == naval_vessel_sections().name
+        np.testing.assert_array_equal(hull.breadth, naval_vessel_sections().breadth)
+    other = stand_in_hull(Vessel(lpp=40.0, beam=7.0, draught=2.0, displacement=200.0,
+                                 lcg=18.0, xg=-1.0))
+    assert other.name.endswith("parametric")
+    volume = np.trapezoid(other.breadth * other.draught, other.x)
+    assert volume == pytest.approx(200.0, rel=2e-2)  # its own displacement

@@ -645,7 +645,7 @@ def build_scenario(config: dict) -> Scenario:
     import numpy as np
 
     from coursekeeper.ship.actuator import RudderActuator
-    from coursekeeper.ship.hull import load_sections_csv, naval_vessel_sections, parametric_hull
+    from coursekeeper.ship.hull import load_sections_csv, stand_in_hull
     from coursekeeper.ship.rudder import TwinRudder
     from coursekeeper.ship.truth import FourDofVessel
     from coursekeeper.ship.vessel import Vessel
@@ -684,12 +684,8 @@ def build_scenario(config: dict) -> Scenario:
     else:
         if s.get("hull_csv"):
             hull = load_sections_csv(s["hull_csv"], x_origin_from_ap=vessel.lcg - vessel.xg)
-        elif own_ship:  # a stand-in hull of the user's dimensions, floating level
-            hull = parametric_hull(vessel.lpp, vessel.beam, vessel.draught, vessel.displacement,
-                                   x_origin_from_ap=vessel.lcg - vessel.xg,
-                                   lcb_from_ap=vessel.lcg, name=f"{v['name']} parametric")
-        else:
-            hull = naval_vessel_sections()
+        else:  # the packaged table, or a stand-in of the user's dimensions floating level
+            hull = stand_in_hull(vessel, name=f"{v['name']} parametric")
         loads = {"yaw": strip_wave_load(components, sea.heading, vessel.speed, hull,
                                         rho=vessel.rho, depth_factor=s["depth_factor"])}
     truth = FourDofVessel(vessel=vessel) if sim["plant"] == "4dof" else None

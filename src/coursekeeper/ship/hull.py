@@ -466,7 +466,39 @@ def naval_vessel_sections(x_origin_from_ap=NAVAL_VESSEL_X_ORIGIN_FROM_AP):
         return load_sections_csv(p, x_origin_from_ap, name="naval vessel parametric stand-in")
 
 
-__all__ = ["CSV_COLUMNS", "NAVAL_VESSEL_LCG_FROM_AP", "NAVAL_VESSEL_SECTIONS_CSV",
+def stand_in_hull(vessel, name: str | None = None) -> HullSections:
+    """The section table a vessel's strip-theory moment uses when none is given.
+
+    The packaged table of the naval vessel (:func:`naval_vessel_sections`) for a vessel
+    of its dimensions (at any speed), and otherwise a parametric hull of the vessel's
+    length, beam, draught and displacement that floats level (its centre of buoyancy
+    under the centre of gravity, ``lcb = lcg``).
+
+    Parameters
+    ----------
+    vessel : Vessel
+        The ship (``lpp``, ``beam``, ``draught``, ``displacement`` in m and m^3; ``lcg``
+        from the aft perpendicular and ``xg`` in the body frame, m).
+    name : str, optional
+        Name of a parametric hull (default: the vessel's name + " parametric").
+
+    Returns
+    -------
+    HullSections
+        Sections in the body frame of eq 2 (x from the body origin, ``lcg - xg`` from
+        the aft perpendicular).
+    """
+    from coursekeeper.ship.vessel import NAVAL_VESSEL
+
+    keys = ("lpp", "beam", "draught", "displacement", "lcg", "xg")
+    if all(getattr(vessel, k) == getattr(NAVAL_VESSEL, k) for k in keys):
+        return naval_vessel_sections()
+    return parametric_hull(vessel.lpp, vessel.beam, vessel.draught, vessel.displacement,
+                           x_origin_from_ap=vessel.lcg - vessel.xg, lcb_from_ap=vessel.lcg,
+                           name=name or f"{vessel.name} parametric")
+
+
+__all__ = ["stand_in_hull", "CSV_COLUMNS", "NAVAL_VESSEL_LCG_FROM_AP", "NAVAL_VESSEL_SECTIONS_CSV",
            "NAVAL_VESSEL_XG", "NAVAL_VESSEL_X_ORIGIN_FROM_AP", "HullSections", "box_hull",
            "load_sections_csv", "naval_vessel_sections", "parametric_hull",
            "parametric_hull_parameters", "save_sections_csv"]

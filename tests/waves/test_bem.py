@@ -4,7 +4,6 @@ Tests that call the solver skip cleanly without capytaine; the packaged table an
 loads run without it.
 """
 
-import json
 import math
 
 import numpy as np
@@ -13,7 +12,13 @@ import pytest
 from coursekeeper.apps import wave_sources
 from coursekeeper.ship.hull import box_hull, naval_vessel_sections
 from coursekeeper.waves import bem
-from coursekeeper.waves.rao import DOFS, ForceRAO, default_force_rao, rao_wave_loads
+from coursekeeper.waves.rao import (
+    DOFS,
+    ForceRAO,
+    default_force_rao,
+    rao_wave_loads,
+    read_table_document,
+)
 from coursekeeper.waves.sea import realise
 from coursekeeper.waves.spectra import SeaState
 from coursekeeper.waves.strip import strip_yaw_coefficients
@@ -166,7 +171,7 @@ def test_packaged_table_shape_and_conventions():
     assert table.amp.shape == (6, 41, 13, 1)
     assert np.rad2deg(table.heading) == pytest.approx(np.arange(0, 181, 15))
     assert list(table.speed) == [0.0]
-    doc = json.loads((bem.resources.files("coursekeeper") / "data" / bem._PACKAGED).read_text())
+    doc, _ = read_table_document(None, bem._PACKAGED, "excitation table")
     assert "body origin" in doc["reference_point"]
     assert doc["meta"]["hull_panels"] > 500 and doc["meta"]["lid_panels"] > 0
     # long waves: diffraction vanishes relative to the FK part in surge (k -> 0)
@@ -291,7 +296,9 @@ def test_hydro_command_writes_a_table_the_config_reads(tmp_path):
 
 
 def test_packaged_files_stay_small():
-    ref = bem.resources.files("coursekeeper") / "data" / bem._PACKAGED
+    from importlib import resources
+
+    ref = resources.files("coursekeeper") / "data" / bem._PACKAGED
     assert len(ref.read_bytes()) < 1_000_000
     assert default_force_rao().speed.size == 5  # the VERES table is untouched
 

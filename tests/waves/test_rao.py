@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from types import SimpleNamespace
 
 import numpy as np
@@ -426,3 +427,18 @@ def test_non_json_and_missing_files_are_rejected(tmp_path):
         load_force_rao(tmp_path / "missing.json")
     with pytest.raises(ValueError, match="headings"):
         load_force_rao(headings="bow")
+
+
+def test_hostile_table_files_are_refused_in_one_line(tmp_path):
+    from coursekeeper.validation import InputError
+    from coursekeeper.waves.rao import read_table_document
+
+    fifo = tmp_path / "table.json"
+    os.mkfifo(fifo)  # opening it would block
+    bad = tmp_path / "bad.json"
+    bad.write_bytes(b"\xff\xfe{")
+    for path, why in ((fifo, "not a regular file"), ("/dev/zero", "not a regular file"),
+                      (tmp_path, "not a regular file"), (bad, "cannot read"),
+                      (tmp_path / "missing.json", "cannot read")):
+        with pytest.raises(InputError, match=why):
+            read_table_document(path, "x.json", "force RAO file")

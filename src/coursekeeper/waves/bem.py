@@ -74,7 +74,6 @@ import math
 import platform
 import time
 from contextlib import contextmanager
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -87,6 +86,7 @@ from coursekeeper.waves.rao import (
     ForceRAO,
     force_rao_from_dict,
     rao_wave_loads,
+    read_table_document,
 )
 
 RHO = 1014.0
@@ -594,19 +594,7 @@ def load_bem_table(path=None, part: str = "excitation") -> ForceRAO:
     """
     if part not in _PARTS:
         raise InputError(f"part must be one of {_PARTS}, got {part!r}")
-    if path is None:
-        ref = resources.files("coursekeeper").joinpath("data", _PACKAGED)
-        text, where = ref.read_text(encoding="utf-8"), f"coursekeeper/data/{_PACKAGED}"
-    else:
-        where = str(path)
-        try:
-            text = Path(path).read_text(encoding="utf-8")
-        except OSError as exc:
-            raise InputError(f"cannot read excitation table {where}: {exc}") from None
-    try:
-        raw = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"excitation table {where} is not valid JSON: {exc}") from None
+    raw, where = read_table_document(path, _PACKAGED, "excitation table")
     if part == "froude_krylov":
         if not isinstance(raw, dict) or not isinstance(raw.get("froude_krylov"), dict):
             raise InputError(f"excitation table {where} has no 'froude_krylov' part")

@@ -375,20 +375,61 @@ def load_force_rao(path=None, headings: str = "auto") -> ForceRAO:
         shape, non-finite or negative amplitudes; the message names the field.
     """
     one_of("headings", headings, HEADING_CHOICES)
+    raw, where = read_table_document(path, _PACKAGED, "force RAO file")
+    return force_rao_from_dict(raw, where, headings)
+
+
+MAX_TABLE_BYTES = 64 << 20
+"""Largest RAO or excitation table read (64 MiB; the packaged ones are well below 1 MiB)."""
+
+
+def read_table_document(path, packaged: str, what: str) -> tuple[dict, str]:
+    """Read a JSON table: the packaged one (``path`` None) or a user's file, checked.
+
+    Parameters
+    ----------
+    path : str or path-like or None
+        The file; None reads ``coursekeeper/data/<packaged>``.
+    packaged : str
+        File name of the packaged table.
+    what : str
+        What the table is, for messages (``"force RAO file"``).
+
+    Returns
+    -------
+    raw : object
+        The parsed JSON.
+    where : str
+        The file's name, for messages.
+
+    Raises
+    ------
+    InputError
+        A missing, unreadable, non-regular or oversized file (a FIFO or device is never
+        opened), or one that is not JSON, in one line naming it.
+    """
+    import os
+    import stat
+
     if path is None:
-        ref = resources.files("coursekeeper").joinpath("data", _PACKAGED)
-        text, where = ref.read_text(encoding="utf-8"), f"coursekeeper/data/{_PACKAGED}"
+        ref = resources.files("coursekeeper").joinpath("data", packaged)
+        text, where = ref.read_text(encoding="utf-8"), f"coursekeeper/data/{packaged}"
     else:
         where = str(path)
         try:
+            info = os.stat(path)
+            if not stat.S_ISREG(info.st_mode):
+                raise InputError(f"{what} {where} is not a regular file")
+            if info.st_size > MAX_TABLE_BYTES:
+                raise InputError(f"{what} {where} is larger than {MAX_TABLE_BYTES >> 20} MiB")
             text = Path(path).read_text(encoding="utf-8")
-        except OSError as exc:
-            raise InputError(f"cannot read force RAO file {where}: {exc}") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InputError(f"cannot read {what} {where}: {exc}") from None
     try:
         raw = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise InputError(f"force RAO file {where} is not valid JSON: {exc}") from None
-    return force_rao_from_dict(raw, where, headings)
+        raise InputError(f"{what} {where} is not valid JSON: {exc}") from None
+    return raw, where
 
 
 def force_rao_from_dict(raw, where: str = "force RAO table", headings: str = "auto") -> ForceRAO:
@@ -659,6 +700,7 @@ def rao_wave_load(
     return rao_wave_loads(components, heading, speed, dofs=(dof,), rao=rao, g=g)[dof]
 
 
-__all__ = ["DOFS", "HEADING_CHOICES", "LONG_WAVE_EXPONENT", "MIRROR_SIGN", "ForceRAO",
+__all__ = ["MAX_TABLE_BYTES", "read_table_document", "DOFS", "HEADING_CHOICES",
+           "LONG_WAVE_EXPONENT", "MIRROR_SIGN", "ForceRAO",
            "default_force_rao", "force_rao_from_dict", "interpolate", "load_force_rao",
            "rao_wave_load", "rao_wave_loads"]

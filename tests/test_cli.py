@@ -25,7 +25,8 @@ def paper_run(tmp_path_factory):
 def test_paper_writes_every_file(paper_run):
     expected = ["fig3_yaw.png", "fig4_rudder.png", "fig5_sliding.png", "fig6_ndo.png",
                 "table1.md", "table1.csv", "metrics.json", "timeseries.csv", "config.toml",
-                "report.md", "ndo_vs_hs.png", "ndo_vs_rudder_limit.png"]
+                "report.md", "ndo_vs_hs.png", "ndo_vs_rudder_limit.png",
+                "wave_load_sources.png"]
     for name in expected:
         assert (paper_run / name).is_file(), name
     for png in paper_run.glob("*.png"):
@@ -53,6 +54,56 @@ def test_paper_writes_every_file(paper_run):
     assert cfg["sea"]["heading_deg"] == 135.0 and cfg["simulation"]["duration_s"] == 20.0
     report = (paper_run / "report.md").read_text()
     assert "50.1" in report and "printed" in report
+    # the headline runs in the paper's regime: the VERES RAO for the naval vessel
+    assert doc["sea"]["disturbance"] == "rao" and doc["sea"]["disturbance_configured"] == "auto"
+
+
+def test_paper_report_judges_every_claim_under_each_source(paper_run):
+    from coursekeeper.apps.report import SOURCE_VARIANTS
+
+    doc = json.loads((paper_run / "metrics.json").read_text())
+    per = doc["report_experiments"]["source_claims"]
+    assert list(per) == [key for key, _, _ in SOURCE_VARIANTS]
+    # the headline column is the headline run itself
+    headline = {c["claim"]: c for c in doc["claims"]}
+    for c in per["rao"]["claims"]:
+        h = headline[c["claim"]]
+        assert c["holds"] == h["holds"]
+        assert (c["ours"] == h["ours"] if isinstance(c["ours"], str)
+                else c["ours"] == pytest.approx(h["ours"], rel=1e-9))
+    rms = {k: v["yaw_moment_rms_n_m"] for k, v in per.items()}
+    assert rms["rao"] == pytest.approx(doc["sea"]["yaw_moment_rms_n_m"], rel=1e-12)
+    assert rms["strip"] < rms["bem"] < rms["rao"]  # FK < FK + diffraction < VERES
+    report = (paper_run / "report.md").read_text()
+    section = report.split("### Every claim under each wave-load source")[1]
+    table = [ln for ln in section.split("###")[0].splitlines() if ln.startswith("| ")]
+    assert all(label in table[0] for _, _, label in SOURCE_VARIANTS)
+    claims = [ln for ln in table[1:] if not ln.startswith("|---")]
+    assert len(claims) == len(doc["claims"])  # one row per claim, one cell per source
+    assert all(ln.count(": holds") + ln.count(": does not hold") == len(SOURCE_VARIANTS)
+               for ln in claims)
+    # the source comparison: its table in the report, its figure in the folder
+    assert "![wave-load sources](wave_load_sources.png)" in report
+    assert "VERES RAO, if about midships" in report
+    assert len(doc["report_experiments"]["wave_sources"]["headings_deg"]) == 13
+    # the gain-units evidence: both readings, with the adaptive gain and heading changes
+    units = doc["report_experiments"]["units"]
+    assert {(u["reading"], u["controller"]) for u in units} == {
+        (r, c) for r in ("deg", "rad") for c in ("smc", "asmc", "asmc_ndo")}
+    assert all(set(u["changes"]) == {"10", "45"} for u in units)
+    assert "We keep the **degree reading**" in report
+
+
+def test_report_names_a_source_an_own_ship_cannot_run():
+    from coursekeeper.apps.config import merge
+    from coursekeeper.apps.report import source_claims
+
+    cfg = validate(merge(default_config(), {"vessel": {"lpp_m": 55.0},
+                                            "simulation": {"duration_s": 10.0, "dt_s": 0.05,
+                                                           "output_dt_s": 0.5}}))
+    per = source_claims(cfg)
+    assert "claims" in per["strip"] and "claims" in per["strip_printed"]
+    assert "rao" in per["rao"]["unavailable"] and "bem" in per["bem"]["unavailable"]
 
 
 def test_config_toml_reproduces_metrics_exactly(paper_run, tmp_path):

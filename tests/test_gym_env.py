@@ -204,3 +204,17 @@ def test_the_truth_model_environment():
     assert abs(obs[0]) < 2 * DEG  # the PD policy brings the heading back on the fuller ship
     with pytest.raises(ValueError, match="plant"):
         CourseKeepingEnv(plant="6dof")
+
+
+def test_auto_loads_are_the_rao_for_the_naval_vessel_and_strip_otherwise():
+    import dataclasses
+
+    from coursekeeper.ship.hull import naval_vessel_sections
+    from coursekeeper.ship.vessel import NAVAL_VESSEL
+
+    assert CourseKeepingEnv(episode_s=5.0).loads_source == "rao"
+    assert CourseKeepingEnv(plant="4dof", episode_s=5.0).loads_source == "rao"
+    other = dataclasses.replace(NAVAL_VESSEL, lpp=60.0)
+    assert CourseKeepingEnv(vessel=other, episode_s=5.0).loads_source == "strip"
+    own_hull = CourseKeepingEnv(hull=naval_vessel_sections(), episode_s=5.0)
+    assert own_hull.loads_source == "strip"  # a given section table is used

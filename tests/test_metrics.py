@@ -239,11 +239,12 @@ def test_a_change_that_never_settles_has_no_settling_or_rise_time(load):
     assert set(STEP_METRICS) <= set(doc)
 
 
-def _scenario(**simulation):
+def _scenario(sea=None, **simulation):
     from coursekeeper.apps.config import build_scenario, default_config, merge
 
-    return build_scenario(merge(default_config(), {"simulation": {"duration_s": 20.0,
-                                                                   **simulation}}))
+    return build_scenario(merge(default_config(), {"sea": sea or {},
+                                                   "simulation": {"duration_s": 20.0,
+                                                                  **simulation}}))
 
 
 def test_metrics_document_states_what_was_run():
@@ -260,14 +261,14 @@ def test_metrics_document_states_what_was_run():
     assert doc["sea"]["disturbance_configured"] == sc.config["sea"]["disturbance"]
     yaw = rao_wave_loads(sc.components, sc.sea.heading, sc.vessel.speed)["yaw"]
     assert doc["sea"]["yaw_moment_rms_n_m"] == pytest.approx(np.sqrt(yaw.variance), rel=1e-12)
-    sc1 = _scenario(controllers=["smc"], integrator="solve_ivp")
+    sc1 = _scenario({"disturbance": "strip"}, controllers=["smc"], integrator="solve_ivp")
     strip_rms = np.sqrt(sc1.load.variance)
     assert abs(doc["sea"]["yaw_moment_rms_n_m"] / strip_rms - 1.0) > 0.2  # not the strip one
     # the RMS recorded is that of the moment the run applied (sampled every 1 s here)
     applied = results["asmc_ndo"].d
     assert np.sqrt(np.mean(applied**2)) == pytest.approx(doc["sea"]["yaw_moment_rms_n_m"],
                                                          rel=0.5)
-    # 1dof: the configured source (strip theory by default) and its load
+    # 1dof: the configured source (here strip theory) and its load
     doc1 = metrics_document(sc1, {}, [])
     assert doc1["simulation"]["plant"] == "1dof"
     assert doc1["simulation"]["integrator"] == "solve_ivp"
@@ -310,3 +311,22 @@ def test_claims_with_a_run_that_never_settles():
     json.dumps(claims, allow_nan=False)
     none = evaluate_claims({}, {"asmc": None, "asmc_ndo": None})[-1]
     assert none["ours"] == "none settled" and not none["holds"]
+
+
+def test_auto_source_is_the_rao_for_the_naval_vessel_and_strip_for_an_own_ship():
+    from coursekeeper.apps.config import default_config, disturbance_source, merge, validate
+
+    naval = validate(default_config())
+    assert naval["sea"]["disturbance"] == "auto"
+    assert disturbance_source(naval) == "rao"  # the paper's regime, 1-DOF
+    four = validate(merge(default_config(), {"simulation": {"plant": "4dof"}}))
+    assert disturbance_source(four) == "rao"  # and the truth model
+    for own in ({"lpp_m": 60.0}, {"name": "my_ship"}, {"N_rr": -1e8}):
+        cfg = validate(merge(default_config(), {"vessel": own}))
+        assert disturbance_source(cfg) == "strip", own
+    explicit = validate(merge(default_config(), {"sea": {"disturbance": "bem"}}))
+    assert disturbance_source(explicit) == "bem"
+    # the scenario runs what disturbance_source says: the RAO yaw moment by default
+    sc = _scenario(controllers=["smc"])
+    yaw = rao_wave_loads(sc.components, sc.sea.heading, sc.vessel.speed)["yaw"]
+    assert np.sqrt(sc.load.variance) == pytest.approx(np.sqrt(yaw.variance), rel=1e-12)

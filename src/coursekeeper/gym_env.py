@@ -111,8 +111,9 @@ class CourseKeepingEnv(gym.Env):
         (0: exact observations). The reward uses the true heading error.
     render_mode : {None, 'ansi'}
     loads_source : {'auto', 'strip', 'rao', 'bem'}
-        Wave-load source: ``'auto'`` is the strip moment on ``'1dof'`` and the RAO
-        table on ``'4dof'``; ``'bem'`` the capytaine excitation table
+        Wave-load source: ``'auto'`` is the VERES RAO table for the paper's vessel
+        (both plants, the paper's regime) and the strip moment for another vessel or
+        a given ``hull`` (as ``sea.disturbance = "auto"``); ``'bem'`` the capytaine excitation table
         (:mod:`coursekeeper.waves.bem`, the paper's vessel only); ``'strip'`` only on ``'1dof'``.
     """
 
@@ -145,6 +146,7 @@ class CourseKeepingEnv(gym.Env):
         self.heading_noise = non_negative("heading_noise", heading_noise)
         self.rate_noise = non_negative("rate_noise", rate_noise)
         self.sea, self.vessel, self.render_mode = sea, vessel, render_mode
+        own_hull = hull is not None
         if hull is None and vessel == NAVAL_VESSEL:
             hull = naval_vessel_sections()
         elif hull is None:  # level floating: the centre of buoyancy under the CG
@@ -161,7 +163,7 @@ class CourseKeepingEnv(gym.Env):
         self.plant = vessel.steering_model() if plant == "1dof" else FourDofVessel(vessel=vessel)
         source = one_of("loads_source", loads_source, ("auto", "strip", "rao", "bem"))
         if source == "auto":
-            source = "strip" if plant == "1dof" else "rao"
+            source = "rao" if vessel == NAVAL_VESSEL and not own_hull else "strip"
         if source == "strip" and plant == "4dof":
             raise InputError("loads_source='strip' gives only the yaw moment; plant='4dof' "
                              "needs 'rao' or 'bem'")

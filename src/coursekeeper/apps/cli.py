@@ -58,8 +58,9 @@ def _add_scenario_options(p):
     p.add_argument("--dt", type=float, help="RK4 step, s")
     p.add_argument("--output-dt", dest="output_dt", type=float, help="stored sample step, s")
     p.add_argument("--integrator", help="rk4 | solve_ivp")
-    p.add_argument("--disturbance", help="strip | rao | bem (wave yaw moment source: strip "
-                   "theory, VERES RAO table, capytaine BEM table)")
+    p.add_argument("--disturbance", help="auto | strip | rao | bem (wave yaw moment source: "
+                   "strip theory, VERES RAO table, capytaine BEM table; auto: rao for the "
+                   "naval vessel, strip for your own)")
     p.add_argument("--controllers", type=_controllers,
                    help="comma list of " + ",".join(CONTROLLER_NAMES))
     p.add_argument("--setpoint", type=float, help="heading setpoint, deg (heading change)")
@@ -195,7 +196,7 @@ def _config_from_args(args) -> dict:
     from coursekeeper.apps.config import merge, read_toml, validate
 
     # the file is validated together with the options, once: an option may settle what
-    # the file left to its default (sea.disturbance = "auto" follows simulation.plant)
+    # the file left to its default (sea.disturbance = "auto" follows [vessel])
     config = read_toml(args.config, "config") if args.config is not None else {}
     overrides = {}
     for dest, (section, key) in OPTION_KEYS.items():

@@ -196,8 +196,8 @@ SCHEMA = {
         "seed": (1, _int(0, 2**63 - 1)),
         "random_frequencies": (False, _bool),
         "gamma": (3.3, _in(1.0, 20.0)),
-        # "auto": strip theory on the 1-DOF model, the RAO table on the 4-DOF truth model
-        # (which needs sway force and roll moment too); see disturbance_source().
+        # "auto": the VERES RAO table for the naval vessel (both plants: the paper's regime,
+        # see disturbance_source()), strip theory for a user's own vessel ([vessel] overrides).
         # "bem": the capytaine excitation table (coursekeeper.waves.bem; bem_table or packaged).
         "disturbance": ("auto", _choice("auto", "strip", "rao", "bem")),
         "depth_factor": ("exact", _choice("exact", "paper")),
@@ -410,9 +410,18 @@ MAX_CONFIG_BYTES = 1 << 20
 def disturbance_source(config: dict) -> str:
     """The wave-load source a checked configuration runs: ``"strip"``, ``"rao"`` or ``"bem"``.
 
-    ``sea.disturbance = "auto"`` (the default) is strip theory on the 1-DOF model and
-    the RAO table on the 4-DOF truth model, whose sway and roll loads only the RAO
-    table gives.
+    ``sea.disturbance = "auto"`` (the default) is the VERES force-RAO table for the
+    naval vessel, on the 1-DOF model and on the 4-DOF truth model alike, and strip
+    theory (eq 14, corrected) for a user's own vessel (any ``[vessel]`` override or
+    another ``vessel.name``; the 4-DOF model refuses those). The RAO is the paper's
+    regime: at the paper's sea its yaw moment (RMS 1.79 MN m) is the vessel's own VERES
+    moment, the rudder reaches its 35 deg stops as Section IV says (ASMC 3 % of the
+    time), and the NDO's benefit comes out near the paper's (-74.5 % yaw cost at +4.4 %
+    rudder cost against -50.1 % at +3 %). The strip moment, Froude-Krylov only
+    (0.767 MN m), never saturates the rudder (-99.1 % at +7.7 %); the BEM table,
+    Froude-Krylov plus diffraction on the stand-in hull (1.29 MN m), lies 28 % below
+    VERES, outside its +-15 % reference-point band, and saturates 0.1 % of the time
+    (docs/wave_loads.md; the ``paper`` report shows every claim under each source).
 
     Parameters
     ----------
@@ -422,7 +431,9 @@ def disturbance_source(config: dict) -> str:
     chosen = config["sea"]["disturbance"]
     if chosen != "auto":
         return chosen
-    return "rao" if config["simulation"]["plant"] == "4dof" else "strip"
+    v = config["vessel"]
+    own_ship = bool(_vessel_overrides(v)) or v["name"] != "naval_vessel"
+    return "strip" if own_ship else "rao"
 
 
 def read_toml(path, what: str = "config") -> dict:

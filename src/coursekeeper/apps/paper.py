@@ -109,7 +109,10 @@ def evaluate_claims(metrics: dict, convergence: dict | None = None) -> list:
 
     ``holds`` is judged on the claim's substance: a yaw reduction at least half the
     claimed one; a rudder-cost increase of at most twice the claimed one; an NDO
-    error within a factor two of 5 %; ASMC+NDO settling first after a heading change.
+    error within a factor two of 5 %; the rudder on its stops some of the time (the
+    paper: "the rudder response could overshoot beyond the limitation of rudder
+    angle"; ``ours`` is the larger of ASMC's and ASMC+NDO's time on the stops, %);
+    ASMC+NDO settling first after a heading change.
 
     Parameters
     ----------
@@ -137,6 +140,14 @@ def evaluate_claims(metrics: dict, convergence: dict | None = None) -> list:
                            "paper": 5.0, "ours": e, "unit": "%",
                            "criterion": "2.5 % <= ours <= 10 %",
                            "holds": bool(2.5 <= e <= 10.0)})
+        sat = [m["saturated_fraction"] for m in (asmc, ndo)
+               if m.get("saturated_fraction") is not None]
+        if sat:
+            on_stops = 100.0 * max(sat)
+            claims.append({"claim": "the rudder order reaches its limit (35 deg) and saturates",
+                           "paper": "yes", "ours": on_stops, "unit": "% of the time on the stops",
+                           "criterion": "ASMC or ASMC+NDO on its stops some of the time (> 0 %)",
+                           "holds": bool(on_stops > 0.0)})
     if convergence:
         settled = {k: v for k, v in convergence.items() if v is not None}
         fastest = min(settled, key=lambda k: settled[k]) if settled else "none settled"
@@ -154,7 +165,7 @@ def evaluate_claims(metrics: dict, convergence: dict | None = None) -> list:
     return claims
 
 
-def convergence_times(scenario: Scenario, change_deg: float = 10.0) -> dict:
+def convergence_times(scenario: Scenario, change_deg: float = 10.0, *, load=None) -> dict:
     """Settling time of each sliding-mode autopilot after a heading change in the sea.
 
     Parameters
@@ -163,6 +174,8 @@ def convergence_times(scenario: Scenario, change_deg: float = 10.0) -> dict:
         The sea, plant and autopilots (run for at most 120 s).
     change_deg : float
         Heading change, deg.
+    load : WaveLoad, optional
+        Yaw moment to run in instead of ``scenario.load`` (another source's).
 
     Returns
     -------
@@ -173,7 +186,7 @@ def convergence_times(scenario: Scenario, change_deg: float = 10.0) -> dict:
     for name, autopilot in scenario.autopilots.items():
         if name == "pid":
             continue
-        res = simulate(scenario.plant, autopilot, load=scenario.load,
+        res = simulate(scenario.plant, autopilot, load=scenario.load if load is None else load,
                        actuator=scenario.actuator, duration=min(scenario.duration, 120.0),
                        dt=scenario.dt, output_dt=scenario.output_dt,
                        setpoint=np.deg2rad(change_deg))
@@ -185,8 +198,9 @@ def convergence_times(scenario: Scenario, change_deg: float = 10.0) -> dict:
 def _applied_loads(scenario: Scenario) -> tuple[str, object]:
     """The disturbance source and yaw-moment load a scenario's runs actually apply.
 
-    ``sea.disturbance = "auto"`` is strip theory on eq 9 and the RAO table on the truth
-    model; the yaw moment is ``scenario.load`` (the truth model's yaw channel for 4dof).
+    ``sea.disturbance = "auto"`` is the RAO table for the naval vessel (both plants)
+    and strip theory for a user's own vessel (:func:`disturbance_source`); the yaw moment is
+    ``scenario.load`` (the truth model's yaw channel for 4dof).
     """
     return disturbance_source(scenario.config), scenario.load
 
@@ -197,8 +211,9 @@ def metrics_document(scenario: Scenario, metrics: dict, claims: list) -> dict:
     ``simulation`` records the plant, integrator, step and output interval (the
     metrics are computed at every step, whatever the output interval);
     ``sea.disturbance`` and ``sea.yaw_moment_rms_n_m`` are those of the load the runs
-    applied (the RAO yaw moment on the truth model, whatever ``sea.disturbance``
-    was configured to). Controller metrics are floats, or ``null`` with a reason
+    applied (``"auto"`` resolved by
+    :func:`~coursekeeper.apps.config.disturbance_source`). Controller metrics are floats,
+    or ``null`` with a reason
     (:func:`coursekeeper.engine.metrics.document_metrics`).
 
     Parameters

@@ -5,8 +5,12 @@ Experiments (each one small and seeded, all from the same configuration):
 * the NDO's benefit (yaw-cost reduction, rudder-cost change) against significant
   wave height, over several seeds, and against the rudder limit (saturation);
 * what the printed (uncorrected) eqs 10, 13 and 14 would give;
-* what reading the gains as radian based would do to the rudder;
-* the two disturbance sources (strip theory, VERES RAO) side by side.
+* the gains read in degree and in radian units: adaptive gain against its bounds,
+  time in the boundary layer, saturation, 10 and 45 deg heading changes, and the
+  reasoning that keeps the degree reading (:func:`units_text`);
+* every Section IV claim under each wave-load source (:func:`source_claims`: the
+  VERES RAO of the headline, strip theory with eq 14 corrected and as printed, BEM);
+* the three sources' yaw moments compared (:mod:`coursekeeper.apps.wave_sources`).
 """
 
 from __future__ import annotations
@@ -97,12 +101,15 @@ def summarise(rows, key, field):
 def printed_equation_loads(config):
     """Yaw-moment loads with each printed (uncorrected) equation, for comparison.
 
+    All are strip-theory moments (``"corrected (strip)"`` is eq 14 as corrected), whatever
+    ``sea.disturbance`` says; returns the strip scenario and the loads by label.
+
     Parameters
     ----------
     config : dict
         Checked configuration (:func:`~coursekeeper.apps.config.validate`).
     """
-    sc = build_scenario(config)
+    sc = build_scenario(merge(config, {"sea": {"disturbance": "strip"}}))
     comp, sea, u = sc.components, sc.sea, sc.vessel.speed
     from coursekeeper.ship.hull import naval_vessel_sections
     from coursekeeper.waves.strip import strip_wave_load
@@ -117,9 +124,162 @@ def printed_equation_loads(config):
     printed10 = strip_wave_load(comp10, sea.heading, u, hull, rho=sc.vessel.rho)
     # eq 13 without U: the encounter frequency of a ship at 1 m/s
     printed13 = strip_wave_load(comp, sea.heading, 1.0, hull, rho=sc.vessel.rho)
-    return sc, {"corrected": sc.load, "eq 10 as printed (no Hs^2)": printed10,
+    return sc, {"corrected (strip)": sc.load, "eq 10 as printed (no Hs^2)": printed10,
                 "eq 13 as printed (no U)": printed13,
                 "eq 14 as printed (sin(beta/2))": printed14}
+
+
+SOURCE_VARIANTS = (
+    ("rao", "rao", "VERES RAO (headline)"),
+    ("strip", "strip", "strip, corrected eq 14"),
+    ("strip_printed", "strip", "strip, eq 14 as printed"),
+    ("bem", "bem", "BEM FK + diffraction"),
+)
+"""The wave-load variants the report judges each claim under: key, source, label."""
+
+
+def source_claims(config) -> dict:
+    """Every Section IV claim under each wave-load variant of :data:`SOURCE_VARIANTS`.
+
+    Each variant runs ASMC and ASMC+NDO over the configured duration and SMC, ASMC and
+    ASMC+NDO through a 10 deg heading change, in the same sea realisation, and judges
+    the claims with :func:`~coursekeeper.apps.paper.evaluate_claims`. A variant the
+    configuration cannot run (the naval vessel's tables for another ship) is reported
+    with its reason instead.
+
+    Parameters
+    ----------
+    config : dict
+        Checked configuration (:func:`~coursekeeper.apps.config.validate`).
+
+    Returns
+    -------
+    dict of str to dict
+        Per variant key: ``label``, ``source``, ``yaw_moment_rms_n_m``, ``claims`` and
+        ``saturated_fraction`` (per controller); or ``label`` and ``unavailable``.
+    """
+    from coursekeeper.apps.config import ConfigError
+    from coursekeeper.apps.paper import convergence_times, evaluate_claims
+
+    out = {}
+    for key, source, label in SOURCE_VARIANTS:
+        cfg = merge(config, {"sea": {"disturbance": source},
+                             "simulation": {"controllers": ["smc", "asmc", "asmc_ndo"]}})
+        try:
+            sc = build_scenario(cfg)
+        except ConfigError as exc:
+            out[key] = {"label": label, "source": source, "unavailable": "; ".join(exc.problems)}
+            continue
+        load = (printed_equation_loads(cfg)[1]["eq 14 as printed (sin(beta/2))"]
+                if key == "strip_printed" else sc.load)
+        metrics = {}
+        for name in ("asmc", "asmc_ndo"):
+            res = simulate(sc.plant, sc.autopilots[name], load=load, actuator=sc.actuator,
+                           duration=sc.duration, dt=sc.dt, output_dt=sc.output_dt)
+            metrics[name] = res.metrics()
+        claims = evaluate_claims(metrics, convergence_times(sc, load=load))
+        out[key] = {"label": label, "source": source,
+                    "yaw_moment_rms_n_m": float(np.sqrt(load.variance)), "claims": claims,
+                    "saturated_fraction": {n: float(m["saturated_fraction"])
+                                           for n, m in metrics.items()}}
+    return out
+
+
+UNITS_CHANGES_DEG = (10.0, 45.0)
+"""Heading changes of the gain-units experiment, deg."""
+
+
+def _first_time(t, mask):
+    idx = np.flatnonzero(mask)
+    return float(t[idx[0]]) if idx.size else None
+
+
+def gain_units_experiment(config, changes_deg=UNITS_CHANGES_DEG) -> list:
+    """The paper's gains read in degree and in radian units, side by side.
+
+    For SMC, ASMC and ASMC+NDO in each reading: course keeping over the configured
+    duration (heading and rudder RMS, time on the stops, time inside the boundary
+    layer ``|s| < phi``, and the adaptive gain's start, end, time to ``eta_max`` and
+    travel as a fraction of ``[eta_min, eta_max]`` and of its start value), and a
+    heading change of each of ``changes_deg`` in the same sea (time on the stops, peak
+    rudder, overshoot, settling time).
+
+    Parameters
+    ----------
+    config : dict
+        Checked configuration (:func:`~coursekeeper.apps.config.validate`).
+    changes_deg : sequence of float, optional
+        Heading changes, deg.
+
+    Returns
+    -------
+    list of dict
+        One row per reading and controller; gains in rad/s^2.
+    """
+    rows = []
+    for reading in ("deg", "rad"):
+        cfg = merge(config, {c: {"gain_units": reading} for c in ("smc", "asmc", "asmc_ndo")})
+        sc = build_scenario(merge(cfg, {"simulation": {"controllers": ["smc", "asmc",
+                                                                       "asmc_ndo"]}}))
+        for name, ap in sc.autopilots.items():
+            keep = simulate(sc.plant, ap, load=sc.load, actuator=sc.actuator,
+                            duration=sc.duration, dt=sc.dt, output_dt=sc.output_dt)
+            m = keep.metrics()
+            eta = np.asarray(keep.eta_hat, dtype=float)
+            bounds = getattr(ap, "bounds", None)
+            low, high = (bounds.low, bounds.high) if bounds is not None else (eta[0], eta[0])
+            span = high - low
+            row = {"reading": reading, "controller": name, "psi_rms_deg": m["psi_rms_deg"],
+                   "delta_rms_deg": m["delta_rms_deg"],
+                   "saturated_fraction": float(m["saturated_fraction"]),
+                   "phi_rad_s": float(ap.phi_rad),
+                   "inside_boundary_layer": float(np.mean(np.abs(keep.signals["s"])
+                                                          < ap.phi_rad)),
+                   "eta_start_rad_s2": float(eta[0]), "eta_final_rad_s2": float(eta[-1]),
+                   "eta_min_rad_s2": float(low), "eta_max_rad_s2": float(high),
+                   "eta_travel_of_range": float((eta[-1] - eta[0]) / span) if span > 0 else 0.0,
+                   "eta_travel_of_start": float(eta[-1] / eta[0] - 1.0),
+                   "eta_max_reached_s": (_first_time(keep.t, eta >= high * (1.0 - 1e-9))
+                                         if bounds is not None else None),
+                   "changes": {}}
+            for change in changes_deg:
+                duration = min(sc.duration, 120.0 if change <= 10.0 else 240.0)
+                turn = simulate(sc.plant, ap, load=sc.load, actuator=sc.actuator,
+                                duration=duration, dt=sc.dt, output_dt=sc.output_dt,
+                                setpoint=np.deg2rad(change))
+                tm = turn.metrics(step_change=np.deg2rad(change))
+                settle = tm["settling_time_s"]
+                row["changes"][f"{change:g}"] = {
+                    "saturated_fraction": float(tm["saturated_fraction"]),
+                    "inside_boundary_layer": float(np.mean(np.abs(turn.signals["s"])
+                                                           < ap.phi_rad)),
+                    "delta_max_deg": float(tm["delta_max_deg"]),
+                    "overshoot_pct": float(tm["overshoot_pct"]),
+                    "settling_time_s": float(settle) if np.isfinite(settle) else None}
+            rows.append(row)
+    return rows
+
+
+def _comparison_json(data):
+    """:func:`~coursekeeper.apps.wave_sources.source_comparison` as plain lists (JSON)."""
+    return {"sources": list(data["sources"]), "labels": dict(data["labels"]),
+            "speed_m_s": float(data["speed_m_s"]), "sea": data["sea"],
+            "frequency_rad_s": np.asarray(data["frequency_rad_s"]).tolist(),
+            "rao_amplitude": {f"{h:g}": {s: np.asarray(v).tolist() for s, v in per.items()}
+                              for h, per in data["rao_amplitude"].items()},
+            "headings_deg": np.asarray(data["headings_deg"]).tolist(),
+            "yaw_rms": {s: np.asarray(v).tolist() for s, v in data["yaw_rms"].items()},
+            "veres_band": np.asarray(data["veres_band"]).tolist()}
+
+
+def _comparison_arrays(plain):
+    """Inverse of :func:`_comparison_json`, for drawing."""
+    return {**plain, "frequency_rad_s": np.asarray(plain["frequency_rad_s"]),
+            "rao_amplitude": {float(h): {s: np.asarray(v) for s, v in per.items()}
+                              for h, per in plain["rao_amplitude"].items()},
+            "headings_deg": np.asarray(plain["headings_deg"]),
+            "yaw_rms": {s: np.asarray(v) for s, v in plain["yaw_rms"].items()},
+            "veres_band": np.asarray(plain["veres_band"])}
 
 
 def run_experiments(config, *, seeds=(1, 2, 3), hs_values=(1.0, 2.0, 4.0, 6.0, 8.0, 10.0),
@@ -155,30 +315,13 @@ def run_experiments(config, *, seeds=(1, 2, 3), hs_values=(1.0, 2.0, 4.0, 6.0, 8
         exp["printed"].append(row)
     exp["hs_from_m0_printed_m"] = float(np.sqrt(sc.sea.hs))  # 4 sqrt(Hs/16)
     say("report: gain units")
-    exp["units"] = []
-    for reading in ("deg", "rad"):
-        cfg = merge(config, {c: {"gain_units": reading} for c in ("smc", "asmc", "asmc_ndo")})
-        sc = build_scenario(merge(cfg, {"simulation": {"controllers": ["smc", "asmc",
-                                                                       "asmc_ndo"]}}))
-        for name, ap in sc.autopilots.items():
-            keep = simulate(sc.plant, ap, load=sc.load, actuator=sc.actuator,
-                            duration=sc.duration, dt=sc.dt, output_dt=sc.output_dt)
-            turn = simulate(sc.plant, ap, load=sc.load, actuator=sc.actuator,
-                            duration=min(sc.duration, 120.0), dt=sc.dt, output_dt=sc.output_dt,
-                            setpoint=np.deg2rad(10.0))
-            m = keep.metrics()
-            exp["units"].append({
-                "reading": reading, "controller": name, "psi_rms_deg": m["psi_rms_deg"],
-                "delta_rms_deg": m["delta_rms_deg"],
-                "eta_final_deg_s2": float(np.rad2deg(keep.eta_hat[-1])),
-                "turn_saturated_fraction": turn.metrics()["saturated_fraction"]})
-    say("report: disturbance sources")
-    exp["sources"] = {}
-    for source in ("strip", "rao"):
-        cfg = merge(config, {"sea": {"disturbance": source}})
-        s = build_scenario(cfg)
-        exp["sources"][source] = {"yaw_moment_rms_n_m": float(np.sqrt(s.load.variance)),
-                                  **_pair(cfg)}
+    exp["units"] = gain_units_experiment(config)
+    say("report: each claim under each wave-load source")
+    exp["source_claims"] = source_claims(config)
+    say("report: wave-load sources compared")
+    from coursekeeper.apps.wave_sources import source_comparison
+
+    exp["wave_sources"] = _comparison_json(source_comparison(config))
     return exp
 
 
@@ -201,11 +344,178 @@ def experiment_figures(exp):
             plots.figure_sweep(x, series, folder / name, label,
                                f"NDO benefit over ASMC ({len(set(r['seed'] for r in exp[key]))}"
                                " seeds, 95 % interval)")
-    return [hs_figure]
+    def sources_figure(folder):
+        from coursekeeper.apps.wave_sources import draw
+
+        draw(folder, _comparison_arrays(exp["wave_sources"]), name=SOURCES_FIGURE)
+
+    return [hs_figure] + ([sources_figure] if "wave_sources" in exp else [])
+
+
+SOURCES_FIGURE = "wave_load_sources.png"
+"""File name of the wave-load source comparison figure in the ``paper`` output."""
 
 
 def _fmt(x, nd=3):
     return f"{x:.{nd}g}" if isinstance(x, float) else str(x)
+
+
+def _ms(x):
+    return "-" if x is None else f"{x:.3g}"
+
+
+def _units_lines(rows):
+    """The gain-units section of ``report.md``."""
+    lines = ["", "### Gain units", "",
+             "The paper does not state the units of its gains. Both readings of the same "
+             "numbers, in the headline sea (gains in rad/s^2, boundary layer phi in rad/s):",
+             "", "| controller | read as | phi [rad/s] | time inside the boundary layer | "
+             "psi RMS [deg] | rudder RMS [deg] | on stops | eta_hat start -> end [rad/s^2] "
+             "| bounds [rad/s^2] | eta_max reached at | travel / start | travel / range |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for u in rows:
+        reached = u["eta_max_reached_s"]
+        reached = "-" if reached is None else f"{reached:.0f} s"
+        lines.append(
+            f"| {plots.LABELS.get(u['controller'], u['controller'])} | {u['reading']} | "
+            f"{u['phi_rad_s']:.3g} | {100 * u['inside_boundary_layer']:.1f} % | "
+            f"{u['psi_rms_deg']:.3g} | {u['delta_rms_deg']:.3g} | "
+            f"{100 * u['saturated_fraction']:.2f} % | {u['eta_start_rad_s2']:.3g} -> "
+            f"{u['eta_final_rad_s2']:.3g} | [{u['eta_min_rad_s2']:.3g}, "
+            f"{u['eta_max_rad_s2']:.3g}] | {reached} | {100 * u['eta_travel_of_start']:.0f} % "
+            f"| {100 * u['eta_travel_of_range']:.0f} % |")
+    changes = list(rows[0]["changes"]) if rows else []
+    lines += ["", "Heading changes in the same sea (time inside the boundary layer, on stops, "
+              "peak rudder, overshoot, settling time to 2 % of the change; in waves the "
+              "settling time mostly measures when the wave-driven heading error stays inside "
+              "that band):", "",
+              "| controller | read as | " + " | ".join(f"{c} deg change" for c in changes) + " |",
+              "|---|---|" + "---|" * len(changes)]
+    for u in rows:
+        cells = [f"{100 * c['inside_boundary_layer']:.0f} % in layer, "
+                 f"{100 * c['saturated_fraction']:.1f} % on stops, {c['delta_max_deg']:.0f} deg, "
+                 f"{c['overshoot_pct']:.1f} %, {_ms(c['settling_time_s'])} s"
+                 for c in u["changes"].values()]
+        lines.append(f"| {plots.LABELS.get(u['controller'], u['controller'])} | {u['reading']} | "
+                     + " | ".join(cells) + " |")
+    lines += ["", *units_text(rows)]
+    return lines
+
+
+def units_text(rows) -> list:
+    """The gain-units reasoning and decision of ``report.md``, with the measured numbers.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`gain_units_experiment`.
+    """
+    by = {(u["reading"], u["controller"]): u for u in rows}
+    need = [(r, c) for r in ("deg", "rad") for c in ("smc", "asmc", "asmc_ndo")]
+    if any(k not in by for k in need):
+        return []
+
+    def reached(u):
+        t = u["eta_max_reached_s"]
+        return "never reaches eta_max" if t is None else f"reaches eta_max at {t:.0f} s"
+
+    def turn(u, change):
+        c = u["changes"].get(change)
+        return "n/a" if c is None else (f"{100 * c['inside_boundary_layer']:.0f} % of the time "
+                                        f"inside the layer, {100 * c['saturated_fraction']:.1f} "
+                                        f"% on the stops")
+
+    big = max(by[need[0]]["changes"], key=float, default=None)
+    da, dn, ra, rn = (by["deg", "asmc"], by["deg", "asmc_ndo"], by["rad", "asmc"],
+                      by["rad", "asmc_ndo"])
+    return [
+        "`phi` scales with `eta`: inside the boundary layer (`|s| < phi`, where course keeping "
+        "in waves spends its time, "
+        f"{100 * min(u['inside_boundary_layer'] for u in rows):.0f} % or more here) the law is "
+        "linear with gain `eta/phi`, the same number in both readings, so the reading does not "
+        "decide whether the rudder saturates: the wave moment does (ASMC+NDO on its stops "
+        f"{100 * dn['saturated_fraction']:.1f} % of the time in degrees, "
+        f"{100 * rn['saturated_fraction']:.1f} % in radians). The bounds `[1, 10] rad/s^2` "
+        "lying 21 to 210 times beyond the rudder's authority (2.7 deg/s^2) do not make the "
+        "radian reading saturate, because inside the layer `eta` only sets a slope.",
+        "",
+        "The readings differ in two ways. (1) The adaptation: `eta_hat' = |s|/alpha` is in "
+        "rad/s^2 per s whatever the reading, so against `eta_hat(0)` and bounds 57 times "
+        "smaller the degree-read gain moves 57 times more relative to its value. Degrees: "
+        f"ASMC {reached(da)}, ASMC+NDO {reached(dn)} (it travels "
+        f"{100 * da['eta_travel_of_range']:.0f} % and {100 * dn['eta_travel_of_range']:.0f} % "
+        f"of `[eta_min, eta_max]`). Radians: ASMC {reached(ra)}, ASMC+NDO {reached(rn)} "
+        f"({100 * ra['eta_travel_of_range']:.0f} % and {100 * rn['eta_travel_of_range']:.0f} % "
+        "of the range). (2) Outside the boundary layer: `phi = 1 deg/s` is of the size of the "
+        "yaw rates of a heading change, `phi = 1 rad/s = 57 deg/s` is beyond any the ship "
+        f"reaches. In a {big} deg heading change SMC spends "
+        f"{turn(by['deg', 'smc'], big)} in degrees and {turn(by['rad', 'smc'], big)} in "
+        "radians: in degrees the switching term saturates at `eta`, a yaw-acceleration demand "
+        "of the size of the rudder's authority, and the rudder stays off its stops; in radians "
+        "the law never leaves its linear range and its demand grows with the heading error. "
+        "(ASMC and ASMC+NDO, whose gains grow fast while `|s|` is large, reach the stops in "
+        f"both readings: {turn(da, big)} for ASMC in degrees, {turn(ra, big)} in radians.)",
+        "",
+        "We keep the **degree reading** (`gain_units = \"deg\"`, the default), for the "
+        "dynamics: it is the reading in which the paper's design is what the paper says it "
+        "is, a sliding mode with a thin boundary layer that large heading changes leave "
+        "(the reaching condition `s s' <= -eta |s|` then asks for 1 to 10 deg/s^2, which the "
+        "rudder's 2.7 deg/s^2 brackets, while 1 to 10 rad/s^2 no rudder can give), and an "
+        "adaptive gain that adapts within the run (Fig. 5(b) plots `eta_hat` moving), with "
+        "ASMC+NDO's gain staying below ASMC's until it too reaches `eta_max`. In the radian "
+        "reading the sliding mode is never entered, so SMC and ASMC are linear controllers "
+        "with a fixed (SMC) or slowly drifting (ASMC) slope; what it has for it is that "
+        f"ASMC+NDO's final gain ({rn['eta_final_rad_s2']:.3g} rad/s^2) ends below ASMC's "
+        f"({ra['eta_final_rad_s2']:.3g}), where in degrees both end on `eta_max`.",
+    ]
+
+
+
+
+def _source_lines(exp, document):
+    """The claims-under-each-source and source-comparison sections of ``report.md``."""
+    variants = exp.get("source_claims", {})
+    lines = ["", "### Every claim under each wave-load source", "",
+             "The headline run above uses the VERES RAO (`sea.disturbance = \"auto\"` for "
+             "the naval vessel): its yaw moment is the vessel's own, and under it the rudder "
+             "reaches its stops as the paper says. The same claims under the strip moment "
+             "(eq 14 corrected, and as printed) and under the BEM excitation:", ""]
+    ok = [k for k, v in variants.items() if "claims" in v]
+    if ok:
+        lines += ["| claim | paper | " + " | ".join(
+            f"{variants[k]['label']} ({variants[k]['yaw_moment_rms_n_m'] / 1e6:.3g} MN m)"
+            for k in ok) + " |", "|---|---|" + "---|" * len(ok)]
+        names = [c["claim"] for c in variants[ok[0]]["claims"]]
+        for i, name in enumerate(names):
+            cells = []
+            for k in ok:
+                match = [c for c in variants[k]["claims"] if c["claim"] == name]
+                if not match:
+                    cells.append("n/a")
+                    continue
+                c = match[0]
+                ours = c["ours"] if isinstance(c["ours"], str) else f"{c['ours']:.3g}"
+                cells.append(f"{ours}: {'holds' if c['holds'] else 'does not hold'}")
+            paper = variants[ok[0]]["claims"][i]["paper"]
+            lines.append(f"| {name} | {paper} | " + " | ".join(cells) + " |")
+    for v in variants.values():
+        if "unavailable" in v:
+            lines.append(f"\n{v['label']}: not run ({v['unavailable']}).")
+    lines += ["", "Yaw and rudder claims in % (yaw-cost reduction, rudder-cost change), the "
+              "rudder claim in % of the time on the stops (the larger of ASMC and ASMC+NDO); "
+              "the tests are those of the claims table above.", ""]
+    if "wave_sources" in exp:
+        from coursekeeper.apps.wave_sources import comparison_markdown
+
+        data = _comparison_arrays(exp["wave_sources"])
+        lines += ["### The wave-load sources compared", "",
+                  f"![wave-load sources]({SOURCES_FIGURE})", "",
+                  f"Yaw-moment RMS [MN m] against encounter angle ({data['sea']}), strip "
+                  "theory and BEM on the naval vessel's stand-in hull, VERES with its "
+                  "unknown reference point bounded (body origin, midships); "
+                  "docs/wave_loads.md states each source's conventions.", "",
+                  comparison_markdown(data)]
+    return lines
 
 
 def render_report(document, exp, config) -> str:
@@ -230,7 +540,7 @@ def render_report(document, exp, config) -> str:
              f"(RMS {document['sea']['yaw_moment_rms_n_m']:.3g} N m), rudder limit "
              f"{config['actuator']['max_angle_deg']} deg, {sim['duration_s']} s at dt "
              f"{sim['dt_s']} s ({sim['integrator']}). Gains are read in degree units "
-             "(docs/physics.md explains why).", "",
+             "(the gain-units section below shows both readings and says why).", "",
              "## The claims", "", "| claim | paper | ours | test | holds |",
              "|---|---|---|---|---|"]
     for c in document["claims"]:
@@ -266,7 +576,7 @@ def render_report(document, exp, config) -> str:
     lines += ["", "When the rudder spends time on its stops, the NDO's extra demand cannot be "
               "met and its benefit falls; in moderate seas the rudder has authority to spare "
               "and the NDO removes most of the wave-induced yaw.", "",
-              "### The printed equations", "",
+              "### The printed equations (strip theory)", "",
               f"Eq 10 as printed (without the square) gives 4 sqrt(m0) = "
               f"{exp['hs_from_m0_printed_m']:.3g} m for Hs = {document['sea']['hs_m']} m.", "",
               "| variant | yaw moment RMS [N m] | ASMC psi RMS [deg] | ASMC+NDO psi RMS [deg] "
@@ -275,33 +585,11 @@ def render_report(document, exp, config) -> str:
         lines.append(f"| {r['variant']} | {r['yaw_moment_rms_n_m']:.3g} | "
                      f"{r['psi_rms_asmc_deg']:.3g} | {r['psi_rms_asmc_ndo_deg']:.3g} | "
                      f"{r['yaw_reduction_pct']:.1f} |")
-    lines += ["", "### Gain units", "",
-              "| controller | gains read as | psi RMS [deg] | rudder RMS [deg] | final eta_hat "
-              "[deg/s^2] | on stops in a 10 deg turn |", "|---|---|---|---|---|---|"]
-    for u in exp["units"]:
-        lines.append(f"| {plots.LABELS.get(u['controller'], u['controller'])} | {u['reading']} | "
-                     f"{u['psi_rms_deg']:.3g} | {u['delta_rms_deg']:.3g} | "
-                     f"{u['eta_final_deg_s2']:.4g} | {100 * u['turn_saturated_fraction']:.2f} % |")
-    lines += ["", "Inside the boundary layer the switching term is linear with gain eta/phi, the "
-              "same number in both readings, so SMC hardly tells them apart. The adaptive "
-              "controllers do: eta_hat grows by |s|/alpha in rad/s^2 whatever the reading, so "
-              "relative to a gain of 2.5 deg/s^2 it grows 57 times faster than relative to "
-              "2.5 rad/s^2, and in the degree reading ASMC reaches its bound eta_max. The "
-              "degree reading is the physical one: the rudder's authority is 2.7 deg/s^2, "
-              "which the bounds [1, 10] deg/s^2 bracket, while [1, 10] rad/s^2 lies 21 to 210 "
-              "times beyond anything the rudder can give.",
-              "", "### Disturbance sources", "",
-              "| source | yaw moment RMS [N m] | ASMC psi RMS [deg] | ASMC+NDO psi RMS [deg] | "
-              "yaw-cost reduction [%] | rudder-cost change [%] |", "|---|---|---|---|---|---|"]
-    for name, r in exp["sources"].items():
-        lines.append(f"| {name} | {r['yaw_moment_rms_n_m']:.3g} | {r['psi_rms_asmc_deg']:.3g} | "
-                     f"{r['psi_rms_asmc_ndo_deg']:.3g} | {r['yaw_reduction_pct']:.1f} | "
-                     f"{r['rudder_change_pct']:.1f} |")
-    lines += ["", "The strip-theory moment is Froude-Krylov only (no diffraction or radiation) "
-              "on a parametric stand-in hull; the VERES RAO includes diffraction, which is why it "
-              "is about twice as large.", ""]
+    lines += _units_lines(exp["units"])
+    lines += _source_lines(exp, document)
     return "\n".join(lines)
 
 
-__all__ = ["experiment_figures", "printed_equation_loads", "render_report", "run_experiments",
-           "summarise", "sweep"]
+__all__ = ["SOURCES_FIGURE", "SOURCE_VARIANTS", "UNITS_CHANGES_DEG", "experiment_figures",
+           "gain_units_experiment", "printed_equation_loads", "render_report", "run_experiments",
+           "source_claims", "summarise", "sweep", "units_text"]

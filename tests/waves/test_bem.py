@@ -224,6 +224,9 @@ def test_bem_rms_at_the_paper_sea():
     assert rms["bem_fk"] == pytest.approx(rms["strip"], rel=0.10)
     assert 1.5 < rms["bem"] / rms["bem_fk"] < 2.0
     assert rms["bem"] == pytest.approx(1.29e6, rel=0.05)
+    # the independent panel-method measurement on this stand-in hull: FK plus
+    # diffraction gives 0.7 to 0.9 of the vessel's own VERES yaw moment at 135 deg
+    assert 0.7 <= rms["bem"] / rms["veres"] <= 0.9
     low, high = data["veres_band"][0]
     assert low == pytest.approx(rms["veres"]) and high == pytest.approx(2.06e6, rel=0.02)
 

@@ -200,3 +200,66 @@ def test_campaign_folder_rules(tmp_path, capsys):
     assert len((out / "runs.csv").read_text().splitlines()) == 2
     assert sorted(p.name for p in (out / "chunks").iterdir()) == ["chunk-00000.json"]
     assert main(["campaign", str(tmp_path / "missing.toml"), "--out", str(mine)]) == 2
+
+
+def test_a_crafted_manifest_cannot_reach_outside_its_folder(tmp_path):
+    """Entries with '..' or an absolute path make the manifest invalid: nothing is deleted."""
+    thesis = tmp_path / "thesis.tex"
+    thesis.write_text("years of work")
+    out = tmp_path / "results"
+    out.mkdir()
+    for files in (["../thesis.tex"], [str(thesis)], ["a/../../thesis.tex"]):
+        (out / MANIFEST_NAME).write_text(json.dumps(
+            {"tool": "coursekeeper", "command": "simulate", "files": files}))
+        with pytest.raises(InputError, match="holds no coursekeeper output"):
+            OutputFolder(out, "simulate", overwrite=True)
+    assert thesis.read_text() == "years of work"
+
+
+def test_patterns_do_not_claim_files_in_subfolders_nor_user_folders(tmp_path):
+    camp = validate_campaign(SMALL)
+    out = run_campaign(camp, tmp_path / "c", progress=False)
+    (out / "photos").mkdir()
+    (out / "photos" / "holiday.png").write_bytes(b"png")  # '*.png' is the top level only
+    with pytest.raises(InputError, match="did not write"):
+        run_campaign(camp, out, progress=False, overwrite=True)
+    (out / "photos" / "holiday.png").unlink()
+    with pytest.raises(InputError, match="did not write \\(photos\\)"):  # an empty folder
+        run_campaign(camp, out, progress=False, overwrite=True)
+    assert (out / "photos").is_dir()
+
+
+def test_a_file_saved_into_a_running_campaign_is_not_adopted(tmp_path):
+    camp = validate_campaign(SMALL)
+    out = tmp_path / "c"
+
+    def save_notes(index):
+        (out / "notes.txt").write_text("mine")
+
+    run_campaign(camp, out, progress=False, on_chunk=save_notes)
+    manifest = json.loads((out / MANIFEST_NAME).read_text())
+    assert "notes.txt" not in manifest["files"]
+    other = validate_campaign({**SMALL, "grid": {"controller": ["smc"], "seed": [4]}})
+    with pytest.raises(InputError, match="did not write \\(notes.txt\\)"):
+        run_campaign(other, out, progress=False, overwrite=True)
+    assert (out / "notes.txt").read_text() == "mine"
+
+
+def test_an_empty_folder_of_the_users_survives_overwrite(tmp_path):
+    out = tmp_path / "results"
+    with OutputFolder(out, "simulate") as staging:
+        (staging / "a.txt").write_text("1")
+    (out / "my_empty_dir").mkdir()
+    with pytest.raises(InputError, match="did not write \\(my_empty_dir\\)"):
+        OutputFolder(out, "simulate", overwrite=True)
+    assert (out / "my_empty_dir").is_dir()
+
+
+def test_a_link_to_the_current_folder_is_the_current_folder(tmp_path, monkeypatch):
+    real = tmp_path / "real" / "out"
+    real.mkdir(parents=True)
+    (tmp_path / "lnk").symlink_to(tmp_path / "real")
+    monkeypatch.chdir(real)
+    with pytest.raises(InputError, match="current folder"):
+        OutputFolder(tmp_path / "lnk" / "out", "simulate", overwrite=True)
+    assert real.is_dir()

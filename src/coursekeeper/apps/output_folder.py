@@ -80,14 +80,66 @@ def read_manifest(folder) -> dict | None:
     if (not isinstance(data, dict) or data.get("tool") != "coursekeeper"
             or not isinstance(data.get("command"), str)
             or not isinstance(data.get("files"), list)
-            or not all(isinstance(f, str) for f in data["files"])
-            or not all(isinstance(p, str) for p in data.get("patterns", []))):
-        return None
+            or not isinstance(data.get("patterns", []), list)
+            or not all(_safe_relative(f) for f in data["files"])
+            or not all(_safe_relative(p) for p in data.get("patterns", []))):
+        return None  # a manifest naming anything outside its folder is no manifest
     return data
 
 
-def write_manifest(folder, command: str, *, patterns=()) -> None:
-    """Write the manifest listing every file now in ``folder`` (relative POSIX paths).
+def _safe_relative(rel) -> bool:
+    """``rel`` is a plain relative POSIX path below a folder (no ``..``, no root)."""
+    if not isinstance(rel, str) or not rel or "\\" in rel or "\x00" in rel:
+        return False
+    parts = rel.split("/")
+    return not rel.startswith("/") and all(part not in ("", ".", "..") for part in parts)
+
+
+def _matches(rel: str, pattern: str) -> bool:
+    """``rel`` matches ``pattern`` component by component (``*`` never crosses ``/``)."""
+    a, b = rel.split("/"), pattern.split("/")
+    return len(a) == len(b) and all(fnmatch.fnmatchcase(x, y) for x, y in zip(a, b, strict=True))
+
+
+def owned_entries(folder, manifest: dict) -> tuple[list[str], list[str]]:
+    """The files and folders of ``folder`` that its manifest accounts for.
+
+    A file is owned if the manifest lists it or one of its patterns matches it (path
+    component by component) and it is a regular file, not a link; a folder is owned if
+    it is a parent of a listed file or pattern. Everything else is foreign.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The output folder.
+    manifest : dict
+        Its manifest (:func:`read_manifest`).
+
+    Returns
+    -------
+    files, folders : list of str
+        Relative POSIX paths, deepest folders first.
+    """
+    folder = Path(folder)
+    listed = set(manifest["files"]) | {MANIFEST_NAME}
+    patterns = manifest.get("patterns", [])
+    parents = {"/".join(e.split("/")[:i]) for e in [*listed, *patterns]
+               for i in range(1, e.count("/") + 1)}
+    files, folders = [], []
+    for rel in _contents(folder):
+        path = folder / rel
+        if path.is_symlink():
+            continue
+        if path.is_file() and (rel in listed or any(_matches(rel, q) for q in patterns)):
+            files.append(rel)
+        elif path.is_dir() and rel in parents:
+            folders.append(rel)
+    folders.sort(key=lambda r: r.count("/"), reverse=True)
+    return files, folders
+
+
+def write_manifest(folder, command: str, *, patterns=(), files=None) -> None:
+    """Write the manifest of ``folder``: its command and the files it wrote.
 
     Parameters
     ----------
@@ -96,12 +148,17 @@ def write_manifest(folder, command: str, *, patterns=()) -> None:
     command : str
         The command that wrote it (``"paper"``, ``"simulate"`` ...).
     patterns : iterable of str, optional
-        :mod:`fnmatch` patterns of further entries the command owns (files it may add
-        later, as a resumable campaign does).
+        :mod:`fnmatch` patterns (per path component) of further files the command owns
+        (files it may add later, as a resumable campaign does).
+    files : iterable of str, optional
+        The files it wrote (relative POSIX paths); default every file now in ``folder``
+        (right for a staging folder, which holds nothing else).
     """
     folder = Path(folder)
-    files = sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*")
-                   if p.is_file() and p.name != MANIFEST_NAME)
+    if files is None:
+        files = (p.relative_to(folder).as_posix() for p in folder.rglob("*")
+                 if p.is_file() and not p.is_symlink() and p.name != MANIFEST_NAME)
+    files = sorted(set(files) - {MANIFEST_NAME})
     doc = {"tool": "coursekeeper", "version": __version__, "command": command,
            "files": files, "patterns": list(patterns)}
     tmp = folder / f".{MANIFEST_NAME}.tmp"
@@ -116,7 +173,7 @@ def _contents(folder: Path) -> list[str]:
 
 def foreign_entries(folder, manifest: dict) -> list[str]:
     """Entries of ``folder`` that its manifest does not account for (files not written by
-    the command, links, foreign folders).
+    the command, links, folders that hold none of its files).
 
     Parameters
     ----------
@@ -125,19 +182,9 @@ def foreign_entries(folder, manifest: dict) -> list[str]:
     manifest : dict
         Its manifest (:func:`read_manifest`).
     """
-    folder = Path(folder)
-    owned = set(manifest["files"]) | {MANIFEST_NAME}
-    patterns = manifest.get("patterns", [])
-    out = []
-    for rel in _contents(folder):
-        path = folder / rel
-        if path.is_symlink():
-            out.append(rel)
-        elif path.is_dir():
-            continue  # a folder is foreign only through what it holds
-        elif rel not in owned and not any(fnmatch.fnmatchcase(rel, p) for p in patterns):
-            out.append(rel)
-    return out
+    files, folders = owned_entries(folder, manifest)
+    owned = set(files) | set(folders)
+    return [rel for rel in _contents(Path(folder)) if rel not in owned]
 
 
 def _inside(path: str, ancestor: str) -> bool:
@@ -149,16 +196,38 @@ def _inside(path: str, ancestor: str) -> bool:
 
 
 def _protected(path: str) -> str | None:
-    """Why ``path`` (absolute, normalised) may never be an output folder, or None."""
-    here = os.path.abspath(os.getcwd())
-    if _inside(here, path):
+    """Why ``path`` (absolute, normalised) may never be an output folder, or None.
+
+    Compared as real paths (links resolved), so a link to the current folder is it.
+    """
+    real = os.path.realpath(path)
+    here = os.path.realpath(os.getcwd())
+    if _inside(here, real) or _inside(os.path.abspath(os.getcwd()), path):
         return "is the current folder or one above it"
     home = os.path.expanduser("~")
-    if home and home != "~" and _inside(os.path.abspath(home), path):
+    if home and home != "~" and (_inside(os.path.realpath(home), real)
+                                 or _inside(os.path.abspath(home), path)):
         return "is the home folder or one above it"
     if os.path.lexists(os.path.join(path, ".git")):
         return "is a repository (it holds .git)"
     return None
+
+
+def _delete_owned(folder: Path, manifest: dict, keep_manifest: bool = False) -> None:
+    """Delete the files and then the emptied folders that ``manifest`` owns in ``folder``."""
+    real = os.path.realpath(folder)
+    files, folders = owned_entries(folder, manifest)
+    for rel in files:
+        target = folder / rel
+        if keep_manifest and rel == MANIFEST_NAME:
+            continue
+        if _inside(os.path.realpath(target), real) and not target.is_symlink():
+            target.unlink()
+    for rel in folders:
+        try:
+            (folder / rel).rmdir()
+        except OSError:
+            pass  # something foreign is in it: it stays
 
 
 def _list(names: list[str], limit: int = 3) -> str:
@@ -286,8 +355,10 @@ class OutputFolder:
     # -- outcome -----------------------------------------------------------------------------
     def commit(self) -> Path:
         """Put the staged files in place (one rename) and write the manifest."""
-        if self.resume:
-            write_manifest(self.path, self.command, patterns=self.patterns)
+        if self.resume:  # list only what is the command's own: never adopt a user's file
+            manifest = read_manifest(self.path) or {"files": [], "patterns": self.patterns}
+            write_manifest(self.path, self.command, patterns=self.patterns,
+                           files=owned_entries(self.path, manifest)[0])
             return self.path
         write_manifest(self.staging, self.command, patterns=self.patterns)
         if os.path.lexists(self.path):
@@ -311,21 +382,7 @@ class OutputFolder:
         os.replace(self.path, hold / "previous")
         os.replace(self.staging, self.path)
         old = hold / "previous"
-        for rel in [*manifest["files"], MANIFEST_NAME]:
-            target = old / rel
-            if target.is_file() and not target.is_symlink():
-                target.unlink()
-        for rel in _contents(old):  # the command's own chunk files, by pattern
-            target = old / rel
-            if (target.is_file() and not target.is_symlink()
-                    and any(fnmatch.fnmatchcase(rel, p) for p in manifest.get("patterns", []))):
-                target.unlink()
-        for folder in sorted((p for p in old.rglob("*") if p.is_dir() and not p.is_symlink()),
-                             key=lambda p: len(p.parts), reverse=True):
-            try:
-                folder.rmdir()
-            except OSError:
-                pass  # something foreign appeared there: it stays
+        _delete_owned(old, manifest)
         for folder in (old, hold):
             try:
                 folder.rmdir()
@@ -341,14 +398,8 @@ class OutputFolder:
         if not self.resume:
             raise RuntimeError("clear() is for folders written in place (resume=True)")
         manifest = read_manifest(self.path) or {"files": [], "patterns": []}
-        owned = set(manifest["files"])
-        for rel in _contents(self.path):
-            target = self.path / rel
-            if (rel != MANIFEST_NAME and target.is_file() and not target.is_symlink()
-                    and (rel in owned or any(fnmatch.fnmatchcase(rel, p)
-                                             for p in manifest.get("patterns", [])))):
-                target.unlink()
-        write_manifest(self.path, self.command, patterns=self.patterns)
+        _delete_owned(self.path, manifest, keep_manifest=True)
+        write_manifest(self.path, self.command, patterns=self.patterns, files=())
 
     def abort(self) -> None:
         """Remove the staging folder and the parents this folder made."""
@@ -375,5 +426,6 @@ class OutputFolder:
             self.abort()
 
 
-__all__ = ["MANIFEST_NAME", "OutputFolder", "foreign_entries", "ordinary_mode", "read_manifest",
+__all__ = ["owned_entries", "MANIFEST_NAME", "OutputFolder", "foreign_entries", "ordinary_mode",
+           "read_manifest",
            "write_manifest"]

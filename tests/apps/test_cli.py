@@ -338,3 +338,39 @@ def test_the_truth_model_runs_in_the_configured_table(source, tmp_path):
                                       expected[channel].cos_amp)
     assert doc["sea"]["disturbance"] == source
     assert doc["sea"]["yaw_moment_rms_n_m"] == pytest.approx(np.sqrt(expected["yaw"].variance))
+
+
+def test_review_edge_cases_are_one_line_each(tmp_path, capsys):
+    """A renamed vessel on the truth model; an unstable observer step; a wrapped setpoint."""
+    own = tmp_path / "own.toml"
+    own.write_text('[vessel]\nname = "mine"\n[simulation]\nplant = "4dof"\n')
+    assert main(["simulate", "--config", str(own), "--out", str(tmp_path / "o")]) == 2
+    assert "needs the paper's vessel" in capsys.readouterr().err
+    assert main(["simulate", "--dt", "0.1", "--duration", "10", "--controllers", "asmc_ndo",
+                 "--out", str(tmp_path / "o")]) == 2  # a dt = 3 > 2.5
+    assert "asmc_ndo.a * simulation.dt_s" in capsys.readouterr().err
+    runs = {}
+    for sp in ("350", "-10"):
+        out = tmp_path / f"sp{sp}"
+        assert main(["simulate", "--setpoint", sp, "--controllers", "smc", "--duration", "60",
+                     "--out", str(out), "--quiet"]) == 0
+        runs[sp] = json.loads((out / "metrics.json").read_text())["controllers"]["smc"]
+    assert runs["350"]["settling_time_s"] == runs["-10"]["settling_time_s"] is not None
+
+
+def test_hostile_hull_tables_are_one_line_each(tmp_path, capsys):
+    cases = {"missing.csv": None, "folder": "dir", "nan.csv": "x,breadth,draught\n0,1,1\nnan,1,1\n",
+             "negative.csv": "x,breadth,draught\n0,1,1\n1,-1,1\n",
+             "header.csv": "a,b,c\n0,1,1\n1,1,1\n"}
+    for name, text in cases.items():
+        path = tmp_path / name
+        if text == "dir":
+            path.mkdir()
+        elif text is not None:
+            path.write_text(text)
+        cfg = tmp_path / f"{name}.toml"
+        cfg.write_text(f'[vessel]\nname = "mine"\n[sea]\nhull_csv = "{path}"\n')
+        assert main(["simulate", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2, name
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and name in err[0], (name, err)
+    assert not (tmp_path / "o").exists()

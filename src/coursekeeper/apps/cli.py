@@ -256,13 +256,14 @@ def _cmd_simulate(args, say):
         run_scenario,
         write_paper_files,
     )
+    from coursekeeper.units import wrap_angle
 
     config = _config_from_args(args)
     scenario = build_scenario(config)
     with OutputFolder(args.out, "simulate", overwrite=args.overwrite) as staging:
         results = run_scenario(scenario, progress=say)
         metrics = controller_metrics(results)
-        step = scenario.setpoint - scenario.psi0
+        step = float(wrap_angle(scenario.setpoint - scenario.psi0))  # 350 deg is -10
         if step != 0.0:
             for name, res in results.items():
                 m = res.metrics(step_change=step)

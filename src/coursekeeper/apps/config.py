@@ -40,6 +40,10 @@ MAX_COMPONENTS = 10_000
 MAX_STORED_VALUES = 200_000_000
 """Most stored signal values of one run (about 1.6 GB of float64, more as CSV text)."""
 
+MAX_OBSERVER_A_DT = 2.5
+"""Largest ``a dt`` of the NDO in the fixed-step engines (classical RK4 is stable on
+``x' = -a x`` for ``a dt < 2.785``; the closed loop adds coupling)."""
+
 MAX_WORK = 1e12
 """Most integration work of one run, in step x (components + 45) units.
 
@@ -321,15 +325,16 @@ def validate(config: dict) -> dict:
     if sim["plant"] == "4dof" and sim["integrator"] != "rk4":
         problems.append(f"simulation.integrator must be 'rk4' with simulation.plant = '4dof', "
                         f"got {sim['integrator']!r}")
-    if sim["plant"] == "4dof" and _vessel_overrides(full["vessel"]):
+    if sim["plant"] == "4dof" and is_own_ship(full):
         problems.append("simulation.plant = '4dof' needs the paper's vessel (the truth model's "
-                        "surge and roll coefficients are the naval vessel's), got [vessel] "
-                        f"overrides {sorted(_vessel_overrides(full['vessel']))}")
+                        "surge and roll coefficients are the naval vessel's), got vessel.name = "
+                        f"{full['vessel']['name']!r} and [vessel] overrides "
+                        f"{sorted(_vessel_overrides(full['vessel']))}")
     if sim["output_dt_s"] > sim["duration_s"]:
         problems.append(f"simulation.output_dt_s must not exceed simulation.duration_s, "
                         f"got {sim['output_dt_s']!r}")
     sea = full["sea"]
-    if sim["plant"] == "4dof" and sea["disturbance"] == "strip":
+    if sim["plant"] == "4dof" and not is_own_ship(full) and disturbance_source(full) == "strip":
         problems.append(f"sea.disturbance must be 'rao', 'bem' (or 'auto') with "
                         f"simulation.plant = '4dof': the truth model needs the sway force and "
                         f"roll moment of a force table, got {sea['disturbance']!r}")
@@ -342,6 +347,11 @@ def validate(config: dict) -> dict:
                             f"{c['eta_min']!r} > {c['eta_max']!r}")
         elif not c["eta_min"] <= c["eta0"] <= c["eta_max"]:
             problems.append(f"{name}.eta0 must lie in [eta_min, eta_max], got {c['eta0']!r}")
+    a_dt = full["asmc_ndo"]["a"] * sim["dt_s"]
+    if "asmc_ndo" in names and a_dt > MAX_OBSERVER_A_DT:  # RK4 diverges near 2.8
+        problems.append(f"asmc_ndo.a * simulation.dt_s must be <= {MAX_OBSERVER_A_DT} (the "
+                        f"observer's RK4 stability), got {full['asmc_ndo']['a']!r} * "
+                        f"{sim['dt_s']!r} = {a_dt:.3g}: lower a or dt_s")
     pid = full["pid"]
     given = [pid.get(k) is not None for k in ("kp", "ki", "kd")]
     if any(given) and not all(given):
@@ -431,9 +441,21 @@ def disturbance_source(config: dict) -> str:
     chosen = config["sea"]["disturbance"]
     if chosen != "auto":
         return chosen
+    return "strip" if is_own_ship(config) else "rao"
+
+
+def is_own_ship(config: dict) -> bool:
+    """True if the configuration names a ship other than the naval vessel.
+
+    Parameters
+    ----------
+    config : dict
+        A completed configuration: another ``vessel.name`` or any ``[vessel]`` data
+        override makes it the user's own ship (the RAO table, the packaged BEM table
+        and the truth model are the naval vessel's).
+    """
     v = config["vessel"]
-    own_ship = bool(_vessel_overrides(v)) or v["name"] != "naval_vessel"
-    return "strip" if own_ship else "rao"
+    return bool(_vessel_overrides(v)) or v["name"] != "naval_vessel"
 
 
 def read_toml(path, what: str = "config") -> dict:
@@ -678,7 +700,7 @@ def build_scenario(config: dict) -> Scenario:
                    heading=np.deg2rad(s["heading_deg"]), n_components=s["components"],
                    random_frequencies=s["random_frequencies"], gamma=s["gamma"])
     components = realise(sea, np.random.default_rng(s["seed"]))
-    own_ship = bool(_vessel_overrides(v)) or v["name"] != "naval_vessel"
+    own_ship = is_own_ship(config)
     source = disturbance_source(config)
     if source == "bem":
         if own_ship and not s.get("bem_table"):
@@ -715,8 +737,9 @@ def build_scenario(config: dict) -> Scenario:
     )
 
 
-__all__ = ["CONTROLLER_NAMES", "FINITE", "MAX_COMPONENTS", "MAX_CONFIG_BYTES", "MAX_STORED_VALUES",
-           "MAX_WORK", "POSITIVE", "SCHEMA", "SIGNALS_PER_CONTROLLER", "WORK_RATE", "ConfigError",
-           "Scenario", "build_scenario", "default_config", "disturbance_source", "dumps_config",
-           "load_config", "make_autopilot", "merge", "paper_config", "read_toml", "reference_table",
+__all__ = ["MAX_OBSERVER_A_DT", "is_own_ship", "CONTROLLER_NAMES", "FINITE", "MAX_COMPONENTS",
+           "MAX_CONFIG_BYTES", "MAX_STORED_VALUES", "MAX_WORK", "POSITIVE", "SCHEMA",
+           "SIGNALS_PER_CONTROLLER", "WORK_RATE", "ConfigError", "Scenario", "build_scenario",
+           "default_config", "disturbance_source", "dumps_config", "load_config",
+           "make_autopilot", "merge", "paper_config", "read_toml", "reference_table",
            "run_size_problems", "validate"]

@@ -335,9 +335,13 @@ def parametric_hull_parameters(
     return float(solve_p(q)), float(q)
 
 
+MAX_CSV_BYTES = 16 << 20
+"""Largest section table read (16 MiB; a table is a few KiB)."""
+
+
 def _row_error(path, line, column, message):
     col = f", column '{column}'" if column else ""
-    return ValueError(f"{os.fspath(path)} line {line}{col}: {message}")
+    return InputError(f"{os.fspath(path)} line {line}{col}: {message}")
 
 
 def load_sections_csv(path, x_origin_from_ap=NAVAL_VESSEL_X_ORIGIN_FROM_AP, name=None):
@@ -364,46 +368,61 @@ def load_sections_csv(path, x_origin_from_ap=NAVAL_VESSEL_X_ORIGIN_FROM_AP, name
 
     Raises
     ------
-    ValueError
-        Naming the file, line and column of any malformed entry.
+    InputError
+        Naming the file, line and column of any malformed entry; a missing, unreadable,
+        non-regular (a folder, FIFO or device) or oversized file in one line.
     """
+    import io
+    import stat
+
     origin = finite("x_origin_from_ap", x_origin_from_ap)
+    where = os.fspath(path)
+    try:
+        info = os.stat(path)  # before opening: a FIFO would block
+        if not stat.S_ISREG(info.st_mode):
+            raise InputError(f"section table {where!r} is not a regular file")
+        if info.st_size > MAX_CSV_BYTES:
+            raise InputError(f"section table {where!r} is larger than {MAX_CSV_BYTES >> 20} MiB")
+        with open(path, newline="", encoding="utf-8") as fh:
+            content = fh.read()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read section table {where!r}: "
+                         f"{getattr(exc, 'strerror', None) or exc}") from None
     rows = {c: [] for c in CSV_COLUMNS}
     lines = []
     header = None
-    with open(path, newline="", encoding="utf-8") as fh:
-        for line_no, fields in enumerate(csv.reader(fh), start=1):
-            if not fields or not "".join(fields).strip() or fields[0].lstrip().startswith("#"):
-                continue
-            fields = [f.strip() for f in fields]
-            if header is None:
-                header = [f.lower() for f in fields]
-                if sorted(header) != sorted(CSV_COLUMNS):
-                    raise _row_error(
-                        path, line_no, None,
-                        f"header must name the columns {','.join(CSV_COLUMNS)}, got {fields!r}",
-                    )
-                continue
-            if len(fields) != len(header):
+    for line_no, fields in enumerate(csv.reader(io.StringIO(content, newline="")), start=1):
+        if not fields or not "".join(fields).strip() or fields[0].lstrip().startswith("#"):
+            continue
+        fields = [f.strip() for f in fields]
+        if header is None:
+            header = [f.lower() for f in fields]
+            if sorted(header) != sorted(CSV_COLUMNS):
                 raise _row_error(
-                    path, line_no, None, f"expected {len(header)} fields, got {len(fields)}"
+                    path, line_no, None,
+                    f"header must name the columns {','.join(CSV_COLUMNS)}, got {fields!r}",
                 )
-            for column, text in zip(header, fields, strict=True):
-                try:
-                    value = float(text)
-                except ValueError:
-                    raise _row_error(path, line_no, column, f"not a number: {text!r}") from None
-                if not math.isfinite(value):
-                    raise _row_error(path, line_no, column, f"must be finite, got {text!r}")
-                if column != "x" and value < 0.0:
-                    raise _row_error(path, line_no, column, f"must be >= 0, got {text!r}")
-                if column == "x" and rows["x"] and value <= rows["x"][-1]:
-                    raise _row_error(
-                        path, line_no, column,
-                        f"x must increase strictly, got {text!r} after {rows['x'][-1]!r}",
-                    )
-                rows[column].append(value)
-            lines.append(line_no)
+            continue
+        if len(fields) != len(header):
+            raise _row_error(
+                path, line_no, None, f"expected {len(header)} fields, got {len(fields)}"
+            )
+        for column, text in zip(header, fields, strict=True):
+            try:
+                value = float(text)
+            except ValueError:
+                raise _row_error(path, line_no, column, f"not a number: {text!r}") from None
+            if not math.isfinite(value):
+                raise _row_error(path, line_no, column, f"must be finite, got {text!r}")
+            if column != "x" and value < 0.0:
+                raise _row_error(path, line_no, column, f"must be >= 0, got {text!r}")
+            if column == "x" and rows["x"] and value <= rows["x"][-1]:
+                raise _row_error(
+                    path, line_no, column,
+                    f"x must increase strictly, got {text!r} after {rows['x'][-1]!r}",
+                )
+            rows[column].append(value)
+        lines.append(line_no)
     if header is None:
         raise InputError(f"{os.fspath(path)}: no header line {','.join(CSV_COLUMNS)} found")
     if len(lines) < 2:
@@ -498,7 +517,8 @@ def stand_in_hull(vessel, name: str | None = None) -> HullSections:
                            name=name or f"{vessel.name} parametric")
 
 
-__all__ = ["stand_in_hull", "CSV_COLUMNS", "NAVAL_VESSEL_LCG_FROM_AP", "NAVAL_VESSEL_SECTIONS_CSV",
+__all__ = ["MAX_CSV_BYTES", "stand_in_hull", "CSV_COLUMNS", "NAVAL_VESSEL_LCG_FROM_AP",
+           "NAVAL_VESSEL_SECTIONS_CSV",
            "NAVAL_VESSEL_XG", "NAVAL_VESSEL_X_ORIGIN_FROM_AP", "HullSections", "box_hull",
            "load_sections_csv", "naval_vessel_sections", "parametric_hull",
            "parametric_hull_parameters", "save_sections_csv"]

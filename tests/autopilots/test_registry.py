@@ -53,5 +53,7 @@ def test_unknown_names_and_settings_are_refused():
         registry.make("lqr", MODEL)
     with pytest.raises(InputError, match="no setting 'eta'"):
         registry.make("asmc", MODEL, eta=3.0)
+    with pytest.raises(InputError, match="together"):
+        registry.make("pid", MODEL, kp=1.0)
     pid = registry.make("pid", MODEL, kp=1.0, ki=0.01, kd=2.0)
     assert (pid.kp, pid.ki, pid.kd) == (1.0, 0.01, 2.0)

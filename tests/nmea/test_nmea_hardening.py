@@ -528,3 +528,45 @@ def test_cli_autopilot_listens_on_this_machine_with_its_policy(capsys):
     assert main(["shipsim", "--listen", ":0", "--send", "127.0.0.1:9", "--duration",
                  "0.1"]) == 0
     assert "listening on 127.0.0.1:" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv", [
+    ["autopilot", "--rate", "inf"], ["autopilot", "--rate", "0.001"],
+    ["autopilot", "--timeout", "1e9"], ["autopilot", "--max-rot", "1e9"],
+    ["autopilot", "--setpoint", "1e300"], ["shipsim", "--rate", "inf"],
+    ["shipsim", "--psi0", "1e300"], ["shipsim", "--heading-noise", "1e300"],
+    ["shipsim", "--noise-seed", "-5"], ["shipsim", "--duration", "nan"],
+])
+def test_real_time_options_have_ranges(argv, capsys):
+    """Refused before any socket opens, in one line naming the option."""
+    from coursekeeper.apps.cli import main
+
+    assert main([*argv, "--send", "127.0.0.1:9", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and argv[1] in err[0], err
+
+
+def test_shipsim_takes_its_own_dt_and_the_autopilot_its_configured_rudder_limit(tmp_path):
+    """--dt 0.03 is a ship step, not simulate's; [actuator] max_angle_deg limits the orders."""
+    from coursekeeper.apps.cli import main
+
+    assert main(["shipsim", "--dt", "0.03", "--duration", "0.2", "--rate", "20",
+                 "--listen", "127.0.0.1:0", "--send", "127.0.0.1:9", "--quiet"]) == 0
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[actuator]\nmax_angle_deg = 20.0\n")
+    import coursekeeper.nmea.autopilot as nmea_autopilot
+
+    made = []
+    original = nmea_autopilot.NmeaAutopilot.__init__
+
+    def spy(self, *args, **kwargs):
+        made.append(kwargs.get("max_angle"))
+        original(self, *args, **kwargs)
+
+    nmea_autopilot.NmeaAutopilot.__init__ = spy
+    try:
+        assert main(["autopilot", "--config", str(cfg), "--duration", "0.1", "--listen",
+                     "127.0.0.1:0", "--send", "127.0.0.1:9", "--quiet"]) == 0
+    finally:
+        nmea_autopilot.NmeaAutopilot.__init__ = original
+    assert made == [pytest.approx(np.deg2rad(20.0))]

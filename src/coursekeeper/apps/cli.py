@@ -192,7 +192,8 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _config_from_args(args) -> dict:
+def _config_from_args(args, skip=()) -> dict:
+    """The checked configuration of ``--config`` and the scenario options (but ``skip``)."""
     from coursekeeper.apps.config import merge, read_toml, validate
 
     # the file is validated together with the options, once: an option may settle what
@@ -200,7 +201,7 @@ def _config_from_args(args) -> dict:
     config = read_toml(args.config, "config") if args.config is not None else {}
     overrides = {}
     for dest, (section, key) in OPTION_KEYS.items():
-        value = getattr(args, dest, None)
+        value = None if dest in skip else getattr(args, dest, None)
         if value is not None:
             overrides.setdefault(section, {})[key] = value
     if getattr(args, "controllers", None) is not None:
@@ -361,6 +362,8 @@ def _cmd_hydro(args, say):
         raise UsageError(f"--panels must be NX,NY,NZ with each in [1, 400], got {args.panels!r}")
     if not 500.0 <= args.rho <= 1100.0:
         raise UsageError(f"--rho must be in [500, 1100] kg/m^3, got {args.rho}")
+    if args.x_origin is not None:
+        _in_range("--x-origin", args.x_origin, -500.0, 500.0, "m")
     hull = None
     if args.hull_csv is not None:
         origin = NAVAL_VESSEL_X_ORIGIN_FROM_AP if args.x_origin is None else args.x_origin
@@ -390,6 +393,21 @@ def _cmd_bench(args, say):
         raise UsageError(f"--duration must be in (0, 3600] s, got {args.duration}")
     result = run_benchmark(ships=args.ships, duration=args.duration)
     print(json.dumps(result, indent=None if args.json else 2))
+
+
+def _in_range(option, value, low, high, unit, low_open=False):
+    """Refuse an option outside ``[low, high]`` (or ``(low, high]``), NaN included."""
+    ok = (low < value if low_open else low <= value) and value <= high
+    if not ok:
+        left = "(" if low_open else "["
+        raise UsageError(f"{option} must be in {left}{low:g}, {high:g}] {unit}, got {value}")
+
+
+def _real_time_options(args):
+    """The options every real-time loop has: its rate and its duration."""
+    _in_range("--rate", args.rate, 0.1, 1000.0, "Hz")
+    if args.duration is not None:
+        _in_range("--duration", args.duration, 0.0, 1e9, "s", low_open=True)
 
 
 def _address(text, option):
@@ -423,16 +441,16 @@ def _cmd_autopilot(args, say):
 
     nmea, realtime = _nmea_modules()
     listen, send = _address(args.listen, "--listen"), _address(args.send, "--send")
-    if not args.rate > 0 or (args.duration is not None and not args.duration > 0):
-        raise UsageError(f"--rate and --duration must be > 0, got {args.rate}, {args.duration}")
+    _real_time_options(args)
     config = validate(load_config(args.config) if args.config else default_config())
     if args.controller not in CONTROLLER_NAMES:
         raise UsageError(f"--controller must be one of {', '.join(CONTROLLER_NAMES)}, got "
                          f"{args.controller!r}")
-    if not args.timeout > 0:
-        raise UsageError(f"--timeout must be > 0, got {args.timeout}")
-    if args.max_rot is not None and not args.max_rot > 0:
-        raise UsageError(f"--max-rot must be > 0 deg/min, got {args.max_rot}")
+    _in_range("--timeout", args.timeout, 0.0, 60.0, "s", low_open=True)
+    if args.max_rot is not None:
+        _in_range("--max-rot", args.max_rot, 0.0, 10_000.0, "deg/min", low_open=True)
+    if args.setpoint is not None:
+        _in_range("--setpoint", args.setpoint, -360.0, 360.0, "deg")
     allow = None if args.allow is None else realtime.parse_networks(args.allow, "--allow")
     talkers = {q: nmea.parse_talkers(text, flag) for q, text, flag in (
         ("heading", args.heading_talker, "--heading-talker"),
@@ -446,6 +464,7 @@ def _cmd_autopilot(args, say):
             f"raise --rate above {0.5 / law.max_step:g} Hz")
     setpoint = None if args.setpoint is None else float(np.deg2rad(args.setpoint))
     pilot = nmea.NmeaAutopilot(law, setpoint=setpoint, timeout=args.timeout, design=design,
+                               max_angle=float(np.deg2rad(config["actuator"]["max_angle_deg"])),
                                accept_hsc=args.accept_hsc, talkers=talkers,
                                max_rate=None if args.max_rot is None
                                else float(np.deg2rad(args.max_rot)) / 60.0)
@@ -482,10 +501,17 @@ def _cmd_shipsim(args, say):
 
     _, realtime = _nmea_modules()
     listen, send = _address(args.listen, "--listen"), _address(args.send, "--send")
-    if not args.rate > 0 or (args.duration is not None and not args.duration > 0):
-        raise UsageError(f"--rate and --duration must be > 0, got {args.rate}, {args.duration}")
+    _real_time_options(args)
+    _in_range("--psi0", args.psi0, -360.0, 360.0, "deg")
+    _in_range("--heading-noise", args.heading_noise, 0.0, 10.0, "deg")
+    _in_range("--rot-noise", args.rot_noise, 0.0, 600.0, "deg/min")
+    if args.noise_seed < 0:
+        raise UsageError(f"--noise-seed must be >= 0, got {args.noise_seed}")
+    if args.dt is not None:
+        _in_range("--dt", args.dt, 0.0, 1.0, "s", low_open=True)
     allow = None if args.allow is None else realtime.parse_networks(args.allow, "--allow")
-    config = _config_from_args(args)
+    # the ship runs in real time: its step and run length are its own, not simulate's
+    config = _config_from_args(args, skip=("dt", "duration"))
     scenario = build_scenario(config)
     period = 1.0 / args.rate
     dt = period / math.ceil(period / (args.dt or 0.05) - 1e-9)  # divides the period

@@ -118,7 +118,7 @@ class PIDAutopilot(Autopilot):
         bandwidth : float, optional
             Closed-loop natural frequency, rad/s (default 0.2).
         damping : float, optional
-            Closed-loop damping ratio, dimensionless (default 0.9).
+            Closed-loop damping ratio, dimensionless (default 1.0, critical damping).
         integral_ratio : float, optional
             Integral corner as a fraction of ``bandwidth``, dimensionless (default 0.1).
 

@@ -161,7 +161,10 @@ def make(name: str, design, **settings) -> Autopilot:
     Autopilot
     """
     s = spec(name)
-    if name == "pid" and settings.get("kp") is not None:
+    gains = [settings.get(k) is not None for k in ("kp", "ki", "kd")]
+    if name == "pid" and any(gains):
+        if not all(gains):
+            raise InputError("pid gains kp, ki and kd must be given together (or none, to tune)")
         return PIDAutopilot(kp=settings["kp"], ki=settings["ki"], kd=settings["kd"])
     unknown = sorted(set(settings) - set(s.settings) - ({"kp", "ki", "kd"} if name == "pid"
                                                         else set()))

@@ -365,6 +365,8 @@ def _loop(tick: Callable[[float], None], rate: float, duration: float | None,
         tick(clock() - start)
         ticks += 1
         delay = start + ticks * period - clock()
+        if duration is not None:  # never sleep past the end of the run
+            delay = min(delay, start + duration - clock())
         if delay > 0:
             sleep(delay)
     return ticks

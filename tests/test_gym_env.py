@@ -204,3 +204,23 @@ def test_the_truth_model_environment():
     assert abs(obs[0]) < 2 * DEG  # the PD policy brings the heading back on the fuller ship
     with pytest.raises(ValueError, match="plant"):
         CourseKeepingEnv(plant="6dof")
+
+
+@pytest.mark.numba
+@pytest.mark.parametrize("plant", ["1dof", "4dof"])
+def test_compiled_and_numpy_environments_agree_over_an_episode(plant):
+    settings = {"plant": plant, "episode_s": 300.0, "heading_noise": 1e-3}
+    envs = [CourseKeepingEnv(engine=e, **settings) for e in ("numba", "numpy")]
+    obs = [e.reset(seed=4)[0] for e in envs]
+    np.testing.assert_array_equal(*obs)
+    rng = np.random.default_rng(1)
+    total = [0.0, 0.0]
+    for _ in range(600):
+        action = rng.uniform(-1, 1, size=1).astype(np.float32)
+        outs = [e.step(action) for e in envs]
+        total = [t + o[1] for t, o in zip(total, outs, strict=True)]
+        np.testing.assert_allclose(outs[0][0], outs[1][0], rtol=1e-12, atol=1e-12)
+    assert outs[0][3] and outs[1][3]
+    assert total[0] == pytest.approx(total[1], rel=1e-12)
+    with pytest.raises(ValueError, match="engine"):
+        CourseKeepingEnv(engine="gpu")

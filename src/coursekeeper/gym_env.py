@@ -48,18 +48,21 @@ Example
 
 from __future__ import annotations
 
+import math
+
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector.utils import batch_space
 
-from coursekeeper.engine.stepper import HeldRudderFleet, HeldRudderShip
+from coursekeeper.engine.stepper import ENGINES, HeldRudderFleet, HeldRudderShip
+from coursekeeper.numerics.jit import numba_available
 from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.ship.hull import HullSections, stand_in_hull
 from coursekeeper.ship.truth import FourDofVessel
 from coursekeeper.ship.vessel import NAVAL_VESSEL, Vessel
-from coursekeeper.units import wrap_angle
+from coursekeeper.units import INV_TWO_PI, TWO_PI, wrap
 from coursekeeper.validation import InputError, finite, non_negative, one_of, positive
 from coursekeeper.waves.rao import rao_wave_loads
 from coursekeeper.waves.sea import realise
@@ -74,6 +77,11 @@ PAPER_SEA = SeaState()
 MAX_YAW_RATE = 1.0
 """Bound of the yaw-rate observation, rad/s (57 deg/s: far beyond any ship's turn;
 the observation is clipped to it so that it always lies in the space)."""
+
+
+def _wrap(angle: float) -> float:
+    """:func:`~coursekeeper.units.wrap` on a Python float (the same operations), rad."""
+    return angle - TWO_PI * math.floor((angle + math.pi) * INV_TWO_PI)
 
 
 class CourseKeepingEnv(gym.Env):
@@ -114,6 +122,10 @@ class CourseKeepingEnv(gym.Env):
         Wave-load source: ``'auto'`` is the strip moment on ``'1dof'`` and the RAO
         table on ``'4dof'``; ``'bem'`` the capytaine excitation table
         (:mod:`coursekeeper.waves.bem`, the paper's vessel only); ``'strip'`` only on ``'1dof'``.
+    engine : {'auto', 'numba', 'numpy'}
+        Engine of the stepper (:data:`~coursekeeper.engine.stepper.ENGINES`): the compiled
+        loop when numba is installed (``auto``, about a hundred times faster), or numpy
+        (the reference; equal to rounding).
     """
 
     metadata = {"render_modes": ["ansi"], "render_fps": 2}
@@ -124,7 +136,8 @@ class CourseKeepingEnv(gym.Env):
                  control_dt: float = 0.5, dt: float = 0.05, episode_s: float = 600.0,
                  initial_error: float = np.deg2rad(10.0), rudder_weight: float = 0.1,
                  heading_noise: float = 0.0, rate_noise: float = 0.0,
-                 render_mode: str | None = None, loads_source: str = "auto"):
+                 render_mode: str | None = None, loads_source: str = "auto",
+                 engine: str = "auto"):
         if sea is not None and not isinstance(sea, SeaState):
             raise InputError(f"sea must be a SeaState or None, got {sea!r}")
         if not isinstance(vessel, Vessel):
@@ -134,11 +147,17 @@ class CourseKeepingEnv(gym.Env):
             raise InputError(f"actuator must be a RudderActuator, got {actuator!r}")
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise InputError(f"render_mode must be None or 'ansi', got {render_mode!r}")
+        engine = one_of("engine", engine, ENGINES)
+        if engine == "numba" and not numba_available():
+            raise InputError("engine='numba' needs numba")
+        self.engine = "numba" if engine != "numpy" and numba_available() else "numpy"
+        """The stepper's engine in use, ``'numba'`` or ``'numpy'``."""
         self.dt = positive("dt", dt)
         self.control_dt = positive("control_dt", control_dt)
         n_sub = int(round(self.control_dt / self.dt))
         if n_sub < 1 or abs(n_sub * self.dt - self.control_dt) > 1e-9 * control_dt:
             raise InputError(f"control_dt must be a whole number of dt={dt!r}, got {control_dt!r}")
+        self._n_sub = n_sub
         self.max_steps = int(round(positive("episode_s", episode_s) / self.control_dt))
         self.initial_error = non_negative("initial_error", initial_error)
         self.rudder_weight = non_negative("rudder_weight", rudder_weight)
@@ -189,7 +208,8 @@ class CourseKeepingEnv(gym.Env):
         """
         super().reset(seed=seed)
         self.setpoint, psi0, self.load = self._draw_episode(self.np_random, options)
-        self.ship = HeldRudderShip(self.plant, self.load, self.actuator, dt=self.dt, psi0=psi0)
+        self.ship = HeldRudderShip(self.plant, self.load, self.actuator, dt=self.dt, psi0=psi0,
+                                   engine=self.engine)
         self._steps = 0
         return self._observation(), self._info()
 
@@ -221,17 +241,32 @@ class CourseKeepingEnv(gym.Env):
         return setpoint, psi0, load
 
     def _observe(self, psi, r, rudder, setpoint, rng) -> np.ndarray:
-        """The observation of a ship state, with the sensor noise drawn from ``rng``."""
-        if self.heading_noise or self.rate_noise:
-            psi += self.heading_noise * rng.standard_normal()
-            r += self.rate_noise * rng.standard_normal()
-        e = float(wrap_angle(psi - setpoint))
-        r = min(max(r, -MAX_YAW_RATE), MAX_YAW_RATE)
-        return np.array([e, r, rudder])
+        """The observation of a ship state, with the sensor noise drawn from ``rng``.
 
-    def _reward(self, psi, rudder, setpoint) -> float:
-        """``-(e^2 + rudder_weight delta^2) control_dt`` on the true heading error."""
-        e = float(wrap_angle(psi - setpoint))
+        Floats, or arrays of ships with one generator each in ``rng`` (the same
+        numbers either way: elementwise arithmetic, the noise drawn generator by
+        generator in the same order).
+        """
+        if self.heading_noise or self.rate_noise:
+            if isinstance(rng, list):
+                noise = np.array([(g.standard_normal(), g.standard_normal()) for g in rng])
+                psi = psi + self.heading_noise * noise[:, 0]
+                r = r + self.rate_noise * noise[:, 1]
+            else:
+                psi += self.heading_noise * rng.standard_normal()
+                r += self.rate_noise * rng.standard_normal()
+        if isinstance(rng, list):
+            return np.stack([wrap(psi - setpoint), np.minimum(np.maximum(r, -MAX_YAW_RATE),
+                                                              MAX_YAW_RATE), rudder], axis=1)
+        return np.array([_wrap(psi - setpoint), min(max(r, -MAX_YAW_RATE), MAX_YAW_RATE),
+                         rudder])
+
+    def _reward(self, psi, rudder, setpoint):
+        """``-(e^2 + rudder_weight delta^2) control_dt`` on the true heading error.
+
+        Floats, or arrays of ships (elementwise, the same numbers).
+        """
+        e = wrap(psi - setpoint) if isinstance(psi, np.ndarray) else _wrap(psi - setpoint)
         return -(e * e + self.rudder_weight * rudder * rudder) * self.control_dt
 
     def step(self, action):
@@ -245,12 +280,13 @@ class CourseKeepingEnv(gym.Env):
         if self.ship is None:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(action, dtype=float).reshape(-1)
-        if a.size != 1 or not np.isfinite(a[0]):
+        if a.size != 1 or not math.isfinite(a[0]):
             raise InputError(f"action must be one finite number, got {action!r}")
-        order = float(np.clip(a[0], -1.0, 1.0)) * self.actuator.max_angle
-        self.ship.advance(order, self.control_dt)
+        ship = self.ship
+        ship.order[0] = min(max(float(a[0]), -1.0), 1.0) * self.actuator.max_angle
+        ship.advance_steps(self._n_sub)
         self._steps += 1
-        reward = self._reward(self.ship.psi, self.ship.rudder, self.setpoint)
+        reward = self._reward(ship.psi, ship.rudder, self.setpoint)
         truncated = self._steps >= self.max_steps
         return self._observation(), reward, False, truncated, self._info()
 
@@ -330,7 +366,8 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         drawn = [self.env._draw_episode(rng, options) for rng in self._rngs]
         self.setpoints = np.array([d[0] for d in drawn])
         self.fleet = HeldRudderFleet(self.env.plant, [d[2] for d in drawn], self.env.actuator,
-                                     dt=self.env.dt, psi0=[d[1] for d in drawn])
+                                     dt=self.env.dt, psi0=[d[1] for d in drawn],
+                                     engine=self.env.engine)
         self._steps = np.zeros(self.num_envs, dtype=int)
         self._restart = np.zeros(self.num_envs, dtype=bool)
         return self._observations(), self._infos()
@@ -348,32 +385,47 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         a = np.asarray(actions, dtype=float).reshape(self.num_envs, -1)
         if a.shape[1] != 1 or not np.all(np.isfinite(a)):
             raise InputError(f"actions must be {self.num_envs} finite numbers, got {actions!r}")
-        orders = np.clip(a[:, 0], -1.0, 1.0) * self.env.actuator.max_angle
-        self.fleet.advance(orders, self.env.control_dt)
-        restarted = self._restart.copy()
-        for i in np.flatnonzero(restarted):  # NEXT_STEP autoreset: a new episode, no reward
-            setpoint, psi0, load = self.env._draw_episode(self._rngs[i], None)
-            self.fleet.restart(i, load, psi0=psi0)
-            self.setpoints[i] = setpoint
-            self._steps[i] = 0
-        self._steps[~restarted] += 1
-        rudder = self.fleet.rudder
-        psi = self.fleet.psi_all
-        rewards = np.array([0.0 if restarted[i] else
-                            self.env._reward(psi[i], rudder[i], self.setpoints[i])
-                            for i in range(self.num_envs)])
+        fleet = self.fleet
+        fleet.order[:] = np.minimum(np.maximum(a[:, 0], -1.0), 1.0) * self.env.actuator.max_angle
+        fleet.advance_steps(self.env._n_sub)
+        restarted = self._restart
+        if restarted.any():
+            for i in np.flatnonzero(restarted):  # NEXT_STEP autoreset: a new episode, no reward
+                setpoint, psi0, load = self.env._draw_episode(self._rngs[i], None)
+                fleet.restart(i, load, psi0=psi0)
+                self.setpoints[i] = setpoint
+                self._steps[i] = 0
+            self._steps[~restarted] += 1
+        else:
+            self._steps += 1
+        obs, rewards = self._observe_all(reward=True)
+        rewards[restarted] = 0.0
         truncated = (self._steps >= self.env.max_steps) & ~restarted
         self._restart = truncated.copy()
         terminated = np.zeros(self.num_envs, dtype=bool)
-        return self._observations(), rewards, terminated, truncated, self._infos()
+        return obs, rewards, terminated, truncated, self._infos()
+
+    def _observe_all(self, reward: bool = False):
+        """Observations of every ship, and with ``reward`` the rewards (numpy over ships).
+
+        The arithmetic of :meth:`CourseKeepingEnv._observe` and ``_reward``, elementwise.
+        """
+        f, env = self.fleet, self.env
+        rudder = f.rudder
+        psi, r = f.state[:, f.i_psi], f.state[:, f.i_r]
+        rewards = None
+        if reward:
+            rewards = env._reward(psi, rudder, self.setpoints)
+        if env.heading_noise or env.rate_noise:
+            return env._observe(psi, r, rudder, self.setpoints, self._rngs), rewards
+        obs = np.empty((self.num_envs, 3))
+        obs[:, 0] = wrap(psi - self.setpoints)
+        obs[:, 1] = np.minimum(np.maximum(r, -MAX_YAW_RATE), MAX_YAW_RATE)
+        obs[:, 2] = rudder
+        return obs, rewards
 
     def _observations(self) -> np.ndarray:
-        f = self.fleet
-        rudder = f.rudder
-        psi, r = f.psi_all, f.r_all
-        return np.stack([self.env._observe(psi[i], r[i], rudder[i],
-                                           self.setpoints[i], self._rngs[i])
-                         for i in range(self.num_envs)])
+        return self._observe_all()[0]
 
     def _infos(self) -> dict:
         return {"psi": self.fleet.psi_all.copy(), "psi_d": self.setpoints.copy(),

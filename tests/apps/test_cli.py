@@ -287,3 +287,19 @@ def test_the_truth_model_runs_in_the_configured_table(source, tmp_path):
                                       expected[channel].cos_amp)
     assert doc["sea"]["disturbance"] == source
     assert doc["sea"]["yaw_moment_rms_n_m"] == pytest.approx(np.sqrt(expected["yaw"].variance))
+
+
+def test_env_bench_reports_rates_and_ratios_against_pendulum(capsys, monkeypatch):
+    pytest.importorskip("gymnasium")
+    from coursekeeper.apps import bench
+
+    doc = bench.run_env_benchmark(steps=40, num_envs=4, rounds=1)
+    assert set(doc["rates"]) == {"pendulum", "coursekeeping_1dof", "coursekeeping_4dof",
+                                 "pendulum_sync_vector_4", "coursekeeping_vector_4"}
+    assert all(v > 0 for v in doc["rates"].values())  # rates only: no wall-clock assertion
+    assert set(doc["ratios"]) >= {"single_1dof_over_pendulum", "vector_over_pendulum_sync_vector",
+                                  "one_dof_over_four_dof"}
+    assert doc["machine"]["cores"] >= 1
+    monkeypatch.setattr(bench, "run_env_benchmark", lambda: {"rates": {}})
+    assert main(["bench", "--env", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == {"rates": {}}

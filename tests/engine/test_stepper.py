@@ -83,3 +83,51 @@ def test_bad_fleets_are_refused():
         HeldRudderFleet(TRUTH, [{"heave": None}])
     with pytest.raises(ValueError, match="whole number of dt"):
         HeldRudderShip(MODEL).advance(0.0, 0.07)
+
+
+@pytest.mark.numba
+@pytest.mark.parametrize("plant", ["1dof", "4dof"])
+def test_compiled_stepper_equals_the_numpy_reference_over_an_episode(plant, rao_loads):
+    """The compiled loop and numpy over ships integrate the same kernels: equal to 1e-12."""
+    if plant == "1dof":
+        arrays = make_loads(3, components=60, seed=5)
+        model, loads = MODEL, [WaveLoad(*(a[i] for a in arrays)) for i in range(3)]
+    else:
+        model, loads = TRUTH, [rao_loads, None, rao_loads]
+    machinery = RudderActuator(max_rate=np.deg2rad(5), time_constant=0.3)
+    fleets = [HeldRudderFleet(model, loads, machinery, dt=0.05, psi0=[0.0, 0.1, -0.2],
+                              engine=e) for e in ("numpy", "numba")]
+    assert [f.engine for f in fleets] == ["numpy", "numba"]
+    for k in range(2500):  # 1250 s: past a wave resynchronisation (every 1000 steps)
+        orders = 0.3 * np.sin(0.05 * k + np.arange(3))
+        for f in fleets:
+            f.advance(orders, 0.5)
+        if k == 1200:
+            for f in fleets:
+                f.restart(1, loads[0], psi0=0.05)
+    ref, got = fleets
+    scale = np.maximum(np.abs(ref.state).max(axis=0), 1.0)
+    np.testing.assert_allclose(got.state / scale, ref.state / scale, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got.d, ref.d, rtol=1e-12, atol=1e-12 * np.abs(ref.d).max())
+    np.testing.assert_array_equal(got.rudder, ref.rudder)
+    assert got.t == ref.t
+
+
+@pytest.mark.numba
+def test_a_big_compiled_fleet_computes_each_ship_as_alone_bit_for_bit():
+    """Vectorised over ships, every lane computes what the ship alone would."""
+    arrays = make_loads(37, components=60, seed=3)
+    loads = [WaveLoad(*(a[i] for a in arrays)) for i in range(37)]
+    fleet = HeldRudderFleet(MODEL, loads, dt=0.05, psi0=np.linspace(-0.2, 0.2, 37))
+    alone = HeldRudderShip(MODEL, loads[21], dt=0.05, psi0=float(fleet.psi_all[21]))
+    for k in range(50):
+        orders = 0.2 * np.cos(0.3 * k + np.arange(37))
+        fleet.advance(orders, 0.5)
+        alone.advance(float(orders[21]), 0.5)
+    np.testing.assert_array_equal(fleet.state[21], alone.state[0])
+    assert fleet.d[21] == alone.wave_moment
+
+
+def test_engine_is_checked():
+    with pytest.raises(ValueError, match="engine"):
+        HeldRudderFleet(MODEL, [None], engine="fortran")

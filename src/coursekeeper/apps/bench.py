@@ -14,6 +14,14 @@
 and reports the ratios, the peak resident memory and the machine, as one JSON-ready
 dict. :func:`measure_memory` runs a metrics-only batch in a fresh process and
 returns its peak resident memory.
+
+:func:`run_env_benchmark` times the Gymnasium environment against Gymnasium's
+``Pendulum-v1`` in the same run: one ``CourseKeeping-v0`` (1-DOF and 4-DOF plants)
+against one ``Pendulum-v1`` (both through ``gymnasium.make``, steps per second,
+resets included), and the vector environment of ``num_envs`` ships against a
+``SyncVectorEnv`` of ``num_envs`` pendulums (env-steps per second). The cases are
+timed in interleaved rounds and each keeps its best round, so that load from other
+processes on a shared machine affects the baselines and the environment alike.
 """
 
 from __future__ import annotations
@@ -245,6 +253,91 @@ print(json.dumps({"ships": ships, "duration_s": duration, "components": componen
 """
 
 
+def _rate_single(env, steps: int) -> float:
+    """Steps per second of a Gymnasium environment under a fixed action (resets included)."""
+    action = env.action_space.sample()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+    return steps / (time.perf_counter() - t0)
+
+
+def _rate_vector(env, steps: int) -> float:
+    """Env-steps per second of a Gymnasium vector environment under a fixed action."""
+    action = env.action_space.sample()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        env.step(action)
+    return steps * env.num_envs / (time.perf_counter() - t0)
+
+
+def run_env_benchmark(steps: int = 3000, num_envs: int = 64, rounds: int = 5,
+                      seed: int = 0) -> dict:
+    """Speed of the Gymnasium environment, with Pendulum-v1 baselines in the same run.
+
+    Parameters
+    ----------
+    steps : int
+        Steps of each single environment per round (the vector environments run
+        ``steps // 10``).
+    num_envs : int
+        Environments of the two vector environments (ships; pendulums).
+    rounds : int
+        Interleaved rounds; each case keeps its best.
+    seed : int
+        Seed of every reset.
+
+    Returns
+    -------
+    dict
+        ``rates`` (steps/s of the single environments, env-steps/s of the vector ones),
+        ``ratios`` (against the targets of issue 13: single 1-DOF over Pendulum, vector
+        over the pendulum SyncVectorEnv, 1-DOF over 4-DOF), the settings and
+        :func:`machine_info`.
+    """
+    import gymnasium
+
+    from coursekeeper.gym_env import ENV_ID
+
+    cases = {
+        "pendulum": lambda: gymnasium.make("Pendulum-v1"),
+        "coursekeeping_1dof": lambda: gymnasium.make(ENV_ID),
+        "coursekeeping_4dof": lambda: gymnasium.make(ENV_ID, plant="4dof"),
+        f"pendulum_sync_vector_{num_envs}": lambda: gymnasium.make_vec(
+            "Pendulum-v1", num_envs=num_envs, vectorization_mode="sync"),
+        f"coursekeeping_vector_{num_envs}": lambda: gymnasium.make_vec(
+            ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point"),
+    }
+    envs = {}
+    for name, make in cases.items():  # built, reset and warmed (compiled) before timing
+        env = envs[name] = make()
+        env.reset(seed=seed)
+        (_rate_vector if "vector" in name else _rate_single)(env, 20)
+    rates = dict.fromkeys(cases, 0.0)
+    for _ in range(rounds):
+        for name, env in envs.items():
+            rate = (_rate_vector(env, max(steps // 10, 1)) if "vector" in name
+                    else _rate_single(env, steps))
+            rates[name] = max(rates[name], rate)
+    for env in envs.values():
+        env.close()
+    vec, sync = rates[f"coursekeeping_vector_{num_envs}"], rates[f"pendulum_sync_vector_{num_envs}"]
+    ratios = {"single_1dof_over_pendulum": rates["coursekeeping_1dof"] / rates["pendulum"],
+              "single_4dof_over_pendulum": rates["coursekeeping_4dof"] / rates["pendulum"],
+              "vector_over_pendulum_sync_vector": vec / sync,
+              "one_dof_over_four_dof": rates["coursekeeping_1dof"] / rates["coursekeeping_4dof"]}
+    targets = {"single_1dof_over_pendulum": ">= 1", "vector_over_pendulum_sync_vector": ">= 50",
+               "one_dof_over_four_dof": "<= 3"}
+    return {"rates": {k: round(v, 1) for k, v in rates.items()},
+            "ratios": {k: round(v, 3) for k, v in ratios.items()}, "targets": targets,
+            "units": {"single": "steps/s", "vector": "env-steps/s"},
+            "settings": {"steps": steps, "num_envs": num_envs, "rounds": rounds,
+                         "engine": envs["coursekeeping_1dof"].unwrapped.engine},
+            "machine": machine_info()}
+
+
 def measure_memory(ships: int = 100_000, duration: float = 600.0, components: int = 60,
                    dt: float = 0.01) -> dict:
     """Peak resident memory (MB) of a metrics-only ASMC+NDO batch, in a fresh process.
@@ -270,4 +363,5 @@ def measure_memory(ships: int = 100_000, duration: float = 600.0, components: in
 
 
 __all__ = ["machine_info", "make_loads", "measure_memory", "peak_rss_mb", "run_benchmark",
+           "run_env_benchmark",
            "time_batch"]

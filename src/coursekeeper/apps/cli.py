@@ -188,6 +188,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.add_argument("--ships", type=int, default=2000)
     bench.add_argument("--duration", type=float, default=60.0)
+    bench.add_argument("--env", action="store_true",
+                       help="time the Gymnasium environment against Pendulum-v1 instead")
     return parser
 
 
@@ -378,6 +380,11 @@ def _cmd_hydro(args, say):
 
 
 def _cmd_bench(args, say):
+    if args.env:
+        from coursekeeper.apps.bench import run_env_benchmark
+
+        print(json.dumps(run_env_benchmark(), indent=None if args.json else 2))
+        return
     try:
         from coursekeeper.apps.bench import run_benchmark
     except ImportError as exc:

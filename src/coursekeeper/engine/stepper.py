@@ -20,6 +20,13 @@ advanced by its phase recurrence (:class:`~coursekeeper.engine.closed_loop.LoadP
 resynchronised every :data:`~coursekeeper.engine.closed_loop.RESYNC_EVERY` steps).
 :class:`HeldRudderShip` is a fleet of one with scalar attributes.
 
+Two engines run the same kernels: a numba-compiled loop over ships and substeps
+(``engine="numba"``, the default when numba is installed; one call per
+:meth:`HeldRudderFleet.advance`, the wave phasors kept in the wave tables of the
+compiled loops, :data:`~coursekeeper.engine.closed_loop.WAVE_ROWS`), and numpy over
+ships (``engine="numpy"``, the reference, equal to rounding: the compiled loop fuses
+products and sums the wave components in another order).
+
 Every ship's arithmetic is elementwise, so a ship computes the same numbers alone
 or in a fleet.
 """
@@ -29,17 +36,32 @@ from __future__ import annotations
 import numpy as np
 
 from coursekeeper.engine.closed_loop import (
+    ACT_DYN,
+    ACT_MAX,
     RESYNC_EVERY,
+    WAVE_ROWS,
     LoadPhasors,
     applied_rudder,
     machinery_rates,
     plant_rhs,
+    wave_table_advance,
+    wave_table_start,
 )
+from coursekeeper.numerics import jit as _jit
+from coursekeeper.numerics.jit import kernel
 from coursekeeper.numerics.rk4 import rk4_step
 from coursekeeper.ship.actuator import RudderActuator
-from coursekeeper.ship.steering import SteeringModel
-from coursekeeper.ship.truth import I_PSI, I_R, FourDofVessel, four_dof_rhs, initial_state
-from coursekeeper.validation import InputError, finite, positive
+from coursekeeper.ship.steering import PLANT_PARAMS, SteeringModel
+from coursekeeper.ship.truth import (
+    I_PSI,
+    I_R,
+    N_TRUTH_PARAMS,
+    FourDofVessel,
+    four_dof_rhs,
+    initial_state,
+    truth_rates,
+)
+from coursekeeper.validation import InputError, finite, one_of, positive
 from coursekeeper.waves.wave_load import WaveLoad, stack_loads
 
 CHANNELS = ("sway", "roll", "yaw")
@@ -54,6 +76,166 @@ def _channel(load, name: str):
         raise InputError(f"truth-model loads must be dicts with keys from {CHANNELS} "
                          f"(or None), got {load!r}")
     return load.get(name)
+
+
+N_PLANT_PARAMS = len(PLANT_PARAMS)
+
+# --- the compiled loops (source in plain Python; built lazily by _compiled()) --------------
+def _to_tuple(row, n):  # replaced by numba's to_fixed_tuple when compiling
+    return tuple(row[:n])
+
+
+@kernel
+def _rk4_1dof(r, psi, delta, cmd, d0, d_half, d1, q, act, dt):
+    """One RK4 step of eq 9, the heading and the machinery: ``(r, psi, delta)`` at ``t + dt``.
+
+    The arithmetic of :func:`~coursekeeper.numerics.rk4.rk4_step` on the numpy path,
+    on scalars (rad/s, rad, rad; wave moments ``d*`` in N m, rudder command ``cmd`` in rad).
+    """
+    h = 0.5 * dt
+    r_1, dl_1, _ = plant_rhs(r, delta, cmd, d0, q, act)
+    ra = r + h * r_1
+    r_2, dl_2, _ = plant_rhs(ra, delta + h * dl_1, cmd, d_half, q, act)
+    rb = r + h * r_2
+    r_3, dl_3, _ = plant_rhs(rb, delta + h * dl_2, cmd, d_half, q, act)
+    rc = r + dt * r_3
+    r_4, dl_4, _ = plant_rhs(rc, delta + dt * dl_3, cmd, d1, q, act)
+    w = dt / 6.0
+    return (r + w * (r_1 + 2.0 * r_2 + 2.0 * r_3 + r_4),
+            psi + w * (r + 2.0 * ra + 2.0 * rb + rc),
+            delta + w * (dl_1 + 2.0 * dl_2 + 2.0 * dl_3 + dl_4))
+
+
+def _fleet_1dof(plant_p, act_p, orders, state, tab, par, f, n_steps, step0, resync, dt):
+    """``n_steps`` RK4 steps of eq 9 and the machinery for every ship (compiled).
+
+    ``state`` (ships, 3) ``[r, psi, delta]``, ``tab`` (1, ships, WAVE_ROWS, m) the wave
+    tables, ``par`` (1, ships, 4, m) the components (for the resynchronisation) and
+    ``f`` (1, ships) the wave moments now are updated in place; ``step0`` is the
+    number of steps taken before. The wave tables run first, ship by ship over the
+    ``n_steps`` (vectorised over components, the table kept in cache), then the plant
+    step by step over ships (vectorised over ships: every lane computes what a ship
+    alone would, bit for bit).
+    """
+    q = _to_tuple(plant_p, N_PLANT_PARAMS)
+    act = _to_tuple(act_p, 4)
+    n = state.shape[0]
+    d_half = np.empty((n_steps, n))
+    d_full = np.empty((n_steps + 1, n))  # wave moments at the step ends, now first
+    for i in range(n):  # the waves, ship by ship (its table stays in cache)
+        table = tab[0, i]
+        d_full[0, i] = f[0, i]
+        for k in range(n_steps):
+            d_half[k, i], d_full[k + 1, i] = wave_table_advance(table)
+            step = step0 + k + 1
+            if step % resync == 0:
+                d_full[k + 1, i] = wave_table_start(table, par[0, i, 0], par[0, i, 1],
+                                                    par[0, i, 2], par[0, i, 3], step * dt)
+        f[0, i] = d_full[n_steps, i]
+    r = np.empty(n)
+    psi = np.empty(n)
+    delta = np.empty(n)
+    for i in range(n):
+        r[i], psi[i], delta[i] = state[i, 0], state[i, 1], state[i, 2]
+    for k in range(n_steps):  # the plant, over ships
+        for i in range(n):
+            r[i], psi[i], delta[i] = _rk4_1dof(r[i], psi[i], delta[i], orders[i], d_full[k, i],
+                                               d_half[k, i], d_full[k + 1, i], q, act, dt)
+    for i in range(n):
+        state[i, 0], state[i, 1], state[i, 2] = r[i], psi[i], delta[i]
+
+
+@kernel
+def _rates9(y, cmd, fy, fk, fn, q, act):
+    """Rates of the truth model and the machinery (9 states)."""
+    applied, delta_dot = machinery_rates(y[8], cmd, act)
+    rates = truth_rates(y[0], y[1], y[2], y[3], y[4], y[5], applied, fy, fk, fn, q)
+    return rates + (delta_dot,)
+
+
+@kernel
+def _shift9(y, k, c):
+    """``y + c k`` for 9 states."""
+    return (y[0] + c * k[0], y[1] + c * k[1], y[2] + c * k[2], y[3] + c * k[3],
+            y[4] + c * k[4], y[5] + c * k[5], y[6] + c * k[6], y[7] + c * k[7],
+            y[8] + c * k[8])
+
+
+@kernel
+def _rk4_9(y, k1, k2, k3, k4, w):
+    """``y + w (k1 + 2 k2 + 2 k3 + k4)`` for 9 states."""
+    return (y[0] + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+            y[1] + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+            y[2] + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+            y[3] + w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+            y[4] + w * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
+            y[5] + w * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
+            y[6] + w * (k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6]),
+            y[7] + w * (k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7]),
+            y[8] + w * (k1[8] + 2.0 * k2[8] + 2.0 * k3[8] + k4[8]))
+
+
+def _fleet_4dof(plant_p, act_p, orders, state, tab, par, f, n_steps, step0, resync, dt):
+    """``n_steps`` RK4 steps of the truth model and the machinery for every ship (compiled).
+
+    As :func:`_fleet_1dof` with ``state`` (ships, 9) and the three channels (sway,
+    roll, yaw) in ``tab``, ``par`` and ``f``.
+    """
+    q = _to_tuple(plant_p, N_TRUTH_PARAMS)
+    act = _to_tuple(act_p, 4)
+    h = 0.5 * dt
+    w = dt / 6.0
+    f0 = np.zeros(3)
+    fh = np.zeros(3)
+    f1 = np.zeros(3)
+    for i in range(state.shape[0]):
+        cmd = orders[i]
+        y = _to_tuple(state[i], 9)
+        for c in range(3):
+            f0[c] = f[c, i]
+        for k in range(n_steps):
+            for c in range(3):
+                fh[c], f1[c] = wave_table_advance(tab[c, i])
+            k1 = _rates9(y, cmd, f0[0], f0[1], f0[2], q, act)
+            k2 = _rates9(_shift9(y, k1, h), cmd, fh[0], fh[1], fh[2], q, act)
+            k3 = _rates9(_shift9(y, k2, h), cmd, fh[0], fh[1], fh[2], q, act)
+            k4 = _rates9(_shift9(y, k3, dt), cmd, f1[0], f1[1], f1[2], q, act)
+            y = _rk4_9(y, k1, k2, k3, k4, w)
+            step = step0 + k + 1
+            if step % resync == 0:
+                for c in range(3):
+                    f1[c] = wave_table_start(tab[c, i], par[c, i, 0], par[c, i, 1],
+                                             par[c, i, 2], par[c, i, 3], step * dt)
+            for c in range(3):
+                f0[c] = f1[c]
+        for c in range(9):
+            state[i, c] = y[c]
+        for c in range(3):
+            f[c, i] = f0[c]
+
+
+_COMPILED: dict = {}
+
+
+def _compiled(truth: bool):
+    """The compiled fleet loop of a plant (cached on disk)."""
+    if truth not in _COMPILED:
+        numba = _jit.import_numba()
+        from numba.np.unsafe.ndarray import to_fixed_tuple
+
+        globals()["_to_tuple"] = to_fixed_tuple
+        fn = _fleet_4dof if truth else _fleet_1dof
+        f1, f2, f4, i64 = (numba.float64[::1], numba.float64[:, ::1], numba.float64[:, :, :, ::1],
+                           numba.int64)
+        sig = (f1, f1, f1, f2, f4, f4, f2, i64, i64, i64, numba.float64)
+        with _jit.inline_threshold():
+            _COMPILED[truth] = _jit.njit(fn, fastmath={"contract"}).compile(sig)
+    return _COMPILED[truth]
+
+
+ENGINES = ("auto", "numba", "numpy")
+"""Engines of :class:`HeldRudderFleet`: compiled when numba is installed (``auto``),
+compiled (``numba``), numpy over ships (``numpy``, the reference)."""
 
 
 class HeldRudderFleet:
@@ -73,10 +255,13 @@ class HeldRudderFleet:
         RK4 step, s.
     psi0, r0 : float or array of shape (ships,)
         Initial headings (rad) and yaw rates (rad/s).
+    engine : {'auto', 'numba', 'numpy'}
+        Compiled loop when numba is installed (``auto``), required (``numba``), or
+        numpy over ships (``numpy``, the reference; :data:`ENGINES`).
     """
 
     def __init__(self, plant: SteeringModel, loads, actuator: RudderActuator | None = None, *,
-                 dt: float = 0.05, psi0=0.0, r0=0.0):
+                 dt: float = 0.05, psi0=0.0, r0=0.0, engine: str = "auto"):
         if not isinstance(plant, (SteeringModel, FourDofVessel)):
             raise InputError(f"plant must be a SteeringModel or a FourDofVessel, got {plant!r}")
         self.actuator = RudderActuator() if actuator is None else actuator
@@ -108,6 +293,36 @@ class HeldRudderFleet:
         """Rudder orders held now, rad (before saturation)."""
         self._f = [w.value() for w in self._waves]  # wave loads now, per channel
         self._steps = 0
+        engine = one_of("engine", engine, ENGINES)
+        if engine == "numba" and not _jit.numba_available():
+            raise InputError("engine='numba' needs numba")
+        self.engine = "numpy" if engine == "numpy" or not _jit.numba_available() else "numba"
+        """The engine in use, ``'numba'`` or ``'numpy'``."""
+        if self.engine == "numba":
+            self._loop = _compiled(self.truth)
+            self._plant_a = np.ascontiguousarray(self._plant_p, dtype=float)
+            self._act_a = np.ascontiguousarray(self._act_p, dtype=float)
+            m = max(w.omega_e.shape[1] for w in self._waves)
+            shape = (len(self._waves), self.n_ships)
+            self._tab = np.zeros(shape + (WAVE_ROWS, m))
+            self._par = np.zeros(shape + (4, m))
+            self._fc = np.zeros(shape)
+            for i in range(self.n_ships):
+                self._pack(i)
+            self._f = list(self._fc)  # views: the compiled loop updates them in place
+
+    def _pack(self, i: int) -> None:
+        """Copy ship ``i``'s wave phasors and components into the compiled loop's tables."""
+        for c, w in enumerate(self._waves):
+            m = w.omega_e.shape[1]
+            tab, par = self._tab[c, i], self._par[c, i]
+            tab[:] = 0.0
+            par[:] = 0.0
+            for row, a in enumerate((w.re, w.im, *w.half, *w.full)):
+                tab[row, :m] = a[i]
+            for row, a in enumerate((w.omega_e, w.cos_amp, w.sin_amp, w.phase)):
+                par[row, :m] = a[i]
+            self._fc[c, i] = w.re[i].sum()
 
     def _column(self, name, value) -> np.ndarray:
         a = np.asarray(value, dtype=float).ravel()
@@ -155,6 +370,24 @@ class HeldRudderFleet:
         n = int(round(positive("duration", duration) / self.dt))
         if n < 1 or abs(n * self.dt - duration) > 1e-9 * duration:
             raise InputError(f"duration must be a whole number of dt={self.dt!r}, got {duration!r}")
+        self.advance_steps(n)
+
+    def advance_steps(self, n: int) -> None:
+        """Advance every ship ``n`` steps of ``dt`` under the orders held (:attr:`order`).
+
+        The unchecked inner form of :meth:`advance`, for front ends that have
+        validated their orders (set :attr:`order` in place first).
+
+        Parameters
+        ----------
+        n : int
+            Number of RK4 steps, >= 1.
+        """
+        if self.engine == "numba":
+            self._loop(self._plant_a, self._act_a, self.order, self.state, self._tab, self._par,
+                       self._fc, n, self._steps, RESYNC_EVERY, self.dt)
+            self._steps += n
+            return
         for _ in range(n):
             self._rk4_step()
 
@@ -192,7 +425,10 @@ class HeldRudderFleet:
         self.state[i, -1] = 0.0
         self.state[i, self.i_r], self.state[i, self.i_psi] = finite("r0", r0), finite("psi0", psi0)
         self.order[i] = 0.0
-        self._f = [w.value() for w in self._waves]
+        if self.engine == "numba":
+            self._pack(i)
+        else:
+            self._f = [w.value() for w in self._waves]
 
     def _one_dof_rates(self, y, f):
         r_dot, delta_dot, _ = plant_rhs(y[:, 0], y[:, 2], self.order, f[0], self._plant_p,
@@ -239,15 +475,17 @@ class HeldRudderShip(HeldRudderFleet):
         RK4 step, s.
     psi0, r0 : float
         Initial heading (rad) and yaw rate (rad/s).
+    engine : {'auto', 'numba', 'numpy'}
+        As :class:`HeldRudderFleet`.
     """
 
     def __init__(self, plant, load=None, actuator: RudderActuator | None = None, *,
-                 dt: float = 0.05, psi0: float = 0.0, r0: float = 0.0):
+                 dt: float = 0.05, psi0: float = 0.0, r0: float = 0.0, engine: str = "auto"):
         if load is not None and not isinstance(load, (WaveLoad, dict)):
             raise InputError(f"load must be a WaveLoad, a dict of WaveLoads or None, "
                              f"got {load!r}")
         super().__init__(plant, [load], actuator, dt=dt, psi0=finite("psi0", psi0),
-                         r0=finite("r0", r0))
+                         r0=finite("r0", r0), engine=engine)
         self.load = load
 
     @property
@@ -263,7 +501,10 @@ class HeldRudderShip(HeldRudderFleet):
     @property
     def rudder(self) -> float:
         """Rudder angle reached, rad (saturated; the machinery state if it has dynamics)."""
-        return float(super().rudder[0])
+        # applied_rudder on Python floats: the same operations, without numpy's overhead
+        max_angle, dyn = float(self._act_p[ACT_MAX]), float(self._act_p[ACT_DYN])
+        x = float(self.state[0, self.i_delta]) * dyn + float(self.order[0]) * (1.0 - dyn)
+        return min(max(x, -max_angle), max_angle)
 
     @property
     def wave_moment(self) -> float:
@@ -288,4 +529,4 @@ class HeldRudderShip(HeldRudderFleet):
         super().advance(finite("order", order), duration)
 
 
-__all__ = ["CHANNELS", "HeldRudderFleet", "HeldRudderShip"]
+__all__ = ["CHANNELS", "ENGINES", "HeldRudderFleet", "HeldRudderShip"]

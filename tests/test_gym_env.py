@@ -117,7 +117,7 @@ def test_a_heading_autopilot_scores_better_than_doing_nothing():
         ({"rudder_weight": -1.0}, "rudder_weight"),
         ({"dt": float("nan")}, "dt"),
         ({"sea": "rough"}, "sea"),
-        ({"render_mode": "human"}, "render_mode"),
+        ({"render_mode": "video"}, "render_mode"),
     ],
 )
 def test_bad_settings_are_refused(kwargs, match):
@@ -224,3 +224,34 @@ def test_compiled_and_numpy_environments_agree_over_an_episode(plant):
     assert total[0] == pytest.approx(total[1], rel=1e-12)
     with pytest.raises(ValueError, match="engine"):
         CourseKeepingEnv(engine="gpu")
+
+
+@pytest.mark.parametrize("psi", [0.0, 0.5 * np.pi, np.pi, -0.7])
+def test_rgb_array_top_view_shape_and_bow_follows_the_heading(psi):
+    from coursekeeper.gym_env import RENDER_SIZE, top_view
+
+    image = top_view(psi, 0.0, 0.0, None)
+    assert image.shape == (RENDER_SIZE, RENDER_SIZE, 3) and image.dtype == np.uint8
+    centre = RENDER_SIZE / 2.0
+
+    def offsets(colour):  # (east, north) of the pixels of a colour, from the centre
+        rows, cols = np.nonzero(np.all(image == colour, axis=-1))
+        return np.stack([cols + 0.5 - centre, centre - rows - 0.5], axis=1)
+
+    ahead = np.array([np.sin(psi), np.cos(psi)])
+    assert (offsets(235) @ ahead).mean() < -1.0  # the tapered bow: more hull aft
+    bow = offsets(40).mean(axis=0)  # the bow mark, ahead of the centre on the heading
+    assert bow @ ahead > 0.2 * RENDER_SIZE
+    assert np.arctan2(bow[0], bow[1]) == pytest.approx(np.arctan2(*ahead), abs=0.1)
+
+
+def test_render_modes_of_the_environment():
+    env = CourseKeepingEnv(render_mode="rgb_array")
+    assert env.render() is None  # before reset
+    env.reset(seed=0)
+    env.step(np.array([0.5], dtype=np.float32))
+    frame = env.render()
+    assert frame.shape == (128, 128, 3) and frame.dtype == np.uint8
+    assert np.any(np.all(frame == (230, 50, 40), axis=-1))  # the rudder is drawn
+    assert gymnasium.make(ENV_ID, render_mode="rgb_array").metadata["render_modes"] == [
+        "ansi", "rgb_array", "human"]

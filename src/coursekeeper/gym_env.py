@@ -35,7 +35,12 @@ Episode
     ``options={"psi0": ..., "setpoint": ...}`` (rad) fixes the start instead.
 
 Rendering
-    ``render_mode="ansi"`` returns one line of text per step.
+    ``render_mode="ansi"`` returns one line of text per step; ``"rgb_array"`` a
+    top view, ``(RENDER_SIZE, RENDER_SIZE, 3)`` uint8, north up: the hull (white, bow
+    marked) on its heading, the setpoint (green line), the rudder (red, at the stern)
+    and the waves' direction of travel (yellow arrow, top left), drawn with numpy
+    (a few hundred microseconds a frame); ``"human"`` shows that image in a
+    matplotlib window (matplotlib needed; drawing stays numpy).
 
 Example
 -------
@@ -79,6 +84,83 @@ MAX_YAW_RATE = 1.0
 the observation is clipped to it so that it always lies in the space)."""
 
 
+RENDER_SIZE = 128
+"""Side of the ``rgb_array`` top view, pixels."""
+
+_GRID = np.mgrid[0:RENDER_SIZE, 0:RENDER_SIZE].astype(float) + 0.5  # pixel centres (row, col)
+_WATER = np.array([20, 60, 110], dtype=np.uint8)
+
+
+def _screen(angle):
+    """Unit screen vector ``(row, col)`` of a compass direction (rad, north up, clockwise)."""
+    return np.array([-math.cos(angle), math.sin(angle)])
+
+
+def _segment(image, a, b, colour, width=1.5):
+    """Paint the pixels within ``width`` of the segment ``a``-``b`` (``(row, col)``)."""
+    lo = np.floor(np.minimum(a, b) - width - 1).astype(int).clip(0, RENDER_SIZE)
+    hi = np.ceil(np.maximum(a, b) + width + 1).astype(int).clip(0, RENDER_SIZE)
+    rows, cols = _GRID[0, lo[0]:hi[0], lo[1]:hi[1]], _GRID[1, lo[0]:hi[0], lo[1]:hi[1]]
+    d = b - a
+    t = np.clip(((rows - a[0]) * d[0] + (cols - a[1]) * d[1]) / max(d @ d, 1e-12), 0.0, 1.0)
+    near = (rows - a[0] - t * d[0]) ** 2 + (cols - a[1] - t * d[1]) ** 2 <= width * width
+    image[lo[0]:hi[0], lo[1]:hi[1]][near] = colour
+
+
+def _polygon(image, points, colour):
+    """Fill a convex polygon (vertices ``(row, col)`` in order)."""
+    inside = np.ones(_GRID.shape[1:], dtype=bool)
+    sense = None
+    for p, q in zip(points, np.roll(points, -1, axis=0), strict=True):
+        cross = (q[0] - p[0]) * (_GRID[1] - p[1]) - (q[1] - p[1]) * (_GRID[0] - p[0])
+        if sense is None:
+            sense = 1.0 if np.sum(cross > 0) >= np.sum(cross < 0) else -1.0
+        inside &= sense * cross >= 0.0
+    image[inside] = colour
+
+
+def top_view(psi: float, setpoint: float, rudder: float, wave_heading=None) -> np.ndarray:
+    """Top view of the ship, north up: ``(RENDER_SIZE, RENDER_SIZE, 3)`` uint8.
+
+    Parameters
+    ----------
+    psi : float
+        Heading, rad (compass: clockwise from north, the image's up).
+    setpoint : float
+        Heading setpoint, rad (a green line from the centre).
+    rudder : float
+        Rudder angle reached, rad (a red line at the stern; positive turns the bow
+        to starboard, so the blade's trailing edge swings to port).
+    wave_heading : float, optional
+        Encounter angle ``beta`` of the sea, rad (:class:`~coursekeeper.waves.spectra.SeaState`):
+        the waves travel along ``psi + beta`` (yellow arrow, top left); None: calm.
+    """
+    image = np.empty((RENDER_SIZE, RENDER_SIZE, 3), dtype=np.uint8)
+    image[:] = _WATER
+    centre = np.full(2, RENDER_SIZE / 2.0)
+    fwd, stbd = _screen(psi), _screen(psi + 0.5 * math.pi)
+    half_l, half_b = 0.36 * RENDER_SIZE, 0.06 * RENDER_SIZE
+    _segment(image, centre, centre + 0.48 * RENDER_SIZE * _screen(setpoint), (60, 200, 90), 1.0)
+    hull = np.array([centre + half_l * fwd,  # bow
+                     centre + 0.55 * half_l * fwd + half_b * stbd,
+                     centre - half_l * fwd + half_b * stbd,
+                     centre - half_l * fwd - half_b * stbd,
+                     centre + 0.55 * half_l * fwd - half_b * stbd])
+    _polygon(image, hull, (235, 235, 235))
+    _segment(image, centre + 0.55 * half_l * fwd, centre + half_l * fwd, (40, 40, 40), 1.0)
+    stern = centre - half_l * fwd
+    _segment(image, stern, stern + 0.12 * RENDER_SIZE * _screen(psi + math.pi - rudder),
+             (230, 50, 40), 1.5)
+    if wave_heading is not None:
+        tip, d = np.array([18.0, 18.0]), _screen(psi + wave_heading)
+        _segment(image, tip - 12.0 * d, tip + 12.0 * d, (240, 210, 40), 1.0)
+        for side in (0.6, -0.6):
+            _segment(image, tip + 12.0 * d, tip + 12.0 * d - 6.0 * _screen(psi + wave_heading
+                                                                          + side), (240, 210, 40),
+                     1.0)
+    return image
+
+
 def _wrap(angle: float) -> float:
     """:func:`~coursekeeper.units.wrap` on a Python float (the same operations), rad."""
     return angle - TWO_PI * math.floor((angle + math.pi) * INV_TWO_PI)
@@ -117,7 +199,8 @@ class CourseKeepingEnv(gym.Env):
         Standard deviations of white Gaussian noise on the observed heading error
         (rad) and yaw rate (rad/s), as a gyrocompass and a rate gyro would add
         (0: exact observations). The reward uses the true heading error.
-    render_mode : {None, 'ansi'}
+    render_mode : {None, 'ansi', 'rgb_array', 'human'}
+        Text line, top-view image, or that image in a window (module docstring).
     loads_source : {'auto', 'strip', 'rao', 'bem'}
         Wave-load source: ``'auto'`` is the strip moment on ``'1dof'`` and the RAO
         table on ``'4dof'``; ``'bem'`` the capytaine excitation table
@@ -128,7 +211,7 @@ class CourseKeepingEnv(gym.Env):
         (the reference; equal to rounding).
     """
 
-    metadata = {"render_modes": ["ansi"], "render_fps": 2}
+    metadata = {"render_modes": ["ansi", "rgb_array", "human"], "render_fps": 2}
 
     def __init__(self, *, sea: SeaState | None = PAPER_SEA, vessel: Vessel = NAVAL_VESSEL,
                  plant: str = "1dof", actuator: RudderActuator | None = None,
@@ -146,7 +229,8 @@ class CourseKeepingEnv(gym.Env):
         if not isinstance(self.actuator, RudderActuator):
             raise InputError(f"actuator must be a RudderActuator, got {actuator!r}")
         if render_mode not in (None, *self.metadata["render_modes"]):
-            raise InputError(f"render_mode must be None or 'ansi', got {render_mode!r}")
+            raise InputError(f"render_mode must be None, 'ansi', 'rgb_array' or 'human', "
+                             f"got {render_mode!r}")
         engine = one_of("engine", engine, ENGINES)
         if engine == "numba" and not numba_available():
             raise InputError("engine='numba' needs numba")
@@ -291,12 +375,45 @@ class CourseKeepingEnv(gym.Env):
         return self._observation(), reward, False, truncated, self._info()
 
     def render(self):
-        """One line: time, heading error, yaw rate and rudder, in degrees."""
-        if self.render_mode != "ansi" or self.ship is None:
+        """The current state as ``render_mode`` asks (module docstring).
+
+        ``'ansi'``: one line (time, heading error, yaw rate and rudder, in degrees);
+        ``'rgb_array'``: the top view, ``(RENDER_SIZE, RENDER_SIZE, 3)`` uint8;
+        ``'human'``: the top view in a window (returns None).
+        """
+        if self.render_mode is None or self.ship is None:
+            return None
+        if self.render_mode in ("rgb_array", "human"):
+            beta = None if self.sea is None else self.sea.heading
+            image = top_view(self.ship.psi, self.setpoint, self.ship.rudder, beta)
+            if self.render_mode == "rgb_array":
+                return image
+            self._show(image)
             return None
         e, r, delta = np.rad2deg(self._observation())
         return (f"t={self._steps * self.control_dt:7.1f} s  error={e:+7.2f} deg  "
                 f"r={r:+6.3f} deg/s  rudder={delta:+6.2f} deg")
+
+    def _show(self, image):
+        import matplotlib.pyplot as plt
+
+        if getattr(self, "_window", None) is None:
+            plt.ion()
+            fig, ax = plt.subplots(figsize=(3, 3))
+            ax.set_axis_off()
+            self._window = (fig, ax.imshow(image))
+        fig, artist = self._window
+        artist.set_data(image)
+        fig.canvas.draw_idle()
+        fig.canvas.flush_events()
+
+    def close(self):
+        """Close the ``'human'`` window, if any."""
+        if getattr(self, "_window", None) is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._window[0])
+            self._window = None
 
     # --- internals -------------------------------------------------------------------
     def _observation(self) -> np.ndarray:
@@ -436,4 +553,5 @@ gym.register(id=ENV_ID, entry_point="coursekeeper.gym_env:CourseKeepingEnv",
              vector_entry_point="coursekeeper.gym_env:CourseKeepingVectorEnv")
 
 
-__all__ = ["ENV_ID", "MAX_YAW_RATE", "PAPER_SEA", "CourseKeepingEnv", "CourseKeepingVectorEnv"]
+__all__ = ["ENV_ID", "MAX_YAW_RATE", "PAPER_SEA", "RENDER_SIZE", "CourseKeepingEnv",
+           "CourseKeepingVectorEnv", "top_view"]

@@ -117,7 +117,7 @@ def test_a_heading_autopilot_scores_better_than_doing_nothing():
         ({"rudder_weight": -1.0}, "rudder_weight"),
         ({"dt": float("nan")}, "dt"),
         ({"sea": "rough"}, "sea"),
-        ({"render_mode": "human"}, "render_mode"),
+        ({"render_mode": "video"}, "render_mode"),
     ],
 )
 def test_bad_settings_are_refused(kwargs, match):
@@ -218,3 +218,54 @@ def test_auto_loads_are_the_rao_for_the_naval_vessel_and_strip_otherwise():
     assert CourseKeepingEnv(vessel=other, episode_s=5.0).loads_source == "strip"
     own_hull = CourseKeepingEnv(hull=naval_vessel_sections(), episode_s=5.0)
     assert own_hull.loads_source == "strip"  # a given section table is used
+
+
+@pytest.mark.numba
+@pytest.mark.parametrize("plant", ["1dof", "4dof"])
+def test_compiled_and_numpy_environments_agree_over_an_episode(plant):
+    settings = {"plant": plant, "episode_s": 300.0, "heading_noise": 1e-3}
+    envs = [CourseKeepingEnv(engine=e, **settings) for e in ("numba", "numpy")]
+    obs = [e.reset(seed=4)[0] for e in envs]
+    np.testing.assert_array_equal(*obs)
+    rng = np.random.default_rng(1)
+    total = [0.0, 0.0]
+    for _ in range(600):
+        action = rng.uniform(-1, 1, size=1).astype(np.float32)
+        outs = [e.step(action) for e in envs]
+        total = [t + o[1] for t, o in zip(total, outs, strict=True)]
+        np.testing.assert_allclose(outs[0][0], outs[1][0], rtol=1e-12, atol=1e-12)
+    assert outs[0][3] and outs[1][3]
+    assert total[0] == pytest.approx(total[1], rel=1e-12)
+    with pytest.raises(ValueError, match="engine"):
+        CourseKeepingEnv(engine="gpu")
+
+
+@pytest.mark.parametrize("psi", [0.0, 0.5 * np.pi, np.pi, -0.7])
+def test_rgb_array_top_view_shape_and_bow_follows_the_heading(psi):
+    from coursekeeper.gym_env import RENDER_SIZE, top_view
+
+    image = top_view(psi, 0.0, 0.0, None)
+    assert image.shape == (RENDER_SIZE, RENDER_SIZE, 3) and image.dtype == np.uint8
+    centre = RENDER_SIZE / 2.0
+
+    def offsets(colour):  # (east, north) of the pixels of a colour, from the centre
+        rows, cols = np.nonzero(np.all(image == colour, axis=-1))
+        return np.stack([cols + 0.5 - centre, centre - rows - 0.5], axis=1)
+
+    ahead = np.array([np.sin(psi), np.cos(psi)])
+    assert (offsets(235) @ ahead).mean() < -1.0  # the tapered bow: more hull aft
+    bow = offsets(40).mean(axis=0)  # the bow mark, ahead of the centre on the heading
+    assert bow @ ahead > 0.2 * RENDER_SIZE
+    assert np.arctan2(bow[0], bow[1]) == pytest.approx(np.arctan2(*ahead), abs=0.1)
+
+
+def test_render_modes_of_the_environment():
+    env = CourseKeepingEnv(render_mode="rgb_array")
+    assert env.render() is None  # before reset
+    env.reset(seed=0)
+    env.step(np.array([0.5], dtype=np.float32))
+    frame = env.render()
+    assert frame.shape == (128, 128, 3) and frame.dtype == np.uint8
+    assert np.any(np.all(frame == (230, 50, 40), axis=-1))  # the rudder is drawn
+    assert gymnasium.make(ENV_ID, render_mode="rgb_array").metadata["render_modes"] == [
+        "ansi", "rgb_array", "human"]

@@ -200,12 +200,15 @@ class ZigZag:
         Applied rudder angle, rad.
     overshoots : tuple of float
         Heading excursions beyond the switching angle after each reversal, rad.
+    r : ndarray or None, optional
+        Yaw rate, rad/s.
     """
 
     t: np.ndarray
     psi: np.ndarray
     delta: np.ndarray
     overshoots: tuple
+    r: np.ndarray | None = None
 
 
 def zigzag(model, *, speed: float | None = None, rudder: float = np.deg2rad(20.0),
@@ -255,7 +258,8 @@ def zigzag(model, *, speed: float | None = None, rudder: float = np.deg2rad(20.0
         segment = psi[a:b + 1]
         side = np.sign(psi[a])  # the side the ship had turned to when the order came
         overshoots.append(float(side * segment[np.argmax(side * segment)] - switch))
-    return ZigZag(t=t, psi=psi, delta=delta, overshoots=tuple(overshoots))
+    return ZigZag(t=t, psi=psi, delta=delta, overshoots=tuple(overshoots),
+                  r=xs[:, plant.i_r])
 
 
 def imo_check(lpp: float, circle: TurningCircle, zz10: ZigZag, zz20: ZigZag) -> dict:

@@ -1,0 +1,636 @@
+"""Identification of the steering model of eq 9 from recorded heading, rate and rudder.
+
+The model fitted is eq 9 with a constant in place of the wave moment::
+
+    r' = a1 r + a2 r|r| + a3 delta + b,        psi' = r
+
+where ``b`` (rad/s^2) takes the mean wave yaw moment and any rudder offset (a rudder
+angle ``-b/a3`` holds the course); ``a4 d`` itself cannot be identified without a measured
+moment. Two estimators, both with confidence intervals:
+
+* :func:`equation_error_fit`, linear least squares on the model with **filtered
+  derivatives**. One Gaussian kernel ``h`` (standard deviation ``smoothing`` s) is applied
+  to every signal, and the derivative of the filtered rate is the convolution with the
+  kernel's own derivative ``h'`` (the kernel is lowered to vanish at its ends, so there are
+  no boundary terms). Convolution commutes with differentiation, so
+  ``h' * r = a1 h * r + a2 h * (r|r|) + a3 h * delta + b`` holds exactly for the true
+  coefficients: the filter introduces no bias of its own, it only removes the noise
+  above ``~0.8/smoothing`` rad/s (a Savitzky-Golay derivative would add the local
+  polynomial's truncation error instead; a causal state-variable filter the same
+  commutation, with a start-up transient). The remaining biases are those of any
+  equation-error estimator: rate noise in the regressors shrinks ``a1`` by the factor
+  ``var(h * r) / (var(h * r) + var(h * noise))`` (about 1e-4 at 2 deg/min of gyro noise
+  in a zig-zag), ``h * (r|r|)`` of a noisy rate is biased by about ``sigma^2 sign(r)``,
+  and an unmeasured disturbance correlated with the rudder (waves in closed loop) biases
+  every coefficient.
+* :func:`output_error_fit`, which simulates eq 9 with the recorded rudder from a fitted
+  initial state and fits the coefficients to the heading and rate by
+  :func:`scipy.optimize.least_squares`, each channel weighted by its residual level. The
+  Jacobian comes from the sensitivity equations integrated with the state (exact for the
+  discrete RK4 model), and gives the covariance.
+
+The residuals of both are correlated in time (filtered noise, wave moments, model error),
+so the classical ``s^2 (X^T X)^-1`` would be too narrow. Both use the sandwich (HAC,
+Newey-West) covariance ``H^-1 S H^-1`` with ``S`` the long-run covariance of the scores
+``x_t e_t`` summed over ``lags`` (at least the filter's memory, and as far as the
+residuals' autocorrelation reaches). For the equation error the standard errors are at
+least those that white rate noise of the record's own level gives through the filters
+(the HAC sum of derivative-filtered noise runs short in records of a few minutes). The
+intervals are normal at the given level; Nomoto's
+``K = -a3/a1`` and ``T = -1/a1`` get theirs by the delta method.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from coursekeeper.ship.steering import SteeringModel
+from coursekeeper.validation import InputError, finite_array, in_range, positive
+
+COEFFICIENTS = ("a1", "a2", "a3", "b")
+"""The fitted coefficients of eq 9, in the order of :attr:`IdentifiedModel.covariance`."""
+
+UNITS = {"a1": "1/s", "a2": "1/rad", "a3": "1/s^2", "b": "rad/s^2", "K": "1/s", "T": "s",
+         "rudder_offset": "rad"}
+"""SI unit of every estimate."""
+
+MIN_SAMPLES = 50
+"""Fewest samples a record may have."""
+
+
+def _normal_quantile(level: float) -> float:
+    """Two-sided standard normal quantile of ``level`` (bisection on erf; no scipy.stats)."""
+    target = 0.5 + level / 2.0
+    lo, hi = 0.0, 10.0
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if 0.5 * (1.0 + math.erf(mid / math.sqrt(2.0))) < target:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+@dataclass(frozen=True)
+class IdentifiedModel:
+    """Estimated coefficients of eq 9 with their covariance.
+
+    Parameters
+    ----------
+    method : str
+        ``"equation_error"`` or ``"output_error"``.
+    a1 : float
+        Linear yaw damping, 1/s.
+    a2 : float
+        Quadratic yaw damping, 1/rad (0 if not fitted).
+    a3 : float
+        Rudder effectiveness, 1/s^2.
+    b : float
+        Constant yaw acceleration (mean wave moment, rudder offset), rad/s^2.
+    covariance : ndarray, shape (4, 4)
+        Covariance of ``(a1, a2, a3, b)`` in their SI units (zero row and column for a
+        coefficient held fixed).
+    level : float
+        Confidence level of :meth:`intervals`, dimensionless in (0, 1).
+    residual_rms : dict of str to float
+        RMS of the residuals: ``"r_dot"`` (rad/s^2) for the equation error; ``"psi"``
+        (rad) and ``"r"`` (rad/s) for the output error.
+    samples : int
+        Samples used.
+    lags : int
+        Lags of the HAC covariance, samples.
+    extra : dict, optional
+        Further fitted quantities (the output error's initial state ``r0``, rad/s, and
+        ``psi0``, rad).
+    """
+
+    method: str
+    a1: float
+    a2: float
+    a3: float
+    b: float
+    covariance: np.ndarray
+    level: float
+    residual_rms: dict
+    samples: int
+    lags: int
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def K(self) -> float:  # noqa: N802 - Nomoto's name
+        """Nomoto gain ``-a3/a1``, 1/s."""
+        return -self.a3 / self.a1
+
+    @property
+    def T(self) -> float:  # noqa: N802 - Nomoto's name
+        """Nomoto time constant ``-1/a1``, s."""
+        return -1.0 / self.a1
+
+    def estimates(self) -> dict:
+        """Every estimate with its standard error, SI units.
+
+        Returns
+        -------
+        dict of str to (float, float)
+            ``name -> (value, standard error)`` for ``a1, a2, a3, b, K, T`` and
+            ``rudder_offset = -b/a3`` (rad), the derived ones by the delta method.
+        """
+        c = self.covariance
+        a1, a3, b = self.a1, self.a3, self.b
+        grads = {"K": np.array([a3 / a1**2, 0.0, -1.0 / a1, 0.0]),
+                 "T": np.array([1.0 / a1**2, 0.0, 0.0, 0.0]),
+                 "rudder_offset": np.array([0.0, 0.0, b / a3**2, -1.0 / a3])}
+        out = {name: (float(getattr(self, name)), float(math.sqrt(max(c[i, i], 0.0))))
+               for i, name in enumerate(COEFFICIENTS)}
+        values = {"K": self.K, "T": self.T, "rudder_offset": -b / a3}
+        for name, g in grads.items():
+            out[name] = (float(values[name]), float(math.sqrt(max(g @ c @ g, 0.0))))
+        return out
+
+    def intervals(self) -> dict:
+        """Normal confidence intervals at :attr:`level`, SI units.
+
+        Returns
+        -------
+        dict of str to (float, float)
+            ``name -> (low, high)`` for the names of :meth:`estimates`.
+        """
+        z = _normal_quantile(self.level)
+        return {k: (v - z * s, v + z * s) for k, (v, s) in self.estimates().items()}
+
+    def steering_model(self, a4: float, stall_angle: float | None = None) -> SteeringModel:
+        """The identified eq 9 as a :class:`SteeringModel` (the bias is not part of it).
+
+        Parameters
+        ----------
+        a4 : float
+            Inverse yaw inertia, 1/(kg m^2), which the record cannot give (no moment is
+            measured): the vessel's derived value.
+        stall_angle : float, optional
+            Rudder stall angle, rad.
+        """
+        return SteeringModel(self.a1, self.a2, self.a3, a4, stall_angle)
+
+    def to_dict(self) -> dict:
+        """A JSON-ready summary: estimates, standard errors and intervals (SI), fit data.
+
+        Returns
+        -------
+        dict
+            ``{"method", "level", "samples", "lags", "residual_rms", "estimates": {name:
+            {"value", "std_error", "low", "high", "unit"}}, ...}``.
+        """
+        ci = self.intervals()
+        est = {k: {"value": v, "std_error": s, "low": ci[k][0], "high": ci[k][1],
+                   "unit": UNITS[k]} for k, (v, s) in self.estimates().items()}
+        return {"method": self.method, "level": self.level, "samples": self.samples,
+                "lags": self.lags, "residual_rms": dict(self.residual_rms),
+                "estimates": est, **{k: float(v) for k, v in self.extra.items()}}
+
+
+# --------------------------------------------------------------------------------------
+# Records
+
+
+def uniform_record(t, psi, r, delta, name: str = "record"):
+    """Check a record and put it on a uniform time grid (linear interpolation if needed).
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, s, strictly increasing.
+    psi : array_like
+        Heading, rad (unwrapped: continuous through 0/360 deg).
+    r : array_like
+        Rate of turn, rad/s.
+    delta : array_like
+        Rudder angle reached (applied), rad, eq-9 sign.
+    name : str, optional
+        Name of the record, for the messages.
+
+    Returns
+    -------
+    t, psi, r, delta : ndarray
+        On the grid of the median sample step, s, rad, rad/s, rad.
+
+    Raises
+    ------
+    InputError
+        A non-finite value, fewer than :data:`MIN_SAMPLES` samples, or times that do
+        not increase.
+    """
+    arrays = [finite_array(f"{name}.{k}", v, ndim=1)
+              for k, v in (("t", t), ("psi", psi), ("r", r), ("delta", delta))]
+    n = arrays[0].size
+    if any(a.size != n for a in arrays):
+        raise InputError(f"{name}: t, psi, r and delta must have one length, got "
+                         f"{[a.size for a in arrays]}")
+    if n < MIN_SAMPLES:
+        raise InputError(f"{name} has {n} samples, fewer than {MIN_SAMPLES}")
+    t = arrays[0]
+    steps = np.diff(t)
+    if np.any(steps <= 0.0):
+        raise InputError(f"{name}.t must increase, it does not at sample "
+                         f"{int(np.argmax(steps <= 0.0)) + 1}")
+    dt = float(np.median(steps))
+    if np.max(np.abs(steps - dt)) <= 1e-6 * dt:
+        return tuple(arrays)
+    grid = t[0] + dt * np.arange(int(math.floor((t[-1] - t[0]) / dt + 1e-9)) + 1)
+    return (grid,) + tuple(np.interp(grid, t, a) for a in arrays[1:])
+
+
+def gaussian_kernels(sigma: float, dt: float):
+    """The smoothing kernel and its derivative, sampled for a discrete convolution.
+
+    Parameters
+    ----------
+    sigma : float
+        Standard deviation of the Gaussian, s.
+    dt : float
+        Sample step, s.
+
+    Returns
+    -------
+    h, dh : ndarray
+        ``h(k dt) dt`` (sums to 1) and ``h'(k dt) dt`` (1/s), for ``|k dt| <= 4 sigma``;
+        ``h`` is the Gaussian less its value at ``4 sigma``, so that it vanishes at the ends
+        and ``d/dt (h * x) = h' * x`` holds without boundary terms (a plainly truncated
+        Gaussian would differentiate 0.1 % short).
+    """
+    positive("sigma", sigma)
+    positive("dt", dt)
+    half = max(int(math.ceil(4.0 * sigma / dt)), 1)
+    tau = dt * np.arange(-half, half + 1)
+    g = np.exp(-0.5 * (tau / sigma) ** 2)
+    h = g - g[0]  # zero at the ends: no boundary terms in d/dt (h * x) = h' * x
+    norm = h.sum()
+    return h / norm, -tau / sigma**2 * g / norm
+
+
+def _covariance(bread_inv, scores, lags: int):
+    """HAC sandwich covariance ``B S B``, ``S`` the long-run covariance of ``scores``.
+
+    The lag weights are flat (1) up to ``lags`` and fall linearly to 0 at ``2 lags``
+    (Politis' flat-top kernel): unbiased for residuals correlated over at most ``lags``
+    samples, where Bartlett's weights would shrink the sum. A negative eigenvalue the
+    estimate may then have is clipped to 0.
+    """
+    s = scores.T @ scores
+    for lag in range(1, min(2 * lags, scores.shape[0] - 1)):
+        w = 1.0 if lag <= lags else 2.0 - lag / lags
+        g = scores[lag:].T @ scores[:-lag]
+        s += w * (g + g.T)
+    vals, vecs = np.linalg.eigh(0.5 * (s + s.T))
+    s = (vecs * np.clip(vals, 0.0, None)) @ vecs.T
+    return bread_inv @ s @ bread_inv
+
+
+def _correlation_lags(e, minimum: int) -> int:
+    """Lags to sum: at least ``minimum``, and twice the first lag where the residual's
+    autocorrelation falls below ``2/sqrt(n)``, at most a quarter of the record."""
+    n = e.size
+    e = e - e.mean()
+    spec = np.fft.rfft(e, 2 * n)
+    acf = np.fft.irfft(spec * np.conj(spec))[:n]
+    acf = acf / acf[0] if acf[0] > 0 else acf
+    below = np.flatnonzero(np.abs(acf) < 2.0 / math.sqrt(n))
+    reach = int(below[0]) if below.size else n
+    return int(min(max(minimum, 2 * reach), n // 4))
+
+
+def _expand(theta, cov, free):
+    """Coefficients and covariance over all of :data:`COEFFICIENTS` (fixed ones zero)."""
+    full = np.zeros(4)
+    full[free] = theta
+    c = np.zeros((4, 4))
+    c[np.ix_(free, free)] = cov
+    return full, c
+
+
+# --------------------------------------------------------------------------------------
+# Equation error
+
+
+def equation_error_fit(t, r, delta, *, smoothing: float = 1.0, quadratic: bool = True,
+                       level: float = 0.95, lags: int | None = None) -> IdentifiedModel:
+    """Least squares on eq 9 with filtered derivatives (equation error).
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, s (uniform: see :func:`uniform_record`).
+    r : array_like
+        Rate of turn, rad/s.
+    delta : array_like
+        Rudder angle reached, rad (eq-9 sign: positive turns to port).
+    smoothing : float, optional
+        Standard deviation of the Gaussian kernel applied to every signal, s (default 1:
+        it passes the ship's dynamics, ``1/T`` = 0.3 rad/s, and removes the noise above
+        about 1 rad/s). ``4 smoothing`` seconds are lost at each end.
+    quadratic : bool, optional
+        Fit ``a2`` (default); False holds it at 0 (a record with small rates, where
+        ``r`` and ``r|r|`` cannot be told apart).
+    level : float, optional
+        Confidence level of the intervals, dimensionless (default 0.95).
+    lags : int, optional
+        Lags of the HAC covariance, samples (default: the kernel's support, longer if
+        the residuals stay correlated).
+
+    Returns
+    -------
+    IdentifiedModel
+        The estimates, residual RMS ``"r_dot"`` (rad/s^2) and covariance.
+    """
+    level = in_range("level", level, 1e-6, 1.0 - 1e-9)
+    t = finite_array("t", t, ndim=1)
+    r = finite_array("r", r, ndim=1)
+    delta = finite_array("delta", delta, ndim=1)
+    dt = float(np.median(np.diff(t)))
+    h, dh = gaussian_kernels(smoothing, dt)
+    if r.size < h.size + MIN_SAMPLES:
+        raise InputError(f"record of {r.size} samples is too short for smoothing = "
+                         f"{smoothing:g} s (needs {h.size + MIN_SAMPLES})")
+
+    def smooth(x, kernel=h):
+        return np.convolve(x, kernel, mode="valid")
+
+    free = [0, 1, 2, 3] if quadratic else [0, 2, 3]
+    regressors = [smooth(r), smooth(r * np.abs(r)), smooth(delta)]
+    y = smooth(r, dh)
+    x = np.column_stack([regressors[i] for i in free[:-1]] + [np.ones(y.size)])
+    scale = np.sqrt(np.sum(x**2, axis=0))
+    xs = x / scale
+    theta_s, *_ = np.linalg.lstsq(xs, y, rcond=None)
+    theta = theta_s / scale
+    e = y - x @ theta
+    if lags is None:
+        lags = _correlation_lags(e, 2 * (h.size - 1))  # the residual's MA support
+    bread = np.linalg.inv(xs.T @ xs)
+    cov = _covariance(bread, xs * e[:, None], int(lags))
+    # Floor: the covariance white rate noise of the record's level gives through the
+    # filters, sigma^2 A A^T with A = (X^T X)^-1 X^T G and e = G n. The HAC sum over the
+    # derivative-filtered noise (whose long-run sum nearly cancels) runs about 25 % short
+    # in a zig-zag; the floor is exact there, and in waves the HAC term dominates.
+    a_1, a_2 = theta[0], (theta[1] if quadratic else 0.0)
+    gt = np.stack([np.correlate(xs[:, j], dh, mode="full")
+                   - a_1 * np.correlate(xs[:, j], h, mode="full")
+                   - a_2 * 2.0 * np.abs(r) * np.correlate(xs[:, j], h, mode="full")
+                   for j in range(xs.shape[1])])  # rows of X^T G
+    a = bread @ gt
+    floor = _noise_level(r) ** 2 * (a @ a.T)
+    ratio = np.sqrt(np.maximum(np.diag(floor), 1e-300) / np.maximum(np.diag(cov), 1e-300))
+    boost = np.maximum(ratio, 1.0)
+    cov = cov * np.outer(boost, boost) / np.outer(scale, scale)
+    full, c = _expand(theta, cov, free)
+    return IdentifiedModel("equation_error", *map(float, full), covariance=c, level=level,
+                           residual_rms={"r_dot": float(np.sqrt(np.mean(e**2)))},
+                           samples=int(y.size), lags=int(lags),
+                           extra={"smoothing_s": float(smoothing)})
+
+
+# --------------------------------------------------------------------------------------
+# Output error
+
+
+def simulate_response(t, delta, a1: float, a2: float, a3: float, b: float = 0.0,
+                      r0: float = 0.0, psi0: float = 0.0, *, sensitivities: bool = False):
+    """Eq 9 (with the constant ``b``) driven by a recorded rudder, by RK4 on its grid.
+
+    The rudder is linear between samples. With ``sensitivities`` the derivatives of
+    ``r`` and ``psi`` with respect to ``(a1, a2, a3, b, r0)`` are integrated with the
+    state (``d psi/d psi0 = 1``).
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, s (uniform).
+    delta : array_like
+        Rudder angle, rad, at the sample times.
+    a1, a2, a3 : float
+        Coefficients of eq 9 (1/s, 1/rad, 1/s^2).
+    b : float, optional
+        Constant yaw acceleration, rad/s^2.
+    r0, psi0 : float, optional
+        Initial rate (rad/s) and heading (rad).
+    sensitivities : bool, optional
+        Also return the sensitivities.
+
+    Returns
+    -------
+    psi, r : ndarray
+        Heading (rad) and rate (rad/s) at the sample times.
+    dpsi, dr : ndarray, shape (n, 5)
+        Only with ``sensitivities``: ``d psi/d theta`` and ``d r/d theta`` for
+        ``theta = (a1, a2, a3, b, r0)``.
+    """
+    t = np.asarray(t, dtype=float)
+    d = np.asarray(delta, dtype=float).tolist()
+    n = len(d)
+    h = float(t[1] - t[0])
+    rs, ps = [0.0] * n, [0.0] * n
+    r, p = float(r0), float(psi0)
+    rs[0], ps[0] = r, p
+    sens = sensitivities
+    if sens:
+        sr = np.zeros((n, 5))
+        sp = np.zeros((n, 5))
+        s = [0.0, 0.0, 0.0, 0.0, 1.0]
+        q = [0.0] * 5
+        sr[0] = s
+    for k in range(n - 1):
+        d0, d1 = d[k], d[k + 1]
+        dm = 0.5 * (d0 + d1)
+        k1 = a1 * r + a2 * r * abs(r) + a3 * d0 + b
+        r2 = r + 0.5 * h * k1
+        k2 = a1 * r2 + a2 * r2 * abs(r2) + a3 * dm + b
+        r3 = r + 0.5 * h * k2
+        k3 = a1 * r3 + a2 * r3 * abs(r3) + a3 * dm + b
+        r4 = r + h * k3
+        k4 = a1 * r4 + a2 * r4 * abs(r4) + a3 * d1 + b
+        if sens:
+            g1, g2 = a1 + 2.0 * a2 * abs(r), a1 + 2.0 * a2 * abs(r2)
+            g3, g4 = a1 + 2.0 * a2 * abs(r3), a1 + 2.0 * a2 * abs(r4)
+            phi = ((r, r * abs(r), d0, 1.0, 0.0), (r2, r2 * abs(r2), dm, 1.0, 0.0),
+                   (r3, r3 * abs(r3), dm, 1.0, 0.0), (r4, r4 * abs(r4), d1, 1.0, 0.0))
+            for i in range(5):
+                si = s[i]
+                l1 = g1 * si + phi[0][i]
+                s2 = si + 0.5 * h * l1
+                l2 = g2 * s2 + phi[1][i]
+                s3 = si + 0.5 * h * l2
+                l3 = g3 * s3 + phi[2][i]
+                s4 = si + h * l3
+                l4 = g4 * s4 + phi[3][i]
+                q[i] += h / 6.0 * (si + 2.0 * s2 + 2.0 * s3 + s4)
+                s[i] = si + h / 6.0 * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
+            sr[k + 1] = s
+            sp[k + 1] = q
+        p += h / 6.0 * (r + 2.0 * r2 + 2.0 * r3 + r4)
+        r += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        rs[k + 1], ps[k + 1] = r, p
+    if sens:
+        return np.array(ps), np.array(rs), sp, sr
+    return np.array(ps), np.array(rs)
+
+
+def _noise_level(x) -> float:
+    """White-noise level of a smooth signal plus noise, from its second differences."""
+    return float(np.std(np.diff(x, 2)) / math.sqrt(6.0))
+
+
+def output_error_fit(t, psi, r, delta, *, quadratic: bool = True, level: float = 0.95,
+                     initial: IdentifiedModel | None = None, lags: int | None = None,
+                     smoothing: float = 1.0) -> IdentifiedModel:
+    """Fit eq 9 by simulating it with the recorded rudder (output error).
+
+    The parameters are ``(a1, a2, a3, b, r0, psi0)``; the residuals are the heading and
+    rate errors, each divided by its level (first the sensors' white-noise level from
+    the second differences, then the RMS of the first fit's residual, so that a channel
+    dominated by model error or waves does not drown the other).
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, s (uniform: see :func:`uniform_record`).
+    psi : array_like
+        Heading, rad (unwrapped).
+    r : array_like
+        Rate of turn, rad/s.
+    delta : array_like
+        Rudder angle reached, rad (eq-9 sign).
+    quadratic : bool, optional
+        Fit ``a2`` (default); False holds it at 0.
+    level : float, optional
+        Confidence level of the intervals, dimensionless (default 0.95).
+    initial : IdentifiedModel, optional
+        Starting point (default: :func:`equation_error_fit` of the same record).
+    lags : int, optional
+        Lags of the HAC covariance, samples (default: from the residuals'
+        autocorrelation).
+    smoothing : float, optional
+        Kernel of the default starting point's equation-error fit, s.
+
+    Returns
+    -------
+    IdentifiedModel
+        The estimates, residual RMS ``"psi"`` (rad) and ``"r"`` (rad/s), covariance, and
+        the fitted ``r0`` and ``psi0`` in :attr:`IdentifiedModel.extra`.
+    """
+    from scipy.optimize import least_squares
+
+    level = in_range("level", level, 1e-6, 1.0 - 1e-9)
+    t = finite_array("t", t, ndim=1)
+    psi = finite_array("psi", psi, ndim=1)
+    r = finite_array("r", r, ndim=1)
+    delta = finite_array("delta", delta, ndim=1)
+    if initial is None:
+        initial = equation_error_fit(t, r, delta, smoothing=smoothing, quadratic=quadratic)
+    free = [0, 1, 2, 3] if quadratic else [0, 2, 3]
+    start = [initial.a1, initial.a2, initial.a3, initial.b]
+    theta0 = np.array([start[i] for i in free] + [r[0], psi[0]])
+    floor_psi, floor_r = 1e-6, 1e-7  # rad, rad/s: a noise-free record still weighs
+
+    def unpack(theta):
+        c = np.zeros(4)
+        c[free] = theta[:-2]
+        return c, theta[-2], theta[-1]
+
+    def model(theta):
+        c, r0, psi0 = unpack(theta)
+        ps, rs, dps, drs = simulate_response(t, delta, *c, r0=r0, psi0=psi0,
+                                             sensitivities=True)
+        cols = free + [4]
+        jp = np.column_stack([dps[:, cols], np.ones(t.size)])
+        jr = np.column_stack([drs[:, cols], np.zeros(t.size)])
+        return ps - psi, rs - r, jp, jr
+
+    cache = {}
+
+    def evaluate(theta):
+        key = theta.tobytes()
+        if key not in cache:
+            cache.clear()
+            cache[key] = model(theta)
+        return cache[key]
+
+    sig = [max(_noise_level(psi), floor_psi), max(_noise_level(r), floor_r)]
+    fit = None
+    for _ in range(2):
+        wp, wr = 1.0 / sig[0], 1.0 / sig[1]
+
+        def fun(theta, wp=wp, wr=wr):
+            ep, er, _, _ = evaluate(theta)
+            out = np.concatenate([wp * ep, wr * er])
+            return np.where(np.isfinite(out), out, 1e10)
+
+        def jac(theta, wp=wp, wr=wr):
+            _, _, jp, jr = evaluate(theta)
+            return np.vstack([wp * jp, wr * jr])
+
+        fit = least_squares(fun, theta0 if fit is None else fit.x, jac=jac, x_scale="jac",
+                            method="lm", xtol=1e-12, ftol=1e-12, max_nfev=200)
+        ep, er, _, _ = evaluate(fit.x)
+        sig = [max(float(np.sqrt(np.mean(ep**2))), floor_psi),
+               max(float(np.sqrt(np.mean(er**2))), floor_r)]
+    ep, er, jp, jr = evaluate(fit.x)
+    wp, wr = 1.0 / sig[0], 1.0 / sig[1]
+    jw = np.vstack([wp * jp, wr * jr])
+    scale = np.sqrt(np.sum(jw**2, axis=0))
+    jp_s, jr_s = wp * jp / scale, wr * jr / scale
+    bread = np.linalg.inv(jp_s.T @ jp_s + jr_s.T @ jr_s)
+    scores = jp_s * (wp * ep)[:, None] + jr_s * (wr * er)[:, None]
+    if lags is None:
+        lags = max(_correlation_lags(wp * ep, 1), _correlation_lags(wr * er, 1))
+    cov_all = _covariance(bread, scores, int(lags)) / np.outer(scale, scale)
+    p = len(free)
+    full, c = _expand(fit.x[:p], cov_all[:p, :p], free)
+    return IdentifiedModel("output_error", *map(float, full), covariance=c, level=level,
+                           residual_rms={"psi": float(np.sqrt(np.mean(ep**2))),
+                                         "r": float(np.sqrt(np.mean(er**2)))},
+                           samples=int(t.size), lags=int(lags),
+                           extra={"r0": float(fit.x[-2]), "psi0": float(fit.x[-1])})
+
+
+def identify(t, psi, r, delta, *, method: str = "output_error", smoothing: float = 1.0,
+             quadratic: bool = True, level: float = 0.95) -> IdentifiedModel:
+    """Identify eq 9 from a record: checked, put on a uniform grid, fitted.
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, s.
+    psi : array_like
+        Heading, rad (unwrapped).
+    r : array_like
+        Rate of turn, rad/s.
+    delta : array_like
+        Rudder angle reached, rad (eq-9 sign).
+    method : str, optional
+        ``"output_error"`` (default, started from the equation error) or
+        ``"equation_error"``.
+    smoothing : float, optional
+        Kernel of the equation-error fit, s.
+    quadratic : bool, optional
+        Fit ``a2`` (default); False holds it at 0.
+    level : float, optional
+        Confidence level, dimensionless.
+
+    Returns
+    -------
+    IdentifiedModel
+    """
+    if method not in ("output_error", "equation_error"):
+        raise InputError(f"method must be 'output_error' or 'equation_error', got {method!r}")
+    t, psi, r, delta = uniform_record(t, psi, r, delta)
+    ee = equation_error_fit(t, r, delta, smoothing=smoothing, quadratic=quadratic, level=level)
+    if method == "equation_error":
+        return ee
+    return output_error_fit(t, psi, r, delta, quadratic=quadratic, level=level, initial=ee)
+
+
+__all__ = ["COEFFICIENTS", "MIN_SAMPLES", "UNITS", "IdentifiedModel", "equation_error_fit",
+           "gaussian_kernels", "identify", "output_error_fit", "simulate_response",
+           "uniform_record"]

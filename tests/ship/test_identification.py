@@ -1,0 +1,114 @@
+"""Identification of eq 9 from a record: the 1-DOF truth from a noisy zig-zag, honest
+confidence intervals over seeds, filters that commute with differentiation."""
+
+import numpy as np
+import pytest
+
+from coursekeeper.apps.manoeuvres import zigzag
+from coursekeeper.ship.identification import (
+    equation_error_fit,
+    gaussian_kernels,
+    identify,
+    output_error_fit,
+    simulate_response,
+    uniform_record,
+)
+from coursekeeper.ship.vessel import NAVAL_VESSEL
+from coursekeeper.validation import InputError
+
+TRUTH = NAVAL_VESSEL.steering_model()  # a1 -0.3105, a2 -2.332, a3 -0.07695 at 15 kn
+HEADING_NOISE = np.deg2rad(0.1)  # rad
+RATE_NOISE = np.deg2rad(2.0) / 60.0  # rad/s (2 deg/min)
+
+
+@pytest.fixture(scope="module")
+def zz20():
+    return zigzag(TRUTH, speed=NAVAL_VESSEL.speed, duration=200.0, dt=0.05)
+
+
+def noisy(zz, seed, step=1):
+    rng = np.random.default_rng(seed)
+    t, psi, r, delta = zz.t[::step], zz.psi[::step], zz.r[::step], zz.delta[::step]
+    return (t, psi + HEADING_NOISE * rng.standard_normal(t.size),
+            r + RATE_NOISE * rng.standard_normal(t.size), delta)
+
+
+def test_kernel_derivative_commutes_with_smoothing():
+    dt = 0.05
+    t = np.arange(0.0, 60.0, dt)
+    x = np.sin(0.7 * t) + 0.3 * np.cos(0.2 * t)
+    h, dh = gaussian_kernels(1.0, dt)
+    smooth_of_derivative = np.convolve(0.7 * np.cos(0.7 * t) - 0.06 * np.sin(0.2 * t), h,
+                                       "valid")
+    assert np.max(np.abs(np.convolve(x, dh, "valid") - smooth_of_derivative)) < 1e-4
+
+
+def test_sensitivities_match_finite_differences(zz20):
+    t, delta = zz20.t[::4], zz20.delta[::4]
+    theta = np.array([TRUTH.a1, TRUTH.a2, TRUTH.a3, 1e-4, 0.01])
+    psi, r, dpsi, dr = simulate_response(t, delta, *theta, psi0=0.2, sensitivities=True)
+    for i in range(5):
+        step = 1e-6 * max(abs(theta[i]), 1e-3)
+        up = theta.copy()
+        up[i] += step
+        p2, r2 = simulate_response(t, delta, *up, psi0=0.2)
+        assert np.allclose((r2 - r) / step, dr[:, i], rtol=1e-3, atol=1e-6)
+        assert np.allclose((p2 - psi) / step, dpsi[:, i], rtol=1e-3, atol=1e-5)
+
+
+@pytest.mark.parametrize("method", ["equation_error", "output_error"])
+def test_truth_recovered_from_a_noisy_zigzag(zz20, method):
+    fit = identify(*noisy(zz20, seed=1), method=method)
+    for name in ("a1", "a2", "a3"):
+        assert getattr(fit, name) == pytest.approx(getattr(TRUTH, name), rel=0.03), name
+    assert fit.K == pytest.approx(-TRUTH.a3 / TRUTH.a1, rel=0.02)
+    assert fit.T == pytest.approx(-1.0 / TRUTH.a1, rel=0.02)
+    lo, hi = fit.intervals()["a3"]
+    assert lo < TRUTH.a3 < hi
+
+
+def test_intervals_cover_the_truth_at_their_nominal_rate(zz20):
+    """20 seeds: about 95 % coverage, and the spread over seeds matches the reported
+    standard errors (neither too narrow nor too wide)."""
+    z = {"equation_error": [], "output_error": []}
+    for seed in range(20):
+        t, psi, r, delta = noisy(zz20, seed, step=2)
+        ee = equation_error_fit(t, r, delta)
+        oe = output_error_fit(t, psi, r, delta, initial=ee)
+        for fit in (ee, oe):
+            est = fit.estimates()
+            z[fit.method].append([(est[k][0] - getattr(TRUTH, k)) / est[k][1]
+                                  for k in ("a1", "a2", "a3")])
+    for method, values in z.items():
+        values = np.array(values)
+        covered = np.mean(np.abs(values) < 1.96, axis=0)
+        assert np.all(covered >= 0.75), (method, covered)
+        spread = values.std(axis=0)
+        assert np.all((spread > 0.6) & (spread < 1.6)), (method, spread)
+
+
+def test_linear_fit_holds_a2_at_zero(zz20):
+    fit = equation_error_fit(zz20.t, zz20.r, zz20.delta,
+                             quadratic=False)
+    assert fit.a2 == 0.0 and fit.covariance[1, 1] == 0.0
+    assert fit.a3 == pytest.approx(TRUTH.a3, rel=0.1)
+
+
+def test_bad_records_are_refused():
+    t = np.arange(100) * 0.1
+    ok = np.zeros(100)
+    with pytest.raises(InputError, match="psi"):
+        uniform_record(t, np.r_[ok[:-1], np.nan], ok, ok)
+    with pytest.raises(InputError, match="fewer than"):
+        uniform_record(t[:10], ok[:10], ok[:10], ok[:10])
+    with pytest.raises(InputError, match="increase"):
+        uniform_record(t[::-1], ok, ok, ok)
+    with pytest.raises(InputError, match="too short"):
+        equation_error_fit(t, ok, ok, smoothing=3.0)
+
+
+def test_irregular_times_are_put_on_a_grid():
+    t = np.cumsum(np.r_[0.0, np.full(99, 0.1)])
+    t[50] += 0.03
+    grid, *_ = uniform_record(t, t, t, t)
+    assert np.allclose(np.diff(grid), 0.1)

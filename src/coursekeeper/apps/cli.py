@@ -1,5 +1,6 @@
 """Command line: ``coursekeeper paper``, ``simulate``, ``campaign``, ``manoeuvres``, ``bench``,
-``autopilot`` and ``shipsim`` (NMEA 0183 over UDP), ``hydro`` (BEM excitation table).
+``autopilot`` and ``shipsim`` (NMEA 0183 over UDP), ``hydro`` (BEM excitation table),
+``identify`` (eq 9 from a log).
 
 Bad input exits with code 2 and one line per problem naming the option or key,
 without a traceback and before any output folder is created.
@@ -184,6 +185,23 @@ def build_parser() -> argparse.ArgumentParser:
     hydro.add_argument("--no-lid", dest="lid", action="store_false",
                        help="no waterplane lid (irregular frequencies are then not removed)")
     hydro.add_argument("--quiet", action="store_true", help="no progress bar")
+    ident = sub.add_parser("identify", help="identify eq 9 (a1, a2, a3; Nomoto K, T) from a "
+                           "log: simulate/manoeuvres timeseries.csv or autopilot --log")
+    ident.add_argument("log", help="CSV log (t_s, [NAME_]psi_deg, r_deg_s, delta_deg)")
+    ident.add_argument("--controller", help="column prefix when the log holds several runs "
+                       "(a controller, or a manoeuvre such as zigzag20_1dof)")
+    ident.add_argument("--method", default="output_error", help="output_error (default) | "
+                       "equation_error: the estimate written to --out")
+    ident.add_argument("--smoothing", type=float, default=1.0, help="equation-error filter "
+                       "kernel, standard deviation in s (default 1)")
+    ident.add_argument("--linear", action="store_true", help="hold a2 at 0 (records with "
+                       "small rates of turn)")
+    ident.add_argument("--out", default="identified.toml", help="configuration to write "
+                       "(default identified.toml; refused if it exists unless --overwrite)")
+    ident.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+    ident.add_argument("--json", action="store_true", help="print the estimates and their "
+                       "95 %% intervals as one JSON object")
+    ident.add_argument("--quiet", action="store_true", help="no progress messages")
     bench = sub.add_parser("bench", help="measure simulation speed")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.add_argument("--ships", type=int, default=2000)
@@ -321,6 +339,26 @@ def _cmd_manoeuvres(args, say):
         say(f"{label}: tactical diameter {d['tactical_diameter_m']:.0f} m, "
             f"IMO criteria {'met' if ok else 'NOT met'}")
     say(f"wrote {args.out}")
+
+
+def _cmd_identify(args, say):
+    from coursekeeper.apps.config import dumps_config
+    from coursekeeper.apps.identify import run_identify, write_new_file
+
+    if not 0.01 <= args.smoothing <= 100.0:  # also refuses NaN
+        raise UsageError(f"--smoothing must be in [0.01, 100] s, got {args.smoothing}")
+    doc = run_identify(args.log, controller=args.controller, method=args.method,
+                       smoothing=args.smoothing, quadratic=not args.linear)
+    fit = doc.pop("_fit")
+    header = (f"# eq 9 identified by coursekeeper identify ({args.method}) from {args.log}\n"
+              f"# a4 and the speed stay the configured vessel's; use with --config\n")
+    write_new_file(args.out, header + dumps_config(doc["config"]), overwrite=args.overwrite)
+    ci = fit.intervals()
+    for k in ("a1", "a2", "a3", "K", "T"):
+        say(f"{k} = {getattr(fit, k):.5g} [{ci[k][0]:.5g}, {ci[k][1]:.5g}]")
+    say(f"wrote {args.out}")
+    if args.json:
+        print(json.dumps(doc, indent=2))
 
 
 def _grid(text, option, low, high):
@@ -540,7 +578,7 @@ def main(argv=None) -> int:
         commands = {"paper": _cmd_paper, "simulate": _cmd_simulate, "campaign": _cmd_campaign,
                     "manoeuvres": _cmd_manoeuvres, "bench": _cmd_bench,
                     "autopilot": _cmd_autopilot, "shipsim": _cmd_shipsim,
-                    "hydro": _cmd_hydro}
+                    "hydro": _cmd_hydro, "identify": _cmd_identify}
         commands[args.command](args, say)
     except UsageError as exc:
         print(f"error: {_one_line(exc)}", file=sys.stderr)

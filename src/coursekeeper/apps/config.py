@@ -14,7 +14,7 @@ import copy
 import json
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import tomli_w
@@ -186,6 +186,13 @@ SCHEMA = {
         **{name: (None, _optional(_in(-1e15, 1e15))) for name in (
             "Y_vdot", "Y_rdot", "Y_uv", "Y_ur", "Y_vv", "Y_vr", "Y_rv", "Y_rr",
             "N_vdot", "N_rdot", "N_uv", "N_ur", "N_rr", "N_rv", "N_vv")},
+
+        # An identified steering model (coursekeeper identify), SI: replaces the eq 9
+        # coefficients derived from the data above, as the design model and 1-DOF plant.
+        "a1": (None, _optional(_in(-100.0, 100.0))),
+        "a2": (None, _optional(_in(-1e4, 1e4))),
+        "a3": (None, _optional(_in(-100.0, 100.0))),
+        "a4": (None, _optional(_in(0.0, 1.0, low_open=True))),
     },
     "sea": {
         "spectrum": ("ittc", _choice("ittc", "pm", "jonswap")),
@@ -342,6 +349,8 @@ def validate(config: dict) -> dict:
                             f"{c['eta_min']!r} > {c['eta_max']!r}")
         elif not c["eta_min"] <= c["eta0"] <= c["eta_max"]:
             problems.append(f"{name}.eta0 must lie in [eta_min, eta_max], got {c['eta0']!r}")
+    if full["vessel"].get("a3") == 0:
+        problems.append("vessel.a3 must be non-zero (the rudder must act), got 0")
     pid = full["pid"]
     given = [pid.get(k) is not None for k in ("kp", "ki", "kd")]
     if any(given) and not all(given):
@@ -532,8 +541,8 @@ class Scenario:
     vessel : Vessel
         The ship's data (SI).
     plant : SteeringModel
-        Eq 9 of the vessel at its speed: the autopilots' design model, and the plant of
-        1-DOF runs.
+        Eq 9 of the vessel at its speed (or the identified ``vessel.a1..a4`` given): the
+        autopilots' design model, and the plant of 1-DOF runs.
     sea : SeaState
         The sea state.
     components : WaveComponents
@@ -663,6 +672,9 @@ def build_scenario(config: dict) -> Scenario:
                     **({} if v["name"] == "naval_vessel" else
                        {"name": v["name"], "source": "user configuration ([vessel])"}))
     plant = vessel.steering_model()
+    identified = {k: v[k] for k in ("a1", "a2", "a3", "a4") if v.get(k) is not None}
+    if identified:  # an identified eq 9 replaces the derived coefficients
+        plant = replace(plant, **identified)
     sea = SeaState(spectrum=s["spectrum"], hs=s["hs_m"], period=s["period_s"],
                    heading=np.deg2rad(s["heading_deg"]), n_components=s["components"],
                    random_frequencies=s["random_frequencies"], gamma=s["gamma"])

@@ -288,8 +288,12 @@ def imo_check(lpp: float, circle: TurningCircle, zz10: ZigZag, zz20: ZigZag) -> 
 def manoeuvre_report(out_dir, *, dt: float = 0.05, overwrite: bool = False) -> dict:
     """Turning circle and zig-zags of both plant models: figures and an IMO table.
 
-    Writes ``turning_circle.png``, ``zigzag.png``, ``manoeuvres.json`` and
-    ``manoeuvres.md`` into ``out_dir`` (whole or not at all; a previous output is
+    Writes ``turning_circle.png``, ``zigzag.png``, ``manoeuvres.json``,
+    ``manoeuvres.md`` and ``timeseries.csv`` into ``out_dir`` (the zig-zags: ``t_s`` and,
+    for each run ``zigzag10_1dof``, ``zigzag20_1dof``, ``zigzag10_4dof``,
+    ``zigzag20_4dof``, the columns ``<run>_psi_deg`` heading change, ``<run>_r_deg_s``
+    yaw rate and ``<run>_delta_deg`` applied rudder, eq-9 sign; read by
+    ``coursekeeper identify``) (whole or not at all; a previous output is
     replaced only with ``overwrite``, see :mod:`coursekeeper.apps.output_folder`) and
     returns the JSON content.
 
@@ -320,6 +324,7 @@ def _manoeuvre_files(out, dt: float) -> dict:
               "4-DOF truth": (FourDofVessel(), {})}
     lpp = NAVAL_VESSEL.lpp
     doc = {}
+    series = {}
     fig_c, ax_c = plt.subplots(figsize=(6, 6))
     fig_z, ax_z = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for (label, (model, kw)), colour in zip(models.items(), ("tab:blue", "tab:red"), strict=True):
@@ -337,6 +342,12 @@ def _manoeuvre_files(out, dt: float) -> dict:
             "zigzag20_overshoots_deg": [float(np.rad2deg(o)) for o in zz20.overshoots[:4]],
             "imo": imo_check(lpp, circle, zz10, zz20),
         }
+        tag = "1dof" if isinstance(model, SteeringModel) else "4dof"
+        for run, zz in ((f"zigzag10_{tag}", zz10), (f"zigzag20_{tag}", zz20)):
+            series["t_s"] = zz.t
+            series[f"{run}_psi_deg"] = np.rad2deg(zz.psi)
+            series[f"{run}_r_deg_s"] = np.rad2deg(zz.r)
+            series[f"{run}_delta_deg"] = np.rad2deg(zz.delta)
         ax_c.plot(circle.y / lpp, circle.x / lpp, color=colour, label=label)
         ax_z[0].plot(zz20.t, np.rad2deg(zz20.psi), color=colour, label=f"{label}: heading")
         ax_z[0].plot(zz20.t, np.rad2deg(zz20.delta), color=colour, ls=":", lw=0.9)
@@ -362,6 +373,8 @@ def _manoeuvre_files(out, dt: float) -> dict:
     plt.close(fig_z)
     import json
 
+    np.savetxt(out / "timeseries.csv", np.column_stack(list(series.values())), delimiter=",",
+               header=",".join(series), comments="", fmt="%.10g")
     (out / "manoeuvres.json").write_text(json.dumps(doc, indent=2) + "\n")
     lines = ["# Manoeuvres of both plant models against the IMO criteria (MSC.137(76))", "",
              "| criterion | limit | " + " | ".join(doc) + " |",

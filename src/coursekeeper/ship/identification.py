@@ -540,8 +540,9 @@ def output_error_fit(t, psi, r, delta, *, quadratic: bool = True, level: float =
 
     def model(theta):
         c, r0, psi0 = unpack(theta)
-        ps, rs, dps, drs = simulate_response(t, delta, *c, r0=r0, psi0=psi0,
-                                             sensitivities=True)
+        with np.errstate(all="ignore"):  # a diverging trial model: non-finite, refused
+            ps, rs, dps, drs = simulate_response(t, delta, *c, r0=r0, psi0=psi0,
+                                                 sensitivities=True)
         cols = free + [4]
         jp = np.column_stack([dps[:, cols], np.ones(t.size)])
         jr = np.column_stack([drs[:, cols], np.zeros(t.size)])
@@ -568,7 +569,8 @@ def output_error_fit(t, psi, r, delta, *, quadratic: bool = True, level: float =
 
         def jac(theta, wp=wp, wr=wr):
             _, _, jp, jr = evaluate(theta)
-            return np.vstack([wp * jp, wr * jr])
+            out = np.vstack([wp * jp, wr * jr])
+            return np.where(np.isfinite(out), out, 0.0)
 
         fit = least_squares(fun, theta0 if fit is None else fit.x, jac=jac, x_scale="jac",
                             method="lm", xtol=1e-12, ftol=1e-12, max_nfev=200)
@@ -576,6 +578,11 @@ def output_error_fit(t, psi, r, delta, *, quadratic: bool = True, level: float =
         sig = [max(float(np.sqrt(np.mean(ep**2))), floor_psi),
                max(float(np.sqrt(np.mean(er**2))), floor_r)]
     ep, er, jp, jr = evaluate(fit.x)
+    if not (np.all(np.isfinite(ep)) and np.all(np.isfinite(er)) and np.all(np.isfinite(jp))
+            and np.all(np.isfinite(jr))):
+        raise InputError("the output-error fit diverged: the record does not determine eq 9 "
+                         "(too little rudder or rate of turn against the disturbance; use a "
+                         "zig-zag or course changes)")
     wp, wr = 1.0 / sig[0], 1.0 / sig[1]
     jw = np.vstack([wp * jp, wr * jr])
     scale = np.sqrt(np.sum(jw**2, axis=0))

@@ -112,3 +112,17 @@ def test_irregular_times_are_put_on_a_grid():
     t[50] += 0.03
     grid, *_ = uniform_record(t, t, t, t)
     assert np.allclose(np.diff(grid), 0.1)
+
+
+def test_four_dof_truth_best_eq9_fit_and_its_residual():
+    """The surge-sway-roll-yaw model's 20/20 zig-zag: eq 9 fits it with a slower, weaker
+    ship (sway coupling) and a residual of about a degree (docs/identification.md)."""
+    from coursekeeper.ship.truth import FourDofVessel
+
+    zz = zigzag(FourDofVessel(), duration=200.0, dt=0.1)
+    fit = output_error_fit(zz.t, zz.psi, zz.r, zz.delta)
+    assert 5.0 < fit.T < 12.0  # the 1-DOF model's 3.2 s
+    assert 0.3 < fit.a3 / TRUTH.a3 < 0.5
+    assert 0.005 < fit.residual_rms["psi"] < 0.05  # rad: model error, not noise
+    lo, hi = fit.intervals()["T"]
+    assert lo < fit.T < hi and hi - lo > 1.0  # the HAC interval owns the model error

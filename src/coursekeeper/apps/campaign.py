@@ -59,6 +59,7 @@ CONDITION_KEYS = {
     "hs_m": ("sea", "hs_m"), "period_s": ("sea", "period_s"), "spectrum": ("sea", "spectrum"),
     "heading_deg": ("sea", "heading_deg"), "speed_kn": ("vessel", "speed_kn"),
     "seed": ("sea", "seed"), "max_angle_deg": ("actuator", "max_angle_deg"),
+    "wave_filter": ("wave_filter", "enabled"),
 }
 PLANTS = ("1dof", "4dof")
 CAMPAIGN_KEYS = {"duration_s": 600.0, "dt_s": 0.01, "chunk_size": 50, "samples": 0, "seed": 0,
@@ -301,7 +302,8 @@ def _build_run(campaign: dict, run: dict):
 def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
     """Simulate a chunk of runs and return one row (inputs + metrics) per run.
 
-    1-DOF runs of one controller go through the batch engine together; truth-model
+    1-DOF runs of one controller go through the batch engine together (a wave-filtered
+    autopilot, which has no batch kernel, runs alone in :func:`simulate`); truth-model
     runs are integrated one by one
     (:func:`coursekeeper.engine.truth_loop.simulate_truth`, compiled).
     Pure: the same runs give the same rows, wherever they are computed.
@@ -314,6 +316,7 @@ def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
         The chunk's planned runs (entries of :func:`plan_runs`).
     """
     from coursekeeper.engine.batch import simulate_batch
+    from coursekeeper.engine.simulate import simulate
     from coursekeeper.engine.truth_loop import simulate_truth
 
     camp = campaign["campaign"]
@@ -321,7 +324,12 @@ def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
     groups = {}
     for run in runs:
         config, scenario, autopilot = _build_run(campaign, run)
-        if run["plant"] == "4dof":
+        if run["plant"] == "1dof" and autopilot.kernel_kind is None:  # e.g. wave-filtered
+            res = simulate(scenario.plant, autopilot, load=scenario.load,
+                           actuator=scenario.actuator, duration=camp["duration_s"],
+                           dt=camp["dt_s"], output_dt=camp["duration_s"])
+            rows[run["run_id"]] = {**run, **res.metrics()}
+        elif run["plant"] == "4dof":
             res = simulate_truth(scenario.truth, autopilot, loads=scenario.truth_loads,
                                  actuator=scenario.actuator,
                                  duration=camp["duration_s"], dt=camp["dt_s"])

@@ -24,6 +24,7 @@ OPTION_KEYS = {
     "dt": ("simulation", "dt_s"), "output_dt": ("simulation", "output_dt_s"),
     "integrator": ("simulation", "integrator"), "setpoint": ("simulation", "setpoint_deg"),
     "rudder_limit": ("actuator", "max_angle_deg"), "plant": ("simulation", "plant"),
+    "wave_filter": ("wave_filter", "enabled"),
 }
 
 
@@ -82,6 +83,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_options(sim)
     sim.add_argument("--plant", help="1dof (eq 9, default) | 4dof (surge-sway-roll-yaw truth "
                      "model in RAO wave forces)")
+    sim.add_argument("--wave-filter", dest="wave_filter", action="store_const", const=True,
+                     help="feed every autopilot the wave filter's LF heading and rate "
+                     "([wave_filter] settings; docs/wave_filter.md)")
     camp = sub.add_parser("campaign", help="many runs over a grid/random sample of conditions "
                           "(resumable; local or Dask)")
     camp.add_argument("config", help="campaign TOML file")
@@ -120,6 +124,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--send", required=True, help="HOST:PORT the rudder orders go to")
     ap.add_argument("--controller", default="asmc_ndo", help=" | ".join(CONTROLLER_NAMES))
     ap.add_argument("--config", help="TOML configuration (controller settings, design model)")
+    ap.add_argument("--wave-filter", dest="wave_filter", action="store_true",
+                    help="steer on the wave filter's LF heading and rate ([wave_filter] "
+                    "settings of --config; docs/wave_filter.md)")
     ap.add_argument("--setpoint", type=float, help="heading setpoint, deg true (default: the "
                     "heading when it engages; an accepted HSC overrides)")
     ap.add_argument("--rate", type=float, default=20.0, help="control rate, Hz (default 20)")
@@ -416,6 +423,7 @@ def _cmd_autopilot(args, say):
         default_config,
         load_config,
         make_autopilot,
+        merge,
         validate,
     )
 
@@ -424,6 +432,8 @@ def _cmd_autopilot(args, say):
     if not args.rate > 0 or (args.duration is not None and not args.duration > 0):
         raise UsageError(f"--rate and --duration must be > 0, got {args.rate}, {args.duration}")
     config = validate(load_config(args.config) if args.config else default_config())
+    if args.wave_filter:
+        config = validate(merge(config, {"wave_filter": {"enabled": True}}))
     if args.controller not in CONTROLLER_NAMES:
         raise UsageError(f"--controller must be one of {', '.join(CONTROLLER_NAMES)}, got "
                          f"{args.controller!r}")

@@ -244,6 +244,21 @@ SCHEMA = {
         "ki": (None, _optional(_in(0.0, 1e6))),
         "kd": (None, _optional(_in(0.0, 1e6))),
     },
+    # The wave filter (autopilots.wave_filter, docs/wave_filter.md): every autopilot is fed
+    # the LF heading and rate of a Kalman filter instead of the measurements. Without
+    # peak_frequency_rad_s, w0 is the encounter frequency of the spectrum peak.
+    "wave_filter": {
+        "enabled": (False, _bool),
+        "peak_frequency_rad_s": (None, _optional(_in(0.05, 5.0))),
+        "damping": (0.1, _in(0.01, 1.0)),
+        "wave_rms_deg": (1.0, _in(0.0, 30.0, low_open=True)),
+        "heading_noise_deg": (0.1, _in(0.0, 10.0, low_open=True)),
+        "rate_noise_deg_min": (2.0, _in(0.0, 600.0, low_open=True)),
+        "use_rate": (True, _bool),
+        "rate_process_noise": (1e-4, _in(0.0, 1.0, low_open=True)),
+        "bias_process_noise": (1e-4, _in(0.0, 1.0)),
+        "sample_time_s": (0.1, _in(0.0, 10.0, low_open=True)),
+    },
 }
 
 
@@ -602,7 +617,67 @@ def make_autopilot(name: str, config: dict, design):
         As :func:`coursekeeper.autopilots.registry.make` builds it.
     """
     settings = {SETTING_KEYS.get(k, k): v for k, v in config[name].items() if v is not None}
-    return registry.make(name, design, **settings)
+    law = registry.make(name, design, **settings)
+    wave_filter = make_wave_filter(config, design)
+    if wave_filter is None:
+        return law
+    from coursekeeper.autopilots.wave_filter import WaveFilteredAutopilot
+
+    return WaveFilteredAutopilot(law, wave_filter)
+
+
+def wave_filter_peak_frequency(config: dict) -> float:
+    """The wave filter's ``w0``, rad/s: ``wave_filter.peak_frequency_rad_s``, or the
+    encounter frequency (eq 13) of the configured spectrum's peak at the ship's speed.
+
+    Parameters
+    ----------
+    config : dict
+        A checked configuration.
+    """
+    import numpy as np
+
+    from coursekeeper.units import KNOT
+    from coursekeeper.waves.sea import encounter_frequency
+    from coursekeeper.waves.spectra import SeaState
+
+    given = config["wave_filter"].get("peak_frequency_rad_s")
+    if given is not None:
+        return float(given)
+    s = config["sea"]
+    sea = SeaState(spectrum=s["spectrum"], hs=max(s["hs_m"], 1e-3), period=s["period_s"],
+                   heading=np.deg2rad(s["heading_deg"]), gamma=s["gamma"])
+    w0 = abs(float(encounter_frequency(sea.peak_frequency, config["vessel"]["speed_kn"] * KNOT,
+                                       sea.heading)))
+    if w0 < 0.05:
+        raise ConfigError([f"the spectrum peak is met at {w0:.3g} rad/s (following seas at "
+                           "the wave speed): set wave_filter.peak_frequency_rad_s"])
+    return w0
+
+
+def make_wave_filter(config: dict, design):
+    """The configured :class:`~coursekeeper.autopilots.wave_filter.WaveFilter`, or None
+    when ``wave_filter.enabled`` is false.
+
+    Parameters
+    ----------
+    config : dict
+        A checked configuration; its ``[wave_filter]`` section gives the settings.
+    design : SteeringModel
+        The design model (eq 9) of the filter's LF part.
+    """
+    wf = config.get("wave_filter", {})
+    if not wf.get("enabled", False):
+        return None
+    from coursekeeper.autopilots.wave_filter import DEG, ROT_UNIT, WaveFilter
+
+    return WaveFilter(design, wave_filter_peak_frequency(config), damping=wf["damping"],
+                      wave_rms=wf["wave_rms_deg"] * DEG,
+                      heading_noise=wf["heading_noise_deg"] * DEG,
+                      rate_noise=wf["rate_noise_deg_min"] * ROT_UNIT, use_rate=wf["use_rate"],
+                      rate_process_noise=wf["rate_process_noise"],
+                      bias_process_noise=wf["bias_process_noise"],
+                      sample_time=wf["sample_time_s"])
 
 
 _VESSEL_KEYS = {"lpp_m": "lpp", "beam_m": "beam", "draught_m": "draught",
@@ -707,5 +782,6 @@ def build_scenario(config: dict) -> Scenario:
 __all__ = ["CONTROLLER_NAMES", "FINITE", "MAX_COMPONENTS", "MAX_CONFIG_BYTES", "MAX_STORED_VALUES",
            "MAX_WORK", "POSITIVE", "SCHEMA", "SIGNALS_PER_CONTROLLER", "WORK_RATE", "ConfigError",
            "Scenario", "build_scenario", "default_config", "disturbance_source", "dumps_config",
-           "load_config", "make_autopilot", "merge", "paper_config", "read_toml", "reference_table",
-           "run_size_problems", "validate"]
+           "load_config", "make_autopilot", "make_wave_filter", "merge", "paper_config",
+           "read_toml", "reference_table", "run_size_problems", "validate",
+           "wave_filter_peak_frequency"]

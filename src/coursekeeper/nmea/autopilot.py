@@ -52,6 +52,7 @@ import numpy as np
 import pynmea2
 
 from coursekeeper.autopilots.base import Autopilot
+from coursekeeper.autopilots.wave_filter import WaveFilter, WaveFilteredAutopilot
 from coursekeeper.ship.steering import SteeringModel
 from coursekeeper.units import wrap_angle
 from coursekeeper.validation import InputError, finite, positive
@@ -437,6 +438,11 @@ class NmeaAutopilot:
         Largest disagreement between rate of turn and heading, rad/s (12 deg/min).
     hsc_alarm_time : float
         How long the ``hsc`` alarm stays raised after a change of setpoint, s (10).
+    wave_filter : WaveFilter, optional
+        A wave filter (:class:`~coursekeeper.autopilots.wave_filter.WaveFilter`): the law
+        then steers on its LF heading and rate (``autopilot`` is wrapped in a
+        :class:`~coursekeeper.autopilots.wave_filter.WaveFilteredAutopilot`, held in
+        :attr:`autopilot`); the alarms still judge the measured heading.
     """
 
     def __init__(self, autopilot: Autopilot, *, max_angle: float = np.deg2rad(35.0),
@@ -445,9 +451,12 @@ class NmeaAutopilot:
                  accept_hsc: bool = False, talkers: dict | None = None,
                  max_rate: float | None = None, rudder_range: float | None = None,
                  design: SteeringModel | None = None, rate_check_window: float = 4.0,
-                 rate_tolerance: float = 12.0 * ROT_UNIT, hsc_alarm_time: float = 10.0):
+                 rate_tolerance: float = 12.0 * ROT_UNIT, hsc_alarm_time: float = 10.0,
+                 wave_filter: WaveFilter | None = None):
         if not isinstance(autopilot, Autopilot):
             raise InputError(f"autopilot must be an Autopilot, got {autopilot!r}")
+        if wave_filter is not None:
+            autopilot = WaveFilteredAutopilot(autopilot, wave_filter)
         if not _is_talker(talker):
             raise InputError(f"talker must be two letters, got {talker!r}")
         if source not in ("B", "P", "S", "C", "E", "W"):

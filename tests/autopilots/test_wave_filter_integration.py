@@ -1,0 +1,69 @@
+"""The wave filter from the configuration, the CLI, campaigns and the NMEA autopilot."""
+
+import numpy as np
+import pytest
+
+from coursekeeper.apps.campaign import validate_campaign
+from coursekeeper.apps.config import (
+    ConfigError,
+    default_config,
+    make_autopilot,
+    merge,
+    validate,
+    wave_filter_peak_frequency,
+)
+from coursekeeper.autopilots.wave_filter import DEG, WaveFilter, WaveFilteredAutopilot
+from coursekeeper.engine.stepper import HeldRudderShip
+from coursekeeper.nmea.autopilot import NmeaAutopilot
+from coursekeeper.nmea.realtime import NmeaShip, run_lockstep
+
+
+def test_config_switch_wraps_every_autopilot(model):
+    off = validate(default_config())
+    assert not isinstance(make_autopilot("smc", off, model), WaveFilteredAutopilot)
+    on = validate(merge(default_config(), {"wave_filter": {"enabled": True}}))
+    for name in ("smc", "asmc", "asmc_ndo", "pid"):
+        ap = make_autopilot(name, on, model)
+        assert isinstance(ap, WaveFilteredAutopilot) and ap.kernel_kind is None
+    assert wave_filter_peak_frequency(on) == pytest.approx(0.810, abs=0.002)
+    given = validate(merge(on, {"wave_filter": {"peak_frequency_rad_s": 0.5}}))
+    assert make_autopilot("pid", given, model).wave_filter.peak_frequency == 0.5
+    with pytest.raises(ConfigError, match="wave_filter.damping"):
+        validate(merge(on, {"wave_filter": {"damping": -1.0}}))
+
+
+def test_campaign_condition_is_checked():
+    ok = validate_campaign({"campaign": {"duration_s": 10.0},
+                            "grid": {"controller": ["pid"], "wave_filter": [False, True]}})
+    assert ok["grid"]["wave_filter"] == [False, True]
+    with pytest.raises(ConfigError, match="wave_filter"):
+        validate_campaign({"campaign": {}, "grid": {"wave_filter": [2]}})
+
+
+def test_nmea_autopilot_steers_on_the_filter_with_noise(model, paper_load):
+    """Lockstep with a noisy gyro and rate gyro: the filtered law moves the rudder far
+    less and holds the heading inside the off-heading alarm."""
+    def run(wave_filter):
+        ship = NmeaShip(HeldRudderShip(model, paper_load, dt=0.05), heading_noise=0.2 * DEG,
+                        rate_noise=5 * DEG / 60, rng=4)
+        pilot = NmeaAutopilot(make_autopilot("smc", validate(default_config()), model),
+                              setpoint=0.0, wave_filter=wave_filter)
+        out = run_lockstep(pilot, ship, rate=10.0, duration=120.0)
+        keep = out["t"] > 20
+        return (np.sqrt(np.mean(out["rudder"][keep] ** 2)),
+                np.max(abs(np.angle(np.exp(1j * out["psi"][keep])))))
+    plain = run(None)
+    filtered = run(WaveFilter(model, 0.81, heading_noise=0.2 * DEG, rate_noise=5 * DEG / 60))
+    assert filtered[0] < 0.3 * plain[0]
+    assert filtered[1] < 2.0 * DEG
+
+
+def test_cli_simulate_wave_filter(tmp_path):
+    from coursekeeper.apps.cli import main
+
+    out = tmp_path / "run"
+    code = main(["simulate", "--wave-filter", "--controllers", "pid", "--duration", "20",
+                 "--dt", "0.05", "--out", str(out), "--quiet"])
+    assert code in (0, None)
+    text = "\n".join(p.read_text() for p in out.rglob("*.toml"))
+    assert "[wave_filter]" in text and "enabled = true" in text

@@ -269,3 +269,30 @@ def test_render_modes_of_the_environment():
     assert np.any(np.all(frame == (230, 50, 40), axis=-1))  # the rudder is drawn
     assert gymnasium.make(ENV_ID, render_mode="rgb_array").metadata["render_modes"] == [
         "ansi", "rgb_array", "human"]
+
+
+def test_observing_through_the_wave_filter_removes_the_wave_motion():
+    """With noisy sensors, the filtered observation's yaw rate is far steadier than the
+    measured one, while its heading error stays close to the true heading error."""
+    from coursekeeper.autopilots.wave_filter import WaveFilter, encounter_peak_frequency
+    from coursekeeper.ship.vessel import NAVAL_VESSEL
+
+    w0 = encounter_peak_frequency(8.0, NAVAL_VESSEL.speed, np.deg2rad(135.0))
+    settings = {"heading_noise": np.deg2rad(0.1), "rate_noise": np.deg2rad(2.0) / 60.0,
+                "episode_s": 200.0, "initial_error": 0.0}
+    raw = CourseKeepingEnv(**settings)
+    filtered = CourseKeepingEnv(**settings, wave_filter=WaveFilter(
+        NAVAL_VESSEL.steering_model(), w0, sample_time=0.5))
+    rates, errors = {"raw": [], "lf": []}, []
+    for env, key in ((raw, "raw"), (filtered, "lf")):
+        env.reset(seed=3)
+        for _ in range(400):
+            obs, *_, info = env.step(np.array([0.0], dtype=np.float32))
+            rates[key].append(obs[1])
+            if key == "lf":
+                errors.append(obs[0] - (info["psi"] - info["psi_d"]))
+    tail = slice(100, None)  # after the filter's transient
+    assert np.std(rates["lf"][tail]) < 0.3 * np.std(rates["raw"][tail])
+    assert np.sqrt(np.mean(np.square(errors[tail]))) < np.deg2rad(1.0)
+    with pytest.raises(ValueError, match="wave_filter"):
+        CourseKeepingEnv(wave_filter="kalman")

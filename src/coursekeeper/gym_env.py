@@ -61,6 +61,7 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector.utils import batch_space
 
+from coursekeeper.autopilots.wave_filter import WaveFilter
 from coursekeeper.engine.stepper import ENGINES, HeldRudderFleet, HeldRudderShip
 from coursekeeper.numerics.jit import numba_available
 from coursekeeper.ship.actuator import RudderActuator
@@ -210,6 +211,12 @@ class CourseKeepingEnv(gym.Env):
         Engine of the stepper (:data:`~coursekeeper.engine.stepper.ENGINES`): the compiled
         loop when numba is installed (``auto``, about a hundred times faster), or numpy
         (the reference; equal to rounding).
+    wave_filter : WaveFilter, optional
+        Observe through this wave filter (:class:`~coursekeeper.autopilots.wave_filter.
+        WaveFilter`): the heading error and yaw rate observed are its low-frequency
+        estimates from the (noisy) measurements and the applied rudder, at every
+        ``control_dt`` (build it with ``sample_time=control_dt``); reset with each
+        episode. The reward keeps the true heading error. Single environment only.
     """
 
     metadata = {"render_modes": ["ansi", "rgb_array", "human"], "render_fps": 2}
@@ -221,11 +228,14 @@ class CourseKeepingEnv(gym.Env):
                  initial_error: float = np.deg2rad(10.0), rudder_weight: float = 0.1,
                  heading_noise: float = 0.0, rate_noise: float = 0.0,
                  render_mode: str | None = None, loads_source: str = "auto",
-                 engine: str = "auto"):
+                 engine: str = "auto", wave_filter: WaveFilter | None = None):
         if sea is not None and not isinstance(sea, SeaState):
             raise InputError(f"sea must be a SeaState or None, got {sea!r}")
         if not isinstance(vessel, Vessel):
             raise InputError(f"vessel must be a Vessel, got {vessel!r}")
+        if wave_filter is not None and not isinstance(wave_filter, WaveFilter):
+            raise InputError(f"wave_filter must be a WaveFilter or None, got {wave_filter!r}")
+        self.wave_filter = wave_filter
         self.actuator = RudderActuator() if actuator is None else actuator
         if not isinstance(self.actuator, RudderActuator):
             raise InputError(f"actuator must be a RudderActuator, got {actuator!r}")
@@ -297,6 +307,8 @@ class CourseKeepingEnv(gym.Env):
         self.ship = HeldRudderShip(self.plant, self.load, self.actuator, dt=self.dt, psi0=psi0,
                                    engine=self.engine)
         self._steps = 0
+        if self.wave_filter is not None:
+            self.wave_filter.reset()
         return self._observation(), self._info()
 
     def _draw_episode(self, rng, options):
@@ -419,8 +431,15 @@ class CourseKeepingEnv(gym.Env):
 
     # --- internals -------------------------------------------------------------------
     def _observation(self) -> np.ndarray:
-        return self._observe(self.ship.psi, self.ship.r, self.ship.rudder, self.setpoint,
-                             self.np_random)
+        obs = self._observe(self.ship.psi, self.ship.r, self.ship.rudder, self.setpoint,
+                            self.np_random)
+        if self.wave_filter is None:
+            return obs
+        # the measured heading (setpoint + the noisy error) and rate go through the filter
+        psi_lf, r_lf = self.wave_filter.step(self.ship.t, self.setpoint + float(obs[0]),
+                                             float(obs[1]), self.ship.rudder)
+        return np.array([_wrap(psi_lf - self.setpoint),
+                         min(max(r_lf, -MAX_YAW_RATE), MAX_YAW_RATE), obs[2]])
 
     def _info(self) -> dict:
         return {"t": self.ship.t, "psi": self.ship.psi, "psi_d": self.setpoint,
@@ -453,6 +472,9 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise InputError(f"num_envs must be a positive integer, got {num_envs!r}")
         settings.pop("render_mode", None)
+        if settings.get("wave_filter") is not None:
+            raise InputError("wave_filter is for the single environment (one filter per ship); "
+                             "the vector environment observes the measurements")
         self.env = CourseKeepingEnv(**settings)  # settings checked once; spaces; the helpers
         self.num_envs = num_envs
         self.single_observation_space = self.env.observation_space

@@ -174,3 +174,14 @@ def test_killed_worker_loses_and_duplicates_nothing(small, reference, dask_clien
     ids = [int(r.split(",")[header.split(",").index("run_id")]) for r in rows]
     assert ids == list(range(len(plan_runs(small))))  # none lost, none twice
     assert (out / "runs.csv").read_bytes() == (reference / "runs.csv").read_bytes()
+
+
+def test_every_grid_combination_is_checked_before_any_run(tmp_path):
+    """An invalid combination (4-DOF with strip loads, eta0 outside its bounds) is refused
+    by the campaign check, before a chunk is written."""
+    from coursekeeper.apps.config import ConfigError
+
+    for grid in ({"plant": ["1dof", "4dof"], "sea.disturbance": ["strip"]},
+                 {"controller": ["asmc"], "asmc.eta0": [5.0, 50.0]}):
+        with pytest.raises(ConfigError, match="is not valid"):
+            validate_campaign({"campaign": {"duration_s": 2.0}, "grid": grid})

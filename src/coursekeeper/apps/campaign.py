@@ -161,9 +161,38 @@ def validate_campaign(raw: dict) -> dict:
                  if not problems else {})
     except ConfigError as exc:
         problems.extend(exc.problems)
+    checked = {"campaign": camp, "grid": grid, "random": rand, "settings": settings}
+    if not problems:  # every combination of the grid, before any run: checked up front
+        problems.extend(_combination_problems(checked))
     if problems:
         raise ConfigError(problems)
-    return {"campaign": camp, "grid": grid, "random": rand, "settings": settings}
+    return checked
+
+
+MAX_CHECKED_COMBINATIONS = 20_000
+"""Grid combinations (seeds aside) whose run configuration is checked before a campaign
+starts; a larger grid has the rest checked as its runs are built."""
+
+
+def _combination_problems(campaign: dict) -> list[str]:
+    """The first combination of grid values (and random bounds) that is no valid run."""
+    grid = campaign["grid"]
+    keys = sorted(k for k in grid if k != "seed")
+    base = {"seed": grid["seed"][0], **{f"design_a{j}_factor": 1.0 for j in range(1, 5)}}
+    combos = itertools.islice(itertools.product(*(grid[k] for k in keys)),
+                              MAX_CHECKED_COMBINATIONS)
+    rand = {k: [int(b) for b in v] if k == "seed" else v for k, v in campaign["random"].items()}
+    bounds = [dict(zip(sorted(rand), corner, strict=True))
+              for corner in itertools.product(*(rand[k] for k in sorted(rand)))]
+    for combo in combos:
+        for corner in bounds or [{}]:
+            run = {**base, **dict(zip(keys, combo, strict=True)), **corner}
+            try:
+                run_config(campaign, run)
+            except ConfigError as exc:
+                shown = {k: run[k] for k in (*keys, *corner)}
+                return [f"the campaign run {shown} is not valid: {exc.problems[0]}"]
+    return []
 
 
 def load_campaign(path) -> dict:
@@ -616,7 +645,8 @@ def campaign_figures(rows: list[dict], out: Path) -> None:
     plt.close(fig)
 
 
-__all__ = ["CAMPAIGN_FILES", "CAMPAIGN_KEYS", "CONDITION_COLUMNS", "CONDITION_KEYS", "DEFAULT_GRID",
-           "MAX_RUNS", "PLANTS", "SUMMARY_METRICS", "assemble", "atomic_write_text",
-           "campaign_figures", "campaign_folder", "load_campaign", "plan_digest", "plan_runs",
-           "run_campaign", "run_chunk", "run_config", "summarise", "validate_campaign"]
+__all__ = ["MAX_CHECKED_COMBINATIONS", "CAMPAIGN_FILES", "CAMPAIGN_KEYS", "CONDITION_COLUMNS",
+           "CONDITION_KEYS", "DEFAULT_GRID", "MAX_RUNS", "PLANTS", "SUMMARY_METRICS", "assemble",
+           "atomic_write_text", "campaign_figures", "campaign_folder", "load_campaign",
+           "plan_digest", "plan_runs", "run_campaign", "run_chunk", "run_config", "summarise",
+           "validate_campaign"]

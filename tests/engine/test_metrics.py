@@ -327,3 +327,13 @@ def test_auto_source_is_the_rao_for_the_naval_vessel_and_strip_for_an_own_ship()
     sc = _scenario(controllers=["smc"])
     yaw = rao_wave_loads(sc.components, sc.sea.heading, sc.vessel.speed)["yaw"]
     assert np.sqrt(sc.load.variance) == pytest.approx(np.sqrt(yaw.variance), rel=1e-12)
+
+
+def test_a_diverged_run_says_so():
+    from coursekeeper.engine.metrics import DIVERGED, document_metrics
+
+    doc = document_metrics({"yaw_cost": float("nan"), "rudder_cost": 1.0,
+                            "ndo_error_fraction": float("nan")})
+    assert doc["yaw_cost"] is None and doc["undefined"]["ndo_error_fraction"] == DIVERGED
+    calm = document_metrics({"yaw_cost": 0.1, "ndo_error_fraction": float("nan")})
+    assert "no wave yaw moment" in calm["undefined"]["ndo_error_fraction"]

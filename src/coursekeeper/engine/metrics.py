@@ -68,6 +68,9 @@ N_ACC = len(ACCUMULATORS)
 STEP_METRICS = ("rise_time_s", "overshoot_pct", "settling_time_s")
 """Metrics of a heading change (:func:`step_response_metrics`)."""
 
+DIVERGED = "the run diverged (non-finite states): a step too long for the dynamics?"
+"""Why the metrics of a run that blew up are undefined."""
+
 UNDEFINED_REASONS = {
     "ndo_error_fraction": "no wave yaw moment (mean |d| = 0)",
     "rise_time_s": "the heading never reached 90 % of the change",
@@ -421,13 +424,18 @@ def document_metrics(metrics: dict) -> dict:
         ``"undefined"`` maps each such metric to why (:data:`UNDEFINED_REASONS`).
     """
     reasons = dict(metrics.get("undefined", {}))
+    # a non-finite cost means the run itself blew up: then that, not the metric's own
+    # condition, is why every undefined metric is undefined
+    diverged = any(name in metrics and metrics[name] is not None
+                   and not np.isfinite(metrics[name]) for name in BASE_METRICS)
     out = {}
     for name, value in metrics.items():
         if name == "undefined":
             continue
         if value is None or not np.isfinite(value):
             out[name] = None
-            reasons.setdefault(name, UNDEFINED_REASONS.get(name, "not a finite number"))
+            reasons.setdefault(name, DIVERGED if diverged else
+                               UNDEFINED_REASONS.get(name, "not a finite number"))
         else:
             out[name] = float(value)
     reasons = {k: v for k, v in reasons.items() if out.get(k, 0.0) is None}
@@ -558,7 +566,7 @@ def metric_finish(kind, p, act, y, d0, sp0, prev, sums, max_angle, out):
     out[11] = sums[9] + abs_d
 
 
-__all__ = ["ACCUMULATORS", "BASE_METRICS", "N_ACC", "SAT_TOLERANCE", "STEP_METRICS",
+__all__ = ["DIVERGED", "ACCUMULATORS", "BASE_METRICS", "N_ACC", "SAT_TOLERANCE", "STEP_METRICS",
            "UNDEFINED_REASONS", "MetricStream", "StepSamples", "compute_metrics",
            "document_metrics", "metric_accumulate", "metric_finish", "metric_terms",
            "metrics_from_accumulators", "metrics_from_sums", "step_response_metrics"]

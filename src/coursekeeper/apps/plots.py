@@ -92,7 +92,11 @@ def figure_sliding(results, path):
     b.set(xlabel="time [s]", ylabel="η̂ [deg/s²]", title="Fig. 5(b): switching gain (η, η̂, η̂0)")
     for ax in (a, b):
         ax.grid(alpha=0.3)
-        ax.legend(loc="upper right", ncol=3, fontsize=8)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="upper right", ncol=3, fontsize=8)
+        else:  # e.g. PID only: say so rather than draw an empty legend
+            ax.text(0.5, 0.5, "no sliding-mode autopilot in this run", ha="center",
+                    va="center", transform=ax.transAxes, color="0.4")
     _finish(fig, path)
 
 

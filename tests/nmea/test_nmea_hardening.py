@@ -570,3 +570,35 @@ def test_shipsim_takes_its_own_dt_and_the_autopilot_its_configured_rudder_limit(
     finally:
         nmea_autopilot.NmeaAutopilot.__init__ = original
     assert made == [pytest.approx(np.deg2rad(20.0))]
+
+
+def test_the_autopilot_log_is_a_record_identify_reads(tmp_path):
+    """--log: one row per steering tick, heading unwrapped through north, refused if it
+    exists; the file reads back through coursekeeper identify's reader."""
+    from coursekeeper.apps.cli import UsageError, _VoyageLog
+    from coursekeeper.apps.identify import read_log
+    from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot
+    from coursekeeper.engine.stepper import HeldRudderShip
+    from coursekeeper.nmea.autopilot import NmeaAutopilot
+    from coursekeeper.nmea.realtime import NmeaShip
+
+    path = tmp_path / "voyage.csv"
+    log = _VoyageLog(str(path), overwrite=False)
+    # from 350 deg to a setpoint of 20 deg: the turn crosses north
+    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL), setpoint=np.deg2rad(20.0))
+    ship = NmeaShip(HeldRudderShip(MODEL, None, dt=0.05, psi0=np.deg2rad(350.0)))
+    for _ in range(600):
+        t = ship.ship.t
+        pilot.feed_text("\n".join(ship.sentences()), t)
+        ship.obey(pilot.sentence_for(pilot.order(t)))
+        log.record(t, pilot)
+        ship.advance(0.05)
+    log.close()
+    rows = np.loadtxt(path, delimiter=",", skiprows=1)
+    assert rows.shape[0] > 500 and path.read_text().startswith("t_s,psi_deg,r_deg_s,delta_deg")
+    assert np.max(np.abs(np.diff(rows[:, 1]))) < 1.0  # continuous through north
+    assert rows[-1, 1] == pytest.approx(380.0, abs=1.0)  # 350 -> 20 deg the short way
+    record = read_log(path)
+    assert record is not None
+    with pytest.raises(UsageError, match="exists"):
+        _VoyageLog(str(path), overwrite=False)

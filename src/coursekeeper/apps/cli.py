@@ -135,6 +135,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--duration", type=float, help="stop after this many seconds")
     ap.add_argument("--timeout", type=float, default=1.0,
                     help="sensor age beyond which it stops steering, s (default 1)")
+    ap.add_argument("--log", help="CSV file to record t, heading, rate of turn, rudder and "
+                    "order while steering (for coursekeeper identify); refused if it exists "
+                    "unless --overwrite")
+    ap.add_argument("--overwrite", action="store_true", help="replace an existing --log file")
     ap.add_argument("--quiet", action="store_true", help="no status lines")
     ship = sub.add_parser("shipsim", help="simulated ship on NMEA 0183 over UDP (sends HDT, "
                           "ROT, RSA; obeys ROR), for trying an autopilot")
@@ -524,8 +528,11 @@ def _cmd_autopilot(args, say):
                                max_rate=None if args.max_rot is None
                                else float(np.deg2rad(args.max_rot)) / 60.0)
     last, changes = [-1.0], [0]
+    log = _VoyageLog(args.log, overwrite=args.overwrite) if args.log is not None else None
 
     def report(t, p):
+        if log is not None:
+            log.record(t, p)
         if p.hsc_changes != changes[0]:  # every accepted heading command, at once
             changes[0] = p.hsc_changes
             _, old, new, sender = p.last_hsc
@@ -542,8 +549,56 @@ def _cmd_autopilot(args, say):
         say(f"autopilot {args.controller}: listening on {link.address[0]}:{link.address[1]} "
             f"(senders {', '.join(map(str, link.allow))}), orders to {send[0]}:{send[1]}, "
             f"{args.rate:g} Hz, HSC {'accepted' if args.accept_hsc else 'ignored'}")
-        realtime.run_autopilot(pilot, link, rate=args.rate, duration=args.duration,
-                               on_tick=report)
+        try:
+            realtime.run_autopilot(pilot, link, rate=args.rate, duration=args.duration,
+                                   on_tick=report)
+        finally:
+            if log is not None:
+                log.close()
+
+
+class _VoyageLog:
+    """The autopilot's record of one voyage: a CSV that ``coursekeeper identify`` reads.
+
+    One row per tick while steering: ``t_s``, ``psi_deg`` (unwrapped, so a turn through
+    north stays continuous), ``r_deg_s``, ``delta_deg`` (rudder reached, eq-9 sign) and
+    ``order_deg``. A file that exists is refused unless ``overwrite``.
+    """
+
+    def __init__(self, path, *, overwrite: bool):
+        import os
+
+        if not isinstance(path, str) or not path.strip():
+            raise UsageError(f"--log must name a file, got {path!r}")
+        if os.path.lexists(path) and not overwrite:
+            raise UsageError(f"--log {path!r} exists: add --overwrite to replace it")
+        if os.path.isdir(path) or os.path.islink(path):
+            raise UsageError(f"--log {path!r} is a folder or a link, not a file")
+        try:
+            self._fh = open(path, "w", newline="", encoding="utf-8")  # noqa: SIM115
+        except OSError as exc:
+            raise UsageError(f"--log {path!r} cannot be written ({exc.strerror})") from None
+        self._fh.write("t_s,psi_deg,r_deg_s,delta_deg,order_deg\n")
+        self._psi = None  # last logged heading, rad, unwrapped
+
+    def record(self, t, pilot):
+        import math
+
+        from coursekeeper.units import wrap_angle
+
+        m = pilot.measurements(t)
+        order = pilot.last_order
+        if pilot.status != "steering" or None in m.values() or order is None:
+            return
+        psi = m["heading"] if self._psi is None else (
+            self._psi + float(wrap_angle(m["heading"] - self._psi)))
+        self._psi = psi
+        self._fh.write(",".join(f"{v:.6f}" for v in (
+            t, math.degrees(psi), math.degrees(m["yaw_rate"]), math.degrees(m["rudder"]),
+            math.degrees(order))) + "\n")
+
+    def close(self):
+        self._fh.close()
 
 
 def _cmd_shipsim(args, say):

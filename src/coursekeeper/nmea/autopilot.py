@@ -493,6 +493,8 @@ class NmeaAutopilot:
         self.setpoint = self._given_setpoint
         self.engaged = False
         self._last_order = -math.inf
+        self.last_order = None
+        """The last rudder order of :meth:`order`, rad, or None (not steering)."""
         self._status = "no heading"
         self._alarm_since = {name: None for name in ALARMS}  # t the condition last changed
         self._alarm_state = {name: False for name in ALARMS}
@@ -631,11 +633,17 @@ class NmeaAutopilot:
     def order(self, t: float) -> float | None:
         """Rudder order at time ``t``, rad (eq-9 sign, saturated); None if not steering.
 
+        The value is also kept as :attr:`last_order`.
+
         Parameters
         ----------
         t : float
             Time now, s (the clock the readings were fed with).
         """
+        self.last_order = self._order(t)
+        return self.last_order
+
+    def _order(self, t: float) -> float | None:
         t = finite("t", t)
         psi, r = self._fresh("heading", t), self._fresh("yaw_rate", t)
         if psi is None or r is None:
@@ -741,6 +749,17 @@ class NmeaAutopilot:
         if psi is None or self.setpoint is None:
             return None
         return float(wrap_angle(psi - self.setpoint))
+
+    def measurements(self, t: float) -> dict:
+        """The fresh, valid readings at time ``t``: ``heading`` (rad), ``yaw_rate``
+        (rad/s) and ``rudder`` (rad, eq-9 sign), each None when stale or invalid.
+
+        Parameters
+        ----------
+        t : float
+            Time now, s (the clock the readings were fed with).
+        """
+        return {q: self._fresh(q, t) for q in ("heading", "yaw_rate", "rudder")}
 
 
 def _is_talker(text) -> bool:

@@ -11,38 +11,18 @@ class's method with the same signature may rely on the base's documentation.
 """
 
 import dataclasses
-import importlib
 import inspect
-import pkgutil
 import warnings
 
 import pytest
 from numpydoc.docscrape import ClassDoc, FunctionDoc
-
-import coursekeeper
-
-# Modules that need an optional dependency at import time, and that dependency.
-OPTIONAL = {
-    "coursekeeper.gym_env": "gymnasium",
-    "coursekeeper.nmea.autopilot": "pynmea2",
-    "coursekeeper.nmea.realtime": "pynmea2",
-}
-
-MODULES = sorted(["coursekeeper"] + [
-    m.name for m in pkgutil.walk_packages(coursekeeper.__path__, "coursekeeper.")])
+from package_modules import MODULES, import_or_skip
 
 # Objects exempt from the parameter check, (module, label) -> reason. The test fails when
 # an entry is no longer needed. (Empty: every public name documents its parameters.)
 ALLOWED: dict[tuple[str, str], str] = {}
 
 SKIPPED_KINDS = (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD)
-
-
-def import_or_skip(name):
-    """Import module ``name``, skipping the test when its optional dependency is missing."""
-    if name in OPTIONAL:
-        pytest.importorskip(OPTIONAL[name])
-    return importlib.import_module(name)
 
 
 def signature_parameters(obj):

@@ -4,34 +4,17 @@ and importing the package pulls in no heavy or optional dependency."""
 import importlib
 import inspect
 import json
-import pkgutil
 import subprocess
 import sys
 
 import pytest
+from package_modules import MODULES, OPTIONAL, import_or_skip
 
 import coursekeeper
-
-# Modules that need an optional dependency at import time, and that dependency.
-OPTIONAL = {
-    "coursekeeper.gym_env": "gymnasium",
-    "coursekeeper.nmea.autopilot": "pynmea2",
-    "coursekeeper.nmea.realtime": "pynmea2",
-}
-
-MODULES = sorted(["coursekeeper"] + [
-    m.name for m in pkgutil.walk_packages(coursekeeper.__path__, "coursekeeper.")])
 
 # What ``import coursekeeper`` must not import: the compiler, plotting, scipy's statistics
 # (slow to import) and every optional dependency.
 FORBIDDEN = ("numba", "matplotlib", "scipy.stats", "pynmea2", "gymnasium", "capytaine", "dask")
-
-
-def import_or_skip(name):
-    """Import module ``name``, skipping the test when its optional dependency is missing."""
-    if name in OPTIONAL:
-        pytest.importorskip(OPTIONAL[name])
-    return importlib.import_module(name)
 
 
 def test_import_is_light():

@@ -225,7 +225,7 @@ def test_sensor_noise_makes_the_fast_observer_work_the_rudder(wave_load):
 
 def test_a_non_finite_order_is_never_sent():
     class Broken(SlidingModeAutopilot):
-        def command(self, t, xc, psi, r, psi_d):
+        def command(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0):
             return float("nan")
 
     pilot = NmeaAutopilot(Broken(MODEL), setpoint=0.0)

@@ -161,7 +161,9 @@ def test_steady_turn_rate_solves_eq_9_at_full_rudder():
     assert np.rad2deg(r) == pytest.approx(5.17, abs=0.01)
     pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL))
     assert pilot.max_rate == pytest.approx(3 * r)
-    assert NmeaAutopilot(PIDAutopilot.tuned(MODEL)).max_rate == pytest.approx(10 * DEG)
+    # a tuned PID keeps its design model (for the course-change feedforward): same bound
+    assert NmeaAutopilot(PIDAutopilot.tuned(MODEL)).max_rate == pytest.approx(3 * r)
+    assert NmeaAutopilot(PIDAutopilot()).max_rate == pytest.approx(10 * DEG)  # no model
 
 
 def test_implausible_rate_and_rudder_are_refused():

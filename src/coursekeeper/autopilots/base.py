@@ -5,13 +5,20 @@ An autopilot is written twice over the same equations, without copying them:
 * as **pure laws** on arrays (any leading batch shape), used by the simulator,
   which integrates the controller's continuous states together with the plant::
 
-      delta_cmd = command(t, xc, psi, r, psi_d)
-      xc'       = derivative(t, xc, psi, r, psi_d, delta_applied)
+      delta_cmd = command(t, xc, psi, r, psi_d, r_d, rdot_d)
+      xc'       = derivative(t, xc, psi, r, psi_d, delta_applied, r_d, rdot_d)
 
 * as a **stateful step** for real time (:meth:`Autopilot.step`), which keeps the
   controller state privately and advances it by the time elapsed since the last
   call (classical RK4 over the measured interval, the measurements of the previous call
   held, in steps of at most :attr:`Autopilot.max_step`, projected after each step).
+
+The setpoint is a heading reference: the heading ``psi_d`` (rad) with its rate ``r_d``
+(rad/s) and acceleration ``rdot_d`` (rad/s^2), as a course-changing reference model
+(:mod:`coursekeeper.autopilots.reference_model`) gives them. Course keeping is
+``r_d = rdot_d = 0``, the default, and then every law is the paper's exactly; during a
+turn the sliding surface tracks the reference (``s = h1 (r - r_d) + h2 (psi - psi_d)``) and
+the laws feed the reference's rate and acceleration forward.
 
 ``delta_applied`` is the rudder angle actually reached, after saturation and
 machinery, as a rudder-angle sensor reports it: observers and anti-windup must see
@@ -52,12 +59,13 @@ CONTROL_PARAMS = (
     "a",  # NDO gain, 1/s
     "kp", "ki", "kd", "tracking_time",  # PID: rad/rad, 1/s, s, s
     "dead_zone",  # adaptation dead zone on |s|, rad/s (0: the paper's law)
+    "ff_gain",  # PID: reference feedforward gain 1/a3 of its design model, s^2 (0: none)
 )
 """Layout of :meth:`Autopilot.kernel_params`: one vector for every kind, unused
 entries zero. Angles and gains are in radians whatever ``gain_units`` was used."""
 
 (P_A1, P_A2, P_A3, P_A4, P_K, P_H1, P_H2, P_PHI, P_USE_SIGN, P_ETA, P_ETA_MIN, P_ETA_MAX,
- P_ALPHA, P_ETA0, P_A, P_KP, P_KI, P_KD, P_TT, P_DEAD_ZONE) = range(len(CONTROL_PARAMS))
+ P_ALPHA, P_ETA0, P_A, P_KP, P_KI, P_KD, P_TT, P_DEAD_ZONE, P_FF_GAIN) = range(len(CONTROL_PARAMS))
 N_CONTROL_PARAMS = len(CONTROL_PARAMS)
 
 
@@ -102,7 +110,7 @@ class Autopilot:
         """Initial controller state, shape ``(n_states,)``."""
         return np.zeros(self.n_states)
 
-    def command(self, t, xc, psi, r, psi_d):
+    def command(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0):
         """Commanded rudder angle, rad, before saturation.
 
         Parameters
@@ -117,6 +125,10 @@ class Autopilot:
             Yaw rate, rad/s.
         psi_d : float or ndarray
             Heading setpoint, rad.
+        r_d : float or ndarray
+            Reference turn rate, rad/s (0 for course keeping).
+        rdot_d : float or ndarray
+            Reference turn acceleration, rad/s^2 (0 for course keeping).
 
         Returns
         -------
@@ -125,7 +137,7 @@ class Autopilot:
         """
         raise NotImplementedError
 
-    def derivative(self, t, xc, psi, r, psi_d, delta_applied):
+    def derivative(self, t, xc, psi, r, psi_d, delta_applied, r_d=0.0, rdot_d=0.0):
         """Time derivative of the controller state, shape ``(..., n_states)``.
 
         Parameters
@@ -142,6 +154,10 @@ class Autopilot:
             Heading setpoint, rad.
         delta_applied : float or ndarray
             Rudder angle reached after saturation and machinery, rad.
+        r_d : float or ndarray
+            Reference turn rate, rad/s.
+        rdot_d : float or ndarray
+            Reference turn acceleration, rad/s^2.
 
         Returns
         -------
@@ -165,7 +181,7 @@ class Autopilot:
         """
         return xc
 
-    def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
+    def diagnostics(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0) -> dict:
         """Internal signals for logging (sliding variable, gain, estimate ...).
 
         Parameters
@@ -180,6 +196,10 @@ class Autopilot:
             Yaw rate, rad/s.
         psi_d : float or ndarray
             Heading setpoint, rad.
+        r_d : float or ndarray
+            Reference turn rate, rad/s (0 for course keeping).
+        rdot_d : float or ndarray
+            Reference turn acceleration, rad/s^2 (0 for course keeping).
 
         Returns
         -------
@@ -192,9 +212,10 @@ class Autopilot:
     def reset(self) -> None:
         """Forget all memory: the next :meth:`step` starts from the initial state."""
         self._xc = self.initial_state()
-        self._last = None  # (t, psi, r, psi_d, delta_applied) of the previous call
+        self._last = None  # (t, psi, r, (psi_d, r_d, rdot_d), delta_applied, cmd) of the last call
 
-    def step(self, t: float, psi: float, r: float, psi_d: float, delta_applied=None) -> float:
+    def step(self, t: float, psi: float, r: float, psi_d: float, delta_applied=None, *,
+             r_d: float = 0.0, rdot_d: float = 0.0) -> float:
         """Advance to time ``t`` and return the rudder command.
 
         Parameters
@@ -210,6 +231,10 @@ class Autopilot:
         delta_applied : float, optional
             Rudder angle reached, rad, as the rudder-angle sensor reads it. Without
             it, the previous command is assumed to have been reached.
+        r_d : float
+            Reference turn rate, rad/s (0: course keeping).
+        rdot_d : float
+            Reference turn acceleration, rad/s^2 (0: course keeping).
 
         Returns
         -------
@@ -220,21 +245,23 @@ class Autopilot:
             self.reset()
         t = finite("t", t)
         psi, r, psi_d = finite("psi", psi), finite("r", r), finite("psi_d", psi_d)
+        ref = (psi_d, finite("r_d", r_d), finite("rdot_d", rdot_d))
         if self._last is not None:
-            t0, psi0, r0, psi_d0, applied0, cmd0 = self._last
+            t0, psi0, r0, ref0, applied0, cmd0 = self._last
             if t < t0:
                 raise InputError(f"t must not go backwards: got {t!r} after {t0!r}")
             if delta_applied is not None:  # the sensor reading describes the interval
                 applied0 = finite("delta_applied", delta_applied)
             elif applied0 is None:
                 applied0 = cmd0
-            self._xc = self._integrate_state(t0, t, psi0, r0, psi_d0, applied0)
-        cmd = float(self.command(t, self._xc, psi, r, psi_d))
-        self._last = (t, psi, r, psi_d, delta_applied, cmd)
+            self._xc = self._integrate_state(t0, t, psi0, r0, ref0, applied0)
+        cmd = float(self.command(t, self._xc, psi, r, *ref))
+        self._last = (t, psi, r, ref, delta_applied, cmd)
         return cmd
 
-    def _integrate_state(self, t0, t, psi, r, psi_d, applied) -> np.ndarray:
-        """Controller state at ``t`` from ``t0``, the measurements held (zero-order hold).
+    def _integrate_state(self, t0, t, psi, r, ref, applied) -> np.ndarray:
+        """Controller state at ``t`` from ``t0``, the measurements and the reference
+        ``ref = (psi_d, r_d, rdot_d)`` held (zero-order hold).
 
         Classical RK4 in ``ceil((t - t0) / max_step)`` equal steps, projected after
         each: a stiff observer (``a = 30`` 1/s) stays stable and accurate at any
@@ -247,7 +274,8 @@ class Autopilot:
         n = max(1, math.ceil(span / self.max_step - 1e-9))
         h = span / n
         def f(ti, x):  # the measurements are held over the sample interval
-            return np.asarray(self.derivative(ti, x, psi, r, psi_d, applied), dtype=float)
+            return np.asarray(self.derivative(ti, x, psi, r, ref[0], applied, ref[1], ref[2]),
+                              dtype=float)
 
         for i in range(n):
             xc = np.asarray(self.project(rk4_step(f, t0 + i * h, xc, h)), dtype=float)
@@ -264,5 +292,6 @@ class Autopilot:
 __all__ = ["CONTROL_PARAMS", "KIND_ASMC", "KIND_ASMC_NDO", "KIND_NAMES", "KIND_NDO",
            "KIND_N_STATES", "KIND_PID", "KIND_SMC", "N_CONTROL_PARAMS", "P_A", "P_A1", "P_A2",
            "P_A3", "P_A4", "P_ALPHA", "P_DEAD_ZONE", "P_ETA", "P_ETA0", "P_ETA_MAX", "P_ETA_MIN",
-           "P_H1", "P_H2", "P_K", "P_KD", "P_KI", "P_KP", "P_PHI", "P_TT", "P_USE_SIGN",
+           "P_FF_GAIN", "P_H1", "P_H2", "P_K", "P_KD", "P_KI", "P_KP", "P_PHI", "P_TT",
+           "P_USE_SIGN",
            "Autopilot", "pack_params"]

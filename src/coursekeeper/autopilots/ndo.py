@@ -128,10 +128,10 @@ class NonlinearDisturbanceObserver(Autopilot):
         # z(0) = -a r(0)/a4 would make d_hat(0) = 0 exactly; with r(0) = 0 both are zero.
         return np.zeros(1)
 
-    def command(self, t, xc, psi, r, psi_d):
+    def command(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0):
         return np.zeros(np.shape(r))
 
-    def derivative(self, t, xc, psi, r, psi_d, delta_applied):
+    def derivative(self, t, xc, psi, r, psi_d, delta_applied, r_d=0.0, rdot_d=0.0):
         return ndo_derivative(np.asarray(xc)[..., 0], r, delta_applied, self.design, self.a)[
             ..., None
         ]
@@ -148,7 +148,7 @@ class NonlinearDisturbanceObserver(Autopilot):
         """
         return ndo_estimate(np.asarray(xc)[..., 0], r, self.a) * (1.0 / self.design.a4)
 
-    def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
+    def diagnostics(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0) -> dict:
         return {"d_hat": self.estimate(xc, r)}
 
 
@@ -200,19 +200,20 @@ class AsmcNdoAutopilot(AdaptiveSlidingModeAutopilot):
         xc[..., 0] = clip_kernel(xc[..., 0], self.bounds.low, self.bounds.high)
         return xc
 
-    def command(self, t, xc, psi, r, psi_d):
+    def command(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0):
         """Rudder command of eq 46, rad."""
         xc = np.asarray(xc)
-        return self._law(r, psi, psi_d, self._gain(xc), ndo_estimate(xc[..., 1], r, self.a))
+        return self._law(r, psi, psi_d, r_d, rdot_d, self._gain(xc),
+                         ndo_estimate(xc[..., 1], r, self.a))
 
-    def derivative(self, t, xc, psi, r, psi_d, delta_applied):
+    def derivative(self, t, xc, psi, r, psi_d, delta_applied, r_d=0.0, rdot_d=0.0):
         xc = np.asarray(xc)
-        d_eta = super().derivative(t, xc, psi, r, psi_d, delta_applied)[..., 0]
+        d_eta = super().derivative(t, xc, psi, r, psi_d, delta_applied, r_d, rdot_d)[..., 0]
         d_z = ndo_derivative(xc[..., 1], r, delta_applied, self.design, self.a)
         return np.stack(np.broadcast_arrays(d_eta, d_z), axis=-1)
 
-    def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
-        out = super().diagnostics(t, xc, psi, r, psi_d)
+    def diagnostics(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0) -> dict:
+        out = super().diagnostics(t, xc, psi, r, psi_d, r_d, rdot_d)
         out["d_hat"] = ndo_estimate(np.asarray(xc)[..., 1], r, self.a) * (1.0 / self.design.a4)
         return out
 

@@ -1,9 +1,13 @@
 """PID heading autopilot: the classical baseline (not in the paper).
 
-    delta = Kp e + Kd r + q,        q' = Ki e + (delta_applied - delta_cmd) / Tt
+    delta = Kp e + Kd (r - r_d) + q + delta_ff,    q' = Ki e + (delta_applied - delta_cmd) / Tt
 
 with the heading error ``e = wrap(psi - psi_d)`` in ``[-pi, pi)``, the derivative
-taken on the measured yaw rate (no setpoint kick), and back-calculation
+taken on the measured yaw rate less the reference's (no setpoint kick), the
+reference feedforward ``delta_ff = (rdot_d - a1 r_d - a2 r_d|r_d|) / a3`` of a design
+model (eq 9 inverted: the rudder that turns the model at the reference's rate and
+acceleration; zero for course keeping, and absent without a design model), and
+back-calculation
 anti-windup (Astrom & Hagglund, *Advanced PID Control*, 2006, sec. 3.5): while the
 rudder is on its stop, the integrator is pulled back towards the rudder actually
 applied, with tracking time constant ``Tt``.
@@ -22,12 +26,15 @@ from coursekeeper.autopilots.base import KIND_PID, Autopilot, pack_params
 from coursekeeper.numerics.jit import kernel
 from coursekeeper.ship.steering import SteeringModel
 from coursekeeper.units import wrap
-from coursekeeper.validation import non_negative, positive
+from coursekeeper.validation import InputError, non_negative, positive
 
 
 @kernel
-def pid_command(q, r, psi, psi_d, kp, kd):
-    """PID rudder command ``kp e + kd r + q`` with ``e = wrap(psi - psi_d)`` (kernel), rad.
+def pid_command(q, r, psi, psi_d, r_d, rdot_d, kp, kd, a1, a2, ff_gain):
+    """PID rudder command ``kp e + kd (r - r_d) + q + delta_ff`` (kernel), rad.
+
+    ``e = wrap(psi - psi_d)``; ``delta_ff = ff_gain (rdot_d - a1 r_d - a2 r_d|r_d|)`` with
+    ``ff_gain = 1/a3`` of the design model (eq 9 inverted), or 0 for none.
 
     Parameters
     ----------
@@ -37,14 +44,24 @@ def pid_command(q, r, psi, psi_d, kp, kd):
         Yaw rate, rad/s.
     psi, psi_d : float or ndarray
         Heading and setpoint, rad.
+    r_d : float or ndarray
+        Reference turn rate, rad/s (0 for course keeping).
+    rdot_d : float or ndarray
+        Reference turn acceleration, rad/s^2 (0 for course keeping).
     kp, kd : float
         Proportional (rad/rad) and derivative (s) gains.
+    a1, a2 : float
+        Design coefficients of eq 9 (1/s, 1/rad) for the feedforward.
+    ff_gain : float
+        Feedforward gain ``1/a3``, s^2 (0: no feedforward).
     """
-    return kp * wrap(psi - psi_d) + kd * r + q
+    feedforward = ff_gain * (rdot_d - a1 * r_d - a2 * r_d * np.abs(r_d))  # eq 9 inverted
+    return kp * wrap(psi - psi_d) + kd * (r - r_d) + q + feedforward
 
 
 @kernel
-def pid_derivative(q, r, psi, psi_d, delta_applied, kp, ki, kd, tracking_time):
+def pid_derivative(q, r, psi, psi_d, r_d, rdot_d, delta_applied, kp, ki, kd, tracking_time,
+                   a1, a2, ff_gain):
     """Integrator rate with back-calculation anti-windup (kernel), rad/s.
 
     ``q' = ki e + (delta_applied - delta_cmd) / Tt``, with ``Tt`` the tracking time, s.
@@ -57,14 +74,22 @@ def pid_derivative(q, r, psi, psi_d, delta_applied, kp, ki, kd, tracking_time):
         Yaw rate, rad/s.
     psi, psi_d : float or ndarray
         Heading and setpoint, rad.
+    r_d : float or ndarray
+        Reference turn rate, rad/s.
+    rdot_d : float or ndarray
+        Reference turn acceleration, rad/s^2.
     delta_applied : float or ndarray
         Rudder angle reached after saturation and machinery, rad.
     kp, ki, kd : float
         Proportional (rad/rad), integral (1/s) and derivative (s) gains.
     tracking_time : float
         Anti-windup tracking time ``Tt``, s (> 0).
+    a1, a2 : float
+        Design coefficients of eq 9 (1/s, 1/rad) for the feedforward.
+    ff_gain : float
+        Feedforward gain ``1/a3``, s^2 (0: none).
     """
-    cmd = pid_command(q, r, psi, psi_d, kp, kd)
+    cmd = pid_command(q, r, psi, psi_d, r_d, rdot_d, kp, kd, a1, a2, ff_gain)
     return ki * wrap(psi - psi_d) + (delta_applied - cmd) * (1.0 / tracking_time)
 
 
@@ -82,6 +107,9 @@ class PIDAutopilot(Autopilot):
     tracking_time : float, optional
         Anti-windup tracking time constant ``Tt``, s. Default ``sqrt(Ti Td)`` with
         ``Ti = kp/ki`` and ``Td = kd/kp`` (or ``Ti`` if ``kd = 0``).
+    design : SteeringModel, optional
+        Design model (eq 9) of the reference feedforward during course changes (none
+        without it: the PID then tracks a turning reference on feedback alone).
     """
 
     n_states = 1
@@ -90,7 +118,10 @@ class PIDAutopilot(Autopilot):
     signal_names = ("integral",)
 
     def __init__(self, kp: float = 0.6, ki: float = 0.01, kd: float = 1.0,
-                 tracking_time: float | None = None):
+                 tracking_time: float | None = None, design: SteeringModel | None = None):
+        if design is not None and not isinstance(design, SteeringModel):
+            raise InputError(f"design must be a SteeringModel or None, got {design!r}")
+        self.design = design
         self.kp = positive("kp", kp)
         self.ki = non_negative("ki", ki)
         self.kd = non_negative("kd", kd)
@@ -129,24 +160,35 @@ class PIDAutopilot(Autopilot):
         wn, zeta = positive("bandwidth", bandwidth), positive("damping", damping)
         kp = wn**2 / -design.a3
         kd = max((2.0 * zeta * wn + design.a1) / -design.a3, 0.0)
-        return cls(kp=kp, ki=kp * wn * positive("integral_ratio", integral_ratio), kd=kd)
+        return cls(kp=kp, ki=kp * wn * positive("integral_ratio", integral_ratio), kd=kd,
+                   design=design)
+
+    def _feedforward(self):
+        """``(a1, a2, 1/a3)`` of the design model, or zeros without one."""
+        d = self.design
+        return (0.0, 0.0, 0.0) if d is None else (d.a1, d.a2, 1.0 / d.a3)
 
     def kernel_params(self) -> np.ndarray:
         """Gains as a :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` vector.
 
-        The PID law has no design model: the vector holds its gains only.
+        With a design model its ``a1``, ``a2`` and ``ff_gain = 1/a3`` (the reference
+        feedforward) are set too; without one they are zero.
         """
-        return pack_params(kp=self.kp, ki=self.ki, kd=self.kd, tracking_time=self.tracking_time)
+        a1, a2, ff_gain = self._feedforward()
+        return pack_params(kp=self.kp, ki=self.ki, kd=self.kd, tracking_time=self.tracking_time,
+                           a1=a1, a2=a2, ff_gain=ff_gain)
 
-    def command(self, t, xc, psi, r, psi_d):
-        return pid_command(np.asarray(xc, dtype=float)[..., 0], r, psi, psi_d, self.kp, self.kd)
+    def command(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0):
+        return pid_command(np.asarray(xc, dtype=float)[..., 0], r, psi, psi_d, r_d, rdot_d,
+                           self.kp, self.kd, *self._feedforward())
 
-    def derivative(self, t, xc, psi, r, psi_d, delta_applied):
-        rate = pid_derivative(np.asarray(xc, dtype=float)[..., 0], r, psi, psi_d, delta_applied,
-                              self.kp, self.ki, self.kd, self.tracking_time)
+    def derivative(self, t, xc, psi, r, psi_d, delta_applied, r_d=0.0, rdot_d=0.0):
+        rate = pid_derivative(np.asarray(xc, dtype=float)[..., 0], r, psi, psi_d, r_d, rdot_d,
+                              delta_applied, self.kp, self.ki, self.kd, self.tracking_time,
+                              *self._feedforward())
         return np.asarray(rate)[..., None]
 
-    def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
+    def diagnostics(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0) -> dict:
         return {"integral": np.asarray(xc)[..., 0]}
 
 

@@ -165,7 +165,8 @@ def make(name: str, design, **settings) -> Autopilot:
     if name == "pid" and any(gains):
         if not all(gains):
             raise InputError("pid gains kp, ki and kd must be given together (or none, to tune)")
-        return PIDAutopilot(kp=settings["kp"], ki=settings["ki"], kd=settings["kd"])
+        return PIDAutopilot(kp=settings["kp"], ki=settings["ki"], kd=settings["kd"],
+                            design=design)
     unknown = sorted(set(settings) - set(s.settings) - ({"kp", "ki", "kd"} if name == "pid"
                                                         else set()))
     if unknown:

@@ -109,8 +109,11 @@ def switching_kernel(s, phi, use_sign):
 
 
 @kernel
-def sliding_variable(r, psi, psi_d, h1, h2):
-    """Sliding variable of eq 18 (kernel), rad/s: ``h1 r + h2 wrap(psi - psi_d)``.
+def sliding_variable(r, psi, psi_d, r_d, h1, h2):
+    """Sliding variable of eq 18 (kernel), rad/s: ``h1 (r - r_d) + h2 wrap(psi - psi_d)``.
+
+    Eq 18 on the tracking error ``[r - r_d, psi - psi_d]`` of a heading reference; with
+    ``r_d = 0`` (course keeping) it is the paper's ``h1 r + h2 (psi - psi_d)``.
 
     Parameters
     ----------
@@ -118,17 +121,19 @@ def sliding_variable(r, psi, psi_d, h1, h2):
         Yaw rate, rad/s.
     psi, psi_d : float or ndarray
         Heading and heading setpoint, rad; their difference is wrapped to [-pi, pi).
+    r_d : float or ndarray
+        Reference turn rate, rad/s (0 for course keeping).
     h1 : float or ndarray
         Yaw-rate weight of the surface, dimensionless.
     h2 : float or ndarray
         Heading-error weight, 1/s.
     """
-    return h1 * r + h2 * wrap(psi - psi_d)
+    return h1 * (r - r_d) + h2 * wrap(psi - psi_d)
 
 
 @dataclass(frozen=True)
 class SlidingSurface:
-    """Sliding variable ``s = h1 r + h2 (psi - psi_d)`` of eq 18.
+    """Sliding variable ``s = h1 (r - r_d) + h2 (psi - psi_d)`` of eq 18.
 
     ``h`` solves ``A_c^T h = 0`` with ``A_c = A - B k^T``, ``A = [[a1, 0], [1, 0]]``,
     ``B = [1, 0]^T``, ``k = [k, 0]^T``, so ``h = h1 [1, k - a1]^T``. On ``s = 0`` the
@@ -190,9 +195,19 @@ class SlidingSurface:
         """
         return np.array([[model.a1 - k, 0.0], [1.0, 0.0]])
 
-    def __call__(self, r, psi, psi_d):
-        """Sliding variable, eq 18 (heading error wrapped to [-pi, pi)), rad/s."""
-        return sliding_variable(r, psi, psi_d, self.h1, self.h2)
+    def __call__(self, r, psi, psi_d, r_d=0.0):
+        """Sliding variable, eq 18 (heading error wrapped to [-pi, pi)), rad/s.
+
+        Parameters
+        ----------
+        r : float or ndarray
+            Yaw rate, rad/s.
+        psi, psi_d : float or ndarray
+            Heading and setpoint, rad.
+        r_d : float or ndarray
+            Reference turn rate, rad/s (0 for course keeping).
+        """
+        return sliding_variable(r, psi, psi_d, r_d, self.h1, self.h2)
 
 
 @kernel

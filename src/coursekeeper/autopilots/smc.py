@@ -6,8 +6,17 @@ rate. The rudder law shared by all three sliding-mode autopilots is::
     delta = (1/a3) [ -k r - (1/h1) eta tanh(s/phi) - a2 r|r| ] - (a4/a3) d_hat
 
 with ``d_hat = 0`` for SMC and ASMC (eqs 24, 31) and the NDO estimate for ASMC+NDO
-(eq 46). That law is the kernel :func:`sliding_mode_rudder`, and the adaptation law
-with projection (eqs 26-27) the kernel :func:`adaptation_rate`.
+(eq 46). Given a heading reference with rate ``r_d`` and acceleration ``rdot_d`` (a
+course change, :mod:`coursekeeper.autopilots.reference_model`), the surface tracks it,
+``s = h1 (r - r_d) + h2 (psi - psi_d)``, and the law adds the feedforward
+``(h2/h1) r_d + rdot_d`` inside the bracket, which keeps ``s' = -eta tanh(s/phi)`` on the
+linearised model: from ``r' = a1 r + u``,
+``s' = h1 (a1 r + u - rdot_d) + h2 (r - r_d)``, and ``h2 = (k - a1) h1`` (eq 18) gives
+``s' = -eta tanh(s/phi)`` for ``u = -k r + (h2/h1) r_d + rdot_d - (eta/h1) tanh(s/phi)``.
+With ``r_d = rdot_d = 0`` it is the paper's law exactly.
+
+That law is the kernel :func:`sliding_mode_rudder`, and the adaptation law with projection
+(eqs 26-27) the kernel :func:`adaptation_rate`.
 """
 
 from __future__ import annotations
@@ -33,8 +42,12 @@ from coursekeeper.validation import InputError, finite, non_negative, one_of, po
 
 
 @kernel
-def sliding_mode_rudder(r, psi, psi_d, eta, accel_estimate, k, h1, h2, phi, use_sign, a2, a3):
+def sliding_mode_rudder(r, psi, psi_d, r_d, rdot_d, eta, accel_estimate, k, h1, h2, phi,
+                        use_sign, a2, a3):
     """Rudder law shared by SMC, ASMC and ASMC+NDO, eqs 19, 15 (24, 31, 46) (kernel).
+
+    With a moving reference the feedforward ``(h2/h1) r_d + rdot_d`` is added to eq 19's
+    ``u`` (module docstring); it is exactly zero for course keeping.
 
     Parameters
     ----------
@@ -42,6 +55,10 @@ def sliding_mode_rudder(r, psi, psi_d, eta, accel_estimate, k, h1, h2, phi, use_
         Yaw rate, rad/s.
     psi, psi_d : float or ndarray
         Heading and setpoint, rad.
+    r_d : float or ndarray
+        Reference turn rate, rad/s.
+    rdot_d : float or ndarray
+        Reference turn acceleration, rad/s^2.
     eta : float or ndarray
         Switching gain, rad/s^2.
     accel_estimate : float or ndarray
@@ -60,8 +77,9 @@ def sliding_mode_rudder(r, psi, psi_d, eta, accel_estimate, k, h1, h2, phi, use_
     float or ndarray
         Commanded rudder angle, rad, before saturation.
     """
-    s = sliding_variable(r, psi, psi_d, h1, h2)
-    u = -k * r - eta * (1.0 / h1) * switching_kernel(s, phi, use_sign)  # eqs 19, 25
+    s = sliding_variable(r, psi, psi_d, r_d, h1, h2)
+    u = (-k * r + (h2 * (1.0 / h1) * r_d + rdot_d)  # eq 19, reference fed forward
+         - eta * (1.0 / h1) * switching_kernel(s, phi, use_sign))  # eq 25
     return linearising_rudder_kernel(u - accel_estimate, r, a2, a3)  # eq 15 (46)
 
 
@@ -127,12 +145,13 @@ class _SlidingModeLaw(Autopilot):
         """Boundary-layer thickness in rad/s."""
         return self.phi * self._scale
 
-    def _law(self, r, psi, psi_d, eta, accel_estimate=0.0):
+    def _law(self, r, psi, psi_d, r_d, rdot_d, eta, accel_estimate=0.0):
         """Rudder angle (rad) for switching gain ``eta`` (rad/s^2), eqs 19, 15.
 
         ``accel_estimate`` is ``a4 d_hat`` in rad/s^2 (eq 46); zero for eqs 24, 31.
         """
-        return sliding_mode_rudder(r, psi, psi_d, eta, accel_estimate, self.k, self.surface.h1,
+        return sliding_mode_rudder(r, psi, psi_d, r_d, rdot_d, eta, accel_estimate, self.k,
+                                   self.surface.h1,
                                    self.surface.h2, self.phi_rad, self._use_sign,
                                    self.design.a2, self.design.a3)
 
@@ -170,12 +189,12 @@ class SlidingModeAutopilot(_SlidingModeLaw):
         """Settings as a :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` vector (rad units)."""
         return pack_params(**self._common_params(), eta=self.eta * self._scale)
 
-    def command(self, t, xc, psi, r, psi_d):
+    def command(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0):
         """Rudder command of eq 24, rad."""
-        return self._law(r, psi, psi_d, self.eta * self._scale)
+        return self._law(r, psi, psi_d, r_d, rdot_d, self.eta * self._scale)
 
-    def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
-        s = self.surface(r, psi, psi_d)
+    def diagnostics(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0) -> dict:
+        s = self.surface(r, psi, psi_d, r_d)
         return {"s": s, "eta_hat": np.full(np.shape(s), self.eta * self._scale)}
 
 
@@ -252,19 +271,19 @@ class AdaptiveSlidingModeAutopilot(_SlidingModeLaw):
     def _gain(self, xc):
         return clip_kernel(np.asarray(xc, dtype=float)[..., 0], self.bounds.low, self.bounds.high)
 
-    def command(self, t, xc, psi, r, psi_d):
+    def command(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0):
         """Rudder command of eq 31, rad."""
-        return self._law(r, psi, psi_d, self._gain(xc))
+        return self._law(r, psi, psi_d, r_d, rdot_d, self._gain(xc))
 
-    def derivative(self, t, xc, psi, r, psi_d, delta_applied):
+    def derivative(self, t, xc, psi, r, psi_d, delta_applied, r_d=0.0, rdot_d=0.0):
         """Adaptation law with projection, eqs 26-27."""
         eta = self._gain(xc)
-        rate = adaptation_rate(self.surface(r, psi, psi_d), eta, self.alpha, self.bounds.low,
+        rate = adaptation_rate(self.surface(r, psi, psi_d, r_d), eta, self.alpha, self.bounds.low,
                                self.bounds.high, self.dead_zone_rad)  # eqs 26-27
         return np.asarray(rate)[..., None]
 
-    def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
-        return {"s": self.surface(r, psi, psi_d), "eta_hat": self._gain(xc)}
+    def diagnostics(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0) -> dict:
+        return {"s": self.surface(r, psi, psi_d, r_d), "eta_hat": self._gain(xc)}
 
 
 __all__ = ["AdaptiveSlidingModeAutopilot", "SlidingModeAutopilot", "adaptation_rate",

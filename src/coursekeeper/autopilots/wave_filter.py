@@ -501,15 +501,15 @@ class WaveFilteredAutopilot(Autopilot):
         xc = np.asarray(xc, dtype=float)
         return xc[..., :N_FILTER_STATES], xc[..., N_FILTER_STATES:]
 
-    def command(self, t, xc, psi, r, psi_d):
+    def command(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0):
         xf, xa = self._split(xc)
-        return self.autopilot.command(t, xa, xf[..., I_PSI], xf[..., I_R], psi_d)
+        return self.autopilot.command(t, xa, xf[..., I_PSI], xf[..., I_R], psi_d, r_d, rdot_d)
 
-    def derivative(self, t, xc, psi, r, psi_d, delta_applied):
+    def derivative(self, t, xc, psi, r, psi_d, delta_applied, r_d=0.0, rdot_d=0.0):
         xf, xa = self._split(xc)
         dxf = self.continuous.derivative(xf, psi, r, delta_applied)
         dxa = np.asarray(self.autopilot.derivative(t, xa, xf[..., I_PSI], xf[..., I_R], psi_d,
-                                                   delta_applied), dtype=float)
+                                                   delta_applied, r_d, rdot_d), dtype=float)
         dxa = np.broadcast_to(dxa, dxf.shape[:-1] + (self.autopilot.n_states,))
         return np.concatenate([dxf, dxa], axis=-1)
 
@@ -519,9 +519,10 @@ class WaveFilteredAutopilot(Autopilot):
             return xc
         return np.concatenate([xf, np.asarray(self.autopilot.project(xa), dtype=float)], axis=-1)
 
-    def diagnostics(self, t, xc, psi, r, psi_d) -> dict:
+    def diagnostics(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0) -> dict:
         xf, xa = self._split(xc)
-        out = dict(self.autopilot.diagnostics(t, xa, xf[..., I_PSI], xf[..., I_R], psi_d))
+        out = dict(self.autopilot.diagnostics(t, xa, xf[..., I_PSI], xf[..., I_R], psi_d,
+                                              r_d, rdot_d))
         out.update(psi_lf=xf[..., I_PSI], r_lf=xf[..., I_R], psi_wave=xf[..., I_PSI_W])
         return out
 
@@ -531,7 +532,8 @@ class WaveFilteredAutopilot(Autopilot):
         self.autopilot.reset()
         self._last_cmd = 0.0
 
-    def step(self, t: float, psi: float, r: float, psi_d: float, delta_applied=None) -> float:
+    def step(self, t: float, psi: float, r: float, psi_d: float, delta_applied=None, *,
+             r_d: float = 0.0, rdot_d: float = 0.0) -> float:
         """Filter the measurements of time ``t`` and return the law's rudder command.
 
         Parameters
@@ -546,6 +548,10 @@ class WaveFilteredAutopilot(Autopilot):
             Heading setpoint, rad.
         delta_applied : float, optional
             Rudder angle reached, rad (default: the previous command).
+        r_d : float
+            Reference turn rate, rad/s (0: course keeping).
+        rdot_d : float
+            Reference turn acceleration, rad/s^2 (0: course keeping).
 
         Returns
         -------
@@ -554,7 +560,8 @@ class WaveFilteredAutopilot(Autopilot):
         """
         delta = self._last_cmd if delta_applied is None else delta_applied
         psi_lf, r_lf = self.wave_filter.step(t, psi, r, delta)
-        cmd = self.autopilot.step(t, psi_lf, r_lf, psi_d, delta_applied=delta_applied)
+        cmd = self.autopilot.step(t, psi_lf, r_lf, psi_d, delta_applied=delta_applied, r_d=r_d,
+                                  rdot_d=rdot_d)
         self._last_cmd = cmd
         return cmd
 

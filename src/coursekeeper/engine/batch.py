@@ -148,15 +148,48 @@ def step_counts(duration: float, dt: float, output_dt: float | None) -> tuple[in
     return n_steps, every
 
 
-def setpoint_table(psi_d_of_t: Callable, dt: float, n_steps: int) -> np.ndarray:
-    """Setpoint at ``t``, ``t + dt/2``, ``t + dt`` of every step ``t = k dt``, rad.
+def reference_functions(setpoint: Callable):
+    """The heading, turn-rate and turn-acceleration functions of a setpoint schedule.
 
-    Row ``n_steps`` holds ``psi_d(n_steps dt)`` in column 0 (the final sample).
+    A schedule is a callable ``psi_d(t)``, rad; one that also has ``rate(t)`` (rad/s)
+    and ``acceleration(t)`` (rad/s^2) methods, as a course-changing reference
+    (:class:`~coursekeeper.autopilots.reference_model.ReferenceSetpoint`) has, is a
+    *reference* whose rate and acceleration the autopilots feed forward; a plain
+    schedule has zero rate and acceleration (the autopilots track its heading only).
 
     Parameters
     ----------
-    psi_d_of_t : callable
-        Heading setpoint ``psi_d(t)``, rad, of the time ``t``, s (scalar or array).
+    setpoint : callable
+        ``psi_d(t)``, rad, of the time ``t``, s.
+
+    Returns
+    -------
+    tuple of callable
+        ``(psi_d, r_d, rdot_d)`` of ``t``.
+    """
+    rate, acceleration = getattr(setpoint, "rate", None), getattr(setpoint, "acceleration", None)
+    if callable(rate) and callable(acceleration):
+        return setpoint, rate, acceleration
+    return setpoint, _zero, _zero
+
+
+def _zero(t):
+    return 0.0 * np.asarray(t, dtype=float)
+
+
+def setpoint_table(setpoint: Callable, dt: float, n_steps: int) -> np.ndarray:
+    """Heading reference at ``t``, ``t + dt/2``, ``t + dt`` of every step ``t = k dt``.
+
+    Columns 0-2 hold the heading ``psi_d`` (rad), 3-5 the turn rate ``r_d`` (rad/s) and
+    6-8 the turn acceleration ``rdot_d`` (rad/s^2) at the three times (zero rate and
+    acceleration for a plain schedule, see :func:`reference_functions`). Row ``n_steps``
+    holds the values at ``n_steps dt`` in columns 0, 3 and 6 (the final sample).
+
+    Parameters
+    ----------
+    setpoint : callable
+        Heading setpoint ``psi_d(t)``, rad, of the time ``t``, s (scalar), or a reference
+        with ``rate`` and ``acceleration`` (:func:`reference_functions`).
     dt : float
         Integration step, s.
     n_steps : int
@@ -164,14 +197,16 @@ def setpoint_table(psi_d_of_t: Callable, dt: float, n_steps: int) -> np.ndarray:
 
     Returns
     -------
-    ndarray, shape (n_steps + 1, 3)
-        Setpoints, rad.
+    ndarray, shape (n_steps + 1, 9)
+        Reference heading, rate and acceleration (rad, rad/s, rad/s^2).
     """
-    table = np.empty((n_steps + 1, 3))
-    for k in range(n_steps):
-        t = k * dt
-        table[k] = psi_d_of_t(t), psi_d_of_t(t + 0.5 * dt), psi_d_of_t(t + dt)
-    table[n_steps] = psi_d_of_t(n_steps * dt)
+    table = np.empty((n_steps + 1, 9))
+    for column, f in enumerate(reference_functions(setpoint)):
+        c = 3 * column
+        for k in range(n_steps):
+            t = k * dt
+            table[k, c:c + 3] = f(t), f(t + 0.5 * dt), f(t + dt)
+        table[n_steps, c:c + 3] = f(n_steps * dt)
     if not np.all(np.isfinite(table)):
         raise InputError("setpoint must be finite at every time")
     return table
@@ -187,11 +222,11 @@ R_Y = 0  # state r, psi, delta, x0, x1 (5 rows)
 R_SUMS = 5  # running metric sums of metric_accumulate (10 rows)
 R_PREV = 15  # rudder of the previous sample
 R_D0, R_DH, R_D1 = 16, 17, 18  # wave moment at t, t + dt/2, t + dt
-R_SP = 19  # setpoint at t, t + dt/2, t + dt (3 rows)
-R_P = 22  # controller parameters (N_CONTROL_PARAMS rows)
+R_SP = 19  # reference psi_d, r_d, rdot_d, each at t, t + dt/2, t + dt (9 rows)
+R_P = 28  # controller parameters (N_CONTROL_PARAMS rows)
 R_PL = R_P + N_CONTROL_PARAMS  # plant parameters (N_PLANT rows)
 N_ROWS = R_PL + N_PLANT
-if N_CONTROL_PARAMS != 20 or N_PLANT != 5:  # pragma: no cover - the helpers below spell these out
+if N_CONTROL_PARAMS != 21 or N_PLANT != 5:  # pragma: no cover - the helpers below spell these out
     raise ImportError("batch: _lane_params/_lane5 spell out the parameter layouts; update them")
 
 WAVE_PAD = 8
@@ -217,11 +252,18 @@ def _lane10(a, r, g):
 
 @_jit.kernel
 def _lane_params(a, r, g):
-    """Rows ``r .. r+19`` of column ``g`` (a :data:`CONTROL_PARAMS` vector), as a tuple."""
+    """Rows ``r .. r+20`` of column ``g`` (a :data:`CONTROL_PARAMS` vector), as a tuple."""
     return (a[r, g], a[r + 1, g], a[r + 2, g], a[r + 3, g], a[r + 4, g], a[r + 5, g],
             a[r + 6, g], a[r + 7, g], a[r + 8, g], a[r + 9, g], a[r + 10, g], a[r + 11, g],
             a[r + 12, g], a[r + 13, g], a[r + 14, g], a[r + 15, g], a[r + 16, g],
-            a[r + 17, g], a[r + 18, g], a[r + 19, g])
+            a[r + 17, g], a[r + 18, g], a[r + 19, g], a[r + 20, g])
+
+
+@_jit.kernel
+def _lane_reference(a, r, g, stage):
+    """Reference ``(psi_d, r_d, rdot_d)`` of RK4 stage ``stage`` (0: t, 1: t + dt/2,
+    2: t + dt) from the 9 rows at ``r`` of column ``g``."""
+    return a[r + stage, g], a[r + 3 + stage, g], a[r + 6 + stage, g]
 
 
 @_jit.kernel
@@ -292,7 +334,7 @@ def _lane_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, 
             for q in range(5):
                 lane[R_Y + q, g] = y0[i, q]
             for q in range(3):
-                lane[R_SP + q, g] = setpoints[i]
+                lane[R_SP + q, g] = setpoints[i]  # rate and acceleration rows stay zero
             lane[R_D0, g] = wave_table_init(waves[g], omega_e[i], cos_amp[i], sin_amp[i],
                                             phase[i], dt)
             if store:
@@ -307,15 +349,16 @@ def _lane_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, 
             if use_table:
                 row = min(k, last_row)  # never out of bounds, even if loads are hoisted
                 for g in range(n_lanes):
-                    lane[R_SP, g] = sp_table[row, 0]
-                    lane[R_SP + 1, g] = sp_table[row, 1]
-                    lane[R_SP + 2, g] = sp_table[row, 2]
+                    for q in range(9):
+                        lane[R_SP + q, g] = sp_table[row, q]
             first = k == 0
             for g in range(n_lanes):  # vectorised: one ship per lane
                 p = _lane_params(lane, R_P, g)
                 plant = _lane5(lane, R_PL, g)
                 y = _lane5(lane, R_Y, g)
-                sp0, sp_half, sp1 = lane[R_SP, g], lane[R_SP + 1, g], lane[R_SP + 2, g]
+                sp0 = _lane_reference(lane, R_SP, g, 0)
+                sp_half = _lane_reference(lane, R_SP, g, 1)
+                sp1 = _lane_reference(lane, R_SP, g, 2)
                 d0, d_half, d1 = lane[R_D0, g], lane[R_DH, g], lane[R_D1, g]
                 k1 = closed_loop_rhs(kind, p, plant, act, y[0], y[1], y[2], y[3], y[4], d0, sp0)
                 s = _shifted(y, k1, h)
@@ -326,7 +369,7 @@ def _lane_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, 
                                      sp_half)
                 s = _shifted(y, k3, dt)
                 k4 = closed_loop_rhs(kind, p, plant, act, s[0], s[1], s[2], s[3], s[4], d1, sp1)
-                sums = metric_accumulate(kind, p, y, k1[5], d0, sp0, lane[R_PREV, g],
+                sums = metric_accumulate(kind, p, y, k1[5], d0, sp0[0], lane[R_PREV, g],
                                    _lane10(lane, R_SUMS, g), first, max_angle)
                 for q in range(10):
                     lane[R_SUMS + q, g] = sums[q]
@@ -353,9 +396,10 @@ def _lane_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, 
         for g in range(n_lanes):
             i = i0 + g
             if i < n_ships:
-                sp0 = lane[R_SP, g]
+                sp0 = _lane_reference(lane, R_SP, g, 0)
                 if use_table:
-                    sp0 = sp_table[min(n_steps, last_row), 0]
+                    row = min(n_steps, last_row)
+                    sp0 = sp_table[row, 0], sp_table[row, 3], sp_table[row, 6]
                 metric_finish(kind, _lane_params(lane, R_P, g), act, _lane5(lane, R_Y, g),
                         lane[R_D0, g], sp0, lane[R_PREV, g], _lane10(lane, R_SUMS, g),
                         max_angle, acc[i])
@@ -400,7 +444,7 @@ def _numpy_loop(kind, params, plants, act, omega_e, cos_amp, sin_amp, phase, y0,
     waves = LoadPhasors(omega_e, cos_amp, sin_amp, phase, dt)
     d0 = waves.value()
     r, psi, delta, x0, x1 = (y0[:, q].copy() for q in range(5))
-    sp0 = sp_half = sp1 = setpoints
+    sp0 = sp_half = sp1 = (setpoints, 0.0, 0.0)
     if store:
         out_y[:, 0] = y0
         out_d[:, 0] = d0
@@ -413,12 +457,14 @@ def _numpy_loop(kind, params, plants, act, omega_e, cos_amp, sin_amp, phase, y0,
     for k in range(n_steps):
         d_half, d1 = waves.advance()
         if use_table:
-            sp0, sp_half, sp1 = sp_table[k, 0], sp_table[k, 1], sp_table[k, 2]
+            row = sp_table[k]
+            sp0, sp_half, sp1 = (row[0], row[3], row[6]), (row[1], row[4], row[7]), \
+                (row[2], row[5], row[8])
         r1, psi1, delta1, x0_1, x1_1, applied = rk4_step(
             kind, p, plant, act, r, psi, delta, x0, x1, d0, d_half, d1, sp0, sp_half, sp1, dt)
         d_hat = disturbance_estimate(kind, p, x0, x1, r)
         e2, del2, abs_e, abs_del, sat, abs_err, abs_d = metric_terms(
-            wrap(psi - sp0), applied, d0, d_hat, max_angle)
+            wrap(psi - sp0[0]), applied, d0, d_hat, max_angle)
         sum_e2 += e2
         sum_del2 += del2
         np.maximum(max_e, abs_e, out=max_e)
@@ -444,12 +490,12 @@ def _numpy_loop(kind, params, plants, act, omega_e, cos_amp, sin_amp, phase, y0,
         if trace:
             out_psi[:, k + 1] = psi
     if use_table:
-        sp0 = sp_table[n_steps, 0]
+        sp0 = sp_table[n_steps, 0], sp_table[n_steps, 3], sp_table[n_steps, 6]
     cmd = controller_command(kind, p, x0, x1, r, psi, sp0)
     applied = applied_rudder(delta, cmd, act)
     d_hat = disturbance_estimate(kind, p, x0, x1, r)
     e2, del2, abs_e, abs_del, sat, abs_err, abs_d = metric_terms(
-        wrap(psi - sp0), applied, d0, d_hat, max_angle)
+        wrap(psi - sp0[0]), applied, d0, d_hat, max_angle)
     columns = (sum_e2 + e2, first_e2, e2, sum_del2 + del2, first_del2, del2,
                np.maximum(max_e, abs_e), np.maximum(max_del, abs_del), n_sat + sat,
                travel + np.abs(applied - prev), sum_err + abs_err, sum_d + abs_d)
@@ -476,8 +522,8 @@ def run_engine(kind: int, params, plants, act, waves, y0, setpoints, sp_table, d
         Initial ``(r, psi, delta, x0, x1)``.
     setpoints : ndarray, shape (ships,)
         Constant setpoints, rad (ignored if ``sp_table`` is given).
-    sp_table : ndarray, shape (n_steps + 1, 3), or None
-        Shared setpoint schedule from :func:`setpoint_table`.
+    sp_table : ndarray, shape (n_steps + 1, 9), or None
+        Shared heading reference from :func:`setpoint_table`.
     dt : float
         Step, s.
     n_steps, every : int
@@ -520,7 +566,9 @@ def _run(loop, kind, params, plants, act, waves, y0, setpoints, sp_table, dt, n_
     out_d = np.zeros((n_ships, n_out))
     acc = np.zeros((n_ships, N_ACC))
     use_table = sp_table is not None
-    table = np.ascontiguousarray(sp_table if use_table else np.zeros((1, 3)), dtype=float)
+    table = np.ascontiguousarray(sp_table if use_table else np.zeros((1, 9)), dtype=float)
+    if table.ndim != 2 or table.shape[1] != 9:
+        raise ValueError(f"sp_table must have 9 columns (setpoint_table), got {table.shape}")
     loop(int(kind), np.ascontiguousarray(params, dtype=float),
          np.ascontiguousarray(plants, dtype=float), np.ascontiguousarray(act, dtype=float),
          *(np.ascontiguousarray(w, dtype=float) for w in waves),
@@ -658,15 +706,19 @@ def _column(name: str, value, n_ships: int) -> np.ndarray:
     return np.broadcast_to(a, (n_ships,)).copy()
 
 
-def _batch_signals(kind, params, act, t, y, d, psi_d) -> dict:
-    """Every logged signal from stored states, vectorised over ships and time."""
+def _batch_signals(kind, params, act, t, y, d, ref) -> dict:
+    """Every logged signal from stored states, vectorised over ships and time.
+
+    ``ref`` is the reference ``(psi_d, r_d, rdot_d)``, each ``(ships, time)``.
+    """
     r, psi, delta, x0, x1 = (y[..., q] for q in range(5))
+    psi_d = ref[0]
     p = params.T[:, :, None]
-    cmd = np.asarray(controller_command(kind, p, x0, x1, r, psi, psi_d), dtype=float)
+    cmd = np.asarray(controller_command(kind, p, x0, x1, r, psi, ref), dtype=float)
     signals = {}  # the controller's own, from its kernels (the classes' diagnostics)
     names = KIND_SIGNALS[kind]
     if "s" in names:
-        signals["s"] = sliding_variable(r, psi, psi_d, p[P_H1], p[P_H2])
+        signals["s"] = sliding_variable(r, psi, psi_d, ref[1], p[P_H1], p[P_H2])
         eta = p[P_ETA] if kind == KIND_SMC else clip_kernel(x0, p[P_ETA_MIN], p[P_ETA_MAX])
         signals["eta_hat"] = np.broadcast_to(eta, r.shape).copy()
     if "d_hat" in names:
@@ -717,7 +769,9 @@ def simulate_batch(
     dt : float
         RK4 step, s.
     setpoints : float, array of shape (ships,), or callable
-        Heading setpoint of each ship, rad, or one schedule ``psi_d(t)`` for all.
+        Heading setpoint of each ship, rad, or one schedule ``psi_d(t)`` for all (a
+        course-changing reference with ``rate`` and ``acceleration`` is fed forward,
+        :func:`reference_functions`).
     psi0, r0 : float or array of shape (ships,)
         Initial heading (rad) and yaw rate (rad/s).
     output : {'metrics', 'timeseries'}
@@ -774,10 +828,13 @@ def simulate_batch(
         return BatchResult(metrics, None, {}, actuator.max_angle, info)
     t = np.arange(0, n_steps + 1, every) * dt
     if table is None:
-        psi_d = np.broadcast_to(sp[:, None], (n_ships, len(t))).copy()
+        ref = (np.broadcast_to(sp[:, None], (n_ships, len(t))).copy(),) + \
+            (np.zeros((n_ships, len(t))),) * 2
     else:
-        psi_d = np.broadcast_to(table[np.arange(len(t)) * every, 0], (n_ships, len(t))).copy()
-    signals = _batch_signals(kind, np.asarray(params), act, t, y_out, d_out, psi_d)
+        rows_out = np.arange(len(t)) * every
+        ref = tuple(np.broadcast_to(table[rows_out, c], (n_ships, len(t))).copy()
+                    for c in (0, 3, 6))
+    signals = _batch_signals(kind, np.asarray(params), act, t, y_out, d_out, ref)
     info["output_dt"] = every * dt
     return BatchResult(metrics, t, signals, actuator.max_angle, info)
 
@@ -802,5 +859,6 @@ def cpu_count() -> int:
 __all__ = ["ACCUMULATORS", "BASE_METRICS", "BACKENDS", "KIND_SIGNALS", "LANES", "N_ACT", "N_PLANT",
            "N_ROWS", "OUTPUTS", "R_D0", "R_D1", "R_DH", "R_P", "R_PL", "R_PREV", "R_SP", "R_SUMS",
            "R_Y", "USE_NUMBA", "WAVE_PAD", "BatchResult", "cpu_count", "numba_enabled",
-           "numba_threads", "resolve_backend", "run_engine", "setpoint_table", "simulate_batch",
+           "numba_threads", "reference_functions", "resolve_backend", "run_engine",
+           "setpoint_table", "simulate_batch",
            "step_counts"]

@@ -23,6 +23,10 @@ when ``p`` is one ship's :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` ro
 loop) and an array of ships when ``p`` is the transposed ``(n_params, ships)``
 table (numpy). ``plant`` (:data:`~coursekeeper.ship.steering.PLANT_PARAMS`) works the
 same way; ``act`` (:data:`~coursekeeper.ship.actuator.ACTUATOR_PARAMS`) is shared.
+
+The setpoint is a heading reference ``ref = (psi_d, r_d, rdot_d)``: heading (rad), turn
+rate (rad/s) and turn acceleration (rad/s^2), a tuple at each RK4 stage; course keeping is
+``(psi_d, 0, 0)`` (see :mod:`coursekeeper.autopilots.base`).
 """
 
 from __future__ import annotations
@@ -46,6 +50,7 @@ from coursekeeper.autopilots.base import (
     P_ETA0,
     P_ETA_MAX,
     P_ETA_MIN,
+    P_FF_GAIN,
     P_H1,
     P_H2,
     P_K,
@@ -77,7 +82,7 @@ RESYNC_EVERY = 1000
 
 # --- controllers by kind --------------------------------------------------------------
 @kernel
-def controller_command(kind, p, x0, x1, r, psi, psi_d):
+def controller_command(kind, p, x0, x1, r, psi, ref):
     """Rudder command of controller ``kind`` (``KIND_*``), rad, before saturation.
 
     Parameters
@@ -88,11 +93,15 @@ def controller_command(kind, p, x0, x1, r, psi, psi_d):
         :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` (see the module docstring).
     x0, x1 : float or ndarray
         Controller states (``eta_hat`` rad/s^2, ``zbar`` rad/s^2, integral rad).
-    r, psi, psi_d : float or ndarray
-        Yaw rate (rad/s), heading and setpoint (rad).
+    r, psi : float or ndarray
+        Yaw rate (rad/s) and heading (rad).
+    ref : tuple
+        Heading reference ``(psi_d, r_d, rdot_d)``: rad, rad/s, rad/s^2.
     """
+    psi_d, r_d, rdot_d = ref
     if kind == KIND_PID:
-        return pid_command(x0, r, psi, psi_d, p[P_KP], p[P_KD])
+        return pid_command(x0, r, psi, psi_d, r_d, rdot_d, p[P_KP], p[P_KD], p[P_A1], p[P_A2],
+                           p[P_FF_GAIN])
     if kind == KIND_NDO:
         return 0.0 * r
     eta = p[P_ETA]
@@ -101,12 +110,12 @@ def controller_command(kind, p, x0, x1, r, psi, psi_d):
         eta = clip_kernel(x0, p[P_ETA_MIN], p[P_ETA_MAX])
     if kind == KIND_ASMC_NDO:
         estimate = ndo_estimate(x1, r, p[P_A])
-    return sliding_mode_rudder(r, psi, psi_d, eta, estimate, p[P_K], p[P_H1], p[P_H2],
-                               p[P_PHI], p[P_USE_SIGN], p[P_A2], p[P_A3])
+    return sliding_mode_rudder(r, psi, psi_d, r_d, rdot_d, eta, estimate, p[P_K], p[P_H1],
+                               p[P_H2], p[P_PHI], p[P_USE_SIGN], p[P_A2], p[P_A3])
 
 
 @kernel
-def controller_derivative(kind, p, x0, x1, r, psi, psi_d, applied):
+def controller_derivative(kind, p, x0, x1, r, psi, ref, applied):
     """Rates ``(x0', x1')`` of the controller states of ``kind``.
 
     Parameters
@@ -117,8 +126,10 @@ def controller_derivative(kind, p, x0, x1, r, psi, psi_d, applied):
         :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` (see the module docstring).
     x0, x1 : float or ndarray
         Controller states (``eta_hat`` rad/s^2, ``zbar`` rad/s^2, integral rad).
-    r, psi, psi_d : float or ndarray
-        Yaw rate (rad/s), heading and setpoint (rad).
+    r, psi : float or ndarray
+        Yaw rate (rad/s) and heading (rad).
+    ref : tuple
+        Heading reference ``(psi_d, r_d, rdot_d)``: rad, rad/s, rad/s^2.
     applied : float or ndarray
         Rudder angle reached, rad, as the observer and the anti-windup see it.
 
@@ -128,15 +139,17 @@ def controller_derivative(kind, p, x0, x1, r, psi, psi_d, applied):
         ``(x0', x1')``, in the states' units per second (zero for absent states).
     """
     zero = 0.0 * r
+    psi_d, r_d, rdot_d = ref
     if kind == KIND_SMC:
         return zero, zero
     if kind == KIND_PID:
-        rate = pid_derivative(x0, r, psi, psi_d, applied, p[P_KP], p[P_KI], p[P_KD], p[P_TT])
+        rate = pid_derivative(x0, r, psi, psi_d, r_d, rdot_d, applied, p[P_KP], p[P_KI],
+                              p[P_KD], p[P_TT], p[P_A1], p[P_A2], p[P_FF_GAIN])
         return rate, zero
     if kind == KIND_NDO:
         return ndo_derivative_kernel(x0, r, applied, p[P_A1], p[P_A2], p[P_A3], p[P_A]), zero
     eta = clip_kernel(x0, p[P_ETA_MIN], p[P_ETA_MAX])
-    s = sliding_variable(r, psi, psi_d, p[P_H1], p[P_H2])
+    s = sliding_variable(r, psi, psi_d, r_d, p[P_H1], p[P_H2])
     d_eta = adaptation_rate(s, eta, p[P_ALPHA], p[P_ETA_MIN], p[P_ETA_MAX],
                             p[P_DEAD_ZONE])  # eqs 26-27
     if kind == KIND_ASMC:
@@ -288,7 +301,7 @@ def plant_rhs(r, delta, cmd, d, plant, act):
 
 
 @kernel
-def closed_loop_rhs(kind, p, plant, act, r, psi, delta, x0, x1, d, psi_d):
+def closed_loop_rhs(kind, p, plant, act, r, psi, delta, x0, x1, d, ref):
     """Right-hand side of the closed loop for state ``(r, psi, delta, x0, x1)``.
 
     Parameters
@@ -309,8 +322,8 @@ def closed_loop_rhs(kind, p, plant, act, r, psi, delta, x0, x1, d, psi_d):
         Controller states (``eta_hat`` rad/s^2, ``zbar`` rad/s^2, integral rad).
     d : float or ndarray
         Wave yaw moment at that time, N m.
-    psi_d : float or ndarray
-        Heading setpoint at that time, rad.
+    ref : tuple
+        Heading reference ``(psi_d, r_d, rdot_d)`` at that time: rad, rad/s, rad/s^2.
 
     Returns
     -------
@@ -318,9 +331,9 @@ def closed_loop_rhs(kind, p, plant, act, r, psi, delta, x0, x1, d, psi_d):
         ``(r', psi', delta', x0', x1', delta_applied)``: the five rates (eqs 9, 3,
         machinery, controller) and the applied rudder angle, rad.
     """
-    cmd = controller_command(kind, p, x0, x1, r, psi, psi_d)
+    cmd = controller_command(kind, p, x0, x1, r, psi, ref)
     r_dot, delta_dot, applied = plant_rhs(r, delta, cmd, d, plant, act)
-    dx0, dx1 = controller_derivative(kind, p, x0, x1, r, psi, psi_d, applied)
+    dx0, dx1 = controller_derivative(kind, p, x0, x1, r, psi, ref, applied)
     return r_dot, r, delta_dot, dx0, dx1, applied  # eqs 9, 3, machinery, controller
 
 
@@ -337,8 +350,8 @@ def rk4_step(kind, p, plant, act, r, psi, delta, x0, x1, d0, d_half, d1, sp0, sp
         State at ``t``.
     d0, d_half, d1 : float or ndarray
         Wave moment at ``t``, ``t + dt/2``, ``t + dt``, N m.
-    sp0, sp_half, sp1 : float or ndarray
-        Setpoint at the same times, rad.
+    sp0, sp_half, sp1 : tuple
+        Heading reference ``(psi_d, r_d, rdot_d)`` at the same times (rad, rad/s, rad/s^2).
     dt : float
         Step, s.
 

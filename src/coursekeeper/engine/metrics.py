@@ -518,7 +518,7 @@ def metric_accumulate(kind, p, y, applied, d0, sp0, prev, sums, first, max_angle
 
 
 @kernel
-def metric_finish(kind, p, act, y, d0, sp0, prev, sums, max_angle, out):
+def metric_finish(kind, p, act, y, d0, ref0, prev, sums, max_angle, out):
     """The last sample's terms added to ``sums``, written to ``out``.
 
     Parameters
@@ -534,8 +534,9 @@ def metric_finish(kind, p, act, y, d0, sp0, prev, sums, max_angle, out):
         states).
     d0 : float
         Wave yaw moment at the last sample, N m.
-    sp0 : float
-        Heading setpoint at the last sample, rad.
+    ref0 : tuple
+        Heading reference ``(psi_d, r_d, rdot_d)`` at the last sample (rad, rad/s,
+        rad/s^2).
     prev : float
         Applied rudder angle of the previous sample, rad.
     sums : tuple
@@ -547,11 +548,11 @@ def metric_finish(kind, p, act, y, d0, sp0, prev, sums, max_angle, out):
     out : ndarray, shape (N_ACC,)
         Written in place, laid out as :data:`~coursekeeper.engine.metrics.ACCUMULATORS`.
     """
-    cmd = controller_command(kind, p, y[3], y[4], y[0], y[1], sp0)
+    cmd = controller_command(kind, p, y[3], y[4], y[0], y[1], ref0)
     applied = applied_rudder(y[2], cmd, act)
     d_hat = disturbance_estimate(kind, p, y[3], y[4], y[0])
     e2, del2, abs_e, abs_del, sat, abs_err, abs_d = metric_terms(
-        wrap(y[1] - sp0), applied, d0, d_hat, max_angle)
+        wrap(y[1] - ref0[0]), applied, d0, d_hat, max_angle)
     out[0] = sums[0] + e2
     out[1] = sums[1]
     out[2] = e2

@@ -30,7 +30,12 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from coursekeeper.autopilots.base import KIND_ASMC_NDO, KIND_NDO, Autopilot
-from coursekeeper.engine.batch import run_engine, setpoint_table, step_counts
+from coursekeeper.engine.batch import (
+    reference_functions,
+    run_engine,
+    setpoint_table,
+    step_counts,
+)
 from coursekeeper.engine.closed_loop import RESYNC_EVERY, LoadPhasors, plant_rhs
 from coursekeeper.engine.metrics import (
     StepSamples,
@@ -66,9 +71,9 @@ class _ClosedLoop:
             return self.actuator.saturate(cmd)
         return self.actuator.saturate(y[..., self.i_delta])
 
-    def __call__(self, t, y, d, psi_d):
+    def __call__(self, t, y, d, ref):
         r, psi, xc = self.split(y)
-        cmd = self.autopilot.command(t, xc, psi, r, psi_d)
+        cmd = self.autopilot.command(t, xc, psi, r, *ref)
         delta = y[..., self.i_delta] if self.i_delta is not None else 0.0 * r
         r_dot, delta_dot, applied = plant_rhs(r, delta, cmd, d, self.plant_params,
                                               self.act_params)  # eq 9, machinery
@@ -77,7 +82,8 @@ class _ClosedLoop:
         dy[..., 1] = r  # eq 3
         if self.i_delta is not None:
             dy[..., self.i_delta] = delta_dot
-        dy[..., self.i_xc:] = self.autopilot.derivative(t, xc, psi, r, psi_d, applied)
+        dy[..., self.i_xc:] = self.autopilot.derivative(t, xc, psi, r, ref[0], applied, ref[1],
+                                                        ref[2])
         return dy
 
     def project(self, y):
@@ -86,11 +92,13 @@ class _ClosedLoop:
         return y
 
 
-def _setpoint_function(setpoint) -> Callable:
+def _reference_function(setpoint) -> Callable:
+    """``ref(t) = (psi_d, r_d, rdot_d)`` of a constant, a schedule or a reference."""
     if callable(setpoint):
-        return setpoint
+        functions = reference_functions(setpoint)
+        return lambda t: tuple(float(f(t)) for f in functions)
     value = finite("setpoint", setpoint)
-    return lambda t: value
+    return lambda t: (value, 0.0, 0.0)
 
 
 def simulate(
@@ -129,7 +137,10 @@ def simulate(
     dt : float
         RK4 step, s (also the output step unless ``output_dt`` is given).
     setpoint : float or callable
-        Heading setpoint ``psi_d``, rad, or a function ``psi_d(t)``.
+        Heading setpoint ``psi_d``, rad, or a function ``psi_d(t)``; a course-changing
+        reference (:meth:`coursekeeper.autopilots.reference_model.HeadingReference.setpoint`,
+        with ``rate`` and ``acceleration``) also gives the autopilot its turn rate and
+        acceleration, which the laws feed forward.
     psi0, r0 : float
         Initial heading, rad, and yaw rate, rad/s.
     integrator : {'rk4', 'solve_ivp'}
@@ -159,27 +170,27 @@ def simulate(
     load = WaveLoad.calm() if load is None else load
     actuator = RudderActuator() if actuator is None else actuator
     loop = _ClosedLoop(plant, autopilot, actuator)
-    psi_d_of_t = _setpoint_function(setpoint)
+    ref_of_t = _reference_function(setpoint)
 
     y0 = np.zeros((1, loop.n))
     y0[0, 0], y0[0, 1] = finite("r0", r0), finite("psi0", psi0)
     y0[0, loop.i_xc:] = autopilot.initial_state()
     t_out = np.arange(0, n_steps + 1, every) * dt
     if heading_trace is None:
-        heading_trace = callable(setpoint) or psi_d_of_t(0.0) != y0[0, 1]
-    grid = StepSamples(lambda t, y, d: _signals(loop, t, y, d, setpoint, psi_d_of_t), loop.n,
+        heading_trace = callable(setpoint) or ref_of_t(0.0)[0] != y0[0, 1]
+    grid = StepSamples(lambda t, y, d: _signals(loop, t, y, d, setpoint, ref_of_t), loop.n,
                        actuator.max_angle, dt, n_steps, bool(heading_trace))
 
     if integrator == "rk4" and autopilot.kernel_kind is not None:
-        y_out, d_out = _integrate_engine(loop, y0, load, setpoint, psi_d_of_t, dt, n_steps,
+        y_out, d_out = _integrate_engine(loop, y0, load, setpoint, ref_of_t, dt, n_steps,
                                          every, grid)
     elif integrator == "rk4":
-        y_out, d_out = _integrate_rk4(loop, y0, load, psi_d_of_t, dt, n_steps, every, grid)
+        y_out, d_out = _integrate_rk4(loop, y0, load, ref_of_t, dt, n_steps, every, grid)
     else:
-        y_out, d_out = _integrate_solve_ivp(loop, y0, load, psi_d_of_t, t_out, rtol, atol, method,
+        y_out, d_out = _integrate_solve_ivp(loop, y0, load, ref_of_t, t_out, rtol, atol, method,
                                             grid)
 
-    signals = _signals(loop, t_out, y_out[0], d_out[0], setpoint, psi_d_of_t)
+    signals = _signals(loop, t_out, y_out[0], d_out[0], setpoint, ref_of_t)
     info = {
         "integrator": integrator,
         "dt": dt,
@@ -192,7 +203,7 @@ def simulate(
                             heading_trace=grid.trace)
 
 
-def _integrate_engine(loop, y0, load, setpoint, psi_d_of_t, dt, n_steps, every, grid):
+def _integrate_engine(loop, y0, load, setpoint, ref_of_t, dt, n_steps, every, grid):
     """RK4 through the batch engine, one ship; states mapped to this loop's layout.
 
     The engine's streaming sums give ``grid.metrics``; the heading trace, if kept,
@@ -205,8 +216,8 @@ def _integrate_engine(loop, y0, load, setpoint, psi_d_of_t, dt, n_steps, every, 
         y5[0, 2] = y0[0, loop.i_delta]
     y5[0, 3:3 + ap.n_states] = y0[0, loop.i_xc:]
     constant = not callable(setpoint)
-    table = None if constant else setpoint_table(psi_d_of_t, dt, n_steps)
-    sp = np.array([psi_d_of_t(0.0) if constant else 0.0])
+    table = None if constant else setpoint_table(setpoint, dt, n_steps)
+    sp = np.array([ref_of_t(0.0)[0] if constant else 0.0])
     waves = tuple(a[None] for a in (load.omega_e, load.cos_amp, load.sin_amp, load.phase))
     trace = None if grid.trace is None else grid.trace[None]
     out5, d_out, acc = run_engine(ap.kernel_kind, ap.kernel_params()[None],
@@ -222,7 +233,7 @@ def _integrate_engine(loop, y0, load, setpoint, psi_d_of_t, dt, n_steps, every, 
     return y_out, d_out
 
 
-def _integrate_rk4(loop, y0, load, psi_d_of_t, dt, n_steps, every, grid):
+def _integrate_rk4(loop, y0, load, ref_of_t, dt, n_steps, every, grid):
     """Python RK4 for an autopilot without a batch kernel (same recurrence for the sea).
 
     Every step's state goes to ``grid`` (metrics at the integration rate).
@@ -239,9 +250,8 @@ def _integrate_rk4(loop, y0, load, psi_d_of_t, dt, n_steps, every, grid):
     for k in range(n_steps):
         t = k * dt
         d_half, d1 = waves.advance()
-        psi_d0, psi_dh, psi_d1 = psi_d_of_t(t), psi_d_of_t(t + 0.5 * dt), psi_d_of_t(t + dt)
-        y = loop.project(rk4_step(loop, t, y, dt, ((d0, psi_d0), (d_half, psi_dh),
-                                                   (d1, psi_d1))))
+        ref0, ref_h, ref1 = ref_of_t(t), ref_of_t(t + 0.5 * dt), ref_of_t(t + dt)
+        y = loop.project(rk4_step(loop, t, y, dt, ((d0, ref0), (d_half, ref_h), (d1, ref1))))
         if (k + 1) % RESYNC_EVERY == 0:
             waves.resync((k + 1) * dt)
             d1 = waves.value()
@@ -254,12 +264,12 @@ def _integrate_rk4(loop, y0, load, psi_d_of_t, dt, n_steps, every, grid):
     return y_out, d_out
 
 
-def _integrate_solve_ivp(loop, y0, load, psi_d_of_t, t_out, rtol, atol, method, grid):
+def _integrate_solve_ivp(loop, y0, load, ref_of_t, t_out, rtol, atol, method, grid):
     """``solve_ivp`` with dense output: samples at ``t_out``, metrics at every ``k dt``."""
     n = y0.shape[1]
 
     def rhs(t, y):
-        return loop(t, y.reshape(1, n), load(t), psi_d_of_t(t)).ravel()
+        return loop(t, y.reshape(1, n), load(t), ref_of_t(t)).ravel()
 
     sol = solve_ivp(rhs, (t_out[0], t_out[-1]), y0.ravel(), method=method, t_eval=t_out,
                     rtol=rtol, atol=atol, dense_output=True)
@@ -273,16 +283,17 @@ def _integrate_solve_ivp(loop, y0, load, psi_d_of_t, t_out, rtol, atol, method, 
     return y_out, load(t_out)[None]
 
 
-def _signals(loop: _ClosedLoop, t, y, d, setpoint, psi_d_of_t) -> dict:
+def _signals(loop: _ClosedLoop, t, y, d, setpoint, ref_of_t) -> dict:
     """Derive every logged signal from the stored states (vectorised over time)."""
     r, psi, xc = loop.split(y)
     if callable(setpoint):  # a schedule is only known sample by sample
-        psi_d = np.array([psi_d_of_t(ti) for ti in t], dtype=float)
+        samples = np.array([ref_of_t(ti) for ti in t], dtype=float).reshape(len(t), 3)
+        ref = tuple(samples[:, c] for c in range(3))
     else:
-        psi_d = np.full(t.shape, psi_d_of_t(0.0))
-    cmd = np.asarray(loop.autopilot.command(t, xc, psi, r, psi_d), dtype=float)
-    return loop_signals(psi, r, psi_d, cmd, loop.applied_rudder(y, cmd), d,
-                        loop.autopilot.diagnostics(t, xc, psi, r, psi_d))
+        ref = tuple(np.full(t.shape, value) for value in ref_of_t(0.0))
+    cmd = np.asarray(loop.autopilot.command(t, xc, psi, r, *ref), dtype=float)
+    return loop_signals(psi, r, ref[0], cmd, loop.applied_rudder(y, cmd), d,
+                        loop.autopilot.diagnostics(t, xc, psi, r, *ref))
 
 
 __all__ = ["INTEGRATORS", "simulate"]

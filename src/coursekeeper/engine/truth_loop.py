@@ -48,7 +48,7 @@ from coursekeeper.ship.truth import (
     initial_state,
     truth_rates,
 )
-from coursekeeper.validation import InputError, one_of
+from coursekeeper.validation import InputError, finite, one_of
 
 # --- the compiled closed loop (source in plain Python; built lazily by _compiled()) --------
 N_LOOP_STATE = 11
@@ -56,13 +56,16 @@ N_LOOP_STATE = 11
 
 
 @kernel
-def _loop_rates(kind, p, q, act, y, y_w, k_w, n_w, psi_d):
-    """Rates of the closed loop on the truth model (11 states), then the applied rudder."""
+def _loop_rates(kind, p, q, act, y, y_w, k_w, n_w, ref):
+    """Rates of the closed loop on the truth model (11 states), then the applied rudder.
+
+    ``ref`` is the heading reference ``(psi_d, r_d, rdot_d)`` (rad, rad/s, rad/s^2).
+    """
     r, psi, delta, x0, x1 = y[I_R], y[I_PSI], y[8], y[9], y[10]
-    cmd = controller_command(kind, p, x0, x1, r, psi, psi_d)
+    cmd = controller_command(kind, p, x0, x1, r, psi, ref)
     applied, delta_dot = machinery_rates(delta, cmd, act)
     rates = truth_rates(y[I_U], y[I_V], y[I_P], r, y[I_PHI], psi, applied, y_w, k_w, n_w, q)
-    dx0, dx1 = controller_derivative(kind, p, x0, x1, r, psi, psi_d, applied)
+    dx0, dx1 = controller_derivative(kind, p, x0, x1, r, psi, ref, applied)
     return rates + (delta_dot, dx0, dx1, applied)
 
 
@@ -94,8 +97,9 @@ def _to_tuple(row, n):  # replaced by numba's to_fixed_tuple when compiling
     return tuple(row[:n])
 
 
-def _truth_loop(kind, p_row, q_row, act_row, omega_e, cos_amp, sin_amp, phase, y0, psi_d, dt,
-                n_steps, every, resync, out_y, out_d, out_psi, trace, acc):
+def _truth_loop(kind, p_row, q_row, act_row, omega_e, cos_amp, sin_amp, phase, y0, psi_d,
+                sp_table, use_table, dt, n_steps, every, resync, out_y, out_d, out_psi, trace,
+                acc):
     """Fixed-step RK4 of an autopilot kind on the truth model (compiled, one ship).
 
     ``omega_e ... phase`` are ``(3, n)`` arrays: the sway, roll and yaw wave loads,
@@ -104,7 +108,8 @@ def _truth_loop(kind, p_row, q_row, act_row, omega_e, cos_amp, sin_amp, phase, y
     the states and the wave yaw moment every ``every`` steps; ``acc`` (N_ACC,) the
     metric sums over every step (:data:`~coursekeeper.engine.metrics.ACCUMULATORS`, the
     kernels of the batch engine) and, with ``trace``, ``out_psi`` (n_steps + 1,) the
-    heading of every step.
+    heading of every step. The setpoint is the constant ``psi_d`` or, with
+    ``use_table``, the reference of :func:`~coursekeeper.engine.batch.setpoint_table`.
     """
     n = omega_e.shape[1]
     p = _to_tuple(p_row, N_CONTROL_PARAMS)
@@ -127,16 +132,21 @@ def _truth_loop(kind, p_row, q_row, act_row, omega_e, cos_amp, sin_amp, phase, y
     max_angle = act[0]
     sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     prev = 0.0
+    ref0 = ref_h = ref1 = (psi_d, 0.0, 0.0)
     for k in range(n_steps):
         for c in range(3):
             fh[c], f1[c] = wave_table_advance(waves[c])
-        k1 = _loop_rates(kind, p, q, act, y, f0[0], f0[1], f0[2], psi_d)
+        if use_table:
+            ref0 = (sp_table[k, 0], sp_table[k, 3], sp_table[k, 6])
+            ref_h = (sp_table[k, 1], sp_table[k, 4], sp_table[k, 7])
+            ref1 = (sp_table[k, 2], sp_table[k, 5], sp_table[k, 8])
+        k1 = _loop_rates(kind, p, q, act, y, f0[0], f0[1], f0[2], ref0)
         sums = metric_accumulate(kind, p, (y[I_R], y[I_PSI], y[8], y[9], y[10]), k1[11], f0[2],
-                                 psi_d, prev, sums, k == 0, max_angle)
+                                 ref0[0], prev, sums, k == 0, max_angle)
         prev = k1[11]
-        k2 = _loop_rates(kind, p, q, act, _shift11(y, k1, h), fh[0], fh[1], fh[2], psi_d)
-        k3 = _loop_rates(kind, p, q, act, _shift11(y, k2, h), fh[0], fh[1], fh[2], psi_d)
-        k4 = _loop_rates(kind, p, q, act, _shift11(y, k3, dt), f1[0], f1[1], f1[2], psi_d)
+        k2 = _loop_rates(kind, p, q, act, _shift11(y, k1, h), fh[0], fh[1], fh[2], ref_h)
+        k3 = _loop_rates(kind, p, q, act, _shift11(y, k2, h), fh[0], fh[1], fh[2], ref_h)
+        k4 = _loop_rates(kind, p, q, act, _shift11(y, k3, dt), f1[0], f1[1], f1[2], ref1)
         y = _rk4_11(y, k1, k2, k3, k4, w)
         x0, x1 = controller_project(kind, p, y[9], y[10])
         y = (y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], x0, x1)
@@ -153,7 +163,9 @@ def _truth_loop(kind, p_row, q_row, act_row, omega_e, cos_amp, sin_amp, phase, y
             out_d[m] = f0[2]
         if trace:
             out_psi[k + 1] = y[I_PSI]
-    metric_finish(kind, p, act, (y[I_R], y[I_PSI], y[8], y[9], y[10]), f0[2], psi_d, prev, sums,
+    if use_table:
+        ref0 = (sp_table[n_steps, 0], sp_table[n_steps, 3], sp_table[n_steps, 6])
+    metric_finish(kind, p, act, (y[I_R], y[I_PSI], y[8], y[9], y[10]), f0[2], ref0, prev, sums,
                   max_angle, acc)
 
 
@@ -171,7 +183,7 @@ def _compiled(kind: int):
             _COMPILED["dispatcher"] = _jit.njit(_truth_loop, fastmath={"contract"})
         f1, f2, i64 = numba.float64[::1], numba.float64[:, ::1], numba.int64
         sig = (numba.types.literal(int(kind)), f1, f1, f1, f2, f2, f2, f2, f1, numba.float64,
-               numba.float64, i64, i64, i64, f2, f1, f1, numba.boolean, f1)
+               f2, numba.boolean, numba.float64, i64, i64, i64, f2, f1, f1, numba.boolean, f1)
         with _jit.inline_threshold():
             _COMPILED[kind] = _COMPILED["dispatcher"].compile(sig)
     return _COMPILED[kind]
@@ -179,6 +191,9 @@ def _compiled(kind: int):
 
 def _integrate_compiled(model, autopilot, waves, actuator, y_py, lag, i_xc, setpoint, dt,
                         n_steps, every, grid):
+    # setpoint: a float, or a schedule / reference (tabulated by setpoint_table)
+    from coursekeeper.engine.batch import setpoint_table
+
     """RK4 through :func:`_truth_loop`; states mapped from and to the Python layout.
 
     The loop's metric sums give ``grid.metrics``; it writes the heading trace, if
@@ -196,11 +211,14 @@ def _integrate_compiled(model, autopilot, waves, actuator, y_py, lag, i_xc, setp
     trace = grid.trace is not None
     out_psi = grid.trace if trace else np.zeros(0)
     arrays = tuple(np.ascontiguousarray(a, dtype=float) for a in waves)
+    use_table = callable(setpoint)
+    table = setpoint_table(setpoint, dt, n_steps) if use_table else np.zeros((1, 9))
+    psi_d = 0.0 if use_table else float(setpoint)
     _compiled(autopilot.kernel_kind)(
         int(autopilot.kernel_kind), np.ascontiguousarray(autopilot.kernel_params(), dtype=float),
         np.ascontiguousarray(model.kernel_params(), dtype=float),
         np.ascontiguousarray(actuator.kernel_params(), dtype=float), *arrays, y0,
-        float(setpoint), float(dt), int(n_steps), int(every), int(RESYNC_EVERY), out, d,
+        psi_d, table, use_table, float(dt), int(n_steps), int(every), int(RESYNC_EVERY), out, d,
         out_psi, trace, acc)
     grid.metrics = metrics_from_accumulators(acc, dt, n_steps,
                                              autopilot.kernel_kind in (KIND_ASMC_NDO, KIND_NDO))
@@ -214,7 +232,7 @@ def _integrate_compiled(model, autopilot, waves, actuator, y_py, lag, i_xc, setp
 
 def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None,
                    actuator=None, duration: float = 600.0, dt: float = 0.01,
-                   setpoint: float = 0.0, psi0: float = 0.0, output_dt: float | None = None,
+                   setpoint=0.0, psi0: float = 0.0, output_dt: float | None = None,
                    engine: str = "auto", heading_trace: bool | None = None):
     """Closed loop of an autopilot on the truth model (fixed-step RK4).
 
@@ -241,14 +259,18 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
         Rudder machinery (35 deg saturation by default).
     duration, dt, output_dt : float
         Run length, RK4 step and output interval, s.
-    setpoint, psi0 : float
-        Heading setpoint and initial heading, rad.
+    setpoint : float or callable
+        Heading setpoint, rad, or a schedule ``psi_d(t)``; a course-changing reference
+        (with ``rate`` and ``acceleration``, :func:`~coursekeeper.engine.batch.reference_functions`)
+        is fed forward as on the 1-DOF plant.
+    psi0 : float
+        Initial heading, rad.
     engine : {'auto', 'numba', 'numpy'}
         Compiled loop when possible (``auto``), required (``numba``), or the Python
         loop (``numpy``).
     heading_trace : bool, optional
         Keep the heading of every step for the step-response metrics (default: for
-        a heading change, ``setpoint != psi0``).
+        a heading change, ``setpoint != psi0`` or a schedule).
 
     Metrics are computed at every step ``dt`` whatever ``output_dt`` is: streamed
     by the compiled loop, folded a chunk at a time by the Python loop
@@ -260,7 +282,7 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
         With the signals of :func:`coursekeeper.engine.simulate.simulate` plus ``u``, ``v``
         (m/s), ``p`` (rad/s) and ``phi`` (rad).
     """
-    from coursekeeper.engine.batch import step_counts
+    from coursekeeper.engine.batch import reference_functions, step_counts
     from coursekeeper.ship.actuator import RudderActuator
     from coursekeeper.waves.wave_load import WaveLoad, stack_loads
 
@@ -276,7 +298,16 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
     lag = 1 if actuator.has_dynamics else 0
     y = np.concatenate([initial_state(model, psi0), np.zeros(lag), autopilot.initial_state()])
     i_xc = 8 + lag
-    setpoint = float(setpoint)
+    if callable(setpoint):
+        functions = reference_functions(setpoint)
+
+        def ref_of_t(t):
+            return tuple(np.asarray(f(t), dtype=float) for f in functions)
+    else:
+        constant = (finite("setpoint", setpoint), 0.0, 0.0)
+
+        def ref_of_t(t):
+            return tuple(np.full(np.shape(t), value) for value in constant)
 
     def waves(t):
         return np.array([sway(t), roll(t), yaw(t)])
@@ -284,13 +315,14 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
     def rhs(t, y, w):
         xc = y[i_xc:]
         r, psi = y[I_R], y[I_PSI]
-        cmd = autopilot.command(t, xc, psi, r, setpoint)
+        ref = tuple(float(v) for v in ref_of_t(t))
+        cmd = autopilot.command(t, xc, psi, r, *ref)
         applied = actuator.saturate(y[8] if lag else cmd)
         dy = np.empty_like(y)
         dy[:8] = four_dof_rhs(t, y[:8], np.concatenate([[applied], w]), model, q)
         if lag:
             dy[8] = actuator.derivative(y[8], cmd)
-        dy[i_xc:] = autopilot.derivative(t, xc, psi, r, setpoint, applied)
+        dy[i_xc:] = autopilot.derivative(t, xc, psi, r, ref[0], applied, ref[1], ref[2])
         return dy
 
     compiled = (engine != "numpy" and autopilot.kernel_kind is not None
@@ -300,14 +332,14 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
                          "(kernel_kind)")
     def signals_of(t, ys, ds):
         xc, r, psi = ys[:, i_xc:], ys[:, I_R], ys[:, I_PSI]
-        psi_d = np.full(len(t), setpoint)
-        cmd = np.asarray(autopilot.command(t, xc, psi, r, psi_d), dtype=float)
-        return loop_signals(psi, r, psi_d, cmd, actuator.saturate(ys[:, 8] if lag else cmd), ds,
-                            autopilot.diagnostics(t, xc, psi, r, psi_d),
+        ref = ref_of_t(np.asarray(t, dtype=float))
+        cmd = np.asarray(autopilot.command(t, xc, psi, r, *ref), dtype=float)
+        return loop_signals(psi, r, ref[0], cmd, actuator.saturate(ys[:, 8] if lag else cmd), ds,
+                            autopilot.diagnostics(t, xc, psi, r, *ref),
                             u=ys[:, I_U], v=ys[:, I_V], p=ys[:, I_P], phi=ys[:, I_PHI])
 
     if heading_trace is None:
-        heading_trace = setpoint != float(psi0)
+        heading_trace = callable(setpoint) or setpoint != float(psi0)
     grid = StepSamples(signals_of, y.size, actuator.max_angle, dt, n_steps, bool(heading_trace))
     if compiled:
         ys, ds = _integrate_compiled(model, autopilot, stack_loads((sway, roll, yaw)), actuator,

@@ -1,6 +1,10 @@
 """Measure course changes (10, 45, 90 deg) with a step setpoint and with the heading
 reference model, in calm water and in the paper's waves, for every autopilot.
 
+The reference is fed to the autopilots whole (heading, rate and acceleration: the laws
+feed the rate and acceleration forward) and, for comparison, as its heading only (a plain
+schedule ``psi_d(t)``: feedback-only tracking, as before the feedforward existed).
+
 Writes the markdown table of docs/course_changing.md to stdout::
 
     PYTHONPATH=src python tools/course_changing.py
@@ -23,6 +27,11 @@ NAMES = {"smc": "SMC", "asmc": "ASMC", "asmc_ndo": "ASMC+NDO", "pid": "PID"}
 
 def step_setpoint(change):
     return lambda t: change if t >= T0 else 0.0
+
+
+def heading_only(reference):
+    """The reference's heading as a plain schedule: no rate or acceleration to feed forward."""
+    return lambda t: reference(t)
 
 
 def measure(result, change, reference):
@@ -73,6 +82,8 @@ def main():
             for label, model in references.items() if change_deg else ():
                 sp = model.setpoint(0.0, change, t0=T0)
                 setpoints[label] = (sp, sp)
+                if label == "reference, 1 deg/s":
+                    setpoints["reference, 1 deg/s, heading only"] = (heading_only(sp), sp)
             for key, autopilot in scenario.autopilots.items():
                 for label, (sp, ref) in setpoints.items():
                     if change_deg == 0 and load is None:

@@ -24,8 +24,12 @@ A campaign file (TOML) names a grid and/or a random sample of run conditions::
 
 Condition keys: ``hs_m``, ``period_s``, ``spectrum``, ``heading_deg``, ``speed_kn``,
 ``seed`` (sea realisation), ``plant`` (``"1dof"`` eq 9 or ``"4dof"`` truth model),
-``controller`` (``smc``, ``asmc``, ``asmc_ndo``, ``pid``), ``max_angle_deg``, and
-controller settings as ``"<controller>.<key>"`` (for example ``"asmc_ndo.a"``).
+``controller`` (``smc``, ``asmc``, ``asmc_ndo``, ``pid``), ``max_angle_deg``,
+``wave_filter`` (true: every law steers on the wave filter's estimate), ``psi0_deg`` and
+``setpoint_deg`` (a course change; its rows then carry rise time, overshoot and settling
+time), ``reference_model`` (true: the change goes through the course-changing reference
+model, fed forward), and any setting as ``"<section>.<key>"`` (for example
+``"asmc_ndo.a"`` or ``"reference_model.turn_radius_m"``).
 
 The plan (the list of runs) is a pure function of the file, so an interrupted
 campaign resumes by running only the chunks whose files are missing, and the final
@@ -60,6 +64,8 @@ CONDITION_KEYS = {
     "heading_deg": ("sea", "heading_deg"), "speed_kn": ("vessel", "speed_kn"),
     "seed": ("sea", "seed"), "max_angle_deg": ("actuator", "max_angle_deg"),
     "wave_filter": ("wave_filter", "enabled"),
+    "psi0_deg": ("simulation", "psi0_deg"), "setpoint_deg": ("simulation", "setpoint_deg"),
+    "reference_model": ("reference_model", "enabled"),
 }
 PLANTS = ("1dof", "4dof")
 CAMPAIGN_KEYS = {"duration_s": 600.0, "dt_s": 0.01, "chunk_size": 50, "samples": 0, "seed": 0,
@@ -347,22 +353,28 @@ def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
     from coursekeeper.engine.batch import simulate_batch
     from coursekeeper.engine.simulate import simulate
     from coursekeeper.engine.truth_loop import simulate_truth
+    from coursekeeper.units import wrap_angle
 
     camp = campaign["campaign"]
     rows = {}
     groups = {}
     for run in runs:
         config, scenario, autopilot = _build_run(campaign, run)
-        if run["plant"] == "1dof" and autopilot.kernel_kind is None:  # e.g. wave-filtered
+        change = float(wrap_angle(scenario.setpoint_heading - scenario.psi0))
+        steering = {"psi0": scenario.psi0, "setpoint": scenario.setpoint}
+        # a course change keeps the heading of every step for its step-response metrics,
+        # so it runs alone (a batch keeps no trace: its memory stays bounded)
+        alone = change != 0.0 or autopilot.kernel_kind is None  # or e.g. wave-filtered
+        if run["plant"] == "1dof" and alone:
             res = simulate(scenario.plant, autopilot, load=scenario.load,
                            actuator=scenario.actuator, duration=camp["duration_s"],
-                           dt=camp["dt_s"], output_dt=camp["duration_s"])
-            rows[run["run_id"]] = {**run, **res.metrics()}
+                           dt=camp["dt_s"], output_dt=camp["duration_s"], **steering)
+            rows[run["run_id"]] = {**run, **res.metrics(step_change=change or None)}
         elif run["plant"] == "4dof":
             res = simulate_truth(scenario.truth, autopilot, loads=scenario.truth_loads,
-                                 actuator=scenario.actuator,
-                                 duration=camp["duration_s"], dt=camp["dt_s"])
-            rows[run["run_id"]] = {**run, **res.metrics()}
+                                 actuator=scenario.actuator, duration=camp["duration_s"],
+                                 dt=camp["dt_s"], output_dt=camp["duration_s"], **steering)
+            rows[run["run_id"]] = {**run, **res.metrics(step_change=change or None)}
         else:
             key = (run["controller"], config["actuator"]["max_angle_deg"])
             groups.setdefault(key, []).append((run, scenario, autopilot))

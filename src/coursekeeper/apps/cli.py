@@ -26,6 +26,9 @@ OPTION_KEYS = {
     "integrator": ("simulation", "integrator"), "setpoint": ("simulation", "setpoint_deg"),
     "rudder_limit": ("actuator", "max_angle_deg"), "plant": ("simulation", "plant"),
     "wave_filter": ("wave_filter", "enabled"),
+    "reference_model": ("reference_model", "enabled"),
+    "turn_rate": ("reference_model", "max_rate_deg_s"),
+    "turn_radius": ("reference_model", "turn_radius_m"),
 }
 
 
@@ -70,6 +73,17 @@ def _add_scenario_options(p):
     p.add_argument("--quiet", action="store_true", help="no progress messages")
 
 
+def _add_reference_options(p, text):
+    p.add_argument("--reference-model", dest="reference_model", action="store_const",
+                   const=True, help=text)
+    p.add_argument("--turn-rate", dest="turn_rate", type=float,
+                   help="reference model's turn-rate limit, deg/s (reference_model."
+                   "max_rate_deg_s, default 1)")
+    p.add_argument("--turn-radius", dest="turn_radius", type=float,
+                   help="reference model's turn radius, m (replaces --turn-rate: "
+                   "rate = speed / radius)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``coursekeeper`` command and its subcommands (``paper``,
     ``simulate``, ``campaign``, ``manoeuvres``, ``autopilot``, ``shipsim`` ...)."""
@@ -88,6 +102,9 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--wave-filter", dest="wave_filter", action="store_const", const=True,
                      help="feed every autopilot the wave filter's LF heading and rate "
                      "([wave_filter] settings; docs/wave_filter.md)")
+    _add_reference_options(sim, "turn to --setpoint through the course-changing reference "
+                           "model instead of a step ([reference_model] settings; "
+                           "docs/course_changing.md)")
     camp = sub.add_parser("campaign", help="many runs over a grid/random sample of conditions "
                           "(resumable; local or Dask)")
     camp.add_argument("config", help="campaign TOML file")
@@ -129,6 +146,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--wave-filter", dest="wave_filter", action="store_true",
                     help="steer on the wave filter's LF heading and rate ([wave_filter] "
                     "settings of --config; docs/wave_filter.md)")
+    _add_reference_options(ap, "turn to each new setpoint (an accepted HSC) through the "
+                           "course-changing reference model, which the law feeds forward "
+                           "([reference_model] settings of --config)")
     ap.add_argument("--setpoint", type=float, help="heading setpoint, deg true (default: the "
                     "heading when it engages; an accepted HSC overrides)")
     ap.add_argument("--rate", type=float, default=20.0, help="control rate, Hz (default 20)")
@@ -295,7 +315,7 @@ def _cmd_simulate(args, say):
     with OutputFolder(args.out, "simulate", overwrite=args.overwrite) as staging:
         results = run_scenario(scenario, progress=say)
         metrics = controller_metrics(results)
-        step = float(wrap_angle(scenario.setpoint - scenario.psi0))  # 350 deg is -10
+        step = float(wrap_angle(scenario.setpoint_heading - scenario.psi0))  # 350 deg is -10
         if step != 0.0:
             for name, res in results.items():
                 m = res.metrics(step_change=step)
@@ -492,6 +512,7 @@ def _cmd_autopilot(args, say):
         default_config,
         load_config,
         make_autopilot,
+        make_heading_reference,
         merge,
         validate,
     )
@@ -502,6 +523,11 @@ def _cmd_autopilot(args, say):
     config = validate(load_config(args.config) if args.config else default_config())
     if args.wave_filter:
         config = validate(merge(config, {"wave_filter": {"enabled": True}}))
+    reference = {key: value for key, value in (
+        ("enabled", args.reference_model), ("max_rate_deg_s", args.turn_rate),
+        ("turn_radius_m", args.turn_radius)) if value is not None}
+    if reference:
+        config = validate(merge(config, {"reference_model": reference}))
     if args.controller not in CONTROLLER_NAMES:
         raise UsageError(f"--controller must be one of {', '.join(CONTROLLER_NAMES)}, got "
                          f"{args.controller!r}")
@@ -515,7 +541,8 @@ def _cmd_autopilot(args, say):
         ("heading", args.heading_talker, "--heading-talker"),
         ("yaw_rate", args.rate_talker, "--rate-talker"),
         ("rudder", args.rudder_talker, "--rudder-talker")) if text is not None}
-    design = build_scenario(config).plant  # the design model of the configured vessel
+    scenario = build_scenario(config)
+    design = scenario.plant  # the design model of the configured vessel
     law = make_autopilot(args.controller, config, design)
     if args.rate * law.max_step < 0.5:
         say(f"warning: observer gain {1 / law.max_step:g} 1/s at {args.rate:g} Hz "
@@ -525,6 +552,7 @@ def _cmd_autopilot(args, say):
     pilot = nmea.NmeaAutopilot(law, setpoint=setpoint, timeout=args.timeout, design=design,
                                max_angle=float(np.deg2rad(config["actuator"]["max_angle_deg"])),
                                accept_hsc=args.accept_hsc, talkers=talkers,
+                               reference=make_heading_reference(config, scenario.vessel.speed),
                                max_rate=None if args.max_rot is None
                                else float(np.deg2rad(args.max_rot)) / 60.0)
     last, changes = [-1.0], [0]

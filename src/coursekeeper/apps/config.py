@@ -255,6 +255,19 @@ SCHEMA = {
         "ki": (None, _optional(_in(0.0, 1e6))),
         "kd": (None, _optional(_in(0.0, 1e6))),
     },
+    # The course-changing reference model (autopilots.reference_model, docs/course_changing.md):
+    # a change of setpoint (simulation.setpoint_deg != psi0_deg, an NMEA HSC or --setpoint)
+    # is turned through it, at most max_rate_deg_s (or speed / turn_radius_m when that is
+    # given) and max_acceleration_deg_s2, and the autopilots feed its rate and acceleration
+    # forward. Disabled: a change is a step of the setpoint.
+    "reference_model": {
+        "enabled": (False, _bool),
+        "omega_rad_s": (0.2, _in(0.001, 5.0)),
+        "zeta": (1.0, _in(0.1, 10.0)),
+        "max_rate_deg_s": (1.0, _in(0.0, 30.0, low_open=True)),
+        "max_acceleration_deg_s2": (0.5, _in(0.0, 30.0, low_open=True)),
+        "turn_radius_m": (None, _optional(_in(1.0, 1e5))),
+    },
     # The wave filter (autopilots.wave_filter, docs/wave_filter.md): every autopilot is fed
     # the LF heading and rate of a Kalman filter instead of the measurements. Without
     # peak_frequency_rad_s, w0 is the encounter frequency of the spectrum peak.
@@ -605,8 +618,11 @@ class Scenario:
         Run length, integration step and stored sample step, s.
     integrator : str
         ``"rk4"`` or ``"solve_ivp"``.
-    psi0, setpoint : float
-        Initial heading and heading setpoint, rad.
+    psi0 : float
+        Initial heading, rad.
+    setpoint : float or ReferenceSetpoint
+        Heading setpoint, rad, or the course change through the reference model
+        (:func:`make_setpoint`).
     truth : FourDofVessel or None
         The surge-sway-roll-yaw truth model when ``simulation.plant = "4dof"``.
     truth_loads : dict of str to WaveLoad or None
@@ -626,9 +642,16 @@ class Scenario:
     output_dt: float
     integrator: str
     psi0: float
-    setpoint: float
+    setpoint: object  # float, rad, or a ReferenceSetpoint (make_setpoint)
     truth: FourDofVessel | None = None
     truth_loads: dict | None = None
+
+    @property
+    def setpoint_heading(self) -> float:
+        """The commanded heading, rad: the setpoint, or where the reference model's turn ends."""
+        import math
+
+        return float(self.setpoint(math.inf) if callable(self.setpoint) else self.setpoint)
 
     @property
     def simulated_plant(self):
@@ -695,6 +718,62 @@ def wave_filter_peak_frequency(config: dict) -> float:
         raise ConfigError([f"the spectrum peak is met at {w0:.3g} rad/s (following seas at "
                            "the wave speed): set wave_filter.peak_frequency_rad_s"])
     return w0
+
+
+def make_heading_reference(config: dict, speed: float):
+    """The configured course-changing reference model, or None when
+    ``reference_model.enabled`` is false.
+
+    Parameters
+    ----------
+    config : dict
+        A checked configuration; its ``[reference_model]`` section gives the settings.
+    speed : float
+        Ship speed, m/s (for a ``turn_radius_m`` setting: ``r_max = U / R``).
+
+    Returns
+    -------
+    HeadingReference or None
+        :class:`~coursekeeper.autopilots.reference_model.HeadingReference`, radians inside.
+    """
+    import math
+
+    rm = config.get("reference_model", {})
+    if not rm.get("enabled", False):
+        return None
+    from coursekeeper.autopilots.reference_model import HeadingReference, turn_rate_for_radius
+
+    max_rate = (math.radians(rm["max_rate_deg_s"]) if rm.get("turn_radius_m") is None
+                else turn_rate_for_radius(speed, rm["turn_radius_m"]))
+    return HeadingReference(rm["omega_rad_s"], rm["zeta"], max_rate=max_rate,
+                            max_acceleration=math.radians(rm["max_acceleration_deg_s2"]))
+
+
+def make_setpoint(config: dict, speed: float):
+    """The run's setpoint: ``simulation.setpoint_deg`` as a number (rad), or, with the
+    reference model enabled and a change from ``psi0_deg``, the turn to it from t = 0 as a
+    :class:`~coursekeeper.autopilots.reference_model.ReferenceSetpoint` (heading, rate and
+    acceleration, which the autopilots feed forward).
+
+    Parameters
+    ----------
+    config : dict
+        A checked configuration.
+    speed : float
+        Ship speed, m/s (for a turn radius).
+
+    Returns
+    -------
+    float or ReferenceSetpoint
+    """
+    import math
+
+    sim = config["simulation"]
+    psi0, target = math.radians(sim["psi0_deg"]), math.radians(sim["setpoint_deg"])
+    reference = make_heading_reference(config, speed)
+    if reference is None or target == psi0:
+        return target
+    return reference.setpoint(psi0, target, t0=0.0, dt=min(sim["dt_s"], 0.05))
 
 
 def make_wave_filter(config: dict, design):
@@ -820,7 +899,7 @@ def build_scenario(config: dict) -> Scenario:
         load=loads["yaw"], truth=truth, truth_loads=None if truth is None else loads,
         actuator=actuator, autopilots=autopilots, duration=sim["duration_s"], dt=sim["dt_s"],
         output_dt=sim["output_dt_s"], integrator=sim["integrator"],
-        psi0=np.deg2rad(sim["psi0_deg"]), setpoint=np.deg2rad(sim["setpoint_deg"]),
+        psi0=np.deg2rad(sim["psi0_deg"]), setpoint=make_setpoint(config, vessel.speed),
     )
 
 
@@ -828,6 +907,7 @@ __all__ = ["MAX_OBSERVER_A_DT", "is_own_ship", "CONTROLLER_NAMES", "FINITE", "MA
            "MAX_CONFIG_BYTES", "MAX_STORED_VALUES", "MAX_WORK", "POSITIVE", "SCHEMA",
            "SIGNALS_PER_CONTROLLER", "WORK_RATE", "ConfigError", "Scenario", "build_scenario",
            "default_config", "disturbance_source", "dumps_config", "load_config",
-           "make_autopilot", "merge", "paper_config", "read_toml", "reference_table",
+           "make_autopilot", "make_heading_reference", "make_setpoint", "merge", "paper_config",
+           "read_toml", "reference_table",
            "run_size_problems", "validate", "make_wave_filter",
            "wave_filter_peak_frequency"]

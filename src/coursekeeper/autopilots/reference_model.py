@@ -28,10 +28,13 @@ A command is taken the short way round: the change is ``wrap_angle(psi_command -
 reference heading itself is continuous (not wrapped): it ends at the command modulo 2 pi.
 
 Use in the simulator: :meth:`HeadingReference.setpoint` gives a
-:class:`ReferenceSetpoint`, a callable ``psi_d(t)`` for a course change at ``t0`` that
-:func:`coursekeeper.engine.simulate.simulate` takes as its ``setpoint``. The autopilots
-then track the reference heading only; feeding ``r_d`` and ``rdot_d`` forward into the
-sliding surface is a later step (the autopilot laws are unchanged).
+:class:`ReferenceSetpoint`, a callable ``psi_d(t)`` with ``rate(t)`` and
+``acceleration(t)`` for a course change at ``t0`` that
+:func:`coursekeeper.engine.simulate.simulate` (and the batch and 4-DOF simulators) take as
+their ``setpoint``: the autopilots track the reference and feed its rate and acceleration
+forward (:mod:`coursekeeper.autopilots.smc`, :mod:`coursekeeper.autopilots.pid`). In real
+time, :meth:`HeadingReference.step` gives ``(psi_d, r_d, rdot_d)`` for
+:meth:`coursekeeper.autopilots.base.Autopilot.step` (the NMEA autopilot's ``reference``).
 
 References
 ----------

@@ -52,6 +52,7 @@ import numpy as np
 import pynmea2
 
 from coursekeeper.autopilots.base import Autopilot
+from coursekeeper.autopilots.reference_model import HeadingReference
 from coursekeeper.autopilots.wave_filter import WaveFilter, WaveFilteredAutopilot
 from coursekeeper.ship.steering import SteeringModel
 from coursekeeper.units import wrap_angle
@@ -443,6 +444,16 @@ class NmeaAutopilot:
         then steers on its LF heading and rate (``autopilot`` is wrapped in a
         :class:`~coursekeeper.autopilots.wave_filter.WaveFilteredAutopilot`, held in
         :attr:`autopilot`); the alarms still judge the measured heading.
+    reference : HeadingReference, optional
+        A course-changing reference model
+        (:class:`~coursekeeper.autopilots.reference_model.HeadingReference`): each new
+        setpoint (``HSC``, or the one given) is then reached along its reference heading,
+        at its turn-rate and turn-acceleration limits, and the law gets the reference's
+        heading, rate and acceleration (fed forward). The reference starts from the
+        measured heading whenever the autopilot engages. Without it a new setpoint is a
+        step. With it the off-heading alarm and :meth:`heading_error` judge the heading
+        against the reference heading (during a turn the setpoint is expected to be
+        far).
     """
 
     def __init__(self, autopilot: Autopilot, *, max_angle: float = np.deg2rad(35.0),
@@ -452,11 +463,14 @@ class NmeaAutopilot:
                  max_rate: float | None = None, rudder_range: float | None = None,
                  design: SteeringModel | None = None, rate_check_window: float = 4.0,
                  rate_tolerance: float = 12.0 * ROT_UNIT, hsc_alarm_time: float = 10.0,
-                 wave_filter: WaveFilter | None = None):
+                 wave_filter: WaveFilter | None = None, reference: HeadingReference | None = None):
         if not isinstance(autopilot, Autopilot):
             raise InputError(f"autopilot must be an Autopilot, got {autopilot!r}")
         if wave_filter is not None:
             autopilot = WaveFilteredAutopilot(autopilot, wave_filter)
+        if reference is not None and not isinstance(reference, HeadingReference):
+            raise InputError(f"reference must be a HeadingReference or None, got {reference!r}")
+        self.reference = reference
         if not _is_talker(talker):
             raise InputError(f"talker must be two letters, got {talker!r}")
         if source not in ("B", "P", "S", "C", "E", "W"):
@@ -491,6 +505,9 @@ class NmeaAutopilot:
         self.autopilot.reset()
         self._latest = {q: (None, -math.inf) for q in QUANTITIES}  # value, receive time
         self.setpoint = self._given_setpoint
+        self.reference_heading = None
+        """The reference model's heading, rad (None without a reference model or before
+        it engages)."""
         self.engaged = False
         self._last_order = -math.inf
         self.last_order = None
@@ -655,13 +672,21 @@ class NmeaAutopilot:
             return None
         if self.setpoint is None:
             self.setpoint = psi  # heading hold on engage
-        if self.engaged and not 0.0 <= t - self._last_order <= self.timeout:
+        paused = self.engaged and not 0.0 <= t - self._last_order <= self.timeout
+        if paused:
             self.autopilot.reset()  # no catching up on a long pause: that could take minutes
+        if self.reference is not None and (paused or not self.engaged):
+            self.reference.reset(psi)  # a turn starts from the heading the ship has
         self.engaged = True
         self._last_order = t
         self._status = "steering"
         rudder = self._fresh("rudder", t)
-        cmd = self.autopilot.step(t, psi, r, self.setpoint, delta_applied=rudder)
+        ref = (self.setpoint, 0.0, 0.0)
+        if self.reference is not None:
+            ref = self.reference.step(t, self.setpoint)
+            self.reference_heading = ref[0]
+        cmd = self.autopilot.step(t, psi, r, ref[0], delta_applied=rudder, r_d=ref[1],
+                                  rdot_d=ref[2])
         if not math.isfinite(cmd):  # never send a non-number to the steering gear
             self._status = "controller fault"
             self.autopilot.reset()
@@ -738,7 +763,8 @@ class NmeaAutopilot:
 
     def heading_error(self, t: float) -> float | None:
         """Wrapped heading error ``psi - psi_d``, rad (None without a fresh heading or
-        setpoint).
+        setpoint); with a reference model, from the reference heading while it is
+        engaged.
 
         Parameters
         ----------
@@ -748,7 +774,10 @@ class NmeaAutopilot:
         psi = self._fresh("heading", t)
         if psi is None or self.setpoint is None:
             return None
-        return float(wrap_angle(psi - self.setpoint))
+        target = self.setpoint
+        if self.reference is not None and self.engaged and self.reference_heading is not None:
+            target = self.reference_heading
+        return float(wrap_angle(psi - target))
 
     def measurements(self, t: float) -> dict:
         """The fresh, valid readings at time ``t``: ``heading`` (rad), ``yaw_rate``

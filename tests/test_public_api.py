@@ -79,3 +79,27 @@ def test_module_declares_all(name):
                 if not n.startswith("_") and (inspect.isfunction(obj) or inspect.isclass(obj))
                 and obj.__module__ == name and obj.__name__ == n and n not in module.__all__]
     assert unlisted == [], f"{name} defines public names not in __all__: {unlisted}"
+
+
+def test_command_line_start_is_light():
+    """``coursekeeper --help`` (and the first line of any command) imports none of the slow
+    modules: the package re-exports lazily (numerics/lazy.py) and the heavy imports sit
+    where they are used (scipy's optimisers and integrators, statistics, plotting)."""
+    slow = ("numba", "matplotlib", "scipy.stats", "scipy.optimize", "scipy.integrate",
+            "coursekeeper.waves", "coursekeeper.engine")
+    code = ("import json, sys; import coursekeeper.apps.cli as cli; cli.build_parser(); "
+            f"print(json.dumps([m for m in {slow!r} if m in sys.modules]))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert json.loads(out.stdout) == []
+
+
+def test_lazy_names_resolve_once_and_are_listed():
+    import coursekeeper.waves as waves
+
+    assert "strip_wave_load" in dir(waves)
+    from coursekeeper.waves.strip import strip_wave_load
+    assert waves.strip_wave_load is strip_wave_load
+    assert "strip_wave_load" in vars(waves)  # cached after the first lookup
+    with pytest.raises(AttributeError, match="no attribute 'nonsense'"):
+        waves.nonsense  # noqa: B018

@@ -14,20 +14,7 @@ any optional dependency (pynmea2, gymnasium, capytaine, dask).
 
 __version__ = "0.2.0"
 
-from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
-from coursekeeper.autopilots.pid import PIDAutopilot
-from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
-from coursekeeper.engine.batch import BatchResult, simulate_batch
-from coursekeeper.engine.results import SimulationResult
-from coursekeeper.engine.simulate import simulate
-from coursekeeper.ship.hull import naval_vessel_sections
-from coursekeeper.ship.vessel import NAVAL_VESSEL, Vessel
-from coursekeeper.units import wrap_angle
-from coursekeeper.validation import InputError
-from coursekeeper.waves.rao import rao_wave_load
-from coursekeeper.waves.sea import realise
-from coursekeeper.waves.spectra import SeaState
-from coursekeeper.waves.strip import strip_wave_load
+from coursekeeper.numerics.lazy import lazy_exports  # noqa: E402
 
 __all__ = [
     "NAVAL_VESSEL", "AdaptiveSlidingModeAutopilot", "AsmcNdoAutopilot", "BatchResult",
@@ -35,3 +22,23 @@ __all__ = [
     "Vessel", "__version__", "naval_vessel_sections", "rao_wave_load", "realise", "simulate",
     "simulate_batch", "strip_wave_load", "wrap_angle",
 ]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "AsmcNdoAutopilot": "coursekeeper.autopilots.ndo",
+    "PIDAutopilot": "coursekeeper.autopilots.pid",
+    "AdaptiveSlidingModeAutopilot": "coursekeeper.autopilots.smc",
+    "SlidingModeAutopilot": "coursekeeper.autopilots.smc",
+    "BatchResult": "coursekeeper.engine.batch",
+    "simulate_batch": "coursekeeper.engine.batch",
+    "SimulationResult": "coursekeeper.engine.results",
+    "simulate": "coursekeeper.engine.simulate",
+    "naval_vessel_sections": "coursekeeper.ship.hull",
+    "NAVAL_VESSEL": "coursekeeper.ship.vessel",
+    "Vessel": "coursekeeper.ship.vessel",
+    "wrap_angle": "coursekeeper.units",
+    "InputError": "coursekeeper.validation",
+    "rao_wave_load": "coursekeeper.waves.rao",
+    "realise": "coursekeeper.waves.sea",
+    "SeaState": "coursekeeper.waves.spectra",
+    "strip_wave_load": "coursekeeper.waves.strip",
+})

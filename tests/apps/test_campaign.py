@@ -185,3 +185,30 @@ def test_every_grid_combination_is_checked_before_any_run(tmp_path):
                  {"controller": ["asmc"], "asmc.eta0": [5.0, 50.0]}):
         with pytest.raises(ConfigError, match="is not valid"):
             validate_campaign({"campaign": {"duration_s": 2.0}, "grid": grid})
+
+
+def test_runs_built_together_equal_runs_built_alone():
+    """The chunk builder shares what runs of one scenario shape share (configuration, sea
+    state, frequencies and amplitudes) and draws each run's phases from its own seed: the
+    rows equal those of every run built and simulated alone, to the last bit."""
+    from coursekeeper.apps.campaign import run_chunk
+
+    camp = validate_campaign({
+        "campaign": {"duration_s": 5.0, "dt_s": 0.05, "uncertainty": 0.2, "seed": 3,
+                     "samples": 2},
+        "grid": {"controller": ["asmc", "pid"], "seed": [1, 2, 3], "heading_deg": [90.0, 135.0],
+                 "sea.disturbance": ["strip", "rao"], "wave_filter": [False, True]},
+        "random": {"hs_m": [1.0, 5.0], "seed": [1, 9]}})
+    runs = plan_runs(camp)
+    together = run_chunk(camp, runs)
+    alone = [run_chunk(camp, [run])[0] for run in runs]
+    assert together == alone
+    assert len({r["psi_rms_deg"] for r in together}) == len(runs)  # every run its own sea
+
+
+def test_summary_keeps_conditions_apart():
+    """Runs that differ in a condition or a setting are never pooled."""
+    base = {"controller": "asmc", "plant": "1dof", "psi_rms_deg": 1.0, "yaw_cost": 1.0,
+            "rudder_cost": 1.0, "delta_rms_deg": 1.0, "saturated_fraction": 0.0}
+    rows = [{**base, "wave_filter": w, "asmc.k": k} for w in (False, True) for k in (0.1, 0.2)]
+    assert len(summarise(rows)) == 4

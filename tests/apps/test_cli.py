@@ -390,3 +390,15 @@ def test_env_bench_reports_rates_and_ratios_against_pendulum(capsys, monkeypatch
     monkeypatch.setattr(bench, "run_env_benchmark", lambda: {"rates": {}})
     assert main(["bench", "--env", "--json"]) == 0
     assert json.loads(capsys.readouterr().out) == {"rates": {}}
+
+
+def test_campaign_bench_reports_the_ratio_to_the_bare_engine(capsys):
+    from coursekeeper.apps import bench
+
+    doc = bench.run_campaign_benchmark(runs=3, duration=1.0, dt=0.05, chunk_size=2,
+                                       four_dof_runs=1)
+    assert set(doc["seconds"]) == {"campaign_1dof", "engine_1dof", "campaign_4dof"}
+    assert doc["ratios"]["campaign_over_engine"] == pytest.approx(
+        doc["seconds"]["campaign_1dof"] / doc["seconds"]["engine_1dof"], rel=0.1)  # rounded s
+    assert doc["machine"]["cores"] >= 1
+    assert main(["bench", "--campaign", "--runs", "0"]) == 2

@@ -12,7 +12,8 @@
   in steps of ``dt`` per second of wall time;
 
 and reports the ratios, the peak resident memory and the machine, as one JSON-ready
-dict. :func:`measure_memory` runs a metrics-only batch in a fresh process and
+dict. :func:`run_campaign_benchmark` times a campaign end to end against the bare batch
+engine on the same runs. :func:`measure_memory` runs a metrics-only batch in a fresh process and
 returns its peak resident memory.
 
 :func:`run_env_benchmark` times the Gymnasium environment against Gymnasium's
@@ -338,6 +339,95 @@ def run_env_benchmark(steps: int = 3000, num_envs: int = 64, rounds: int = 5,
             "machine": machine_info()}
 
 
+def run_campaign_benchmark(runs: int = 5000, duration: float = 60.0, dt: float = 0.01,
+                           controller: str = "asmc_ndo", chunk_size: int = 250,
+                           four_dof_runs: int = 20) -> dict:
+    """A campaign end to end against the bare batch engine on the same runs, in one process.
+
+    The campaign is ``runs`` sea seeds of the paper's sea under ``controller`` on eq 9
+    (:func:`coursekeeper.apps.campaign.run_campaign` into a temporary folder: planning,
+    building every run, the engine chunk by chunk, chunk files, tables, figures). The bare
+    engine is one :func:`~coursekeeper.engine.batch.simulate_batch` of the same plants,
+    autopilots and loads (built beforehand, not timed), metrics only. Both run warm (the
+    kernels compiled by a small campaign first). The 4-DOF case times ``four_dof_runs``
+    truth-model runs of the same campaign (``plant = "4dof"``) for its ship-steps per second.
+
+    Parameters
+    ----------
+    runs : int
+        Runs of the 1-DOF campaign.
+    duration : float
+        Length of each run, s.
+    dt : float
+        RK4 step, s.
+    controller : str
+        The autopilot of every run.
+    chunk_size : int
+        Runs per campaign chunk (one batch of the engine each).
+    four_dof_runs : int
+        Runs of the 4-DOF timing.
+
+    Returns
+    -------
+    dict
+        ``seconds`` (campaign, bare engine, 4-DOF campaign), ``ship_steps_per_s``,
+        ``ratios`` (campaign over bare engine, with the issue-15 target of at most 2; 4-DOF
+        over 1-DOF ship-steps per second, target at least 1/3), settings and the machine.
+    """
+    import tempfile
+    from pathlib import Path
+
+    from coursekeeper.apps.campaign import _RunBuilder, plan_runs, run_campaign, validate_campaign
+
+    def campaign_of(n, plant="1dof"):
+        return validate_campaign({
+            "campaign": {"duration_s": duration, "dt_s": dt, "chunk_size": chunk_size},
+            "grid": {"controller": [controller], "plant": [plant],
+                     "seed": list(range(1, n + 1))}})
+
+    def timed_campaign(camp):
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            run_campaign(camp, Path(tmp) / "campaign", progress=False)
+            return time.perf_counter() - t0
+
+    timed_campaign(campaign_of(2))  # warm: compiled kernels, imports, figure fonts
+    camp = campaign_of(runs)
+    builder = _RunBuilder(camp)
+    built = [builder.build(run) for run in plan_runs(camp)]
+    scenario = built[0][1]
+    batch.simulate_batch([s.plant for _, s, _ in built[:2]], [a for _, _, a in built[:2]],
+                         loads=[s.load for _, s, _ in built[:2]], actuator=scenario.actuator,
+                         duration=duration, dt=dt, output="metrics")
+    t0 = time.perf_counter()
+    batch.simulate_batch([s.plant for _, s, _ in built], [a for _, _, a in built],
+                         loads=[s.load for _, s, _ in built], actuator=scenario.actuator,
+                         duration=duration, dt=dt, output="metrics")
+    engine_s = time.perf_counter() - t0
+    del built
+    campaign_s = timed_campaign(camp)
+    timed_campaign(campaign_of(1, "4dof"))
+    four_s = timed_campaign(campaign_of(four_dof_runs, "4dof"))
+    steps = int(round(duration / dt))
+    rates = {"campaign_1dof": runs * steps / campaign_s, "engine_1dof": runs * steps / engine_s,
+             "campaign_4dof": four_dof_runs * steps / four_s}
+    def sig(x):  # four significant digits: the noise of a shared machine is larger
+        return float(f"{x:.4g}")
+
+    return {"seconds": {"campaign_1dof": sig(campaign_s), "engine_1dof": sig(engine_s),
+                        "campaign_4dof": sig(four_s)},
+            "ship_steps_per_s": {k: round(v) for k, v in rates.items()},
+            "ratios": {"campaign_over_engine": round(campaign_s / engine_s, 3),
+                       "four_dof_over_one_dof_ship_steps": round(
+                           rates["campaign_4dof"] / rates["engine_1dof"], 4)},
+            "targets": {"campaign_over_engine": "<= 2",
+                        "four_dof_over_one_dof_ship_steps": ">= 0.333"},
+            "settings": {"runs": runs, "duration_s": duration, "dt_s": dt,
+                         "controller": controller, "chunk_size": chunk_size,
+                         "four_dof_runs": four_dof_runs},
+            "machine": machine_info()}
+
+
 def measure_memory(ships: int = 100_000, duration: float = 600.0, components: int = 60,
                    dt: float = 0.01) -> dict:
     """Peak resident memory (MB) of a metrics-only ASMC+NDO batch, in a fresh process.
@@ -363,5 +453,6 @@ def measure_memory(ships: int = 100_000, duration: float = 600.0, components: in
 
 
 __all__ = ["machine_info", "make_loads", "measure_memory", "peak_rss_mb", "run_benchmark",
+           "run_campaign_benchmark",
            "run_env_benchmark",
            "time_batch"]

@@ -322,8 +322,13 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 
 # --- running ------------------------------------------------------------------------------
+_NOT_SCENARIO = ("run_id", "seed", "controller", "design_a1_factor", "design_a2_factor",
+                 "design_a3_factor", "design_a4_factor")
+"""Run keys that do not change a scenario's vessel, sea state, plant or actuator."""
+
+
 def _build_run(campaign: dict, run: dict):
-    """Plant, design model, autopilot, loads and actuator of one run (SI objects)."""
+    """Configuration, scenario and autopilot of one run (SI objects), built alone."""
     from coursekeeper.apps.config import build_scenario, make_autopilot
 
     config = run_config(campaign, run)
@@ -332,6 +337,57 @@ def _build_run(campaign: dict, run: dict):
     design = scenario.plant.scaled(*f)  # the controller's model, with its errors
     autopilot = make_autopilot(run["controller"], config, design)
     return config, scenario, autopilot
+
+
+class _RunBuilder:
+    """Builds the runs of a chunk, sharing what runs of one scenario shape share.
+
+    Runs that differ only in their sea seed, controller and design-error factors share a
+    configuration, vessel, plant, actuator and sea state: those are built once. Each run
+    then draws its own realisation from its own seed; when its frequencies and amplitudes
+    are the shape's (fixed-frequency seas: only the phases are random, eqs 11-12), its loads
+    are the shape's with its phases (every wave-load source is ``C_i, S_i`` of the
+    component amplitude times a transfer function, and the phase ``eps_i``, eq 14), the
+    same numbers a build of its own gives; otherwise the run is built alone.
+    """
+
+    def __init__(self, campaign: dict):
+        self.campaign = campaign
+        self._shapes = {}
+        self._autopilots = {}
+
+    def build(self, run: dict):
+        """``(config, scenario, autopilot)`` of ``run`` (:func:`_build_run`'s numbers; the
+        configuration of a shared shape keeps the first run's ``sea.seed``)."""
+        from dataclasses import replace
+
+        from coursekeeper.apps.config import make_autopilot
+        from coursekeeper.waves.sea import realise
+
+        key = json.dumps({k: v for k, v in run.items() if k not in _NOT_SCENARIO},
+                         sort_keys=True)
+        if key not in self._shapes:
+            config, scenario, autopilot = _build_run(self.campaign, run)
+            self._shapes[key] = (config, scenario)
+            return config, scenario, autopilot
+        config, shape = self._shapes[key]
+        components = realise(shape.sea, np.random.default_rng(run["seed"]))
+        if not (np.array_equal(components.omega, shape.components.omega)
+                and np.array_equal(components.amplitude, shape.components.amplitude)):
+            return _build_run(self.campaign, run)
+
+        def own(load):
+            return replace(load, phase=components.phase)
+
+        scenario = replace(shape, components=components, load=own(shape.load),
+                           truth_loads=None if shape.truth_loads is None else
+                           {k: own(v) for k, v in shape.truth_loads.items()})
+        f = tuple(run[f"design_a{j}_factor"] for j in range(1, 5))
+        law = (key, run["controller"], f)  # the simulators never touch its real-time memory
+        if law not in self._autopilots:
+            self._autopilots[law] = make_autopilot(run["controller"], config,
+                                                   scenario.plant.scaled(*f))
+        return config, scenario, self._autopilots[law]
 
 
 def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
@@ -358,8 +414,9 @@ def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
     camp = campaign["campaign"]
     rows = {}
     groups = {}
+    builder = _RunBuilder(campaign)
     for run in runs:
-        config, scenario, autopilot = _build_run(campaign, run)
+        config, scenario, autopilot = builder.build(run)
         change = float(wrap_angle(scenario.setpoint_heading - scenario.psi0))
         steering = {"psi0": scenario.psi0, "setpoint": scenario.setpoint}
         # a course change keeps the heading of every step for its step-response metrics,
@@ -557,7 +614,9 @@ def _csv(rows, columns) -> str:
 SUMMARY_METRICS = ("psi_rms_deg", "yaw_cost", "rudder_cost", "delta_rms_deg",
                    "saturated_fraction")
 CONDITION_COLUMNS = ("plant", "controller", "spectrum", "hs_m", "period_s", "heading_deg",
-                     "speed_kn", "max_angle_deg")
+                     "speed_kn", "max_angle_deg", "wave_filter", "psi0_deg", "setpoint_deg",
+                     "reference_model")
+"""Columns that tell conditions apart in the summary (with every ``section.key`` setting)."""
 
 
 def summarise(rows: list[dict]) -> list[dict]:
@@ -571,9 +630,10 @@ def summarise(rows: list[dict]) -> list[dict]:
     rows : list of dict
         Rows of ``runs.csv``.
     """
-    from scipy import stats
+    from scipy.special import stdtrit  # the t quantile, without scipy.stats (2.7 s to import)
 
-    keys = [c for c in CONDITION_COLUMNS if any(c in r for r in rows)]
+    settings = sorted({k for r in rows for k in r if "." in k})  # e.g. asmc_ndo.a
+    keys = [c for c in CONDITION_COLUMNS if any(c in r for r in rows)] + settings
     groups = {}
     for r in rows:
         groups.setdefault(tuple(r.get(k) for k in keys), []).append(r)
@@ -587,7 +647,7 @@ def summarise(rows: list[dict]) -> list[dict]:
         for m in SUMMARY_METRICS:
             v = np.array([r[m] for r in members], dtype=float)
             mean = float(v.mean())
-            half = (float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / np.sqrt(v.size))
+            half = (float(stdtrit(v.size - 1, 0.975) * v.std(ddof=1) / np.sqrt(v.size))
                     if v.size > 1 else float("nan"))
             row[f"{m}_mean"], row[f"{m}_ci95"] = mean, half
         out.append(row)

@@ -240,6 +240,11 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--duration", type=float, default=60.0)
     bench.add_argument("--env", action="store_true",
                        help="time the Gymnasium environment against Pendulum-v1 instead")
+    bench.add_argument("--campaign", action="store_true",
+                       help="time a campaign of --runs runs of --duration s end to end "
+                       "against the bare batch engine on the same runs instead")
+    bench.add_argument("--runs", type=int, default=5000,
+                       help="runs of the --campaign benchmark (default 5000)")
     return parser
 
 
@@ -458,6 +463,16 @@ def _cmd_bench(args, say):
         from coursekeeper.apps.bench import run_env_benchmark
 
         print(json.dumps(run_env_benchmark(), indent=None if args.json else 2))
+        return
+    if args.campaign:
+        from coursekeeper.apps.bench import run_campaign_benchmark
+
+        if not 1 <= args.runs <= 1_000_000:
+            raise UsageError(f"--runs must be in [1, 1000000], got {args.runs}")
+        if not 0 < args.duration <= 3600:
+            raise UsageError(f"--duration must be in (0, 3600] s, got {args.duration}")
+        result = run_campaign_benchmark(runs=args.runs, duration=args.duration)
+        print(json.dumps(result, indent=None if args.json else 2))
         return
     try:
         from coursekeeper.apps.bench import run_benchmark

@@ -1,17 +1,7 @@
 """The autopilots: base class, sliding surface, SMC, ASMC, ASMC+NDO, PID; the wave filter;
 the heading reference model for course changes."""
 
-from coursekeeper.autopilots.base import Autopilot
-from coursekeeper.autopilots.ndo import AsmcNdoAutopilot, NonlinearDisturbanceObserver
-from coursekeeper.autopilots.pid import PIDAutopilot
-from coursekeeper.autopilots.reference_model import HeadingReference
-from coursekeeper.autopilots.sliding import AdaptiveGainBounds, SlidingSurface
-from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
-from coursekeeper.autopilots.wave_filter import (
-    SteadyStateWaveFilter,
-    WaveFilter,
-    WaveFilteredAutopilot,
-)
+from coursekeeper.numerics.lazy import lazy_exports  # noqa: E402
 
 __all__ = [
     "AdaptiveGainBounds", "AdaptiveSlidingModeAutopilot", "AsmcNdoAutopilot", "Autopilot",
@@ -19,3 +9,18 @@ __all__ = [
     "NonlinearDisturbanceObserver", "PIDAutopilot", "SlidingModeAutopilot", "SlidingSurface",
     "SteadyStateWaveFilter", "WaveFilter", "WaveFilteredAutopilot",
 ]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "Autopilot": "coursekeeper.autopilots.base",
+    "AsmcNdoAutopilot": "coursekeeper.autopilots.ndo",
+    "NonlinearDisturbanceObserver": "coursekeeper.autopilots.ndo",
+    "PIDAutopilot": "coursekeeper.autopilots.pid",
+    "HeadingReference": "coursekeeper.autopilots.reference_model",
+    "AdaptiveGainBounds": "coursekeeper.autopilots.sliding",
+    "SlidingSurface": "coursekeeper.autopilots.sliding",
+    "AdaptiveSlidingModeAutopilot": "coursekeeper.autopilots.smc",
+    "SlidingModeAutopilot": "coursekeeper.autopilots.smc",
+    "SteadyStateWaveFilter": "coursekeeper.autopilots.wave_filter",
+    "WaveFilter": "coursekeeper.autopilots.wave_filter",
+    "WaveFilteredAutopilot": "coursekeeper.autopilots.wave_filter",
+})

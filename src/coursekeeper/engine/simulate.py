@@ -27,7 +27,6 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from coursekeeper.autopilots.base import KIND_ASMC_NDO, KIND_NDO, Autopilot
 from coursekeeper.engine.batch import (
@@ -266,6 +265,8 @@ def _integrate_rk4(loop, y0, load, ref_of_t, dt, n_steps, every, grid):
 
 def _integrate_solve_ivp(loop, y0, load, ref_of_t, t_out, rtol, atol, method, grid):
     """``solve_ivp`` with dense output: samples at ``t_out``, metrics at every ``k dt``."""
+    from scipy.integrate import solve_ivp  # imported where used: 1 s that RK4 runs never need
+
     n = y0.shape[1]
 
     def rhs(t, y):

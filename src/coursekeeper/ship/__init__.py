@@ -2,23 +2,7 @@
 sections, the 4-DOF truth model.
 """
 
-from coursekeeper.ship.actuator import RudderActuator
-from coursekeeper.ship.hull import (
-    HullSections,
-    box_hull,
-    load_sections_csv,
-    naval_vessel_sections,
-    parametric_hull,
-)
-from coursekeeper.ship.rudder import TwinRudder
-from coursekeeper.ship.steering import SteeringModel
-from coursekeeper.ship.truth import FourDofVessel
-from coursekeeper.ship.vessel import (
-    NAVAL_VESSEL,
-    Vessel,
-    nomoto_time_constant,
-    turning_rate_gain,
-)
+from coursekeeper.numerics.lazy import lazy_exports  # noqa: E402
 
 __all__ = [
     "NAVAL_VESSEL", "FourDofVessel", "HullSections", "RudderActuator", "SteeringModel",
@@ -26,3 +10,19 @@ __all__ = [
     "nomoto_time_constant",
     "parametric_hull", "turning_rate_gain",
 ]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "RudderActuator": "coursekeeper.ship.actuator",
+    "HullSections": "coursekeeper.ship.hull",
+    "box_hull": "coursekeeper.ship.hull",
+    "load_sections_csv": "coursekeeper.ship.hull",
+    "naval_vessel_sections": "coursekeeper.ship.hull",
+    "parametric_hull": "coursekeeper.ship.hull",
+    "TwinRudder": "coursekeeper.ship.rudder",
+    "SteeringModel": "coursekeeper.ship.steering",
+    "FourDofVessel": "coursekeeper.ship.truth",
+    "NAVAL_VESSEL": "coursekeeper.ship.vessel",
+    "Vessel": "coursekeeper.ship.vessel",
+    "nomoto_time_constant": "coursekeeper.ship.vessel",
+    "turning_rate_gain": "coursekeeper.ship.vessel",
+})

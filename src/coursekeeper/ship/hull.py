@@ -22,7 +22,6 @@ from dataclasses import dataclass
 from importlib import resources
 
 import numpy as np
-from scipy import optimize
 
 from coursekeeper.validation import InputError, finite, finite_array, positive, positive_int
 
@@ -286,6 +285,7 @@ def parametric_hull_parameters(
     tuple of float
         ``(p, q)``: fullness and fore-aft asymmetry exponents.
     """
+    from scipy import optimize  # imported where used (1 s)
     lpp = positive("lpp", lpp)
     beam = positive("beam", beam)
     draught = positive("draught", draught)
@@ -297,6 +297,7 @@ def parametric_hull_parameters(
     box = lpp * beam * draught
 
     def solve_p(q):
+        from scipy import optimize  # imported where used (1 s)
         def excess(p):
             return box / n * np.sum(_shape(xi, 2.0 * p, q)) - volume
 

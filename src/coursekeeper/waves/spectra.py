@@ -25,7 +25,6 @@ from dataclasses import dataclass
 from functools import lru_cache, partial
 
 import numpy as np
-from scipy import integrate, optimize
 
 from coursekeeper.validation import InputError, finite, non_negative, one_of, positive, positive_int
 
@@ -125,6 +124,7 @@ def _peak_enhancement(nu, gamma, sigma_a, sigma_b):
 @lru_cache(maxsize=64)
 def _jonswap_m0_ratio(gamma, sigma_a, sigma_b):
     """``m0(JONSWAP shape) / m0(PM)`` for the same hs, tp: the integral of the shape in nu."""
+    from scipy import integrate  # imported where used (1 s)
 
     def integrand(nu):
         return 5.0 * nu**-5 * math.exp(-1.25 * nu**-4) * float(
@@ -208,6 +208,7 @@ def spectral_moment(spectrum_values, omega, n=0):
     float
         ``m_n``, m^2 (rad/s)^n.
     """
+    from scipy import integrate  # imported where used (1 s)
     s = np.asarray(spectrum_values, dtype=float)
     w = np.asarray(omega, dtype=float)
     if s.shape != w.shape:
@@ -250,9 +251,11 @@ def _bretschneider_quantile(q):
 @lru_cache(maxsize=64)
 def _jonswap_quantile(q, gamma, sigma_a, sigma_b):
     """Dimensionless frequency ``nu`` below which a fraction ``q`` of the JONSWAP m0 lies."""
+    from scipy import optimize  # imported where used (1 s)
     total = _jonswap_m0_ratio(gamma, sigma_a, sigma_b)
 
     def cumulative(nu):
+        from scipy import integrate  # imported where used (1 s)
         def f(x):
             return 5.0 * x**-5 * math.exp(-1.25 * x**-4) * float(
                 _peak_enhancement(x, gamma, sigma_a, sigma_b)
@@ -384,6 +387,7 @@ class SeaState:
             Integrate only over :attr:`band`, the band the realisation samples
             (default: all frequencies).
         """
+        from scipy import integrate  # imported where used (1 s)
         if self.hs == 0.0:
             return 0.0
         lo, hi = self.band if band_only else (0.0, np.inf)

@@ -17,12 +17,17 @@ import coursekeeper
 FORBIDDEN = ("numba", "matplotlib", "scipy.stats", "pynmea2", "gymnasium", "capytaine", "dask")
 
 
-def test_import_is_light():
-    code = ("import json, sys; import coursekeeper; "
-            f"print(json.dumps([m for m in {FORBIDDEN!r} if m in sys.modules]))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+def imported_by(code: str, modules) -> list:
+    """Which of ``modules`` a fresh interpreter has imported after running ``code``."""
+    probe = (f"import json, sys; {code}; "
+             f"print(json.dumps([m for m in {tuple(modules)!r} if m in sys.modules]))")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                          check=True)
-    assert json.loads(out.stdout) == []
+    return json.loads(out.stdout)
+
+
+def test_import_is_light():
+    assert imported_by("import coursekeeper", FORBIDDEN) == []
 
 
 def test_top_level_names():
@@ -87,11 +92,8 @@ def test_command_line_start_is_light():
     where they are used (scipy's optimisers and integrators, statistics, plotting)."""
     slow = ("numba", "matplotlib", "scipy.stats", "scipy.optimize", "scipy.integrate",
             "coursekeeper.waves", "coursekeeper.engine")
-    code = ("import json, sys; import coursekeeper.apps.cli as cli; cli.build_parser(); "
-            f"print(json.dumps([m for m in {slow!r} if m in sys.modules]))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True)
-    assert json.loads(out.stdout) == []
+    code = "import coursekeeper.apps.cli as cli; cli.build_parser()"
+    assert imported_by(code, slow) == []
 
 
 def test_lazy_names_resolve_once_and_are_listed():

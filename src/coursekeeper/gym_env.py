@@ -85,6 +85,23 @@ MAX_YAW_RATE = 1.0
 the observation is clipped to it so that it always lies in the space)."""
 
 
+HEADING_SCALE = math.radians(1.0)
+"""Scale of the heading error in the ``observation="scaled"`` observation, rad (1 deg:
+under a good autopilot in the paper's sea the error's std is about 0.4 deg, and the
+initial error is within +-10 deg)."""
+
+RATE_SCALE = math.radians(0.25)
+"""Scale of the yaw rate in the ``observation="scaled"`` observation, rad/s (0.25 deg/s:
+the yaw-rate std in the paper's sea is about 0.3 deg/s)."""
+
+OBSERVATIONS = ("raw", "scaled")
+"""Observation options: SI (rad, rad/s, rad), or divided by :data:`HEADING_SCALE`,
+:data:`RATE_SCALE` and the rudder limit (each of order 1)."""
+
+REWARDS = ("cost", "degrees")
+"""Reward options: the paper's cost rate in rad^2 s, or the same in deg^2 s (times
+``(180/pi)^2``: the same task and optimum, rewards of order 1)."""
+
 RENDER_SIZE = 128
 """Side of the ``rgb_array`` top view, pixels."""
 
@@ -217,6 +234,13 @@ class CourseKeepingEnv(gym.Env):
         estimates from the (noisy) measurements and the applied rudder, at every
         ``control_dt`` (build it with ``sample_time=control_dt``); reset with each
         episode. The reward keeps the true heading error. Single environment only.
+    observation : {'raw', 'scaled'}
+        ``'raw'``: the observation in SI (rad, rad/s, rad); ``'scaled'``: heading error
+        over :data:`HEADING_SCALE`, yaw rate over :data:`RATE_SCALE`, rudder over its
+        limit (:data:`OBSERVATIONS`).
+    reward : {'cost', 'degrees'}
+        ``'cost'``: the paper's cost rate in rad^2 s; ``'degrees'``: the same in deg^2 s
+        (:data:`REWARDS`; :attr:`reward_scale` is the factor).
     """
 
     metadata = {"render_modes": ["ansi", "rgb_array", "human"], "render_fps": 2}
@@ -228,7 +252,8 @@ class CourseKeepingEnv(gym.Env):
                  initial_error: float = np.deg2rad(10.0), rudder_weight: float = 0.1,
                  heading_noise: float = 0.0, rate_noise: float = 0.0,
                  render_mode: str | None = None, loads_source: str = "auto",
-                 engine: str = "auto", wave_filter: WaveFilter | None = None):
+                 engine: str = "auto", wave_filter: WaveFilter | None = None,
+                 observation: str = "raw", reward: str = "cost"):
         if sea is not None and not isinstance(sea, SeaState):
             raise InputError(f"sea must be a SeaState or None, got {sea!r}")
         if not isinstance(vessel, Vessel):
@@ -282,9 +307,17 @@ class CourseKeepingEnv(gym.Env):
         self.loads_source = source
         """The simulated ship: eq 9 (SteeringModel) or the truth model (FourDofVessel)."""
         limit = self.actuator.max_angle
-        self.observation_space = spaces.Box(
-            low=np.array([-np.pi, -MAX_YAW_RATE, -limit]),
-            high=np.array([np.pi, MAX_YAW_RATE, limit]), dtype=np.float64)
+        self.observation = one_of("observation", observation, OBSERVATIONS)
+        self.obs_scale = (None if self.observation == "raw" else
+                          np.array([1.0 / HEADING_SCALE, 1.0 / RATE_SCALE, 1.0 / limit]))
+        """Factors of the observation's entries (None: raw, SI)."""
+        self.reward = one_of("reward", reward, REWARDS)
+        self.reward_scale = 1.0 if self.reward == "cost" else (180.0 / math.pi) ** 2
+        """Reward over the paper's cost rate ``-(e^2 + lambda delta^2) control_dt`` (rad)."""
+        high = np.array([np.pi, MAX_YAW_RATE, limit])
+        if self.obs_scale is not None:
+            high = high * self.obs_scale
+        self.observation_space = spaces.Box(low=-high, high=high, dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self.ship = None
         """The :class:`~coursekeeper.engine.stepper.HeldRudderShip` of the current episode."""
@@ -365,7 +398,8 @@ class CourseKeepingEnv(gym.Env):
         Floats, or arrays of ships (elementwise, the same numbers).
         """
         e = wrap(psi - setpoint) if isinstance(psi, np.ndarray) else _wrap(psi - setpoint)
-        return -(e * e + self.rudder_weight * rudder * rudder) * self.control_dt
+        cost = -(e * e + self.rudder_weight * rudder * rudder) * self.control_dt
+        return cost if self.reward_scale == 1.0 else cost * self.reward_scale
 
     def step(self, action):
         """Hold the rudder order for ``control_dt``; returns the Gymnasium 5-tuple.
@@ -404,7 +438,8 @@ class CourseKeepingEnv(gym.Env):
                 return image
             self._show(image)
             return None
-        e, r, delta = np.rad2deg(self._observation())
+        ship = self.ship  # the true state (no sensor noise drawn, no filter stepped)
+        e, r, delta = np.rad2deg([_wrap(ship.psi - self.setpoint), ship.r, ship.rudder])
         return (f"t={self._steps * self.control_dt:7.1f} s  error={e:+7.2f} deg  "
                 f"r={r:+6.3f} deg/s  rudder={delta:+6.2f} deg")
 
@@ -433,13 +468,13 @@ class CourseKeepingEnv(gym.Env):
     def _observation(self) -> np.ndarray:
         obs = self._observe(self.ship.psi, self.ship.r, self.ship.rudder, self.setpoint,
                             self.np_random)
-        if self.wave_filter is None:
-            return obs
-        # the measured heading (setpoint + the noisy error) and rate go through the filter
-        psi_lf, r_lf = self.wave_filter.step(self.ship.t, self.setpoint + float(obs[0]),
-                                             float(obs[1]), self.ship.rudder)
-        return np.array([_wrap(psi_lf - self.setpoint),
-                         min(max(r_lf, -MAX_YAW_RATE), MAX_YAW_RATE), obs[2]])
+        if self.wave_filter is not None:
+            # the measured heading (setpoint + the noisy error) and rate go through the filter
+            psi_lf, r_lf = self.wave_filter.step(self.ship.t, self.setpoint + float(obs[0]),
+                                                 float(obs[1]), self.ship.rudder)
+            obs = np.array([_wrap(psi_lf - self.setpoint),
+                            min(max(r_lf, -MAX_YAW_RATE), MAX_YAW_RATE), obs[2]])
+        return obs if self.obs_scale is None else obs * self.obs_scale
 
     def _info(self) -> dict:
         return {"t": self.ship.t, "psi": self.ship.psi, "psi_d": self.setpoint,
@@ -452,25 +487,37 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
     The ships share one :class:`~coursekeeper.engine.stepper.HeldRudderFleet`; each has its
     own seeded generator, sea and start, drawn exactly as :class:`CourseKeepingEnv`
     draws them, so environment ``i`` after ``reset(seed=s)`` follows the single
-    environment reset with seed ``s + i``, step for step. An environment whose
-    episode is truncated restarts on the next call to :meth:`step` (Gymnasium's
-    ``NEXT_STEP`` autoreset: that call ignores its action and returns its first
-    observation with reward 0); its new sea is phase-shifted onto the fleet's clock,
-    equal to a fresh episode to rounding.
+    environment reset with seed ``s + i``, step for step. A truncated environment
+    restarts (its new sea phase-shifted onto the fleet's clock, equal to a fresh
+    episode to rounding) either on the next call to :meth:`step` (Gymnasium's
+    ``NEXT_STEP`` autoreset, the default: that call ignores its action and returns its
+    first observation with reward 0) or within the same call (``SAME_STEP``: the call
+    returns the new episode's first observation, the last one of the episode in
+    ``infos["final_obs"]`` where ``infos["_final_obs"]``, its infos in
+    ``infos["final_info"]``), as Stable-Baselines3 expects (:class:`SB3VecEnv`).
 
     Parameters
     ----------
     num_envs : int
         Number of environments.
+    autoreset_mode : {'next_step', 'same_step'} or gymnasium.vector.AutoresetMode
+        When a truncated environment restarts (above).
     **settings
         As :class:`CourseKeepingEnv` (sea, vessel, actuator, control_dt, dt, ...).
     """
 
     metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP, "render_modes": []}
 
-    def __init__(self, num_envs: int = 8, **settings):
+    def __init__(self, num_envs: int = 8, autoreset_mode="next_step", **settings):
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise InputError(f"num_envs must be a positive integer, got {num_envs!r}")
+        modes = {"next_step": gym.vector.AutoresetMode.NEXT_STEP,
+                 "same_step": gym.vector.AutoresetMode.SAME_STEP}
+        mode = autoreset_mode.value if isinstance(autoreset_mode, gym.vector.AutoresetMode) \
+            else autoreset_mode
+        self.autoreset_mode = modes[one_of("autoreset_mode", mode, tuple(modes))]
+        """Gymnasium's autoreset mode of this environment (NEXT_STEP or SAME_STEP)."""
+        self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         settings.pop("render_mode", None)
         if settings.get("wave_filter") is not None:
             raise InputError("wave_filter is for the single environment (one filter per ship); "
@@ -483,6 +530,7 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.fleet = None
         """The :class:`~coursekeeper.engine.stepper.HeldRudderFleet` of the current episodes."""
+        self._rngs = None
 
     def reset(self, *, seed=None, options: dict | None = None):
         """Start every environment; returns ``(observations, infos)``.
@@ -490,7 +538,10 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         Parameters
         ----------
         seed : int or list of int, optional
-            One seed (environment ``i`` gets ``seed + i``) or one per environment.
+            One seed (environment ``i`` gets ``seed + i``) or one per environment;
+            None: each environment's generator continues (fresh from the operating
+            system's entropy before the first reset), as Gymnasium's vector
+            environments do.
         options : dict, optional
             ``"setpoint"``: heading setpoint, rad (default 0); ``"psi0"``: initial
             heading, rad (default: the setpoint plus a uniform draw within
@@ -503,7 +554,10 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise InputError(f"seed must be an int or {self.num_envs} seeds, got {seed!r}")
-        self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        if self._rngs is None:
+            self._rngs = [None] * self.num_envs
+        self._rngs = [seeding.np_random(s)[0] if s is not None or g is None else g
+                      for s, g in zip(seeds, self._rngs, strict=True)]
         drawn = [self.env._draw_episode(rng, options) for rng in self._rngs]
         self.setpoints = np.array([d[0] for d in drawn])
         self.fleet = HeldRudderFleet(self.env.plant, [d[2] for d in drawn], self.env.actuator,
@@ -530,39 +584,66 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         fleet.order[:] = np.minimum(np.maximum(a[:, 0], -1.0), 1.0) * self.env.actuator.max_angle
         fleet.advance_steps(self.env._n_sub)
         restarted = self._restart
-        if restarted.any():
-            for i in np.flatnonzero(restarted):  # NEXT_STEP autoreset: a new episode, no reward
-                setpoint, psi0, load = self.env._draw_episode(self._rngs[i], None)
-                fleet.restart(i, load, psi0=psi0)
-                self.setpoints[i] = setpoint
-                self._steps[i] = 0
+        if restarted.any():  # NEXT_STEP autoreset: a new episode, no reward
+            self._restart_ships(np.flatnonzero(restarted))
             self._steps[~restarted] += 1
         else:
             self._steps += 1
         obs, rewards = self._observe_all(reward=True)
         rewards[restarted] = 0.0
         truncated = (self._steps >= self.env.max_steps) & ~restarted
-        self._restart = truncated.copy()
         terminated = np.zeros(self.num_envs, dtype=bool)
-        return obs, rewards, terminated, truncated, self._infos()
+        if self.autoreset_mode == gym.vector.AutoresetMode.NEXT_STEP:
+            self._restart = truncated.copy()
+            return obs, rewards, terminated, truncated, self._infos()
+        infos = self._infos()
+        if truncated.any():  # SAME_STEP autoreset: the new episode's first observation
+            done = np.flatnonzero(truncated)
+            final_obs = np.zeros_like(obs)
+            final_obs[done] = obs[done]
+            infos["final_info"] = {k: v.copy() for k, v in infos.items()}
+            infos["final_obs"], infos["_final_obs"] = final_obs, truncated.copy()
+            infos["_final_info"] = truncated.copy()
+            self._restart_ships(done)
+            obs[done] = self._observe_all(ships=done)[0]
+            for k in ("psi", "psi_d", "d", "delta_cmd"):
+                infos[k] = self._infos()[k]
+        return obs, rewards, terminated, truncated, infos
 
-    def _observe_all(self, reward: bool = False):
-        """Observations of every ship, and with ``reward`` the rewards (numpy over ships).
+    def _restart_ships(self, ships):
+        """New episodes for ``ships`` (indices), drawn from their generators."""
+        for i in ships:
+            setpoint, psi0, load = self.env._draw_episode(self._rngs[i], None)
+            self.fleet.restart(i, load, psi0=psi0)
+            self.setpoints[i] = setpoint
+            self._steps[i] = 0
 
-        The arithmetic of :meth:`CourseKeepingEnv._observe` and ``_reward``, elementwise.
+    def _observe_all(self, reward: bool = False, ships=None):
+        """Observations of every ship (or of ``ships``, indices), and with ``reward`` the
+        rewards (numpy over ships).
+
+        The arithmetic of :meth:`CourseKeepingEnv._observe` and ``_reward``, elementwise;
+        the sensor noise drawn from the observed ships' generators only.
         """
         f, env = self.fleet, self.env
         rudder = f.rudder
-        psi, r = f.state[:, f.i_psi], f.state[:, f.i_r]
+        psi, r, setpoints = f.state[:, f.i_psi], f.state[:, f.i_r], self.setpoints
+        rngs = self._rngs
+        if ships is not None:
+            rudder, psi, r, setpoints = rudder[ships], psi[ships], r[ships], setpoints[ships]
+            rngs = [rngs[i] for i in ships]
         rewards = None
         if reward:
-            rewards = env._reward(psi, rudder, self.setpoints)
+            rewards = env._reward(psi, rudder, setpoints)
         if env.heading_noise or env.rate_noise:
-            return env._observe(psi, r, rudder, self.setpoints, self._rngs), rewards
-        obs = np.empty((self.num_envs, 3))
-        obs[:, 0] = wrap(psi - self.setpoints)
-        obs[:, 1] = np.minimum(np.maximum(r, -MAX_YAW_RATE), MAX_YAW_RATE)
-        obs[:, 2] = rudder
+            obs = env._observe(psi, r, rudder, setpoints, rngs)
+        else:
+            obs = np.empty((psi.size, 3))
+            obs[:, 0] = wrap(psi - setpoints)
+            obs[:, 1] = np.minimum(np.maximum(r, -MAX_YAW_RATE), MAX_YAW_RATE)
+            obs[:, 2] = rudder
+        if env.obs_scale is not None:
+            obs *= env.obs_scale
         return obs, rewards
 
     def _observations(self) -> np.ndarray:
@@ -573,9 +654,267 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
                 "d": self.fleet.d.copy(), "delta_cmd": self.fleet.order.copy()}
 
 
+class SB3VecEnv:
+    """The vector environment as a Stable-Baselines3 ``VecEnv`` (no SB3 needed to build it).
+
+    Wraps a :class:`CourseKeepingVectorEnv` in ``SAME_STEP`` autoreset and speaks SB3's
+    vectorised API: ``reset() -> obs``, ``step_async(actions)`` then ``step_wait() ->
+    (obs, rewards, dones, infos)`` with one info dict per environment, where a finished
+    environment's info carries ``"terminal_observation"`` (the last observation of its
+    episode) and ``"TimeLimit.truncated"``, and its entry of ``obs`` is already the
+    first observation of its next episode; ``seed``, ``set_options``, ``get_attr``,
+    ``set_attr``, ``env_method``, ``env_is_wrapped``, ``get_images``, ``close``. Seeds
+    follow SB3: ``seed(s)`` then ``reset()`` starts environment ``i`` as
+    ``CourseKeepingEnv`` reset with ``s + i``; a ``reset()`` without a new seed continues
+    each environment's generator.
+
+    Build it with :func:`make_sb3_vec_env`, which makes it an instance of SB3's
+    ``VecEnv`` when SB3 is installed (SB3's algorithms check ``isinstance``); this class
+    alone is the same API duck-typed. The ships share their settings, so ``get_attr``
+    and ``env_method`` answer from the one settings environment
+    (:attr:`CourseKeepingVectorEnv.env`) for every index, and ``set_attr`` changes
+    every ship (it refuses a subset).
+
+    Parameters
+    ----------
+    num_envs : int
+        Number of ships.
+    **settings
+        As :class:`CourseKeepingEnv` (sea, observation, reward, episode_s, ...).
+    """
+
+    def __init__(self, num_envs: int = 64, **settings):
+        settings.pop("autoreset_mode", None)
+        self.venv = CourseKeepingVectorEnv(num_envs, autoreset_mode="same_step", **settings)
+        """The :class:`CourseKeepingVectorEnv` (SAME_STEP) that runs the ships."""
+        self.num_envs = num_envs
+        self.observation_space = self.venv.single_observation_space
+        self.action_space = self.venv.single_action_space
+        self.render_mode = None
+        self.metadata = {"render_modes": []}
+        self.reset_infos = [{} for _ in range(num_envs)]
+        self._seeds = [None] * num_envs
+        self._options = [{} for _ in range(num_envs)]
+        self._actions = None
+
+    # --- SB3 VecEnv API ----------------------------------------------------------------
+    def reset(self):
+        """Start every environment (with the seeds and options set, used once); the observations.
+
+        Returns
+        -------
+        ndarray, shape (num_envs, 3)
+            First observations (units as ``observation``).
+        """
+        seeds = None if all(s is None for s in self._seeds) else list(self._seeds)
+        options = [o for o in self._options if o]
+        if options and (len(options) < self.num_envs or any(o != options[0] for o in options)):
+            raise InputError(f"options must be the same for every ship, got {self._options!r}")
+        obs, _ = self.venv.reset(seed=seeds, options=options[0] if options else None)
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        self._seeds = [None] * self.num_envs
+        self._options = [{} for _ in range(self.num_envs)]
+        return obs
+
+    def step_async(self, actions) -> None:
+        """Hold the actions for the next :meth:`step_wait`.
+
+        Parameters
+        ----------
+        actions : ndarray, shape (num_envs, 1) or (num_envs,)
+            Rudder orders as fractions of the limit (clipped to ``[-1, 1]``).
+        """
+        self._actions = actions
+
+    def step_wait(self):
+        """Advance every ship by ``control_dt``: ``(obs, rewards, dones, infos)`` (class docstring).
+
+        Returns
+        -------
+        tuple
+            Observations (num_envs, 3), rewards (num_envs,) float32, dones (num_envs,)
+            bool, and a list of one info dict per environment.
+        """
+        if self._actions is None:
+            raise RuntimeError("call step_async() before step_wait()")
+        actions, self._actions = self._actions, None
+        obs, rewards, terminated, truncated, infos = self.venv.step(actions)
+        dones = terminated | truncated
+        out = [{"TimeLimit.truncated": False} for _ in range(self.num_envs)]
+        if dones.any():
+            final = infos["final_obs"]
+            for i in np.flatnonzero(dones):
+                out[i] = {"TimeLimit.truncated": bool(truncated[i] and not terminated[i]),
+                          "terminal_observation": final[i].copy()}
+        return obs, rewards.astype(np.float32), dones, out
+
+    def step(self, actions):
+        """:meth:`step_async` then :meth:`step_wait`.
+
+        Parameters
+        ----------
+        actions : ndarray, shape (num_envs, 1) or (num_envs,)
+            Rudder orders as fractions of the limit (clipped to ``[-1, 1]``).
+        """
+        self.step_async(actions)
+        return self.step_wait()
+
+    def seed(self, seed: int | None = None):
+        """Seeds of the next :meth:`reset`: ``seed + i`` for environment ``i``.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Base seed (None: drawn from numpy's global generator, as SB3 does).
+        """
+        if seed is None:
+            seed = int(np.random.randint(0, np.iinfo(np.uint32).max, dtype=np.uint32))
+        self._seeds = [int(seed) + i for i in range(self.num_envs)]
+        return self._seeds
+
+    def set_options(self, options=None) -> None:
+        """Reset options of the next :meth:`reset` (one dict for all, or one per environment).
+
+        Parameters
+        ----------
+        options : dict or list of dict, optional
+            ``{"setpoint": rad, "psi0": rad}`` (:meth:`CourseKeepingEnv.reset`).
+        """
+        options = {} if options is None else options
+        self._options = ([dict(options) for _ in range(self.num_envs)]
+                         if isinstance(options, dict) else [dict(o) for o in options])
+
+    def _indices(self, indices):
+        if indices is None:
+            return list(range(self.num_envs))
+        return [indices] if isinstance(indices, (int, np.integer)) else list(indices)
+
+    def get_attr(self, attr_name: str, indices=None) -> list:
+        """The settings environment's attribute, once per index.
+
+        Parameters
+        ----------
+        attr_name : str
+            Attribute of :class:`CourseKeepingEnv` (``render_mode``, ``max_steps``, ...).
+        indices : int or sequence of int, optional
+            Environments (all by default).
+        """
+        value = getattr(self.venv.env, attr_name)
+        return [value for _ in self._indices(indices)]
+
+    def set_attr(self, attr_name: str, value, indices=None) -> None:
+        """Set an attribute of the settings environment (every ship; a subset is refused).
+
+        Parameters
+        ----------
+        attr_name : str
+            Attribute of :class:`CourseKeepingEnv`.
+        value : object
+            Its new value.
+        indices : int or sequence of int, optional
+            Must name every environment (the default).
+        """
+        if sorted(self._indices(indices)) != list(range(self.num_envs)):
+            raise InputError(f"indices must name every ship (they share their settings), "
+                             f"got {indices!r}")
+        setattr(self.venv.env, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list:
+        """Call a method of the settings environment, once per index.
+
+        Parameters
+        ----------
+        method_name : str
+            Method of :class:`CourseKeepingEnv`.
+        *method_args
+            Its positional arguments.
+        indices : int or sequence of int, optional
+            Environments (all by default).
+        **method_kwargs
+            Its keyword arguments.
+        """
+        method = getattr(self.venv.env, method_name)
+        return [method(*method_args, **method_kwargs) for _ in self._indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list:
+        """False for every index: the ships are not Gymnasium environments to wrap.
+
+        Parameters
+        ----------
+        wrapper_class : type
+            A ``gymnasium.Wrapper`` class.
+        indices : int or sequence of int, optional
+            Environments (all by default).
+        """
+        return [False for _ in self._indices(indices)]
+
+    def get_images(self) -> list:
+        """Top views of every ship (:func:`top_view`), ``(RENDER_SIZE, RENDER_SIZE, 3)`` uint8."""
+        fleet, env = self.venv.fleet, self.venv.env
+        if fleet is None:
+            return [None] * self.num_envs
+        beta = None if env.sea is None else env.sea.heading
+        return [top_view(float(fleet.psi_all[i]), float(self.venv.setpoints[i]),
+                         float(fleet.rudder[i]), beta) for i in range(self.num_envs)]
+
+    def close(self) -> None:
+        """Nothing to release (kept for the API)."""
+        self.venv.close()
+
+    def getattr_depth_check(self, name: str, already_found: bool):
+        """SB3's wrapper check: this class's name if it has ``name`` and a wrapper has it too.
+
+        Parameters
+        ----------
+        name : str
+            Attribute name.
+        already_found : bool
+            Whether a wrapper above has it.
+        """
+        if hasattr(self, name) and already_found:
+            return f"{type(self).__module__}.{type(self).__name__}"
+        return None
+
+    @property
+    def unwrapped(self):
+        """This environment (SB3's ``VecEnv.unwrapped``)."""
+        return self
+
+
+def make_sb3_vec_env(num_envs: int = 64, **settings):
+    """The fast vector environment for Stable-Baselines3 (:class:`SB3VecEnv`).
+
+    Parameters
+    ----------
+    num_envs : int
+        Number of ships.
+    **settings
+        As :class:`CourseKeepingEnv`.
+
+    Returns
+    -------
+    SB3VecEnv
+        An instance of SB3's ``VecEnv`` too when stable-baselines3 is installed (imported
+        here, not with this module), so that ``PPO("MlpPolicy", make_sb3_vec_env())``
+        trains on it; the duck-typed :class:`SB3VecEnv` otherwise.
+    """
+    try:
+        from stable_baselines3.common.vec_env import VecEnv
+    except ImportError:
+        return SB3VecEnv(num_envs, **settings)
+    if "VecEnv" not in _SB3_CLASSES:
+        _SB3_CLASSES["VecEnv"] = type("SB3VecEnv", (SB3VecEnv, VecEnv),
+                                      {"__module__": __name__, "__doc__": SB3VecEnv.__doc__})
+    return _SB3_CLASSES["VecEnv"](num_envs, **settings)
+
+
+_SB3_CLASSES: dict = {}
+
+
 gym.register(id=ENV_ID, entry_point="coursekeeper.gym_env:CourseKeepingEnv",
              vector_entry_point="coursekeeper.gym_env:CourseKeepingVectorEnv")
 
 
-__all__ = ["ENV_ID", "MAX_YAW_RATE", "PAPER_SEA", "RENDER_SIZE", "CourseKeepingEnv",
-           "CourseKeepingVectorEnv", "top_view"]
+__all__ = ["ENV_ID", "HEADING_SCALE", "MAX_YAW_RATE", "OBSERVATIONS", "PAPER_SEA", "RATE_SCALE",
+           "RENDER_SIZE", "REWARDS", "CourseKeepingEnv", "CourseKeepingVectorEnv", "SB3VecEnv",
+           "make_sb3_vec_env", "top_view"]

@@ -296,3 +296,24 @@ def test_observing_through_the_wave_filter_removes_the_wave_motion():
     assert np.sqrt(np.mean(np.square(errors[tail]))) < np.deg2rad(1.0)
     with pytest.raises(ValueError, match="wave_filter"):
         CourseKeepingEnv(wave_filter="kalman")
+
+
+@pytest.mark.parametrize("settings", [{}, {"plant": "4dof"}, {"loads_source": "strip"}],
+                         ids=["rao", "rao-4dof", "strip"])
+def test_episode_loads_equal_the_loads_computed_afresh(settings):
+    """Resets keep the sea's transfer and draw only the phases: the same loads, bit for
+    bit, as realising the sea and computing its loads from scratch with the same draws."""
+    from coursekeeper.waves.sea import realise
+
+    env = CourseKeepingEnv(**settings)
+    for seed in (0, 1):
+        mine, theirs = np.random.default_rng(seed), np.random.default_rng(seed)
+        *_, load = env._draw_episode(mine, None)
+        theirs.uniform(-env.initial_error, env.initial_error)  # the start, drawn first
+        fresh = env._loads_of(realise(env.sea, theirs))
+        pairs = [(load, fresh)] if "plant" not in settings else [
+            (load[k], fresh[k]) for k in ("sway", "roll", "yaw")]
+        for a, b in pairs:
+            for name in ("omega_e", "cos_amp", "sin_amp", "phase"):
+                np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+        assert mine.random() == theirs.random()  # the same number of draws

@@ -74,6 +74,7 @@ from coursekeeper.waves.rao import rao_wave_loads
 from coursekeeper.waves.sea import realise
 from coursekeeper.waves.spectra import SeaState
 from coursekeeper.waves.strip import strip_wave_load
+from coursekeeper.waves.wave_load import WaveLoad
 
 ENV_ID = "coursekeeper/CourseKeeping-v0"
 
@@ -358,18 +359,37 @@ class CourseKeepingEnv(gym.Env):
             psi0 = setpoint + rng.uniform(-self.initial_error, self.initial_error)
         if self.sea is None:
             return setpoint, psi0, None
-        components = realise(self.sea, rng)
+        if not self.sea.random_frequencies:  # only the phases change: the transfer is kept
+            return setpoint, psi0, self._loads_with_phases(
+                rng.uniform(0.0, 2.0 * math.pi, size=self.sea.n_components))  # as realise()
+        return (setpoint, psi0) + (self._loads_of(realise(self.sea, rng)),)
+
+    def _loads_with_phases(self, phase):
+        """The episode's loads for the sea's fixed components with the random ``phase``.
+
+        The loads of one realisation (:meth:`_loads_of`) with their phases replaced: the
+        same numbers as computing them afresh (the transfer functions depend on the
+        frequencies only; tested), without the table look-ups.
+        """
+        if getattr(self, "_template", None) is None:
+            self._template = self._loads_of(realise(self.sea, np.random.default_rng(0)))
+        t = self._template
+        if isinstance(t, WaveLoad):
+            return WaveLoad(t.omega_e, t.cos_amp, t.sin_amp, phase)
+        return {k: WaveLoad(w.omega_e, w.cos_amp, w.sin_amp, phase) for k, w in t.items()}
+
+    def _loads_of(self, components):
+        """The plant's wave loads of one sea realisation (yaw moment, or the truth's three)."""
         if self.loads_source in ("rao", "bem"):
             from coursekeeper.waves.bem import bem_wave_loads
 
             make = rao_wave_loads if self.loads_source == "rao" else bem_wave_loads
             loads = make(components, self.sea.heading, self.vessel.speed)
             if isinstance(self.plant, FourDofVessel):  # sway, roll and yaw, shared phases
-                return setpoint, psi0, loads
-            return setpoint, psi0, loads["yaw"]
-        load = strip_wave_load(components, self.sea.heading, self.vessel.speed, self.hull,
+                return loads
+            return loads["yaw"]
+        return strip_wave_load(components, self.sea.heading, self.vessel.speed, self.hull,
                                rho=self.vessel.rho, g=self.vessel.g)  # yaw moment, eq 14
-        return setpoint, psi0, load
 
     def _observe(self, psi, r, rudder, setpoint, rng) -> np.ndarray:
         """The observation of a ship state, with the sensor noise drawn from ``rng``.

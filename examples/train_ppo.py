@@ -113,8 +113,10 @@ def sb3_policy(model):
 
 
 def table(rows, meta) -> str:
+    seeds = ", ".join(map(str, meta["seeds"]))
     lines = [f"Machine: {meta['machine']}; PPO {meta['steps']:,} env-steps on {meta['num_envs']} "
-             f"ships (training seed {meta['seed']}), evaluated on {meta['episodes']} held-out "
+             f"ships, training seeds {seeds} (PPO rows: mean over them, +- their std; "
+             f"autopilots: +- the std over the seas), evaluated on {meta['episodes']} held-out "
              f"seas (seeds {EVAL_SEED}-{EVAL_SEED + meta['episodes'] - 1}), 600 s each; RMS "
              f"after {STEADY_S:.0f} s.", "",
              "| policy | return (cost units) | heading RMS (deg) | rudder RMS (deg) | "
@@ -131,7 +133,8 @@ def main(argv=None) -> int:
     parser.add_argument("--steps", type=int, default=200_000, help="PPO env-steps")
     parser.add_argument("--num-envs", type=int, default=64)
     parser.add_argument("--episodes", type=int, default=16, help="held-out seas")
-    parser.add_argument("--seed", type=int, default=0, help="training seed")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0],
+                        help="training seeds (one PPO run each)")
     parser.add_argument("--observation", choices=OBSERVATIONS, default=None)
     parser.add_argument("--reward", choices=REWARDS, default=None)
     parser.add_argument("--compare", action="store_true",
@@ -144,12 +147,19 @@ def main(argv=None) -> int:
     default = CourseKeepingEnv(sea=None)
     options = ([(o, r) for o in OBSERVATIONS for r in REWARDS] if args.compare else
                [(args.observation or default.observation, args.reward or default.reward)])
-    rows = {}
+    rows, runs = {}, {}
     for observation, reward in options:
-        model, seconds = train(args.steps, args.num_envs, args.seed, observation, reward)
-        rows[f"PPO observation={observation} reward={reward}"] = {
-            **evaluate(sb3_policy(model), args.episodes, observation), "train_s": seconds}
-        print(json.dumps({observation + "/" + reward: rows[list(rows)[-1]]}), flush=True)
+        name = f"PPO observation={observation} reward={reward}"
+        runs[name] = []
+        for seed in args.seeds:
+            model, seconds = train(args.steps, args.num_envs, seed, observation, reward)
+            runs[name].append({**evaluate(sb3_policy(model), args.episodes, observation),
+                               "train_s": seconds, "seed": seed})
+            print(json.dumps({name: runs[name][-1]}), flush=True)
+        rows[name] = {k: float(np.mean([r[k] for r in runs[name]]))
+                      for k in ("return", "heading_rms_deg", "rudder_rms_deg", "train_s")}
+        # the spread of a PPO row is over its training seeds (of the held-out means)
+        rows[name]["return_std"] = float(np.std([r["return"] for r in runs[name]]))
     rows["ASMC+NDO, sampled every 0.5 s"] = evaluate(asmc_ndo_policy(args.episodes),
                                                      args.episodes)
     rows["ASMC+NDO, sampled every 0.05 s"] = evaluate(asmc_ndo_policy(args.episodes),
@@ -157,13 +167,13 @@ def main(argv=None) -> int:
     rows["PD (2 e + 20 r)"] = evaluate(pd_policy, args.episodes)
     meta = {"machine": f"{platform.node()} {platform.processor() or platform.machine()}, "
                        f"{os.cpu_count()} cores", "steps": args.steps, "num_envs": args.num_envs,
-            "seed": args.seed, "episodes": args.episodes}
+            "seeds": args.seeds, "episodes": args.episodes}
     text = table(rows, meta)
     print(text)
     with open(args.out + ".md", "w") as fh:
         fh.write(text)
     with open(args.out + ".json", "w") as fh:
-        json.dump({"meta": meta, "rows": rows}, fh, indent=2)
+        json.dump({"meta": meta, "rows": rows, "runs": runs}, fh, indent=2)
     return 0
 
 

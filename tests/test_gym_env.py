@@ -317,3 +317,38 @@ def test_episode_loads_equal_the_loads_computed_afresh(settings):
             for name in ("omega_e", "cos_amp", "sin_amp", "phase"):
                 np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
         assert mine.random() == theirs.random()  # the same number of draws
+
+
+@pytest.mark.parametrize("options", [{}, {"observation": "scaled", "reward": "degrees"}],
+                         ids=["raw", "scaled"])
+def test_vector_env_without_noise_equals_single_envs_bit_for_bit(options):
+    """The vector env's observation, reward and orders (compiled when numba is there)
+    are the single env's numbers exactly; scaled options are the raw ones times factors."""
+    from coursekeeper.gym_env import HEADING_SCALE, RATE_SCALE, CourseKeepingVectorEnv
+
+    n, settings = 3, {"episode_s": 5.0, **options}
+    venv = CourseKeepingVectorEnv(n, **settings)
+    singles = [CourseKeepingEnv(**settings) for _ in range(n)]
+    raw = CourseKeepingVectorEnv(n, episode_s=5.0)
+    obs, _ = venv.reset(seed=3)
+    raw_obs, _ = raw.reset(seed=3)
+    np.testing.assert_array_equal(obs, [e.reset(seed=3 + i)[0] for i, e in enumerate(singles)])
+    rng = np.random.default_rng(2)
+    for _ in range(10):
+        actions = rng.uniform(-1.5, 1.5, size=(n, 1)).astype(np.float32)
+        obs, rewards, *_ = venv.step(actions)
+        raw_obs, raw_rewards, *_ = raw.step(actions)
+        outs = [e.step(actions[i]) for i, e in enumerate(singles)]
+        np.testing.assert_array_equal(obs, [o[0] for o in outs])
+        np.testing.assert_array_equal(rewards, [o[1] for o in outs])
+    if options:
+        limit = singles[0].actuator.max_angle
+        np.testing.assert_allclose(obs, raw_obs / [HEADING_SCALE, RATE_SCALE, limit], rtol=1e-14)
+        np.testing.assert_allclose(rewards, raw_rewards * np.rad2deg(1.0) ** 2, rtol=1e-14)
+        assert np.max(np.abs(obs[:, 2])) <= 1.0 and venv.single_observation_space.contains(obs[0])
+    with pytest.raises(ValueError, match="actions"):
+        venv.step(np.array([[0.0], [np.inf], [0.0]], dtype=np.float32))
+    with pytest.raises(ValueError, match="observation"):
+        CourseKeepingEnv(observation="normalised-ish")
+    with pytest.raises(ValueError, match="reward"):
+        CourseKeepingEnv(reward="radians")

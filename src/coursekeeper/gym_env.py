@@ -62,6 +62,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector.utils import batch_space
 
 from coursekeeper.autopilots.wave_filter import WaveFilter
+from coursekeeper.engine.closed_loop import ACT_DYN, ACT_MAX
 from coursekeeper.engine.stepper import ENGINES, HeldRudderFleet, HeldRudderShip
 from coursekeeper.numerics.jit import numba_available
 from coursekeeper.ship.actuator import RudderActuator
@@ -501,6 +502,60 @@ class CourseKeepingEnv(gym.Env):
                 "d": self.ship.wave_moment, "delta_cmd": self.ship.rudder_order}
 
 
+def _fleet_observe(state, order, i_r, i_psi, i_delta, max_angle, dyn, setpoints, weight,
+                   control_dt, reward_scale, scale, obs, rewards):
+    """Observations and rewards of every ship, without sensor noise (compiled, no fastmath).
+
+    The IEEE operations of :meth:`CourseKeepingEnv._observe`, ``_reward`` and
+    :func:`~coursekeeper.engine.closed_loop.applied_rudder` in the same order, ship by
+    ship, into ``obs`` (ships, 3) and ``rewards`` (ships,): the same numbers bit for bit.
+    ``scale`` (3,) multiplies the observation unless its first entry is 0.
+    """
+    for i in range(state.shape[0]):
+        x = state[i, i_delta] * dyn + order[i] * (1.0 - dyn)
+        rudder = min(max(x, -max_angle), max_angle)
+        angle = state[i, i_psi] - setpoints[i]
+        e = angle - TWO_PI * np.floor((angle + np.pi) * INV_TWO_PI)
+        cost = -(e * e + weight * rudder * rudder) * control_dt
+        rewards[i] = cost if reward_scale == 1.0 else cost * reward_scale
+        r = min(max(state[i, i_r], -MAX_YAW_RATE), MAX_YAW_RATE)
+        if scale[0] != 0.0:
+            obs[i, 0], obs[i, 1], obs[i, 2] = e * scale[0], r * scale[1], rudder * scale[2]
+        else:
+            obs[i, 0], obs[i, 1], obs[i, 2] = e, r, rudder
+
+
+def _fleet_orders(actions, max_angle, order):
+    """Rudder orders (rad) of every ship from the actions into ``order``, if all are finite.
+
+    ``min(max(a, -1), 1) max_angle`` (compiled, no fastmath); returns False, leaving
+    ``order`` unchanged, when an action is not finite.
+    """
+    for i in range(actions.shape[0]):
+        if not np.isfinite(actions[i]):
+            return False
+    for i in range(actions.shape[0]):
+        order[i] = min(max(actions[i], -1.0), 1.0) * max_angle
+    return True
+
+
+_OBSERVE: dict = {}
+
+
+def _compiled_observe():
+    """:func:`_fleet_observe` and :func:`_fleet_orders` compiled (cached on disk)."""
+    if "fn" not in _OBSERVE:
+        from coursekeeper.numerics import jit
+
+        _OBSERVE["fn"] = jit.njit(_fleet_observe, fastmath=False)
+        _OBSERVE["orders"] = jit.njit(_fleet_orders, fastmath=False)
+    return _OBSERVE["fn"]
+
+
+def _orders(actions, max_angle, order):
+    return _OBSERVE["orders"](np.ascontiguousarray(actions), max_angle, order)
+
+
 class CourseKeepingVectorEnv(gym.vector.VectorEnv):
     """``num_envs`` course-keeping environments advanced together (numpy over ships).
 
@@ -551,6 +606,13 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         self.fleet = None
         """The :class:`~coursekeeper.engine.stepper.HeldRudderFleet` of the current episodes."""
         self._rngs = None
+        env = self.env
+        self._fast = (None if env.engine != "numba" or env.heading_noise or env.rate_noise
+                      else _compiled_observe())
+        self._scale = np.zeros(3) if env.obs_scale is None else env.obs_scale.copy()
+        self._max_angle = float(env.actuator.kernel_params()[ACT_MAX])
+        self._max_order = float(env.actuator.max_angle)
+        self._dyn = float(env.actuator.kernel_params()[ACT_DYN])
 
     def reset(self, *, seed=None, options: dict | None = None):
         """Start every environment; returns ``(observations, infos)``.
@@ -598,10 +660,13 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         if self.fleet is None:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(actions, dtype=float).reshape(self.num_envs, -1)
-        if a.shape[1] != 1 or not np.all(np.isfinite(a)):
-            raise InputError(f"actions must be {self.num_envs} finite numbers, got {actions!r}")
         fleet = self.fleet
-        fleet.order[:] = np.minimum(np.maximum(a[:, 0], -1.0), 1.0) * self.env.actuator.max_angle
+        if a.shape[1] != 1 or not (
+                _orders(a[:, 0], self._max_order, fleet.order) if self._fast is not None
+                else np.all(np.isfinite(a))):
+            raise InputError(f"actions must be {self.num_envs} finite numbers, got {actions!r}")
+        if self._fast is None:
+            fleet.order[:] = np.minimum(np.maximum(a[:, 0], -1.0), 1.0) * self._max_order
         fleet.advance_steps(self.env._n_sub)
         restarted = self._restart
         if restarted.any():  # NEXT_STEP autoreset: a new episode, no reward
@@ -646,6 +711,12 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         the sensor noise drawn from the observed ships' generators only.
         """
         f, env = self.fleet, self.env
+        if self._fast is not None and ships is None:
+            obs, rewards = np.empty((self.num_envs, 3)), np.empty(self.num_envs)
+            self._fast(f.state, f.order, f.i_r, f.i_psi, f.i_delta, self._max_angle, self._dyn,
+                       self.setpoints, env.rudder_weight, env.control_dt, env.reward_scale,
+                       self._scale, obs, rewards)
+            return obs, (rewards if reward else None)
         rudder = f.rudder
         psi, r, setpoints = f.state[:, f.i_psi], f.state[:, f.i_r], self.setpoints
         rngs = self._rngs

@@ -15,7 +15,10 @@ Dynamics
     the package, and the wave moment advanced by its phase recurrence).
 
 Observation, ``Box(3,)`` float64
-    ``[wrap(psi - psi_d) (rad, [-pi, pi)), r (rad/s, within +-1), delta (rad, applied)]``.
+    ``[wrap(psi - psi_d) (rad, [-pi, pi)), r (rad/s, within +-1), delta (rad, applied)]``
+    (``observation="raw"``, the default); ``observation="scaled"`` divides them by
+    :data:`HEADING_SCALE` (1 deg), :data:`RATE_SCALE` (0.25 deg/s) and the rudder limit,
+    so that in the paper's sea each is of order 1.
 
 Action, ``Box(1,)`` float32 in ``[-1, 1]``
     Rudder order as a fraction of the rudder limit (35 deg); values outside are
@@ -25,7 +28,21 @@ Reward
     ``-(e^2 + rudder_weight delta^2) control_dt`` with the heading error ``e`` and
     the applied rudder ``delta`` (rad) at the end of the step: the return of an
     episode approximates ``-(J_yaw + rudder_weight J_rudder)``, the paper's yaw and
-    rudder costs ``J = integral of e^2 (resp. delta^2) dt`` (Table 1).
+    rudder costs ``J = integral of e^2 (resp. delta^2) dt`` (Table 1)
+    (``reward="cost"``, the default); ``reward="degrees"`` is the same in deg^2 s
+    (times ``(180/pi)^2``: the same task, rewards of order 1 instead of 1e-4).
+
+Defaults chosen by training
+    ``observation="raw"`` and ``reward="cost"`` are the defaults because they trained
+    best: PPO (Stable-Baselines3, 64 ships, the same budget and training seeds for
+    each of the four combinations) evaluated on 16 held-out seas
+    (``examples/train_ppo.py --compare``; the measured table is in the README's
+    reinforcement-learning section).
+
+Stable-Baselines3
+    ``make_vec_env(ENV_ID, n_envs=...)`` works on the registered id (SB3's ``check_env``
+    passes without a warning); :func:`make_sb3_vec_env` gives the fast vector
+    environment as an SB3 ``VecEnv`` (:class:`SB3VecEnv`, SAME_STEP autoreset).
 
 Episode
     :meth:`reset` draws a new sea realisation (``sea``, with the environment's

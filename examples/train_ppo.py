@@ -54,7 +54,8 @@ def train(steps: int, num_envs: int, seed: int, observation: str, reward: str, *
     torch.set_num_threads(1)
     venv = VecMonitor(make_sb3_vec_env(num_envs, observation=observation, reward=reward,
                                        **settings))
-    model = PPO("MlpPolicy", venv, n_steps=128, batch_size=1024, n_epochs=10, gamma=0.99,
+    model = PPO("MlpPolicy", venv, n_steps=128, batch_size=min(1024, 128 * num_envs),
+                n_epochs=10, gamma=0.99,
                 learning_rate=3e-4, seed=seed, device="cpu", verbose=0)
     t0 = time.perf_counter()
     model.learn(steps)
@@ -70,12 +71,13 @@ def evaluate(policy, episodes: int, observation: str = "raw", **settings) -> dic
     venv = CourseKeepingVectorEnv(episodes, observation=observation, **settings)
     obs, _ = venv.reset(seed=EVAL_SEED)
     env = venv.env
+    steady = min(STEADY_S, 0.5 * env.max_steps * env.control_dt)
     total = np.zeros(episodes)
     errors, rudders = [], []
     for k in range(env.max_steps):
         obs, rewards, _, truncated, info = venv.step(policy(obs, k * env.control_dt, venv))
         total += rewards / env.reward_scale
-        if (k + 1) * env.control_dt > STEADY_S:
+        if (k + 1) * env.control_dt > steady:
             errors.append(wrap(info["psi"] - info["psi_d"]))
             rudders.append(venv.fleet.rudder.copy())
     assert truncated.all()
@@ -117,7 +119,8 @@ def table(rows, meta) -> str:
     lines = [f"Machine: {meta['machine']}; PPO {meta['steps']:,} env-steps on {meta['num_envs']} "
              f"ships, training seeds {seeds} (PPO rows: mean over them, +- their std; "
              f"autopilots: +- the std over the seas), evaluated on {meta['episodes']} held-out "
-             f"seas (seeds {EVAL_SEED}-{EVAL_SEED + meta['episodes'] - 1}), 600 s each; RMS "
+             f"seas (seeds {EVAL_SEED}-{EVAL_SEED + meta['episodes'] - 1}), "
+             f"{meta['episode_s']:.0f} s each; RMS "
              f"after {STEADY_S:.0f} s.", "",
              "| policy | return (cost units) | heading RMS (deg) | rudder RMS (deg) | "
              "training (s) |", "| --- | --- | --- | --- | --- |"]
@@ -133,6 +136,8 @@ def main(argv=None) -> int:
     parser.add_argument("--steps", type=int, default=200_000, help="PPO env-steps")
     parser.add_argument("--num-envs", type=int, default=64)
     parser.add_argument("--episodes", type=int, default=16, help="held-out seas")
+    parser.add_argument("--episode-s", type=float, default=600.0,
+                        help="episode length, s (training and evaluation)")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0],
                         help="training seeds (one PPO run each)")
     parser.add_argument("--observation", choices=OBSERVATIONS, default=None)
@@ -152,22 +157,25 @@ def main(argv=None) -> int:
         name = f"PPO observation={observation} reward={reward}"
         runs[name] = []
         for seed in args.seeds:
-            model, seconds = train(args.steps, args.num_envs, seed, observation, reward)
-            runs[name].append({**evaluate(sb3_policy(model), args.episodes, observation),
+            model, seconds = train(args.steps, args.num_envs, seed, observation, reward,
+                                   episode_s=args.episode_s)
+            runs[name].append({**evaluate(sb3_policy(model), args.episodes, observation,
+                                          episode_s=args.episode_s),
                                "train_s": seconds, "seed": seed})
             print(json.dumps({name: runs[name][-1]}), flush=True)
         rows[name] = {k: float(np.mean([r[k] for r in runs[name]]))
                       for k in ("return", "heading_rms_deg", "rudder_rms_deg", "train_s")}
         # the spread of a PPO row is over its training seeds (of the held-out means)
         rows[name]["return_std"] = float(np.std([r["return"] for r in runs[name]]))
+    length = {"episode_s": args.episode_s}
     rows["ASMC+NDO, sampled every 0.5 s"] = evaluate(asmc_ndo_policy(args.episodes),
-                                                     args.episodes)
+                                                     args.episodes, **length)
     rows["ASMC+NDO, sampled every 0.05 s"] = evaluate(asmc_ndo_policy(args.episodes),
-                                                      args.episodes, control_dt=0.05)
-    rows["PD (2 e + 20 r)"] = evaluate(pd_policy, args.episodes)
+                                                      args.episodes, control_dt=0.05, **length)
+    rows["PD (2 e + 20 r)"] = evaluate(pd_policy, args.episodes, **length)
     meta = {"machine": f"{platform.node()} {platform.processor() or platform.machine()}, "
                        f"{os.cpu_count()} cores", "steps": args.steps, "num_envs": args.num_envs,
-            "seeds": args.seeds, "episodes": args.episodes}
+            "seeds": args.seeds, "episodes": args.episodes, "episode_s": args.episode_s}
     text = table(rows, meta)
     print(text)
     with open(args.out + ".md", "w") as fh:

@@ -674,6 +674,23 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         actions : array_like, shape (num_envs, 1)
             Rudder orders as fractions of the rudder limit, in ``[-1, 1]`` (clipped).
         """
+        obs, rewards, truncated, final = self._advance(actions, infos=True)
+        terminated = np.zeros(self.num_envs, dtype=bool)
+        if final is None:
+            return obs, rewards, terminated, truncated, self._infos()
+        final_obs, final_info = final
+        infos = self._infos()
+        infos["final_obs"], infos["_final_obs"] = final_obs, truncated.copy()
+        infos["final_info"], infos["_final_info"] = final_info, truncated.copy()
+        return obs, rewards, terminated, truncated, infos
+
+    def _advance(self, actions, infos: bool = False):
+        """The step without its infos: ``(obs, rewards, truncated, final)``.
+
+        ``final`` is None, or in ``SAME_STEP`` mode when an episode ended ``(final_obs,
+        final_info)``: the observations at the end of the episodes (zero rows elsewhere)
+        and, with ``infos``, the infos before the restart (else None).
+        """
         if self.fleet is None:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(actions, dtype=float).reshape(self.num_envs, -1)
@@ -693,24 +710,22 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
             self._steps += 1
         obs, rewards = self._observe_all(reward=True)
         rewards[restarted] = 0.0
-        truncated = (self._steps >= self.env.max_steps) & ~restarted
-        terminated = np.zeros(self.num_envs, dtype=bool)
+        truncated = self._steps >= self.env.max_steps
+        if restarted.any():
+            truncated &= ~restarted
         if self.autoreset_mode == gym.vector.AutoresetMode.NEXT_STEP:
-            self._restart = truncated.copy()
-            return obs, rewards, terminated, truncated, self._infos()
-        infos = self._infos()
-        if truncated.any():  # SAME_STEP autoreset: the new episode's first observation
-            done = np.flatnonzero(truncated)
-            final_obs = np.zeros_like(obs)
-            final_obs[done] = obs[done]
-            infos["final_info"] = {k: v.copy() for k, v in infos.items()}
-            infos["final_obs"], infos["_final_obs"] = final_obs, truncated.copy()
-            infos["_final_info"] = truncated.copy()
-            self._restart_ships(done)
-            obs[done] = self._observe_all(ships=done)[0]
-            for k in ("psi", "psi_d", "d", "delta_cmd"):
-                infos[k] = self._infos()[k]
-        return obs, rewards, terminated, truncated, infos
+            self._restart = truncated
+            return obs, rewards, truncated.copy(), None
+        if not truncated.any():
+            return obs, rewards, truncated, None
+        # SAME_STEP autoreset: the new episode's first observation
+        done = np.flatnonzero(truncated)
+        final_obs = np.zeros_like(obs)
+        final_obs[done] = obs[done]
+        final_info = self._infos() if infos else None
+        self._restart_ships(done)
+        obs[done] = self._observe_all(ships=done)[0]
+        return obs, rewards, truncated, (final_obs, final_info)
 
     def _restart_ships(self, ships):
         """New episodes for ``ships`` (indices), drawn from their generators."""
@@ -846,14 +861,11 @@ class SB3VecEnv:
         if self._actions is None:
             raise RuntimeError("call step_async() before step_wait()")
         actions, self._actions = self._actions, None
-        obs, rewards, terminated, truncated, infos = self.venv.step(actions)
-        dones = terminated | truncated
+        obs, rewards, dones, final = self.venv._advance(actions)  # never terminated
         out = [{"TimeLimit.truncated": False} for _ in range(self.num_envs)]
-        if dones.any():
-            final = infos["final_obs"]
+        if final is not None:
             for i in np.flatnonzero(dones):
-                out[i] = {"TimeLimit.truncated": bool(truncated[i] and not terminated[i]),
-                          "terminal_observation": final[i].copy()}
+                out[i] = {"TimeLimit.truncated": True, "terminal_observation": final[0][i].copy()}
         return obs, rewards.astype(np.float32), dones, out
 
     def step(self, actions):

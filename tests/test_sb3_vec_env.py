@@ -158,6 +158,20 @@ def test_make_sb3_vec_env_without_sb3_is_the_duck_typed_adapter(monkeypatch):
     assert type(venv) is SB3VecEnv and venv.reset().shape == (2, 3)
 
 
+def test_sb3_make_vec_env_path_without_sb3():
+    """What SB3's make_vec_env does with an id, step by step: gymnasium.make with
+    render_mode="rgb_array", the action space seeded, reset with a seed, rendering."""
+    env = gymnasium.make(ENV_ID, render_mode="rgb_array", episode_s=2.0)
+    env.action_space.seed(0)
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs) and env.render().shape == (128, 128, 3)
+    for _ in range(4):
+        obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+    assert truncated and not terminated and env.render().dtype == np.uint8
+    obs, _ = env.reset()  # SB3 resets without a seed after the first episode
+    assert env.observation_space.contains(obs)
+
+
 # --- with Stable-Baselines3, when installed ------------------------------------------------
 def test_sb3_make_vec_env_check_env_and_dummy_vec_env_equivalence():
     sb3 = pytest.importorskip("stable_baselines3")

@@ -144,6 +144,8 @@ def main(argv=None) -> int:
     parser.add_argument("--reward", choices=REWARDS, default=None)
     parser.add_argument("--compare", action="store_true",
                         help="train with every observation and reward option")
+    parser.add_argument("--skip-baselines", action="store_true",
+                        help="PPO rows only (no ASMC+NDO, PD)")
     parser.add_argument("--out", default="train_ppo_results",
                         help="stem of the .md and .json written")
     args = parser.parse_args(argv)
@@ -168,11 +170,12 @@ def main(argv=None) -> int:
         # the spread of a PPO row is over its training seeds (of the held-out means)
         rows[name]["return_std"] = float(np.std([r["return"] for r in runs[name]]))
     length = {"episode_s": args.episode_s}
-    rows["ASMC+NDO, sampled every 0.5 s"] = evaluate(asmc_ndo_policy(args.episodes),
-                                                     args.episodes, **length)
-    rows["ASMC+NDO, sampled every 0.05 s"] = evaluate(asmc_ndo_policy(args.episodes),
-                                                      args.episodes, control_dt=0.05, **length)
-    rows["PD (2 e + 20 r)"] = evaluate(pd_policy, args.episodes, **length)
+    if not args.skip_baselines:
+        rows["ASMC+NDO, sampled every 0.5 s"] = evaluate(asmc_ndo_policy(args.episodes),
+                                                         args.episodes, **length)
+        rows["ASMC+NDO, sampled every 0.05 s"] = evaluate(
+            asmc_ndo_policy(args.episodes), args.episodes, control_dt=0.05, **length)
+        rows["PD (2 e + 20 r)"] = evaluate(pd_policy, args.episodes, **length)
     meta = {"machine": f"{platform.node()} {platform.processor() or platform.machine()}, "
                        f"{os.cpu_count()} cores", "steps": args.steps, "num_envs": args.num_envs,
             "seeds": args.seeds, "episodes": args.episodes, "episode_s": args.episode_s}

@@ -5,6 +5,7 @@ Usage::
     python bench/bench_env.py            # indented JSON on stdout
     python bench/bench_env.py --json     # one line of JSON
     python bench/bench_env.py --quick    # fewer steps (a smoke test)
+    python bench/bench_env.py --against 06c830d   # also: the vector env of that commit
 
 Times one ``CourseKeeping-v0`` (1-DOF and 4-DOF) against one ``Pendulum-v1`` and the
 64-ship vector environment against a ``SyncVectorEnv`` of 64 pendulums, in
@@ -76,11 +77,62 @@ def sb3_benchmark(num_envs: int = 64, steps: int = 1200, rounds: int = 5) -> dic
                          "episode_steps": 600}}
 
 
+def against_commit(rev: str, num_envs: int = 64, rounds: int = 7) -> dict:
+    """The vector environment now against ``gym_env.py`` of commit ``rev``, same process.
+
+    That file (``git show rev:src/coursekeeper/gym_env.py``) is loaded as a module of its
+    own on today's package; both run two 1200-step episodes per round (the autoresets
+    included) beside the pendulum ``SyncVectorEnv``, interleaved, best round kept.
+    """
+    import importlib.util
+    import subprocess
+    import tempfile
+    import warnings
+    from pathlib import Path
+
+    import gymnasium
+    import numpy as np
+
+    import coursekeeper.gym_env as now
+
+    source = subprocess.run(["git", "show", f"{rev}:src/coursekeeper/gym_env.py"],
+                            capture_output=True, text=True, check=True,
+                            cwd=Path(__file__).parent).stdout
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "gym_env_then.py"
+        path.write_text(source)
+        spec = importlib.util.spec_from_file_location("gym_env_then", path)
+        then = importlib.util.module_from_spec(spec)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # it registers the same id again
+            spec.loader.exec_module(then)
+    cases = {"then": then.CourseKeepingVectorEnv(num_envs),
+             "now": now.CourseKeepingVectorEnv(num_envs),
+             "pendulum_sync_vector": gymnasium.make_vec("Pendulum-v1", num_envs=num_envs,
+                                                        vectorization_mode="sync")}
+    for env in cases.values():
+        env.reset(seed=0)
+    action = np.zeros((num_envs, 1), dtype=np.float32)
+    rates = dict.fromkeys(cases, 0.0)
+    for _ in range(rounds):
+        for name, env in cases.items():
+            n = 240 if name.startswith("pendulum") else 2400
+            rates[name] = max(rates[name], _rate(lambda e=env: e.step(action), num_envs, n))
+    return {"commit": rev, "rates": {k: round(v, 1) for k, v in rates.items()},
+            "ratios": {"now_over_then": round(rates["now"] / rates["then"], 3),
+                       "then_over_sync_vector": round(rates["then"]
+                                                      / rates["pendulum_sync_vector"], 3),
+                       "now_over_sync_vector": round(rates["now"]
+                                                     / rates["pendulum_sync_vector"], 3)}}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="one line of JSON")
     parser.add_argument("--quick", action="store_true", help="fewer steps and rounds")
     parser.add_argument("--num-envs", type=int, default=64)
+    parser.add_argument("--against", metavar="REV", default=None,
+                        help="also time the vector env of gym_env.py at git revision REV")
     args = parser.parse_args(argv)
     kw = {"steps": 300, "rounds": 1} if args.quick else {}
     result = run_env_benchmark(num_envs=args.num_envs, **kw)
@@ -91,6 +143,8 @@ def main(argv=None) -> int:
     else:
         result["sb3"] = sb3_benchmark(args.num_envs, **(
             {"steps": 120, "rounds": 1} if args.quick else {}))
+    if args.against:
+        result["against"] = against_commit(args.against, args.num_envs)
     print(json.dumps(result, indent=None if args.json else 2))
     return 0
 

@@ -34,10 +34,13 @@ Reward
 
 Defaults chosen by training
     ``observation="raw"`` and ``reward="cost"`` are the defaults because they trained
-    best: PPO (Stable-Baselines3, 64 ships, the same budget and training seeds for
-    each of the four combinations) evaluated on 16 held-out seas
-    (``examples/train_ppo.py --compare``; the measured table is in the README's
-    reinforcement-learning section).
+    best: PPO (Stable-Baselines3, 64 ships, 5e5 env-steps, training seeds 0-2 for each
+    of the four combinations) evaluated on 16 held-out seas gave mean returns (cost
+    units) raw/cost -0.155 +- 0.009, scaled/cost -0.158 +- 0.002, scaled/degrees
+    -0.162 +- 0.010, raw/degrees -0.280 +- 0.120 (``examples/train_ppo.py --compare``;
+    the table is in the README's reinforcement-learning section). The scaled
+    observation is within the training-seed spread of the raw one; the reward in
+    degrees squared is worse with either.
 
 Stable-Baselines3
     ``make_vec_env(ENV_ID, n_envs=...)`` works on the registered id (SB3's ``check_env``

@@ -319,8 +319,8 @@ def test_episode_loads_equal_the_loads_computed_afresh(settings):
         assert mine.random() == theirs.random()  # the same number of draws
 
 
-@pytest.mark.parametrize("options", [{}, {"observation": "scaled", "reward": "degrees"}],
-                         ids=["raw", "scaled"])
+@pytest.mark.parametrize("options", [{}, {"observation": "scaled", "reward": "degrees"},
+                                     {"plant": "4dof"}], ids=["raw", "scaled", "4dof"])
 def test_vector_env_without_noise_equals_single_envs_bit_for_bit(options):
     """The vector env's observation, reward and orders (compiled when numba is there)
     are the single env's numbers exactly; scaled options are the raw ones times factors."""
@@ -329,7 +329,7 @@ def test_vector_env_without_noise_equals_single_envs_bit_for_bit(options):
     n, settings = 3, {"episode_s": 5.0, **options}
     venv = CourseKeepingVectorEnv(n, **settings)
     singles = [CourseKeepingEnv(**settings) for _ in range(n)]
-    raw = CourseKeepingVectorEnv(n, episode_s=5.0)
+    raw = CourseKeepingVectorEnv(n, episode_s=5.0, plant=options.get("plant", "1dof"))
     obs, _ = venv.reset(seed=3)
     raw_obs, _ = raw.reset(seed=3)
     np.testing.assert_array_equal(obs, [e.reset(seed=3 + i)[0] for i, e in enumerate(singles)])
@@ -341,7 +341,7 @@ def test_vector_env_without_noise_equals_single_envs_bit_for_bit(options):
         outs = [e.step(actions[i]) for i, e in enumerate(singles)]
         np.testing.assert_array_equal(obs, [o[0] for o in outs])
         np.testing.assert_array_equal(rewards, [o[1] for o in outs])
-    if options:
+    if "observation" in options:
         limit = singles[0].actuator.max_angle
         np.testing.assert_allclose(obs, raw_obs / [HEADING_SCALE, RATE_SCALE, limit], rtol=1e-14)
         np.testing.assert_allclose(rewards, raw_rewards * np.rad2deg(1.0) ** 2, rtol=1e-14)

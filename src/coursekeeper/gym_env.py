@@ -39,7 +39,8 @@ Defaults chosen by training
     units) raw/cost -0.155 +- 0.009, scaled/cost -0.158 +- 0.002, scaled/degrees
     -0.162 +- 0.010, raw/degrees -0.280 +- 0.120 (``examples/train_ppo.py --compare``;
     the table is in the README's reinforcement-learning section). The scaled
-    observation is within the training-seed spread of the raw one; the reward in
+    observation is within the training-seed spread of the raw one and stays behind it
+    at 1e6 env-steps (raw -0.1197 +- 0.0004, scaled -0.1227 +- 0.0061); the reward in
     degrees squared is worse with either.
 
 Stable-Baselines3

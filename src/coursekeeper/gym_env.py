@@ -15,7 +15,10 @@ Dynamics
     the package, and the wave moment advanced by its phase recurrence).
 
 Observation, ``Box(3,)`` float64
-    ``[wrap(psi - psi_d) (rad, [-pi, pi)), r (rad/s, within +-1), delta (rad, applied)]``.
+    ``[wrap(psi - psi_d) (rad, [-pi, pi)), r (rad/s, within +-1), delta (rad, applied)]``
+    (``observation="raw"``, the default); ``observation="scaled"`` divides them by
+    :data:`HEADING_SCALE` (1 deg), :data:`RATE_SCALE` (0.25 deg/s) and the rudder limit,
+    so that in the paper's sea each is of order 1.
 
 Action, ``Box(1,)`` float32 in ``[-1, 1]``
     Rudder order as a fraction of the rudder limit (35 deg); values outside are
@@ -25,7 +28,25 @@ Reward
     ``-(e^2 + rudder_weight delta^2) control_dt`` with the heading error ``e`` and
     the applied rudder ``delta`` (rad) at the end of the step: the return of an
     episode approximates ``-(J_yaw + rudder_weight J_rudder)``, the paper's yaw and
-    rudder costs ``J = integral of e^2 (resp. delta^2) dt`` (Table 1).
+    rudder costs ``J = integral of e^2 (resp. delta^2) dt`` (Table 1)
+    (``reward="cost"``, the default); ``reward="degrees"`` is the same in deg^2 s
+    (times ``(180/pi)^2``: the same task, rewards of order 1 instead of 1e-4).
+
+Defaults chosen by training
+    ``observation="raw"`` and ``reward="cost"`` are the defaults because they trained
+    best: PPO (Stable-Baselines3, 64 ships, 5e5 env-steps, training seeds 0-2 for each
+    of the four combinations) evaluated on 16 held-out seas gave mean returns (cost
+    units) raw/cost -0.155 +- 0.009, scaled/cost -0.158 +- 0.002, scaled/degrees
+    -0.162 +- 0.010, raw/degrees -0.280 +- 0.120 (``examples/train_ppo.py --compare``;
+    the table is in the README's reinforcement-learning section). The scaled
+    observation is within the training-seed spread of the raw one and stays behind it
+    at 1e6 env-steps (raw -0.1197 +- 0.0004, scaled -0.1227 +- 0.0061); the reward in
+    degrees squared is worse with either.
+
+Stable-Baselines3
+    ``make_vec_env(ENV_ID, n_envs=...)`` works on the registered id (SB3's ``check_env``
+    passes without a warning); :func:`make_sb3_vec_env` gives the fast vector
+    environment as an SB3 ``VecEnv`` (:class:`SB3VecEnv`, SAME_STEP autoreset).
 
 Episode
     :meth:`reset` draws a new sea realisation (``sea``, with the environment's
@@ -62,6 +83,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector.utils import batch_space
 
 from coursekeeper.autopilots.wave_filter import WaveFilter
+from coursekeeper.engine.closed_loop import ACT_DYN, ACT_MAX
 from coursekeeper.engine.stepper import ENGINES, HeldRudderFleet, HeldRudderShip
 from coursekeeper.numerics.jit import numba_available
 from coursekeeper.ship.actuator import RudderActuator
@@ -74,6 +96,7 @@ from coursekeeper.waves.rao import rao_wave_loads
 from coursekeeper.waves.sea import realise
 from coursekeeper.waves.spectra import SeaState
 from coursekeeper.waves.strip import strip_wave_load
+from coursekeeper.waves.wave_load import WaveLoad
 
 ENV_ID = "coursekeeper/CourseKeeping-v0"
 
@@ -84,6 +107,23 @@ MAX_YAW_RATE = 1.0
 """Bound of the yaw-rate observation, rad/s (57 deg/s: far beyond any ship's turn;
 the observation is clipped to it so that it always lies in the space)."""
 
+
+HEADING_SCALE = math.radians(1.0)
+"""Scale of the heading error in the ``observation="scaled"`` observation, rad (1 deg:
+under a good autopilot in the paper's sea the error's std is about 0.4 deg, and the
+initial error is within +-10 deg)."""
+
+RATE_SCALE = math.radians(0.25)
+"""Scale of the yaw rate in the ``observation="scaled"`` observation, rad/s (0.25 deg/s:
+the yaw-rate std in the paper's sea is about 0.3 deg/s)."""
+
+OBSERVATIONS = ("raw", "scaled")
+"""Observation options: SI (rad, rad/s, rad), or divided by :data:`HEADING_SCALE`,
+:data:`RATE_SCALE` and the rudder limit (each of order 1)."""
+
+REWARDS = ("cost", "degrees")
+"""Reward options: the paper's cost rate in rad^2 s, or the same in deg^2 s (times
+``(180/pi)^2``: the same task and optimum, rewards of order 1)."""
 
 RENDER_SIZE = 128
 """Side of the ``rgb_array`` top view, pixels."""
@@ -217,6 +257,13 @@ class CourseKeepingEnv(gym.Env):
         estimates from the (noisy) measurements and the applied rudder, at every
         ``control_dt`` (build it with ``sample_time=control_dt``); reset with each
         episode. The reward keeps the true heading error. Single environment only.
+    observation : {'raw', 'scaled'}
+        ``'raw'``: the observation in SI (rad, rad/s, rad); ``'scaled'``: heading error
+        over :data:`HEADING_SCALE`, yaw rate over :data:`RATE_SCALE`, rudder over its
+        limit (:data:`OBSERVATIONS`).
+    reward : {'cost', 'degrees'}
+        ``'cost'``: the paper's cost rate in rad^2 s; ``'degrees'``: the same in deg^2 s
+        (:data:`REWARDS`; :attr:`reward_scale` is the factor).
     """
 
     metadata = {"render_modes": ["ansi", "rgb_array", "human"], "render_fps": 2}
@@ -228,7 +275,8 @@ class CourseKeepingEnv(gym.Env):
                  initial_error: float = np.deg2rad(10.0), rudder_weight: float = 0.1,
                  heading_noise: float = 0.0, rate_noise: float = 0.0,
                  render_mode: str | None = None, loads_source: str = "auto",
-                 engine: str = "auto", wave_filter: WaveFilter | None = None):
+                 engine: str = "auto", wave_filter: WaveFilter | None = None,
+                 observation: str = "raw", reward: str = "cost"):
         if sea is not None and not isinstance(sea, SeaState):
             raise InputError(f"sea must be a SeaState or None, got {sea!r}")
         if not isinstance(vessel, Vessel):
@@ -282,9 +330,17 @@ class CourseKeepingEnv(gym.Env):
         self.loads_source = source
         """The simulated ship: eq 9 (SteeringModel) or the truth model (FourDofVessel)."""
         limit = self.actuator.max_angle
-        self.observation_space = spaces.Box(
-            low=np.array([-np.pi, -MAX_YAW_RATE, -limit]),
-            high=np.array([np.pi, MAX_YAW_RATE, limit]), dtype=np.float64)
+        self.observation = one_of("observation", observation, OBSERVATIONS)
+        self.obs_scale = (None if self.observation == "raw" else
+                          np.array([1.0 / HEADING_SCALE, 1.0 / RATE_SCALE, 1.0 / limit]))
+        """Factors of the observation's entries (None: raw, SI)."""
+        self.reward = one_of("reward", reward, REWARDS)
+        self.reward_scale = 1.0 if self.reward == "cost" else (180.0 / math.pi) ** 2
+        """Reward over the paper's cost rate ``-(e^2 + lambda delta^2) control_dt`` (rad)."""
+        high = np.array([np.pi, MAX_YAW_RATE, limit])
+        if self.obs_scale is not None:
+            high = high * self.obs_scale
+        self.observation_space = spaces.Box(low=-high, high=high, dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self.ship = None
         """The :class:`~coursekeeper.engine.stepper.HeldRudderShip` of the current episode."""
@@ -325,18 +381,37 @@ class CourseKeepingEnv(gym.Env):
             psi0 = setpoint + rng.uniform(-self.initial_error, self.initial_error)
         if self.sea is None:
             return setpoint, psi0, None
-        components = realise(self.sea, rng)
+        if not self.sea.random_frequencies:  # only the phases change: the transfer is kept
+            return setpoint, psi0, self._loads_with_phases(
+                rng.uniform(0.0, 2.0 * math.pi, size=self.sea.n_components))  # as realise()
+        return (setpoint, psi0) + (self._loads_of(realise(self.sea, rng)),)
+
+    def _loads_with_phases(self, phase):
+        """The episode's loads for the sea's fixed components with the random ``phase``.
+
+        The loads of one realisation (:meth:`_loads_of`) with their phases replaced: the
+        same numbers as computing them afresh (the transfer functions depend on the
+        frequencies only; tested), without the table look-ups.
+        """
+        if getattr(self, "_template", None) is None:
+            self._template = self._loads_of(realise(self.sea, np.random.default_rng(0)))
+        t = self._template
+        if isinstance(t, WaveLoad):
+            return WaveLoad(t.omega_e, t.cos_amp, t.sin_amp, phase)
+        return {k: WaveLoad(w.omega_e, w.cos_amp, w.sin_amp, phase) for k, w in t.items()}
+
+    def _loads_of(self, components):
+        """The plant's wave loads of one sea realisation (yaw moment, or the truth's three)."""
         if self.loads_source in ("rao", "bem"):
             from coursekeeper.waves.bem import bem_wave_loads
 
             make = rao_wave_loads if self.loads_source == "rao" else bem_wave_loads
             loads = make(components, self.sea.heading, self.vessel.speed)
             if isinstance(self.plant, FourDofVessel):  # sway, roll and yaw, shared phases
-                return setpoint, psi0, loads
-            return setpoint, psi0, loads["yaw"]
-        load = strip_wave_load(components, self.sea.heading, self.vessel.speed, self.hull,
+                return loads
+            return loads["yaw"]
+        return strip_wave_load(components, self.sea.heading, self.vessel.speed, self.hull,
                                rho=self.vessel.rho, g=self.vessel.g)  # yaw moment, eq 14
-        return setpoint, psi0, load
 
     def _observe(self, psi, r, rudder, setpoint, rng) -> np.ndarray:
         """The observation of a ship state, with the sensor noise drawn from ``rng``.
@@ -365,7 +440,8 @@ class CourseKeepingEnv(gym.Env):
         Floats, or arrays of ships (elementwise, the same numbers).
         """
         e = wrap(psi - setpoint) if isinstance(psi, np.ndarray) else _wrap(psi - setpoint)
-        return -(e * e + self.rudder_weight * rudder * rudder) * self.control_dt
+        cost = -(e * e + self.rudder_weight * rudder * rudder) * self.control_dt
+        return cost if self.reward_scale == 1.0 else cost * self.reward_scale
 
     def step(self, action):
         """Hold the rudder order for ``control_dt``; returns the Gymnasium 5-tuple.
@@ -404,7 +480,8 @@ class CourseKeepingEnv(gym.Env):
                 return image
             self._show(image)
             return None
-        e, r, delta = np.rad2deg(self._observation())
+        ship = self.ship  # the true state (no sensor noise drawn, no filter stepped)
+        e, r, delta = np.rad2deg([_wrap(ship.psi - self.setpoint), ship.r, ship.rudder])
         return (f"t={self._steps * self.control_dt:7.1f} s  error={e:+7.2f} deg  "
                 f"r={r:+6.3f} deg/s  rudder={delta:+6.2f} deg")
 
@@ -433,17 +510,71 @@ class CourseKeepingEnv(gym.Env):
     def _observation(self) -> np.ndarray:
         obs = self._observe(self.ship.psi, self.ship.r, self.ship.rudder, self.setpoint,
                             self.np_random)
-        if self.wave_filter is None:
-            return obs
-        # the measured heading (setpoint + the noisy error) and rate go through the filter
-        psi_lf, r_lf = self.wave_filter.step(self.ship.t, self.setpoint + float(obs[0]),
-                                             float(obs[1]), self.ship.rudder)
-        return np.array([_wrap(psi_lf - self.setpoint),
-                         min(max(r_lf, -MAX_YAW_RATE), MAX_YAW_RATE), obs[2]])
+        if self.wave_filter is not None:
+            # the measured heading (setpoint + the noisy error) and rate go through the filter
+            psi_lf, r_lf = self.wave_filter.step(self.ship.t, self.setpoint + float(obs[0]),
+                                                 float(obs[1]), self.ship.rudder)
+            obs = np.array([_wrap(psi_lf - self.setpoint),
+                            min(max(r_lf, -MAX_YAW_RATE), MAX_YAW_RATE), obs[2]])
+        return obs if self.obs_scale is None else obs * self.obs_scale
 
     def _info(self) -> dict:
         return {"t": self.ship.t, "psi": self.ship.psi, "psi_d": self.setpoint,
                 "d": self.ship.wave_moment, "delta_cmd": self.ship.rudder_order}
+
+
+def _fleet_observe(state, order, i_r, i_psi, i_delta, max_angle, dyn, setpoints, weight,
+                   control_dt, reward_scale, scale, obs, rewards):
+    """Observations and rewards of every ship, without sensor noise (compiled, no fastmath).
+
+    The IEEE operations of :meth:`CourseKeepingEnv._observe`, ``_reward`` and
+    :func:`~coursekeeper.engine.closed_loop.applied_rudder` in the same order, ship by
+    ship, into ``obs`` (ships, 3) and ``rewards`` (ships,): the same numbers bit for bit.
+    ``scale`` (3,) multiplies the observation unless its first entry is 0.
+    """
+    for i in range(state.shape[0]):
+        x = state[i, i_delta] * dyn + order[i] * (1.0 - dyn)
+        rudder = min(max(x, -max_angle), max_angle)
+        angle = state[i, i_psi] - setpoints[i]
+        e = angle - TWO_PI * np.floor((angle + np.pi) * INV_TWO_PI)
+        cost = -(e * e + weight * rudder * rudder) * control_dt
+        rewards[i] = cost if reward_scale == 1.0 else cost * reward_scale
+        r = min(max(state[i, i_r], -MAX_YAW_RATE), MAX_YAW_RATE)
+        if scale[0] != 0.0:
+            obs[i, 0], obs[i, 1], obs[i, 2] = e * scale[0], r * scale[1], rudder * scale[2]
+        else:
+            obs[i, 0], obs[i, 1], obs[i, 2] = e, r, rudder
+
+
+def _fleet_orders(actions, max_angle, order):
+    """Rudder orders (rad) of every ship from the actions into ``order``, if all are finite.
+
+    ``min(max(a, -1), 1) max_angle`` (compiled, no fastmath); returns False, leaving
+    ``order`` unchanged, when an action is not finite.
+    """
+    for i in range(actions.shape[0]):
+        if not np.isfinite(actions[i]):
+            return False
+    for i in range(actions.shape[0]):
+        order[i] = min(max(actions[i], -1.0), 1.0) * max_angle
+    return True
+
+
+_OBSERVE: dict = {}
+
+
+def _compiled_observe():
+    """:func:`_fleet_observe` and :func:`_fleet_orders` compiled (cached on disk)."""
+    if "fn" not in _OBSERVE:
+        from coursekeeper.numerics import jit
+
+        _OBSERVE["fn"] = jit.njit(_fleet_observe, fastmath=False)
+        _OBSERVE["orders"] = jit.njit(_fleet_orders, fastmath=False)
+    return _OBSERVE["fn"]
+
+
+def _orders(actions, max_angle, order):
+    return _OBSERVE["orders"](np.ascontiguousarray(actions), max_angle, order)
 
 
 class CourseKeepingVectorEnv(gym.vector.VectorEnv):
@@ -452,25 +583,37 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
     The ships share one :class:`~coursekeeper.engine.stepper.HeldRudderFleet`; each has its
     own seeded generator, sea and start, drawn exactly as :class:`CourseKeepingEnv`
     draws them, so environment ``i`` after ``reset(seed=s)`` follows the single
-    environment reset with seed ``s + i``, step for step. An environment whose
-    episode is truncated restarts on the next call to :meth:`step` (Gymnasium's
-    ``NEXT_STEP`` autoreset: that call ignores its action and returns its first
-    observation with reward 0); its new sea is phase-shifted onto the fleet's clock,
-    equal to a fresh episode to rounding.
+    environment reset with seed ``s + i``, step for step. A truncated environment
+    restarts (its new sea phase-shifted onto the fleet's clock, equal to a fresh
+    episode to rounding) either on the next call to :meth:`step` (Gymnasium's
+    ``NEXT_STEP`` autoreset, the default: that call ignores its action and returns its
+    first observation with reward 0) or within the same call (``SAME_STEP``: the call
+    returns the new episode's first observation, the last one of the episode in
+    ``infos["final_obs"]`` where ``infos["_final_obs"]``, its infos in
+    ``infos["final_info"]``), as Stable-Baselines3 expects (:class:`SB3VecEnv`).
 
     Parameters
     ----------
     num_envs : int
         Number of environments.
+    autoreset_mode : {'next_step', 'same_step'} or gymnasium.vector.AutoresetMode
+        When a truncated environment restarts (above).
     **settings
         As :class:`CourseKeepingEnv` (sea, vessel, actuator, control_dt, dt, ...).
     """
 
     metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP, "render_modes": []}
 
-    def __init__(self, num_envs: int = 8, **settings):
+    def __init__(self, num_envs: int = 8, autoreset_mode="next_step", **settings):
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise InputError(f"num_envs must be a positive integer, got {num_envs!r}")
+        modes = {"next_step": gym.vector.AutoresetMode.NEXT_STEP,
+                 "same_step": gym.vector.AutoresetMode.SAME_STEP}
+        mode = autoreset_mode.value if isinstance(autoreset_mode, gym.vector.AutoresetMode) \
+            else autoreset_mode
+        self.autoreset_mode = modes[one_of("autoreset_mode", mode, tuple(modes))]
+        """Gymnasium's autoreset mode of this environment (NEXT_STEP or SAME_STEP)."""
+        self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         settings.pop("render_mode", None)
         if settings.get("wave_filter") is not None:
             raise InputError("wave_filter is for the single environment (one filter per ship); "
@@ -483,6 +626,14 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.fleet = None
         """The :class:`~coursekeeper.engine.stepper.HeldRudderFleet` of the current episodes."""
+        self._rngs = None
+        env = self.env
+        self._fast = (None if env.engine != "numba" or env.heading_noise or env.rate_noise
+                      else _compiled_observe())
+        self._scale = np.zeros(3) if env.obs_scale is None else env.obs_scale.copy()
+        self._max_angle = float(env.actuator.kernel_params()[ACT_MAX])
+        self._max_order = float(env.actuator.max_angle)
+        self._dyn = float(env.actuator.kernel_params()[ACT_DYN])
 
     def reset(self, *, seed=None, options: dict | None = None):
         """Start every environment; returns ``(observations, infos)``.
@@ -490,7 +641,10 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         Parameters
         ----------
         seed : int or list of int, optional
-            One seed (environment ``i`` gets ``seed + i``) or one per environment.
+            One seed (environment ``i`` gets ``seed + i``) or one per environment;
+            None: each environment's generator continues (fresh from the operating
+            system's entropy before the first reset), as Gymnasium's vector
+            environments do.
         options : dict, optional
             ``"setpoint"``: heading setpoint, rad (default 0); ``"psi0"``: initial
             heading, rad (default: the setpoint plus a uniform draw within
@@ -503,7 +657,10 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise InputError(f"seed must be an int or {self.num_envs} seeds, got {seed!r}")
-        self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        if self._rngs is None:
+            self._rngs = [None] * self.num_envs
+        self._rngs = [seeding.np_random(s)[0] if s is not None or g is None else g
+                      for s, g in zip(seeds, self._rngs, strict=True)]
         drawn = [self.env._draw_episode(rng, options) for rng in self._rngs]
         self.setpoints = np.array([d[0] for d in drawn])
         self.fleet = HeldRudderFleet(self.env.plant, [d[2] for d in drawn], self.env.actuator,
@@ -521,48 +678,99 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         actions : array_like, shape (num_envs, 1)
             Rudder orders as fractions of the rudder limit, in ``[-1, 1]`` (clipped).
         """
+        obs, rewards, truncated, final = self._advance(actions, infos=True)
+        terminated = np.zeros(self.num_envs, dtype=bool)
+        if final is None:
+            return obs, rewards, terminated, truncated, self._infos()
+        final_obs, final_info = final
+        infos = self._infos()
+        infos["final_obs"], infos["_final_obs"] = final_obs, truncated.copy()
+        infos["final_info"], infos["_final_info"] = final_info, truncated.copy()
+        return obs, rewards, terminated, truncated, infos
+
+    def _advance(self, actions, infos: bool = False):
+        """The step without its infos: ``(obs, rewards, truncated, final)``.
+
+        ``final`` is None, or in ``SAME_STEP`` mode when an episode ended ``(final_obs,
+        final_info)``: the observations at the end of the episodes (zero rows elsewhere)
+        and, with ``infos``, the infos before the restart (else None).
+        """
         if self.fleet is None:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(actions, dtype=float).reshape(self.num_envs, -1)
-        if a.shape[1] != 1 or not np.all(np.isfinite(a)):
-            raise InputError(f"actions must be {self.num_envs} finite numbers, got {actions!r}")
         fleet = self.fleet
-        fleet.order[:] = np.minimum(np.maximum(a[:, 0], -1.0), 1.0) * self.env.actuator.max_angle
+        if a.shape[1] != 1 or not (
+                _orders(a[:, 0], self._max_order, fleet.order) if self._fast is not None
+                else np.all(np.isfinite(a))):
+            raise InputError(f"actions must be {self.num_envs} finite numbers, got {actions!r}")
+        if self._fast is None:
+            fleet.order[:] = np.minimum(np.maximum(a[:, 0], -1.0), 1.0) * self._max_order
         fleet.advance_steps(self.env._n_sub)
         restarted = self._restart
-        if restarted.any():
-            for i in np.flatnonzero(restarted):  # NEXT_STEP autoreset: a new episode, no reward
-                setpoint, psi0, load = self.env._draw_episode(self._rngs[i], None)
-                fleet.restart(i, load, psi0=psi0)
-                self.setpoints[i] = setpoint
-                self._steps[i] = 0
+        if restarted.any():  # NEXT_STEP autoreset: a new episode, no reward
+            self._restart_ships(np.flatnonzero(restarted))
             self._steps[~restarted] += 1
         else:
             self._steps += 1
         obs, rewards = self._observe_all(reward=True)
         rewards[restarted] = 0.0
-        truncated = (self._steps >= self.env.max_steps) & ~restarted
-        self._restart = truncated.copy()
-        terminated = np.zeros(self.num_envs, dtype=bool)
-        return obs, rewards, terminated, truncated, self._infos()
+        truncated = self._steps >= self.env.max_steps
+        if restarted.any():
+            truncated &= ~restarted
+        if self.autoreset_mode == gym.vector.AutoresetMode.NEXT_STEP:
+            self._restart = truncated
+            return obs, rewards, truncated.copy(), None
+        if not truncated.any():
+            return obs, rewards, truncated, None
+        # SAME_STEP autoreset: the new episode's first observation
+        done = np.flatnonzero(truncated)
+        final_obs = np.zeros_like(obs)
+        final_obs[done] = obs[done]
+        final_info = self._infos() if infos else None
+        self._restart_ships(done)
+        obs[done] = self._observe_all(ships=done)[0]
+        return obs, rewards, truncated, (final_obs, final_info)
 
-    def _observe_all(self, reward: bool = False):
-        """Observations of every ship, and with ``reward`` the rewards (numpy over ships).
+    def _restart_ships(self, ships):
+        """New episodes for ``ships`` (indices), drawn from their generators."""
+        for i in ships:
+            setpoint, psi0, load = self.env._draw_episode(self._rngs[i], None)
+            self.fleet.restart(i, load, psi0=psi0)
+            self.setpoints[i] = setpoint
+            self._steps[i] = 0
 
-        The arithmetic of :meth:`CourseKeepingEnv._observe` and ``_reward``, elementwise.
+    def _observe_all(self, reward: bool = False, ships=None):
+        """Observations of every ship (or of ``ships``, indices), and with ``reward`` the
+        rewards (numpy over ships).
+
+        The arithmetic of :meth:`CourseKeepingEnv._observe` and ``_reward``, elementwise;
+        the sensor noise drawn from the observed ships' generators only.
         """
         f, env = self.fleet, self.env
+        if self._fast is not None and ships is None:
+            obs, rewards = np.empty((self.num_envs, 3)), np.empty(self.num_envs)
+            self._fast(f.state, f.order, f.i_r, f.i_psi, f.i_delta, self._max_angle, self._dyn,
+                       self.setpoints, env.rudder_weight, env.control_dt, env.reward_scale,
+                       self._scale, obs, rewards)
+            return obs, (rewards if reward else None)
         rudder = f.rudder
-        psi, r = f.state[:, f.i_psi], f.state[:, f.i_r]
+        psi, r, setpoints = f.state[:, f.i_psi], f.state[:, f.i_r], self.setpoints
+        rngs = self._rngs
+        if ships is not None:
+            rudder, psi, r, setpoints = rudder[ships], psi[ships], r[ships], setpoints[ships]
+            rngs = [rngs[i] for i in ships]
         rewards = None
         if reward:
-            rewards = env._reward(psi, rudder, self.setpoints)
+            rewards = env._reward(psi, rudder, setpoints)
         if env.heading_noise or env.rate_noise:
-            return env._observe(psi, r, rudder, self.setpoints, self._rngs), rewards
-        obs = np.empty((self.num_envs, 3))
-        obs[:, 0] = wrap(psi - self.setpoints)
-        obs[:, 1] = np.minimum(np.maximum(r, -MAX_YAW_RATE), MAX_YAW_RATE)
-        obs[:, 2] = rudder
+            obs = env._observe(psi, r, rudder, setpoints, rngs)
+        else:
+            obs = np.empty((psi.size, 3))
+            obs[:, 0] = wrap(psi - setpoints)
+            obs[:, 1] = np.minimum(np.maximum(r, -MAX_YAW_RATE), MAX_YAW_RATE)
+            obs[:, 2] = rudder
+        if env.obs_scale is not None:
+            obs *= env.obs_scale
         return obs, rewards
 
     def _observations(self) -> np.ndarray:
@@ -573,9 +781,264 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
                 "d": self.fleet.d.copy(), "delta_cmd": self.fleet.order.copy()}
 
 
+class SB3VecEnv:
+    """The vector environment as a Stable-Baselines3 ``VecEnv`` (no SB3 needed to build it).
+
+    Wraps a :class:`CourseKeepingVectorEnv` in ``SAME_STEP`` autoreset and speaks SB3's
+    vectorised API: ``reset() -> obs``, ``step_async(actions)`` then ``step_wait() ->
+    (obs, rewards, dones, infos)`` with one info dict per environment, where a finished
+    environment's info carries ``"terminal_observation"`` (the last observation of its
+    episode) and ``"TimeLimit.truncated"``, and its entry of ``obs`` is already the
+    first observation of its next episode; ``seed``, ``set_options``, ``get_attr``,
+    ``set_attr``, ``env_method``, ``env_is_wrapped``, ``get_images``, ``close``. Seeds
+    follow SB3: ``seed(s)`` then ``reset()`` starts environment ``i`` as
+    ``CourseKeepingEnv`` reset with ``s + i``; a ``reset()`` without a new seed continues
+    each environment's generator.
+
+    Build it with :func:`make_sb3_vec_env`, which makes it an instance of SB3's
+    ``VecEnv`` when SB3 is installed (SB3's algorithms check ``isinstance``); this class
+    alone is the same API duck-typed. The ships share their settings, so ``get_attr``
+    and ``env_method`` answer from the one settings environment
+    (:attr:`CourseKeepingVectorEnv.env`) for every index, and ``set_attr`` changes
+    every ship (it refuses a subset).
+
+    Parameters
+    ----------
+    num_envs : int
+        Number of ships.
+    **settings
+        As :class:`CourseKeepingEnv` (sea, observation, reward, episode_s, ...).
+    """
+
+    def __init__(self, num_envs: int = 64, **settings):
+        settings.pop("autoreset_mode", None)
+        self.venv = CourseKeepingVectorEnv(num_envs, autoreset_mode="same_step", **settings)
+        """The :class:`CourseKeepingVectorEnv` (SAME_STEP) that runs the ships."""
+        self.num_envs = num_envs
+        self.observation_space = self.venv.single_observation_space
+        self.action_space = self.venv.single_action_space
+        self.render_mode = None
+        self.metadata = {"render_modes": []}
+        self.reset_infos = [{} for _ in range(num_envs)]
+        self._seeds = [None] * num_envs
+        self._options = [{} for _ in range(num_envs)]
+        self._actions = None
+
+    # --- SB3 VecEnv API ----------------------------------------------------------------
+    def reset(self):
+        """Start every environment (with the seeds and options set, used once); the observations.
+
+        Returns
+        -------
+        ndarray, shape (num_envs, 3)
+            First observations (units as ``observation``).
+        """
+        seeds = None if all(s is None for s in self._seeds) else list(self._seeds)
+        options = [o for o in self._options if o]
+        if options and (len(options) < self.num_envs or any(o != options[0] for o in options)):
+            raise InputError(f"options must be the same for every ship, got {self._options!r}")
+        obs, _ = self.venv.reset(seed=seeds, options=options[0] if options else None)
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        self._seeds = [None] * self.num_envs
+        self._options = [{} for _ in range(self.num_envs)]
+        return obs
+
+    def step_async(self, actions) -> None:
+        """Hold the actions for the next :meth:`step_wait`.
+
+        Parameters
+        ----------
+        actions : ndarray, shape (num_envs, 1) or (num_envs,)
+            Rudder orders as fractions of the limit (clipped to ``[-1, 1]``).
+        """
+        self._actions = actions
+
+    def step_wait(self):
+        """Advance every ship by ``control_dt``: ``(obs, rewards, dones, infos)`` (class docstring).
+
+        Returns
+        -------
+        tuple
+            Observations (num_envs, 3), rewards (num_envs,) float32, dones (num_envs,)
+            bool, and a list of one info dict per environment.
+        """
+        if self._actions is None:
+            raise RuntimeError("call step_async() before step_wait()")
+        actions, self._actions = self._actions, None
+        obs, rewards, dones, final = self.venv._advance(actions)  # never terminated
+        out = [{"TimeLimit.truncated": False} for _ in range(self.num_envs)]
+        if final is not None:
+            for i in np.flatnonzero(dones):
+                out[i] = {"TimeLimit.truncated": True, "terminal_observation": final[0][i].copy()}
+        return obs, rewards.astype(np.float32), dones, out
+
+    def step(self, actions):
+        """:meth:`step_async` then :meth:`step_wait`.
+
+        Parameters
+        ----------
+        actions : ndarray, shape (num_envs, 1) or (num_envs,)
+            Rudder orders as fractions of the limit (clipped to ``[-1, 1]``).
+        """
+        self.step_async(actions)
+        return self.step_wait()
+
+    def seed(self, seed: int | None = None):
+        """Seeds of the next :meth:`reset`: ``seed + i`` for environment ``i``.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Base seed (None: drawn from numpy's global generator, as SB3 does).
+        """
+        if seed is None:
+            seed = int(np.random.randint(0, np.iinfo(np.uint32).max, dtype=np.uint32))
+        self._seeds = [int(seed) + i for i in range(self.num_envs)]
+        return self._seeds
+
+    def set_options(self, options=None) -> None:
+        """Reset options of the next :meth:`reset` (one dict for all, or one per environment).
+
+        Parameters
+        ----------
+        options : dict or list of dict, optional
+            ``{"setpoint": rad, "psi0": rad}`` (:meth:`CourseKeepingEnv.reset`).
+        """
+        options = {} if options is None else options
+        self._options = ([dict(options) for _ in range(self.num_envs)]
+                         if isinstance(options, dict) else [dict(o) for o in options])
+
+    def _indices(self, indices):
+        if indices is None:
+            return list(range(self.num_envs))
+        return [indices] if isinstance(indices, (int, np.integer)) else list(indices)
+
+    def get_attr(self, attr_name: str, indices=None) -> list:
+        """The settings environment's attribute, once per index.
+
+        Parameters
+        ----------
+        attr_name : str
+            Attribute of :class:`CourseKeepingEnv` (``render_mode``, ``max_steps``, ...).
+        indices : int or sequence of int, optional
+            Environments (all by default).
+        """
+        value = getattr(self.venv.env, attr_name)
+        return [value for _ in self._indices(indices)]
+
+    def set_attr(self, attr_name: str, value, indices=None) -> None:
+        """Set an attribute of the settings environment (every ship; a subset is refused).
+
+        Parameters
+        ----------
+        attr_name : str
+            Attribute of :class:`CourseKeepingEnv`.
+        value : object
+            Its new value.
+        indices : int or sequence of int, optional
+            Must name every environment (the default).
+        """
+        if sorted(self._indices(indices)) != list(range(self.num_envs)):
+            raise InputError(f"indices must name every ship (they share their settings), "
+                             f"got {indices!r}")
+        setattr(self.venv.env, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list:
+        """Call a method of the settings environment, once per index.
+
+        Parameters
+        ----------
+        method_name : str
+            Method of :class:`CourseKeepingEnv`.
+        *method_args
+            Its positional arguments.
+        indices : int or sequence of int, optional
+            Environments (all by default).
+        **method_kwargs
+            Its keyword arguments.
+        """
+        method = getattr(self.venv.env, method_name)
+        return [method(*method_args, **method_kwargs) for _ in self._indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list:
+        """False for every index: the ships are not Gymnasium environments to wrap.
+
+        Parameters
+        ----------
+        wrapper_class : type
+            A ``gymnasium.Wrapper`` class.
+        indices : int or sequence of int, optional
+            Environments (all by default).
+        """
+        return [False for _ in self._indices(indices)]
+
+    def get_images(self) -> list:
+        """Top views of every ship (:func:`top_view`), ``(RENDER_SIZE, RENDER_SIZE, 3)`` uint8."""
+        fleet, env = self.venv.fleet, self.venv.env
+        if fleet is None:
+            return [None] * self.num_envs
+        beta = None if env.sea is None else env.sea.heading
+        return [top_view(float(fleet.psi_all[i]), float(self.venv.setpoints[i]),
+                         float(fleet.rudder[i]), beta) for i in range(self.num_envs)]
+
+    def close(self) -> None:
+        """Nothing to release (kept for the API)."""
+        self.venv.close()
+
+    def getattr_depth_check(self, name: str, already_found: bool):
+        """SB3's wrapper check: this class's name if it has ``name`` and a wrapper has it too.
+
+        Parameters
+        ----------
+        name : str
+            Attribute name.
+        already_found : bool
+            Whether a wrapper above has it.
+        """
+        if hasattr(self, name) and already_found:
+            return f"{type(self).__module__}.{type(self).__name__}"
+        return None
+
+    @property
+    def unwrapped(self):
+        """This environment (SB3's ``VecEnv.unwrapped``)."""
+        return self
+
+
+def make_sb3_vec_env(num_envs: int = 64, **settings):
+    """The fast vector environment for Stable-Baselines3 (:class:`SB3VecEnv`).
+
+    Parameters
+    ----------
+    num_envs : int
+        Number of ships.
+    **settings
+        As :class:`CourseKeepingEnv`.
+
+    Returns
+    -------
+    SB3VecEnv
+        An instance of SB3's ``VecEnv`` too when stable-baselines3 is installed (imported
+        here, not with this module), so that ``PPO("MlpPolicy", make_sb3_vec_env())``
+        trains on it; the duck-typed :class:`SB3VecEnv` otherwise.
+    """
+    try:
+        from stable_baselines3.common.vec_env import VecEnv
+    except ImportError:
+        return SB3VecEnv(num_envs, **settings)
+    if "VecEnv" not in _SB3_CLASSES:
+        _SB3_CLASSES["VecEnv"] = type("SB3VecEnv", (SB3VecEnv, VecEnv),
+                                      {"__module__": __name__, "__doc__": SB3VecEnv.__doc__})
+    return _SB3_CLASSES["VecEnv"](num_envs, **settings)
+
+
+_SB3_CLASSES: dict = {}
+
+
 gym.register(id=ENV_ID, entry_point="coursekeeper.gym_env:CourseKeepingEnv",
              vector_entry_point="coursekeeper.gym_env:CourseKeepingVectorEnv")
 
 
-__all__ = ["ENV_ID", "MAX_YAW_RATE", "PAPER_SEA", "RENDER_SIZE", "CourseKeepingEnv",
-           "CourseKeepingVectorEnv", "top_view"]
+__all__ = ["ENV_ID", "HEADING_SCALE", "MAX_YAW_RATE", "OBSERVATIONS", "PAPER_SEA", "RATE_SCALE",
+           "RENDER_SIZE", "REWARDS", "CourseKeepingEnv", "CourseKeepingVectorEnv", "SB3VecEnv",
+           "make_sb3_vec_env", "top_view"]

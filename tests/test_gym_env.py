@@ -187,6 +187,37 @@ def test_vector_env_follows_the_single_envs_through_an_autoreset():
         CourseKeepingVectorEnv(num_envs=0)
 
 
+def test_vector_env_observes_through_one_wave_filter_per_ship():
+    """With a wave filter each ship of the vector env observes through its own copy (the
+    settings of the one given), reset with its episode: ship i equals the single env with
+    that filter seeded s + i, through an autoreset."""
+    from coursekeeper.autopilots.wave_filter import WaveFilter, encounter_peak_frequency
+    from coursekeeper.gym_env import CourseKeepingVectorEnv
+    from coursekeeper.ship.vessel import NAVAL_VESSEL
+
+    w0 = encounter_peak_frequency(8.0, NAVAL_VESSEL.speed, np.deg2rad(135.0))
+
+    def wave_filter():
+        return WaveFilter(NAVAL_VESSEL.steering_model(), w0, sample_time=0.5)
+
+    n, settings = 3, {"episode_s": 3.0, "heading_noise": 1e-3, "rate_noise": 1e-4}
+    venv = CourseKeepingVectorEnv(n, wave_filter=wave_filter(), **settings)
+    singles = [CourseKeepingEnv(wave_filter=wave_filter(), **settings) for _ in range(n)]
+    obs, _ = venv.reset(seed=4)
+    np.testing.assert_array_equal(obs, [e.reset(seed=4 + i)[0] for i, e in enumerate(singles)])
+    rng = np.random.default_rng(1)
+    filtered = False
+    for k in range(13):  # truncated at k = 5 and 12, autoreset at k = 6
+        actions = rng.uniform(-1, 1, size=(n, 1)).astype(np.float32)
+        obs, *_ = venv.step(actions)
+        want = ([e.reset()[0] for e in singles] if k == 6 else
+                [e.step(actions[i])[0] for i, e in enumerate(singles)])
+        np.testing.assert_allclose(obs, want, rtol=1e-9, atol=1e-12)
+        raw = venv.unwrapped.fleet.state[:, venv.fleet.i_r]
+        filtered |= not np.allclose(obs[:, 1], raw)
+    assert filtered  # the observed rate is the filter's, not the ship's
+
+
 def test_the_truth_model_environment():
     """plant='4dof': the surge-sway-roll-yaw ship in RAO loads, same API and checks."""
     from gymnasium.utils.env_checker import check_env

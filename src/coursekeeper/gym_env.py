@@ -599,7 +599,10 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
     autoreset_mode : {'next_step', 'same_step'} or gymnasium.vector.AutoresetMode
         When a truncated environment restarts (above).
     **settings
-        As :class:`CourseKeepingEnv` (sea, vessel, actuator, control_dt, dt, ...).
+        As :class:`CourseKeepingEnv` (sea, vessel, actuator, control_dt, dt, ...). With a
+        ``wave_filter`` every ship observes through its own filter of the same settings,
+        reset with its episode (a Python step per ship: the compiled observation is for
+        the unfiltered, noise-free case).
     """
 
     metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -615,10 +618,8 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         """Gymnasium's autoreset mode of this environment (NEXT_STEP or SAME_STEP)."""
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         settings.pop("render_mode", None)
-        if settings.get("wave_filter") is not None:
-            raise InputError("wave_filter is for the single environment (one filter per ship); "
-                             "the vector environment observes the measurements")
         self.env = CourseKeepingEnv(**settings)  # settings checked once; spaces; the helpers
+        self._filters = None  # one WaveFilter per ship, built from env.wave_filter's settings
         self.num_envs = num_envs
         self.single_observation_space = self.env.observation_space
         self.single_action_space = self.env.action_space
@@ -629,7 +630,7 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         self._rngs = None
         env = self.env
         self._fast = (None if env.engine != "numba" or env.heading_noise or env.rate_noise
-                      else _compiled_observe())
+                      or env.wave_filter is not None else _compiled_observe())
         self._scale = np.zeros(3) if env.obs_scale is None else env.obs_scale.copy()
         self._max_angle = float(env.actuator.kernel_params()[ACT_MAX])
         self._max_order = float(env.actuator.max_angle)
@@ -668,6 +669,9 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
                                      engine=self.env.engine)
         self._steps = np.zeros(self.num_envs, dtype=int)
         self._restart = np.zeros(self.num_envs, dtype=bool)
+        if self.env.wave_filter is not None:  # fresh filters: each ship's own memory
+            self._filters = [WaveFilter(**self.env.wave_filter.copy_settings())
+                             for _ in range(self.num_envs)]
         return self._observations(), self._infos()
 
     def step(self, actions):
@@ -738,6 +742,8 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
             self.fleet.restart(i, load, psi0=psi0)
             self.setpoints[i] = setpoint
             self._steps[i] = 0
+            if self._filters is not None:
+                self._filters[i].reset()
 
     def _observe_all(self, reward: bool = False, ships=None):
         """Observations of every ship (or of ``ships``, indices), and with ``reward`` the
@@ -769,6 +775,13 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
             obs[:, 0] = wrap(psi - setpoints)
             obs[:, 1] = np.minimum(np.maximum(r, -MAX_YAW_RATE), MAX_YAW_RATE)
             obs[:, 2] = rudder
+        if self._filters is not None:  # each ship's measurements through its own filter
+            for row, i in enumerate(range(self.num_envs) if ships is None else ships):
+                psi_lf, r_lf = self._filters[i].step(
+                    self._steps[i] * env.control_dt, setpoints[row] + float(obs[row, 0]),
+                    float(obs[row, 1]), float(rudder[row]))
+                obs[row, 0] = _wrap(psi_lf - setpoints[row])
+                obs[row, 1] = min(max(r_lf, -MAX_YAW_RATE), MAX_YAW_RATE)
         if env.obs_scale is not None:
             obs *= env.obs_scale
         return obs, rewards

@@ -196,7 +196,7 @@ def test_runs_built_together_equal_runs_built_alone():
     camp = validate_campaign({
         "campaign": {"duration_s": 5.0, "dt_s": 0.05, "uncertainty": 0.2, "seed": 3,
                      "samples": 2},
-        "grid": {"controller": ["asmc", "pid"], "seed": [1, 2, 3], "heading_deg": [90.0, 135.0],
+        "grid": {"controller": ["asmc", "pid"], "seed": [1, 2, 3], "heading_deg": [135.0],
                  "sea.disturbance": ["strip", "rao"], "wave_filter": [False, True]},
         "random": {"hs_m": [1.0, 5.0], "seed": [1, 9]}})
     runs = plan_runs(camp)

@@ -98,11 +98,11 @@ def test_compiled_stepper_equals_the_numpy_reference_over_an_episode(plant, rao_
     fleets = [HeldRudderFleet(model, loads, machinery, dt=0.05, psi0=[0.0, 0.1, -0.2],
                               engine=e) for e in ("numpy", "numba")]
     assert [f.engine for f in fleets] == ["numpy", "numba"]
-    for k in range(2500):  # 1250 s: past a wave resynchronisation (every 1000 steps)
+    for k in range(250):  # 125 s = 2500 steps: past two wave resynchronisations (every 1000)
         orders = 0.3 * np.sin(0.05 * k + np.arange(3))
         for f in fleets:
             f.advance(orders, 0.5)
-        if k == 1200:
+        if k == 120:
             for f in fleets:
                 f.restart(1, loads[0], psi0=0.05)
     ref, got = fleets

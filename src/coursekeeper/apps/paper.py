@@ -313,7 +313,9 @@ def write_paper_files(folder, scenario: Scenario, results: dict, document: dict,
     tmp = Path(folder)
     plots.figure_yaw(results, tmp / "fig3_yaw.png")
     plots.figure_rudder(results, tmp / "fig4_rudder.png", scenario.actuator.max_angle)
-    plots.figure_sliding(results, tmp / "fig5_sliding.png")
+    bounds = {name: (ap.bounds.low, ap.bounds.high) for name, ap in scenario.autopilots.items()
+              if getattr(ap, "bounds", None) is not None}
+    plots.figure_sliding(results, tmp / "fig5_sliding.png", bounds=bounds)
     if "asmc_ndo" in results:
         plots.figure_ndo(results["asmc_ndo"], tmp / "fig6_ndo.png")
     for draw in extra_figures or ():

@@ -17,10 +17,17 @@ LABELS = {name: spec.label for name, spec in CONTROLLERS.items()}
 COLOURS = {name: spec.colour for name, spec in CONTROLLERS.items()}
 
 
+LEGEND_OUTSIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0,
+                  "fontsize": 8}
+"""Legend placement of every figure: right of the axes, outside the data."""
+
+
 def _finish(fig, path):
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    # bbox_inches="tight" keeps the legends placed outside the axes inside the file
+    fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)
+    return fig
 
 
 def _each(results):
@@ -28,8 +35,24 @@ def _each(results):
         yield name, res, dict(label=LABELS.get(name, name), color=COLOURS.get(name), lw=0.9)
 
 
+def _panels(n, height=1.6, width=8.0):
+    """``n`` stacked panels sharing both axes (one per autopilot), as a list."""
+    fig, axes = plt.subplots(n, 1, figsize=(width, 0.9 + height * n), sharex=True, sharey=True,
+                             squeeze=False)
+    return fig, list(axes[:, 0])
+
+
+def _rms(x):
+    x = np.asarray(x, dtype=float)
+    return float(np.sqrt(np.mean(x * x))) if x.size else float("nan")
+
+
 def figure_yaw(results, path):
-    """Figure 3: heading error of each autopilot, deg.
+    """Figure 3: heading error ψ − ψd of each autopilot, deg, one panel per autopilot.
+
+    The panels share their axes, so the sizes compare at a glance, and no trace lies
+    under another (ASMC+NDO's, near zero, would be buried in one panel); each panel's
+    legend, outside the data, gives the autopilot and its RMS heading error.
 
     Parameters
     ----------
@@ -37,19 +60,29 @@ def figure_yaw(results, path):
         The runs, by controller name.
     path : str or Path
         PNG file to write.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure written (closed).
     """
-    fig, ax = plt.subplots(figsize=(8, 3.6))
-    for _, res, style in _each(results):
-        ax.plot(res.t, np.rad2deg(res.heading_error), **style)
-    ax.set(xlabel="time [s]", ylabel="heading error ψ − ψd [deg]",
-           title="Fig. 3: yaw angle under each autopilot")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper right", ncol=4, fontsize=8)
-    _finish(fig, path)
+    fig, axes = _panels(len(results))
+    for ax, (_, res, style) in zip(axes, _each(results), strict=True):
+        e = np.rad2deg(res.heading_error)
+        style["label"] += f" (RMS {_rms(e):.2f} deg)"
+        ax.plot(res.t, e, **style)
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set_ylabel("ψ − ψd [deg]")
+        ax.grid(alpha=0.3)
+        ax.legend(**LEGEND_OUTSIDE)
+    axes[0].set_title("Fig. 3: heading error ψ − ψd under each autopilot (the paper's "
+                      "\"yaw angle\")")
+    axes[-1].set_xlabel("time [s]")
+    return _finish(fig, path)
 
 
 def figure_rudder(results, path, max_angle):
-    """Figure 4: applied rudder angle, deg, with the limit.
+    """Figure 4: applied rudder angle, deg, one panel per autopilot, with the limit.
 
     Parameters
     ----------
@@ -58,21 +91,32 @@ def figure_rudder(results, path, max_angle):
     path : str or Path
         PNG file to write.
     max_angle : float
-        Rudder limit, rad (drawn in degrees).
+        Rudder limit, rad (drawn in degrees, dashed, in every panel).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure written (closed).
     """
-    fig, ax = plt.subplots(figsize=(8, 3.6))
-    for _, res, style in _each(results):
-        ax.plot(res.t, np.rad2deg(res.delta), **style)
-    for sign in (-1, 1):
-        ax.axhline(sign * np.rad2deg(max_angle), color="k", ls="--", lw=0.8)
-    ax.set(xlabel="time [s]", ylabel="applied rudder δ [deg]",
-           title="Fig. 4: rudder angle (dashed: limit)")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper right", ncol=4, fontsize=8)
-    _finish(fig, path)
+    limit = float(np.rad2deg(max_angle))
+    fig, axes = _panels(len(results))
+    for ax, (_, res, style) in zip(axes, _each(results), strict=True):
+        d = np.rad2deg(res.delta)
+        on_stops = 100.0 * float(np.mean(np.abs(d) >= limit * (1.0 - 1e-6))) if d.size else 0.0
+        style["label"] += f" (RMS {_rms(d):.1f} deg, {on_stops:.1f} % on the stops)"
+        ax.plot(res.t, d, **style)
+        ax.axhline(limit, color="k", ls="--", lw=0.8, label=f"limit ±{limit:g} deg")
+        ax.axhline(-limit, color="k", ls="--", lw=0.8)
+        ax.set_ylim(-1.15 * limit, 1.15 * limit)
+        ax.set_ylabel("δ [deg]")
+        ax.grid(alpha=0.3)
+        ax.legend(**LEGEND_OUTSIDE)
+    axes[0].set_title("Fig. 4: applied rudder angle δ under each autopilot (dashed: limit)")
+    axes[-1].set_xlabel("time [s]")
+    return _finish(fig, path)
 
 
-def figure_sliding(results, path):
+def figure_sliding(results, path, bounds=None):
     """Figure 5: (a) sliding variable, deg/s; (b) switching gain estimate, deg/s^2.
 
     Parameters
@@ -81,6 +125,14 @@ def figure_sliding(results, path):
         The runs, by controller name.
     path : str or Path
         PNG file to write.
+    bounds : dict of str to tuple of float, optional
+        Projection bounds ``(eta_min, eta_max)`` of the adaptive autopilots, rad/s^2, by
+        controller name: drawn dashed in panel (b).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure written (closed).
     """
     fig, (a, b) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     for name, res, style in _each(results):
@@ -88,16 +140,27 @@ def figure_sliding(results, path):
             a.plot(res.t, np.rad2deg(res.s), **style)
         if "eta_hat" in res.signals and name != "pid":
             b.plot(res.t, np.rad2deg(res.eta_hat), **style)
-    a.set(ylabel="s [deg/s]", title="Fig. 5(a): sliding surface")
-    b.set(xlabel="time [s]", ylabel="η̂ [deg/s²]", title="Fig. 5(b): switching gain (η, η̂, η̂0)")
+    drawn = set()
+    for name, (low, high) in (bounds or {}).items():
+        if name not in results:
+            continue
+        for value, what in ((low, "η_min"), (high, "η_max")):
+            key = round(float(np.rad2deg(value)), 9)
+            if key in drawn:
+                continue
+            drawn.add(key)
+            b.axhline(key, color="k", ls="--", lw=0.8, label=f"{what} = {key:g} deg/s²")
+    a.set(ylabel="s [deg/s]", title="Fig. 5(a): sliding variable s")
+    b.set(xlabel="time [s]", ylabel="η̂ [deg/s²]",
+          title="Fig. 5(b): switching gain (SMC η, ASMC η̂, ASMC+NDO η̂0; dashed: bounds)")
     for ax in (a, b):
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(loc="upper right", ncol=3, fontsize=8)
+            ax.legend(**LEGEND_OUTSIDE)
         else:  # e.g. PID only: say so rather than draw an empty legend
             ax.text(0.5, 0.5, "no sliding-mode autopilot in this run", ha="center",
                     va="center", transform=ax.transAxes, color="0.4")
-    _finish(fig, path)
+    return _finish(fig, path)
 
 
 def figure_ndo(result, path):
@@ -109,17 +172,23 @@ def figure_ndo(result, path):
         The ASMC+NDO run (with ``d`` and ``d_hat``).
     path : str or Path
         PNG file to write.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure written (closed).
     """
     fig, (a, b) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     a.plot(result.t, result.d / 1e6, lw=0.9, label="d (wave yaw moment)")
     a.plot(result.t, result.d_hat / 1e6, lw=0.9, ls="--", label="d̂ (NDO estimate)")
-    b.plot(result.t, (result.d - result.d_hat) / 1e6, lw=0.9, color="tab:red")
+    b.plot(result.t, (result.d - result.d_hat) / 1e6, lw=0.9, color="tab:red",
+           label="d − d̂")
     a.set(ylabel="moment [MN m]", title="Fig. 6(a): disturbance and its estimate")
     b.set(xlabel="time [s]", ylabel="d − d̂ [MN m]", title="Fig. 6(b): estimation error")
-    a.legend(loc="upper right", fontsize=8)
     for ax in (a, b):
         ax.grid(alpha=0.3)
-    _finish(fig, path)
+        ax.legend(**LEGEND_OUTSIDE)
+    return _finish(fig, path)
 
 
 def figure_sweep(x, series, path, xlabel, title):
@@ -138,6 +207,11 @@ def figure_sweep(x, series, path, xlabel, title):
         Label of the x axis, with its unit.
     title : str
         Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure written (closed).
     """
     fig, ax = plt.subplots(figsize=(7, 4))
     for label, mean, low, high in series:
@@ -146,9 +220,9 @@ def figure_sweep(x, series, path, xlabel, title):
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set(xlabel=xlabel, ylabel="change from ASMC to ASMC+NDO [%]", title=title)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    _finish(fig, path)
+    ax.legend(**LEGEND_OUTSIDE)
+    return _finish(fig, path)
 
 
-__all__ = ["COLOURS", "LABELS", "figure_ndo", "figure_rudder", "figure_sliding", "figure_sweep",
-           "figure_yaw"]
+__all__ = ["COLOURS", "LABELS", "LEGEND_OUTSIDE", "figure_ndo", "figure_rudder", "figure_sliding",
+           "figure_sweep", "figure_yaw"]

@@ -254,7 +254,12 @@ def _option_names(problems):
 def _cmd_paper(args, say):
     from coursekeeper.apps.output_folder import OutputFolder
     from coursekeeper.apps.paper import metrics_document, run_paper, write_paper_files
-    from coursekeeper.apps.report import experiment_figures, render_report, run_experiments
+    from coursekeeper.apps.report import (
+        experiment_figures,
+        format_ours,
+        render_report,
+        run_experiments,
+    )
 
     if not 1 <= args.report_seeds <= 100:
         raise UsageError(f"--report-seeds must be in [1, 100], got {args.report_seeds}")
@@ -273,8 +278,7 @@ def _cmd_paper(args, say):
                           extra_figures=experiment_figures(exp))
     out = args.out
     for c in document["claims"]:
-        say(f"claim: {c['claim']}: paper {c['paper']}, ours "
-            f"{c['ours'] if isinstance(c['ours'], str) else round(c['ours'], 2)} "
+        say(f"claim: {c['claim']}: paper {c['paper']}, ours {format_ours(c)} "
             f"-> {'holds' if c['holds'] else 'does not hold'}")
     say(f"wrote {out}")
 

@@ -104,7 +104,47 @@ def pct_change(new: float, old: float) -> float:
     return 100.0 * (new - old) / old
 
 
-def evaluate_claims(metrics: dict, convergence: dict | None = None) -> list:
+CLEAR_MARGIN_PCT = 10.0
+"""A "fastest" claim needs a lead of at least this share of the runner-up's time, %."""
+
+
+def clear_winner(times: dict, resolution: float = 0.0,
+                 margin_pct: float = CLEAR_MARGIN_PCT) -> tuple:
+    """The entry of ``times`` smallest by a clear margin, or None if there is none.
+
+    The smallest time wins when the runner-up's is larger by more than the margin
+    ``max(margin_pct / 100 * runner-up, resolution)``: a lead of one output sample, or
+    of a few per cent, decides nothing. Entries of None (never settled) lose to any
+    number; a single number wins alone.
+
+    Parameters
+    ----------
+    times : dict of str to float or None
+        Times to compare, s (None: never reached).
+    resolution : float, optional
+        Smallest time difference that means anything, s (the output sample interval).
+    margin_pct : float, optional
+        Relative margin, % of the runner-up's time.
+
+    Returns
+    -------
+    winner : str or None
+        The clear winner's key; None if no entry leads by the margin (or none settled).
+    margin : float
+        The margin the lead had to exceed, s (0 without a runner-up).
+    """
+    ranked = sorted((float(v), k) for k, v in times.items() if v is not None)
+    if not ranked:
+        return None, 0.0
+    if len(ranked) == 1:
+        return ranked[0][1], 0.0
+    (best, key), (second, _) = ranked[0], ranked[1]
+    margin = max(margin_pct / 100.0 * second, float(resolution))
+    return (key if second - best > margin else None), margin
+
+
+def evaluate_claims(metrics: dict, convergence: dict | None = None, *,
+                    resolution: float = 0.0) -> list:
     """Section IV's claims side by side with ours, each with its test.
 
     ``holds`` is judged on the claim's substance: a yaw reduction at least half the
@@ -112,7 +152,8 @@ def evaluate_claims(metrics: dict, convergence: dict | None = None) -> list:
     error within a factor two of 5 %; the rudder on its stops some of the time (the
     paper: "the rudder response could overshoot beyond the limitation of rudder
     angle"; ``ours`` is the larger of ASMC's and ASMC+NDO's time on the stops, %);
-    ASMC+NDO settling first after a heading change.
+    ASMC+NDO settling first after a heading change, ahead of the next by a clear
+    margin (:func:`clear_winner`; else ``ours`` is ``"no clear winner"``).
 
     Parameters
     ----------
@@ -121,6 +162,9 @@ def evaluate_claims(metrics: dict, convergence: dict | None = None) -> list:
     convergence : dict, optional
         Settling times after a heading change (:func:`convergence_times`); without
         them the convergence claim is not judged.
+    resolution : float, optional
+        Output sample interval of the runs, s: the smallest lead in settling time that
+        can decide the convergence claim (:func:`clear_winner`).
     """
     claims = []
     if "asmc" in metrics and "asmc_ndo" in metrics:
@@ -149,12 +193,18 @@ def evaluate_claims(metrics: dict, convergence: dict | None = None) -> list:
                            "criterion": "ASMC or ASMC+NDO on its stops some of the time (> 0 %)",
                            "holds": bool(on_stops > 0.0)})
     if convergence:
+        winner, margin = clear_winner(convergence, resolution=resolution)
         settled = {k: v for k, v in convergence.items() if v is not None}
-        fastest = min(settled, key=lambda k: settled[k]) if settled else "none settled"
+        fastest = winner or ("no clear winner" if settled else "none settled")
         claim = {"claim": "ASMC+NDO converges fastest to the reference heading",
                  "paper": "asmc_ndo", "ours": fastest, "unit": "fastest settling",
-                 "criterion": "smallest settling time after a 10 deg heading change",
-                 "settling_time_s": dict(convergence),
+                 "criterion": ("smallest settling time after a 10 deg heading change, ahead "
+                               f"of the next by more than {margin:.3g} s "
+                               f"(the larger of {CLEAR_MARGIN_PCT:g} % and one output sample "
+                               f"of {resolution:g} s)"),
+                 "margin_s": margin,
+                 "settling_time_s": {k: (None if v is None else round(float(v), 6))
+                                     for k, v in convergence.items()},
                  "holds": fastest == "asmc_ndo"}
         never = [k for k, v in convergence.items() if v is None]
         if never:
@@ -374,10 +424,11 @@ def run_paper(config: dict, *, progress=None) -> tuple[Scenario, dict, dict]:
     results = run_scenario(scenario, progress=progress)
     metrics = controller_metrics(results)
     convergence = convergence_times(scenario) if "asmc_ndo" in scenario.autopilots else None
-    claims = evaluate_claims(metrics, convergence)
+    claims = evaluate_claims(metrics, convergence, resolution=scenario.output_dt)
     return scenario, results, metrics_document(scenario, metrics, claims)
 
 
-__all__ = ["METRIC_COLUMNS", "PAPER_CLAIMS", "controller_metrics", "convergence_times",
+__all__ = ["CLEAR_MARGIN_PCT", "METRIC_COLUMNS", "PAPER_CLAIMS", "clear_winner",
+           "controller_metrics", "convergence_times",
            "evaluate_claims", "metrics_document", "pct_change", "run_paper", "run_scenario",
            "write_paper_files", "write_paper_outputs"]

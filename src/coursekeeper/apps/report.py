@@ -177,7 +177,8 @@ def source_claims(config) -> dict:
             res = simulate(sc.plant, sc.autopilots[name], load=load, actuator=sc.actuator,
                            duration=sc.duration, dt=sc.dt, output_dt=sc.output_dt)
             metrics[name] = res.metrics()
-        claims = evaluate_claims(metrics, convergence_times(sc, load=load))
+        claims = evaluate_claims(metrics, convergence_times(sc, load=load),
+                                 resolution=sc.output_dt)
         out[key] = {"label": label, "source": source,
                     "yaw_moment_rms_n_m": float(np.sqrt(load.variance)), "claims": claims,
                     "saturated_fraction": {n: float(m["saturated_fraction"])
@@ -356,6 +357,27 @@ SOURCES_FIGURE = "wave_load_sources.png"
 """File name of the wave-load source comparison figure in the ``paper`` output."""
 
 
+def format_ours(claim) -> str:
+    """A claim's measured value as printed: rounded to what it means, with its unit.
+
+    Numbers get three significant digits; a settling-time comparison lists each
+    autopilot's time to 0.1 s (the output sample of the paper's runs) beside the verdict.
+
+    Parameters
+    ----------
+    claim : dict
+        One claim of :func:`~coursekeeper.apps.paper.evaluate_claims`.
+    """
+    ours = claim["ours"]
+    text = ours if isinstance(ours, str) else f"{ours:.3g}"
+    times = claim.get("settling_time_s")
+    if times:
+        listed = ", ".join(f"{plots.LABELS.get(k, k)} "
+                           f"{'never' if v is None else f'{v:.1f} s'}" for k, v in times.items())
+        return f"{text} ({listed})"
+    return f"{text} {claim['unit']}"
+
+
 def _fmt(x, nd=3):
     return f"{x:.{nd}g}" if isinstance(x, float) else str(x)
 
@@ -494,8 +516,7 @@ def _source_lines(exp, document):
                     cells.append("n/a")
                     continue
                 c = match[0]
-                ours = c["ours"] if isinstance(c["ours"], str) else f"{c['ours']:.3g}"
-                cells.append(f"{ours}: {'holds' if c['holds'] else 'does not hold'}")
+                cells.append(f"{format_ours(c)}: {'holds' if c['holds'] else 'does not hold'}")
             paper = variants[ok[0]]["claims"][i]["paper"]
             lines.append(f"| {name} | {paper} | " + " | ".join(cells) + " |")
     for v in variants.values():
@@ -544,8 +565,7 @@ def render_report(document, exp, config) -> str:
              "## The claims", "", "| claim | paper | ours | test | holds |",
              "|---|---|---|---|---|"]
     for c in document["claims"]:
-        ours = _fmt(c["ours"]) if not isinstance(c["ours"], str) else c["ours"]
-        lines.append(f"| {c['claim']} | {c['paper']} | {ours} {c['unit']} | {c['criterion']} | "
+        lines.append(f"| {c['claim']} | {c['paper']} | {format_ours(c)} | {c['criterion']} | "
                      f"{'yes' if c['holds'] else 'no'} |")
     lines += ["", "## Why the numbers differ, shown by experiment", "",
               "The paper's Table 1 lost its numbers, its hull section table is not public, "
@@ -591,5 +611,6 @@ def render_report(document, exp, config) -> str:
 
 
 __all__ = ["SOURCES_FIGURE", "SOURCE_VARIANTS", "UNITS_CHANGES_DEG", "experiment_figures",
+           "format_ours",
            "gain_units_experiment", "printed_equation_loads", "render_report", "run_experiments",
            "source_claims", "summarise", "sweep", "units_text"]

@@ -24,7 +24,8 @@ A campaign file (TOML) names a grid and/or a random sample of run conditions::
 
 Condition keys: ``hs_m``, ``period_s``, ``spectrum``, ``heading_deg``, ``speed_kn``,
 ``seed`` (sea realisation), ``plant`` (``"1dof"`` eq 9 or ``"4dof"`` truth model),
-``controller`` (``smc``, ``asmc``, ``asmc_ndo``, ``pid``), ``max_angle_deg``, and
+``controller`` (``smc``, ``asmc``, ``asmc_ndo``, ``pid``; also accepted as ``controllers``,
+the name of ``simulation.controllers``), ``max_angle_deg``, and
 controller settings as ``"<controller>.<key>"`` (for example ``"asmc_ndo.a"``).
 
 The plan (the list of runs) is a pure function of the file, so an interrupted
@@ -67,6 +68,9 @@ CAMPAIGN_KEYS = {"duration_s": 600.0, "dt_s": 0.01, "chunk_size": 50, "samples":
 MAX_RUNS = 10_000_000
 """Most runs of one campaign (its plan is held in memory; split larger studies)."""
 DEFAULT_GRID = {"controller": ["asmc", "asmc_ndo"], "plant": ["1dof"], "seed": [1]}
+GRID_ALIASES = {"controllers": "controller"}
+"""Other names of grid keys: ``controllers``, as in ``simulation.controllers``, is
+``controller``."""
 
 
 def _check_value(problems, where, key, value):
@@ -127,7 +131,13 @@ def validate_campaign(raw: dict) -> dict:
     u = camp["uncertainty"]
     if isinstance(u, bool) or not isinstance(u, (int, float)) or not 0.0 <= u < 1.0:
         problems.append(f"campaign.uncertainty must be in [0, 1), got {u!r}")
-    grid = {**DEFAULT_GRID, **raw.get("grid", {})}
+    given = dict(raw.get("grid", {}))
+    for alias, key in GRID_ALIASES.items():  # the run configuration's name, accepted too
+        if alias in given:
+            if key in given:
+                problems.append(f"grid.{key} and grid.{alias} are one key; give one")
+            given[key] = given.pop(alias)
+    grid = {**DEFAULT_GRID, **given}
     for key, values in grid.items():
         if not isinstance(values, list) or not values:
             problems.append(f"grid.{key} must be a non-empty list, got {values!r}")
@@ -646,7 +656,8 @@ def campaign_figures(rows: list[dict], out: Path) -> None:
 
 
 __all__ = ["MAX_CHECKED_COMBINATIONS", "CAMPAIGN_FILES", "CAMPAIGN_KEYS", "CONDITION_COLUMNS",
-           "CONDITION_KEYS", "DEFAULT_GRID", "MAX_RUNS", "PLANTS", "SUMMARY_METRICS", "assemble",
+           "CONDITION_KEYS", "DEFAULT_GRID", "GRID_ALIASES", "MAX_RUNS", "PLANTS",
+           "SUMMARY_METRICS", "assemble",
            "atomic_write_text", "campaign_figures", "campaign_folder", "load_campaign",
            "plan_digest", "plan_runs", "run_campaign", "run_chunk", "run_config", "summarise",
            "validate_campaign"]

@@ -24,9 +24,13 @@ OPTION_KEYS = {
     "speed": ("vessel", "speed_kn"), "duration": ("simulation", "duration_s"),
     "dt": ("simulation", "dt_s"), "output_dt": ("simulation", "output_dt_s"),
     "integrator": ("simulation", "integrator"), "setpoint": ("simulation", "setpoint_deg"),
-    "rudder_limit": ("actuator", "max_angle_deg"), "plant": ("simulation", "plant"),
-    "wave_filter": ("wave_filter", "enabled"),
+    "max_angle": ("actuator", "max_angle_deg"), "plant": ("simulation", "plant"),
+    "wave_filter": ("wave_filter", "enabled"), "psi0": ("simulation", "psi0_deg"),
 }
+
+
+OPTION_ALIASES = {"--rudder-limit": "--max-angle"}
+"""Older option names still accepted: old -> the name of the configuration key's concept."""
 
 
 class UsageError(InputError):
@@ -66,15 +70,33 @@ def _add_scenario_options(p):
     p.add_argument("--controllers", type=_controllers,
                    help="comma list of " + ",".join(CONTROLLER_NAMES))
     p.add_argument("--setpoint", type=float, help="heading setpoint, deg (heading change)")
-    p.add_argument("--rudder-limit", dest="rudder_limit", type=float, help="rudder limit, deg")
+    p.add_argument("--psi0", type=float, help="initial heading, deg (a heading change is "
+                   "--setpoint minus --psi0)")
+    p.add_argument("--max-angle", "--rudder-limit", dest="max_angle", type=float,
+                   help="rudder limit, deg (--rudder-limit: its older name)")
     p.add_argument("--quiet", action="store_true", help="no progress messages")
+    _name_config_keys(p)
+
+
+def _name_config_keys(p):
+    """Append to each scenario option's help the configuration key it sets."""
+    for action in p._actions:
+        if action.dest in OPTION_KEYS and action.help:
+            section, key = OPTION_KEYS[action.dest]
+            action.help += f" [{section}.{key}]"
+        elif action.dest == "controllers" and action.help:
+            action.help += " [simulation.controllers]"
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``coursekeeper`` command and its subcommands (``paper``,
     ``simulate``, ``campaign``, ``manoeuvres``, ``autopilot``, ``shipsim`` ...)."""
+    from coursekeeper import __version__
+
     parser = _Parser(prog="coursekeeper", description="Ship course-keeping autopilots: "
                      "SMC, ASMC, ASMC+NDO and PID on a naval vessel in an ITTC sea.")
+    parser.add_argument("--version", action="version", version=f"coursekeeper {__version__}",
+                        help="print the version and exit")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     paper = sub.add_parser("paper", help="reproduce the paper's Section IV (figures, "
                            "Table 1, metrics, report)")
@@ -161,7 +183,8 @@ def build_parser() -> argparse.ArgumentParser:
                              ("--dt", float, "RK4 step, s (default: 1/rate in steps of at "
                               "most 0.05 s)")):
         ship.add_argument(flag, type=kind, help=text)
-    ship.add_argument("--rudder-limit", dest="rudder_limit", type=float, help="rudder limit, deg")
+    ship.add_argument("--max-angle", "--rudder-limit", dest="max_angle", type=float,
+                      help="rudder limit, deg (--rudder-limit: its older name)")
     ship.add_argument("--plant", help="1dof (eq 9, default) | 4dof (surge-sway-roll-yaw truth "
                       "model in RAO wave forces)")
     ship.add_argument("--quiet", action="store_true", help="no status lines")
@@ -216,11 +239,32 @@ def build_parser() -> argparse.ArgumentParser:
     ident.add_argument("--quiet", action="store_true", help="no progress messages")
     bench = sub.add_parser("bench", help="measure simulation speed")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
-    bench.add_argument("--ships", type=int, default=2000)
-    bench.add_argument("--duration", type=float, default=60.0)
+    bench.add_argument("--ships", type=int, default=2000,
+                       help="ships simulated side by side in the batch engine (default 2000)")
+    bench.add_argument("--duration", type=float, default=60.0,
+                       help="simulated time per ship, s (default 60)")
     bench.add_argument("--env", action="store_true",
                        help="time the Gymnasium environment against Pendulum-v1 instead")
     return parser
+
+
+def option_table() -> str:
+    """The Markdown table of scenario options and the configuration keys they set.
+
+    One name per concept: an option is its key without the unit (``--hs`` sets
+    ``sea.hs_m``); older names still accepted are listed beside the current ones
+    (:data:`OPTION_ALIASES`).
+    """
+    sim = build_parser()._subparsers._group_actions[0].choices["simulate"]
+    old = {new: alias for alias, new in OPTION_ALIASES.items()}
+    rows = ["| option | configuration key | also accepted |", "|---|---|---|"]
+    for action in sim._actions:
+        if action.dest in OPTION_KEYS or action.dest == "controllers":
+            flag = max((o for o in action.option_strings if o not in OPTION_ALIASES), key=len)
+            section, key = OPTION_KEYS.get(action.dest, ("simulation", "controllers"))
+            rows.append(f"| `{flag}` | `{section}.{key}` | "
+                        f"{'`' + old[flag] + '`' if flag in old else '-'} |")
+    return "\n".join(rows)
 
 
 def _config_from_args(args, skip=()) -> dict:
@@ -306,10 +350,32 @@ def _cmd_simulate(args, say):
                 metrics[name].update({k: m[k] for k in ("rise_time_s", "overshoot_pct",
                                                         "settling_time_s")})
         document = metrics_document(scenario, metrics, [])
+        summary = [_run_summary(name, metrics[name], step) for name in results]
         lines = ["# Simulation", "", f"Configuration: see config.toml. Controllers: "
-                 f"{', '.join(results)}.", "", "See table1.md for the metrics.", ""]
+                 f"{', '.join(results)}.", "", *[f"* {line}" for line in summary], "",
+                 "See table1.md for the metrics.", ""]
         write_paper_files(staging, scenario, results, document, "\n".join(lines))
+    for line in summary:
+        say(line)
     say(f"wrote {args.out}")
+
+
+def _run_summary(name, m, step) -> str:
+    """One line of a simulate run's metrics, rounded; the step response after a change."""
+    import math
+
+    def num(key, fmt, unit, never="never"):
+        v = m.get(key)
+        return never if v is None or not math.isfinite(v) else f"{v:{fmt}} {unit}"
+
+    text = (f"{name}: heading error RMS {num('psi_rms_deg', '.2f', 'deg')}, rudder RMS "
+            f"{num('delta_rms_deg', '.1f', 'deg')}")
+    if step != 0.0:
+        text += (f"; {math.degrees(step):+.1f} deg change: rise time "
+                 f"{num('rise_time_s', '.1f', 's')}, overshoot "
+                 f"{num('overshoot_pct', '.1f', '%', 'n/a')}, settling time "
+                 f"{num('settling_time_s', '.1f', 's')}")
+    return text
 
 
 def _cmd_campaign(args, say):
@@ -544,15 +610,14 @@ def _cmd_autopilot(args, say):
             say(f"setpoint {was} -> {np.rad2deg(new):.1f} deg by HSC from {sender[0]}")
         if t - last[0] >= 1.0:
             last[0] = t
-            e = p.heading_error(t)
-            err = "-" if e is None else f"{np.rad2deg(e):+.2f} deg"
-            say(f"{p.status}: heading error {err}, refused sentences {p.errors}, "
+            say(f"{realtime.autopilot_status(p, t)}; refused sentences {p.errors}, "
                 f"ignored {p.ignored}, datagrams refused {link.refused}")
 
     with realtime.UdpLink(listen, send, allow=allow) as link:
         say(f"autopilot {args.controller}: listening on {link.address[0]}:{link.address[1]} "
             f"(senders {', '.join(map(str, link.allow))}), orders to {send[0]}:{send[1]}, "
             f"{args.rate:g} Hz, HSC {'accepted' if args.accept_hsc else 'ignored'}")
+        say(realtime.SIGN_CONVENTION)
         try:
             realtime.run_autopilot(pilot, link, rate=args.rate, duration=args.duration,
                                    on_tick=report)
@@ -642,13 +707,13 @@ def _cmd_shipsim(args, say):
     def report(t, s):
         if t - last[0] >= 1.0:
             last[0] = t
-            say(f"t {s.ship.t:7.1f} s: heading {np.rad2deg(s.ship.psi) % 360:7.2f} deg, "
-                f"rudder {np.rad2deg(s.ship.rudder):+6.2f} deg")
+            say(realtime.ship_status(s))
 
     with realtime.UdpLink(listen, send, allow=allow) as link:
         say(f"ship: listening on {link.address[0]}:{link.address[1]} (senders "
             f"{', '.join(map(str, link.allow))}), sensors to "
             f"{send[0]}:{send[1]}, {args.rate:g} Hz")
+        say(realtime.SIGN_CONVENTION)
         realtime.run_ship(ship, link, rate=args.rate, duration=args.duration, on_tick=report)
 
 
@@ -704,4 +769,5 @@ if __name__ == "__main__":
     sys.exit(main())
 
 
-__all__ = ["OPTION_KEYS", "UsageError", "build_parser", "main"]
+__all__ = ["OPTION_ALIASES", "OPTION_KEYS", "UsageError", "build_parser", "main",
+           "option_table"]

@@ -744,6 +744,10 @@ def main(argv=None) -> int:
         args = build_parser().parse_args(argv)
         say = (lambda msg: None) if getattr(args, "quiet", False) else (
             lambda msg: print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr))
+        from coursekeeper.numerics.jit import set_compile_notice
+
+        # a first run says what it is waiting for: numba compiling the engine
+        set_compile_notice(None if getattr(args, "quiet", False) else say)
         commands = {"paper": _cmd_paper, "simulate": _cmd_simulate, "campaign": _cmd_campaign,
                     "manoeuvres": _cmd_manoeuvres, "bench": _cmd_bench,
                     "autopilot": _cmd_autopilot, "shipsim": _cmd_shipsim,

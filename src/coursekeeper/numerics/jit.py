@@ -35,6 +35,13 @@ only against the file of the compiled function, not against the kernels it calls
 from other modules, so the cache lives in a folder named by a fingerprint of every
 kernel's source file, this file and the numba version: editing a kernel cannot
 resurrect a stale binary.
+
+First runs. Compiling takes tens of seconds per entry point; a cache hit under a second.
+:func:`set_compile_notice` installs a callback told, once a process, that the engine is
+being compiled (with the expected time), and of each entry point compiled and how long
+it took (numba's ``numba:compile`` event, which fires only on a cache miss). The
+measured times are kept beside the cache (:data:`COMPILE_TIMES_FILE`) for the next
+estimate, and :func:`compile_times` returns those of this process.
 """
 
 from __future__ import annotations
@@ -237,7 +244,121 @@ def import_numba():
     prefer_wide_vectors()
     import numba
 
+    _listen_for_compiles(numba)
     return numba
+
+
+COMPILE_TIMES_FILE = "compile_times.json"
+"""File, in the cache folder, of the last measured compile time of each entry point, s."""
+
+DEFAULT_COMPILE_SECONDS = 20.0
+"""Compile time expected of an entry point never compiled here before, s (measured on a
+shared 2-core machine: 10 to 30 s per batch-loop controller kind)."""
+
+_NOTICE = {"callback": None, "told": False, "depth": 0, "start": 0.0, "label": "",
+           "times": {}, "installed": False}
+
+
+def set_compile_notice(callback) -> None:
+    """Tell ``callback(text)`` when the engine compiles (not when it loads the cache).
+
+    The first compilation in the process is announced as ``compiling the simulation
+    engine (once, about N s for LABEL; cached in FOLDER for later runs)``, each later one
+    as ``compiling LABEL (about N s)``, and each end as ``compiled LABEL in T s``;
+    ``N`` is the time measured at the last compilation here, else
+    :data:`DEFAULT_COMPILE_SECONDS`.
+
+    Parameters
+    ----------
+    callback : callable or None
+        Called with one line of text; None: silent (the default).
+    """
+    _NOTICE["callback"] = callback
+
+
+def compile_times() -> dict:
+    """Compile time of each entry point compiled in this process, s, by label."""
+    return dict(_NOTICE["times"])
+
+
+def _label(data) -> str:
+    fn = data["dispatcher"].py_func
+    literal = [a for a in data["args"] if type(a).__name__.startswith("IntegerLiteral")]
+    kind = f"[kind {literal[0].literal_value}]" if literal else ""
+    return f"{fn.__module__.rsplit('.', 1)[-1]}.{fn.__name__}{kind}"
+
+
+def _times_file(data) -> Path:
+    """The compile-times file beside the dispatcher's own cache (a temporary folder if
+    it has none)."""
+    folder = getattr(getattr(data["dispatcher"], "_cache", None), "_cache_path", None)
+    return Path(folder or tempfile.gettempdir()) / COMPILE_TIMES_FILE
+
+
+def _read_times(path: Path) -> dict:
+    import json
+
+    try:
+        data = json.loads(path.read_text())
+        return {str(k): float(v) for k, v in data.items()} if isinstance(data, dict) else {}
+    except (OSError, ValueError, TypeError):
+        return {}
+
+
+def _on_compile_start(data) -> None:
+    import time
+
+    _NOTICE["depth"] += 1
+    if _NOTICE["depth"] != 1:  # a kernel compiled inside an entry point: part of it
+        return
+    label = _label(data)
+    _NOTICE["label"], _NOTICE["start"] = label, time.perf_counter()
+    say = _NOTICE["callback"]
+    if say is None:
+        return
+    path = _times_file(data)
+    est = _read_times(path).get(label, DEFAULT_COMPILE_SECONDS)
+    if not _NOTICE["told"]:
+        _NOTICE["told"] = True
+        say(f"compiling the simulation engine (once, about {est:.0f} s for {label}; "
+            f"cached in {path.parent} for later runs)")
+    else:
+        say(f"compiling {label} (about {est:.0f} s)")
+
+
+def _on_compile_end(data) -> None:
+    import json
+    import time
+
+    _NOTICE["depth"] -= 1
+    if _NOTICE["depth"] != 0:
+        return
+    label, took = _NOTICE["label"], time.perf_counter() - _NOTICE["start"]
+    _NOTICE["times"][label] = took
+    path = _times_file(data)
+    try:
+        path.write_text(json.dumps({**_read_times(path), label: round(took, 2)}, indent=1))
+    except OSError:
+        pass
+    if _NOTICE["callback"] is not None:
+        _NOTICE["callback"](f"compiled {label} in {took:.1f} s")
+
+
+def _listen_for_compiles(numba) -> None:
+    """Register the ``numba:compile`` listener of :func:`set_compile_notice` (once)."""
+    if _NOTICE["installed"]:
+        return
+    from numba.core import event
+
+    class _Listener(event.Listener):
+        def on_start(self, ev):
+            _on_compile_start(ev.data)
+
+        def on_end(self, ev):
+            _on_compile_end(ev.data)
+
+    event.register("numba:compile", _Listener())
+    _NOTICE["installed"] = True
 
 
 def numba_available() -> bool:
@@ -397,8 +518,10 @@ def njit(fn, **options):
         config.CACHE_DIR = old
 
 
-__all__ = ["CACHE_ENV", "DEFAULT_INLINE_THRESHOLD", "INLINE", "INLINE_THRESHOLD", "KEEP_CACHES",
+__all__ = ["CACHE_ENV", "COMPILE_TIMES_FILE", "DEFAULT_COMPILE_SECONDS", "DEFAULT_INLINE_THRESHOLD",
+           "INLINE", "INLINE_THRESHOLD", "KEEP_CACHES",
            "KERNEL_OPTIONS", "NO_NUMBA_ENV", "VECTOR_WIDTH_ENV", "cache_dir", "compiled_form",
-           "import_numba", "inline_threshold", "kernel", "maximum", "minimum", "njit",
+           "compile_times", "import_numba", "inline_threshold", "kernel", "maximum", "minimum",
+           "njit", "set_compile_notice",
            "numba_available", "prefer_wide_vectors", "prune_caches", "register_kernels", "select",
            "sign"]

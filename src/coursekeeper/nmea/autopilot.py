@@ -7,13 +7,13 @@ any :class:`~coursekeeper.autopilots.base.Autopilot` (its real-time
 
 In (a checksum is required on every sentence):
 
-======  ==========================================  =============================
+======  ===========================================  ==============================
 HDT     heading, true (deg)                          heading ``psi`` (rad)
 HDG     magnetic heading, deviation, variation       ``psi`` = magnetic + dev + var
 ROT     rate of turn (deg/min, ``-`` = bow to port)  yaw rate ``r`` (rad/s)
 RSA     starboard (or single) rudder sensor angle    rudder reached (rad)
 HSC     heading steering command, true (deg)         setpoint ``psi_d`` (rad)
-======  ==========================================  =============================
+======  ===========================================  ==============================
 
 Out: ``ROR`` (rudder order status) with the same order for both rudders, status
 ``A``, or ``V`` with the rudder amidships when the autopilot is not steering; and

@@ -125,3 +125,20 @@ def test_ndo_and_sweep_legends_outside(tmp_path):
     fig = plots.figure_sweep([1.0, 2.0], [("yaw", [1, 2], [0, 1], [2, 3])],
                              tmp_path / "s.png", "Hs [m]", "t")
     assert legend_outside(fig, fig.axes[0])
+
+
+def test_ndo_estimate_and_moment_both_visible(tmp_path):
+    t = np.linspace(0.0, 200.0, 2001)
+    d = 1e6 * np.sin(0.7 * t) * (1 + (np.abs(t - 150) < 1))  # largest near t = 150 s
+    res = SimulationResult(t, {"d": d, "d_hat": 0.99 * d}, LIMIT)
+    fig = plots.figure_ndo(res, tmp_path / "n.png")
+    a, zoom, err = fig.axes
+    for ax in (a, zoom):
+        moment, estimate = traces(ax)[:2]
+        # drawn apart although nearly equal: width or style or colour differ
+        assert (moment.get_linewidth() != estimate.get_linewidth()
+                or moment.get_linestyle() != estimate.get_linestyle())
+        assert moment.get_color() != estimate.get_color()
+    x = np.asarray(traces(zoom)[0].get_xdata())
+    assert x.min() <= 150.0 <= x.max() and np.ptp(x) <= plots.ZOOM_S
+    assert "error" in err.get_title()

@@ -163,8 +163,20 @@ def figure_sliding(results, path, bounds=None):
     return _finish(fig, path)
 
 
+ZOOM_S = 40.0
+"""Length of the zoomed window of Figure 6, s."""
+
+TRANSIENT_S = 5.0
+"""Start-up time of the NDO left off the scale of Figure 6(c) when it dwarfs the rest, s."""
+
+
 def figure_ndo(result, path):
-    """Figure 6: (a) wave yaw moment and NDO estimate, N m; (b) estimation error, N m.
+    """Figure 6: (a) wave yaw moment and NDO estimate, N m; (b) the same in a 40 s window
+    around the largest moment, where the two traces part; (c) estimation error, N m.
+
+    Over the whole run the estimate follows the moment so closely that one trace hides
+    the other: (a) draws the moment wide and pale under the estimate dashed, and (b)
+    zooms in.
 
     Parameters
     ----------
@@ -178,14 +190,34 @@ def figure_ndo(result, path):
     matplotlib.figure.Figure
         The figure written (closed).
     """
-    fig, (a, b) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    a.plot(result.t, result.d / 1e6, lw=0.9, label="d (wave yaw moment)")
-    a.plot(result.t, result.d_hat / 1e6, lw=0.9, ls="--", label="d̂ (NDO estimate)")
-    b.plot(result.t, (result.d - result.d_hat) / 1e6, lw=0.9, color="tab:red",
-           label="d − d̂")
-    a.set(ylabel="moment [MN m]", title="Fig. 6(a): disturbance and its estimate")
-    b.set(xlabel="time [s]", ylabel="d − d̂ [MN m]", title="Fig. 6(b): estimation error")
-    for ax in (a, b):
+    t, d, d_hat = result.t, result.d / 1e6, result.d_hat / 1e6
+    fig, (a, z, b) = plt.subplots(3, 1, figsize=(8, 7.5))
+    if t.size:
+        centre = float(t[int(np.argmax(np.abs(d)))])
+        lo = min(max(centre - ZOOM_S / 2, float(t[0])), max(float(t[-1]) - ZOOM_S, float(t[0])))
+        window = (t >= lo) & (t <= lo + ZOOM_S)
+    else:
+        lo, window = 0.0, np.zeros(0, bool)
+    for ax, keep in ((a, slice(None)), (z, window)):
+        ax.plot(t[keep], d[keep], lw=2.2, color="tab:blue", alpha=0.45,
+                label="d (wave yaw moment)")
+        ax.plot(t[keep], d_hat[keep], lw=0.9, ls="--", color="k", label="d̂ (NDO estimate)")
+        ax.set_ylabel("moment [MN m]")
+    a.axvspan(lo, lo + ZOOM_S, color="0.85", zorder=0, label="zoomed in (b)")
+    err = d - d_hat
+    b.plot(t, err, lw=0.9, color="tab:red", label="d − d̂")
+    settled = err[t >= (t[0] + TRANSIENT_S)] if t.size else err
+    title = "Fig. 6(c): estimation error"
+    if settled.size and np.max(np.abs(err)) > 2.0 * np.max(np.abs(settled)) > 0:
+        # the start-up transient would flatten the rest: keep it off scale, and say so
+        span = 1.3 * float(np.max(np.abs(settled)))
+        b.set_ylim(-span, span)
+        title += (f" (start-up transient off scale: peak {np.max(np.abs(err)):.2g} MN m "
+                  f"in the first {TRANSIENT_S:g} s)")
+    a.set(title="Fig. 6(a): disturbance and its estimate")
+    z.set(title=f"Fig. 6(b): the same, {ZOOM_S:g} s around the largest moment")
+    b.set(xlabel="time [s]", ylabel="d − d̂ [MN m]", title=title)
+    for ax in (a, z, b):
         ax.grid(alpha=0.3)
         ax.legend(**LEGEND_OUTSIDE)
     return _finish(fig, path)
@@ -224,5 +256,5 @@ def figure_sweep(x, series, path, xlabel, title):
     return _finish(fig, path)
 
 
-__all__ = ["COLOURS", "LABELS", "LEGEND_OUTSIDE", "figure_ndo", "figure_rudder", "figure_sliding",
-           "figure_sweep", "figure_yaw"]
+__all__ = ["COLOURS", "LABELS", "LEGEND_OUTSIDE", "TRANSIENT_S", "ZOOM_S", "figure_ndo",
+           "figure_rudder", "figure_sliding", "figure_sweep", "figure_yaw"]

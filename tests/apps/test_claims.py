@@ -56,6 +56,6 @@ def test_printed_numbers_are_rounded():
     assert "ASMC+NDO 8.1 s" in text and text.startswith("no clear winner")
     assert claim["settling_time_s"]["smc"] == 9.2
     yaw = evaluate_claims({"asmc": {**OK, "yaw_cost": 3.0}, "asmc_ndo": {**OK, "yaw_cost": 1.0}})
-    assert format_ours(yaw[0]) == "66.7 %"
+    assert format_ours(yaw[0]) == "66.7 %" and format_ours(yaw[0], unit=False) == "66.7"
     never = format_ours(convergence_claim({"smc": None, "asmc": 30.0, "asmc_ndo": 12.0}))
     assert "SMC never" in never

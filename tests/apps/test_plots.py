@@ -142,3 +142,24 @@ def test_ndo_estimate_and_moment_both_visible(tmp_path):
     x = np.asarray(traces(zoom)[0].get_xdata())
     assert x.min() <= 150.0 <= x.max() and np.ptp(x) <= plots.ZOOM_S
     assert "error" in err.get_title()
+
+
+def test_gains_on_the_same_bound_stay_distinguishable(tmp_path):
+    results = fake_results(("smc", "asmc", "asmc_ndo"))
+    top = np.deg2rad(10.0)
+    for name in ("asmc", "asmc_ndo"):  # both on eta_max throughout: identical traces
+        results[name].signals["eta_hat"] = np.full_like(results[name].t, top)
+    bounds = {n: (np.deg2rad(1.0), top) for n in ("asmc", "asmc_ndo")}
+    fig = plots.figure_sliding(results, tmp_path / "f.png", bounds=bounds)
+    b = fig.axes[1]
+    gains = [ln for ln in b.get_lines() if ln.get_linestyle() != ":"]
+    assert len(gains) == 3
+    looks = {(ln.get_linewidth(), ln.get_linestyle()) for ln in gains}
+    assert len(looks) == 3  # none drawn exactly like another
+    adaptive = [ln for ln in gains if "η_max" in ln.get_label()]
+    assert len(adaptive) == 2
+    on_top = sorted(adaptive, key=lambda ln: ln.get_zorder())
+    widths = [ln.get_linewidth() for ln in on_top]
+    assert widths == sorted(widths, reverse=True)  # the narrower above the wider
+    labels = [t.get_text() for t in b.get_legend().get_texts()]
+    assert sum("at η_max from 0 s" in x for x in labels) == 2

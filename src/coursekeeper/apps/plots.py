@@ -127,7 +127,8 @@ def figure_sliding(results, path, bounds=None):
         PNG file to write.
     bounds : dict of str to tuple of float, optional
         Projection bounds ``(eta_min, eta_max)`` of the adaptive autopilots, rad/s^2, by
-        controller name: drawn dashed in panel (b).
+        controller name: drawn dotted in panel (b); the legend says when a gain reaches
+        ``eta_max``.
 
     Returns
     -------
@@ -135,11 +136,6 @@ def figure_sliding(results, path, bounds=None):
         The figure written (closed).
     """
     fig, (a, b) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    for name, res, style in _each(results):
-        if "s" in res.signals:
-            a.plot(res.t, np.rad2deg(res.s), **style)
-        if "eta_hat" in res.signals and name != "pid":
-            b.plot(res.t, np.rad2deg(res.eta_hat), **style)
     drawn = set()
     for name, (low, high) in (bounds or {}).items():
         if name not in results:
@@ -149,10 +145,31 @@ def figure_sliding(results, path, bounds=None):
             if key in drawn:
                 continue
             drawn.add(key)
-            b.axhline(key, color="k", ls="--", lw=0.8, label=f"{what} = {key:g} deg/s²")
+            b.axhline(key, color="0.35", ls=":", lw=1.0, zorder=1,
+                      label=f"{what} = {key:g} deg/s²")
+    # gains that reach the same bound coincide there: each drawn narrower and in another
+    # style than the one before, so that every trace shows on top of the others
+    widths, styles = (2.4, 1.0, 0.8), ("-", "--", "-.")
+    k = 0
+    for name, res, style in _each(results):
+        if "s" in res.signals:
+            a.plot(res.t, np.rad2deg(res.s), **style)
+        if "eta_hat" in res.signals and name != "pid":
+            eta = np.rad2deg(res.eta_hat)
+            if name not in (bounds or {}):  # a fixed gain (SMC): no bound to share
+                b.plot(res.t, eta, **style, zorder=2)
+                continue
+            label = style["label"]
+            top = float(np.rad2deg(bounds[name][1]))
+            on = np.flatnonzero(eta >= top * (1.0 - 1e-9))
+            if on.size:
+                label += f" (at η_max from {res.t[on[0]]:.0f} s)"
+            b.plot(res.t, eta, color=style["color"], lw=widths[min(k, 2)],
+                   ls=styles[min(k, 2)], alpha=0.85, zorder=3 + k, label=label)
+            k += 1
     a.set(ylabel="s [deg/s]", title="Fig. 5(a): sliding variable s")
     b.set(xlabel="time [s]", ylabel="η̂ [deg/s²]",
-          title="Fig. 5(b): switching gain (SMC η, ASMC η̂, ASMC+NDO η̂0; dashed: bounds)")
+          title="Fig. 5(b): switching gain (SMC η, ASMC η̂, ASMC+NDO η̂0; dotted: bounds)")
     for ax in (a, b):
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:

@@ -357,7 +357,7 @@ SOURCES_FIGURE = "wave_load_sources.png"
 """File name of the wave-load source comparison figure in the ``paper`` output."""
 
 
-def format_ours(claim) -> str:
+def format_ours(claim, unit: bool = True) -> str:
     """A claim's measured value as printed: rounded to what it means, with its unit.
 
     Numbers get three significant digits; a settling-time comparison lists each
@@ -367,6 +367,8 @@ def format_ours(claim) -> str:
     ----------
     claim : dict
         One claim of :func:`~coursekeeper.apps.paper.evaluate_claims`.
+    unit : bool, optional
+        Append the claim's unit (False where a table's caption states it).
     """
     ours = claim["ours"]
     text = ours if isinstance(ours, str) else f"{ours:.3g}"
@@ -375,7 +377,7 @@ def format_ours(claim) -> str:
         listed = ", ".join(f"{plots.LABELS.get(k, k)} "
                            f"{'never' if v is None else f'{v:.1f} s'}" for k, v in times.items())
         return f"{text} ({listed})"
-    return f"{text} {claim['unit']}"
+    return f"{text} {claim['unit']}" if unit else text
 
 
 def _fmt(x, nd=3):
@@ -516,7 +518,8 @@ def _source_lines(exp, document):
                     cells.append("n/a")
                     continue
                 c = match[0]
-                cells.append(f"{format_ours(c)}: {'holds' if c['holds'] else 'does not hold'}")
+                cells.append(f"{format_ours(c, unit=False)}: "
+                             f"{'holds' if c['holds'] else 'does not hold'}")
             paper = variants[ok[0]]["claims"][i]["paper"]
             lines.append(f"| {name} | {paper} | " + " | ".join(cells) + " |")
     for v in variants.values():

@@ -22,7 +22,7 @@ model = NAVAL_VESSEL.steering_model()
 sea = build_scenario(default_config()).load  # the paper's sea: the VERES yaw moment
 ship = NmeaShip(HeldRudderShip(model, sea, dt=0.05, psi0=np.deg2rad(10.0)))
 pilot = NmeaAutopilot(AsmcNdoAutopilot(model), setpoint=0.0, design=model)
-out = run_lockstep(pilot, ship, rate=20.0, duration=60.0)
+out = run_lockstep(pilot, ship, rate=20.0, duration=40.0)
 
 print("the ship says:", *ship.sentences(), sep="\n  ")
 print("the autopilot answers:", pilot.sentence_for(pilot.last_order))
@@ -30,7 +30,7 @@ print(ship_status(ship))
 print(autopilot_status(pilot, float(out["t"][-1])))
 
 # %%
-# Heading and rudder through the minute: the 10 deg error is taken out,
+# Heading and rudder through 40 s: the 10 deg error is taken out,
 # then the autopilot keeps the course in the waves.
 fig, (a, b) = plt.subplots(2, 1, figsize=(7, 4.5), sharex=True)
 a.plot(out["t"], np.rad2deg(out["psi"]))

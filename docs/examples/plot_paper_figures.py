@@ -4,7 +4,7 @@ Reproduce the paper's Figures 3 and 4 (short run)
 
 ``coursekeeper paper`` runs Section IV for 600 s; here the same scenario (the naval
 vessel at 15 kn in the ITTC sea of Hs 4 m, T 8 s, 60 components, 135 deg, the VERES
-yaw moment) runs for 60 s and draws the heading error (Fig. 3) and the rudder angle
+yaw moment) runs for 30 s and draws the heading error (Fig. 3) and the rudder angle
 (Fig. 4) of each autopilot, one panel each.
 """
 
@@ -17,7 +17,7 @@ from coursekeeper.apps import plots
 from coursekeeper.apps.config import build_scenario, default_config, merge, validate
 from coursekeeper.apps.paper import controller_metrics, run_scenario
 
-config = validate(merge(default_config(), {"simulation": {"duration_s": 60.0}}))
+config = validate(merge(default_config(), {"simulation": {"duration_s": 30.0}}))
 scenario = build_scenario(config)
 results = run_scenario(scenario)
 

@@ -7,7 +7,10 @@ import pytest
 
 from coursekeeper.numerics import jit
 
-pytest.importorskip("numba")
+# not pytest.importorskip("numba"): numba must be first imported through jit.import_numba,
+# which sets the vector width first (the rest of the suite compiles in this process too)
+if not jit.numba_available():
+    pytest.skip("needs numba", allow_module_level=True)
 pytestmark = pytest.mark.numba
 
 

@@ -251,9 +251,9 @@ def import_numba():
 COMPILE_TIMES_FILE = "compile_times.json"
 """File, in the cache folder, of the last measured compile time of each entry point, s."""
 
-DEFAULT_COMPILE_SECONDS = 20.0
-"""Compile time expected of an entry point never compiled here before, s (measured on a
-shared 2-core machine: 10 to 30 s per batch-loop controller kind)."""
+DEFAULT_COMPILE_SECONDS = 10.0
+"""Compile time expected of an entry point never compiled here before, s (measured on the
+project's shared 2-core machine: 6 to 15 s per batch-loop controller kind)."""
 
 _NOTICE = {"callback": None, "told": False, "depth": 0, "start": 0.0, "label": "",
            "times": {}, "installed": False}

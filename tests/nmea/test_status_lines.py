@@ -79,3 +79,45 @@ def test_after_a_sensor_loss_the_status_says_amidships_and_alarm():
     assert line.startswith("not steering (no heading): rudder order amidships (ROR V)")
     assert "ALARM HEADING OR ROT SENSOR LOST" in line
     assert ",V," in pilot.sentence_for(pilot.last_order)  # what goes on the wire agrees
+
+
+def free_ports(n):
+    import socket
+
+    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(n)]
+    for s in socks:
+        s.bind(("127.0.0.1", 0))
+    ports = [s.getsockname()[1] for s in socks]
+    for s in socks:
+        s.close()
+    return ports
+
+
+@pytest.mark.slow
+def test_the_commands_print_the_convention_and_the_fail_safe_state(capsys):
+    """shipsim for 2 s, autopilot for 5 s: it steers, then says it let go of the rudder."""
+    import threading
+
+    from coursekeeper.apps.cli import main
+
+    ap_port, ship_port = free_ports(2)
+    codes = {}
+    ship = threading.Thread(target=lambda: codes.setdefault("ship", main(
+        ["shipsim", "--listen", f"127.0.0.1:{ship_port}", "--send", f"127.0.0.1:{ap_port}",
+         "--duration", "2", "--hs", "0"])))
+    ship.start()
+    codes["autopilot"] = main(["autopilot", "--listen", f"127.0.0.1:{ap_port}", "--send",
+                               f"127.0.0.1:{ship_port}", "--duration", "5", "--setpoint", "0",
+                               "--timeout", "0.5"])
+    ship.join()
+    assert codes == {"ship": 0, "autopilot": 0}
+    err = capsys.readouterr().err.splitlines()
+    assert sum(SIGN_CONVENTION in line for line in err) == 2  # each command states it
+    ship_lines = [x for x in err if "heading" in x and "rudder" in x and "(RSA" in x]
+    assert ship_lines and all(re.search(r"rudder (amidships|\d+\.\d deg to (port|starboard))"
+                                        r" \(RSA -?\d+\.\d\d\)", x) for x in ship_lines)
+    pilot = [x for x in err if x.split("] ", 1)[-1].startswith(("steering", "not steering"))]
+    assert any(x.split("] ", 1)[1].startswith("steering: heading error +") for x in pilot)
+    last = pilot[-1].split("] ", 1)[1]
+    assert last.startswith("not steering (no heading): rudder order amidships (ROR V)")
+    assert "ALARM HEADING OR ROT SENSOR LOST" in last

@@ -67,3 +67,33 @@ def test_cli_simulate_wave_filter(tmp_path):
     assert code in (0, None)
     text = "\n".join(p.read_text() for p in out.rglob("*.toml"))
     assert "[wave_filter]" in text and "enabled = true" in text
+
+
+def test_config_online_peak_frequency(model):
+    """wave_filter.peak_frequency = "online": the real-time filter estimates w0 from the
+    sea state's value within the configured range; the simulator refuses it in one line."""
+    from coursekeeper.autopilots.wave_frequency import WaveFrequencyEstimator
+    from coursekeeper.validation import InputError
+
+    on = {"wave_filter": {"enabled": True, "peak_frequency": "online",
+                          "online_min_rad_s": 0.3, "online_max_rad_s": 2.0,
+                          "online_time_constant_s": 90.0}}
+    cfg = validate(merge(default_config(), on))
+    ap = make_autopilot("smc", cfg, model)
+    est = ap.wave_filter.frequency_estimator
+    assert isinstance(est, WaveFrequencyEstimator)
+    assert (est.minimum, est.maximum, est.time_constant) == (0.3, 2.0, 90.0)
+    assert est.initial == pytest.approx(0.810, abs=0.002) == ap.wave_filter.peak_frequency
+    assert est.heading_noise == pytest.approx(0.1 * DEG)
+    slow = validate(merge(cfg, {"wave_filter": {"peak_frequency_rad_s": 0.1}}))
+    assert make_autopilot("smc", slow, model).wave_filter.peak_frequency == 0.3  # clipped
+    fixed = validate(merge(default_config(), {"wave_filter": {"enabled": True}}))
+    assert make_autopilot("smc", fixed, model).wave_filter.frequency_estimator is None
+    with pytest.raises(ConfigError, match="wave_filter.peak_frequency"):
+        validate(merge(default_config(), {"wave_filter": {"peak_frequency": "auto"}}))
+    with pytest.raises(ConfigError, match="online_max_rad_s"):
+        make_autopilot("smc", validate(merge(cfg, {"wave_filter": {"online_max_rad_s": 0.5}})),
+                       model)
+    from coursekeeper.engine.simulate import simulate
+    with pytest.raises(InputError, match="real time only"):
+        simulate(model, ap, duration=1.0)

@@ -258,9 +258,15 @@ SCHEMA = {
     # The wave filter (autopilots.wave_filter, docs/wave_filter.md): every autopilot is fed
     # the LF heading and rate of a Kalman filter instead of the measurements. Without
     # peak_frequency_rad_s, w0 is the encounter frequency of the spectrum peak.
+    # peak_frequency = "online": w0 estimated from the measured heading in real time
+    # (autopilots.wave_frequency), starting from the above, within [online_min, online_max].
     "wave_filter": {
         "enabled": (False, _bool),
+        "peak_frequency": ("sea_state", _choice("sea_state", "online")),
         "peak_frequency_rad_s": (None, _optional(_in(0.05, 5.0))),
+        "online_min_rad_s": (0.2, _in(0.05, 2.0)),
+        "online_max_rad_s": (2.5, _in(0.2, 10.0)),
+        "online_time_constant_s": (60.0, _in(1.0, 3600.0)),
         "damping": (0.1, _in(0.01, 1.0)),
         "wave_rms_deg": (1.0, _in(0.0, 30.0, low_open=True)),
         "heading_noise_deg": (0.1, _in(0.0, 10.0, low_open=True)),
@@ -699,7 +705,10 @@ def wave_filter_peak_frequency(config: dict) -> float:
 
 def make_wave_filter(config: dict, design):
     """The configured :class:`~coursekeeper.autopilots.wave_filter.WaveFilter`, or None
-    when ``wave_filter.enabled`` is false.
+    when ``wave_filter.enabled`` is false. With ``wave_filter.peak_frequency = "online"``
+    its ``w0`` is estimated in real time, starting from :func:`wave_filter_peak_frequency`
+    (clipped to ``[online_min_rad_s, online_max_rad_s]``); the continuous simulator
+    refuses such a filter (:class:`~coursekeeper.autopilots.wave_filter.WaveFilteredAutopilot`).
 
     Parameters
     ----------
@@ -712,8 +721,18 @@ def make_wave_filter(config: dict, design):
     if not wf.get("enabled", False):
         return None
     from coursekeeper.autopilots.wave_filter import DEG, ROT_UNIT, WaveFilter
+    from coursekeeper.autopilots.wave_frequency import WaveFrequencyEstimator
 
-    return WaveFilter(design, wave_filter_peak_frequency(config), damping=wf["damping"],
+    w0 = wave_filter_peak_frequency(config)
+    if wf.get("peak_frequency", "sea_state") == "online":
+        low, high = wf["online_min_rad_s"], wf["online_max_rad_s"]
+        if not high > 2.0 * low:
+            raise ConfigError([f"wave_filter.online_max_rad_s must exceed twice "
+                               f"wave_filter.online_min_rad_s ({low!r}), got {high!r}"])
+        w0 = WaveFrequencyEstimator(min(max(w0, low), high), minimum=low, maximum=high,
+                                    time_constant=wf["online_time_constant_s"],
+                                    heading_noise=wf["heading_noise_deg"] * DEG)
+    return WaveFilter(design, w0, damping=wf["damping"],
                       wave_rms=wf["wave_rms_deg"] * DEG,
                       heading_noise=wf["heading_noise_deg"] * DEG,
                       rate_noise=wf["rate_noise_deg_min"] * ROT_UNIT, use_rate=wf["use_rate"],

@@ -54,6 +54,22 @@ after its transient (a few seconds) it equals the time-varying filter. Noise is
 studied on the real-time path (:class:`WaveFilter` in :meth:`WaveFilteredAutopilot.step`,
 e.g. the NMEA lockstep run with sensor noise).
 
+**Online peak frequency.** ``WaveFilter(design, "online")`` (or with a
+:class:`~coursekeeper.autopilots.wave_frequency.WaveFrequencyEstimator`) estimates ``w0``
+from the measured heading at every step and retunes ``A``, ``Qc`` and ``H`` where the
+estimate has moved (the state and covariance are kept: their meaning does not change).
+The estimator is fed the measured heading less the LF heading predicted from the
+previous estimate and the rudder (before the update): a course change, whose onset
+alone would pass the estimator's band-pass with a degree of heading (the rate step
+through its high-pass) and pull the estimate down for a minute, is taken out by the
+ship model. It is not fed the filter's own wave estimate ``psi_w``, which is band-limited
+around the current ``w0`` and would pull the estimate towards it (a loop that can lock
+on a wrong value); the residual is the measurement through a high-pass (the complement
+of the LF estimate), which for fixed ``w0`` is linear and keeps a sinusoid's frequency.
+Only the discrete filter retunes: the steady-state gain of :class:`SteadyStateWaveFilter`
+would need a Riccati solution at every derivative evaluation, so the continuous
+simulator refuses an online ``w0``.
+
 :class:`WaveFilteredAutopilot` wraps any autopilot: its law receives the filter's LF
 heading and rate instead of the measurements.
 """
@@ -66,6 +82,7 @@ import numpy as np
 import scipy.linalg
 
 from coursekeeper.autopilots.base import Autopilot
+from coursekeeper.autopilots.wave_frequency import WaveFrequencyEstimator
 from coursekeeper.ship.steering import SteeringModel
 from coursekeeper.units import wrap
 from coursekeeper.validation import InputError, finite, non_negative, positive
@@ -124,7 +141,16 @@ class _WaveFilterModel:
         if not isinstance(use_rate, bool):
             raise InputError(f"use_rate must be True or False, got {use_rate!r}")
         self.design = design
-        self.peak_frequency = positive("peak_frequency", peak_frequency)
+        self.frequency_estimator = None
+        if isinstance(peak_frequency, str) and peak_frequency == "online":
+            peak_frequency = WaveFrequencyEstimator(
+                heading_noise=positive("heading_noise", heading_noise))
+        if isinstance(peak_frequency, WaveFrequencyEstimator):
+            self.frequency_estimator = peak_frequency
+            peak_frequency = peak_frequency.initial
+        elif isinstance(peak_frequency, str):
+            raise InputError(f"peak_frequency must be a number (rad/s), 'online' or a "
+                             f"WaveFrequencyEstimator, got {peak_frequency!r}")
         self.damping = positive("damping", damping)
         self.wave_rms = positive("wave_rms", wave_rms)
         self.heading_noise = positive("heading_noise", heading_noise)
@@ -133,7 +159,12 @@ class _WaveFilterModel:
         self.rate_process_noise = positive("rate_process_noise", rate_process_noise)
         self.bias_process_noise = non_negative("bias_process_noise", bias_process_noise)
         self.sample_time = positive("sample_time", sample_time)
-        w0, lam, a1, a3 = self.peak_frequency, self.damping, design.a1, design.a3
+        self._build(positive("peak_frequency", peak_frequency))
+
+    def _build(self, w0):
+        """The model matrices for the peak frequency ``w0`` (rad/s)."""
+        self.peak_frequency = w0
+        lam, a1, a3 = self.damping, self.design.a1, self.design.a3
         A = np.zeros((5, 5))
         A[I_XI, I_PSI_W] = 1.0
         A[I_PSI_W, I_XI], A[I_PSI_W, I_PSI_W] = -w0**2, -2.0 * lam * w0
@@ -147,7 +178,7 @@ class _WaveFilterModel:
                       self.bias_process_noise**2])
         H = np.array([[0.0, 1.0, 1.0, 0.0, 0.0], [-w0**2, -2.0 * lam * w0, 0.0, 1.0, 0.0]])
         R = np.diag([self.heading_noise**2, self.rate_noise**2])
-        m = 2 if use_rate else 1
+        m = 2 if self.use_rate else 1
         self.A, self.B, self.E, self.Qc = A, B, E, Qc
         self.H, self.R = H[:m].copy(), R[:m, :m].copy()
         for M in (self.A, self.B, self.E, self.Qc, self.H, self.R):
@@ -173,9 +204,14 @@ _SETTINGS_DOC = """
     design : SteeringModel
         Design model of eq 9; its ``a1`` (1/s) and ``a3`` (1/s^2) make the linear LF
         model (``a2`` and stall are not used).
-    peak_frequency : float
+    peak_frequency : float or "online" or WaveFrequencyEstimator
         Peak frequency ``w0`` of the wave model, rad/s: the encounter frequency of the
-        spectrum peak (:func:`encounter_peak_frequency`; 0.82 rad/s in the paper's sea).
+        spectrum peak (:func:`encounter_peak_frequency`; 0.81 rad/s in the paper's sea).
+        ``"online"`` (or an estimator, for other settings): estimated from the measured
+        heading by a :class:`~coursekeeper.autopilots.wave_frequency.WaveFrequencyEstimator`
+        (``"online"``: its defaults, noise compensated with ``heading_noise``), the model
+        retuned at every :meth:`WaveFilter.step` where the estimate has moved by more
+        than 0.1 %; :class:`WaveFilter` only (real time).
     damping : float, optional
         Relative damping ``lambda`` of the wave model, dimensionless (0.1; Fossen 2011
         uses 0.05 to 0.1; larger widens the band the filter removes).
@@ -237,6 +273,9 @@ class WaveFilter(_WaveFilterModel):
 
     def reset(self) -> None:
         """Forget all memory: the next :meth:`step` initialises from its measurement."""
+        if self.frequency_estimator is not None:
+            self.frequency_estimator.reset()
+            self._build(self.frequency_estimator.frequency)
         self.x = np.zeros(N_FILTER_STATES)
         self.P = np.diag(self._initial_variances())
         self._t = None  # time of the last measurement, s
@@ -339,18 +378,39 @@ class WaveFilter(_WaveFilterModel):
         z = self._measurement(psi, r)
         if delta is not None:
             self._delta = finite("delta", delta)
+        if self._t is not None and t < self._t:
+            raise InputError(f"t must not go backwards: got {t!r} after {self._t!r}")
+        est = self.frequency_estimator
         if self._t is None:
             self.x = np.zeros(N_FILTER_STATES)
             self.x[I_PSI] = z[0]
             if self.use_rate:
                 self.x[I_R] = z[1]
+            if est is not None:
+                est.step(t, 0.0)
         else:
-            if t < self._t:
-                raise InputError(f"t must not go backwards: got {t!r} after {self._t!r}")
             self.predict(t - self._t, self._delta)
+            if est is not None:  # the heading less the LF heading predicted with the rudder
+                self.retune(est.step(t, wrap(z[0] - self.x[I_PSI])))
             self.update(z)
         self._t = t
         return self.low_frequency(z[0])
+
+    def retune(self, peak_frequency: float, tolerance: float = 1e-3) -> None:
+        """Set the wave model's peak frequency (the state and covariance are kept).
+
+        Parameters
+        ----------
+        peak_frequency : float
+            New ``w0``, rad/s.
+        tolerance : float, optional
+            Relative change below which nothing is done, dimensionless (keeps the cached
+            discrete model).
+        """
+        w0 = positive("peak_frequency", peak_frequency)
+        if abs(w0 - self.peak_frequency) > tolerance * self.peak_frequency:
+            self._build(w0)
+            self._cache = (None, None)
 
     def low_frequency(self, branch: float = 0.0) -> tuple[float, float]:
         """The LF heading (rad, on the branch of ``branch``) and yaw rate (rad/s) estimated.
@@ -364,13 +424,16 @@ class WaveFilter(_WaveFilterModel):
         return float(branch + wrap(psi - branch)), float(self.x[I_R])
 
     def copy_settings(self) -> dict:
-        """The settings, as keyword arguments of this class (with ``design``).
+        """The settings, as keyword arguments of this class (with ``design``; an online
+        peak frequency as a fresh estimator of the same settings).
 
         Returns
         -------
         dict of str to object
         """
-        return dict(design=self.design, peak_frequency=self.peak_frequency,
+        est = self.frequency_estimator
+        return dict(design=self.design, peak_frequency=self.peak_frequency if est is None
+                    else WaveFrequencyEstimator(**est.settings()),
                     damping=self.damping, wave_rms=self.wave_rms,
                     heading_noise=self.heading_noise, rate_noise=self.rate_noise,
                     use_rate=self.use_rate, rate_process_noise=self.rate_process_noise,
@@ -403,6 +466,9 @@ class SteadyStateWaveFilter(_WaveFilterModel):
                  sample_time: float = 0.1):
         self._setup(design, peak_frequency, damping, wave_rms, heading_noise, rate_noise,
                     use_rate, rate_process_noise, bias_process_noise, sample_time)
+        if self.frequency_estimator is not None:
+            raise InputError(f"peak_frequency must be a number for the steady-state filter, "
+                             f"got {peak_frequency!r} (online needs the discrete WaveFilter)")
         Rc = self.R * self.sample_time
         W = self.E @ self.Qc @ self.E.T
         try:
@@ -461,7 +527,8 @@ class WaveFilteredAutopilot(Autopilot):
     autopilot : Autopilot
         The law (any kind); its real-time memory is its own.
     wave_filter : WaveFilter
-        The filter, with its settings (the continuous twin is built from them).
+        The filter, with its settings (the continuous twin is built from them; with an
+        online peak frequency there is none, and the continuous simulator refuses it).
 
     Notes
     -----
@@ -478,7 +545,8 @@ class WaveFilteredAutopilot(Autopilot):
         if not isinstance(wave_filter, WaveFilter):
             raise InputError(f"wave_filter must be a WaveFilter, got {wave_filter!r}")
         self.autopilot, self.wave_filter = autopilot, wave_filter
-        self.continuous = SteadyStateWaveFilter(**wave_filter.copy_settings())
+        self.continuous = (None if wave_filter.frequency_estimator is not None
+                           else SteadyStateWaveFilter(**wave_filter.copy_settings()))
         self.n_states = N_FILTER_STATES + autopilot.n_states
         self.state_names = tuple(f"wf_{n}" for n in STATE_NAMES) + tuple(autopilot.state_names)
         self.signal_names = tuple(autopilot.signal_names) + ("psi_lf", "r_lf", "psi_wave")
@@ -494,7 +562,15 @@ class WaveFilteredAutopilot(Autopilot):
         """The wrapped law's :attr:`~coursekeeper.autopilots.base.Autopilot.max_step`, s."""
         return self.autopilot.max_step
 
+    def _continuous(self):
+        if self.continuous is None:
+            raise InputError("wave_filter.peak_frequency = 'online' works in real time only "
+                             "(step: NMEA autopilot, lockstep), not in the continuous simulator: "
+                             "give a peak frequency in rad/s")
+        return self.continuous
+
     def initial_state(self) -> np.ndarray:
+        self._continuous()
         return np.concatenate([np.zeros(N_FILTER_STATES), self.autopilot.initial_state()])
 
     def _split(self, xc):
@@ -507,7 +583,7 @@ class WaveFilteredAutopilot(Autopilot):
 
     def derivative(self, t, xc, psi, r, psi_d, delta_applied):
         xf, xa = self._split(xc)
-        dxf = self.continuous.derivative(xf, psi, r, delta_applied)
+        dxf = self._continuous().derivative(xf, psi, r, delta_applied)
         dxa = np.asarray(self.autopilot.derivative(t, xa, xf[..., I_PSI], xf[..., I_R], psi_d,
                                                    delta_applied), dtype=float)
         dxa = np.broadcast_to(dxa, dxf.shape[:-1] + (self.autopilot.n_states,))

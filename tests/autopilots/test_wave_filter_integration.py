@@ -97,3 +97,29 @@ def test_config_online_peak_frequency(model):
     from coursekeeper.engine.simulate import simulate
     with pytest.raises(InputError, match="real time only"):
         simulate(model, ap, duration=1.0)
+
+
+def test_filtered_law_on_the_truth_plant():
+    """The sway-yaw-roll truth model in the paper's sea (VERES RAO loads, seed 1):
+    through the filter ASMC+NDO moves its rudder far less, the heading stays inside a
+    few-degree off-heading alarm, and the rudder never passes its 35 deg limit (40 s at
+    20 ms steps: the filtered law runs in the Python loop)."""
+    from coursekeeper.apps.config import build_scenario
+    from coursekeeper.engine.truth_loop import simulate_truth
+
+    def run(filtered):
+        cfg = validate(merge(default_config(), {"simulation": {"plant": "4dof"},
+                                                "wave_filter": {"enabled": filtered}}))
+        sc = build_scenario(cfg)
+        ap = make_autopilot("asmc_ndo", cfg, sc.plant)
+        assert isinstance(ap, WaveFilteredAutopilot) == filtered
+        res = simulate_truth(sc.truth, ap, loads=sc.truth_loads, actuator=sc.actuator,
+                             duration=40.0, dt=0.02, output_dt=0.1)
+        keep = res.t >= 15.0
+        e, d = res.signals["heading_error"][keep], res.signals["delta"][keep]
+        return np.sqrt(np.mean(e**2)), np.max(abs(e)), np.sqrt(np.mean(d**2)), \
+            np.max(abs(res.signals["delta"]))
+    plain, filtered = run(False), run(True)
+    assert filtered[2] < 0.3 * plain[2]
+    assert filtered[0] < 1.5 * DEG and filtered[1] < 3.0 * DEG
+    assert filtered[3] <= 35 * DEG + 1e-12 and plain[3] <= 35 * DEG + 1e-12

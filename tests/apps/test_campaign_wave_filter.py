@@ -1,0 +1,27 @@
+"""The wave filter in campaigns on the 4-DOF truth plant (run_chunk's Python RK4 path)."""
+
+import pytest
+
+from coursekeeper.apps.campaign import plan_runs, run_chunk, validate_campaign
+from coursekeeper.validation import InputError
+
+
+def test_wave_filter_condition_on_the_truth_plant():
+    camp = validate_campaign({"campaign": {"duration_s": 20.0, "dt_s": 0.05},
+                              "grid": {"plant": ["4dof"], "controller": ["smc"],
+                                       "wave_filter": [False, True]}})
+    runs = plan_runs(camp)
+    rows = run_chunk(camp, runs)
+    assert [r["wave_filter"] for r in rows] == [False, True] and rows == run_chunk(camp, runs)
+    plain, filtered = rows
+    assert filtered["delta_rms_deg"] < 0.5 * plain["delta_rms_deg"]
+    assert filtered["psi_max_deg"] < 5.0 and filtered["delta_max_deg"] <= 35.0 + 1e-9
+
+
+def test_online_peak_frequency_is_refused_by_the_continuous_runs():
+    camp = validate_campaign({"campaign": {"duration_s": 1.0},
+                              "grid": {"plant": ["4dof"], "controller": ["pid"],
+                                       "wave_filter": [True],
+                                       "wave_filter.peak_frequency": ["online"]}})
+    with pytest.raises(InputError, match="real time only"):
+        run_chunk(camp, plan_runs(camp))

@@ -73,26 +73,24 @@ def test_calm_water_holds_the_initial_value(model):
     ramp = 0.2 * DEG * T + 1.0  # a steady turn from 1 rad, no wave, no noise
     w = estimate(ramp, initial=0.8)
     assert np.allclose(w[T > 700], 0.8, rtol=0.01)  # its onset passes the band, forgotten
-    # In the wave filter the ship model takes a course change out (5 deg of rudder for
-    # 300 s: a 130 deg turn); a calm 10/10 zig-zag (LF motion at 0.1 rad/s, at the band's
-    # edge) pulls it down but not out of bounds (docs/wave_filter.md).
+    # In the wave filter the rudder response of the LF model is taken out: a course
+    # change (5 deg of rudder for 300 s, a 130 deg turn) and a 10/10 zig-zag in calm water
+    # leave the estimate where it was. The rudder given at each step is the one applied
+    # since the previous step (as WaveFilter.step documents).
     for zigzag in (False, True):
-        r, psi, delta = 0.0, 1.0, 10 * DEG
+        r, psi, delta, applied = 0.0, 1.0, 10 * DEG, 0.0
         wf = WaveFilter(model, "online")
         w = []
         for t in T:
+            wf.step(t, psi, r, applied)
+            w.append(wf.peak_frequency)
             if zigzag and (psi - 1.0) * np.sign(model.a3 * delta) > 10 * DEG:
                 delta = -delta
-            rudder = delta if zigzag else (5 * DEG if 100 <= t < 400 else 0.0)
-            wf.step(t, psi, r, rudder)
-            w.append(wf.peak_frequency)
+            applied = delta if zigzag else (5 * DEG if 100 <= t < 400 else 0.0)
             for _ in range(10):  # the linear LF model, Euler at 10 ms
-                r, psi = r + 0.01 * (model.a1 * r + model.a3 * rudder), psi + 0.01 * r
-        w = np.array(w)
-        if zigzag:
-            assert np.all(w >= 0.2) and w[-1] < 0.5
-        else:
-            assert abs(psi - 1.0) > 100 * DEG and np.all(abs(w / 0.8 - 1) < 1e-3)
+                r, psi = r + 0.01 * (model.a1 * r + model.a3 * applied), psi + 0.01 * r
+        assert zigzag or abs(psi - 1.0) > 100 * DEG
+        assert np.all(abs(np.array(w) / 0.8 - 1) < 1e-3)
     rng = np.random.default_rng(5)
     noise_only = estimate(0.1 * DEG * rng.standard_normal(T.size), initial=0.8,
                           heading_noise=0.1 * DEG)

@@ -58,14 +58,18 @@ e.g. the NMEA lockstep run with sensor noise).
 :class:`~coursekeeper.autopilots.wave_frequency.WaveFrequencyEstimator`) estimates ``w0``
 from the measured heading at every step and retunes ``A``, ``Qc`` and ``H`` where the
 estimate has moved (the state and covariance are kept: their meaning does not change).
-The estimator is fed the measured heading less the LF heading predicted from the
-previous estimate and the rudder (before the update): a course change, whose onset
-alone would pass the estimator's band-pass with a degree of heading (the rate step
-through its high-pass) and pull the estimate down for a minute, is taken out by the
-ship model. It is not fed the filter's own wave estimate ``psi_w``, which is band-limited
-around the current ``w0`` and would pull the estimate towards it (a loop that can lock
-on a wrong value); the residual is the measurement through a high-pass (the complement
-of the LF estimate), which for fixed ``w0`` is linear and keeps a sinusoid's frequency.
+The estimator is fed the filter model's own wave heading, ``psi_m - psi_delta``: the
+measured heading less the response of the linear LF model to the rudder alone, run open
+loop (pulled towards the measurement at 0.02 1/s so that it cannot drift). A course
+change, whose onset alone would pass the estimator's band-pass with a degree of heading
+and pull the estimate down for a minute, is taken out by the ship model; and the
+residual does not depend on ``w0`` or on the law. Two other inputs were tried and
+rejected. The filter's own wave estimate ``psi_w`` is band-limited around the current
+``w0`` and would pull the estimate towards it (a loop that can lock on a wrong value).
+The measurement less the filter's predicted LF heading is the measurement through the
+complement of the LF estimate, whose corner depends on ``w0`` and on the tuning; in the
+paper's sea it settled at 1.05 rad/s, against 1.15 rad/s for the open-loop residual and
+1.17 rad/s for the mean frequency of the heading spectrum of an unfiltered run.
 Only the discrete filter retunes: the steady-state gain of :class:`SteadyStateWaveFilter`
 would need a Riccati solution at every derivative evaluation, so the continuous
 simulator refuses an online ``w0``.
@@ -91,6 +95,10 @@ G = 9.81
 DEG = math.pi / 180.0
 ROT_UNIT = DEG / 60.0
 """One degree per minute in rad/s (the unit of rate-of-turn sentences)."""
+
+OPEN_LOOP_CORRECTION = 0.02
+"""Gain (1/s) pulling the online estimator's open-loop rudder response towards the
+measured heading (:meth:`WaveFilter.step` with an online peak frequency)."""
 
 STATE_NAMES = ("xi_w", "psi_w", "psi", "r", "bias")
 """Names of the filter states: wave integral (rad s), wave heading (rad), LF heading
@@ -387,14 +395,31 @@ class WaveFilter(_WaveFilterModel):
             if self.use_rate:
                 self.x[I_R] = z[1]
             if est is not None:
+                self._rudder_response = np.array([z[0], z[1] if self.use_rate else 0.0])
                 est.step(t, 0.0)
         else:
+            if est is not None:
+                self.retune(est.step(t, self._wave_heading(t - self._t, z[0])))
             self.predict(t - self._t, self._delta)
-            if est is not None:  # the heading less the LF heading predicted with the rudder
-                self.retune(est.step(t, wrap(z[0] - self.x[I_PSI])))
             self.update(z)
         self._t = t
         return self.low_frequency(z[0])
+
+    def _wave_heading(self, dt, psi):
+        """The measured heading less the LF model's response to the rudder alone (rad):
+        the filter model's wave heading, fed to the frequency estimator. The response is
+        eq 9 linearised, run open loop on the rudder and pulled towards the measurement at
+        ``OPEN_LOOP_CORRECTION`` (1/s, far below the wave band) so that it cannot drift
+        away (an unmodelled mean moment leaves a constant, which the estimator's
+        high-pass removes)."""
+        if dt > 0.0:
+            F, G, _ = self.discrete_model(dt)
+            lf = [I_PSI, I_R]
+            self._rudder_response = (F[np.ix_(lf, lf)] @ self._rudder_response
+                                     + G[lf] * self._delta)
+        e = float(wrap(psi - self._rudder_response[0]))
+        self._rudder_response[0] += min(OPEN_LOOP_CORRECTION * dt, 1.0) * e
+        return e
 
     def retune(self, peak_frequency: float, tolerance: float = 1e-3) -> None:
         """Set the wave model's peak frequency (the state and covariance are kept).
@@ -640,6 +665,6 @@ class WaveFilteredAutopilot(Autopilot):
         return np.concatenate([self.wave_filter.x, self.autopilot.state])
 
 
-__all__ = ["DEG", "I_BIAS", "I_PSI", "I_PSI_W", "I_R", "I_XI", "N_FILTER_STATES", "ROT_UNIT",
-           "STATE_NAMES", "SteadyStateWaveFilter", "WaveFilter", "WaveFilteredAutopilot",
-           "encounter_peak_frequency"]
+__all__ = ["DEG", "I_BIAS", "I_PSI", "I_PSI_W", "I_R", "I_XI", "N_FILTER_STATES",
+           "OPEN_LOOP_CORRECTION", "ROT_UNIT", "STATE_NAMES", "SteadyStateWaveFilter",
+           "WaveFilter", "WaveFilteredAutopilot", "encounter_peak_frequency"]

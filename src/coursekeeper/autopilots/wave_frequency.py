@@ -42,8 +42,8 @@ second-order Butterworth low-pass at ``w_max``):
 
 A heading step or the onset of a turn passes the high-pass as a transient of the order
 of ``rate / w_min`` (a degree for a 0.2 deg/s turn) at low frequency, which pulls the
-estimate down for about ``T``; the wave filter therefore feeds the estimator its
-heading less the LF heading it predicts from the rudder
+estimate down for about ``T``; the wave filter therefore feeds the estimator the
+measured heading less its LF model's open-loop response to the rudder
 (:meth:`coursekeeper.autopilots.wave_filter.WaveFilter.step`).
 
 Why this and not a second-order AR model fitted by RLS on the sampled heading: at a

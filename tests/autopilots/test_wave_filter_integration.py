@@ -123,3 +123,25 @@ def test_filtered_law_on_the_truth_plant():
     assert filtered[2] < 0.3 * plain[2]
     assert filtered[0] < 1.5 * DEG and filtered[1] < 3.0 * DEG
     assert filtered[3] <= 35 * DEG + 1e-12 and plain[3] <= 35 * DEG + 1e-12
+
+
+def test_nmea_autopilot_with_online_peak_frequency(model, paper_load):
+    """The NMEA autopilot builds its filter through the configuration: with
+    peak_frequency = "online" the estimate leaves its sea-state start in real time, stays
+    in its range, and the filtered law still moves the rudder far less."""
+    cfg = validate(merge(default_config(), {"wave_filter": {
+        "enabled": True, "peak_frequency": "online", "online_time_constant_s": 30.0}}))
+
+    def run(config):
+        law = make_autopilot("smc", config, model)
+        ship = NmeaShip(HeldRudderShip(model, paper_load, dt=0.05), heading_noise=0.1 * DEG,
+                        rate_noise=2 * DEG / 60, rng=4)
+        out = run_lockstep(NmeaAutopilot(law, setpoint=0.0), ship, rate=10.0, duration=150.0)
+        keep = out["t"] > 30
+        return law, np.sqrt(np.mean(out["rudder"][keep] ** 2))
+
+    law, rudder = run(cfg)
+    est = law.wave_filter.frequency_estimator
+    assert abs(law.wave_filter.peak_frequency / est.initial - 1) > 0.05
+    assert est.minimum <= law.wave_filter.peak_frequency <= est.maximum
+    assert rudder < 0.3 * run(validate(default_config()))[1]

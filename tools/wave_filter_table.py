@@ -1,10 +1,11 @@
 """The wave filter's trade over sea states and sensor noise (docs/wave_filter.md).
 
 Each run: the NMEA lockstep path (nmea.realtime.run_lockstep), the naval vessel at
-15 kn in an ITTC sea (T1 8 s, 135 deg, strip-theory yaw moment of the default
-configuration, seed 1), control and sensors at 20 Hz (at 10 Hz the NDO's a = 30 1/s
-is beyond the sample rate, a dt = 3, and ASMC+NDO chatters between the stops with or
-without filter), sensor noise seeded, 660 s of which the first 60 s are dropped.
+15 kn in an ITTC sea (T1 8 s, 135 deg, strip-theory yaw moment, sea.disturbance =
+"strip", seed 1; the --online tables use the default VERES RAO loads), control and
+sensors at 20 Hz (at 10 Hz the NDO's a = 30 1/s is beyond the sample rate, a dt = 3,
+and ASMC+NDO chatters between the stops with or without filter), sensor noise seeded,
+660 s of which the first 60 s are dropped.
 Usage: PYTHONPATH=src python tools/wave_filter_table.py [HS ...]
 
 ``--online``: the peak frequency w0 given by the sea state, estimated online
@@ -36,10 +37,13 @@ NOISES = {"none": (0.0, 0.0), "0.1 deg + 2 deg/min": (0.1 * DEG, 2 * ROT_UNIT),
 DURATION, SKIP, RATE = 660.0, 60.0, 20.0
 
 
-def one_run(name, hs, noise, filtered, peak=1.0, plant_kind="1dof", w0_log=None):
+def one_run(name, hs, noise, filtered, peak=1.0, plant_kind="1dof", w0_log=None,
+            disturbance="auto"):
     """One lockstep run; ``peak``: a factor on the sea state's w0, or ``"online"``;
-    ``w0_log``: a list that receives the filter's w0 at every control step."""
-    cfg = merge(default_config(), {"sea": {"hs_m": hs}, "simulation": {"plant": plant_kind}})
+    ``w0_log``: a list that receives the filter's w0 at every control step;
+    ``disturbance``: ``sea.disturbance`` (the trade table uses ``"strip"``)."""
+    cfg = merge(default_config(), {"sea": {"hs_m": hs, "disturbance": disturbance},
+                                   "simulation": {"plant": plant_kind}})
     sc = build_scenario(cfg)
     plant = sc.plant
     law = registry.make(name, plant)
@@ -128,7 +132,8 @@ def main(heights=(2.0, 4.0, 6.0)):
         for noise in NOISES:
             for name in registry.NAMES:
                 t0 = time.time()
-                a, b = one_run(name, hs, noise, False), one_run(name, hs, noise, True)
+                a = one_run(name, hs, noise, False, disturbance="strip")
+                b = one_run(name, hs, noise, True, disturbance="strip")
                 rows.append((hs, noise, name, a, b))
                 print(f"{hs} {noise} {name} {a} {b} {time.time() - t0:.1f}s", file=sys.stderr,
                       flush=True)

@@ -89,6 +89,18 @@ def test_config_online_peak_frequency(model):
     assert make_autopilot("smc", slow, model).wave_filter.peak_frequency == 0.3  # clipped
     fixed = validate(merge(default_config(), {"wave_filter": {"enabled": True}}))
     assert make_autopilot("smc", fixed, model).wave_filter.frequency_estimator is None
+    # following seas met at zero frequency: a fixed w0 is refused, online starts mid-range
+    surf = {"sea": {"heading_deg": 0.0, "period_s": 5.0}, "vessel": {"speed_kn": 15.0}}
+    from coursekeeper.waves.sea import encounter_frequency
+    from coursekeeper.waves.spectra import SeaState
+    wp = SeaState(period=5.0).peak_frequency
+    speed = float(9.81 / wp / 0.514444)  # kn: the phase speed g/w of the peak (eq 13: 0)
+    surf["vessel"]["speed_kn"] = round(speed, 2)
+    assert abs(encounter_frequency(wp, round(speed, 2) * 0.514444, 0.0)) < 0.05
+    with pytest.raises(ConfigError, match="peak_frequency_rad_s"):
+        make_autopilot("smc", validate(merge(fixed, surf)), model)
+    assert make_autopilot("smc", validate(merge(cfg, surf)), model).wave_filter \
+        .peak_frequency == pytest.approx((0.3 * 2.0) ** 0.5)
     with pytest.raises(ConfigError, match="wave_filter.peak_frequency"):
         validate(merge(default_config(), {"wave_filter": {"peak_frequency": "auto"}}))
     with pytest.raises(ConfigError, match="online_max_rad_s"):

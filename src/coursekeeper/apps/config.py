@@ -707,7 +707,8 @@ def make_wave_filter(config: dict, design):
     """The configured :class:`~coursekeeper.autopilots.wave_filter.WaveFilter`, or None
     when ``wave_filter.enabled`` is false. With ``wave_filter.peak_frequency = "online"``
     its ``w0`` is estimated in real time, starting from :func:`wave_filter_peak_frequency`
-    (clipped to ``[online_min_rad_s, online_max_rad_s]``); the continuous simulator
+    (clipped to ``[online_min_rad_s, online_max_rad_s]``; their geometric mean where the
+    spectrum peak is met at zero frequency, following seas); the continuous simulator
     refuses such a filter (:class:`~coursekeeper.autopilots.wave_filter.WaveFilteredAutopilot`).
 
     Parameters
@@ -723,15 +724,20 @@ def make_wave_filter(config: dict, design):
     from coursekeeper.autopilots.wave_filter import DEG, ROT_UNIT, WaveFilter
     from coursekeeper.autopilots.wave_frequency import WaveFrequencyEstimator
 
-    w0 = wave_filter_peak_frequency(config)
     if wf.get("peak_frequency", "sea_state") == "online":
         low, high = wf["online_min_rad_s"], wf["online_max_rad_s"]
         if not high > 2.0 * low:
             raise ConfigError([f"wave_filter.online_max_rad_s must exceed twice "
                                f"wave_filter.online_min_rad_s ({low!r}), got {high!r}"])
+        try:
+            w0 = wave_filter_peak_frequency(config)
+        except ConfigError:  # following seas at the wave speed: start mid-range
+            w0 = (low * high) ** 0.5
         w0 = WaveFrequencyEstimator(min(max(w0, low), high), minimum=low, maximum=high,
                                     time_constant=wf["online_time_constant_s"],
                                     heading_noise=wf["heading_noise_deg"] * DEG)
+    else:
+        w0 = wave_filter_peak_frequency(config)
     return WaveFilter(design, w0, damping=wf["damping"],
                       wave_rms=wf["wave_rms_deg"] * DEG,
                       heading_noise=wf["heading_noise_deg"] * DEG,

@@ -1,9 +1,6 @@
 """The wave filter in campaigns on the 4-DOF truth plant (run_chunk's Python RK4 path)."""
 
-import pytest
-
 from coursekeeper.apps.campaign import plan_runs, run_chunk, validate_campaign
-from coursekeeper.validation import InputError
 
 
 def test_wave_filter_condition_on_the_truth_plant():
@@ -18,10 +15,16 @@ def test_wave_filter_condition_on_the_truth_plant():
     assert filtered["psi_max_deg"] < 5.0 and filtered["delta_max_deg"] <= 35.0 + 1e-9
 
 
-def test_online_peak_frequency_is_refused_by_the_continuous_runs():
-    camp = validate_campaign({"campaign": {"duration_s": 1.0},
-                              "grid": {"plant": ["4dof"], "controller": ["pid"],
+def test_online_peak_frequency_in_a_campaign():
+    """The condition "wave_filter.peak_frequency" = ["online"] runs (the scheduled
+    continuous filter), on both plants, reproducibly."""
+    camp = validate_campaign({"campaign": {"duration_s": 10.0, "dt_s": 0.05},
+                              "grid": {"plant": ["1dof", "4dof"], "controller": ["pid"],
                                        "wave_filter": [True],
                                        "wave_filter.peak_frequency": ["online"]}})
-    with pytest.raises(InputError, match="real time only"):
-        run_chunk(camp, plan_runs(camp))
+    runs = plan_runs(camp)
+    rows = run_chunk(camp, runs)
+    assert rows == run_chunk(camp, runs) and len(rows) == 2
+    for row in rows:
+        assert 0.0 < row["delta_rms_deg"] and row["delta_max_deg"] <= 35.0 + 1e-9
+        assert row["psi_max_deg"] < 5.0

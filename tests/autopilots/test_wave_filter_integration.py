@@ -70,10 +70,9 @@ def test_cli_simulate_wave_filter(tmp_path):
 
 
 def test_config_online_peak_frequency(model):
-    """wave_filter.peak_frequency = "online": the real-time filter estimates w0 from the
-    sea state's value within the configured range; the simulator refuses it in one line."""
+    """wave_filter.peak_frequency = "online": the filter estimates w0 from the sea
+    state's value within the configured range (real time, and scheduled in the simulator)."""
     from coursekeeper.autopilots.wave_frequency import WaveFrequencyEstimator
-    from coursekeeper.validation import InputError
 
     on = {"wave_filter": {"enabled": True, "peak_frequency": "online",
                           "online_min_rad_s": 0.3, "online_max_rad_s": 2.0,
@@ -106,9 +105,8 @@ def test_config_online_peak_frequency(model):
     with pytest.raises(ConfigError, match="online_max_rad_s"):
         make_autopilot("smc", validate(merge(cfg, {"wave_filter": {"online_max_rad_s": 0.5}})),
                        model)
-    from coursekeeper.engine.simulate import simulate
-    with pytest.raises(InputError, match="real time only"):
-        simulate(model, ap, duration=1.0)
+    from coursekeeper.autopilots.wave_filter import ScheduledWaveFilter
+    assert isinstance(ap.continuous, ScheduledWaveFilter)  # the simulator's twin
 
 
 def test_filtered_law_on_the_truth_plant():

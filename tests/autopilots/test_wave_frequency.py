@@ -11,6 +11,7 @@ import pytest
 from coursekeeper.autopilots import registry
 from coursekeeper.autopilots.wave_filter import (
     DEG,
+    ScheduledWaveFilter,
     SteadyStateWaveFilter,
     WaveFilter,
     WaveFilteredAutopilot,
@@ -169,12 +170,58 @@ def test_wave_filter_retunes_online(model):
     assert wf.peak_frequency == 0.8
 
 
-def test_continuous_paths_refuse_online(model):
+def test_steady_state_filter_refuses_online(model):
     with pytest.raises(InputError, match="steady-state"):
         SteadyStateWaveFilter(model, "online")
     with pytest.raises(InputError, match="peak_frequency"):
         WaveFilter(model, "sea_state")
+    with pytest.raises(InputError, match="online"):
+        ScheduledWaveFilter(WaveFilter(model, 0.8))
+
+
+def test_scheduled_gain_is_the_frozen_filters_gain(model):
+    sched = ScheduledWaveFilter(WaveFilter(model, "online"))
+    for k in (0, 17, sched.N_GRID - 1):
+        w = sched.grid[k]
+        assert np.allclose(sched.gain(w), SteadyStateWaveFilter(model, float(w)).L, rtol=1e-12)
+    w = 0.9 * sched.grid[20] + 0.1 * sched.grid[21]  # between grid points: within 1 %
+    exact = SteadyStateWaveFilter(model, float(w)).L
+    assert np.allclose(sched.gain(w), exact, rtol=0.01, atol=1e-3 * abs(exact).max())
+
+
+def test_continuous_estimate_matches_the_discrete_one(model):
+    """The scheduled continuous filter (what the simulator integrates) and the discrete
+    filter, fed the same noise-free heading (LF turn and yaw + a 0.9 rad/s narrow-band
+    wave, no rudder), estimate the same w0; the continuous one within 5 % of the wave's."""
+    psi, spread = synthetic_heading(np.random.default_rng(2), 0.9, noise=0.0, lf=False)
+    t, psi, h = T[:5000:2], (psi + 0.1 * DEG * T)[:5000:2], 2 * DT  # 500 s at 0.2 s
+    wf = WaveFilter(model, WaveFrequencyEstimator(), use_rate=False)  # no noise compensation
+    sched = ScheduledWaveFilter(wf)
+    x = np.zeros(sched.n_states)
+    w_cont, w_disc = [], []
+    for k in range(t.size - 1):  # RK4, the heading linear over the step
+        def f(s, xx, k=k):
+            return sched.derivative(xx, psi[k] + s / h * (psi[k + 1] - psi[k]), 0.0, 0.0)
+        k1 = f(0.0, x)
+        k2 = f(h / 2, x + h / 2 * k1)
+        k3 = f(h / 2, x + h / 2 * k2)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + f(h, x + h * k3))
+        w_cont.append(float(sched.peak_frequency(x)))
+        wf.step(t[k + 1], psi[k + 1], delta=0.0)
+        w_disc.append(wf.peak_frequency)
+    late = t[1:] >= 200
+    w_cont, w_disc = np.array(w_cont)[late], np.array(w_disc)[late]
+    assert np.all(abs(w_cont / (0.9 * spread) - 1) < 0.05)
+    assert np.all(abs(w_cont / w_disc - 1) < 0.01)
+
+
+def test_simulator_runs_the_scheduled_filter(model, paper_load):
+    """In the continuous simulator the online filter is the scheduled one: its w0 is a
+    signal, it leaves the initial value in the paper's sea and stays in its bounds."""
     ap = WaveFilteredAutopilot(registry.make("smc", model), WaveFilter(model, "online"))
-    with pytest.raises(InputError, match="real time only"):
-        simulate(model, ap, duration=1.0)
-    assert np.isfinite(ap.step(0.0, 0.01, 0.0, 0.0))  # the real-time path works
+    assert isinstance(ap.continuous, ScheduledWaveFilter)
+    res = simulate(model, ap, load=paper_load, duration=60.0, dt=0.02, output_dt=0.5)
+    w = res.signals["w0"]
+    assert w[0] == pytest.approx(0.8) and abs(w[-1] / 0.8 - 1) > 0.05
+    assert np.all((w >= 0.2) & (w <= 2.5))
+    assert np.isfinite(ap.step(0.0, 0.01, 0.0, 0.0))  # and the real-time path

@@ -258,8 +258,8 @@ SCHEMA = {
     # The wave filter (autopilots.wave_filter, docs/wave_filter.md): every autopilot is fed
     # the LF heading and rate of a Kalman filter instead of the measurements. Without
     # peak_frequency_rad_s, w0 is the encounter frequency of the spectrum peak.
-    # peak_frequency = "online": w0 estimated from the measured heading in real time
-    # (autopilots.wave_frequency), starting from the above, within [online_min, online_max].
+    # peak_frequency = "online": w0 estimated from the measured heading (real time and the
+    # simulator; autopilots.wave_frequency), starting from the above, in [online_min, max].
     "wave_filter": {
         "enabled": (False, _bool),
         "peak_frequency": ("sea_state", _choice("sea_state", "online")),
@@ -706,10 +706,11 @@ def wave_filter_peak_frequency(config: dict) -> float:
 def make_wave_filter(config: dict, design):
     """The configured :class:`~coursekeeper.autopilots.wave_filter.WaveFilter`, or None
     when ``wave_filter.enabled`` is false. With ``wave_filter.peak_frequency = "online"``
-    its ``w0`` is estimated in real time, starting from :func:`wave_filter_peak_frequency`
-    (clipped to ``[online_min_rad_s, online_max_rad_s]``; their geometric mean where the
-    spectrum peak is met at zero frequency, following seas); the continuous simulator
-    refuses such a filter (:class:`~coursekeeper.autopilots.wave_filter.WaveFilteredAutopilot`).
+    its ``w0`` is estimated from the measured heading, starting from
+    :func:`wave_filter_peak_frequency` (clipped to ``[online_min_rad_s, online_max_rad_s]``;
+    their geometric mean where the spectrum peak is met at zero frequency, following
+    seas); in the simulator through
+    :class:`~coursekeeper.autopilots.wave_filter.ScheduledWaveFilter`.
 
     Parameters
     ----------

@@ -70,9 +70,11 @@ The measurement less the filter's predicted LF heading is the measurement throug
 complement of the LF estimate, whose corner depends on ``w0`` and on the tuning; in the
 paper's sea it settled at 1.05 rad/s, against 1.15 rad/s for the open-loop residual and
 1.17 rad/s for the mean frequency of the heading spectrum of an unfiltered run.
-Only the discrete filter retunes: the steady-state gain of :class:`SteadyStateWaveFilter`
-would need a Riccati solution at every derivative evaluation, so the continuous
-simulator refuses an online ``w0``.
+The discrete filter retunes its model; the continuous simulator integrates
+:class:`ScheduledWaveFilter`, the same estimator as differential equations and the
+steady-state gain scheduled on the estimate (interpolated between Riccati solutions
+computed once on a grid of ``w0``): :class:`SteadyStateWaveFilter` itself has one
+fixed ``w0``.
 
 :class:`WaveFilteredAutopilot` wraps any autopilot: its law receives the filter's LF
 heading and rate instead of the measurements.
@@ -219,7 +221,8 @@ _SETTINGS_DOC = """
         heading by a :class:`~coursekeeper.autopilots.wave_frequency.WaveFrequencyEstimator`
         (``"online"``: its defaults, noise compensated with ``heading_noise``), the model
         retuned at every :meth:`WaveFilter.step` where the estimate has moved by more
-        than 0.1 %; :class:`WaveFilter` only (real time).
+        than 0.1 % (the steady-state filter refuses it; the simulator's twin of an online
+        filter is :class:`ScheduledWaveFilter`).
     damping : float, optional
         Relative damping ``lambda`` of the wave model, dimensionless (0.1; Fossen 2011
         uses 0.05 to 0.1; larger widens the band the filter removes).
@@ -539,6 +542,134 @@ class SteadyStateWaveFilter(_WaveFilterModel):
                 + nu @ self.L.T)
 
 
+
+class ScheduledWaveFilter:
+    """The continuous-time wave filter with an online peak frequency (gain scheduling).
+
+    The continuous simulator's twin of ``WaveFilter(design, "online")``: the five filter
+    states of :class:`SteadyStateWaveFilter`, followed by the estimator's states (its
+    band-pass, :meth:`~coursekeeper.autopilots.wave_frequency.WaveFrequencyEstimator.
+    continuous_model`; the LF model's open-loop rudder response ``psi_delta, r_delta``;
+    the averages ``m0, m2``), integrated together::
+
+        e = wrap(psi_m - psi_delta),   psi_delta' = r_delta + k e,
+        r_delta' = a1 r_delta + a3 delta,
+        x_bp' = A_bp x_bp + b_bp e,    m0' = (y^2 - m0) / T,   m2' = (y'^2 - m2) / T
+        w0 = sqrt((m2 + w_init^2 P0) / (m0 + P0)) in [w_min, w_max]
+        x' = A(w0) x + B delta + L(w0) (z - H(w0) x)
+
+    ``L(w0)`` is the steady-state Kalman-Bucy gain of the frozen model at ``w0``,
+    interpolated linearly in ``log w0`` between solutions of the Riccati equation on 48
+    frequencies spaced evenly in ``log w0`` over the estimator's range (the Riccati
+    solutions computed once, here). Scheduling a steady-state gain on a slowly varying
+    parameter is sound when the parameter moves slowly against the filter's own
+    dynamics: ``w0`` follows averages with a time constant of a minute, the filter's
+    poles are at seconds. There is no measurement noise in the simulator, so the
+    estimator's noise compensation is not used (``heading_noise`` is the filter's design
+    value only).
+
+    Parameters
+    ----------
+    wave_filter : WaveFilter
+        A filter with an online peak frequency; its settings and estimator's settings.
+    """
+
+    N_GRID = 48
+
+    def __init__(self, wave_filter: WaveFilter):
+        if not isinstance(wave_filter, WaveFilter) or wave_filter.frequency_estimator is None:
+            raise InputError(f"wave_filter must be a WaveFilter with an online peak frequency, "
+                             f"got {wave_filter!r}")
+        est = wave_filter.frequency_estimator
+        self.estimator = WaveFrequencyEstimator(**est.settings())
+        settings = wave_filter.copy_settings()
+        self.grid = np.geomspace(est.minimum, est.maximum, self.N_GRID)
+        gains = []
+        for w in self.grid:
+            settings["peak_frequency"] = float(w)
+            gains.append(SteadyStateWaveFilter(**settings).L)
+        self.gains = np.array(gains)  # (N_GRID, 5, m)
+        self.gains.setflags(write=False)
+        self.wave_filter = wave_filter
+        self.A_bp, self.b_bp, self.c_bp, self.cd_bp = est.continuous_model()
+        self.n_band = len(self.b_bp)
+        self.n_states = N_FILTER_STATES + self.n_band + 4
+        self.state_names = (tuple(STATE_NAMES) + tuple(f"bp{i}" for i in range(self.n_band))
+                            + ("psi_delta", "r_delta", "m0", "m2"))
+
+    def peak_frequency(self, x) -> np.ndarray:
+        """``w0`` (rad/s) of the state ``x`` (shape (..., n_states)).
+
+        Parameters
+        ----------
+        x : ndarray
+            Scheduled-filter state.
+        """
+        x = np.asarray(x, dtype=float)
+        return self.estimator.frequency_of(x[..., -2], x[..., -1])
+
+    def gain(self, w0) -> np.ndarray:
+        """The scheduled gain ``L(w0)``, shape (..., 5, m), interpolated in ``log w0``.
+
+        Parameters
+        ----------
+        w0 : float or ndarray
+            Peak frequency, rad/s (within the grid).
+        """
+        u = np.log(np.asarray(w0, dtype=float) / self.grid[0]) / np.log(
+            self.grid[-1] / self.grid[0]) * (self.N_GRID - 1)
+        u = np.clip(u, 0.0, self.N_GRID - 1 - 1e-12)
+        i = np.floor(u).astype(int)
+        a = (u - i)[..., None, None]
+        return (1.0 - a) * self.gains[i] + a * self.gains[i + 1]
+
+    def derivative(self, x, psi, r, delta):
+        """``x'`` of the scheduled-filter state, broadcast over leading batch axes.
+
+        Parameters
+        ----------
+        x : ndarray, shape (..., n_states)
+            Filter, band-pass, rudder-response and average states.
+        psi : float or ndarray
+            Measured heading, rad.
+        r : float or ndarray
+            Measured yaw rate, rad/s (unused without ``use_rate``).
+        delta : float or ndarray
+            Rudder angle applied, rad.
+
+        Returns
+        -------
+        ndarray, shape (..., n_states)
+            ``d x / dt`` in the state units per second.
+        """
+        wf = self.wave_filter
+        x = np.asarray(x, dtype=float)
+        psi, r, delta = (np.asarray(v, dtype=float) for v in (psi, r, delta))
+        n5, nb = N_FILTER_STATES, self.n_band
+        xf, xb, ol = x[..., :n5], x[..., n5:n5 + nb], x[..., n5 + nb:n5 + nb + 2]
+        w0 = self.peak_frequency(x)
+        lam, a1, a3 = wf.damping, wf.design.a1, wf.design.a3
+        xi, pw, pl, rl, b = (xf[..., i] for i in range(n5))
+        wave_rate = -w0**2 * xi - 2.0 * lam * w0 * pw
+        nu = [wrap(psi - (pw + pl))]
+        if wf.use_rate:
+            nu.append(r - (wave_rate + rl))
+        nu = np.stack(np.broadcast_arrays(*nu), axis=-1)
+        corr = np.einsum("...ij,...j->...i", self.gain(w0), nu)
+        dxf = np.stack(np.broadcast_arrays(pw, wave_rate, rl, a1 * rl + a3 * (b + delta),
+                                           np.zeros_like(b)), axis=-1) + corr
+        e = wrap(psi - ol[..., 0])
+        dxb = xb @ self.A_bp.T + np.asarray(e)[..., None] * self.b_bp
+        dol = np.stack(np.broadcast_arrays(ol[..., 1] + OPEN_LOOP_CORRECTION * e,
+                                           a1 * ol[..., 1] + a3 * delta), axis=-1)
+        y, yd = xb @ self.c_bp, xb @ self.cd_bp
+        T = self.estimator.time_constant
+        dm = np.stack([(y**2 - x[..., -2]) / T, (yd**2 - x[..., -1]) / T], axis=-1)
+        lead = np.broadcast_shapes(*(a.shape[:-1] for a in (dxf, dxb, dol, dm)))
+        return np.concatenate([np.broadcast_to(a, lead + a.shape[-1:])
+                               for a in (dxf, dxb, dol, dm)], axis=-1)
+
+
 class WaveFilteredAutopilot(Autopilot):
     """Any autopilot fed the wave filter's LF heading and yaw rate.
 
@@ -552,8 +683,9 @@ class WaveFilteredAutopilot(Autopilot):
     autopilot : Autopilot
         The law (any kind); its real-time memory is its own.
     wave_filter : WaveFilter
-        The filter, with its settings (the continuous twin is built from them; with an
-        online peak frequency there is none, and the continuous simulator refuses it).
+        The filter, with its settings (the continuous twin is built from them: a
+        :class:`SteadyStateWaveFilter`, or with an online peak frequency a
+        :class:`ScheduledWaveFilter`, whose ``w0`` is the extra signal ``"w0"``).
 
     Notes
     -----
@@ -570,11 +702,17 @@ class WaveFilteredAutopilot(Autopilot):
         if not isinstance(wave_filter, WaveFilter):
             raise InputError(f"wave_filter must be a WaveFilter, got {wave_filter!r}")
         self.autopilot, self.wave_filter = autopilot, wave_filter
-        self.continuous = (None if wave_filter.frequency_estimator is not None
-                           else SteadyStateWaveFilter(**wave_filter.copy_settings()))
-        self.n_states = N_FILTER_STATES + autopilot.n_states
-        self.state_names = tuple(f"wf_{n}" for n in STATE_NAMES) + tuple(autopilot.state_names)
-        self.signal_names = tuple(autopilot.signal_names) + ("psi_lf", "r_lf", "psi_wave")
+        if wave_filter.frequency_estimator is None:
+            self.continuous = SteadyStateWaveFilter(**wave_filter.copy_settings())
+            names, extra = STATE_NAMES, ()
+        else:
+            self.continuous = ScheduledWaveFilter(wave_filter)
+            names, extra = self.continuous.state_names, ("w0",)
+        self._nf = len(names)
+        self.n_states = self._nf + autopilot.n_states
+        self.state_names = tuple(f"wf_{n}" for n in names) + tuple(autopilot.state_names)
+        self.signal_names = (tuple(autopilot.signal_names) + ("psi_lf", "r_lf", "psi_wave")
+                             + extra)
         self.reset()
 
     @property
@@ -587,20 +725,12 @@ class WaveFilteredAutopilot(Autopilot):
         """The wrapped law's :attr:`~coursekeeper.autopilots.base.Autopilot.max_step`, s."""
         return self.autopilot.max_step
 
-    def _continuous(self):
-        if self.continuous is None:
-            raise InputError("wave_filter.peak_frequency = 'online' works in real time only "
-                             "(step: NMEA autopilot, lockstep), not in the continuous simulator: "
-                             "give a peak frequency in rad/s")
-        return self.continuous
-
     def initial_state(self) -> np.ndarray:
-        self._continuous()
-        return np.concatenate([np.zeros(N_FILTER_STATES), self.autopilot.initial_state()])
+        return np.concatenate([np.zeros(self._nf), self.autopilot.initial_state()])
 
     def _split(self, xc):
         xc = np.asarray(xc, dtype=float)
-        return xc[..., :N_FILTER_STATES], xc[..., N_FILTER_STATES:]
+        return xc[..., :self._nf], xc[..., self._nf:]
 
     def command(self, t, xc, psi, r, psi_d):
         xf, xa = self._split(xc)
@@ -608,7 +738,7 @@ class WaveFilteredAutopilot(Autopilot):
 
     def derivative(self, t, xc, psi, r, psi_d, delta_applied):
         xf, xa = self._split(xc)
-        dxf = self._continuous().derivative(xf, psi, r, delta_applied)
+        dxf = self.continuous.derivative(xf, psi, r, delta_applied)
         dxa = np.asarray(self.autopilot.derivative(t, xa, xf[..., I_PSI], xf[..., I_R], psi_d,
                                                    delta_applied), dtype=float)
         dxa = np.broadcast_to(dxa, dxf.shape[:-1] + (self.autopilot.n_states,))
@@ -624,6 +754,8 @@ class WaveFilteredAutopilot(Autopilot):
         xf, xa = self._split(xc)
         out = dict(self.autopilot.diagnostics(t, xa, xf[..., I_PSI], xf[..., I_R], psi_d))
         out.update(psi_lf=xf[..., I_PSI], r_lf=xf[..., I_R], psi_wave=xf[..., I_PSI_W])
+        if isinstance(self.continuous, ScheduledWaveFilter):
+            out["w0"] = self.continuous.peak_frequency(xf)
         return out
 
     def reset(self) -> None:
@@ -666,5 +798,6 @@ class WaveFilteredAutopilot(Autopilot):
 
 
 __all__ = ["DEG", "I_BIAS", "I_PSI", "I_PSI_W", "I_R", "I_XI", "N_FILTER_STATES",
-           "OPEN_LOOP_CORRECTION", "ROT_UNIT", "STATE_NAMES", "SteadyStateWaveFilter",
+           "OPEN_LOOP_CORRECTION", "ROT_UNIT", "STATE_NAMES", "ScheduledWaveFilter",
+           "SteadyStateWaveFilter",
            "WaveFilter", "WaveFilteredAutopilot", "encounter_peak_frequency"]

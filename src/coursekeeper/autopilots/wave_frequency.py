@@ -187,6 +187,40 @@ class WaveFrequencyEstimator:
         self._cache = (dt, out)
         return out
 
+    def continuous_model(self):
+        """The band-pass as a continuous state-space model ``x' = A x + b u``,
+        ``y = c x``, ``y' = cd x`` (for a simulator that integrates the estimator).
+
+        Returns
+        -------
+        tuple of ndarray
+            ``A`` (6, 6) in 1/s, ``b`` (6,), ``c`` (6,), ``cd`` (6,) in 1/s.
+        """
+        return tuple(M.copy() for M in (self._A, self._b, self._c, self._cd))
+
+    def frequency_of(self, m0, m2):
+        """The estimate from the averages ``m0`` (rad^2) and ``m2`` (rad^2/s^2), bounded
+        and regularised as in :meth:`step`; broadcast over arrays.
+
+        Parameters
+        ----------
+        m0 : float or ndarray
+            Average of the squared band-passed heading, rad^2.
+        m2 : float or ndarray
+            Average of the squared band-passed heading rate, rad^2/s^2.
+
+        Returns
+        -------
+        ndarray
+            Frequency estimate, rad/s.
+        """
+        p0 = self.min_wave_rms**2
+        num = np.maximum(np.asarray(m2, dtype=float), 0.0) + self.initial**2 * p0
+        den = np.maximum(np.asarray(m0, dtype=float), 0.0) + p0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            w2 = np.where(den > 0.0, num / np.where(den > 0.0, den, 1.0), self.initial**2)
+        return np.clip(np.sqrt(w2), self.minimum, self.maximum)
+
     @property
     def band_rms(self) -> float:
         """RMS of the band-passed heading over the forgetting time, rad."""

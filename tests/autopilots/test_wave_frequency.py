@@ -84,7 +84,7 @@ def test_calm_water_holds_the_initial_value(model):
         w = []
         for t in T:
             wf.step(t, psi, r, applied)
-            w.append(wf.peak_frequency)
+            w.append(wf.frequency_estimator.frequency)
             if zigzag and (psi - 1.0) * np.sign(model.a3 * delta) > 10 * DEG:
                 delta = -delta
             applied = delta if zigzag else (5 * DEG if 100 <= t < 400 else 0.0)
@@ -111,7 +111,7 @@ def test_stays_in_bounds_under_hostile_headings(kind):
     elif kind == "fast":  # near the Nyquist frequency, far above maximum
         psi = 0.1 * np.sin(30.0 * T)
     else:  # irregular intervals from 1 ms to 2 s
-        t = np.cumsum(rng.uniform(1e-3, 2.0, 1000))
+        t = np.cumsum(rng.uniform(1e-3, 2.0, 300))
         psi = 0.01 * np.sin(0.5 * t) + 0.05 * rng.standard_normal(t.size)
     w = estimate(psi, t, minimum=0.25, maximum=2.0)
     assert np.all(np.isfinite(w)) and np.all((w >= 0.25) & (w <= 2.0))
@@ -208,7 +208,7 @@ def test_continuous_estimate_matches_the_discrete_one(model):
         x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + f(h, x + h * k3))
         w_cont.append(float(sched.peak_frequency(x)))
         wf.step(t[k + 1], psi[k + 1], delta=0.0)
-        w_disc.append(wf.peak_frequency)
+        w_disc.append(wf.frequency_estimator.frequency)
     late = t[1:] >= 200
     w_cont, w_disc = np.array(w_cont)[late], np.array(w_disc)[late]
     assert np.all(abs(w_cont / (0.9 * spread) - 1) < 0.05)

@@ -221,7 +221,7 @@ _SETTINGS_DOC = """
         heading by a :class:`~coursekeeper.autopilots.wave_frequency.WaveFrequencyEstimator`
         (``"online"``: its defaults, noise compensated with ``heading_noise``), the model
         retuned at every :meth:`WaveFilter.step` where the estimate has moved by more
-        than 0.1 % (the steady-state filter refuses it; the simulator's twin of an online
+        than 1 % (the steady-state filter refuses it; the simulator's twin of an online
         filter is :class:`ScheduledWaveFilter`).
     damping : float, optional
         Relative damping ``lambda`` of the wave model, dimensionless (0.1; Fossen 2011
@@ -424,7 +424,7 @@ class WaveFilter(_WaveFilterModel):
         self._rudder_response[0] += min(OPEN_LOOP_CORRECTION * dt, 1.0) * e
         return e
 
-    def retune(self, peak_frequency: float, tolerance: float = 1e-3) -> None:
+    def retune(self, peak_frequency: float, tolerance: float = 1e-2) -> None:
         """Set the wave model's peak frequency (the state and covariance are kept).
 
         Parameters
@@ -432,8 +432,9 @@ class WaveFilter(_WaveFilterModel):
         peak_frequency : float
             New ``w0``, rad/s.
         tolerance : float, optional
-            Relative change below which nothing is done, dimensionless (keeps the cached
-            discrete model).
+            Relative change below which nothing is done, dimensionless (1 %: well inside
+            the estimate's own wander of several per cent, and it keeps the cached
+            discrete model; each retune costs two matrix exponentials).
         """
         w0 = positive("peak_frequency", peak_frequency)
         if abs(w0 - self.peak_frequency) > tolerance * self.peak_frequency:
@@ -543,6 +544,26 @@ class SteadyStateWaveFilter(_WaveFilterModel):
 
 
 
+_GAIN_TABLES: dict = {}
+
+
+def _scheduled_gains(wave_filter, low, high, n):
+    """Steady-state gains on ``n`` log-spaced ``w0`` in ``[low, high]`` (rad/s), shape
+    ``(n, 5, m)``; cached on the settings (campaigns build one filter per run)."""
+    settings = wave_filter.copy_settings()
+    del settings["peak_frequency"]
+    d = settings.pop("design")
+    key = (d.a1, d.a3, tuple(sorted(settings.items())), low, high, n)
+    if key not in _GAIN_TABLES:
+        if len(_GAIN_TABLES) >= 32:
+            _GAIN_TABLES.clear()
+        gains = np.array([SteadyStateWaveFilter(d, float(w), **settings).L
+                          for w in np.geomspace(low, high, n)])
+        gains.setflags(write=False)
+        _GAIN_TABLES[key] = gains
+    return _GAIN_TABLES[key]
+
+
 class ScheduledWaveFilter:
     """The continuous-time wave filter with an online peak frequency (gain scheduling).
 
@@ -554,7 +575,7 @@ class ScheduledWaveFilter:
 
         e = wrap(psi_m - psi_delta),   psi_delta' = r_delta + k e,
         r_delta' = a1 r_delta + a3 delta,
-        x_bp' = A_bp x_bp + b_bp e,    m0' = (y^2 - m0) / T,   m2' = (y'^2 - m2) / T
+        x_bp' = A_bp x_bp + b_bp e,    m0 = y^2 / (1 + s T/2)^2,   m2 = y'^2 / (1 + s T/2)^2
         w0 = sqrt((m2 + w_init^2 P0) / (m0 + P0)) in [w_min, w_max]
         x' = A(w0) x + B delta + L(w0) (z - H(w0) x)
 
@@ -582,20 +603,14 @@ class ScheduledWaveFilter:
                              f"got {wave_filter!r}")
         est = wave_filter.frequency_estimator
         self.estimator = WaveFrequencyEstimator(**est.settings())
-        settings = wave_filter.copy_settings()
         self.grid = np.geomspace(est.minimum, est.maximum, self.N_GRID)
-        gains = []
-        for w in self.grid:
-            settings["peak_frequency"] = float(w)
-            gains.append(SteadyStateWaveFilter(**settings).L)
-        self.gains = np.array(gains)  # (N_GRID, 5, m)
-        self.gains.setflags(write=False)
+        self.gains = _scheduled_gains(wave_filter, est.minimum, est.maximum, self.N_GRID)
         self.wave_filter = wave_filter
         self.A_bp, self.b_bp, self.c_bp, self.cd_bp = est.continuous_model()
         self.n_band = len(self.b_bp)
-        self.n_states = N_FILTER_STATES + self.n_band + 4
+        self.n_states = N_FILTER_STATES + self.n_band + 6
         self.state_names = (tuple(STATE_NAMES) + tuple(f"bp{i}" for i in range(self.n_band))
-                            + ("psi_delta", "r_delta", "m0", "m2"))
+                            + ("psi_delta", "r_delta", "m0a", "m0", "m2a", "m2"))
 
     def peak_frequency(self, x) -> np.ndarray:
         """``w0`` (rad/s) of the state ``x`` (shape (..., n_states)).
@@ -606,7 +621,7 @@ class ScheduledWaveFilter:
             Scheduled-filter state.
         """
         x = np.asarray(x, dtype=float)
-        return self.estimator.frequency_of(x[..., -2], x[..., -1])
+        return self.estimator.frequency_of(x[..., -3], x[..., -1])
 
     def gain(self, w0) -> np.ndarray:
         """The scheduled gain ``L(w0)``, shape (..., 5, m), interpolated in ``log w0``.
@@ -663,8 +678,10 @@ class ScheduledWaveFilter:
         dol = np.stack(np.broadcast_arrays(ol[..., 1] + OPEN_LOOP_CORRECTION * e,
                                            a1 * ol[..., 1] + a3 * delta), axis=-1)
         y, yd = xb @ self.c_bp, xb @ self.cd_bp
-        T = self.estimator.time_constant
-        dm = np.stack([(y**2 - x[..., -2]) / T, (yd**2 - x[..., -1]) / T], axis=-1)
+        half = 0.5 * self.estimator.time_constant
+        m = x[..., -4:]
+        dm = np.stack([(y**2 - m[..., 0]) / half, (m[..., 0] - m[..., 1]) / half,
+                       (yd**2 - m[..., 2]) / half, (m[..., 2] - m[..., 3]) / half], axis=-1)
         lead = np.broadcast_shapes(*(a.shape[:-1] for a in (dxf, dxb, dol, dm)))
         return np.concatenate([np.broadcast_to(a, lead + a.shape[-1:])
                                for a in (dxf, dxb, dol, dm)], axis=-1)

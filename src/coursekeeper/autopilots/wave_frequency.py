@@ -17,8 +17,14 @@ the same regression is solved by recursive least squares with exponential forget
 signal, integration by parts), which needs one derivative instead of two and gives a
 positive ``w^2`` by construction::
 
-    m0' = (y^2 - m0) / T,      m2' = (y'^2 - m2) / T,
+    m0 = F(s) y^2,    m2 = F(s) y'^2,    F(s) = 1 / (1 + s T/2)^2,
     w_hat^2 = (m2 + w_init^2 P0) / (m0 + P0),      clipped to [w_min, w_max]
+
+The forgetting ``F`` is two first-order stages of ``T/2`` in cascade (mean age ``T``
+like one stage of ``T``): a single stage leaves a ripple at ``2 w`` of about
+``1 / (w T)`` in ``w_hat`` (2 % peak to peak at 0.9 rad/s and 60 s, in antiphase between
+``m0`` and ``m2``), which would retune the wave filter every half wave period; two
+stages reduce it to ``(1 / (w T))^2``.
 
 with ``y`` the measured heading through a band-pass ``G(s)`` (two second-order
 Butterworth high-pass sections at ``w_min``, a fourth-order high-pass, cascaded with a
@@ -91,8 +97,9 @@ class WaveFrequencyEstimator:
         Upper bound ``w_max`` of the estimate, rad/s (2.5), and the corner frequency of
         the band-pass's low-pass half.
     time_constant : float, optional
-        Forgetting time constant ``T`` of the averages, s (60: about eight periods of a
-        0.8 rad/s wave; longer is steadier and slower to follow a course change).
+        Forgetting time ``T`` of the averages (two stages of ``T/2``: their mean age), s
+        (60: about eight periods of a 0.8 rad/s wave; longer is steadier and slower to
+        follow a course change).
     min_wave_rms : float, optional
         ``sqrt(P0)``, rad (0.03 deg): band-passed wave heading below which the estimate
         is held near ``initial`` (calm water). Zero: no regularisation.
@@ -149,8 +156,7 @@ class WaveFrequencyEstimator:
         """Forget all memory: the next :meth:`step` starts the band-pass at its reading."""
         self.frequency = self.initial
         self._x = np.zeros(self._n)
-        self._m0 = 0.0  # average of y^2, rad^2
-        self._m2 = 0.0  # average of y'^2, rad^2/s^2
+        self._avg = np.zeros(4)  # first and second stages of m0 (rad^2), of m2 (rad^2/s^2)
         self._t = None
         self._u = 0.0  # unwrapped heading of the last reading, rad
         self._cache = (None, None)
@@ -183,7 +189,7 @@ class WaveFrequencyEstimator:
         X = scipy.linalg.solve_discrete_lyapunov(F, np.outer(g, g)) + np.outer(h, h)
         X *= self.heading_noise**2
         noise = (float(self._c @ X @ self._c), float(self._cd @ X @ self._cd))
-        out = (F, g0 - h, h, math.exp(-dt / self.time_constant), noise)
+        out = (F, g0 - h, h, math.exp(-2.0 * dt / self.time_constant), noise)
         self._cache = (dt, out)
         return out
 
@@ -224,7 +230,7 @@ class WaveFrequencyEstimator:
     @property
     def band_rms(self) -> float:
         """RMS of the band-passed heading over the forgetting time, rad."""
-        return math.sqrt(self._m0)
+        return math.sqrt(self._avg[1])
 
     def step(self, t: float, psi: float) -> float:
         """Take the measured heading of time ``t``; return the frequency estimate.
@@ -258,11 +264,14 @@ class WaveFrequencyEstimator:
         self._x = F @ self._x + g0 * self._u + g1 * u
         self._u = u
         y, yd = float(self._c @ self._x), float(self._cd @ self._x)
-        self._m0 = f * self._m0 + (1.0 - f) * y * y
-        self._m2 = f * self._m2 + (1.0 - f) * yd * yd
+        a = self._avg
+        a[0] = f * a[0] + (1.0 - f) * y * y
+        a[1] = f * a[1] + (1.0 - f) * a[0]
+        a[2] = f * a[2] + (1.0 - f) * yd * yd
+        a[3] = f * a[3] + (1.0 - f) * a[2]
         p0 = self.min_wave_rms**2
-        num = max(self._m2 - n2, 0.0) + self.initial**2 * p0
-        den = max(self._m0 - n0, 0.0) + p0
+        num = max(a[3] - n2, 0.0) + self.initial**2 * p0
+        den = max(a[1] - n0, 0.0) + p0
         w2 = num / den if den > 0.0 else self.initial**2
         self.frequency = float(min(max(math.sqrt(w2), self.minimum), self.maximum))
         self._t = t

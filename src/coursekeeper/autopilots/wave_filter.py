@@ -68,7 +68,7 @@ rejected. The filter's own wave estimate ``psi_w`` is band-limited around the cu
 ``w0`` and would pull the estimate towards it (a loop that can lock on a wrong value).
 The measurement less the filter's predicted LF heading is the measurement through the
 complement of the LF estimate, whose corner depends on ``w0`` and on the tuning; in the
-paper's sea it settled at 1.05 rad/s, against 1.15 rad/s for the open-loop residual and
+paper's sea it settled at 1.05 rad/s, against 1.14 rad/s for the open-loop residual and
 1.17 rad/s for the mean frequency of the heading spectrum of an unfiltered run.
 The discrete filter retunes its model; the continuous simulator integrates
 :class:`ScheduledWaveFilter`, the same estimator as differential equations and the

@@ -54,6 +54,28 @@ after its transient (a few seconds) it equals the time-varying filter. Noise is
 studied on the real-time path (:class:`WaveFilter` in :meth:`WaveFilteredAutopilot.step`,
 e.g. the NMEA lockstep run with sensor noise).
 
+**Online peak frequency.** ``WaveFilter(design, "online")`` (or with a
+:class:`~coursekeeper.autopilots.wave_frequency.WaveFrequencyEstimator`) estimates ``w0``
+from the measured heading at every step and retunes ``A``, ``Qc`` and ``H`` where the
+estimate has moved (the state and covariance are kept: their meaning does not change).
+The estimator is fed the filter model's own wave heading, ``psi_m - psi_delta``: the
+measured heading less the response of the linear LF model to the rudder alone, run open
+loop (pulled towards the measurement at 0.02 1/s so that it cannot drift). A course
+change, whose onset alone would pass the estimator's band-pass with a degree of heading
+and pull the estimate down for a minute, is taken out by the ship model; and the
+residual does not depend on ``w0`` or on the law. Two other inputs were tried and
+rejected. The filter's own wave estimate ``psi_w`` is band-limited around the current
+``w0`` and would pull the estimate towards it (a loop that can lock on a wrong value).
+The measurement less the filter's predicted LF heading is the measurement through the
+complement of the LF estimate, whose corner depends on ``w0`` and on the tuning; in the
+paper's sea it settled at 1.05 rad/s, against 1.14 rad/s for the open-loop residual and
+1.17 rad/s for the mean frequency of the heading spectrum of an unfiltered run.
+The discrete filter retunes its model; the continuous simulator integrates
+:class:`ScheduledWaveFilter`, the same estimator as differential equations and the
+steady-state gain scheduled on the estimate (interpolated between Riccati solutions
+computed once on a grid of ``w0``): :class:`SteadyStateWaveFilter` itself has one
+fixed ``w0``.
+
 :class:`WaveFilteredAutopilot` wraps any autopilot: its law receives the filter's LF
 heading and rate instead of the measurements.
 """
@@ -66,6 +88,7 @@ import numpy as np
 import scipy.linalg
 
 from coursekeeper.autopilots.base import Autopilot
+from coursekeeper.autopilots.wave_frequency import WaveFrequencyEstimator
 from coursekeeper.ship.steering import SteeringModel
 from coursekeeper.units import wrap
 from coursekeeper.validation import InputError, finite, non_negative, positive
@@ -74,6 +97,10 @@ G = 9.81
 DEG = math.pi / 180.0
 ROT_UNIT = DEG / 60.0
 """One degree per minute in rad/s (the unit of rate-of-turn sentences)."""
+
+OPEN_LOOP_CORRECTION = 0.02
+"""Gain (1/s) pulling the online estimator's open-loop rudder response towards the
+measured heading (:meth:`WaveFilter.step` with an online peak frequency)."""
 
 STATE_NAMES = ("xi_w", "psi_w", "psi", "r", "bias")
 """Names of the filter states: wave integral (rad s), wave heading (rad), LF heading
@@ -124,7 +151,16 @@ class _WaveFilterModel:
         if not isinstance(use_rate, bool):
             raise InputError(f"use_rate must be True or False, got {use_rate!r}")
         self.design = design
-        self.peak_frequency = positive("peak_frequency", peak_frequency)
+        self.frequency_estimator = None
+        if isinstance(peak_frequency, str) and peak_frequency == "online":
+            peak_frequency = WaveFrequencyEstimator(
+                heading_noise=positive("heading_noise", heading_noise))
+        if isinstance(peak_frequency, WaveFrequencyEstimator):
+            self.frequency_estimator = peak_frequency
+            peak_frequency = peak_frequency.initial
+        elif isinstance(peak_frequency, str):
+            raise InputError(f"peak_frequency must be a number (rad/s), 'online' or a "
+                             f"WaveFrequencyEstimator, got {peak_frequency!r}")
         self.damping = positive("damping", damping)
         self.wave_rms = positive("wave_rms", wave_rms)
         self.heading_noise = positive("heading_noise", heading_noise)
@@ -133,7 +169,12 @@ class _WaveFilterModel:
         self.rate_process_noise = positive("rate_process_noise", rate_process_noise)
         self.bias_process_noise = non_negative("bias_process_noise", bias_process_noise)
         self.sample_time = positive("sample_time", sample_time)
-        w0, lam, a1, a3 = self.peak_frequency, self.damping, design.a1, design.a3
+        self._build(positive("peak_frequency", peak_frequency))
+
+    def _build(self, w0):
+        """The model matrices for the peak frequency ``w0`` (rad/s)."""
+        self.peak_frequency = w0
+        lam, a1, a3 = self.damping, self.design.a1, self.design.a3
         A = np.zeros((5, 5))
         A[I_XI, I_PSI_W] = 1.0
         A[I_PSI_W, I_XI], A[I_PSI_W, I_PSI_W] = -w0**2, -2.0 * lam * w0
@@ -147,7 +188,7 @@ class _WaveFilterModel:
                       self.bias_process_noise**2])
         H = np.array([[0.0, 1.0, 1.0, 0.0, 0.0], [-w0**2, -2.0 * lam * w0, 0.0, 1.0, 0.0]])
         R = np.diag([self.heading_noise**2, self.rate_noise**2])
-        m = 2 if use_rate else 1
+        m = 2 if self.use_rate else 1
         self.A, self.B, self.E, self.Qc = A, B, E, Qc
         self.H, self.R = H[:m].copy(), R[:m, :m].copy()
         for M in (self.A, self.B, self.E, self.Qc, self.H, self.R):
@@ -173,9 +214,15 @@ _SETTINGS_DOC = """
     design : SteeringModel
         Design model of eq 9; its ``a1`` (1/s) and ``a3`` (1/s^2) make the linear LF
         model (``a2`` and stall are not used).
-    peak_frequency : float
+    peak_frequency : float or "online" or WaveFrequencyEstimator
         Peak frequency ``w0`` of the wave model, rad/s: the encounter frequency of the
-        spectrum peak (:func:`encounter_peak_frequency`; 0.82 rad/s in the paper's sea).
+        spectrum peak (:func:`encounter_peak_frequency`; 0.81 rad/s in the paper's sea).
+        ``"online"`` (or an estimator, for other settings): estimated from the measured
+        heading by a :class:`~coursekeeper.autopilots.wave_frequency.WaveFrequencyEstimator`
+        (``"online"``: its defaults, noise compensated with ``heading_noise``), the model
+        retuned at every :meth:`WaveFilter.step` where the estimate has moved by more
+        than 1 % (the steady-state filter refuses it; the simulator's twin of an online
+        filter is :class:`ScheduledWaveFilter`).
     damping : float, optional
         Relative damping ``lambda`` of the wave model, dimensionless (0.1; Fossen 2011
         uses 0.05 to 0.1; larger widens the band the filter removes).
@@ -237,6 +284,9 @@ class WaveFilter(_WaveFilterModel):
 
     def reset(self) -> None:
         """Forget all memory: the next :meth:`step` initialises from its measurement."""
+        if self.frequency_estimator is not None:
+            self.frequency_estimator.reset()
+            self._build(self.frequency_estimator.frequency)
         self.x = np.zeros(N_FILTER_STATES)
         self.P = np.diag(self._initial_variances())
         self._t = None  # time of the last measurement, s
@@ -339,18 +389,57 @@ class WaveFilter(_WaveFilterModel):
         z = self._measurement(psi, r)
         if delta is not None:
             self._delta = finite("delta", delta)
+        if self._t is not None and t < self._t:
+            raise InputError(f"t must not go backwards: got {t!r} after {self._t!r}")
+        est = self.frequency_estimator
         if self._t is None:
             self.x = np.zeros(N_FILTER_STATES)
             self.x[I_PSI] = z[0]
             if self.use_rate:
                 self.x[I_R] = z[1]
+            if est is not None:
+                self._rudder_response = np.array([z[0], z[1] if self.use_rate else 0.0])
+                est.step(t, 0.0)
         else:
-            if t < self._t:
-                raise InputError(f"t must not go backwards: got {t!r} after {self._t!r}")
+            if est is not None:
+                self.retune(est.step(t, self._wave_heading(t - self._t, z[0])))
             self.predict(t - self._t, self._delta)
             self.update(z)
         self._t = t
         return self.low_frequency(z[0])
+
+    def _wave_heading(self, dt, psi):
+        """The measured heading less the LF model's response to the rudder alone (rad):
+        the filter model's wave heading, fed to the frequency estimator. The response is
+        eq 9 linearised, run open loop on the rudder and pulled towards the measurement at
+        ``OPEN_LOOP_CORRECTION`` (1/s, far below the wave band) so that it cannot drift
+        away (an unmodelled mean moment leaves a constant, which the estimator's
+        high-pass removes)."""
+        if dt > 0.0:
+            F, G, _ = self.discrete_model(dt)
+            lf = [I_PSI, I_R]
+            self._rudder_response = (F[np.ix_(lf, lf)] @ self._rudder_response
+                                     + G[lf] * self._delta)
+        e = float(wrap(psi - self._rudder_response[0]))
+        self._rudder_response[0] += min(OPEN_LOOP_CORRECTION * dt, 1.0) * e
+        return e
+
+    def retune(self, peak_frequency: float, tolerance: float = 1e-2) -> None:
+        """Set the wave model's peak frequency (the state and covariance are kept).
+
+        Parameters
+        ----------
+        peak_frequency : float
+            New ``w0``, rad/s.
+        tolerance : float, optional
+            Relative change below which nothing is done, dimensionless (1 %: well inside
+            the estimate's own wander of several per cent, and it keeps the cached
+            discrete model; each retune costs two matrix exponentials).
+        """
+        w0 = positive("peak_frequency", peak_frequency)
+        if abs(w0 - self.peak_frequency) > tolerance * self.peak_frequency:
+            self._build(w0)
+            self._cache = (None, None)
 
     def low_frequency(self, branch: float = 0.0) -> tuple[float, float]:
         """The LF heading (rad, on the branch of ``branch``) and yaw rate (rad/s) estimated.
@@ -364,13 +453,16 @@ class WaveFilter(_WaveFilterModel):
         return float(branch + wrap(psi - branch)), float(self.x[I_R])
 
     def copy_settings(self) -> dict:
-        """The settings, as keyword arguments of this class (with ``design``).
+        """The settings, as keyword arguments of this class (with ``design``; an online
+        peak frequency as a fresh estimator of the same settings).
 
         Returns
         -------
         dict of str to object
         """
-        return dict(design=self.design, peak_frequency=self.peak_frequency,
+        est = self.frequency_estimator
+        return dict(design=self.design, peak_frequency=self.peak_frequency if est is None
+                    else WaveFrequencyEstimator(**est.settings()),
                     damping=self.damping, wave_rms=self.wave_rms,
                     heading_noise=self.heading_noise, rate_noise=self.rate_noise,
                     use_rate=self.use_rate, rate_process_noise=self.rate_process_noise,
@@ -403,6 +495,9 @@ class SteadyStateWaveFilter(_WaveFilterModel):
                  sample_time: float = 0.1):
         self._setup(design, peak_frequency, damping, wave_rms, heading_noise, rate_noise,
                     use_rate, rate_process_noise, bias_process_noise, sample_time)
+        if self.frequency_estimator is not None:
+            raise InputError(f"peak_frequency must be a number for the steady-state filter, "
+                             f"got {peak_frequency!r} (online needs the discrete WaveFilter)")
         Rc = self.R * self.sample_time
         W = self.E @ self.Qc @ self.E.T
         try:
@@ -448,6 +543,150 @@ class SteadyStateWaveFilter(_WaveFilterModel):
                 + nu @ self.L.T)
 
 
+
+_GAIN_TABLES: dict = {}
+
+
+def _scheduled_gains(wave_filter, low, high, n):
+    """Steady-state gains on ``n`` log-spaced ``w0`` in ``[low, high]`` (rad/s), shape
+    ``(n, 5, m)``; cached on the settings (campaigns build one filter per run)."""
+    settings = wave_filter.copy_settings()
+    del settings["peak_frequency"]
+    d = settings.pop("design")
+    key = (d.a1, d.a3, tuple(sorted(settings.items())), low, high, n)
+    if key not in _GAIN_TABLES:
+        if len(_GAIN_TABLES) >= 32:
+            _GAIN_TABLES.clear()
+        gains = np.array([SteadyStateWaveFilter(d, float(w), **settings).L
+                          for w in np.geomspace(low, high, n)])
+        gains.setflags(write=False)
+        _GAIN_TABLES[key] = gains
+    return _GAIN_TABLES[key]
+
+
+class ScheduledWaveFilter:
+    """The continuous-time wave filter with an online peak frequency (gain scheduling).
+
+    The continuous simulator's twin of ``WaveFilter(design, "online")``: the five filter
+    states of :class:`SteadyStateWaveFilter`, followed by the estimator's states (its
+    band-pass, :meth:`~coursekeeper.autopilots.wave_frequency.WaveFrequencyEstimator.
+    continuous_model`; the LF model's open-loop rudder response ``psi_delta, r_delta``;
+    the averages ``m0, m2``), integrated together::
+
+        e = wrap(psi_m - psi_delta),   psi_delta' = r_delta + k e,
+        r_delta' = a1 r_delta + a3 delta,
+        x_bp' = A_bp x_bp + b_bp e,    m0 = y^2 / (1 + s T/2)^2,   m2 = y'^2 / (1 + s T/2)^2
+        w0 = sqrt((m2 + w_init^2 P0) / (m0 + P0)) in [w_min, w_max]
+        x' = A(w0) x + B delta + L(w0) (z - H(w0) x)
+
+    ``L(w0)`` is the steady-state Kalman-Bucy gain of the frozen model at ``w0``,
+    interpolated linearly in ``log w0`` between solutions of the Riccati equation on 48
+    frequencies spaced evenly in ``log w0`` over the estimator's range (the Riccati
+    solutions computed once, here). Scheduling a steady-state gain on a slowly varying
+    parameter is sound when the parameter moves slowly against the filter's own
+    dynamics: ``w0`` follows averages with a time constant of a minute, the filter's
+    poles are at seconds. There is no measurement noise in the simulator, so the
+    estimator's noise compensation is not used (``heading_noise`` is the filter's design
+    value only).
+
+    Parameters
+    ----------
+    wave_filter : WaveFilter
+        A filter with an online peak frequency; its settings and estimator's settings.
+    """
+
+    N_GRID = 48
+
+    def __init__(self, wave_filter: WaveFilter):
+        if not isinstance(wave_filter, WaveFilter) or wave_filter.frequency_estimator is None:
+            raise InputError(f"wave_filter must be a WaveFilter with an online peak frequency, "
+                             f"got {wave_filter!r}")
+        est = wave_filter.frequency_estimator
+        self.estimator = WaveFrequencyEstimator(**est.settings())
+        self.grid = np.geomspace(est.minimum, est.maximum, self.N_GRID)
+        self.gains = _scheduled_gains(wave_filter, est.minimum, est.maximum, self.N_GRID)
+        self.wave_filter = wave_filter
+        self.A_bp, self.b_bp, self.c_bp, self.cd_bp = est.continuous_model()
+        self.n_band = len(self.b_bp)
+        self.n_states = N_FILTER_STATES + self.n_band + 6
+        self.state_names = (tuple(STATE_NAMES) + tuple(f"bp{i}" for i in range(self.n_band))
+                            + ("psi_delta", "r_delta", "m0a", "m0", "m2a", "m2"))
+
+    def peak_frequency(self, x) -> np.ndarray:
+        """``w0`` (rad/s) of the state ``x`` (shape (..., n_states)).
+
+        Parameters
+        ----------
+        x : ndarray
+            Scheduled-filter state.
+        """
+        x = np.asarray(x, dtype=float)
+        return self.estimator.frequency_of(x[..., -3], x[..., -1])
+
+    def gain(self, w0) -> np.ndarray:
+        """The scheduled gain ``L(w0)``, shape (..., 5, m), interpolated in ``log w0``.
+
+        Parameters
+        ----------
+        w0 : float or ndarray
+            Peak frequency, rad/s (within the grid).
+        """
+        u = np.log(np.asarray(w0, dtype=float) / self.grid[0]) / np.log(
+            self.grid[-1] / self.grid[0]) * (self.N_GRID - 1)
+        u = np.clip(u, 0.0, self.N_GRID - 1 - 1e-12)
+        i = np.floor(u).astype(int)
+        a = (u - i)[..., None, None]
+        return (1.0 - a) * self.gains[i] + a * self.gains[i + 1]
+
+    def derivative(self, x, psi, r, delta):
+        """``x'`` of the scheduled-filter state, broadcast over leading batch axes.
+
+        Parameters
+        ----------
+        x : ndarray, shape (..., n_states)
+            Filter, band-pass, rudder-response and average states.
+        psi : float or ndarray
+            Measured heading, rad.
+        r : float or ndarray
+            Measured yaw rate, rad/s (unused without ``use_rate``).
+        delta : float or ndarray
+            Rudder angle applied, rad.
+
+        Returns
+        -------
+        ndarray, shape (..., n_states)
+            ``d x / dt`` in the state units per second.
+        """
+        wf = self.wave_filter
+        x = np.asarray(x, dtype=float)
+        psi, r, delta = (np.asarray(v, dtype=float) for v in (psi, r, delta))
+        n5, nb = N_FILTER_STATES, self.n_band
+        xf, xb, ol = x[..., :n5], x[..., n5:n5 + nb], x[..., n5 + nb:n5 + nb + 2]
+        w0 = self.peak_frequency(x)
+        lam, a1, a3 = wf.damping, wf.design.a1, wf.design.a3
+        xi, pw, pl, rl, b = (xf[..., i] for i in range(n5))
+        wave_rate = -w0**2 * xi - 2.0 * lam * w0 * pw
+        nu = [wrap(psi - (pw + pl))]
+        if wf.use_rate:
+            nu.append(r - (wave_rate + rl))
+        nu = np.stack(np.broadcast_arrays(*nu), axis=-1)
+        corr = np.einsum("...ij,...j->...i", self.gain(w0), nu)
+        dxf = np.stack(np.broadcast_arrays(pw, wave_rate, rl, a1 * rl + a3 * (b + delta),
+                                           np.zeros_like(b)), axis=-1) + corr
+        e = wrap(psi - ol[..., 0])
+        dxb = xb @ self.A_bp.T + np.asarray(e)[..., None] * self.b_bp
+        dol = np.stack(np.broadcast_arrays(ol[..., 1] + OPEN_LOOP_CORRECTION * e,
+                                           a1 * ol[..., 1] + a3 * delta), axis=-1)
+        y, yd = xb @ self.c_bp, xb @ self.cd_bp
+        half = 0.5 * self.estimator.time_constant
+        m = x[..., -4:]
+        dm = np.stack([(y**2 - m[..., 0]) / half, (m[..., 0] - m[..., 1]) / half,
+                       (yd**2 - m[..., 2]) / half, (m[..., 2] - m[..., 3]) / half], axis=-1)
+        lead = np.broadcast_shapes(*(a.shape[:-1] for a in (dxf, dxb, dol, dm)))
+        return np.concatenate([np.broadcast_to(a, lead + a.shape[-1:])
+                               for a in (dxf, dxb, dol, dm)], axis=-1)
+
+
 class WaveFilteredAutopilot(Autopilot):
     """Any autopilot fed the wave filter's LF heading and yaw rate.
 
@@ -461,7 +700,9 @@ class WaveFilteredAutopilot(Autopilot):
     autopilot : Autopilot
         The law (any kind); its real-time memory is its own.
     wave_filter : WaveFilter
-        The filter, with its settings (the continuous twin is built from them).
+        The filter, with its settings (the continuous twin is built from them: a
+        :class:`SteadyStateWaveFilter`, or with an online peak frequency a
+        :class:`ScheduledWaveFilter`, whose ``w0`` is the extra signal ``"w0"``).
 
     Notes
     -----
@@ -478,10 +719,17 @@ class WaveFilteredAutopilot(Autopilot):
         if not isinstance(wave_filter, WaveFilter):
             raise InputError(f"wave_filter must be a WaveFilter, got {wave_filter!r}")
         self.autopilot, self.wave_filter = autopilot, wave_filter
-        self.continuous = SteadyStateWaveFilter(**wave_filter.copy_settings())
-        self.n_states = N_FILTER_STATES + autopilot.n_states
-        self.state_names = tuple(f"wf_{n}" for n in STATE_NAMES) + tuple(autopilot.state_names)
-        self.signal_names = tuple(autopilot.signal_names) + ("psi_lf", "r_lf", "psi_wave")
+        if wave_filter.frequency_estimator is None:
+            self.continuous = SteadyStateWaveFilter(**wave_filter.copy_settings())
+            names, extra = STATE_NAMES, ()
+        else:
+            self.continuous = ScheduledWaveFilter(wave_filter)
+            names, extra = self.continuous.state_names, ("w0",)
+        self._nf = len(names)
+        self.n_states = self._nf + autopilot.n_states
+        self.state_names = tuple(f"wf_{n}" for n in names) + tuple(autopilot.state_names)
+        self.signal_names = (tuple(autopilot.signal_names) + ("psi_lf", "r_lf", "psi_wave")
+                             + extra)
         self.reset()
 
     @property
@@ -495,11 +743,11 @@ class WaveFilteredAutopilot(Autopilot):
         return self.autopilot.max_step
 
     def initial_state(self) -> np.ndarray:
-        return np.concatenate([np.zeros(N_FILTER_STATES), self.autopilot.initial_state()])
+        return np.concatenate([np.zeros(self._nf), self.autopilot.initial_state()])
 
     def _split(self, xc):
         xc = np.asarray(xc, dtype=float)
-        return xc[..., :N_FILTER_STATES], xc[..., N_FILTER_STATES:]
+        return xc[..., :self._nf], xc[..., self._nf:]
 
     def command(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0):
         xf, xa = self._split(xc)
@@ -524,6 +772,8 @@ class WaveFilteredAutopilot(Autopilot):
         out = dict(self.autopilot.diagnostics(t, xa, xf[..., I_PSI], xf[..., I_R], psi_d,
                                               r_d, rdot_d))
         out.update(psi_lf=xf[..., I_PSI], r_lf=xf[..., I_R], psi_wave=xf[..., I_PSI_W])
+        if isinstance(self.continuous, ScheduledWaveFilter):
+            out["w0"] = self.continuous.peak_frequency(xf)
         return out
 
     def reset(self) -> None:
@@ -571,6 +821,7 @@ class WaveFilteredAutopilot(Autopilot):
         return np.concatenate([self.wave_filter.x, self.autopilot.state])
 
 
-__all__ = ["DEG", "I_BIAS", "I_PSI", "I_PSI_W", "I_R", "I_XI", "N_FILTER_STATES", "ROT_UNIT",
-           "STATE_NAMES", "SteadyStateWaveFilter", "WaveFilter", "WaveFilteredAutopilot",
-           "encounter_peak_frequency"]
+__all__ = ["DEG", "I_BIAS", "I_PSI", "I_PSI_W", "I_R", "I_XI", "N_FILTER_STATES",
+           "OPEN_LOOP_CORRECTION", "ROT_UNIT", "STATE_NAMES", "ScheduledWaveFilter",
+           "SteadyStateWaveFilter",
+           "WaveFilter", "WaveFilteredAutopilot", "encounter_peak_frequency"]

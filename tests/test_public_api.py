@@ -99,6 +99,9 @@ def test_command_line_start_is_light():
 def test_lazy_names_resolve_once_and_are_listed():
     import coursekeeper.waves as waves
 
+    for name in ("engine", "autopilots", "ship", "waves", "units", "validation"):
+        assert getattr(coursekeeper, name).__name__ == f"coursekeeper.{name}"
+
     assert "strip_wave_load" in dir(waves)
     from coursekeeper.waves.strip import strip_wave_load
     assert waves.strip_wave_load is strip_wave_load

@@ -74,6 +74,7 @@ Example
 
 from __future__ import annotations
 
+import copy
 import math
 
 import gymnasium as gym
@@ -670,8 +671,9 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         self._steps = np.zeros(self.num_envs, dtype=int)
         self._restart = np.zeros(self.num_envs, dtype=bool)
         if self.env.wave_filter is not None:  # fresh filters: each ship's own memory
-            self._filters = [WaveFilter(**self.env.wave_filter.copy_settings())
-                             for _ in range(self.num_envs)]
+            self._filters = [copy.deepcopy(self.env.wave_filter) for _ in range(self.num_envs)]
+            for f in self._filters:  # each its own copy (its class and settings), fresh
+                f.reset()
         return self._observations(), self._infos()
 
     def step(self, actions):

@@ -121,3 +121,42 @@ def test_nmea_autopilot_turns_with_the_reference_when_the_setpoint_changes(model
     assert np.all(np.isfinite(out["order"])) and np.max(np.abs(out["order"])) <= 35 * DEG
     with pytest.raises(ValueError, match="reference"):
         NmeaAutopilot(AsmcNdoAutopilot(model), reference="1 deg/s")
+
+
+def test_nmea_autopilot_engaging_mid_turn_does_not_brake_the_turn(model):
+    """Engaging (or re-engaging after a sensor loss) on a ship already turning at 1 deg/s
+    towards a new setpoint: the reference starts at the measured rate and the observer at
+    a zero estimate, so the orders keep the turn (about -4.6 deg); restarting the
+    reference at rest and the observer at z = 0 ordered +21 deg (SMC) and +35 deg
+    (ASMC+NDO), the opposite way."""
+    from coursekeeper.autopilots.smc import SlidingModeAutopilot
+    from coursekeeper.nmea.autopilot import ROT_UNIT, format_sentence
+
+    for law in (SlidingModeAutopilot(model), AsmcNdoAutopilot(model)):
+        pilot = NmeaAutopilot(law, setpoint=45 * DEG,
+                              reference=HeadingReference(0.2, 1.0, 1 * DEG, 0.5 * DEG))
+        orders = []
+        for k in range(20):
+            t = 0.05 * k
+            pilot.feed(format_sentence("HE", "HDT", [f"{20 + 1.0 * t:.3f}", "T"]), t)
+            pilot.feed(format_sentence("TI", "ROT", [f"{DEG / ROT_UNIT:.3f}", "A"]), t)
+            orders.append(pilot.order(t))
+        assert max(orders) < 0.0 and min(orders) > -8 * DEG  # keeps turning to starboard
+
+
+def test_turn_options_imply_the_reference_model_and_a_radius_is_bounded():
+    from coursekeeper.apps.cli import _config_from_args, build_parser
+
+    args = build_parser().parse_args(["simulate", "--turn-rate", "2", "--setpoint", "30"])
+    config = _config_from_args(args)
+    assert config["reference_model"]["enabled"] and config["reference_model"][
+        "max_rate_deg_s"] == 2
+    with pytest.raises(ConfigError, match="turn_radius_m"):
+        make_heading_reference(config_with(enabled=True, turn_radius_m=2.0), 7.7)
+
+
+def test_a_course_change_is_tabulated_over_the_run_only():
+    slow = validate(merge(config_with(enabled=True, omega_rad_s=0.003, zeta=0.1),
+                          {"simulation": {"duration_s": 60.0}}))
+    setpoint = make_setpoint(slow, 7.7)
+    assert setpoint.t[-1] <= 60.0 + 0.05 and setpoint.t.size <= 60.0 / 0.01 + 2

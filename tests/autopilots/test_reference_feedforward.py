@@ -136,3 +136,21 @@ def test_truth_model_turns_along_the_reference_on_both_engines():
     e_fb = np.max(np.abs(heading_only.signals["heading_error"]))
     assert e_ff < 0.5 * e_fb
     assert e_ff < 0.2 * DEG
+
+
+def test_an_autopilot_written_before_the_reference_still_keeps_course(model):
+    """A user's subclass with the old ``command(t, xc, psi, r, psi_d)`` runs course keeping
+    and heading schedules unchanged; a turning reference it cannot take is refused."""
+    from coursekeeper.autopilots.base import Autopilot
+
+    class OldPD(Autopilot):
+        def command(self, t, xc, psi, r, psi_d):
+            return 2.0 * wrap_angle(psi - psi_d) + 10.0 * r
+
+    keep = simulate(model, OldPD(), duration=60.0, psi0=5 * DEG)
+    assert abs(keep.psi[-1]) < 0.5 * DEG
+    setpoint = TURN.setpoint(0.0, 10 * DEG)
+    schedule = simulate(model, OldPD(), duration=60.0, setpoint=lambda t: setpoint(t))
+    assert schedule.psi[-1] == pytest.approx(10 * DEG, abs=1 * DEG)
+    with pytest.raises(ValueError, match="OldPD.command takes no reference rate"):
+        simulate(model, OldPD(), duration=5.0, setpoint=setpoint)

@@ -113,3 +113,30 @@ def test_settings_are_checked():
             HeadingReference(**bad)
     with pytest.raises(InputError):
         turn_rate_for_radius(7.7, 0.0)
+
+
+def test_stiff_settings_still_settle_on_the_command():
+    """omega = 5 rad/s, zeta = 10 (allowed by the configuration): RK4 steps beyond the
+    model's stability would lock the saturated acceleration into a fixed point; the step
+    is bounded so that the reference ends on the command, at rest."""
+    deg = np.pi / 180
+    ref = HeadingReference(5.0, 10.0, max_rate=1 * deg, max_acceleration=0.5 * deg)
+    assert ref.max_step <= 1.0 / (21.0 * 5.0)
+    ref.reset(0.0)
+    for k in range(6001):  # 20 Hz for 300 s
+        psi_d, r_d, rdot_d = ref.step(0.05 * k, 10 * deg)
+    assert psi_d == pytest.approx(10 * deg, abs=1e-9)
+    assert abs(r_d) < 1e-9 and abs(rdot_d) < 1e-9
+
+
+def test_reset_mid_turn_keeps_turning():
+    """reset(psi0, r0): the model starts at the rate (clipped to its limit) without
+    acceleration, so a re-engaging autopilot is not asked to stop the turn."""
+    deg = np.pi / 180
+    ref = HeadingReference(0.2, 1.0, max_rate=1 * deg, max_acceleration=0.5 * deg)
+    ref.reset(0.3, 0.8 * deg)
+    psi_d, r_d, rdot_d = ref.step(0.0, 0.3 + 45 * deg)
+    assert (psi_d, r_d) == (0.3, pytest.approx(0.8 * deg))
+    assert abs(rdot_d) < 0.05 * deg  # the command pulls, the turn is not braked
+    ref.reset(0.0, 5 * deg)
+    assert ref.step(0.0, 0.0)[1] == pytest.approx(1 * deg)  # clipped to the limit

@@ -332,9 +332,11 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 
 # --- running ------------------------------------------------------------------------------
-_NOT_SCENARIO = ("run_id", "seed", "controller", "design_a1_factor", "design_a2_factor",
+_NOT_SCENARIO = ("run_id", "seed", "design_a1_factor", "design_a2_factor",
                  "design_a3_factor", "design_a4_factor")
-"""Run keys that do not change a scenario's vessel, sea state, plant or actuator."""
+"""Run keys that do not change a run's configuration but for its seed (the controller
+does: its settings are checked against the step, so each controller's first run of a shape
+is built and checked alone)."""
 
 
 def _build_run(campaign: dict, run: dict):
@@ -352,7 +354,7 @@ def _build_run(campaign: dict, run: dict):
 class _RunBuilder:
     """Builds the runs of a chunk, sharing what runs of one scenario shape share.
 
-    Runs that differ only in their sea seed, controller and design-error factors share a
+    Runs that differ only in their sea seed and design-error factors share a checked
     configuration, vessel, plant, actuator and sea state: those are built once. Each run
     then draws its own realisation from its own seed; when its frequencies and amplitudes
     are the shape's (fixed-frequency seas: only the phases are random, eqs 11-12), its loads

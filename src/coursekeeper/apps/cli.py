@@ -96,10 +96,10 @@ def _add_reference_options(p, text):
                    const=True, help=text)
     p.add_argument("--turn-rate", dest="turn_rate", type=float,
                    help="reference model's turn-rate limit, deg/s (reference_model."
-                   "max_rate_deg_s, default 1)")
+                   "max_rate_deg_s, default 1; implies --reference-model)")
     p.add_argument("--turn-radius", dest="turn_radius", type=float,
-                   help="reference model's turn radius, m (replaces --turn-rate: "
-                   "rate = speed / radius)")
+                   help="reference model's turn radius, m (reference_model.turn_radius_m; "
+                   "replaces --turn-rate: rate = speed / radius; implies --reference-model)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -306,6 +306,8 @@ def _config_from_args(args, skip=()) -> dict:
             overrides.setdefault(section, {})[key] = value
     if getattr(args, "controllers", None) is not None:
         overrides.setdefault("simulation", {})["controllers"] = args.controllers
+    if set(overrides.get("reference_model", {})) - {"enabled"}:  # --turn-rate, --turn-radius
+        overrides["reference_model"].setdefault("enabled", True)  # imply --reference-model
     return validate(merge(config, overrides))
 
 
@@ -611,6 +613,8 @@ def _cmd_autopilot(args, say):
     reference = {key: value for key, value in (
         ("enabled", args.reference_model), ("max_rate_deg_s", args.turn_rate),
         ("turn_radius_m", args.turn_radius)) if value is not None}
+    if set(reference) - {"enabled"}:
+        reference.setdefault("enabled", True)  # --turn-rate / --turn-radius imply it
     if reference:
         config = validate(merge(config, {"reference_model": reference}))
     if args.controller not in CONTROLLER_NAMES:

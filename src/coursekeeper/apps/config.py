@@ -751,6 +751,10 @@ def make_heading_reference(config: dict, speed: float):
 
     max_rate = (math.radians(rm["max_rate_deg_s"]) if rm.get("turn_radius_m") is None
                 else turn_rate_for_radius(speed, rm["turn_radius_m"]))
+    if max_rate > math.radians(30.0):  # the bound of max_rate_deg_s, for a radius too
+        raise ConfigError([f"reference_model.turn_radius_m = {rm['turn_radius_m']} at "
+                           f"{speed:.2f} m/s is a turn rate of {math.degrees(max_rate):.1f} "
+                           f"deg/s, above 30 deg/s"])
     return HeadingReference(rm["omega_rad_s"], rm["zeta"], max_rate=max_rate,
                             max_acceleration=math.radians(rm["max_acceleration_deg_s2"]))
 
@@ -779,7 +783,9 @@ def make_setpoint(config: dict, speed: float):
     reference = make_heading_reference(config, speed)
     if reference is None or target == psi0:
         return target
-    return reference.setpoint(psi0, target, t0=0.0, dt=min(sim["dt_s"], 0.05))
+    # tabulated over the run only (a slow setting need not settle within it)
+    return reference.setpoint(psi0, target, t0=0.0, dt=min(sim["dt_s"], 0.05),
+                              horizon=sim["duration_s"])
 
 
 def make_wave_filter(config: dict, design):

@@ -35,6 +35,8 @@ float vector :meth:`Autopilot.kernel_params` laid out as :data:`CONTROL_PARAMS`.
 
 from __future__ import annotations
 
+import functools
+import inspect
 import math
 
 import numpy as np
@@ -78,8 +80,43 @@ def pack_params(**values) -> np.ndarray:
     return p
 
 
+def _without_reference(method, n_args: int, owner: str):
+    """``method`` of the interface before the reference rate and acceleration (``n_args``
+    positional arguments after ``self``), accepting and ignoring them while they are zero."""
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        extra = list(args[n_args:]) + [kwargs.pop(k) for k in ("r_d", "rdot_d") if k in kwargs]
+        if any(np.any(np.asarray(v) != 0.0) for v in extra):
+            raise InputError(f"{owner}.{method.__name__} takes no reference rate and "
+                             f"acceleration (r_d, rdot_d): give it a heading schedule, or add "
+                             f"the arguments r_d=0.0, rdot_d=0.0")
+        return method(self, *args[:n_args], **kwargs)
+
+    return wrapper
+
+
+_LAW_ARGUMENTS = {"command": 5, "derivative": 6, "diagnostics": 5}
+"""Positional arguments (after ``self``) of each law before ``r_d, rdot_d`` were added."""
+
+
 class Autopilot:
-    """Base class: subclasses define the laws and the size of their state."""
+    """Base class: subclasses define the laws and the size of their state.
+
+    A subclass written to the interface before the heading reference (``command(t, xc,
+    psi, r, psi_d)``, without ``r_d, rdot_d``) still works for course keeping and heading
+    schedules; given a turning reference it is refused with an :class:`InputError`.
+    """
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        for name, n_args in _LAW_ARGUMENTS.items():
+            method = cls.__dict__.get(name)
+            if method is None:
+                continue
+            params = inspect.signature(method).parameters
+            takes_all = any(p.kind == p.VAR_POSITIONAL for p in params.values())
+            if "r_d" not in params and not takes_all:
+                setattr(cls, name, _without_reference(method, n_args, cls.__name__))
 
     n_states: int = 0
     state_names: tuple[str, ...] = ()
@@ -246,7 +283,9 @@ class Autopilot:
         t = finite("t", t)
         psi, r, psi_d = finite("psi", psi), finite("r", r), finite("psi_d", psi_d)
         ref = (psi_d, finite("r_d", r_d), finite("rdot_d", rdot_d))
-        if self._last is not None:
+        if self._last is None:  # engaging: the state may start from the first measurement
+            self._xc = np.asarray(self.engage_state(self._xc, psi, r), dtype=float)
+        else:
             t0, psi0, r0, ref0, applied0, cmd0 = self._last
             if t < t0:
                 raise InputError(f"t must not go backwards: got {t!r} after {t0!r}")
@@ -258,6 +297,28 @@ class Autopilot:
         cmd = float(self.command(t, self._xc, psi, r, *ref))
         self._last = (t, psi, r, ref, delta_applied, cmd)
         return cmd
+
+    def engage_state(self, xc, psi, r):
+        """The controller state with which :meth:`step` engages on its first measurements.
+
+        ``xc`` (the initial state) by default; an observer starts from the measured yaw
+        rate so that its estimate starts at zero (no rudder kick when it engages on a
+        ship that is already turning).
+
+        Parameters
+        ----------
+        xc : ndarray, shape (n_states,)
+            The initial controller state.
+        psi : float
+            Measured heading, rad.
+        r : float
+            Measured yaw rate, rad/s.
+
+        Returns
+        -------
+        ndarray, shape (n_states,)
+        """
+        return xc
 
     def _integrate_state(self, t0, t, psi, r, ref, applied) -> np.ndarray:
         """Controller state at ``t`` from ``t0``, the measurements and the reference

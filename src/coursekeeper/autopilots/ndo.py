@@ -128,6 +128,10 @@ class NonlinearDisturbanceObserver(Autopilot):
         # z(0) = -a r(0)/a4 would make d_hat(0) = 0 exactly; with r(0) = 0 both are zero.
         return np.zeros(1)
 
+    def engage_state(self, xc, psi, r):
+        """``zbar = -a r``: the estimate starts at zero on a ship already turning (eq 42)."""
+        return np.array([-self.a * r])
+
     def command(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0):
         return np.zeros(np.shape(r))
 
@@ -194,6 +198,10 @@ class AsmcNdoAutopilot(AdaptiveSlidingModeAutopilot):
 
     def initial_state(self) -> np.ndarray:
         return np.array([self.eta0 * self._scale, 0.0])
+
+    def engage_state(self, xc, psi, r):
+        """The initial gain and ``zbar = -a r``: the estimate starts at zero (eq 42)."""
+        return np.array([xc[0], -self.a * r])
 
     def project(self, xc):
         xc = np.array(xc, dtype=float, copy=True)

@@ -20,7 +20,8 @@ The saturation of the turn acceleration (``|rdot_d| <= rdot_max``) and of the tu
 (``|r_d| <= r_max``: no acceleration away from zero once the rate is at its limit) sit
 inside the model (Fossen 2011, sec. 12.1.1, "saturating elements"), so ``psi_d``, ``r_d``
 and ``rdot_d`` stay consistent: ``r_d`` is the derivative of ``psi_d`` and ``rdot_d`` that
-of ``r_d`` at every instant. A turn-radius setting ``R`` at speed ``U`` is the rate limit
+of ``r_d``, to the accuracy of the model's RK4 integration (its step is bounded by the
+model's own stability, :func:`_stable_step`). A turn-radius setting ``R`` at speed ``U`` is the rate limit
 ``r_max = U / R`` (:func:`turn_rate_for_radius`).
 
 A command is taken the short way round: the change is ``wrap_angle(psi_command - psi_d)``
@@ -69,6 +70,14 @@ def turn_rate_for_radius(speed: float, radius: float) -> float:
         Turn-rate limit, rad/s.
     """
     return positive("speed", speed) / positive("radius", radius)
+
+
+def _stable_step(omega, zeta):
+    """Largest RK4 step of the model, s: RK4 is stable for ``|lambda h| < 2.78`` and the
+    model's fastest pole is below ``(2 zeta + 1) omega``; a larger step can lock the
+    saturated acceleration into a fixed point of the RK4 map (the heading then stops
+    short while rate and acceleration stay non-zero)."""
+    return 1.0 / ((2.0 * zeta + 1.0) * omega)
 
 
 def _limit(name, value):
@@ -145,7 +154,7 @@ def reference_trajectory(t, psi0: float, psi_command: float, omega: float, zeta:
     max_rate, max_acceleration = _limit("max_rate", max_rate), \
         _limit("max_acceleration", max_acceleration)
     psi0, t0 = finite("psi0", psi0), finite("t0", t0)
-    max_step = positive("max_step", max_step)
+    max_step = min(positive("max_step", max_step), _stable_step(omega, zeta))
     target = psi0 + float(wrap_angle(finite("psi_command", psi_command) - psi0))
     times = np.asarray(t, dtype=float)
     if not np.all(np.isfinite(times)):
@@ -242,7 +251,7 @@ class HeadingReference:
     max_acceleration : float, optional
         Turn-acceleration limit ``rdot_max``, rad/s^2 (none if omitted).
     max_step : float
-        Largest RK4 step, s.
+        Largest RK4 step, s (at most ``1 / ((2 zeta + 1) omega)``, which keeps RK4 stable).
     """
 
     def __init__(self, omega: float, zeta: float = 1.0, max_rate: float | None = None,
@@ -251,7 +260,7 @@ class HeadingReference:
         self.zeta = positive("zeta", zeta)
         self.max_rate = _limit("max_rate", max_rate)
         self.max_acceleration = _limit("max_acceleration", max_acceleration)
-        self.max_step = positive("max_step", max_step)
+        self.max_step = min(positive("max_step", max_step), _stable_step(self.omega, self.zeta))
         self._f = _rhs(self.omega, self.zeta, self.max_rate, self.max_acceleration)
         self.reset(0.0)
 
@@ -281,17 +290,27 @@ class HeadingReference:
         """
         return cls(omega, zeta, turn_rate_for_radius(speed, radius), max_acceleration, max_step)
 
-    def reset(self, psi0: float) -> None:
-        """Put the model at rest at heading ``psi0``; the next :meth:`step` starts its clock.
+    def reset(self, psi0: float, r0: float = 0.0) -> None:
+        """Start the model at heading ``psi0`` turning at ``r0`` (clipped to the rate limit)
+        without acceleration; the next :meth:`step` starts its clock.
+
+        At rest by default. A turn in progress (an autopilot re-engaging mid-turn) starts
+        from the measured rate, so that the reference does not stop the turn: the
+        low-pass state is set where the acceleration is zero,
+        ``psi_f = psi0 + 2 zeta r0 / omega``.
 
         Parameters
         ----------
         psi0 : float
             Heading, rad.
+        r0 : float
+            Turn rate, rad/s.
         """
         psi0 = finite("psi0", psi0)
-        self._y = np.array([psi0, psi0, 0.0])
-        self._target = psi0
+        r0 = min(max(finite("r0", r0), -self.max_rate), self.max_rate)
+        psi_f = psi0 + 2.0 * self.zeta * r0 / self.omega
+        self._y = np.array([psi_f, psi0, r0])
+        self._target = psi_f
         self._t = None
 
     def _outputs(self):

@@ -152,7 +152,8 @@ def reference_functions(setpoint: Callable):
     """The heading, turn-rate and turn-acceleration functions of a setpoint schedule.
 
     A schedule is a callable ``psi_d(t)``, rad; one that also has ``rate(t)`` (rad/s)
-    and ``acceleration(t)`` (rad/s^2) methods, as a course-changing reference
+    and ``acceleration(t)`` (rad/s^2) methods (all three taking scalar or array times),
+    as a course-changing reference
     (:class:`~coursekeeper.autopilots.reference_model.ReferenceSetpoint`) has, is a
     *reference* whose rate and acceleration the autopilots feed forward; a plain
     schedule has zero rate and acceleration (the autopilots track its heading only).
@@ -201,11 +202,18 @@ def setpoint_table(setpoint: Callable, dt: float, n_steps: int) -> np.ndarray:
         Reference heading, rate and acceleration (rad, rad/s, rad/s^2).
     """
     table = np.empty((n_steps + 1, 9))
-    for column, f in enumerate(reference_functions(setpoint)):
+    functions = reference_functions(setpoint)
+    vectorised = functions[1] is not _zero  # a reference's functions take arrays of times
+    t = np.arange(n_steps) * dt
+    for column, f in enumerate(functions):
         c = 3 * column
-        for k in range(n_steps):
-            t = k * dt
-            table[k, c:c + 3] = f(t), f(t + 0.5 * dt), f(t + dt)
+        if vectorised:
+            for q, times in enumerate((t, t + 0.5 * dt, t + dt)):
+                table[:n_steps, c + q] = f(times)
+        else:  # a plain schedule may take scalars only
+            for k in range(n_steps):
+                tk = k * dt
+                table[k, c:c + 3] = f(tk), f(tk + 0.5 * dt), f(tk + dt)
         table[n_steps, c:c + 3] = f(n_steps * dt)
     if not np.all(np.isfinite(table)):
         raise InputError("setpoint must be finite at every time")

@@ -191,14 +191,14 @@ def _compiled(kind: int):
 
 def _integrate_compiled(model, autopilot, waves, actuator, y_py, lag, i_xc, setpoint, dt,
                         n_steps, every, grid):
-    # setpoint: a float, or a schedule / reference (tabulated by setpoint_table)
-    from coursekeeper.engine.batch import setpoint_table
-
     """RK4 through :func:`_truth_loop`; states mapped from and to the Python layout.
 
-    The loop's metric sums give ``grid.metrics``; it writes the heading trace, if
-    kept, into ``grid.trace``.
+    ``setpoint`` is a float or a schedule / reference (tabulated by
+    :func:`~coursekeeper.engine.batch.setpoint_table`). The loop's metric sums give
+    ``grid.metrics``; it writes the heading trace, if kept, into ``grid.trace``.
     """
+    from coursekeeper.engine.batch import setpoint_table
+
     y0 = np.zeros(N_LOOP_STATE)
     y0[:8] = y_py[:8]
     if lag:

@@ -676,7 +676,7 @@ class NmeaAutopilot:
         if paused:
             self.autopilot.reset()  # no catching up on a long pause: that could take minutes
         if self.reference is not None and (paused or not self.engaged):
-            self.reference.reset(psi)  # a turn starts from the heading the ship has
+            self.reference.reset(psi, r)  # from the heading and turn rate the ship has
         self.engaged = True
         self._last_order = t
         self._status = "steering"

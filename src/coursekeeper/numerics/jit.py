@@ -50,6 +50,7 @@ import hashlib
 import importlib.util
 import inspect
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -58,7 +59,7 @@ from pathlib import Path
 import numpy as np
 
 _KERNELS: list = []
-_STATE = {"registered": False}
+_STATE = {"registered": 0}
 
 NO_NUMBA_ENV = "COURSEKEEPER_NO_NUMBA"
 """Environment variable: set to a non-empty value to never use numba."""
@@ -369,22 +370,41 @@ def numba_available() -> bool:
 
 
 def register_kernels() -> None:
-    """Make every recorded kernel callable from numba-compiled code (idempotent)."""
-    if _STATE["registered"]:
+    """Make every recorded kernel callable from numba-compiled code (idempotent).
+
+    Kernels recorded since the last call (a module imported later: the package imports
+    its modules lazily) are registered too, each once.
+    """
+    done = int(_STATE["registered"])
+    if done == len(_KERNELS):
         return
     import_numba()
     from numba.extending import register_jitable
 
-    _register_primitives()
-    for fn, options in _KERNELS:
+    if done == 0:
+        _register_primitives()
+    for fn, options in _KERNELS[done:]:
         register_jitable(inline=INLINE, **options)(fn)
-    _STATE["registered"] = True
+    _STATE["registered"] = len(_KERNELS)
+
+
+def _package_kernel_sources() -> set:
+    """Every module of this package that defines a kernel, found by reading the sources:
+    the same set whatever has been imported yet (the package imports lazily), so the
+    cache folder does not depend on the order in which a command imported its modules."""
+    if "sources" not in _STATE:
+        package = Path(__file__).resolve().parents[1]
+        decorated = re.compile(r"^@(?:_jit\.)?kernel\b", re.M)
+        _STATE["sources"] = {str(f) for f in sorted(package.rglob("*.py"))
+                             if decorated.search(f.read_text(encoding="utf-8"))}
+    return _STATE["sources"]
 
 
 def _fingerprint(extra_files=()) -> str:
     numba = import_numba()
 
-    files = {inspect.getsourcefile(fn) for fn, _ in _KERNELS} | {str(f) for f in extra_files}
+    files = ({inspect.getsourcefile(fn) for fn, _ in _KERNELS} | _package_kernel_sources()
+             | {str(f) for f in extra_files})
     files.add(__file__)
     digest = hashlib.sha256(numba.__version__.encode())
     digest.update(sys.version.encode())

@@ -8,6 +8,7 @@ scipy's optimisers, the hull tables or the wave modules they do not need.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 
 
 def lazy_exports(package: str, names: dict[str, str]):
@@ -29,7 +30,9 @@ def lazy_exports(package: str, names: dict[str, str]):
 
     def __getattr__(name: str):
         module = names.get(name)
-        if module is None:
+        if module is None:  # a submodule (coursekeeper.engine ...) is an attribute too
+            if not name.startswith("_") and importlib.util.find_spec(f"{package}.{name}"):
+                return importlib.import_module(f"{package}.{name}")
             raise AttributeError(f"module {package!r} has no attribute {name!r}")
         value = getattr(importlib.import_module(module), name)
         namespace[name] = value  # resolved once: later lookups are plain attributes

@@ -1,0 +1,36 @@
+"""The kernel registry and its compiled-code cache (numerics/jit.py)."""
+
+import subprocess
+import sys
+
+import pytest
+
+
+@pytest.mark.numba
+def test_kernels_of_a_module_imported_after_the_first_compile_are_registered():
+    """The package imports lazily: a module's kernels may be recorded after the first
+    compilation registered the others; they are registered when the next one compiles."""
+    code = """
+import numpy as np
+from coursekeeper.numerics import jit
+jit.register_kernels()  # as the first compile does
+from coursekeeper.engine.truth_loop import simulate_truth  # records its kernels now
+from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
+from coursekeeper.ship.truth import FourDofVessel
+truth = FourDofVessel()
+res = simulate_truth(truth, AsmcNdoAutopilot(truth.vessel.steering_model()), duration=1.0,
+                     engine="numba", setpoint=0.1)
+print(res.info["engine"], bool(np.isfinite(res.psi[-1])))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["numba", "True"]
+
+
+def test_cache_fingerprint_does_not_depend_on_what_was_imported():
+    code = ("from coursekeeper.numerics import jit; {imports}"
+            "print(sorted(jit._package_kernel_sources()))")
+    outs = [subprocess.run([sys.executable, "-c", code.format(imports=i)], capture_output=True,
+                           text=True, check=True).stdout
+            for i in ("", "import coursekeeper.engine.truth_loop; ")]
+    assert outs[0] == outs[1] and "truth_loop.py" in outs[0] and "batch.py" in outs[0]

@@ -21,8 +21,8 @@ The saturation of the turn acceleration (``|rdot_d| <= rdot_max``) and of the tu
 inside the model (Fossen 2011, sec. 12.1.1, "saturating elements"), so ``psi_d``, ``r_d``
 and ``rdot_d`` stay consistent: ``r_d`` is the derivative of ``psi_d`` and ``rdot_d`` that
 of ``r_d``, to the accuracy of the model's RK4 integration (its step is bounded by the
-model's own stability, :func:`_stable_step`). A turn-radius setting ``R`` at speed ``U`` is the rate limit
-``r_max = U / R`` (:func:`turn_rate_for_radius`).
+model's own stability, :func:`_stable_step`). A turn-radius setting ``R`` at speed ``U``
+is the rate limit ``r_max = U / R`` (:func:`turn_rate_for_radius`).
 
 A command is taken the short way round: the change is ``wrap_angle(psi_command - psi_d)``
 (:func:`coursekeeper.units.wrap_angle`), so 350 deg from 0 deg is a turn of -10 deg. The

@@ -34,3 +34,19 @@ def test_cache_fingerprint_does_not_depend_on_what_was_imported():
                            text=True, check=True).stdout
             for i in ("", "import coursekeeper.engine.truth_loop; ")]
     assert outs[0] == outs[1] and "truth_loop.py" in outs[0] and "batch.py" in outs[0]
+
+
+@pytest.mark.numba
+def test_compile_notices_name_the_autopilot_of_each_loop():
+    import numba
+
+    from coursekeeper.engine import batch
+    from coursekeeper.numerics import jit
+
+    class Dispatcher:
+        py_func = batch._lane_loop
+
+    data = {"dispatcher": Dispatcher, "args": (numba.types.literal(3),)}
+    assert jit._label(data) == "batch._lane_loop[ASMC+NDO]"
+    data["args"] = (numba.types.literal(99),)
+    assert jit._label(data) == "batch._lane_loop[kind 99]"

@@ -100,10 +100,14 @@ def test_zigzag_overshoot_is_the_heading_peak_beyond_the_switch():
 
 
 @pytest.mark.slow
-def test_manoeuvres_command_writes_figures_and_imo_table(tmp_path):
+def test_manoeuvres_command_writes_figures_and_imo_table(tmp_path, capsys):
     from coursekeeper.apps.cli import main
 
-    assert main(["manoeuvres", "--out", str(tmp_path / "m"), "--quiet"]) == 0
+    assert main(["manoeuvres", "--out", str(tmp_path / "m")]) == 0
+    said = capsys.readouterr()
+    said = said.out + said.err
+    for line in ("1-DOF (eq 9): turning circle", "4-DOF truth: zig-zag 20/20"):
+        assert line in said  # progress as each manoeuvre starts
     for name in ("turning_circle.png", "zigzag.png", "manoeuvres.json", "manoeuvres.md"):
         assert (tmp_path / "m" / name).is_file()
     assert "FAIL" not in (tmp_path / "m" / "manoeuvres.md").read_text()

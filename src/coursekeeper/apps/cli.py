@@ -446,7 +446,7 @@ def _cmd_campaign(args, say):
 def _cmd_manoeuvres(args, say):
     from coursekeeper.apps.manoeuvres import manoeuvre_report
 
-    doc = manoeuvre_report(args.out, overwrite=args.overwrite)
+    doc = manoeuvre_report(args.out, overwrite=args.overwrite, progress=say)
     for label, d in doc.items():
         ok = all(row["passes"] for row in d["imo"].values())
         say(f"{label}: tactical diameter {d['tactical_diameter_m']:.0f} m, "

@@ -285,7 +285,8 @@ def imo_check(lpp: float, circle: TurningCircle, zz10: ZigZag, zz20: ZigZag) -> 
             for k, v in rows.items()}
 
 
-def manoeuvre_report(out_dir, *, dt: float = 0.05, overwrite: bool = False) -> dict:
+def manoeuvre_report(out_dir, *, dt: float = 0.05, overwrite: bool = False,
+                     progress=None) -> dict:
     """Turning circle and zig-zags of both plant models: figures and an IMO table.
 
     Writes ``turning_circle.png``, ``zigzag.png``, ``manoeuvres.json``,
@@ -305,14 +306,16 @@ def manoeuvre_report(out_dir, *, dt: float = 0.05, overwrite: bool = False) -> d
         RK4 step, s.
     overwrite : bool, optional
         Replace a previous output of this command in ``out_dir``.
+    progress : callable, optional
+        Called with one line of text as each manoeuvre starts; None: silent.
     """
     from coursekeeper.apps.output_folder import OutputFolder
 
     with OutputFolder(out_dir, "manoeuvres", overwrite=overwrite) as staging:
-        return _manoeuvre_files(staging, dt)
+        return _manoeuvre_files(staging, dt, progress or (lambda text: None))
 
 
-def _manoeuvre_files(out, dt: float) -> dict:
+def _manoeuvre_files(out, dt: float, say) -> dict:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -328,8 +331,11 @@ def _manoeuvre_files(out, dt: float) -> dict:
     fig_c, ax_c = plt.subplots(figsize=(6, 6))
     fig_z, ax_z = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for (label, (model, kw)), colour in zip(models.items(), ("tab:blue", "tab:red"), strict=True):
+        say(f"{label}: turning circle")
         circle = turning_circle(model, dt=dt, **kw)
+        say(f"{label}: zig-zag 10/10")
         zz10 = zigzag(model, rudder=np.deg2rad(10), switch=np.deg2rad(10), dt=dt, **kw)
+        say(f"{label}: zig-zag 20/20")
         zz20 = zigzag(model, dt=dt, **kw)
         doc[label] = {
             "advance_m": circle.advance, "transfer_m": circle.transfer,

@@ -26,7 +26,7 @@ from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingMod
 from coursekeeper.validation import InputError
 
 __all__ = ["ControllerSpec", "CONTROLLERS", "NAMES", "OBSERVERS", "defaults", "make", "spec",
-           "signal_names"]
+           "kind_labels", "signal_names"]
 
 
 @dataclass(frozen=True)
@@ -175,6 +175,13 @@ def make(name: str, design, **settings) -> Autopilot:
     if s.builder == "__init__":
         return s.cls(design, **kw)
     return getattr(s.cls, s.builder)(design, **kw)
+
+
+def kind_labels() -> dict:
+    """Label of every kernel kind (autopilots and observers), by kind: ``{1: "SMC", ...}``."""
+    labels = {c.kind: c.label for c in CONTROLLERS.values()}
+    labels.update({c.kernel_kind: c.__name__ for c in OBSERVERS})
+    return labels
 
 
 def signal_names() -> dict:

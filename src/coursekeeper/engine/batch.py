@@ -57,7 +57,7 @@ from coursekeeper.autopilots.base import (
     P_H2,
     Autopilot,
 )
-from coursekeeper.autopilots.registry import signal_names
+from coursekeeper.autopilots.registry import kind_labels, signal_names
 from coursekeeper.autopilots.sliding import clip_kernel, sliding_variable
 from coursekeeper.engine.closed_loop import (
     RESYNC_EVERY,
@@ -414,6 +414,9 @@ def _lane_loop(kind, params, plants, act_row, omega_e, cos_amp, sin_amp, phase, 
 
 
 _COMPILED: dict = {}
+
+
+_jit.label_kinds(kind_labels())  # the compile notices name the autopilot of each loop
 
 
 def _compiled(kind: int):

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from coursekeeper.autopilots.base import KIND_ASMC_NDO, KIND_NDO, N_CONTROL_PARAMS
+from coursekeeper.autopilots.registry import kind_labels
 from coursekeeper.engine.closed_loop import (
     RESYNC_EVERY,
     WAVE_ROWS,
@@ -170,6 +171,9 @@ def _truth_loop(kind, p_row, q_row, act_row, omega_e, cos_amp, sin_amp, phase, y
 
 
 _COMPILED: dict = {}
+
+
+_jit.label_kinds(kind_labels())  # the compile notices name the autopilot of each loop
 
 
 def _compiled(kind: int):

@@ -282,10 +282,29 @@ def compile_times() -> dict:
     return dict(_NOTICE["times"])
 
 
+_KIND_LABELS: dict = {}
+
+
+def label_kinds(labels: dict) -> None:
+    """Names of the integer kinds compiled in as literals, for the compile notices.
+
+    The engines register the autopilots' labels (``{3: "ASMC+NDO", ...}``), so a notice
+    reads ``batch._lane_loop[ASMC+NDO]`` rather than ``[kind 3]`` (this module knows no
+    autopilot).
+
+    Parameters
+    ----------
+    labels : dict of int to str
+        Kind -> label.
+    """
+    _KIND_LABELS.update({int(k): str(v) for k, v in labels.items()})
+
+
 def _label(data) -> str:
     fn = data["dispatcher"].py_func
     literal = [a for a in data["args"] if type(a).__name__.startswith("IntegerLiteral")]
-    kind = f"[kind {literal[0].literal_value}]" if literal else ""
+    value = literal[0].literal_value if literal else None
+    kind = f"[{_KIND_LABELS.get(value, f'kind {value}')}]" if literal else ""
     return f"{fn.__module__.rsplit('.', 1)[-1]}.{fn.__name__}{kind}"
 
 
@@ -541,7 +560,8 @@ def njit(fn, **options):
 __all__ = ["CACHE_ENV", "COMPILE_TIMES_FILE", "DEFAULT_COMPILE_SECONDS", "DEFAULT_INLINE_THRESHOLD",
            "INLINE", "INLINE_THRESHOLD", "KEEP_CACHES",
            "KERNEL_OPTIONS", "NO_NUMBA_ENV", "VECTOR_WIDTH_ENV", "cache_dir", "compiled_form",
-           "compile_times", "import_numba", "inline_threshold", "kernel", "maximum", "minimum",
+           "compile_times", "import_numba", "inline_threshold", "kernel", "label_kinds", "maximum",
+           "minimum",
            "njit", "set_compile_notice",
            "numba_available", "prefer_wide_vectors", "prune_caches", "register_kernels", "select",
            "sign"]

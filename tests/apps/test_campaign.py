@@ -212,3 +212,27 @@ def test_summary_keeps_conditions_apart():
             "rudder_cost": 1.0, "delta_rms_deg": 1.0, "saturated_fraction": 0.0}
     rows = [{**base, "wave_filter": w, "asmc.k": k} for w in (False, True) for k in (0.1, 0.2)]
     assert len(summarise(rows)) == 4
+
+
+def test_campaign_curves_join_grid_values_only_and_legends_sit_outside(tmp_path, monkeypatch):
+    """Random-sample runs are points, never joined into a grid curve; legends outside."""
+    import matplotlib.figure
+
+    from coursekeeper.apps.campaign import campaign_figures
+
+    saved = {}
+
+    def record(fig, path, **kwargs):
+        ax = fig.axes[0]
+        saved[path.name] = ([line.get_xdata() for line in ax.get_lines()],
+                            ax.get_legend().get_bbox_to_anchor().transformed(
+                                ax.transAxes.inverted()).x0)
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", record)
+    base = {"yaw_cost": 1e-4, "rudder_cost": 0.1, "heading_deg": 135.0}
+    rows = [{**base, "controller": c, "hs_m": hs, "psi_rms_deg": 0.1 * hs}
+            for c in ("asmc", "pid") for hs in (2.0, 4.0, 1.37, 5.21)]
+    campaign_figures(rows, tmp_path, grid={"hs_m": [2.0, 4.0], "heading_deg": [135.0]})
+    lines, legend_x = saved["yaw_rms_vs_hs.png"]
+    assert all(set(x) <= {2.0, 4.0} for x in lines) and len(lines) == 2
+    assert all(x0 >= 1.0 for _, x0 in saved.values())  # right of every axes

@@ -258,6 +258,8 @@ def test_vector_lanes_equal_the_single_run_bit_for_bit(make, actuator):
     A ship in a vector lane and the same ship alone (one lane, scalar code) run the
     same operations in the same order, so their trajectories agree exactly; the
     metrics to rounding (streamed in the batch, summed after the run by ``simulate``).
+    With more than one core the batch runs the parallel build of the loop and the single
+    run its serial build: the two builds compute the same numbers.
     """
     n = batch.LANES + 3
     arrays = make_loads(n, components=60, seed=11)
@@ -266,9 +268,13 @@ def test_vector_lanes_equal_the_single_run_bit_for_bit(make, actuator):
     setpoints = [i * 2 * DEG for i in range(n)]
     res = simulate_batch(MODEL, autopilots, loads=loads_n, actuator=actuator, duration=30.0,
                          dt=0.01, setpoints=setpoints, output="timeseries")
+    kind = autopilots[0].kernel_kind
+    if batch.numba_threads() > 1:
+        assert (kind, True) in batch._COMPILED  # the batch ran the parallel build
     for i in (0, 5, batch.LANES, n - 1):
         single = simulate(MODEL, autopilots[i], load=loads_n[i], actuator=actuator,
                           duration=30.0, dt=0.01, setpoint=setpoints[i])
+        assert (kind, False) in batch._COMPILED  # and the single run the serial one
         assert_metrics_close(res.ship_metrics(i), single.metrics(), rel=1e-12)
         np.testing.assert_array_equal(res.ship(i).psi, single.psi)
         np.testing.assert_array_equal(res.ship(i).delta, single.delta)

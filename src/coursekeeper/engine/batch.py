@@ -38,6 +38,7 @@ single run bit for bit; the two backends agree to rounding.
 from __future__ import annotations
 
 import os
+import types
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -419,26 +420,46 @@ _COMPILED: dict = {}
 _jit.label_kinds(kind_labels())  # the compile notices name the autopilot of each loop
 
 
-def _compiled(kind: int):
+def _serial_twin(fn):
+    """A copy of ``fn`` under another name: numba's disk cache keys its entries by the
+    function's name and signature, not by compile flags, so the serial build of the loop
+    must not share the parallel build's cache entries."""
+    twin = types.FunctionType(fn.__code__, fn.__globals__, f"{fn.__name__}_serial",
+                              fn.__defaults__, fn.__closure__)
+    twin.__qualname__ = f"{fn.__qualname__}_serial"
+    twin.__doc__ = fn.__doc__
+    return twin
+
+
+def _compiled(kind: int, parallel: bool = True):
     """The compiled loop :func:`_lane_loop` for one controller kind (entry point).
 
     The kind is compiled in as a constant (a ``Literal[int]`` signature), so the
     controller dispatch disappears from the loop. Each kind compiles on first use,
     or loads from the disk cache, while the LLVM inlining threshold is raised.
+
+    Two builds: ``parallel`` runs the blocks of ships on every core (``prange``); the
+    serial build, for a batch of one block (a single run, up to :data:`LANES` ships), has
+    nothing to share out and compiles in about half the time (measured: 5.2 s against
+    8.2 s for the first kind, 1.3 s against 3.6 s for each further one), which is most of
+    a first ``coursekeeper paper`` run. Both run the same operations in the same order
+    for each ship.
     """
-    key = int(kind)
+    key = (int(kind), bool(parallel))
     if key not in _COMPILED:
         numba = _jit.import_numba()
         from numba.np.unsafe.ndarray import to_fixed_tuple
 
         globals()["prange"] = numba.prange
         globals()["_to_tuple"] = to_fixed_tuple
-        if "dispatcher" not in _COMPILED:
-            _COMPILED["dispatcher"] = _jit.njit(_lane_loop, parallel=True, fastmath={"contract"})
-        dispatcher = _COMPILED["dispatcher"]
+        name = "parallel" if parallel else "serial"
+        if name not in _COMPILED:
+            fn = _lane_loop if parallel else _serial_twin(_lane_loop)
+            _COMPILED[name] = _jit.njit(fn, parallel=parallel, fastmath={"contract"})
+        dispatcher = _COMPILED[name]
         f2, f3 = numba.float64[:, ::1], numba.float64[:, :, ::1]
         f1, i64 = numba.float64[::1], numba.int64
-        sig = (numba.types.literal(key), f2, f2, f1, f2, f2, f2, f2, f2, f1, f2,
+        sig = (numba.types.literal(key[0]), f2, f2, f1, f2, f2, f2, f2, f2, f1, f2,
                numba.boolean, numba.float64, i64, i64, i64, f3, f2, numba.boolean, f2,
                numba.boolean, f2, i64)
         with _jit.inline_threshold():
@@ -565,7 +586,8 @@ def run_engine(kind: int, params, plants, act, waves, y0, setpoints, sp_table, d
         return _run(_numpy_loop, kind, params, plants, act, waves, y0, setpoints, sp_table, dt,
                     n_steps, every, store, out_psi, trace)
     n_lanes = min(LANES, n_ships)
-    return _run(_compiled(int(kind)), kind, params, plants, act, waves, y0, setpoints,
+    parallel = n_ships > LANES and numba_threads() > 1  # one block: nothing to share out
+    return _run(_compiled(int(kind), parallel), kind, params, plants, act, waves, y0, setpoints,
                 sp_table, dt, n_steps, every, store, out_psi, trace, n_lanes)
 
 

@@ -188,16 +188,19 @@ def draw(folder, data: dict | None = None, name: str = "wave_load_sources.png") 
     styles = {"strip": ("C0", "-"), "veres": ("C1", "-"), "veres_midship": ("C1", "--"),
               "bem": ("C3", "-"), "bem_fk": ("C3", ":")}
     heads = list(data["rao_amplitude"])
-    fig, axes = plt.subplots(1, len(heads) + 1, figsize=(4.0 * (len(heads) + 1), 3.8),
-                             constrained_layout=True)
+    fig, axes = plt.subplots(1, len(heads) + 1, figsize=(4.0 * (len(heads) + 1), 4.3),
+                             layout="constrained")
     w = data["frequency_rad_s"]
     for ax, h in zip(axes, heads, strict=False):
         for s in data["sources"]:
             c, ls = styles.get(s, ("k", "-"))
             ax.plot(w, data["rao_amplitude"][h][s] / 1e6, color=c, ls=ls,
                     label=data["labels"][s])
+        title = f"yaw moment RAO, beta = {h:g} deg"
+        if h % 180 == 0:  # head and following seas: zero by symmetry, any value is noise
+            title += "\n(zero by symmetry: numerical noise)"
         ax.set(xlabel="wave frequency [rad/s]", ylabel="|N| per m of wave [MN m/m]",
-               title=f"yaw moment RAO, beta = {h:g} deg")
+               title=title)
         ax.grid(alpha=0.3)
     ax = axes[-1]
     hh = data["headings_deg"]
@@ -212,7 +215,8 @@ def draw(folder, data: dict | None = None, name: str = "wave_load_sources.png") 
            title="RMS at the paper sea")
     ax.set_xticks(np.arange(0, 181, 45))
     ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7)
+    handles, labels = ax.get_legend_handles_labels()  # one legend, below the panels
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8)
     fig.suptitle(data["sea"], fontsize=9)
     out = Path(folder) / name
     fig.savefig(out, dpi=110)

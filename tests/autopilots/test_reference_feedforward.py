@@ -154,3 +154,16 @@ def test_an_autopilot_written_before_the_reference_still_keeps_course(model):
     assert schedule.psi[-1] == pytest.approx(10 * DEG, abs=1 * DEG)
     with pytest.raises(ValueError, match="OldPD.command takes no reference rate"):
         simulate(model, OldPD(), duration=5.0, setpoint=setpoint)
+
+
+def test_a_scalar_only_schedule_runs_on_every_engine(model):
+    """A plain schedule that takes scalars only (``if t >= ...``) is evaluated time by time
+    by every engine, the 4-DOF loop's logged signals included."""
+    def step(t):
+        return 0.1 if t >= 2.0 else 0.0
+
+    for res in (simulate(model, SlidingModeAutopilot(model), duration=6.0, setpoint=step),
+                simulate_truth(FourDofVessel(), SlidingModeAutopilot(model), duration=6.0,
+                               setpoint=step)):
+        psi_d = res.signals["psi_d"]
+        assert psi_d[0] == 0.0 and psi_d[-1] == 0.1

@@ -149,34 +149,39 @@ def step_counts(duration: float, dt: float, output_dt: float | None) -> tuple[in
     return n_steps, every
 
 
-def reference_functions(setpoint: Callable):
-    """The heading, turn-rate and turn-acceleration functions of a setpoint schedule.
+def reference_samples(setpoint, t):
+    """The heading reference ``(psi_d, r_d, rdot_d)`` of a setpoint at the times ``t``.
 
-    A schedule is a callable ``psi_d(t)``, rad; one that also has ``rate(t)`` (rad/s)
-    and ``acceleration(t)`` (rad/s^2) methods (all three taking scalar or array times),
-    as a course-changing reference
-    (:class:`~coursekeeper.autopilots.reference_model.ReferenceSetpoint`) has, is a
-    *reference* whose rate and acceleration the autopilots feed forward; a plain
-    schedule has zero rate and acceleration (the autopilots track its heading only).
+    A setpoint is a number (course keeping: zero rate and acceleration), a schedule
+    ``psi_d(t)`` (a callable, evaluated time by time: it may take scalars only; zero
+    rate and acceleration, the autopilots track its heading only), or a *reference*: a
+    callable that also has ``rate(t)`` and ``acceleration(t)`` methods, all three taking
+    arrays of times, as a course-changing reference
+    (:class:`~coursekeeper.autopilots.reference_model.ReferenceSetpoint`) has; its rate
+    and acceleration the autopilots feed forward.
 
     Parameters
     ----------
-    setpoint : callable
-        ``psi_d(t)``, rad, of the time ``t``, s.
+    setpoint : float or callable
+        Heading setpoint, rad, or a schedule or reference of the time, s.
+    t : float or array_like
+        Times, s.
 
     Returns
     -------
-    tuple of callable
-        ``(psi_d, r_d, rdot_d)`` of ``t``.
+    tuple of ndarray
+        ``psi_d`` (rad), ``r_d`` (rad/s) and ``rdot_d`` (rad/s^2), each of the shape of
+        ``t``.
     """
+    t = np.asarray(t, dtype=float)
+    if not callable(setpoint):
+        return np.full(t.shape, float(setpoint)), np.zeros(t.shape), np.zeros(t.shape)
     rate, acceleration = getattr(setpoint, "rate", None), getattr(setpoint, "acceleration", None)
     if callable(rate) and callable(acceleration):
-        return setpoint, rate, acceleration
-    return setpoint, _zero, _zero
-
-
-def _zero(t):
-    return 0.0 * np.asarray(t, dtype=float)
+        return tuple(np.broadcast_to(np.asarray(f(t), dtype=float), t.shape).copy()
+                     for f in (setpoint, rate, acceleration))
+    psi_d = np.array([setpoint(ti) for ti in t.ravel().tolist()], dtype=float).reshape(t.shape)
+    return psi_d, np.zeros(t.shape), np.zeros(t.shape)
 
 
 def setpoint_table(setpoint: Callable, dt: float, n_steps: int) -> np.ndarray:
@@ -184,14 +189,14 @@ def setpoint_table(setpoint: Callable, dt: float, n_steps: int) -> np.ndarray:
 
     Columns 0-2 hold the heading ``psi_d`` (rad), 3-5 the turn rate ``r_d`` (rad/s) and
     6-8 the turn acceleration ``rdot_d`` (rad/s^2) at the three times (zero rate and
-    acceleration for a plain schedule, see :func:`reference_functions`). Row ``n_steps``
+    acceleration for a plain schedule, see :func:`reference_samples`). Row ``n_steps``
     holds the values at ``n_steps dt`` in columns 0, 3 and 6 (the final sample).
 
     Parameters
     ----------
     setpoint : callable
         Heading setpoint ``psi_d(t)``, rad, of the time ``t``, s (scalar), or a reference
-        with ``rate`` and ``acceleration`` (:func:`reference_functions`).
+        with ``rate`` and ``acceleration`` (:func:`reference_samples`).
     dt : float
         Integration step, s.
     n_steps : int
@@ -203,19 +208,12 @@ def setpoint_table(setpoint: Callable, dt: float, n_steps: int) -> np.ndarray:
         Reference heading, rate and acceleration (rad, rad/s, rad/s^2).
     """
     table = np.empty((n_steps + 1, 9))
-    functions = reference_functions(setpoint)
-    vectorised = functions[1] is not _zero  # a reference's functions take arrays of times
     t = np.arange(n_steps) * dt
-    for column, f in enumerate(functions):
-        c = 3 * column
-        if vectorised:
-            for q, times in enumerate((t, t + 0.5 * dt, t + dt)):
-                table[:n_steps, c + q] = f(times)
-        else:  # a plain schedule may take scalars only
-            for k in range(n_steps):
-                tk = k * dt
-                table[k, c:c + 3] = f(tk), f(tk + 0.5 * dt), f(tk + dt)
-        table[n_steps, c:c + 3] = f(n_steps * dt)
+    for q, times in enumerate((t, t + 0.5 * dt, t + dt)):
+        for column, values in enumerate(reference_samples(setpoint, times)):
+            table[:n_steps, 3 * column + q] = values
+    for column, value in enumerate(reference_samples(setpoint, n_steps * dt)):
+        table[n_steps, 3 * column:3 * column + 3] = value
     if not np.all(np.isfinite(table)):
         raise InputError("setpoint must be finite at every time")
     return table
@@ -804,7 +802,7 @@ def simulate_batch(
     setpoints : float, array of shape (ships,), or callable
         Heading setpoint of each ship, rad, or one schedule ``psi_d(t)`` for all (a
         course-changing reference with ``rate`` and ``acceleration`` is fed forward,
-        :func:`reference_functions`).
+        :func:`reference_samples`).
     psi0, r0 : float or array of shape (ships,)
         Initial heading (rad) and yaw rate (rad/s).
     output : {'metrics', 'timeseries'}
@@ -892,6 +890,6 @@ def cpu_count() -> int:
 __all__ = ["ACCUMULATORS", "BASE_METRICS", "BACKENDS", "KIND_SIGNALS", "LANES", "N_ACT", "N_PLANT",
            "N_ROWS", "OUTPUTS", "R_D0", "R_D1", "R_DH", "R_P", "R_PL", "R_PREV", "R_SP", "R_SUMS",
            "R_Y", "USE_NUMBA", "WAVE_PAD", "BatchResult", "cpu_count", "numba_enabled",
-           "numba_threads", "reference_functions", "resolve_backend", "run_engine",
+           "numba_threads", "reference_samples", "resolve_backend", "run_engine",
            "setpoint_table", "simulate_batch",
            "step_counts"]

@@ -30,7 +30,7 @@ import numpy as np
 
 from coursekeeper.autopilots.base import KIND_ASMC_NDO, KIND_NDO, Autopilot
 from coursekeeper.engine.batch import (
-    reference_functions,
+    reference_samples,
     run_engine,
     setpoint_table,
     step_counts,
@@ -92,12 +92,11 @@ class _ClosedLoop:
 
 
 def _reference_function(setpoint) -> Callable:
-    """``ref(t) = (psi_d, r_d, rdot_d)`` of a constant, a schedule or a reference."""
-    if callable(setpoint):
-        functions = reference_functions(setpoint)
-        return lambda t: tuple(float(f(t)) for f in functions)
-    value = finite("setpoint", setpoint)
-    return lambda t: (value, 0.0, 0.0)
+    """``ref(t) = (psi_d, r_d, rdot_d)`` of a constant, a schedule or a reference, floats."""
+    if not callable(setpoint):
+        value = finite("setpoint", setpoint)
+        return lambda t: (value, 0.0, 0.0)
+    return lambda t: tuple(float(v) for v in reference_samples(setpoint, t))
 
 
 def simulate(
@@ -177,7 +176,7 @@ def simulate(
     t_out = np.arange(0, n_steps + 1, every) * dt
     if heading_trace is None:
         heading_trace = callable(setpoint) or ref_of_t(0.0)[0] != y0[0, 1]
-    grid = StepSamples(lambda t, y, d: _signals(loop, t, y, d, setpoint, ref_of_t), loop.n,
+    grid = StepSamples(lambda t, y, d: _signals(loop, t, y, d, setpoint), loop.n,
                        actuator.max_angle, dt, n_steps, bool(heading_trace))
 
     if integrator == "rk4" and autopilot.kernel_kind is not None:
@@ -189,7 +188,7 @@ def simulate(
         y_out, d_out = _integrate_solve_ivp(loop, y0, load, ref_of_t, t_out, rtol, atol, method,
                                             grid)
 
-    signals = _signals(loop, t_out, y_out[0], d_out[0], setpoint, ref_of_t)
+    signals = _signals(loop, t_out, y_out[0], d_out[0], setpoint)
     info = {
         "integrator": integrator,
         "dt": dt,
@@ -284,14 +283,10 @@ def _integrate_solve_ivp(loop, y0, load, ref_of_t, t_out, rtol, atol, method, gr
     return y_out, load(t_out)[None]
 
 
-def _signals(loop: _ClosedLoop, t, y, d, setpoint, ref_of_t) -> dict:
+def _signals(loop: _ClosedLoop, t, y, d, setpoint) -> dict:
     """Derive every logged signal from the stored states (vectorised over time)."""
     r, psi, xc = loop.split(y)
-    if callable(setpoint):  # a schedule is only known sample by sample
-        samples = np.array([ref_of_t(ti) for ti in t], dtype=float).reshape(len(t), 3)
-        ref = tuple(samples[:, c] for c in range(3))
-    else:
-        ref = tuple(np.full(t.shape, value) for value in ref_of_t(0.0))
+    ref = reference_samples(setpoint, t)
     cmd = np.asarray(loop.autopilot.command(t, xc, psi, r, *ref), dtype=float)
     return loop_signals(psi, r, ref[0], cmd, loop.applied_rudder(y, cmd), d,
                         loop.autopilot.diagnostics(t, xc, psi, r, *ref))

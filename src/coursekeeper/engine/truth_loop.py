@@ -265,7 +265,7 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
         Run length, RK4 step and output interval, s.
     setpoint : float or callable
         Heading setpoint, rad, or a schedule ``psi_d(t)``; a course-changing reference
-        (with ``rate`` and ``acceleration``, :func:`~coursekeeper.engine.batch.reference_functions`)
+        (with ``rate`` and ``acceleration``, :func:`~coursekeeper.engine.batch.reference_samples`)
         is fed forward as on the 1-DOF plant.
     psi0 : float
         Initial heading, rad.
@@ -286,7 +286,7 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
         With the signals of :func:`coursekeeper.engine.simulate.simulate` plus ``u``, ``v``
         (m/s), ``p`` (rad/s) and ``phi`` (rad).
     """
-    from coursekeeper.engine.batch import reference_functions, step_counts
+    from coursekeeper.engine.batch import reference_samples, step_counts
     from coursekeeper.ship.actuator import RudderActuator
     from coursekeeper.waves.wave_load import WaveLoad, stack_loads
 
@@ -302,16 +302,11 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
     lag = 1 if actuator.has_dynamics else 0
     y = np.concatenate([initial_state(model, psi0), np.zeros(lag), autopilot.initial_state()])
     i_xc = 8 + lag
-    if callable(setpoint):
-        functions = reference_functions(setpoint)
+    if not callable(setpoint):
+        setpoint = finite("setpoint", setpoint)
 
-        def ref_of_t(t):
-            return tuple(np.asarray(f(t), dtype=float) for f in functions)
-    else:
-        constant = (finite("setpoint", setpoint), 0.0, 0.0)
-
-        def ref_of_t(t):
-            return tuple(np.full(np.shape(t), value) for value in constant)
+    def ref_of_t(t):
+        return reference_samples(setpoint, t)
 
     def waves(t):
         return np.array([sway(t), roll(t), yaw(t)])

@@ -339,15 +339,18 @@ does: its settings are checked against the step, so each controller's first run 
 is built and checked alone)."""
 
 
+def _design(run: dict, plant):
+    """The run's design model: the plant's eq 9 with the run's design-error factors."""
+    return plant.scaled(*(run[f"design_a{j}_factor"] for j in range(1, 5)))
+
+
 def _build_run(campaign: dict, run: dict):
     """Configuration, scenario and autopilot of one run (SI objects), built alone."""
     from coursekeeper.apps.config import build_scenario, make_autopilot
 
     config = run_config(campaign, run)
     scenario = build_scenario(merge(config, {"simulation": {"controllers": ["smc"]}}))
-    f = [run[f"design_a{j}_factor"] for j in range(1, 5)]
-    design = scenario.plant.scaled(*f)  # the controller's model, with its errors
-    autopilot = make_autopilot(run["controller"], config, design)
+    autopilot = make_autopilot(run["controller"], config, _design(run, scenario.plant))
     return config, scenario, autopilot
 
 
@@ -394,11 +397,11 @@ class _RunBuilder:
         scenario = replace(shape, components=components, load=own(shape.load),
                            truth_loads=None if shape.truth_loads is None else
                            {k: own(v) for k, v in shape.truth_loads.items()})
-        f = tuple(run[f"design_a{j}_factor"] for j in range(1, 5))
-        law = (key, run["controller"], f)  # the simulators never touch its real-time memory
+        factors = tuple(run[f"design_a{j}_factor"] for j in range(1, 5))
+        law = (key, run["controller"], factors)  # simulators never touch its real-time memory
         if law not in self._autopilots:
             self._autopilots[law] = make_autopilot(run["controller"], config,
-                                                   scenario.plant.scaled(*f))
+                                                   _design(run, scenario.plant))
         return config, scenario, self._autopilots[law]
 
 

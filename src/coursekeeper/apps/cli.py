@@ -306,9 +306,22 @@ def _config_from_args(args, skip=()) -> dict:
             overrides.setdefault(section, {})[key] = value
     if getattr(args, "controllers", None) is not None:
         overrides.setdefault("simulation", {})["controllers"] = args.controllers
-    if set(overrides.get("reference_model", {})) - {"enabled"}:  # --turn-rate, --turn-radius
-        overrides["reference_model"].setdefault("enabled", True)  # imply --reference-model
+    reference = _reference_overrides(args)
+    if reference:
+        overrides["reference_model"] = reference
     return validate(merge(config, overrides))
+
+
+def _reference_overrides(args) -> dict:
+    """The ``[reference_model]`` keys of ``--reference-model``, ``--turn-rate`` and
+    ``--turn-radius`` (any of them absent from ``args``: none); a turn option implies
+    ``--reference-model``."""
+    out = {OPTION_KEYS[dest][1]: getattr(args, dest)
+           for dest in ("reference_model", "turn_rate", "turn_radius")
+           if getattr(args, dest, None) is not None}
+    if set(out) - {"enabled"}:
+        out.setdefault("enabled", True)
+    return out
 
 
 def _option_names(problems):
@@ -610,11 +623,7 @@ def _cmd_autopilot(args, say):
     config = validate(load_config(args.config) if args.config else default_config())
     if args.wave_filter:
         config = validate(merge(config, {"wave_filter": {"enabled": True}}))
-    reference = {key: value for key, value in (
-        ("enabled", args.reference_model), ("max_rate_deg_s", args.turn_rate),
-        ("turn_radius_m", args.turn_radius)) if value is not None}
-    if set(reference) - {"enabled"}:
-        reference.setdefault("enabled", True)  # --turn-rate / --turn-radius imply it
+    reference = _reference_overrides(args)
     if reference:
         config = validate(merge(config, {"reference_model": reference}))
     if args.controller not in CONTROLLER_NAMES:

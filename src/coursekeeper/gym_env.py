@@ -84,7 +84,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector.utils import batch_space
 
 from coursekeeper.autopilots.wave_filter import WaveFilter
-from coursekeeper.engine.closed_loop import ACT_DYN, ACT_MAX
+from coursekeeper.engine.closed_loop import ACT_DYN, ACT_MAX, RESYNC_EVERY
 from coursekeeper.engine.stepper import ENGINES, HeldRudderFleet, HeldRudderShip
 from coursekeeper.numerics.jit import numba_available
 from coursekeeper.ship.actuator import RudderActuator
@@ -398,8 +398,8 @@ class CourseKeepingEnv(gym.Env):
             self._template = self._loads_of(realise(self.sea, np.random.default_rng(0)))
         t = self._template
         if isinstance(t, WaveLoad):
-            return WaveLoad(t.omega_e, t.cos_amp, t.sin_amp, phase)
-        return {k: WaveLoad(w.omega_e, w.cos_amp, w.sin_amp, phase) for k, w in t.items()}
+            return t.with_phases(phase)
+        return {k: w.with_phases(phase) for k, w in t.items()}
 
     def _loads_of(self, components):
         """The plant's wave loads of one sea realisation (yaw moment, or the truth's three)."""
@@ -561,21 +561,78 @@ def _fleet_orders(actions, max_angle, order):
     return True
 
 
-_OBSERVE: dict = {}
+# the vector step's settings, packed into one float and one int array (one argument each)
+S_MAX_ORDER, S_DT, S_MAX_ANGLE, S_DYN, S_WEIGHT, S_CONTROL_DT, S_REWARD_SCALE, S_SCALE = range(8)
+N_STEP_SETTINGS = S_SCALE + 3
+I_N_SUB, I_STEP0, I_RESYNC, I_R, I_PSI, I_DELTA, I_MAX_STEPS = range(7)
 
 
-def _compiled_observe():
-    """:func:`_fleet_observe` and :func:`_fleet_orders` compiled (cached on disk)."""
-    if "fn" not in _OBSERVE:
+def _after_advance(state, order, loads, setpoints, steps, real, ints, obs, rewards, truncated,
+                   info):
+    """The step's outputs after the fleet moved (compiled): the number truncated.
+
+    Observations and rewards (:func:`_fleet_observe`), each ship's step count plus one
+    and its truncation flag, and the infos' rows ``psi, psi_d, d, delta_cmd`` into
+    ``info`` (4, ships).
+    """
+    _OBSERVE_C(state, order, ints[I_R], ints[I_PSI], ints[I_DELTA], real[S_MAX_ANGLE],
+               real[S_DYN], setpoints, real[S_WEIGHT], real[S_CONTROL_DT],
+               real[S_REWARD_SCALE], real[S_SCALE:], obs, rewards)
+    count = 0
+    yaw = loads.shape[0] - 1
+    for i in range(state.shape[0]):
+        steps[i] += 1
+        truncated[i] = steps[i] >= ints[I_MAX_STEPS]
+        count += truncated[i]
+        info[0, i] = state[i, ints[I_PSI]]
+        info[1, i] = setpoints[i]
+        info[2, i] = loads[yaw, i]
+        info[3, i] = order[i]
+    return count
+
+
+def _vector_step_1dof(actions, plant_a, act_a, order, state, tab, par, loads, setpoints, steps,
+                      real, ints, obs, rewards, truncated, info):
+    """One vector step of eq 9's fleet in one compiled call: -1 if an action is not
+    finite (nothing moved), else the number of ships truncated (:func:`_after_advance`)."""
+    if not _ORDERS_C(actions, real[S_MAX_ORDER], order):
+        return -1
+    _ADVANCE_1DOF(plant_a, act_a, order, state, tab, par, loads, ints[I_N_SUB], ints[I_STEP0],
+                  ints[I_RESYNC], real[S_DT])
+    return _AFTER_C(state, order, loads, setpoints, steps, real, ints, obs, rewards,
+                    truncated, info)
+
+
+def _vector_step_4dof(actions, plant_a, act_a, order, state, tab, par, loads, setpoints, steps,
+                      real, ints, obs, rewards, truncated, info):
+    """:func:`_vector_step_1dof` for the truth model's fleet."""
+    if not _ORDERS_C(actions, real[S_MAX_ORDER], order):
+        return -1
+    _ADVANCE_4DOF(plant_a, act_a, order, state, tab, par, loads, ints[I_N_SUB], ints[I_STEP0],
+                  ints[I_RESYNC], real[S_DT])
+    return _AFTER_C(state, order, loads, setpoints, steps, real, ints, obs, rewards,
+                    truncated, info)
+
+
+_COMPILED_STEPS: dict = {}
+
+
+def _compiled_step(truth: bool):
+    """The vector step of a plant compiled (cached on disk): its parts are compiled first
+    and bound to the module names its source calls."""
+    if truth not in _COMPILED_STEPS:
+        from coursekeeper.engine.stepper import fleet_loop
         from coursekeeper.numerics import jit
 
-        _OBSERVE["fn"] = jit.njit(_fleet_observe, fastmath=False)
-        _OBSERVE["orders"] = jit.njit(_fleet_orders, fastmath=False)
-    return _OBSERVE["fn"]
-
-
-def _orders(actions, max_angle, order):
-    return _OBSERVE["orders"](np.ascontiguousarray(actions), max_angle, order)
+        names = globals()
+        if "_OBSERVE_C" not in names:
+            names["_OBSERVE_C"] = jit.njit(_fleet_observe, fastmath=False)
+            names["_ORDERS_C"] = jit.njit(_fleet_orders, fastmath=False)
+            names["_AFTER_C"] = jit.njit(_after_advance, fastmath=False)
+        names["_ADVANCE_4DOF" if truth else "_ADVANCE_1DOF"] = fleet_loop(truth)
+        fn = _vector_step_4dof if truth else _vector_step_1dof
+        _COMPILED_STEPS[truth] = jit.njit(fn, fastmath=False)
+    return _COMPILED_STEPS[truth]
 
 
 class CourseKeepingVectorEnv(gym.vector.VectorEnv):
@@ -630,12 +687,21 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         """The :class:`~coursekeeper.engine.stepper.HeldRudderFleet` of the current episodes."""
         self._rngs = None
         env = self.env
+        # one compiled call per step where observations need no Python (no noise, no filter)
         self._fast = (None if env.engine != "numba" or env.heading_noise or env.rate_noise
-                      or env.wave_filter is not None else _compiled_observe())
-        self._scale = np.zeros(3) if env.obs_scale is None else env.obs_scale.copy()
-        self._max_angle = float(env.actuator.kernel_params()[ACT_MAX])
+                      or env.wave_filter is not None
+                      else _compiled_step(isinstance(env.plant, FourDofVessel)))
         self._max_order = float(env.actuator.max_angle)
-        self._dyn = float(env.actuator.kernel_params()[ACT_DYN])
+        real = np.zeros(N_STEP_SETTINGS)
+        real[[S_MAX_ORDER, S_DT, S_MAX_ANGLE, S_DYN, S_WEIGHT, S_CONTROL_DT, S_REWARD_SCALE]] = (
+            self._max_order, env.dt, env.actuator.kernel_params()[ACT_MAX],
+            env.actuator.kernel_params()[ACT_DYN], env.rudder_weight, env.control_dt,
+            env.reward_scale)
+        if env.obs_scale is not None:
+            real[S_SCALE:] = env.obs_scale
+        self._real = real
+        self._ints = np.zeros(7, dtype=np.int64)
+        self._info_rows = None  # the infos of the last compiled step, (4, ships)
 
     def reset(self, *, seed=None, options: dict | None = None):
         """Start every environment; returns ``(observations, infos)``.
@@ -668,8 +734,15 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         self.fleet = HeldRudderFleet(self.env.plant, [d[2] for d in drawn], self.env.actuator,
                                      dt=self.env.dt, psi0=[d[1] for d in drawn],
                                      engine=self.env.engine)
-        self._steps = np.zeros(self.num_envs, dtype=int)
+        self._steps = np.zeros(self.num_envs, dtype=np.int64)
         self._restart = np.zeros(self.num_envs, dtype=bool)
+        self._restart_pending = False
+        self._info_rows = None
+        if self._fast is not None:
+            self._loop_args = self.fleet.loop_arguments()
+            f = self.fleet
+            self._ints[[I_N_SUB, I_RESYNC, I_R, I_PSI, I_DELTA, I_MAX_STEPS]] = (
+                self.env._n_sub, RESYNC_EVERY, f.i_r, f.i_psi, f.i_delta, self.env.max_steps)
         if self.env.wave_filter is not None:  # fresh filters: each ship's own memory
             self._filters = [copy.deepcopy(self.env.wave_filter) for _ in range(self.num_envs)]
             for f in self._filters:  # each its own copy (its class and settings), fresh
@@ -686,8 +759,11 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         """
         obs, rewards, truncated, final = self._advance(actions, infos=True)
         terminated = np.zeros(self.num_envs, dtype=bool)
+        rows = self._info_rows
+        infos = self._infos() if rows is None else {"psi": rows[0], "psi_d": rows[1],
+                                                    "d": rows[2], "delta_cmd": rows[3]}
         if final is None:
-            return obs, rewards, terminated, truncated, self._infos()
+            return obs, rewards, terminated, truncated, infos
         final_obs, final_info = final
         infos = self._infos()
         infos["final_obs"], infos["_final_obs"] = final_obs, truncated.copy()
@@ -703,14 +779,14 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         """
         if self.fleet is None:
             raise RuntimeError("call reset() before step()")
+        self._info_rows = None
+        if self._fast is not None and not self._restart_pending:
+            return self._advance_compiled(actions, infos)
         a = np.asarray(actions, dtype=float).reshape(self.num_envs, -1)
         fleet = self.fleet
-        if a.shape[1] != 1 or not (
-                _orders(a[:, 0], self._max_order, fleet.order) if self._fast is not None
-                else np.all(np.isfinite(a))):
+        if a.shape[1] != 1 or not np.all(np.isfinite(a)):
             raise InputError(f"actions must be {self.num_envs} finite numbers, got {actions!r}")
-        if self._fast is None:
-            fleet.order[:] = np.minimum(np.maximum(a[:, 0], -1.0), 1.0) * self._max_order
+        fleet.order[:] = np.minimum(np.maximum(a[:, 0], -1.0), 1.0) * self._max_order
         fleet.advance_steps(self.env._n_sub)
         restarted = self._restart
         if restarted.any():  # NEXT_STEP autoreset: a new episode, no reward
@@ -723,12 +799,47 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         truncated = self._steps >= self.env.max_steps
         if restarted.any():
             truncated &= ~restarted
+        return self._autoreset(obs, rewards, truncated, infos)
+
+    def _advance_compiled(self, actions, infos: bool):
+        """:meth:`_advance` in one compiled call (:func:`_vector_step_1dof`), when no
+        ship restarts in this step."""
+        n = self.num_envs
+        a = actions
+        if (type(a) is not np.ndarray or a.dtype != np.float64 or a.ndim != 2
+                or not a.flags.c_contiguous):
+            a = np.ascontiguousarray(actions, dtype=float)
+            if a.size != n or a.shape[0] != n:
+                raise InputError(f"actions must be {n} finite numbers, got {actions!r}")
+        if a.shape != (n, 1):
+            a = a.reshape(n, -1)
+            if a.shape[1] != 1:
+                raise InputError(f"actions must be {n} finite numbers, got {actions!r}")
+        fleet = self.fleet
+        self._ints[I_STEP0] = fleet.steps_taken
+        obs, rewards = np.empty((n, 3)), np.empty(n)
+        truncated, rows = np.empty(n, dtype=bool), np.empty((4, n))
+        count = self._fast(a[:, 0], *self._loop_args, self.setpoints, self._steps, self._real,
+                           self._ints, obs, rewards, truncated, rows)
+        if count < 0:
+            raise InputError(f"actions must be {n} finite numbers, got {actions!r}")
+        fleet.record_steps(self.env._n_sub)
+        self._info_rows = rows
+        if count == 0:
+            return obs, rewards, truncated, None
+        return self._autoreset(obs, rewards, truncated, infos)
+
+    def _autoreset(self, obs, rewards, truncated, infos: bool):
+        """The step's autoreset: flag the truncated ships (``NEXT_STEP``) or restart them
+        now (``SAME_STEP``); returns :meth:`_advance`'s tuple."""
         if self.autoreset_mode == gym.vector.AutoresetMode.NEXT_STEP:
-            self._restart = truncated
-            return obs, rewards, truncated.copy(), None
+            self._restart = truncated.copy()
+            self._restart_pending = bool(self._restart.any())
+            return obs, rewards, truncated, None
         if not truncated.any():
             return obs, rewards, truncated, None
         # SAME_STEP autoreset: the new episode's first observation
+        self._info_rows = None
         done = np.flatnonzero(truncated)
         final_obs = np.zeros_like(obs)
         final_obs[done] = obs[done]
@@ -739,12 +850,12 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
 
     def _restart_ships(self, ships):
         """New episodes for ``ships`` (indices), drawn from their generators."""
-        for i in ships:
-            setpoint, psi0, load = self.env._draw_episode(self._rngs[i], None)
-            self.fleet.restart(i, load, psi0=psi0)
-            self.setpoints[i] = setpoint
-            self._steps[i] = 0
-            if self._filters is not None:
+        drawn = [self.env._draw_episode(self._rngs[i], None) for i in ships]
+        self.fleet.restart_ships(ships, [d[2] for d in drawn], psi0=[d[1] for d in drawn])
+        self.setpoints[ships] = [d[0] for d in drawn]
+        self._steps[ships] = 0
+        if self._filters is not None:
+            for i in ships:
                 self._filters[i].reset()
 
     def _observe_all(self, reward: bool = False, ships=None):
@@ -757,9 +868,10 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         f, env = self.fleet, self.env
         if self._fast is not None and ships is None:
             obs, rewards = np.empty((self.num_envs, 3)), np.empty(self.num_envs)
-            self._fast(f.state, f.order, f.i_r, f.i_psi, f.i_delta, self._max_angle, self._dyn,
-                       self.setpoints, env.rudder_weight, env.control_dt, env.reward_scale,
-                       self._scale, obs, rewards)
+            real, ints = self._real, self._ints
+            _OBSERVE_C(f.state, f.order, f.i_r, f.i_psi, f.i_delta, real[S_MAX_ANGLE],
+                       real[S_DYN], self.setpoints, real[S_WEIGHT], real[S_CONTROL_DT],
+                       real[S_REWARD_SCALE], real[S_SCALE:], obs, rewards)
             return obs, (rewards if reward else None)
         rudder = f.rudder
         psi, r, setpoints = f.state[:, f.i_psi], f.state[:, f.i_r], self.setpoints

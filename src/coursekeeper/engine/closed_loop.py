@@ -594,8 +594,8 @@ class LoadPhasors:
 
         Parameters
         ----------
-        i : int
-            Ship (row) index.
+        i : int or ndarray of int
+            Ship (row) index, or several.
         t : float
             Time at which its phasors restart, s.
         """

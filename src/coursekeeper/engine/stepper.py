@@ -15,17 +15,19 @@ at its own instants and the ship moves in between under the last rudder order
   ``[u, v, p, r, phi, psi, x, y, delta]``,
 
 with the rudder machinery, integrated by fixed-step RK4 with the kernels of
-:mod:`coursekeeper.engine.closed_loop` and :mod:`coursekeeper.ship.truth` and every wave load
-advanced by its phase recurrence (:class:`~coursekeeper.engine.closed_loop.LoadPhasors`,
-resynchronised every :data:`~coursekeeper.engine.closed_loop.RESYNC_EVERY` steps).
+:mod:`coursekeeper.engine.closed_loop` and :mod:`coursekeeper.ship.truth`.
 :class:`HeldRudderShip` is a fleet of one with scalar attributes.
 
-Two engines run the same kernels: a numba-compiled loop over ships and substeps
+Two engines run the same plant kernels: a numba-compiled loop over ships and substeps
 (``engine="numba"``, the default when numba is installed; one call per
-:meth:`HeldRudderFleet.advance`, the wave phasors kept in the wave tables of the
-compiled loops, :data:`~coursekeeper.engine.closed_loop.WAVE_ROWS`), and numpy over
-ships (``engine="numpy"``, the reference, equal to rounding: the compiled loop fuses
-products and sums the wave components in another order).
+:meth:`HeldRudderFleet.advance`), which computes each ship's wave loads for the whole
+interval first, by the cosine recurrence in blocks of steps
+(:mod:`coursekeeper.engine.wave_blocks`), and numpy over ships (``engine="numpy"``,
+the reference), which advances them by the phase recurrence
+(:class:`~coursekeeper.engine.closed_loop.LoadPhasors`). Both re-evaluate the waves from
+the exact phases every :data:`~coursekeeper.engine.closed_loop.RESYNC_EVERY` steps and
+agree to rounding (the compiled loop also fuses products and sums the wave components
+in another order).
 
 Every ship's arithmetic is elementwise, so a ship computes the same numbers alone
 or in a fleet.
@@ -39,19 +41,21 @@ from coursekeeper.engine.closed_loop import (
     ACT_DYN,
     ACT_MAX,
     RESYNC_EVERY,
-    WAVE_ROWS,
     LoadPhasors,
     applied_rudder,
     machinery_rates,
     plant_rhs,
-    wave_table_advance,
-    wave_table_start,
+)
+from coursekeeper.engine.wave_blocks import (
+    COSINE_ROWS,
+    cosine_rows,
+    cosine_table_run,
 )
 from coursekeeper.numerics import jit as _jit
 from coursekeeper.numerics.jit import kernel
 from coursekeeper.numerics.rk4 import rk4_step
 from coursekeeper.ship.actuator import RudderActuator
-from coursekeeper.ship.steering import PLANT_PARAMS, SteeringModel
+from coursekeeper.ship.steering import PLANT_PARAMS, SteeringModel, yaw_acceleration_kernel
 from coursekeeper.ship.truth import (
     I_PSI,
     I_R,
@@ -80,7 +84,11 @@ def _channel(load, name: str):
 
 N_PLANT_PARAMS = len(PLANT_PARAMS)
 
-# --- the compiled loops (source in plain Python; built lazily by _compiled()) --------------
+LANE_PAD = 8
+"""Wave components of the compiled stepper's tables padded to a multiple of this (the
+doubles of a 512-bit vector), so that a pass over them has no scalar remainder."""
+
+# --- the compiled loops (source in plain Python; built lazily by fleet_loop()) --------------
 def _to_tuple(row, n):  # replaced by numba's to_fixed_tuple when compiling
     return tuple(row[:n])
 
@@ -106,16 +114,36 @@ def _rk4_1dof(r, psi, delta, cmd, d0, d_half, d1, q, act, dt):
             delta + w * (dl_1 + 2.0 * dl_2 + 2.0 * dl_3 + dl_4))
 
 
+@kernel
+def _rk4_1dof_held(r, psi, rudder, d0, d_half, d1, q, dt):
+    """:func:`_rk4_1dof` without machinery dynamics: the applied rudder (rad) is held.
+
+    The same numbers as :func:`_rk4_1dof` with the flag ``has_dynamics = 0`` (whose
+    machinery terms are then exact zeros), with the rudder saturated once per step.
+    """
+    h = 0.5 * dt
+    r_1 = yaw_acceleration_kernel(r, rudder, d0, q[0], q[1], q[2], q[3], q[4])  # eq 9
+    ra = r + h * r_1
+    r_2 = yaw_acceleration_kernel(ra, rudder, d_half, q[0], q[1], q[2], q[3], q[4])
+    rb = r + h * r_2
+    r_3 = yaw_acceleration_kernel(rb, rudder, d_half, q[0], q[1], q[2], q[3], q[4])
+    rc = r + dt * r_3
+    r_4 = yaw_acceleration_kernel(rc, rudder, d1, q[0], q[1], q[2], q[3], q[4])
+    w = dt / 6.0
+    return (r + w * (r_1 + 2.0 * r_2 + 2.0 * r_3 + r_4),
+            psi + w * (r + 2.0 * ra + 2.0 * rb + rc))
+
+
 def _fleet_1dof(plant_p, act_p, orders, state, tab, par, f, n_steps, step0, resync, dt):
     """``n_steps`` RK4 steps of eq 9 and the machinery for every ship (compiled).
 
-    ``state`` (ships, 3) ``[r, psi, delta]``, ``tab`` (1, ships, WAVE_ROWS, m) the wave
-    tables, ``par`` (1, ships, 4, m) the components (for the resynchronisation) and
-    ``f`` (1, ships) the wave moments now are updated in place; ``step0`` is the
-    number of steps taken before. The wave tables run first, ship by ship over the
-    ``n_steps`` (vectorised over components, the table kept in cache), then the plant
-    step by step over ships (vectorised over ships: every lane computes what a ship
-    alone would, bit for bit).
+    ``state`` (ships, 3) ``[r, psi, delta]``, ``tab`` (1, ships, COSINE_ROWS, m) the
+    cosine tables, ``par`` (1, ships, 4, m) the components (for the resynchronisation)
+    and ``f`` (1, ships) the wave moments now are updated in place; ``step0`` is the
+    number of steps taken before. The wave moments run first, ship by ship over the
+    ``n_steps`` (:func:`~coursekeeper.engine.wave_blocks.cosine_table_run`, blocks of
+    steps vectorised over components), then the plant step by step over ships
+    (vectorised over ships: every lane computes what a ship alone would, bit for bit).
     """
     q = _to_tuple(plant_p, N_PLANT_PARAMS)
     act = _to_tuple(act_p, 4)
@@ -123,24 +151,30 @@ def _fleet_1dof(plant_p, act_p, orders, state, tab, par, f, n_steps, step0, resy
     d_half = np.empty((n_steps, n))
     d_full = np.empty((n_steps + 1, n))  # wave moments at the step ends, now first
     for i in range(n):  # the waves, ship by ship (its table stays in cache)
-        table = tab[0, i]
         d_full[0, i] = f[0, i]
-        for k in range(n_steps):
-            d_half[k, i], d_full[k + 1, i] = wave_table_advance(table)
-            step = step0 + k + 1
-            if step % resync == 0:
-                d_full[k + 1, i] = wave_table_start(table, par[0, i, 0], par[0, i, 1],
-                                                    par[0, i, 2], par[0, i, 3], step * dt)
+        cosine_table_run(tab[0, i], par[0, i], d_half[:, i], d_full[:, i], n_steps, step0,
+                         resync, dt)
         f[0, i] = d_full[n_steps, i]
     r = np.empty(n)
     psi = np.empty(n)
     delta = np.empty(n)
     for i in range(n):
         r[i], psi[i], delta[i] = state[i, 0], state[i, 1], state[i, 2]
-    for k in range(n_steps):  # the plant, over ships
+    if act[ACT_DYN] == 0.0:  # no machinery dynamics: the saturated order is the rudder
         for i in range(n):
-            r[i], psi[i], delta[i] = _rk4_1dof(r[i], psi[i], delta[i], orders[i], d_full[k, i],
-                                               d_half[k, i], d_full[k + 1, i], q, act, dt)
+            delta[i] = applied_rudder(delta[i], orders[i], act)
+        for k in range(n_steps):
+            for i in range(n):
+                r[i], psi[i] = _rk4_1dof_held(r[i], psi[i], delta[i], d_full[k, i],
+                                              d_half[k, i], d_full[k + 1, i], q, dt)
+        for i in range(n):
+            delta[i] = state[i, 2]  # the machinery state, unchanged (its rate is zero)
+    else:
+        for k in range(n_steps):  # the plant, over ships
+            for i in range(n):
+                r[i], psi[i], delta[i] = _rk4_1dof(r[i], psi[i], delta[i], orders[i],
+                                                   d_full[k, i], d_half[k, i], d_full[k + 1, i],
+                                                   q, act, dt)
     for i in range(n):
         state[i, 0], state[i, 1], state[i, 2] = r[i], psi[i], delta[i]
 
@@ -179,46 +213,50 @@ def _fleet_4dof(plant_p, act_p, orders, state, tab, par, f, n_steps, step0, resy
     """``n_steps`` RK4 steps of the truth model and the machinery for every ship (compiled).
 
     As :func:`_fleet_1dof` with ``state`` (ships, 9) and the three channels (sway,
-    roll, yaw) in ``tab``, ``par`` and ``f``.
+    roll, yaw) in ``tab``, ``par`` and ``f``; ship by ship, its wave loads first.
     """
     q = _to_tuple(plant_p, N_TRUTH_PARAMS)
     act = _to_tuple(act_p, 4)
     h = 0.5 * dt
     w = dt / 6.0
-    f0 = np.zeros(3)
-    fh = np.zeros(3)
-    f1 = np.zeros(3)
+    d_half = np.empty((3, n_steps))
+    d_full = np.empty((3, n_steps + 1))
     for i in range(state.shape[0]):
         cmd = orders[i]
         y = _to_tuple(state[i], 9)
         for c in range(3):
-            f0[c] = f[c, i]
+            d_full[c, 0] = f[c, i]
+            cosine_table_run(tab[c, i], par[c, i], d_half[c], d_full[c], n_steps, step0,
+                             resync, dt)
+            f[c, i] = d_full[c, n_steps]
         for k in range(n_steps):
-            for c in range(3):
-                fh[c], f1[c] = wave_table_advance(tab[c, i])
-            k1 = _rates9(y, cmd, f0[0], f0[1], f0[2], q, act)
-            k2 = _rates9(_shift9(y, k1, h), cmd, fh[0], fh[1], fh[2], q, act)
-            k3 = _rates9(_shift9(y, k2, h), cmd, fh[0], fh[1], fh[2], q, act)
-            k4 = _rates9(_shift9(y, k3, dt), cmd, f1[0], f1[1], f1[2], q, act)
+            k1 = _rates9(y, cmd, d_full[0, k], d_full[1, k], d_full[2, k], q, act)
+            k2 = _rates9(_shift9(y, k1, h), cmd, d_half[0, k], d_half[1, k], d_half[2, k], q,
+                         act)
+            k3 = _rates9(_shift9(y, k2, h), cmd, d_half[0, k], d_half[1, k], d_half[2, k], q,
+                         act)
+            k4 = _rates9(_shift9(y, k3, dt), cmd, d_full[0, k + 1], d_full[1, k + 1],
+                         d_full[2, k + 1], q, act)
             y = _rk4_9(y, k1, k2, k3, k4, w)
-            step = step0 + k + 1
-            if step % resync == 0:
-                for c in range(3):
-                    f1[c] = wave_table_start(tab[c, i], par[c, i, 0], par[c, i, 1],
-                                             par[c, i, 2], par[c, i, 3], step * dt)
-            for c in range(3):
-                f0[c] = f1[c]
         for c in range(9):
             state[i, c] = y[c]
-        for c in range(3):
-            f[c, i] = f0[c]
 
 
 _COMPILED: dict = {}
 
 
-def _compiled(truth: bool):
-    """The compiled fleet loop of a plant (cached on disk)."""
+def fleet_loop(truth: bool):
+    """The compiled fleet loop of a plant (a numba dispatcher, cached on disk).
+
+    :func:`_fleet_4dof` for the truth model, else :func:`_fleet_1dof`, compiled for the
+    arrays of :meth:`HeldRudderFleet.loop_arguments`; compiled code that advances a
+    fleet itself (the vector environment's step) calls it.
+
+    Parameters
+    ----------
+    truth : bool
+        The truth model's loop (else eq 9's).
+    """
     if truth not in _COMPILED:
         numba = _jit.import_numba()
         from numba.np.unsafe.ndarray import to_fixed_tuple
@@ -229,8 +267,15 @@ def _compiled(truth: bool):
                            numba.int64)
         sig = (f1, f1, f1, f2, f4, f4, f2, i64, i64, i64, numba.float64)
         with _jit.inline_threshold():
-            _COMPILED[truth] = _jit.njit(fn, fastmath={"contract"}).compile(sig)
-    return _COMPILED[truth]
+            dispatcher = _jit.njit(fn, fastmath={"contract"})
+            _COMPILED[truth] = dispatcher, dispatcher.compile(sig)
+    return _COMPILED[truth][0]
+
+
+def _compiled(truth: bool):
+    """The compiled fleet loop's entry point for calls from Python (no type dispatch)."""
+    fleet_loop(truth)
+    return _COMPILED[truth][1]
 
 
 ENGINES = ("auto", "numba", "numpy")
@@ -300,29 +345,64 @@ class HeldRudderFleet:
         """The engine in use, ``'numba'`` or ``'numpy'``."""
         if self.engine == "numba":
             self._loop = _compiled(self.truth)
-            self._plant_a = np.ascontiguousarray(self._plant_p, dtype=float)
-            self._act_a = np.ascontiguousarray(self._act_p, dtype=float)
+            self._plant_a = np.array(self._plant_p, dtype=float)  # writable: one compiled type
+            self._act_a = np.array(self._act_p, dtype=float)
             m = max(w.omega_e.shape[1] for w in self._waves)
+            m = -(-m // LANE_PAD) * LANE_PAD  # zero padding: no scalar remainder per pass
             shape = (len(self._waves), self.n_ships)
-            self._tab = np.zeros(shape + (WAVE_ROWS, m))
+            self._tab = np.zeros(shape + (COSINE_ROWS, m))
             self._par = np.zeros(shape + (4, m))
             self._fc = np.zeros(shape)
-            for i in range(self.n_ships):
-                self._pack(i)
+            self._pack(np.arange(self.n_ships))
             self._f = list(self._fc)  # views: the compiled loop updates them in place
 
-    def _pack(self, i: int) -> None:
-        """Copy ship ``i``'s wave phasors and components into the compiled loop's tables."""
+    def _pack(self, ships) -> None:
+        """Copy ships' wave phasors and components into the compiled loop's tables.
+
+        Parameters
+        ----------
+        ships : int or ndarray of int
+            Ship index or indices.
+        """
         for c, w in enumerate(self._waves):
             m = w.omega_e.shape[1]
-            tab, par = self._tab[c, i], self._par[c, i]
-            tab[:] = 0.0
-            par[:] = 0.0
-            for row, a in enumerate((w.re, w.im, *w.half, *w.full)):
-                tab[row, :m] = a[i]
+            tab, par = self._tab[c], self._par[c]
+            tab[ships] = 0.0
+            par[ships] = 0.0
+            rows = cosine_rows(w.re[ships], w.im[ships], w.omega_e[ships], self.dt)
+            for row, a in enumerate(rows):
+                tab[ships, row, :m] = a
             for row, a in enumerate((w.omega_e, w.cos_amp, w.sin_amp, w.phase)):
-                par[row, :m] = a[i]
-            self._fc[c, i] = w.re[i].sum()
+                par[ships, row, :m] = a[ships]
+            self._fc[c, ships] = w.re[ships].sum(axis=-1)
+
+    def loop_arguments(self) -> tuple:
+        """The compiled loop's arrays ``(plant, actuator, orders, state, tables, components,
+        loads now)``, updated in place by :func:`fleet_loop` (``engine="numba"`` only).
+
+        For compiled front ends that call the loop themselves; they pass ``n``,
+        :attr:`steps_taken`, ``RESYNC_EVERY`` and ``dt`` after these and then
+        :meth:`record_steps` the ``n`` steps.
+        """
+        if self.engine != "numba":
+            raise RuntimeError("loop_arguments() needs engine='numba'")
+        return (self._plant_a, self._act_a, self.order, self.state, self._tab, self._par,
+                self._fc)
+
+    @property
+    def steps_taken(self) -> int:
+        """RK4 steps taken since the fleet started."""
+        return self._steps
+
+    def record_steps(self, n: int) -> None:
+        """Count ``n`` steps that a compiled front end took by :func:`fleet_loop`.
+
+        Parameters
+        ----------
+        n : int
+            Steps taken, >= 0.
+        """
+        self._steps += n
 
     def _column(self, name, value) -> np.ndarray:
         a = np.asarray(value, dtype=float).ravel()
@@ -409,24 +489,54 @@ class HeldRudderFleet:
         r0 : float, optional
             Initial yaw rate, rad/s.
         """
-        parts = [_channel(load, c) for c in CHANNELS] if self.truth else [load]
-        for w, part in zip(self._waves, parts, strict=True):
-            omega, cos_amp, sin_amp, phase = (a[0] for a in stack_loads([part]))
-            if omega.size > w.omega_e.shape[1]:
-                raise InputError(f"load has {omega.size} components, more than the fleet's "
-                                 f"{w.omega_e.shape[1]}")
-            m = omega.size
+        self.restart_ships([i], [load], psi0=psi0, r0=r0)
+
+    def restart_ships(self, ships, loads, *, psi0=0.0, r0=0.0):
+        """:meth:`restart` for several ships at once (numpy over them).
+
+        Parameters
+        ----------
+        ships : sequence of int
+            Ship indices, distinct.
+        loads : sequence
+            Their new seas, one entry per ship (as ``load`` of :meth:`restart`).
+        psi0, r0 : float or sequence of float, optional
+            Initial headings (rad) and yaw rates (rad/s): one for all, or one per ship.
+        """
+        ships = np.asarray(ships)
+        if (ships.ndim != 1 or not np.issubdtype(ships.dtype, np.integer)
+                or np.any((ships < 0) | (ships >= self.n_ships))
+                or np.unique(ships).size != ships.size):
+            raise InputError(f"ships must be distinct indices below {self.n_ships}, got {ships!r}")
+        loads = list(loads)
+        if len(loads) != ships.size:
+            raise InputError(f"loads must give one entry per ship ({ships.size}), got {len(loads)}")
+        starts = []
+        for name, value in (("psi0", psi0), ("r0", r0)):
+            a = np.asarray(value, dtype=float).ravel()
+            if a.size not in (1, ships.size) or not np.all(np.isfinite(a)):
+                raise InputError(f"{name} must be finite, one value or one per ship, got "
+                                 f"{value!r}")
+            starts.append(np.broadcast_to(a, ships.shape))
+        channels = ([[_channel(w, c) for w in loads] for c in CHANNELS] if self.truth
+                    else [loads])
+        for w, parts in zip(self._waves, channels, strict=True):
+            omega, cos_amp, sin_amp, phase = stack_loads(parts)
+            if omega.shape[1] > w.omega_e.shape[1]:
+                raise InputError(f"load has {omega.shape[1]} components, more than the "
+                                 f"fleet's {w.omega_e.shape[1]}")
+            m = omega.shape[1]
             for a, src in zip((w.omega_e, w.cos_amp, w.sin_amp, w.phase),
                               (omega, cos_amp, sin_amp, phase - omega * self.t), strict=True):
-                a[i] = 0.0
-                a[i, :m] = src
-            w.reset_row(i, self.t)
-        self.state[i, :-1] = self._start
-        self.state[i, -1] = 0.0
-        self.state[i, self.i_r], self.state[i, self.i_psi] = finite("r0", r0), finite("psi0", psi0)
-        self.order[i] = 0.0
+                a[ships] = 0.0
+                a[ships, :m] = src
+            w.reset_row(ships, self.t)
+        self.state[ships, :-1] = self._start
+        self.state[ships, -1] = 0.0
+        self.state[ships, self.i_psi], self.state[ships, self.i_r] = starts
+        self.order[ships] = 0.0
         if self.engine == "numba":
-            self._pack(i)
+            self._pack(ships)
         else:
             self._f = [w.value() for w in self._waves]
 
@@ -529,4 +639,4 @@ class HeldRudderShip(HeldRudderFleet):
         super().advance(finite("order", order), duration)
 
 
-__all__ = ["CHANNELS", "ENGINES", "HeldRudderFleet", "HeldRudderShip"]
+__all__ = ["CHANNELS", "ENGINES", "LANE_PAD", "HeldRudderFleet", "HeldRudderShip", "fleet_loop"]

@@ -45,12 +45,36 @@ class WaveLoad:
         arrays = {}
         for name in ("omega_e", "cos_amp", "sin_amp", "phase"):
             a = finite_array(f"WaveLoad.{name}", getattr(self, name), ndim=1)
-            a.setflags(write=False)
+            if a.flags.writeable:  # the caller's array stays theirs (and writable)
+                a = a.copy()
+                a.setflags(write=False)
             arrays[name] = a
             object.__setattr__(self, name, a)
         n = {a.shape for a in arrays.values()}
         if len(n) != 1:
             raise InputError(f"WaveLoad arrays must share one shape, got {sorted(n)}")
+
+    def with_phases(self, phase) -> "WaveLoad":
+        """The same components with other random phases (a new realisation of one sea).
+
+        Only ``phase`` is checked: the frequencies and amplitudes are this load's,
+        already checked and read-only, and are shared, not copied.
+
+        Parameters
+        ----------
+        phase : array_like, shape (n,)
+            Random phases ``eps_i``, rad (eq 12).
+        """
+        phase = finite_array("WaveLoad.phase", phase, ndim=1).copy()  # never the caller's array
+        if phase.shape != self.omega_e.shape:
+            raise InputError(f"WaveLoad.phase must have shape {self.omega_e.shape}, "
+                             f"got {phase.shape}")
+        phase.setflags(write=False)
+        load = object.__new__(WaveLoad)
+        for name in ("omega_e", "cos_amp", "sin_amp"):
+            object.__setattr__(load, name, getattr(self, name))
+        object.__setattr__(load, "phase", phase)
+        return load
 
     @property
     def n_components(self) -> int:

@@ -81,7 +81,8 @@ def against_commit(rev: str, num_envs: int = 64, rounds: int = 7) -> dict:
     """The vector environment now against ``gym_env.py`` of commit ``rev``, same process.
 
     That file (``git show rev:src/coursekeeper/gym_env.py``) is loaded as a module of its
-    own on today's package; both run two 1200-step episodes per round (the autoresets
+    own on today's package (so its front end runs on today's stepper: the ratio is the
+    front end's alone); both run two 1200-step episodes per round (the autoresets
     included) beside the pendulum ``SyncVectorEnv``, interleaved, best round kept.
     """
     import importlib.util
@@ -89,9 +90,6 @@ def against_commit(rev: str, num_envs: int = 64, rounds: int = 7) -> dict:
     import tempfile
     import warnings
     from pathlib import Path
-
-    import gymnasium
-    import numpy as np
 
     import coursekeeper.gym_env as now
 
@@ -106,6 +104,15 @@ def against_commit(rev: str, num_envs: int = 64, rounds: int = 7) -> dict:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # it registers the same id again
             spec.loader.exec_module(then)
+        rates = _against_rates(then, now, num_envs, rounds)  # its file must stay for numba
+    return _against_result(rev, rates)
+
+
+def _against_rates(then, now, num_envs, rounds):
+    """Best-round env-steps/s of the two vector environments and the pendulums."""
+    import gymnasium
+    import numpy as np
+
     cases = {"then": then.CourseKeepingVectorEnv(num_envs),
              "now": now.CourseKeepingVectorEnv(num_envs),
              "pendulum_sync_vector": gymnasium.make_vec("Pendulum-v1", num_envs=num_envs,
@@ -118,6 +125,11 @@ def against_commit(rev: str, num_envs: int = 64, rounds: int = 7) -> dict:
         for name, env in cases.items():
             n = 240 if name.startswith("pendulum") else 2400
             rates[name] = max(rates[name], _rate(lambda e=env: e.step(action), num_envs, n))
+    return rates
+
+
+def _against_result(rev, rates):
+    """:func:`against_commit`'s result from its rates."""
     return {"commit": rev, "rates": {k: round(v, 1) for k, v in rates.items()},
             "ratios": {"now_over_then": round(rates["now"] / rates["then"], 3),
                        "then_over_sync_vector": round(rates["then"]

@@ -548,16 +548,18 @@ def _fleet_observe(state, order, i_r, i_psi, i_delta, max_angle, dyn, setpoints,
 
 
 def _fleet_orders(actions, max_angle, order):
-    """Rudder orders (rad) of every ship from the actions into ``order``, if all are finite.
+    """Rudder orders (rad) of every ship from the actions (ships, 1) into ``order``, if all
+    are finite.
 
-    ``min(max(a, -1), 1) max_angle`` (compiled, no fastmath); returns False, leaving
-    ``order`` unchanged, when an action is not finite.
+    ``min(max(a, -1), 1) max_angle`` in double precision (compiled, no fastmath; float32
+    actions are widened exactly first); returns False, leaving ``order`` unchanged, when
+    an action is not finite.
     """
     for i in range(actions.shape[0]):
-        if not np.isfinite(actions[i]):
+        if not np.isfinite(actions[i, 0]):
             return False
     for i in range(actions.shape[0]):
-        order[i] = min(max(actions[i], -1.0), 1.0) * max_angle
+        order[i] = min(max(np.float64(actions[i, 0]), -1.0), 1.0) * max_angle
     return True
 
 
@@ -615,6 +617,7 @@ def _vector_step_4dof(actions, plant_a, act_a, order, state, tab, par, loads, se
 
 
 _COMPILED_STEPS: dict = {}
+_F64, _F32 = np.dtype(np.float64), np.dtype(np.float32)  # action dtypes taken as they are
 
 
 def _compiled_step(truth: bool):
@@ -760,10 +763,11 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         obs, rewards, truncated, final = self._advance(actions, infos=True)
         terminated = np.zeros(self.num_envs, dtype=bool)
         rows = self._info_rows
-        infos = self._infos() if rows is None else {"psi": rows[0], "psi_d": rows[1],
-                                                    "d": rows[2], "delta_cmd": rows[3]}
+        if final is None and rows is not None:  # the compiled step's infos, as views
+            return obs, rewards, terminated, truncated, {"psi": rows[0], "psi_d": rows[1],
+                                                         "d": rows[2], "delta_cmd": rows[3]}
         if final is None:
-            return obs, rewards, terminated, truncated, infos
+            return obs, rewards, terminated, truncated, self._infos()
         final_obs, final_info = final
         infos = self._infos()
         infos["final_obs"], infos["_final_obs"] = final_obs, truncated.copy()
@@ -806,24 +810,22 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         ship restarts in this step."""
         n = self.num_envs
         a = actions
-        if (type(a) is not np.ndarray or a.dtype != np.float64 or a.ndim != 2
-                or not a.flags.c_contiguous):
+        # float64 or float32 (the action space's dtype) arrays of shape (n, 1) go as they are
+        if (type(a) is not np.ndarray or a.shape != (n, 1) or not a.flags.c_contiguous
+                or (a.dtype is not _F64 and a.dtype is not _F32)):
             a = np.ascontiguousarray(actions, dtype=float)
             if a.size != n or a.shape[0] != n:
                 raise InputError(f"actions must be {n} finite numbers, got {actions!r}")
-        if a.shape != (n, 1):
-            a = a.reshape(n, -1)
-            if a.shape[1] != 1:
-                raise InputError(f"actions must be {n} finite numbers, got {actions!r}")
+            a = a.reshape(n, 1)
         fleet = self.fleet
-        self._ints[I_STEP0] = fleet.steps_taken
+        self._ints[I_STEP0] = fleet._steps
         obs, rewards = np.empty((n, 3)), np.empty(n)
         truncated, rows = np.empty(n, dtype=bool), np.empty((4, n))
-        count = self._fast(a[:, 0], *self._loop_args, self.setpoints, self._steps, self._real,
+        count = self._fast(a, *self._loop_args, self.setpoints, self._steps, self._real,
                            self._ints, obs, rewards, truncated, rows)
         if count < 0:
             raise InputError(f"actions must be {n} finite numbers, got {actions!r}")
-        fleet.record_steps(self.env._n_sub)
+        fleet._steps += self._ints[I_N_SUB].item()  # fleet.record_steps, inlined
         self._info_rows = rows
         if count == 0:
             return obs, rewards, truncated, None

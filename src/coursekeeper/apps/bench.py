@@ -281,8 +281,9 @@ def run_env_benchmark(steps: int = 3000, num_envs: int = 64, rounds: int = 5,
     Parameters
     ----------
     steps : int
-        Steps of each single environment per round (the vector environments run
-        ``steps // 10``).
+        Steps of each single environment per round (the pendulum vector environment
+        runs ``steps // 10``, the ships' at least one episode, so that each round holds
+        its resets).
     num_envs : int
         Environments of the two vector environments (ships; pendulums).
     rounds : int
@@ -317,9 +318,14 @@ def run_env_benchmark(steps: int = 3000, num_envs: int = 64, rounds: int = 5,
         env.reset(seed=seed)
         (_rate_vector if "vector" in name else _rate_single)(env, 20)
     rates = dict.fromkeys(cases, 0.0)
+    # every round holds resets: the pendulums' (200 steps) several times, the ships' (one
+    # episode, max_steps) once, so that the best round does not leave the resets out
+    lengths = {name: max(steps // 10, 1) for name in cases}
+    lengths[f"coursekeeping_vector_{num_envs}"] = max(
+        steps // 10, envs[f"coursekeeping_vector_{num_envs}"].unwrapped.env.max_steps)
     for _ in range(rounds):
         for name, env in envs.items():
-            rate = (_rate_vector(env, max(steps // 10, 1)) if "vector" in name
+            rate = (_rate_vector(env, lengths[name]) if "vector" in name
                     else _rate_single(env, steps))
             rates[name] = max(rates[name], rate)
     for env in envs.values():

@@ -6,6 +6,7 @@ from scipy.integrate import solve_ivp
 
 from coursekeeper.apps.bench import make_loads
 from coursekeeper.engine.stepper import HeldRudderFleet, HeldRudderShip
+from coursekeeper.numerics.jit import numba_available
 from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.ship.truth import FourDofVessel, four_dof_rhs, initial_state
 from coursekeeper.ship.vessel import NAVAL_VESSEL
@@ -131,3 +132,36 @@ def test_a_big_compiled_fleet_computes_each_ship_as_alone_bit_for_bit():
 def test_engine_is_checked():
     with pytest.raises(ValueError, match="engine"):
         HeldRudderFleet(MODEL, [None], engine="fortran")
+
+
+@pytest.mark.parametrize("engine", ["numpy", "numba"])
+def test_ships_restarted_together_equal_ships_restarted_one_by_one(engine):
+    if engine == "numba" and not numba_available():
+        pytest.skip("numba not installed")
+    arrays = make_loads(6, components=20, seed=8)
+    loads = [WaveLoad(*(a[i] for a in arrays)) for i in range(6)]
+    fresh = make_loads(2, components=20, seed=9)
+    new = [WaveLoad(*(a[i] for a in fresh)) for i in range(2)]
+    fleets = [HeldRudderFleet(MODEL, loads, dt=0.05, psi0=0.1, engine=engine) for _ in range(2)]
+    for f in fleets:
+        f.advance(0.1, 12.0)
+    fleets[0].restart_ships([4, 1], new, psi0=[0.3, -0.2], r0=0.01)
+    fleets[1].restart(4, new[0], psi0=0.3, r0=0.01)
+    fleets[1].restart(1, new[1], psi0=-0.2, r0=0.01)
+    for f in fleets:
+        f.advance(np.linspace(-0.2, 0.2, 6), 30.0)
+    np.testing.assert_array_equal(fleets[0].state, fleets[1].state)
+    np.testing.assert_array_equal(fleets[0].d, fleets[1].d)
+
+
+@pytest.mark.parametrize("ships, loads, kwargs, match", [
+    ([1, 1], [None, None], {}, "distinct"),
+    ([7], [None], {}, "below 6"),
+    ([0.5], [None], {}, "indices"),
+    ([0, 2], [None], {}, "one entry per ship"),
+    ([0, 2], [None, None], {"psi0": [0.1, np.nan]}, "psi0"),
+])
+def test_bad_restarts_are_refused(ships, loads, kwargs, match):
+    fleet = HeldRudderFleet(MODEL, [None] * 6)
+    with pytest.raises(ValueError, match=match):
+        fleet.restart_ships(ships, loads, **kwargs)

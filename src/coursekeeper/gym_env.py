@@ -639,7 +639,12 @@ def _compiled_step(truth: bool):
 
 
 class CourseKeepingVectorEnv(gym.vector.VectorEnv):
-    """``num_envs`` course-keeping environments advanced together (numpy over ships).
+    """``num_envs`` course-keeping environments advanced together.
+
+    With the compiled engine and no sensor noise or wave filter, a step is one compiled
+    call (:func:`_vector_step_1dof`: orders, the fleet's RK4 steps, observations,
+    rewards, truncations and infos); otherwise the fleet is advanced compiled and the
+    observations are numpy over ships.
 
     The ships share one :class:`~coursekeeper.engine.stepper.HeldRudderFleet`; each has its
     own seeded generator, sea and start, drawn exactly as :class:`CourseKeepingEnv`

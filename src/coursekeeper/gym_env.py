@@ -823,14 +823,14 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
                 raise InputError(f"actions must be {n} finite numbers, got {actions!r}")
             a = a.reshape(n, 1)
         fleet = self.fleet
-        self._ints[I_STEP0] = fleet._steps
+        self._ints[I_STEP0] = fleet.steps_taken
         obs, rewards = np.empty((n, 3)), np.empty(n)
         truncated, rows = np.empty(n, dtype=bool), np.empty((4, n))
         count = self._fast(a, *self._loop_args, self.setpoints, self._steps, self._real,
                            self._ints, obs, rewards, truncated, rows)
         if count < 0:
             raise InputError(f"actions must be {n} finite numbers, got {actions!r}")
-        fleet._steps += self._ints[I_N_SUB].item()  # fleet.record_steps, inlined
+        fleet.record_steps(self.env._n_sub)
         self._info_rows = rows
         if count == 0:
             return obs, rewards, truncated, None

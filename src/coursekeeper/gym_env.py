@@ -568,6 +568,9 @@ S_MAX_ORDER, S_DT, S_MAX_ANGLE, S_DYN, S_WEIGHT, S_CONTROL_DT, S_REWARD_SCALE, S
 N_STEP_SETTINGS = S_SCALE + 3
 I_N_SUB, I_STEP0, I_RESYNC, I_R, I_PSI, I_DELTA, I_MAX_STEPS = range(7)
 
+# the compiled parts the vector steps call, bound by _compiled_step() before they compile
+_OBSERVE_C = _ORDERS_C = _AFTER_C = _ADVANCE_1DOF = _ADVANCE_4DOF = None
+
 
 def _after_advance(state, order, loads, setpoints, steps, real, ints, obs, rewards, truncated,
                    info):
@@ -623,16 +626,19 @@ _F64, _F32 = np.dtype(np.float64), np.dtype(np.float32)  # action dtypes taken a
 def _compiled_step(truth: bool):
     """The vector step of a plant compiled (cached on disk): its parts are compiled first
     and bound to the module names its source calls."""
+    global _OBSERVE_C, _ORDERS_C, _AFTER_C, _ADVANCE_1DOF, _ADVANCE_4DOF
     if truth not in _COMPILED_STEPS:
         from coursekeeper.engine.stepper import fleet_loop
         from coursekeeper.numerics import jit
 
-        names = globals()
-        if "_OBSERVE_C" not in names:
-            names["_OBSERVE_C"] = jit.njit(_fleet_observe, fastmath=False)
-            names["_ORDERS_C"] = jit.njit(_fleet_orders, fastmath=False)
-            names["_AFTER_C"] = jit.njit(_after_advance, fastmath=False)
-        names["_ADVANCE_4DOF" if truth else "_ADVANCE_1DOF"] = fleet_loop(truth)
+        if _OBSERVE_C is None:
+            _OBSERVE_C = jit.njit(_fleet_observe, fastmath=False)
+            _ORDERS_C = jit.njit(_fleet_orders, fastmath=False)
+            _AFTER_C = jit.njit(_after_advance, fastmath=False)
+        if truth:
+            _ADVANCE_4DOF = fleet_loop(True)
+        else:
+            _ADVANCE_1DOF = fleet_loop(False)
         fn = _vector_step_4dof if truth else _vector_step_1dof
         _COMPILED_STEPS[truth] = jit.njit(fn, fastmath=False)
     return _COMPILED_STEPS[truth]
@@ -875,7 +881,7 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         f, env = self.fleet, self.env
         if self._fast is not None and ships is None:
             obs, rewards = np.empty((self.num_envs, 3)), np.empty(self.num_envs)
-            real, ints = self._real, self._ints
+            real = self._real
             _OBSERVE_C(f.state, f.order, f.i_r, f.i_psi, f.i_delta, real[S_MAX_ANGLE],
                        real[S_DYN], self.setpoints, real[S_WEIGHT], real[S_CONTROL_DT],
                        real[S_REWARD_SCALE], real[S_SCALE:], obs, rewards)

@@ -404,11 +404,13 @@ class HeldRudderFleet:
         """
         self._steps += n
 
-    def _column(self, name, value) -> np.ndarray:
+    def _column(self, name, value, size: int | None = None) -> np.ndarray:
+        """``value`` checked finite and broadcast to ``size`` ships (default: all)."""
+        size = self.n_ships if size is None else size
         a = np.asarray(value, dtype=float).ravel()
-        if a.size not in (1, self.n_ships) or not np.all(np.isfinite(a)):
+        if a.size not in (1, size) or not np.all(np.isfinite(a)):
             raise InputError(f"{name} must be finite, one value or one per ship, got {value!r}")
-        return np.broadcast_to(a, (self.n_ships,)).copy()
+        return np.broadcast_to(a, (size,)).copy()
 
     @property
     def t(self) -> float:
@@ -511,13 +513,7 @@ class HeldRudderFleet:
         loads = list(loads)
         if len(loads) != ships.size:
             raise InputError(f"loads must give one entry per ship ({ships.size}), got {len(loads)}")
-        starts = []
-        for name, value in (("psi0", psi0), ("r0", r0)):
-            a = np.asarray(value, dtype=float).ravel()
-            if a.size not in (1, ships.size) or not np.all(np.isfinite(a)):
-                raise InputError(f"{name} must be finite, one value or one per ship, got "
-                                 f"{value!r}")
-            starts.append(np.broadcast_to(a, ships.shape))
+        starts = [self._column("psi0", psi0, ships.size), self._column("r0", r0, ships.size)]
         channels = ([[_channel(w, c) for w in loads] for c in CHANNELS] if self.truth
                     else [loads])
         for w, parts in zip(self._waves, channels, strict=True):

@@ -54,7 +54,7 @@ class WaveLoad:
         if len(n) != 1:
             raise InputError(f"WaveLoad arrays must share one shape, got {sorted(n)}")
 
-    def with_phases(self, phase) -> "WaveLoad":
+    def with_phases(self, phase) -> WaveLoad:
         """The same components with other random phases (a new realisation of one sea).
 
         Only ``phase`` is checked: the frequencies and amplitudes are this load's,

@@ -129,6 +129,18 @@ def test_a_big_compiled_fleet_computes_each_ship_as_alone_bit_for_bit():
     assert fleet.d[21] == alone.wave_moment
 
 
+@pytest.mark.numba
+def test_a_big_truth_model_fleet_computes_each_ship_as_alone_bit_for_bit(rao_loads):
+    """The truth model vectorised over ships (inline sine and cosine): lane = ship alone."""
+    fleet = HeldRudderFleet(TRUTH, [rao_loads] * 19, dt=0.05, psi0=np.linspace(-3, 40, 19))
+    alone = HeldRudderShip(TRUTH, rao_loads, dt=0.05, psi0=float(fleet.psi_all[13]))
+    for k in range(40):
+        orders = 0.3 * np.cos(0.2 * k + np.arange(19))
+        fleet.advance(orders, 0.5)
+        alone.advance(float(orders[13]), 0.5)
+    np.testing.assert_array_equal(fleet.state[13], alone.state[0])
+
+
 def test_engine_is_checked():
     with pytest.raises(ValueError, match="engine"):
         HeldRudderFleet(MODEL, [None], engine="fortran")

@@ -1,10 +1,19 @@
-"""The inline-arithmetic tanh of the compiled loop, against numpy's."""
+"""The inline-arithmetic tanh, sine and cosine of the compiled loops, against numpy's."""
 
 import numpy as np
 import pytest
 
 from coursekeeper.numerics import jit as _jit
-from coursekeeper.numerics.elementary import TANH_SMALL, fast_tanh, pow2, tanh
+from coursekeeper.numerics.elementary import (
+    SIN_COS_RANGE,
+    TANH_SMALL,
+    cos,
+    fast_sin_cos,
+    fast_tanh,
+    pow2,
+    sin,
+    tanh,
+)
 
 
 def ulps(got, want):
@@ -60,3 +69,42 @@ def test_compiled_tanh_is_the_inline_arithmetic_within_two_ulp(points):
     assert ulps(got, np.tanh(points)).max() <= 2.0
     assert ulps(got, fast_tanh(points)).max() <= 2.0
     np.testing.assert_array_equal(tanh(points), np.tanh(points))
+
+
+@pytest.fixture(scope="module")
+def angles():
+    rng = np.random.default_rng(6)
+    return np.concatenate([
+        np.linspace(-20.0, 20.0, 400_001),
+        rng.uniform(-SIN_COS_RANGE, SIN_COS_RANGE, 200_000),
+        rng.normal(scale=0.1, size=100_000),  # roll angles
+        np.arange(-2000, 2001) * (np.pi / 4),  # quadrant boundaries and zeros of sin, cos
+        np.logspace(-300, 0, 2_000), [0.0, -0.0],
+    ])
+
+
+def test_fast_sin_cos_within_two_ulp_of_numpy(angles):
+    s, c = fast_sin_cos(angles)
+    assert ulps(s, np.sin(angles)).max() <= 2.0
+    assert ulps(c, np.cos(angles)).max() <= 2.0
+    assert np.all(s * s + c * c - 1.0 <= 4 * np.finfo(float).eps)
+    assert fast_sin_cos(1e-200) == (1e-200, 1.0)
+
+
+@pytest.mark.numba
+def test_compiled_sin_and_cos_are_the_inline_arithmetic(angles):
+    """Compiled kernels get fast_sin_cos (products may be fused there), numpy gets numpy's."""
+    import numba
+
+    _jit.register_kernels()
+
+    @numba.njit(**_jit.KERNEL_OPTIONS)
+    def compiled(x):
+        s, c = np.empty_like(x), np.empty_like(x)
+        for i in range(x.size):
+            s[i], c[i] = sin(x[i]), cos(x[i])
+        return s, c
+
+    s, c = compiled(angles)
+    assert ulps(s, np.sin(angles)).max() <= 2.0 and ulps(c, np.cos(angles)).max() <= 2.0
+    assert sin(0.3) == np.sin(0.3) and cos(0.3) == np.cos(0.3)  # numpy's in numpy

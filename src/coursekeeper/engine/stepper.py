@@ -213,33 +213,45 @@ def _fleet_4dof(plant_p, act_p, orders, state, tab, par, f, n_steps, step0, resy
     """``n_steps`` RK4 steps of the truth model and the machinery for every ship (compiled).
 
     As :func:`_fleet_1dof` with ``state`` (ships, 9) and the three channels (sway,
-    roll, yaw) in ``tab``, ``par`` and ``f``; ship by ship, its wave loads first.
+    roll, yaw) in ``tab``, ``par`` and ``f``: the wave loads of every ship first, then
+    the plant step by step, vectorised over ships (its sines and cosines are the inline
+    arithmetic of :func:`~coursekeeper.numerics.elementary.fast_sin_cos`, so every lane
+    computes what a ship alone would, bit for bit).
     """
     q = _to_tuple(plant_p, N_TRUTH_PARAMS)
     act = _to_tuple(act_p, 4)
     h = 0.5 * dt
     w = dt / 6.0
-    d_half = np.empty((3, n_steps))
-    d_full = np.empty((3, n_steps + 1))
-    for i in range(state.shape[0]):
-        cmd = orders[i]
-        y = _to_tuple(state[i], 9)
+    n = state.shape[0]
+    d_half = np.empty((3, n_steps, n))
+    d_full = np.empty((3, n_steps + 1, n))
+    for i in range(n):  # the waves, ship by ship and channel by channel
         for c in range(3):
-            d_full[c, 0] = f[c, i]
-            cosine_table_run(tab[c, i], par[c, i], d_half[c], d_full[c], n_steps, step0,
-                             resync, dt)
-            f[c, i] = d_full[c, n_steps]
-        for k in range(n_steps):
-            k1 = _rates9(y, cmd, d_full[0, k], d_full[1, k], d_full[2, k], q, act)
-            k2 = _rates9(_shift9(y, k1, h), cmd, d_half[0, k], d_half[1, k], d_half[2, k], q,
-                         act)
-            k3 = _rates9(_shift9(y, k2, h), cmd, d_half[0, k], d_half[1, k], d_half[2, k], q,
-                         act)
-            k4 = _rates9(_shift9(y, k3, dt), cmd, d_full[0, k + 1], d_full[1, k + 1],
-                         d_full[2, k + 1], q, act)
-            y = _rk4_9(y, k1, k2, k3, k4, w)
+            d_full[c, 0, i] = f[c, i]
+            cosine_table_run(tab[c, i], par[c, i], d_half[c, :, i], d_full[c, :, i], n_steps,
+                             step0, resync, dt)
+            f[c, i] = d_full[c, n_steps, i]
+    ys = np.empty((9, n))  # the states by rows: a ship per lane
+    for i in range(n):
         for c in range(9):
-            state[i, c] = y[c]
+            ys[c, i] = state[i, c]
+    for k in range(n_steps):  # the plant, over ships
+        for i in range(n):
+            y = (ys[0, i], ys[1, i], ys[2, i], ys[3, i], ys[4, i], ys[5, i], ys[6, i],
+                 ys[7, i], ys[8, i])
+            cmd = orders[i]
+            k1 = _rates9(y, cmd, d_full[0, k, i], d_full[1, k, i], d_full[2, k, i], q, act)
+            k2 = _rates9(_shift9(y, k1, h), cmd, d_half[0, k, i], d_half[1, k, i],
+                         d_half[2, k, i], q, act)
+            k3 = _rates9(_shift9(y, k2, h), cmd, d_half[0, k, i], d_half[1, k, i],
+                         d_half[2, k, i], q, act)
+            k4 = _rates9(_shift9(y, k3, dt), cmd, d_full[0, k + 1, i], d_full[1, k + 1, i],
+                         d_full[2, k + 1, i], q, act)
+            (ys[0, i], ys[1, i], ys[2, i], ys[3, i], ys[4, i], ys[5, i], ys[6, i], ys[7, i],
+             ys[8, i]) = _rk4_9(y, k1, k2, k3, k4, w)
+    for i in range(n):
+        for c in range(9):
+            state[i, c] = ys[c, i]
 
 
 _COMPILED: dict = {}

@@ -33,6 +33,21 @@ _EXP_Q = (3.00198505138664455042e-6, 2.52448340349684104192e-3, 2.27265548208155
 _LOG2E = 1.4426950408889634073599
 _LN2_HI = 6.93145751953125e-1  # ln 2 in two parts (Cody-Waite): k * _LN2_HI is exact
 _LN2_LO = 1.42860682030941723212e-6
+# fdlibm k_sin.c / k_cos.c minimax coefficients on [-pi/4, pi/4], see fast_sin_cos
+_SIN = (-1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04,
+        2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10)
+_COS = (4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05,
+        -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11)
+_TWO_OVER_PI = 6.36619772367581382433e-01
+# pi/2 in three parts of 33 significant bits (fdlibm's pio2_1, pio2_2, pio2_3 and the
+# tail of the last): k * part is exact for |k| < 2^20
+_PIO2_1 = 1.57079632673412561417e+00
+_PIO2_2 = 6.07710050630396597660e-11
+_PIO2_3 = 2.02226624871116645580e-21
+_PIO2_3T = 8.47842766036889956997e-32
+SIN_COS_RANGE = 1.0e5
+"""``|x|`` (rad) up to which :func:`fast_sin_cos` keeps within 2 ulp of numpy (tested);
+its three-part reduction is exact for ``|x| < 2^19 pi``, far beyond any heading here."""
 
 
 @kernel
@@ -122,6 +137,86 @@ def fast_tanh(x):
     return np.copysign(magnitude, x)
 
 
+@kernel
+def fast_sin_cos(x):
+    """``(sin x, cos x)`` in plain arithmetic, within 2 ulp of numpy's (kernel).
+
+    Cody-Waite reduction ``x = k pi/2 + r`` with ``k = round(2x/pi)`` and ``pi/2`` in
+    three parts (each product with ``k`` exact, :data:`SIN_COS_RANGE`), the minimax
+    polynomials of fdlibm on ``|r| <= pi/4`` (``sin r = r + r^3 S(r^2)``, degree 13;
+    ``cos r = (1 - r^2/2) + r^4 C(r^2)`` with the compensated sum of fdlibm, degree
+    14), and the quadrant ``k mod 4`` applied by selects (no branch, so that a vector
+    of eight values takes one path). For headings and roll angles; NaN and infinities
+    are not supported.
+
+    Parameters
+    ----------
+    x : float or ndarray
+        Angle, rad.
+
+    Returns
+    -------
+    tuple
+        ``(sin x, cos x)``.
+
+    References
+    ----------
+    .. [1] Sun Microsystems, fdlibm 5.3 (1993), ``k_sin.c``, ``k_cos.c`` and
+       ``e_rem_pio2.c``, https://netlib.org/fdlibm/.
+    .. [2] W. J. Cody and W. Waite, *Software Manual for the Elementary Functions*,
+       Prentice Hall, 1980 (argument reduction).
+    """
+    k = np.floor(x * _TWO_OVER_PI + 0.5)
+    r = ((x - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_3
+    r = r - k * _PIO2_3T
+    z = r * r
+    w = z * z
+    s_poly = _SIN[1] + z * (_SIN[2] + z * _SIN[3]) + z * w * (_SIN[4] + z * _SIN[5])
+    sin_r = r + (z * r) * (_SIN[0] + z * s_poly)
+    c_poly = z * (_COS[0] + z * (_COS[1] + z * _COS[2])) + w * w * (_COS[3] + z * (
+        _COS[4] + z * _COS[5]))
+    hz = 0.5 * z
+    one_minus = 1.0 - hz
+    cos_r = one_minus + (((1.0 - one_minus) - hz) + z * c_poly)
+    q = k - 4.0 * np.floor(k * 0.25)  # quadrant 0..3
+    odd = (q == 1.0) | (q == 3.0)
+    s = select(odd, cos_r, sin_r)
+    c = select(odd, sin_r, cos_r)
+    return select(q >= 2.0, -s, s), select((q == 1.0) | (q == 2.0), -c, c)
+
+
+def sin(x):
+    """Sine for kernels: :func:`numpy.sin` in numpy; :func:`fast_sin_cos` when compiled.
+
+    Parameters
+    ----------
+    x : float or ndarray
+        Angle, rad.
+    """
+    return np.sin(x)
+
+
+def cos(x):
+    """Cosine for kernels: :func:`numpy.cos` in numpy; :func:`fast_sin_cos` when compiled.
+
+    Parameters
+    ----------
+    x : float or ndarray
+        Angle, rad.
+    """
+    return np.cos(x)
+
+
+@compiled_form(sin)
+def _sin(x):
+    return lambda x: fast_sin_cos(x)[0]
+
+
+@compiled_form(cos)
+def _cos(x):
+    return lambda x: fast_sin_cos(x)[1]
+
+
 def tanh(x):
     """Hyperbolic tangent for kernels: :func:`numpy.tanh` in numpy.
 
@@ -141,4 +236,5 @@ def _tanh(x):
     return lambda x: fast_tanh(x)
 
 
-__all__ = ["TANH_SATURATE", "TANH_SMALL", "fast_tanh", "pow2", "tanh"]
+__all__ = ["SIN_COS_RANGE", "TANH_SATURATE", "TANH_SMALL", "cos", "fast_sin_cos", "fast_tanh",
+           "pow2", "sin", "tanh"]

@@ -39,6 +39,7 @@ from functools import cached_property
 
 import numpy as np
 
+from coursekeeper.numerics.elementary import cos, sin
 from coursekeeper.numerics.jit import kernel, maximum, minimum
 from coursekeeper.ship.vessel import NAVAL_VESSEL, Vessel
 from coursekeeper.validation import InputError, finite, positive
@@ -269,8 +270,8 @@ def truth_rates(uu, v, p, r, phi, psi, delta, y_w, k_w, n_w, q):
     v_dot = q[i + 4] * f_x + q[i + 5] * f_y + q[i + 6] * f_k + q[i + 7] * f_n
     p_dot = q[i + 8] * f_x + q[i + 9] * f_y + q[i + 10] * f_k + q[i + 11] * f_n
     r_dot = q[i + 12] * f_x + q[i + 13] * f_y + q[i + 14] * f_k + q[i + 15] * f_n
-    c, s = np.cos(psi), np.sin(psi)
-    return u_dot, v_dot, p_dot, r_dot, p, r * np.cos(phi), uu * c - v * s, uu * s + v * c
+    c, s = cos(psi), sin(psi)  # numpy's; inline arithmetic when compiled (vectorises)
+    return u_dot, v_dot, p_dot, r_dot, p, r * cos(phi), uu * c - v * s, uu * s + v * c
 
 
 def four_dof_rhs(t, x, u, model: FourDofVessel, params=None):

@@ -397,8 +397,15 @@ def test_campaign_bench_reports_the_ratio_to_the_bare_engine(capsys):
 
     doc = bench.run_campaign_benchmark(runs=3, duration=1.0, dt=0.05, chunk_size=2,
                                        four_dof_runs=1)
-    assert set(doc["seconds"]) == {"campaign_1dof", "engine_1dof", "campaign_4dof"}
-    assert doc["ratios"]["campaign_over_engine"] == pytest.approx(
-        doc["seconds"]["campaign_1dof"] / doc["seconds"]["engine_1dof"], rel=0.1)  # rounded s
+    assert set(doc["seconds"]) == {"campaign_1dof", "engine_1dof", "campaign_4dof",
+                                   "engine_4dof"}
+    seconds, ratios = doc["seconds"], doc["ratios"]
+    assert ratios["campaign_over_engine"] == pytest.approx(
+        seconds["campaign_1dof"] / seconds["engine_1dof"], rel=0.1)  # rounded s
+    # the 4-DOF lanes against the 1-DOF engine: 1 run against 3 of the same length
+    assert ratios["four_dof_over_one_dof_ship_steps"] == pytest.approx(
+        seconds["engine_1dof"] / (3 * seconds["engine_4dof"]), rel=0.1)
+    assert ratios["four_dof_campaign_over_engine"] == pytest.approx(
+        seconds["campaign_4dof"] / seconds["engine_4dof"], rel=0.1)
     assert doc["machine"]["cores"] >= 1
     assert main(["bench", "--campaign", "--runs", "0"]) == 2

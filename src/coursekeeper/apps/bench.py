@@ -347,7 +347,7 @@ def run_env_benchmark(steps: int = 3000, num_envs: int = 64, rounds: int = 5,
 
 def run_campaign_benchmark(runs: int = 5000, duration: float = 60.0, dt: float = 0.01,
                            controller: str = "asmc_ndo", chunk_size: int = 250,
-                           four_dof_runs: int = 20) -> dict:
+                           four_dof_runs: int = 500) -> dict:
     """A campaign end to end against the bare batch engine on the same runs, in one process.
 
     The campaign is ``runs`` sea seeds of the paper's sea under ``controller`` on eq 9
@@ -355,8 +355,10 @@ def run_campaign_benchmark(runs: int = 5000, duration: float = 60.0, dt: float =
     building every run, the engine chunk by chunk, chunk files, tables, figures). The bare
     engine is one :func:`~coursekeeper.engine.batch.simulate_batch` of the same plants,
     autopilots and loads (built beforehand, not timed), metrics only. Both run warm (the
-    kernels compiled by a small campaign first). The 4-DOF case times ``four_dof_runs``
-    truth-model runs of the same campaign (``plant = "4dof"``) for its ship-steps per second.
+    kernels compiled by a small campaign first). The 4-DOF case does the same for
+    ``four_dof_runs`` truth-model runs (``plant = "4dof"``): the campaign end to end and
+    the bare lanes (:func:`~coursekeeper.engine.truth_loop.simulate_truth_batch`), whose
+    ship-steps per second are set against the 1-DOF engine's.
 
     Parameters
     ----------
@@ -376,14 +378,16 @@ def run_campaign_benchmark(runs: int = 5000, duration: float = 60.0, dt: float =
     Returns
     -------
     dict
-        ``seconds`` (campaign, bare engine, 4-DOF campaign), ``ship_steps_per_s``,
-        ``ratios`` (campaign over bare engine, with the issue-15 target of at most 2; 4-DOF
-        over 1-DOF ship-steps per second, target at least 1/3), settings and the machine.
+        ``seconds`` (1-DOF and 4-DOF campaigns and bare engines), ``ship_steps_per_s``,
+        ``ratios`` (1-DOF campaign over bare engine, with the issue-15 target of at most 2;
+        4-DOF lanes over 1-DOF lanes in ship-steps per second, target at least 1/3; the
+        4-DOF campaign over its bare lanes), settings and the machine.
     """
     import tempfile
     from pathlib import Path
 
     from coursekeeper.apps.campaign import _RunBuilder, plan_runs, run_campaign, validate_campaign
+    from coursekeeper.engine.truth_loop import PARALLEL_SHIPS, simulate_truth_batch
 
     def campaign_of(n, plant="1dof"):
         return validate_campaign({
@@ -402,9 +406,10 @@ def run_campaign_benchmark(runs: int = 5000, duration: float = 60.0, dt: float =
     builder = _RunBuilder(camp)
     built = [builder.build(run) for run in plan_runs(camp)]
     scenario = built[0][1]
-    batch.simulate_batch([s.plant for _, s, _ in built[:2]], [a for _, _, a in built[:2]],
-                         loads=[s.load for _, s, _ in built[:2]], actuator=scenario.actuator,
-                         duration=duration, dt=dt, output="metrics")
+    warm = built[:batch.LANES + 1]  # more than one block: the parallel build, compiled now
+    batch.simulate_batch([s.plant for _, s, _ in warm], [a for _, _, a in warm],
+                         loads=[s.load for _, s, _ in warm], actuator=scenario.actuator,
+                         duration=dt, dt=dt, output="metrics")
     t0 = time.perf_counter()
     batch.simulate_batch([s.plant for _, s, _ in built], [a for _, _, a in built],
                          loads=[s.load for _, s, _ in built], actuator=scenario.actuator,
@@ -413,19 +418,35 @@ def run_campaign_benchmark(runs: int = 5000, duration: float = 60.0, dt: float =
     del built
     campaign_s = timed_campaign(camp)
     timed_campaign(campaign_of(1, "4dof"))
-    four_s = timed_campaign(campaign_of(four_dof_runs, "4dof"))
+    truth_camp = campaign_of(four_dof_runs, "4dof")
+    truth_builder = _RunBuilder(truth_camp)
+    built = [truth_builder.build(run) for run in plan_runs(truth_camp)]
+    scenario = built[0][1]
+    warm = built[:PARALLEL_SHIPS + 1]  # the parallel build of the truth lanes, compiled now
+    simulate_truth_batch(scenario.truth, [a for _, _, a in warm],
+                         loads=[s.truth_loads for _, s, _ in warm], actuator=scenario.actuator,
+                         duration=dt, dt=dt)
+    t0 = time.perf_counter()
+    simulate_truth_batch(scenario.truth, [a for _, _, a in built],
+                         loads=[s.truth_loads for _, s, _ in built], actuator=scenario.actuator,
+                         duration=duration, dt=dt)
+    engine4_s = time.perf_counter() - t0
+    del built
+    four_s = timed_campaign(truth_camp)
     steps = int(round(duration / dt))
     rates = {"campaign_1dof": runs * steps / campaign_s, "engine_1dof": runs * steps / engine_s,
-             "campaign_4dof": four_dof_runs * steps / four_s}
+             "campaign_4dof": four_dof_runs * steps / four_s,
+             "engine_4dof": four_dof_runs * steps / engine4_s}
     def sig(x):  # four significant digits: the noise of a shared machine is larger
         return float(f"{x:.4g}")
 
     return {"seconds": {"campaign_1dof": sig(campaign_s), "engine_1dof": sig(engine_s),
-                        "campaign_4dof": sig(four_s)},
+                        "campaign_4dof": sig(four_s), "engine_4dof": sig(engine4_s)},
             "ship_steps_per_s": {k: round(v) for k, v in rates.items()},
             "ratios": {"campaign_over_engine": round(campaign_s / engine_s, 3),
                        "four_dof_over_one_dof_ship_steps": round(
-                           rates["campaign_4dof"] / rates["engine_1dof"], 4)},
+                           rates["engine_4dof"] / rates["engine_1dof"], 4),
+                       "four_dof_campaign_over_engine": round(four_s / engine4_s, 3)},
             "targets": {"campaign_over_engine": "<= 2",
                         "four_dof_over_one_dof_ship_steps": ">= 0.333"},
             "settings": {"runs": runs, "duration_s": duration, "dt_s": dt,

@@ -410,8 +410,9 @@ def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
 
     1-DOF runs of one controller go through the batch engine together (a wave-filtered
     autopilot, which has no batch kernel, runs alone in :func:`simulate`); truth-model
-    runs are integrated one by one
-    (:func:`coursekeeper.engine.truth_loop.simulate_truth`, compiled).
+    runs of one controller, vessel and actuator go through the truth model's lanes
+    together (:func:`coursekeeper.engine.truth_loop.simulate_truth_batch`); a course
+    change runs alone, as it keeps the heading of every step.
     Pure: the same runs give the same rows, wherever they are computed.
 
     Parameters
@@ -423,12 +424,14 @@ def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
     """
     from coursekeeper.engine.batch import simulate_batch
     from coursekeeper.engine.simulate import simulate
-    from coursekeeper.engine.truth_loop import simulate_truth
+    from coursekeeper.engine.truth_loop import simulate_truth, simulate_truth_batch
+    from coursekeeper.numerics.jit import numba_available
     from coursekeeper.units import wrap_angle
 
     camp = campaign["campaign"]
     rows = {}
     groups = {}
+    truth_groups = {}
     builder = _RunBuilder(campaign)
     for run in runs:
         config, scenario, autopilot = builder.build(run)
@@ -442,6 +445,11 @@ def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
                            actuator=scenario.actuator, duration=camp["duration_s"],
                            dt=camp["dt_s"], output_dt=camp["duration_s"], **steering)
             rows[run["run_id"]] = {**run, **res.metrics(step_change=change or None)}
+        elif (run["plant"] == "4dof" and not alone and not callable(scenario.setpoint)
+              and numba_available()):
+            key = (run["controller"], scenario.truth.kernel_params().tobytes(),
+                   scenario.actuator.kernel_params().tobytes())
+            truth_groups.setdefault(key, []).append((run, scenario, autopilot))
         elif run["plant"] == "4dof":
             res = simulate_truth(scenario.truth, autopilot, loads=scenario.truth_loads,
                                  actuator=scenario.actuator, duration=camp["duration_s"],
@@ -450,6 +458,16 @@ def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
         else:
             key = (run["controller"], config["actuator"]["max_angle_deg"])
             groups.setdefault(key, []).append((run, scenario, autopilot))
+    for members in truth_groups.values():
+        first = members[0][1]
+        metrics = simulate_truth_batch(first.truth, [a for _, _, a in members],
+                                       loads=[s.truth_loads for _, s, _ in members],
+                                       actuator=first.actuator, duration=camp["duration_s"],
+                                       dt=camp["dt_s"],
+                                       setpoint=[s.setpoint for _, s, _ in members],
+                                       psi0=[s.psi0 for _, s, _ in members])
+        for (run, _, _), m in zip(members, metrics, strict=True):
+            rows[run["run_id"]] = {**run, **m}
     for members in groups.values():
         batch = simulate_batch([s.plant for _, s, _ in members], [a for _, _, a in members],
                                loads=[s.load for _, s, _ in members],

@@ -14,16 +14,13 @@ import numpy as np
 
 from coursekeeper.autopilots.base import KIND_ASMC_NDO, KIND_NDO, N_CONTROL_PARAMS
 from coursekeeper.autopilots.registry import kind_labels
+from coursekeeper.engine.batch import LANES, _lane10, _lane_params
 from coursekeeper.engine.closed_loop import (
     RESYNC_EVERY,
-    WAVE_ROWS,
     controller_command,
     controller_derivative,
     controller_project,
     machinery_rates,
-    wave_table_advance,
-    wave_table_init,
-    wave_table_start,
 )
 from coursekeeper.engine.metrics import (
     N_ACC,
@@ -33,6 +30,7 @@ from coursekeeper.engine.metrics import (
     metrics_from_accumulators,
 )
 from coursekeeper.engine.results import SimulationResult, loop_signals
+from coursekeeper.engine.wave_blocks import COSINE_ROWS, cosine_table_run, cosine_table_start
 from coursekeeper.numerics import jit as _jit
 from coursekeeper.numerics.jit import kernel
 from coursekeeper.numerics.rk4 import rk4_step
@@ -54,6 +52,10 @@ from coursekeeper.validation import InputError, finite, one_of
 # --- the compiled closed loop (source in plain Python; built lazily by _compiled()) --------
 N_LOOP_STATE = 11
 """State of the compiled loop: the 8 truth states, the rudder machinery, two controller states."""
+
+N_SUMS = 10
+"""Running metric sums of one ship in the loop
+(:func:`~coursekeeper.engine.metrics.metric_accumulate`)."""
 
 
 @kernel
@@ -98,76 +100,148 @@ def _to_tuple(row, n):  # replaced by numba's to_fixed_tuple when compiling
     return tuple(row[:n])
 
 
-def _truth_loop(kind, p_row, q_row, act_row, omega_e, cos_amp, sin_amp, phase, y0, psi_d,
-                sp_table, use_table, dt, n_steps, every, resync, out_y, out_d, out_psi, trace,
-                acc):
-    """Fixed-step RK4 of an autopilot kind on the truth model (compiled, one ship).
+TIME_BLOCK = 64
+"""Steps whose wave loads the compiled loop computes at once, before integrating them."""
 
-    ``omega_e ... phase`` are ``(3, n)`` arrays: the sway, roll and yaw wave loads,
-    advanced by the phase recurrence of :mod:`coursekeeper.engine.closed_loop`. The state
-    ``y0`` is the 11 loop states; ``out_y`` (n_t, 11) and ``out_d`` (n_t,) receive
-    the states and the wave yaw moment every ``every`` steps; ``acc`` (N_ACC,) the
-    metric sums over every step (:data:`~coursekeeper.engine.metrics.ACCUMULATORS`, the
-    kernels of the batch engine) and, with ``trace``, ``out_psi`` (n_steps + 1,) the
-    heading of every step. The setpoint is the constant ``psi_d`` or, with
-    ``use_table``, the reference of :func:`~coursekeeper.engine.batch.setpoint_table`.
+PARALLEL_SHIPS = 32
+"""Batches of more ships than this run their blocks on every core (the parallel build);
+smaller ones, and single runs, use the serial build, which compiles in about half the time."""
+
+prange = range  # replaced by numba.prange when the compiled loop is built
+
+# rows of a block's lane table (rows x LANES, one ship per column)
+L_Y = 0  # the 11 loop states
+L_SUMS = L_Y + N_LOOP_STATE  # running metric sums (N_SUMS rows)
+L_PREV = L_SUMS + N_SUMS  # rudder of the previous sample
+L_PSI_D = L_PREV + 1  # constant setpoint
+L_W = L_PSI_D + 1  # sway, roll, yaw loads at t, t + dt/2, t + dt (9 rows: channel-major)
+L_P = L_W + 9  # controller parameters (N_CONTROL_PARAMS rows)
+N_LANE_ROWS = L_P + N_CONTROL_PARAMS
+
+
+@kernel
+def _lane11(a, r, g):
+    """Rows ``r .. r+10`` of column ``g``, as a tuple (written out: it vectorises)."""
+    return (a[r, g], a[r + 1, g], a[r + 2, g], a[r + 3, g], a[r + 4, g], a[r + 5, g],
+            a[r + 6, g], a[r + 7, g], a[r + 8, g], a[r + 9, g], a[r + 10, g])
+
+
+def _truth_lanes(kind, p_tab, q_row, act_row, tab, par, y0, psi_d, sp_table, use_table, dt,
+                 n_steps, every, resync, out_y, out_d, out_psi, trace, acc):
+    """Fixed-step RK4 of an autopilot kind on the truth model for many ships (compiled).
+
+    Ship ``i`` has the controller parameters ``p_tab[i]``, the cosine tables ``tab[:, i]``
+    and components ``par[:, i]`` of its sway, roll and yaw loads
+    (:mod:`coursekeeper.engine.wave_blocks`, ``(3, ships, COSINE_ROWS, m)`` and
+    ``(3, ships, 4, m)``), the 11 loop states ``y0[i]`` and the constant setpoint
+    ``psi_d[i]`` or, with ``use_table``, the reference of
+    :func:`~coursekeeper.engine.batch.setpoint_table` (shared). The ships go in blocks
+    of :data:`~coursekeeper.engine.batch.LANES`, each block's numbers in one lane table
+    (:data:`N_LANE_ROWS` x LANES, as in the batch engine) so that the loop over its
+    ships vectorises: every lane computes what the ship alone would, bit for bit. Every
+    :data:`TIME_BLOCK` steps the block's wave loads are computed first. ``out_y``
+    (ships, n_t, 11) and ``out_d`` (ships, n_t) receive the states and the wave yaw
+    moment every ``every`` steps; ``acc`` (ships, N_ACC) the metric sums over every step
+    (:data:`~coursekeeper.engine.metrics.ACCUMULATORS`) and, with ``trace``, ``out_psi``
+    (ships, n_steps + 1) the heading of every step.
     """
-    n = omega_e.shape[1]
-    p = _to_tuple(p_row, N_CONTROL_PARAMS)
+    n_ships = y0.shape[0]
     q = _to_tuple(q_row, N_TRUTH_PARAMS)
     act = _to_tuple(act_row, 4)
     h = 0.5 * dt
     w = dt / 6.0
-    waves = np.zeros((3, WAVE_ROWS, n))  # sway, roll, yaw
-    f0 = np.zeros(3)
-    fh = np.zeros(3)
-    f1 = np.zeros(3)
-    for c in range(3):
-        f0[c] = wave_table_init(waves[c], omega_e[c], cos_amp[c], sin_amp[c], phase[c], dt)
-    y = _to_tuple(y0, N_LOOP_STATE)
-    for c in range(N_LOOP_STATE):
-        out_y[0, c] = y[c]
-    out_d[0] = f0[2]
-    if trace:
-        out_psi[0] = y[I_PSI]
     max_angle = act[0]
-    sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    prev = 0.0
-    ref0 = ref_h = ref1 = (psi_d, 0.0, 0.0)
-    for k in range(n_steps):
-        for c in range(3):
-            fh[c], f1[c] = wave_table_advance(waves[c])
-        if use_table:
-            ref0 = (sp_table[k, 0], sp_table[k, 3], sp_table[k, 6])
-            ref_h = (sp_table[k, 1], sp_table[k, 4], sp_table[k, 7])
-            ref1 = (sp_table[k, 2], sp_table[k, 5], sp_table[k, 8])
-        k1 = _loop_rates(kind, p, q, act, y, f0[0], f0[1], f0[2], ref0)
-        sums = metric_accumulate(kind, p, (y[I_R], y[I_PSI], y[8], y[9], y[10]), k1[11], f0[2],
-                                 ref0[0], prev, sums, k == 0, max_angle)
-        prev = k1[11]
-        k2 = _loop_rates(kind, p, q, act, _shift11(y, k1, h), fh[0], fh[1], fh[2], ref_h)
-        k3 = _loop_rates(kind, p, q, act, _shift11(y, k2, h), fh[0], fh[1], fh[2], ref_h)
-        k4 = _loop_rates(kind, p, q, act, _shift11(y, k3, dt), f1[0], f1[1], f1[2], ref1)
-        y = _rk4_11(y, k1, k2, k3, k4, w)
-        x0, x1 = controller_project(kind, p, y[9], y[10])
-        y = (y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], x0, x1)
-        if (k + 1) % resync == 0:
-            for c in range(3):
-                f1[c] = wave_table_start(waves[c], omega_e[c], cos_amp[c], sin_amp[c],
-                                         phase[c], (k + 1) * dt)
-        for c in range(3):
-            f0[c] = f1[c]
-        if (k + 1) % every == 0:
-            m = (k + 1) // every
+    for block in prange((n_ships + LANES - 1) // LANES):  # blocks of ships, on every core
+        i0 = block * LANES
+        nl = min(LANES, n_ships - i0)
+        lane = np.zeros((N_LANE_ROWS, LANES))
+        d_half = np.empty((3, TIME_BLOCK, LANES))
+        d_full = np.empty((3, TIME_BLOCK + 1, LANES))
+        for g in range(nl):
+            i = i0 + g
             for c in range(N_LOOP_STATE):
-                out_y[m, c] = y[c]
-            out_d[m] = f0[2]
-        if trace:
-            out_psi[k + 1] = y[I_PSI]
-    if use_table:
-        ref0 = (sp_table[n_steps, 0], sp_table[n_steps, 3], sp_table[n_steps, 6])
-    metric_finish(kind, p, act, (y[I_R], y[I_PSI], y[8], y[9], y[10]), f0[2], ref0, prev, sums,
-                  max_angle, acc)
+                lane[L_Y + c, g] = y0[i, c]
+                out_y[i, 0, c] = y0[i, c]
+            for c in range(N_CONTROL_PARAMS):
+                lane[L_P + c, g] = p_tab[i, c]
+            lane[L_PSI_D, g] = psi_d[i]
+            for c in range(3):
+                d_full[c, 0, g] = cosine_table_start(tab[c, i], par[c, i], 0.0, dt)
+                lane[L_W + 3 * c + 2, g] = d_full[c, 0, g]  # the loads "at the step's end"
+            out_d[i, 0] = d_full[2, 0, g]
+            if trace:
+                out_psi[i, 0] = y0[i, I_PSI]
+        k0 = 0
+        while k0 < n_steps:
+            nb = min(TIME_BLOCK, n_steps - k0)
+            for g in range(nl):  # the time block's waves, ship by ship
+                for c in range(3):
+                    if k0 > 0:
+                        d_full[c, 0, g] = d_full[c, TIME_BLOCK, g]
+                    cosine_table_run(tab[c, i0 + g], par[c, i0 + g], d_half[c, :, g],
+                                     d_full[c, :, g], nb, k0, resync, dt)
+            for kk in range(nb):
+                k = k0 + kk
+                first = k == 0
+                # the shared reference of this step; a constant setpoint is added per
+                # ship (exactly: one of the two terms is zero), so the lanes do not branch
+                tab0 = tab_h = tab1 = (0.0, 0.0, 0.0)
+                if use_table:
+                    tab0 = (sp_table[k, 0], sp_table[k, 3], sp_table[k, 6])
+                    tab_h = (sp_table[k, 1], sp_table[k, 4], sp_table[k, 7])
+                    tab1 = (sp_table[k, 2], sp_table[k, 5], sp_table[k, 8])
+                for g in range(nl):
+                    for c in range(3):
+                        lane[L_W + 3 * c, g] = d_full[c, kk, g]
+                        lane[L_W + 3 * c + 1, g] = d_half[c, kk, g]
+                        lane[L_W + 3 * c + 2, g] = d_full[c, kk + 1, g]
+                for g in range(nl):  # vectorised: one ship per lane
+                    sp = lane[L_PSI_D, g]
+                    ref0 = (tab0[0] + sp, tab0[1], tab0[2])
+                    ref_h = (tab_h[0] + sp, tab_h[1], tab_h[2])
+                    ref1 = (tab1[0] + sp, tab1[1], tab1[2])
+                    p = _lane_params(lane, L_P, g)
+                    y = _lane11(lane, L_Y, g)
+                    k1 = _loop_rates(kind, p, q, act, y, lane[L_W, g], lane[L_W + 3, g],
+                                     lane[L_W + 6, g], ref0)
+                    sums = metric_accumulate(kind, p, (y[I_R], y[I_PSI], y[8], y[9], y[10]),
+                                             k1[11], lane[L_W + 6, g], ref0[0],
+                                             lane[L_PREV, g], _lane10(lane, L_SUMS, g), first,
+                                             max_angle)
+                    for c in range(N_SUMS):
+                        lane[L_SUMS + c, g] = sums[c]
+                    lane[L_PREV, g] = k1[11]
+                    k2 = _loop_rates(kind, p, q, act, _shift11(y, k1, h), lane[L_W + 1, g],
+                                     lane[L_W + 4, g], lane[L_W + 7, g], ref_h)
+                    k3 = _loop_rates(kind, p, q, act, _shift11(y, k2, h), lane[L_W + 1, g],
+                                     lane[L_W + 4, g], lane[L_W + 7, g], ref_h)
+                    k4 = _loop_rates(kind, p, q, act, _shift11(y, k3, dt), lane[L_W + 2, g],
+                                     lane[L_W + 5, g], lane[L_W + 8, g], ref1)
+                    y = _rk4_11(y, k1, k2, k3, k4, w)
+                    x0, x1 = controller_project(kind, p, y[9], y[10])
+                    for c in range(9):
+                        lane[L_Y + c, g] = y[c]
+                    lane[L_Y + 9, g] = x0
+                    lane[L_Y + 10, g] = x1
+                if (k + 1) % every == 0:  # the outputs, outside the vectorised loop
+                    m = (k + 1) // every
+                    for g in range(nl):
+                        for c in range(N_LOOP_STATE):
+                            out_y[i0 + g, m, c] = lane[L_Y + c, g]
+                        out_d[i0 + g, m] = d_full[2, kk + 1, g]
+                if trace:
+                    for g in range(nl):
+                        out_psi[i0 + g, k + 1] = lane[L_Y + I_PSI, g]
+            k0 += nb
+        end = (0.0, 0.0, 0.0)
+        if use_table:
+            end = (sp_table[n_steps, 0], sp_table[n_steps, 3], sp_table[n_steps, 6])
+        for g in range(nl):
+            y = _lane11(lane, L_Y, g)
+            metric_finish(kind, _lane_params(lane, L_P, g), act,
+                          (y[I_R], y[I_PSI], y[8], y[9], y[10]), lane[L_W + 8, g],
+                          (end[0] + lane[L_PSI_D, g], end[1], end[2]), lane[L_PREV, g],
+                          _lane10(lane, L_SUMS, g), max_angle, acc[i0 + g])
 
 
 _COMPILED: dict = {}
@@ -176,62 +250,103 @@ _COMPILED: dict = {}
 _jit.label_kinds(kind_labels())  # the compile notices name the autopilot of each loop
 
 
-def _compiled(kind: int):
-    """The compiled :func:`_truth_loop` for one controller kind (cached on disk)."""
-    if kind not in _COMPILED:
+def _compiled(kind: int, parallel: bool = False):
+    """The compiled :func:`_truth_lanes` for one controller kind (cached on disk).
+
+    ``parallel``: the build whose blocks of ships run on every core; the serial build
+    (its twin under another name, so that numba's disk cache keeps them apart, as in
+    :func:`coursekeeper.engine.batch._compiled`) runs the same operations for each ship.
+    """
+    key = (int(kind), bool(parallel))
+    if key not in _COMPILED:
         numba = _jit.import_numba()
         from numba.np.unsafe.ndarray import to_fixed_tuple
 
+        from coursekeeper.engine.batch import _serial_twin
+
+        globals()["prange"] = numba.prange
         globals()["_to_tuple"] = to_fixed_tuple
-        if "dispatcher" not in _COMPILED:
-            _COMPILED["dispatcher"] = _jit.njit(_truth_loop, fastmath={"contract"})
-        f1, f2, i64 = numba.float64[::1], numba.float64[:, ::1], numba.int64
-        sig = (numba.types.literal(int(kind)), f1, f1, f1, f2, f2, f2, f2, f1, numba.float64,
-               f2, numba.boolean, numba.float64, i64, i64, i64, f2, f1, f1, numba.boolean, f1)
+        name = "parallel" if parallel else "serial"
+        if name not in _COMPILED:
+            fn = _truth_lanes if parallel else _serial_twin(_truth_lanes)
+            _COMPILED[name] = _jit.njit(fn, parallel=parallel, fastmath={"contract"})
+        f1, f2, f3 = numba.float64[::1], numba.float64[:, ::1], numba.float64[:, :, ::1]
+        f4, i64 = numba.float64[:, :, :, ::1], numba.int64
+        sig = (numba.types.literal(key[0]), f2, f1, f1, f4, f4, f2, f1, f2, numba.boolean,
+               numba.float64, i64, i64, i64, f3, f2, f2, numba.boolean, f2)
         with _jit.inline_threshold():
-            _COMPILED[kind] = _COMPILED["dispatcher"].compile(sig)
-    return _COMPILED[kind]
+            _COMPILED[key] = _COMPILED[name].compile(sig)
+    return _COMPILED[key]
+
+
+def _wave_tables(loads) -> tuple:
+    """Cosine tables (zero: started by the loop) and components of ships' truth loads.
+
+    ``loads`` is one ``(sway, roll, yaw)`` triple of WaveLoads per ship; returns the
+    ``(3, ships, COSINE_ROWS, m)`` and ``(3, ships, 4, m)`` arrays of :func:`_truth_lanes`.
+    """
+    from coursekeeper.waves.wave_load import stack_loads
+
+    channels = [stack_loads([ship[c] for ship in loads]) for c in range(3)]
+    m = max(1, max(a[0].shape[1] for a in channels))
+    par = np.zeros((3, len(loads), 4, m))
+    for c, arrays in enumerate(channels):
+        for row, a in enumerate(arrays):
+            par[c, :, row, :a.shape[1]] = a
+    return np.zeros((3, len(loads), COSINE_ROWS, m)), par
+
+
+def _loop_state(model, autopilot, psi0) -> np.ndarray:
+    """The 11 loop states of a run starting at heading ``psi0`` (rad)."""
+    y0 = np.zeros(N_LOOP_STATE)
+    y0[:8] = initial_state(model, psi0)
+    x = autopilot.initial_state()
+    y0[9:9 + x.size] = x
+    return y0
 
 
 def _integrate_compiled(model, autopilot, waves, actuator, y_py, lag, i_xc, setpoint, dt,
                         n_steps, every, grid):
-    """RK4 through :func:`_truth_loop`; states mapped from and to the Python layout.
+    """RK4 through :func:`_truth_lanes` (a fleet of one); states mapped from and to the
+    Python layout.
 
-    ``setpoint`` is a float or a schedule / reference (tabulated by
-    :func:`~coursekeeper.engine.batch.setpoint_table`). The loop's metric sums give
-    ``grid.metrics``; it writes the heading trace, if kept, into ``grid.trace``.
+    ``waves`` is the ``(sway, roll, yaw)`` triple of WaveLoads; ``setpoint`` a float or
+    a schedule / reference (tabulated by :func:`~coursekeeper.engine.batch.setpoint_table`).
+    The loop's metric sums give ``grid.metrics``; it writes the heading trace, if kept,
+    into ``grid.trace``.
     """
     from coursekeeper.engine.batch import setpoint_table
 
-    y0 = np.zeros(N_LOOP_STATE)
-    y0[:8] = y_py[:8]
+    y0 = np.zeros((1, N_LOOP_STATE))
+    y0[0, :8] = y_py[:8]
     if lag:
-        y0[8] = y_py[8]
-    y0[9:9 + autopilot.n_states] = y_py[i_xc:]
+        y0[0, 8] = y_py[8]
+    y0[0, 9:9 + autopilot.n_states] = y_py[i_xc:]
     n_out = n_steps // every + 1
-    out = np.zeros((n_out, N_LOOP_STATE))
-    d = np.zeros(n_out)
-    acc = np.zeros(N_ACC)
+    out = np.zeros((1, n_out, N_LOOP_STATE))
+    d = np.zeros((1, n_out))
+    acc = np.zeros((1, N_ACC))
     trace = grid.trace is not None
-    out_psi = grid.trace if trace else np.zeros(0)
-    arrays = tuple(np.ascontiguousarray(a, dtype=float) for a in waves)
+    out_psi = grid.trace[None, :] if trace else np.zeros((1, 0))  # a view: the loop fills it
+    tab, par = _wave_tables([waves])
     use_table = callable(setpoint)
     table = setpoint_table(setpoint, dt, n_steps) if use_table else np.zeros((1, 9))
-    psi_d = 0.0 if use_table else float(setpoint)
+    psi_d = np.array([0.0 if use_table else float(setpoint)])
     _compiled(autopilot.kernel_kind)(
-        int(autopilot.kernel_kind), np.ascontiguousarray(autopilot.kernel_params(), dtype=float),
+        int(autopilot.kernel_kind),
+        np.ascontiguousarray(autopilot.kernel_params(), dtype=float).reshape(1, -1),
         np.ascontiguousarray(model.kernel_params(), dtype=float),
-        np.ascontiguousarray(actuator.kernel_params(), dtype=float), *arrays, y0,
-        psi_d, table, use_table, float(dt), int(n_steps), int(every), int(RESYNC_EVERY), out, d,
+        np.ascontiguousarray(actuator.kernel_params(), dtype=float), tab, par, y0, psi_d,
+        table, use_table, float(dt), int(n_steps), int(every), int(RESYNC_EVERY), out, d,
         out_psi, trace, acc)
-    grid.metrics = metrics_from_accumulators(acc, dt, n_steps,
+    grid.metrics = metrics_from_accumulators(acc[0], dt, n_steps,
                                              autopilot.kernel_kind in (KIND_ASMC_NDO, KIND_NDO))
     ys = np.empty((n_out, y_py.size))
-    ys[:, :8] = out[:, :8]
+    ys[:, :8] = out[0, :, :8]
     if lag:
-        ys[:, 8] = out[:, 8]
-    ys[:, i_xc:] = out[:, 9:9 + autopilot.n_states]
-    return ys, d
+        ys[:, 8] = out[0, :, 8]
+    ys[:, i_xc:] = out[0, :, 9:9 + autopilot.n_states]
+    return ys, d[0]
 
 
 def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None,
@@ -288,7 +403,7 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
     """
     from coursekeeper.engine.batch import reference_samples, step_counts
     from coursekeeper.ship.actuator import RudderActuator
-    from coursekeeper.waves.wave_load import WaveLoad, stack_loads
+    from coursekeeper.waves.wave_load import WaveLoad
 
     if not isinstance(model, FourDofVessel):
         raise InputError(f"model must be a FourDofVessel, got {model!r}")
@@ -341,8 +456,8 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
         heading_trace = callable(setpoint) or setpoint != float(psi0)
     grid = StepSamples(signals_of, y.size, actuator.max_angle, dt, n_steps, bool(heading_trace))
     if compiled:
-        ys, ds = _integrate_compiled(model, autopilot, stack_loads((sway, roll, yaw)), actuator,
-                                     y, lag, i_xc, setpoint, dt, n_steps, every, grid)
+        ys, ds = _integrate_compiled(model, autopilot, (sway, roll, yaw), actuator, y, lag,
+                                     i_xc, setpoint, dt, n_steps, every, grid)
     else:
         ys, ds = _integrate_python(rhs, waves, autopilot, y, i_xc, dt, n_steps, every, grid)
     t_out = np.arange(len(ds)) * every * dt
@@ -351,6 +466,80 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
             "engine": "numba" if compiled else "numpy"}
     return SimulationResult(t_out, signals_of(t_out, ys, ds), actuator.max_angle, info,
                             run_metrics=grid.metrics, heading_trace=grid.trace)
+
+
+def simulate_truth_batch(model: FourDofVessel, autopilots, *, loads=None, actuator=None,
+                         duration: float = 600.0, dt: float = 0.01, setpoint=0.0,
+                         psi0=0.0) -> list[dict]:
+    """Course keeping of many ships on the truth model in one compiled call.
+
+    The ships share the model, the actuator, the run length and the controller kind;
+    each has its own autopilot (its own design), sea, setpoint and start. The ships are
+    the vector lanes of the compiled loop (:func:`_truth_lanes`), so ship ``i``'s metrics
+    equal those of :func:`simulate_truth` run alone on it, bit for bit.
+
+    Parameters
+    ----------
+    model : FourDofVessel
+        The plant of every ship.
+    autopilots : sequence of Autopilot
+        One per ship, all of one kernel kind (``kernel_kind`` not None).
+    loads : sequence of dict of WaveLoad, optional
+        One ``{"sway", "roll", "yaw"}`` dict (or None: calm) per ship; calm if omitted.
+    actuator : RudderActuator, optional
+        Rudder machinery (35 deg saturation by default).
+    duration, dt : float
+        Run length and RK4 step, s.
+    setpoint, psi0 : float or sequence of float
+        Heading setpoints and initial headings, rad: one for all or one per ship.
+
+    Returns
+    -------
+    list of dict
+        The run metrics of each ship (:meth:`SimulationResult.metrics
+        <coursekeeper.engine.results.SimulationResult.metrics>` of its single run).
+    """
+    from coursekeeper.engine.batch import step_counts
+    from coursekeeper.ship.actuator import RudderActuator
+    from coursekeeper.waves.wave_load import WaveLoad
+
+    if not isinstance(model, FourDofVessel):
+        raise InputError(f"model must be a FourDofVessel, got {model!r}")
+    autopilots = list(autopilots)
+    n = len(autopilots)
+    kinds = {a.kernel_kind for a in autopilots}
+    if n == 0 or len(kinds) != 1 or None in kinds:
+        raise InputError(f"autopilots must be one or more of one kernel kind, got kinds "
+                         f"{sorted(kinds, key=str)}")
+    if not _jit.numba_available():
+        raise InputError("simulate_truth_batch needs numba (simulate_truth runs without)")
+    kind = kinds.pop()
+    loads = [None] * n if loads is None else list(loads)
+    if len(loads) != n:
+        raise InputError(f"loads must give one entry per ship ({n}), got {len(loads)}")
+    columns = []
+    for name, value in (("setpoint", setpoint), ("psi0", psi0)):
+        a = np.asarray(value, dtype=float).ravel()
+        if a.size not in (1, n) or not np.all(np.isfinite(a)):
+            raise InputError(f"{name} must be finite, one value or one per ship, got {value!r}")
+        columns.append(np.broadcast_to(a, (n,)).copy())
+    psi_d, starts = columns
+    actuator = RudderActuator() if actuator is None else actuator
+    n_steps, every = step_counts(duration, dt, duration)
+    calm = WaveLoad.calm()
+    waves = [tuple((w or {}).get(k, calm) for k in ("sway", "roll", "yaw")) for w in loads]
+    tab, par = _wave_tables(waves)
+    y0 = np.array([_loop_state(model, a, s0) for a, s0 in zip(autopilots, starts, strict=True)])
+    p_tab = np.array([a.kernel_params() for a in autopilots], dtype=float)
+    n_out = n_steps // every + 1
+    acc = np.zeros((n, N_ACC))
+    loop = _compiled(kind, n > PARALLEL_SHIPS)
+    loop(int(kind), p_tab, np.ascontiguousarray(model.kernel_params(), dtype=float),
+         np.ascontiguousarray(actuator.kernel_params(), dtype=float), tab, par, y0, psi_d,
+         np.zeros((1, 9)), False, float(dt), int(n_steps), int(every), int(RESYNC_EVERY),
+         np.zeros((n, n_out, N_LOOP_STATE)), np.zeros((n, n_out)), np.zeros((n, 0)), False, acc)
+    ndo = kind in (KIND_ASMC_NDO, KIND_NDO)
+    return [metrics_from_accumulators(acc[i], dt, n_steps, ndo) for i in range(n)]
 
 
 def _integrate_python(rhs, waves, autopilot, y, i_xc, dt, n_steps, every, grid):
@@ -377,4 +566,5 @@ def _integrate_python(rhs, waves, autopilot, y, i_xc, dt, n_steps, every, grid):
     return ys, ds
 
 
-__all__ = ["N_LOOP_STATE", "simulate_truth"]
+__all__ = ["N_LOOP_STATE", "N_SUMS", "PARALLEL_SHIPS", "TIME_BLOCK", "simulate_truth",
+           "simulate_truth_batch"]

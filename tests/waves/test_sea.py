@@ -188,3 +188,20 @@ def test_wave_components_validation(kwargs, field):
         WaveComponents(**base)
     with pytest.raises(ValueError, match="shape"):
         WaveComponents([1.0, 2.0], [0.5], [0.1], [0.05])
+
+
+def test_with_phases_is_the_realisation_with_those_phases():
+    sea = SeaState()
+    base = realise(sea, 1)
+    phase = np.random.default_rng(7).uniform(0, 2 * np.pi, sea.n_components)
+    got = base.with_phases(phase)
+    for name in ("omega", "amplitude", "d_omega"):
+        np.testing.assert_array_equal(getattr(got, name), getattr(base, name))
+    np.testing.assert_array_equal(got.phase, phase)
+    assert not got.phase.flags.writeable and got.phase is not phase
+    # a fixed-frequency realisation is the base's components with its own first draw
+    np.testing.assert_array_equal(
+        realise(sea, 5).phase,
+        base.with_phases(np.random.default_rng(5).uniform(0, 2 * np.pi, sea.n_components)).phase)
+    with pytest.raises(ValueError, match="phase"):
+        base.with_phases([0.0, 1.0])

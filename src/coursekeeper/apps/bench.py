@@ -28,6 +28,7 @@ processes on a shared machine affects the baselines and the environment alike.
 from __future__ import annotations
 
 import json
+import math
 import os
 import platform
 import resource
@@ -347,7 +348,7 @@ def run_env_benchmark(steps: int = 3000, num_envs: int = 64, rounds: int = 5,
 
 def run_campaign_benchmark(runs: int = 5000, duration: float = 60.0, dt: float = 0.01,
                            controller: str = "asmc_ndo", chunk_size: int = 250,
-                           four_dof_runs: int = 500) -> dict:
+                           four_dof_runs: int = 500, rounds: int = 3) -> dict:
     """A campaign end to end against the bare batch engine on the same runs, in one process.
 
     The campaign is ``runs`` sea seeds of the paper's sea under ``controller`` on eq 9
@@ -374,6 +375,9 @@ def run_campaign_benchmark(runs: int = 5000, duration: float = 60.0, dt: float =
         Runs per campaign chunk (one batch of the engine each).
     four_dof_runs : int
         Runs of the 4-DOF timing.
+    rounds : int
+        Rounds, each timing the bare engine then the campaign; each keeps its best (the
+        noise of a shared machine is larger than the difference).
 
     Returns
     -------
@@ -410,13 +414,15 @@ def run_campaign_benchmark(runs: int = 5000, duration: float = 60.0, dt: float =
     batch.simulate_batch([s.plant for _, s, _ in warm], [a for _, _, a in warm],
                          loads=[s.load for _, s, _ in warm], actuator=scenario.actuator,
                          duration=dt, dt=dt, output="metrics")
-    t0 = time.perf_counter()
-    batch.simulate_batch([s.plant for _, s, _ in built], [a for _, _, a in built],
-                         loads=[s.load for _, s, _ in built], actuator=scenario.actuator,
-                         duration=duration, dt=dt, output="metrics")
-    engine_s = time.perf_counter() - t0
+    engine_s = campaign_s = math.inf
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        batch.simulate_batch([s.plant for _, s, _ in built], [a for _, _, a in built],
+                             loads=[s.load for _, s, _ in built], actuator=scenario.actuator,
+                             duration=duration, dt=dt, output="metrics")
+        engine_s = min(engine_s, time.perf_counter() - t0)
+        campaign_s = min(campaign_s, timed_campaign(camp))
     del built
-    campaign_s = timed_campaign(camp)
     timed_campaign(campaign_of(1, "4dof"))
     truth_camp = campaign_of(four_dof_runs, "4dof")
     truth_builder = _RunBuilder(truth_camp)
@@ -426,13 +432,15 @@ def run_campaign_benchmark(runs: int = 5000, duration: float = 60.0, dt: float =
     simulate_truth_batch(scenario.truth, [a for _, _, a in warm],
                          loads=[s.truth_loads for _, s, _ in warm], actuator=scenario.actuator,
                          duration=dt, dt=dt)
-    t0 = time.perf_counter()
-    simulate_truth_batch(scenario.truth, [a for _, _, a in built],
-                         loads=[s.truth_loads for _, s, _ in built], actuator=scenario.actuator,
-                         duration=duration, dt=dt)
-    engine4_s = time.perf_counter() - t0
+    engine4_s = four_s = math.inf
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        simulate_truth_batch(scenario.truth, [a for _, _, a in built],
+                             loads=[s.truth_loads for _, s, _ in built],
+                             actuator=scenario.actuator, duration=duration, dt=dt)
+        engine4_s = min(engine4_s, time.perf_counter() - t0)
+        four_s = min(four_s, timed_campaign(truth_camp))
     del built
-    four_s = timed_campaign(truth_camp)
     steps = int(round(duration / dt))
     rates = {"campaign_1dof": runs * steps / campaign_s, "engine_1dof": runs * steps / engine_s,
              "campaign_4dof": four_dof_runs * steps / four_s,
@@ -451,7 +459,7 @@ def run_campaign_benchmark(runs: int = 5000, duration: float = 60.0, dt: float =
                         "four_dof_over_one_dof_ship_steps": ">= 0.333"},
             "settings": {"runs": runs, "duration_s": duration, "dt_s": dt,
                          "controller": controller, "chunk_size": chunk_size,
-                         "four_dof_runs": four_dof_runs},
+                         "four_dof_runs": four_dof_runs, "rounds": rounds},
             "machine": machine_info()}
 
 

@@ -386,13 +386,18 @@ class _RunBuilder:
             self._shapes[key] = (config, scenario)
             return config, scenario, autopilot
         config, shape = self._shapes[key]
-        components = realise(shape.sea, np.random.default_rng(run["seed"]))
-        if not (np.array_equal(components.omega, shape.components.omega)
-                and np.array_equal(components.amplitude, shape.components.amplitude)):
-            return _build_run(self.campaign, run)
+        rng = np.random.default_rng(run["seed"])
+        if shape.sea.random_frequencies:
+            components = realise(shape.sea, rng)
+            if not (np.array_equal(components.omega, shape.components.omega)
+                    and np.array_equal(components.amplitude, shape.components.amplitude)):
+                return _build_run(self.campaign, run)
+        else:  # only the phases are random: realise()'s first draw, the shape's components
+            components = shape.components.with_phases(
+                rng.uniform(0.0, 2.0 * math.pi, size=shape.sea.n_components))
 
         def own(load):
-            return replace(load, phase=components.phase)
+            return load.with_phases(components.phase)
 
         scenario = replace(shape, components=components, load=own(shape.load),
                            truth_loads=None if shape.truth_loads is None else
@@ -726,9 +731,11 @@ def campaign_figures(rows: list[dict], out: Path, grid: dict | None = None) -> N
                    np.array([r[x_key] for r in off], dtype=float),
                    np.array([r["psi_rms_deg"] for r in off]))
 
-    def outside(ax, fig):
+    def outside(ax, fig, left=0.1, bottom=0.12, top=0.88):
+        # fixed margins, the legend in the right quarter: a tight layout measures every
+        # text first and cost a third of the figures' time
         ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
-        fig.tight_layout()
+        fig.subplots_adjust(left=left, right=0.74, bottom=bottom, top=top)
 
     fig = plt.figure(figsize=(7.5, 6))
     ax = fig.add_subplot(projection="polar")
@@ -740,8 +747,8 @@ def campaign_figures(rows: list[dict], out: Path, grid: dict | None = None) -> N
     ax.set_theta_zero_location("N")
     ax.set_theta_direction(-1)
     ax.set_title("heading error RMS [deg] against encounter angle\n(0 = following, "
-                 "180 = head seas)")
-    outside(ax, fig)
+                 "180 = head seas)", pad=18)
+    outside(ax, fig, left=0.06, bottom=0.06, top=0.84)
     fig.savefig(out / "yaw_rms_polar.png", dpi=110)
     plt.close(fig)
 

@@ -109,6 +109,28 @@ class WaveComponents:
         if np.any(self.d_omega <= 0.0):
             raise InputError(f"WaveComponents.d_omega must be > 0, got {self.d_omega!r}")
 
+    def with_phases(self, phase) -> WaveComponents:
+        """The same components with other random phases (a new realisation of one sea).
+
+        Only ``phase`` is checked: the other arrays are this realisation's, already
+        checked and read-only, and are shared, not copied.
+
+        Parameters
+        ----------
+        phase : array_like, shape (n,)
+            Random phases ``eps_i``, rad (eq 12).
+        """
+        phase = finite_array("WaveComponents.phase", phase, ndim=1).copy()
+        if phase.shape != self.omega.shape:
+            raise InputError(f"WaveComponents.phase must have shape {self.omega.shape}, "
+                             f"got {phase.shape}")
+        phase.setflags(write=False)
+        out = object.__new__(WaveComponents)
+        for name in ("omega", "amplitude", "d_omega"):
+            object.__setattr__(out, name, getattr(self, name))
+        object.__setattr__(out, "phase", phase)
+        return out
+
     @property
     def n_components(self) -> int:
         """Number of regular components."""

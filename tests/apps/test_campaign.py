@@ -104,6 +104,17 @@ def test_truth_model_runs_in_a_campaign(tmp_path):
     assert plants == ["1dof", "4dof"]
 
 
+def test_grid_runs_beside_random_ones_that_vary_another_condition(tmp_path):
+    """Grid runs leave heading_deg at the default (an empty cell) while random runs draw
+    it: the figures used to sort None with floats and crash after the runs were done."""
+    camp = validate_campaign({"campaign": {"duration_s": 5.0, "dt_s": 0.05, "samples": 3},
+                              "grid": {"controller": ["smc"], "hs_m": [2.0, 4.0]},
+                              "random": {"heading_deg": [30.0, 180.0]}})
+    run_campaign(camp, tmp_path / "c", progress=False)
+    assert {p.name for p in (tmp_path / "c").glob("*.png")} == {
+        "yaw_rms_polar.png", "yaw_rms_vs_hs.png", "rudder_vs_yaw_cost.png"}
+
+
 @pytest.mark.parametrize(
     "table, needle",
     [

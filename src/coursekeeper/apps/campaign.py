@@ -723,7 +723,8 @@ def campaign_figures(rows: list[dict], out: Path, grid: dict | None = None) -> N
 
     def grouped(x_key):
         for c in controllers:
-            mine = [r for r in rows if r["controller"] == c]
+            # runs that do not set x_key (their configuration's default) are not on its axis
+            mine = [r for r in rows if r["controller"] == c and r.get(x_key) is not None]
             xs = sorted({r.get(x_key) for r in mine if on_grid(x_key, r.get(x_key))})
             ys = [np.mean([r["psi_rms_deg"] for r in mine if r.get(x_key) == x]) for x in xs]
             off = [r for r in mine if not on_grid(x_key, r.get(x_key))]

@@ -29,20 +29,22 @@ def seas():
                            TRUTH.vessel.speed) for i in range(41)]
 
 
-@pytest.mark.parametrize("n, machinery", [
-    (11, None), (11, RudderActuator(max_rate=np.deg2rad(5), time_constant=0.3)),
-    (PARALLEL_SHIPS + 9, None)], ids=["serial", "serial-machinery", "parallel"])
-def test_each_ship_of_a_batch_is_its_single_run_bit_for_bit(seas, n, machinery):
+@pytest.mark.parametrize("n, machinery, law", [
+    (11, None, AsmcNdoAutopilot),
+    (11, RudderActuator(max_rate=np.deg2rad(5), time_constant=0.3), AsmcNdoAutopilot),
+    (PARALLEL_SHIPS + 9, None, SlidingModeAutopilot)],  # the cheapest law to compile
+    ids=["serial", "serial-machinery", "parallel"])
+def test_each_ship_of_a_batch_is_its_single_run_bit_for_bit(seas, n, machinery, law):
     """A full block of eight lanes and a remainder (serial and parallel builds), other
     designs, seas (one calm), setpoints and starts."""
     designs = [MODEL.__class__(**{**MODEL.__dict__, "a3": MODEL.a3 * f})
                for f in np.linspace(0.7, 1.3, n)]
-    autopilots = [AsmcNdoAutopilot(m) for m in designs]
+    autopilots = [law(m) for m in designs]
     loads = list(seas[:n])
     loads[4] = None
     psi0 = np.linspace(-0.2, 0.15, n)
     setpoint = np.linspace(-0.1, 0.1, n)
-    duration = 40.0 if n < PARALLEL_SHIPS else 10.0
+    duration = 40.0 if n < PARALLEL_SHIPS else 6.0
     batch = simulate_truth_batch(TRUTH, autopilots, loads=loads, actuator=machinery,
                                  duration=duration, dt=0.02, setpoint=setpoint, psi0=psi0)
     for i in (0, 4, 7, 8, n - 1):

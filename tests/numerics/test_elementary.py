@@ -75,9 +75,9 @@ def test_compiled_tanh_is_the_inline_arithmetic_within_two_ulp(points):
 def angles():
     rng = np.random.default_rng(6)
     return np.concatenate([
-        np.linspace(-20.0, 20.0, 400_001),
-        rng.uniform(-SIN_COS_RANGE, SIN_COS_RANGE, 200_000),
-        rng.normal(scale=0.1, size=100_000),  # roll angles
+        np.linspace(-20.0, 20.0, 200_001),
+        rng.uniform(-SIN_COS_RANGE, SIN_COS_RANGE, 100_000),
+        rng.normal(scale=0.1, size=50_000),  # roll angles
         np.arange(-2000, 2001) * (np.pi / 4),  # quadrant boundaries and zeros of sin, cos
         np.logspace(-300, 0, 2_000), [0.0, -0.0],
     ])

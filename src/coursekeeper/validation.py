@@ -153,5 +153,26 @@ def finite_array(name: str, value, ndim: int | None = None) -> np.ndarray:
     return a
 
 
-__all__ = ["InputError", "finite", "finite_array", "in_range", "non_negative", "one_of", "positive",
-           "positive_int"]
+def per_ship(name: str, value, n: int) -> np.ndarray:
+    """``value`` (one number, or one per ship) as ``n`` finite floats, or raise :class:`InputError`.
+
+    Parameters
+    ----------
+    name : str
+        Name of the quantity, for the error message.
+    value : float or array_like
+        One value for all ships, or ``n`` values.
+    n : int
+        Number of ships.
+    """
+    try:
+        a = np.asarray(value, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be numeric, got {value!r}") from None
+    if a.size not in (1, n) or not np.all(np.isfinite(a)):
+        raise InputError(f"{name} must be finite, one value or one per ship, got {value!r}")
+    return np.broadcast_to(a, (n,)).copy()
+
+
+__all__ = ["InputError", "finite", "finite_array", "in_range", "non_negative", "one_of",
+           "per_ship", "positive", "positive_int"]

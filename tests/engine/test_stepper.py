@@ -177,3 +177,10 @@ def test_bad_restarts_are_refused(ships, loads, kwargs, match):
     fleet = HeldRudderFleet(MODEL, [None] * 6)
     with pytest.raises(ValueError, match=match):
         fleet.restart_ships(ships, loads, **kwargs)
+
+
+def test_per_ship_values_are_checked_with_one_clear_line():
+    with pytest.raises(ValueError, match="psi0 must be numeric"):
+        HeldRudderFleet(MODEL, [None] * 3, psi0="north")
+    with pytest.raises(ValueError, match="order must be finite, one value or one per ship"):
+        HeldRudderFleet(MODEL, [None] * 3).advance([0.1, 0.2], 0.5)

@@ -65,7 +65,7 @@ from coursekeeper.ship.truth import (
     initial_state,
     truth_rates,
 )
-from coursekeeper.validation import InputError, finite, one_of, positive
+from coursekeeper.validation import InputError, finite, one_of, per_ship, positive
 from coursekeeper.waves.wave_load import WaveLoad, stack_loads
 
 CHANNELS = ("sway", "roll", "yaw")
@@ -344,8 +344,8 @@ class HeldRudderFleet:
         self.state = np.zeros((self.n_ships, self._start.size + 1))
         """Plant state and machinery rudder angle (rad) of each ship (module docstring)."""
         self.state[:, :-1] = self._start
-        self.state[:, self.i_r] = self._column("r0", r0)
-        self.state[:, self.i_psi] = self._column("psi0", psi0)
+        self.state[:, self.i_r] = per_ship("r0", r0, self.n_ships)
+        self.state[:, self.i_psi] = per_ship("psi0", psi0, self.n_ships)
         self.order = np.zeros(self.n_ships)
         """Rudder orders held now, rad (before saturation)."""
         self._f = [w.value() for w in self._waves]  # wave loads now, per channel
@@ -416,14 +416,6 @@ class HeldRudderFleet:
         """
         self._steps += n
 
-    def _column(self, name, value, size: int | None = None) -> np.ndarray:
-        """``value`` checked finite and broadcast to ``size`` ships (default: all)."""
-        size = self.n_ships if size is None else size
-        a = np.asarray(value, dtype=float).ravel()
-        if a.size not in (1, size) or not np.all(np.isfinite(a)):
-            raise InputError(f"{name} must be finite, one value or one per ship, got {value!r}")
-        return np.broadcast_to(a, (size,)).copy()
-
     @property
     def t(self) -> float:
         """Time since the fleet started, s."""
@@ -460,7 +452,7 @@ class HeldRudderFleet:
         duration : float
             Time to hold them, s (a whole number of ``dt``).
         """
-        self.order = self._column("order", orders)
+        self.order = per_ship("order", orders, self.n_ships)
         n = int(round(positive("duration", duration) / self.dt))
         if n < 1 or abs(n * self.dt - duration) > 1e-9 * duration:
             raise InputError(f"duration must be a whole number of dt={self.dt!r}, got {duration!r}")
@@ -525,7 +517,7 @@ class HeldRudderFleet:
         loads = list(loads)
         if len(loads) != ships.size:
             raise InputError(f"loads must give one entry per ship ({ships.size}), got {len(loads)}")
-        starts = [self._column("psi0", psi0, ships.size), self._column("r0", r0, ships.size)]
+        starts = [per_ship("psi0", psi0, ships.size), per_ship("r0", r0, ships.size)]
         channels = ([[_channel(w, c) for w in loads] for c in CHANNELS] if self.truth
                     else [loads])
         for w, parts in zip(self._waves, channels, strict=True):

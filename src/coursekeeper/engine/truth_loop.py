@@ -3,9 +3,10 @@
 The model is :mod:`coursekeeper.ship.truth`; this module runs it under any
 autopilot designed on eq 9 (which sees heading and yaw rate only), in the sway,
 roll and yaw wave loads of one sea, by a compiled RK4 loop built from the same
-controller kernels and wave phase recurrence as the 1-DOF batch engine, or by a
-Python loop over the same kernels (the reference, and the path for autopilots
-without a kernel).
+controller kernels as the 1-DOF batch engine (ships in vector lanes, wave loads by the
+cosine recurrence of :mod:`coursekeeper.engine.wave_blocks`;
+:func:`simulate_truth_batch` runs many ships at once), or by a Python loop over the
+same kernels (the reference, and the path for autopilots without a kernel).
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ from coursekeeper.ship.truth import (
     initial_state,
     truth_rates,
 )
-from coursekeeper.validation import InputError, finite, one_of
+from coursekeeper.validation import InputError, finite, one_of, per_ship
 
 # --- the compiled closed loop (source in plain Python; built lazily by _compiled()) --------
 N_LOOP_STATE = 11
@@ -362,7 +363,7 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
     kernels of :mod:`coursekeeper.engine.closed_loop`): a compiled loop (numba, the
     default when it is installed and the autopilot has a kernel; about a thousand
     times faster), and a plain Python loop over the autopilot's methods (any
-    autopilot). Wave loads are evaluated by the phase recurrence in the compiled
+    autopilot). Wave loads are evaluated by the cosine recurrence in the compiled
     loop and by direct sums in the Python loop (equal to rounding).
 
     Parameters
@@ -517,13 +518,7 @@ def simulate_truth_batch(model: FourDofVessel, autopilots, *, loads=None, actuat
     loads = [None] * n if loads is None else list(loads)
     if len(loads) != n:
         raise InputError(f"loads must give one entry per ship ({n}), got {len(loads)}")
-    columns = []
-    for name, value in (("setpoint", setpoint), ("psi0", psi0)):
-        a = np.asarray(value, dtype=float).ravel()
-        if a.size not in (1, n) or not np.all(np.isfinite(a)):
-            raise InputError(f"{name} must be finite, one value or one per ship, got {value!r}")
-        columns.append(np.broadcast_to(a, (n,)).copy())
-    psi_d, starts = columns
+    psi_d, starts = per_ship("setpoint", setpoint, n), per_ship("psi0", psi0, n)
     actuator = RudderActuator() if actuator is None else actuator
     n_steps, every = step_counts(duration, dt, duration)
     calm = WaveLoad.calm()

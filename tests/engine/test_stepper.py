@@ -184,3 +184,25 @@ def test_per_ship_values_are_checked_with_one_clear_line():
         HeldRudderFleet(MODEL, [None] * 3, psi0="north")
     with pytest.raises(ValueError, match="order must be finite, one value or one per ship"):
         HeldRudderFleet(MODEL, [None] * 3).advance([0.1, 0.2], 0.5)
+
+
+
+@pytest.mark.numba
+@pytest.mark.parametrize("truth", [False, True], ids=["1dof", "4dof"])
+def test_a_ship_alone_equals_it_in_a_fleet_of_other_component_counts(truth, rao_loads):
+    """The sums over components group the same way whatever the fleet's widest sea."""
+    counts = [13, 60, 7, 100, 30]
+    loads = []
+    for i, m in enumerate(counts):
+        load = WaveLoad(*(a[0] for a in make_loads(1, components=m, seed=i)))
+        loads.append({"sway": load, "roll": load, "yaw": load} if truth else load)
+    plant = TRUTH if truth else MODEL
+    fleet = HeldRudderFleet(plant, loads, dt=0.05, psi0=0.1)
+    alone = [HeldRudderShip(plant, load, dt=0.05, psi0=0.1) for load in loads]
+    for k in range(30):
+        orders = 0.2 * np.sin(0.3 * k + np.arange(len(counts)))
+        fleet.advance(orders, 0.5)
+        for i, ship in enumerate(alone):
+            ship.advance(float(orders[i]), 0.5)
+    for i, ship in enumerate(alone):
+        np.testing.assert_array_equal(fleet.state[i], ship.state[0])

@@ -55,6 +55,19 @@ def test_each_ship_of_a_batch_is_its_single_run_bit_for_bit(seas, n, machinery, 
     assert batch[3] != batch[5]  # the ships really differ
 
 
+def test_ships_of_other_component_counts_are_their_single_runs_bit_for_bit():
+    """A batch's tables are as wide as its widest sea: the narrower ones must not notice."""
+    sea = SeaState()
+    loads = [rao_wave_loads(realise(SeaState(n_components=m), np.random.default_rng(m)),
+                            sea.heading, TRUTH.vessel.speed) for m in (13, 60, 7, 100, 30)]
+    autopilots = [AsmcNdoAutopilot(MODEL) for _ in loads]
+    batch = simulate_truth_batch(TRUTH, autopilots, loads=loads, duration=20.0, dt=0.05)
+    for i, load in enumerate(loads):
+        alone = simulate_truth(TRUTH, autopilots[i], loads=load, duration=20.0, dt=0.05,
+                               output_dt=20.0)
+        np.testing.assert_equal(batch[i], alone.metrics())
+
+
 def test_a_campaign_runs_truth_model_ships_together_as_they_run_alone(monkeypatch):
     import coursekeeper.engine.truth_loop as truth_loop
 

@@ -29,8 +29,10 @@ the exact phases every :data:`~coursekeeper.engine.closed_loop.RESYNC_EVERY` ste
 agree to rounding (the compiled loop also fuses products and sums the wave components
 in another order).
 
-Every ship's arithmetic is elementwise, so a ship computes the same numbers alone
-or in a fleet.
+Every ship's arithmetic is elementwise: in the compiled engine a ship computes the same
+numbers alone or in any fleet, whatever the other ships' seas (the tables are padded to
+:data:`~coursekeeper.engine.wave_blocks.COMPONENT_PAD` components, so that its sums over
+components group the same way); the numpy engine agrees to rounding.
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ from coursekeeper.engine.wave_blocks import (
     COSINE_ROWS,
     cosine_rows,
     cosine_table_run,
+    padded_width,
 )
 from coursekeeper.numerics import jit as _jit
 from coursekeeper.numerics.jit import kernel
@@ -84,9 +87,6 @@ def _channel(load, name: str):
 
 N_PLANT_PARAMS = len(PLANT_PARAMS)
 
-LANE_PAD = 8
-"""Wave components of the compiled stepper's tables padded to a multiple of this (the
-doubles of a 512-bit vector), so that a pass over them has no scalar remainder."""
 
 # --- the compiled loops (source in plain Python; built lazily by fleet_loop()) --------------
 def _to_tuple(row, n):  # replaced by numba's to_fixed_tuple when compiling
@@ -360,7 +360,7 @@ class HeldRudderFleet:
             self._plant_a = np.array(self._plant_p, dtype=float)  # writable: one compiled type
             self._act_a = np.array(self._act_p, dtype=float)
             m = max(w.omega_e.shape[1] for w in self._waves)
-            m = -(-m // LANE_PAD) * LANE_PAD  # zero padding: no scalar remainder per pass
+            m = padded_width(m)  # zero padding: the same sums in any fleet
             shape = (len(self._waves), self.n_ships)
             self._tab = np.zeros(shape + (COSINE_ROWS, m))
             self._par = np.zeros(shape + (4, m))
@@ -639,4 +639,4 @@ class HeldRudderShip(HeldRudderFleet):
         super().advance(finite("order", order), duration)
 
 
-__all__ = ["CHANNELS", "ENGINES", "LANE_PAD", "HeldRudderFleet", "HeldRudderShip", "fleet_loop"]
+__all__ = ["CHANNELS", "ENGINES", "HeldRudderFleet", "HeldRudderShip", "fleet_loop"]

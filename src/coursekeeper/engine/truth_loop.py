@@ -31,7 +31,12 @@ from coursekeeper.engine.metrics import (
     metrics_from_accumulators,
 )
 from coursekeeper.engine.results import SimulationResult, loop_signals
-from coursekeeper.engine.wave_blocks import COSINE_ROWS, cosine_table_run, cosine_table_start
+from coursekeeper.engine.wave_blocks import (
+    COSINE_ROWS,
+    cosine_table_run,
+    cosine_table_start,
+    padded_width,
+)
 from coursekeeper.numerics import jit as _jit
 from coursekeeper.numerics.jit import kernel
 from coursekeeper.numerics.rk4 import rk4_step
@@ -289,7 +294,7 @@ def _wave_tables(loads) -> tuple:
     from coursekeeper.waves.wave_load import stack_loads
 
     channels = [stack_loads([ship[c] for ship in loads]) for c in range(3)]
-    m = max(1, max(a[0].shape[1] for a in channels))
+    m = padded_width(max(a[0].shape[1] for a in channels))  # the same sums in any batch
     par = np.zeros((3, len(loads), 4, m))
     for c, arrays in enumerate(channels):
         for row, a in enumerate(arrays):

@@ -46,6 +46,19 @@ COSINE_ROWS = 3
 BLOCK = 4
 """Steps computed per pass over the components (eight half steps kept in registers)."""
 
+COMPONENT_PAD = 64
+"""Cosine tables hold a multiple of this many components (zero padding). The compiled sums
+over components are vectorised and reassociated; with every width a multiple of the
+compiler's vector width times its interleave (at most 64 doubles), the components fall
+into the same partial sums whatever the width, and zeros add exactly nothing: a ship
+computes the same numbers in a fleet of any other seas as alone (tested)."""
+
+
+def padded_width(m: int) -> int:
+    """The table width for ``m`` components: ``m`` rounded up to :data:`COMPONENT_PAD` (at
+    least one pad)."""
+    return max(1, -(-int(m) // COMPONENT_PAD)) * COMPONENT_PAD
+
 
 @kernel
 def cosine_rows(re, im, omega_e, dt):
@@ -207,5 +220,5 @@ def cosine_table_run(table, par, d_half, d_full, n_steps, step0, resync, dt):
             d_full[k] = cosine_table_start(table, par, (step0 + k) * dt, dt)
 
 
-__all__ = ["BLOCK", "COSINE_ROWS", "cosine_block", "cosine_rows", "cosine_step", "cosine_table_run",
-           "cosine_table_start"]
+__all__ = ["BLOCK", "COMPONENT_PAD", "COSINE_ROWS", "cosine_block", "cosine_rows", "cosine_step",
+           "cosine_table_run", "cosine_table_start", "padded_width"]

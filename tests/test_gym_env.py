@@ -383,3 +383,41 @@ def test_vector_env_without_noise_equals_single_envs_bit_for_bit(options):
         CourseKeepingEnv(observation="normalised-ish")
     with pytest.raises(ValueError, match="reward"):
         CourseKeepingEnv(reward="radians")
+
+
+def test_settings_changed_after_reset_apply_on_every_path_at_once():
+    """A reward weight set between steps counts at the next step, compiled or not (the
+    compiled step packs its settings; a change is noticed and packed again)."""
+    from coursekeeper.gym_env import CourseKeepingVectorEnv
+
+    fresh = CourseKeepingVectorEnv(3, episode_s=5.0, rudder_weight=10.0)
+    changed = CourseKeepingVectorEnv(3, episode_s=5.0)
+    fresh.reset(seed=4)
+    changed.reset(seed=4)
+    changed.env.rudder_weight = 10.0
+    for _ in range(12):  # through a NEXT_STEP autoreset (the Python path) and back
+        a = np.full((3, 1), 0.7)
+        np.testing.assert_array_equal(changed.step(a)[1], fresh.step(a)[1])
+
+
+@pytest.mark.parametrize("actions", [np.full((1, 3), 0.2), [0.2, 0.2, 0.2],
+                                     np.full((3, 1), 0.2, dtype=np.float32)])
+def test_vector_actions_of_any_shape_holding_one_per_ship_are_taken(actions):
+    from coursekeeper.gym_env import CourseKeepingVectorEnv
+
+    venv = CourseKeepingVectorEnv(3, episode_s=1.0)
+    venv.reset(seed=1)
+    for _ in range(4):  # 2-step episodes: step 3 (the autoreset) runs the Python path
+        venv.step(actions)
+    want = float(np.asarray(actions, dtype=float).ravel()[0]) * venv.env.actuator.max_angle
+    np.testing.assert_array_equal(venv.fleet.order, want)
+
+
+@pytest.mark.parametrize("actions", ["left", [0.1, 0.2], None, [[0.1, "x", 0.2]]])
+def test_bad_vector_actions_get_one_line(actions):
+    from coursekeeper.gym_env import CourseKeepingVectorEnv
+
+    venv = CourseKeepingVectorEnv(3, episode_s=5.0)
+    venv.reset(seed=1)
+    with pytest.raises(ValueError, match="actions must be 3 finite numbers"):
+        venv.step(actions)

@@ -700,7 +700,22 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         self.fleet = None
         """The :class:`~coursekeeper.engine.stepper.HeldRudderFleet` of the current episodes."""
         self._rngs = None
+        self._ints = np.zeros(7, dtype=np.int64)
+        self._info_rows = None  # the infos of the last compiled step, (4, ships)
+        self._configure()
+
+    def _settings_key(self) -> tuple:
+        """The settings the compiled step copies (compared every step: a change, e.g. by
+        :meth:`SB3VecEnv.set_attr`, takes effect at once, as on the Python path)."""
         env = self.env
+        return (env.rudder_weight, env.control_dt, env.reward_scale, env.max_steps,
+                env.heading_noise, env.rate_noise, env.wave_filter is None, env.engine,
+                None if env.obs_scale is None else tuple(env.obs_scale))
+
+    def _configure(self) -> None:
+        """Choose the step's path and pack the compiled step's settings from the env's."""
+        env = self.env
+        self._key = self._settings_key()
         # one compiled call per step where observations need no Python (no noise, no filter)
         self._fast = (None if env.engine != "numba" or env.heading_noise or env.rate_noise
                       or env.wave_filter is not None
@@ -714,8 +729,11 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         if env.obs_scale is not None:
             real[S_SCALE:] = env.obs_scale
         self._real = real
-        self._ints = np.zeros(7, dtype=np.int64)
-        self._info_rows = None  # the infos of the last compiled step, (4, ships)
+        if self.fleet is not None and self._fast is not None:
+            f = self.fleet
+            self._loop_args = f.loop_arguments()
+            self._ints[[I_N_SUB, I_RESYNC, I_R, I_PSI, I_DELTA, I_MAX_STEPS]] = (
+                env._n_sub, RESYNC_EVERY, f.i_r, f.i_psi, f.i_delta, env.max_steps)
 
     def reset(self, *, seed=None, options: dict | None = None):
         """Start every environment; returns ``(observations, infos)``.
@@ -752,11 +770,7 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         self._restart = np.zeros(self.num_envs, dtype=bool)
         self._restart_pending = False
         self._info_rows = None
-        if self._fast is not None:
-            self._loop_args = self.fleet.loop_arguments()
-            f = self.fleet
-            self._ints[[I_N_SUB, I_RESYNC, I_R, I_PSI, I_DELTA, I_MAX_STEPS]] = (
-                self.env._n_sub, RESYNC_EVERY, f.i_r, f.i_psi, f.i_delta, self.env.max_steps)
+        self._configure()
         if self.env.wave_filter is not None:  # fresh filters: each ship's own memory
             self._filters = [copy.deepcopy(self.env.wave_filter) for _ in range(self.num_envs)]
             for f in self._filters:  # each its own copy (its class and settings), fresh
@@ -795,11 +809,14 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         if self.fleet is None:
             raise RuntimeError("call reset() before step()")
         self._info_rows = None
+        if self._settings_key() != self._key:  # changed since (set_attr): pack them again
+            self._configure()
+        a = self._action_array(actions)
         if self._fast is not None and not self._restart_pending:
-            return self._advance_compiled(actions, infos)
-        a = np.asarray(actions, dtype=float).reshape(self.num_envs, -1)
+            return self._advance_compiled(a, actions, infos)
         fleet = self.fleet
-        if a.shape[1] != 1 or not np.all(np.isfinite(a)):
+        a = np.asarray(a, dtype=float)  # float32 actions widened first, as the compiled step does
+        if not np.all(np.isfinite(a)):
             raise InputError(f"actions must be {self.num_envs} finite numbers, got {actions!r}")
         fleet.order[:] = np.minimum(np.maximum(a[:, 0], -1.0), 1.0) * self._max_order
         fleet.advance_steps(self.env._n_sub)
@@ -816,18 +833,26 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
             truncated &= ~restarted
         return self._autoreset(obs, rewards, truncated, infos)
 
-    def _advance_compiled(self, actions, infos: bool):
-        """:meth:`_advance` in one compiled call (:func:`_vector_step_1dof`), when no
-        ship restarts in this step."""
+    def _action_array(self, actions) -> np.ndarray:
+        """The actions as a C-contiguous ``(num_envs, 1)`` array (float64, or the action
+        space's float32 as it is), or one :class:`InputError` line."""
         n = self.num_envs
         a = actions
-        # float64 or float32 (the action space's dtype) arrays of shape (n, 1) go as they are
-        if (type(a) is not np.ndarray or a.shape != (n, 1) or not a.flags.c_contiguous
-                or (a.dtype is not _F64 and a.dtype is not _F32)):
+        if (type(a) is np.ndarray and a.shape == (n, 1) and a.flags.c_contiguous
+                and (a.dtype is _F64 or a.dtype is _F32)):
+            return a
+        try:
             a = np.ascontiguousarray(actions, dtype=float)
-            if a.size != n or a.shape[0] != n:
-                raise InputError(f"actions must be {n} finite numbers, got {actions!r}")
-            a = a.reshape(n, 1)
+        except (TypeError, ValueError):
+            raise InputError(f"actions must be {n} finite numbers, got {actions!r}") from None
+        if a.size != n:
+            raise InputError(f"actions must be {n} finite numbers, got {actions!r}")
+        return a.reshape(n, 1)
+
+    def _advance_compiled(self, a, actions, infos: bool):
+        """:meth:`_advance` in one compiled call (:func:`_vector_step_1dof`) on the checked
+        actions ``a`` (:meth:`_action_array`), when no ship restarts in this step."""
+        n = self.num_envs
         fleet = self.fleet
         self._ints[I_STEP0] = fleet.steps_taken
         obs, rewards = np.empty((n, 3)), np.empty(n)

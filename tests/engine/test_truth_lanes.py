@@ -100,6 +100,11 @@ def test_a_campaign_runs_truth_model_ships_together_as_they_run_alone(monkeypatc
     ([AsmcNdoAutopilot(MODEL)] * 2, {"loads": [None]}, "one entry per ship"),
     ([AsmcNdoAutopilot(MODEL)] * 2, {"psi0": [0.0, np.nan]}, "psi0"),
     ([AsmcNdoAutopilot(MODEL)] * 2, {"setpoint": [0.0, 0.1, 0.2]}, "setpoint"),
+    ([None], {}, "Autopilot objects"),
+    (AsmcNdoAutopilot(MODEL), {}, "a list of autopilots"),
+    ([AsmcNdoAutopilot(MODEL)], {"actuator": "fast"}, "actuator"),
+    ([AsmcNdoAutopilot(MODEL)], {"loads": [{"Yaw": None}]}, r"loads\[0\]"),
+    ([AsmcNdoAutopilot(MODEL)], {"loads": ["a WaveLoad, not a dict"]}, r"loads\[0\]"),
 ])
 def test_bad_batches_are_refused(autopilots, kwargs, match):
     with pytest.raises(ValueError, match=match):

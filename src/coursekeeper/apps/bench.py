@@ -385,7 +385,8 @@ def run_campaign_benchmark(runs: int = 5000, duration: float = 60.0, dt: float =
         ``seconds`` (1-DOF and 4-DOF campaigns and bare engines), ``ship_steps_per_s``,
         ``ratios`` (1-DOF campaign over bare engine, with the issue-15 target of at most 2;
         4-DOF lanes over 1-DOF lanes in ship-steps per second, target at least 1/3; the
-        4-DOF campaign over its bare lanes), settings and the machine.
+        4-DOF campaign over its bare lanes; the 4-DOF campaign over the 1-DOF engine, the
+        earlier benchmark's definition), settings and the machine.
     """
     import tempfile
     from pathlib import Path
@@ -454,6 +455,10 @@ def run_campaign_benchmark(runs: int = 5000, duration: float = 60.0, dt: float =
             "ratios": {"campaign_over_engine": round(campaign_s / engine_s, 3),
                        "four_dof_over_one_dof_ship_steps": round(
                            rates["engine_4dof"] / rates["engine_1dof"], 4),
+                       # the definition of the earlier benchmark: the 4-DOF campaign end to
+                       # end over the bare 1-DOF engine
+                       "four_dof_campaign_over_one_dof_engine": round(
+                           rates["campaign_4dof"] / rates["engine_1dof"], 4),
                        "four_dof_campaign_over_engine": round(four_s / engine4_s, 3)},
             "targets": {"campaign_over_engine": "<= 2",
                         "four_dof_over_one_dof_ship_steps": ">= 0.333"},

@@ -118,8 +118,10 @@ def _rk4_1dof(r, psi, delta, cmd, d0, d_half, d1, q, act, dt):
 def _rk4_1dof_held(r, psi, rudder, d0, d_half, d1, q, dt):
     """:func:`_rk4_1dof` without machinery dynamics: the applied rudder (rad) is held.
 
-    The same numbers as :func:`_rk4_1dof` with the flag ``has_dynamics = 0`` (whose
-    machinery terms are then exact zeros), with the rudder saturated once per step.
+    :func:`_rk4_1dof` with the flag ``has_dynamics = 0`` (whose machinery terms are then
+    exact zeros) and the rudder saturated once per step: the same arithmetic, equal to
+    rounding once compiled (the compiler may fuse other products when the rudder term is
+    loop-invariant).
     """
     h = 0.5 * dt
     r_1 = yaw_acceleration_kernel(r, rudder, d0, q[0], q[1], q[2], q[3], q[4])  # eq 9

@@ -285,6 +285,32 @@ def _compiled(kind: int, parallel: bool = False):
     return _COMPILED[key]
 
 
+TRUTH_CHANNELS = ("sway", "roll", "yaw")
+"""Wave-load channels of the truth model, in :func:`truth_rates` order."""
+
+
+def _channels(name: str, loads) -> tuple:
+    """``(sway, roll, yaw)`` WaveLoads of a truth-model load dict (missing: calm), checked.
+
+    Parameters
+    ----------
+    name : str
+        Name of the argument, for the error message.
+    loads : dict of WaveLoad or None
+        ``{"sway", "roll", "yaw"}`` loads; None is calm water.
+    """
+    from coursekeeper.waves.wave_load import WaveLoad
+
+    if loads is None:
+        loads = {}
+    if not isinstance(loads, dict) or not set(loads) <= set(TRUTH_CHANNELS) or not all(
+            isinstance(w, WaveLoad) for w in loads.values()):
+        raise InputError(f"{name} must be a dict of WaveLoads with keys from {TRUTH_CHANNELS} "
+                         f"(or None: calm), got {loads!r}")
+    calm = WaveLoad.calm()
+    return tuple(loads.get(k, calm) for k in TRUTH_CHANNELS)
+
+
 def _wave_tables(loads) -> tuple:
     """Cosine tables (zero: started by the loop) and components of ships' truth loads.
 
@@ -409,16 +435,13 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
     """
     from coursekeeper.engine.batch import reference_samples, step_counts
     from coursekeeper.ship.actuator import RudderActuator
-    from coursekeeper.waves.wave_load import WaveLoad
 
     if not isinstance(model, FourDofVessel):
         raise InputError(f"model must be a FourDofVessel, got {model!r}")
     n_steps, every = step_counts(duration, dt, output_dt)
     engine = one_of("engine", engine, ("auto", "numba", "numpy"))
     actuator = RudderActuator() if actuator is None else actuator
-    calm = WaveLoad.calm()
-    loads = loads or {}
-    sway, roll, yaw = (loads.get(k, calm) for k in ("sway", "roll", "yaw"))
+    sway, roll, yaw = _channels("loads", loads)
     q = model.kernel_params()
     lag = 1 if actuator.has_dynamics else 0
     y = np.concatenate([initial_state(model, psi0), np.zeros(lag), autopilot.initial_state()])
@@ -505,14 +528,20 @@ def simulate_truth_batch(model: FourDofVessel, autopilots, *, loads=None, actuat
         The run metrics of each ship (:meth:`SimulationResult.metrics
         <coursekeeper.engine.results.SimulationResult.metrics>` of its single run).
     """
+    from coursekeeper.autopilots.base import Autopilot
     from coursekeeper.engine.batch import step_counts
     from coursekeeper.ship.actuator import RudderActuator
-    from coursekeeper.waves.wave_load import WaveLoad
 
     if not isinstance(model, FourDofVessel):
         raise InputError(f"model must be a FourDofVessel, got {model!r}")
+    if isinstance(autopilots, Autopilot) or not isinstance(autopilots, (list, tuple)):
+        raise InputError(f"autopilots must be a list of autopilots, one per ship, got "
+                         f"{autopilots!r}")
     autopilots = list(autopilots)
     n = len(autopilots)
+    bad = [a for a in autopilots if not isinstance(a, Autopilot)]
+    if bad:
+        raise InputError(f"autopilots must be Autopilot objects, got {bad[0]!r}")
     kinds = {a.kernel_kind for a in autopilots}
     if n == 0 or len(kinds) != 1 or None in kinds:
         raise InputError(f"autopilots must be one or more of one kernel kind, got kinds "
@@ -525,9 +554,10 @@ def simulate_truth_batch(model: FourDofVessel, autopilots, *, loads=None, actuat
         raise InputError(f"loads must give one entry per ship ({n}), got {len(loads)}")
     psi_d, starts = per_ship("setpoint", setpoint, n), per_ship("psi0", psi0, n)
     actuator = RudderActuator() if actuator is None else actuator
+    if not isinstance(actuator, RudderActuator):
+        raise InputError(f"actuator must be a RudderActuator, got {actuator!r}")
     n_steps, every = step_counts(duration, dt, duration)
-    calm = WaveLoad.calm()
-    waves = [tuple((w or {}).get(k, calm) for k in ("sway", "roll", "yaw")) for w in loads]
+    waves = [_channels(f"loads[{i}]", w) for i, w in enumerate(loads)]
     tab, par = _wave_tables(waves)
     y0 = np.array([_loop_state(model, a, s0) for a, s0 in zip(autopilots, starts, strict=True)])
     p_tab = np.array([a.kernel_params() for a in autopilots], dtype=float)
@@ -566,5 +596,5 @@ def _integrate_python(rhs, waves, autopilot, y, i_xc, dt, n_steps, every, grid):
     return ys, ds
 
 
-__all__ = ["N_LOOP_STATE", "N_SUMS", "PARALLEL_SHIPS", "TIME_BLOCK", "simulate_truth",
-           "simulate_truth_batch"]
+__all__ = ["N_LOOP_STATE", "N_SUMS", "PARALLEL_SHIPS", "TIME_BLOCK", "TRUTH_CHANNELS",
+           "simulate_truth", "simulate_truth_batch"]

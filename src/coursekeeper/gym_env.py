@@ -94,7 +94,7 @@ from coursekeeper.ship.vessel import NAVAL_VESSEL, Vessel
 from coursekeeper.units import INV_TWO_PI, TWO_PI, wrap
 from coursekeeper.validation import InputError, finite, non_negative, one_of, positive
 from coursekeeper.waves.rao import rao_wave_loads
-from coursekeeper.waves.sea import realise
+from coursekeeper.waves.sea import draw_phases, realise
 from coursekeeper.waves.spectra import SeaState
 from coursekeeper.waves.strip import strip_wave_load
 from coursekeeper.waves.wave_load import WaveLoad
@@ -383,8 +383,7 @@ class CourseKeepingEnv(gym.Env):
         if self.sea is None:
             return setpoint, psi0, None
         if not self.sea.random_frequencies:  # only the phases change: the transfer is kept
-            return setpoint, psi0, self._loads_with_phases(
-                rng.uniform(0.0, 2.0 * math.pi, size=self.sea.n_components))  # as realise()
+            return setpoint, psi0, self._loads_with_phases(draw_phases(self.sea, rng))
         return (setpoint, psi0) + (self._loads_of(realise(self.sea, rng)),)
 
     def _loads_with_phases(self, phase):

@@ -377,7 +377,7 @@ class _RunBuilder:
         from dataclasses import replace
 
         from coursekeeper.apps.config import make_autopilot
-        from coursekeeper.waves.sea import realise
+        from coursekeeper.waves.sea import draw_phases, realise
 
         key = json.dumps({k: v for k, v in run.items() if k not in _NOT_SCENARIO},
                          sort_keys=True)
@@ -393,8 +393,7 @@ class _RunBuilder:
                     and np.array_equal(components.amplitude, shape.components.amplitude)):
                 return _build_run(self.campaign, run)
         else:  # only the phases are random: realise()'s first draw, the shape's components
-            components = shape.components.with_phases(
-                rng.uniform(0.0, 2.0 * math.pi, size=shape.sea.n_components))
+            components = shape.components.with_phases(draw_phases(shape.sea, rng))
 
         def own(load):
             return load.with_phases(components.phase)

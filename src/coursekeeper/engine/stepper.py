@@ -454,7 +454,7 @@ class HeldRudderFleet:
         duration : float
             Time to hold them, s (a whole number of ``dt``).
         """
-        self.order = per_ship("order", orders, self.n_ships)
+        self.order[:] = per_ship("order", orders, self.n_ships)  # in place: loop_arguments()
         n = int(round(positive("duration", duration) / self.dt))
         if n < 1 or abs(n * self.dt - duration) > 1e-9 * duration:
             raise InputError(f"duration must be a whole number of dt={self.dt!r}, got {duration!r}")

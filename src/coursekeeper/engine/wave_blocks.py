@@ -56,7 +56,13 @@ computes the same numbers in a fleet of any other seas as alone (tested)."""
 
 def padded_width(m: int) -> int:
     """The table width for ``m`` components: ``m`` rounded up to :data:`COMPONENT_PAD` (at
-    least one pad)."""
+    least one pad).
+
+    Parameters
+    ----------
+    m : int
+        Most components of any ship of the table.
+    """
     return max(1, -(-int(m) // COMPONENT_PAD)) * COMPONENT_PAD
 
 

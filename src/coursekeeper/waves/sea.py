@@ -147,6 +147,22 @@ class WaveComponents:
         return wave_number(self.omega)
 
 
+def draw_phases(sea: SeaState, rng: np.random.Generator) -> np.ndarray:
+    """The random phases of a realisation of ``sea``: ``realise``'s first draw (eq 12).
+
+    A fixed-frequency sea's realisations differ in these alone, so callers that keep its
+    components may draw only them (the same numbers as :func:`realise`).
+
+    Parameters
+    ----------
+    sea : SeaState
+        The sea (its number of components).
+    rng : numpy.random.Generator
+        Random generator, advanced by the draw.
+    """
+    return rng.uniform(0.0, 2.0 * math.pi, size=sea.n_components)  # eq 12
+
+
 def realise(sea: SeaState, rng) -> WaveComponents:
     """Draw one random-phase realisation of a sea state (eqs 11-12).
 
@@ -176,7 +192,7 @@ def realise(sea: SeaState, rng) -> WaveComponents:
     lo, hi = sea.band
     edges = np.linspace(lo, hi, n + 1)
     d_omega = np.diff(edges)
-    phase = rng.uniform(0.0, 2.0 * math.pi, size=n)  # eq 12
+    phase = draw_phases(sea, rng)  # eq 12
     offset = rng.uniform(0.0, 1.0, size=n) if sea.random_frequencies else np.full(n, 0.5)
     omega = edges[:-1] + offset * d_omega
     amplitude = np.sqrt(2.0 * sea.spectrum_values(omega) * d_omega)  # eq 11
@@ -223,4 +239,5 @@ def elevation(components: WaveComponents, t, x=0.0, y=0.0, heading=0.0, speed=0.
     return float(zeta) if zeta.ndim == 0 else zeta
 
 
-__all__ = ["WaveComponents", "elevation", "encounter_frequency", "realise", "wave_number"]
+__all__ = ["WaveComponents", "draw_phases", "elevation", "encounter_frequency", "realise",
+           "wave_number"]

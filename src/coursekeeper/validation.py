@@ -153,6 +153,37 @@ def finite_array(name: str, value, ndim: int | None = None) -> np.ndarray:
     return a
 
 
+def with_phase(obj, name: str, phase, shape: tuple):
+    """A copy of the frozen dataclass ``obj`` whose ``phase`` field is ``phase``, checked.
+
+    Only the new phases are checked (finite, of ``shape``; stored as a read-only copy, never
+    the caller's array); the other fields are ``obj``'s own, already checked and read-only,
+    and are shared: the copy skips ``__post_init__``.
+
+    Parameters
+    ----------
+    obj : dataclass instance
+        A frozen dataclass with a ``phase`` field (a wave realisation or load).
+    name : str
+        Its class name, for the error message.
+    phase : array_like
+        The new phases, rad.
+    shape : tuple
+        Their required shape.
+    """
+    import dataclasses
+
+    phase = finite_array(f"{name}.phase", phase).copy()
+    if phase.shape != shape:
+        raise InputError(f"{name}.phase must have shape {shape}, got {phase.shape}")
+    phase.setflags(write=False)
+    out = object.__new__(type(obj))
+    for field in dataclasses.fields(obj):
+        object.__setattr__(out, field.name, getattr(obj, field.name))
+    object.__setattr__(out, "phase", phase)
+    return out
+
+
 def per_ship(name: str, value, n: int) -> np.ndarray:
     """``value`` (one number, or one per ship) as ``n`` finite floats, or raise :class:`InputError`.
 
@@ -175,4 +206,4 @@ def per_ship(name: str, value, n: int) -> np.ndarray:
 
 
 __all__ = ["InputError", "finite", "finite_array", "in_range", "non_negative", "one_of",
-           "per_ship", "positive", "positive_int"]
+           "per_ship", "positive", "positive_int", "with_phase"]

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from coursekeeper.units import G_STANDARD
-from coursekeeper.validation import InputError, finite, finite_array, positive
+from coursekeeper.validation import InputError, finite, finite_array, positive, with_phase
 from coursekeeper.waves.spectra import SeaState
 
 
@@ -120,16 +120,7 @@ class WaveComponents:
         phase : array_like, shape (n,)
             Random phases ``eps_i``, rad (eq 12).
         """
-        phase = finite_array("WaveComponents.phase", phase, ndim=1).copy()
-        if phase.shape != self.omega.shape:
-            raise InputError(f"WaveComponents.phase must have shape {self.omega.shape}, "
-                             f"got {phase.shape}")
-        phase.setflags(write=False)
-        out = object.__new__(WaveComponents)
-        for name in ("omega", "amplitude", "d_omega"):
-            object.__setattr__(out, name, getattr(self, name))
-        object.__setattr__(out, "phase", phase)
-        return out
+        return with_phase(self, "WaveComponents", phase, self.omega.shape)
 
     @property
     def n_components(self) -> int:

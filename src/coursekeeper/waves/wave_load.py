@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from coursekeeper.validation import InputError, finite_array
+from coursekeeper.validation import InputError, finite_array, with_phase
 
 
 @dataclass(frozen=True)
@@ -65,16 +65,7 @@ class WaveLoad:
         phase : array_like, shape (n,)
             Random phases ``eps_i``, rad (eq 12).
         """
-        phase = finite_array("WaveLoad.phase", phase, ndim=1).copy()  # never the caller's array
-        if phase.shape != self.omega_e.shape:
-            raise InputError(f"WaveLoad.phase must have shape {self.omega_e.shape}, "
-                             f"got {phase.shape}")
-        phase.setflags(write=False)
-        load = object.__new__(WaveLoad)
-        for name in ("omega_e", "cos_amp", "sin_amp"):
-            object.__setattr__(load, name, getattr(self, name))
-        object.__setattr__(load, "phase", phase)
-        return load
+        return with_phase(self, "WaveLoad", phase, self.omega_e.shape)
 
     @property
     def n_components(self) -> int:

@@ -368,18 +368,23 @@ class CourseKeepingEnv(gym.Env):
             self.wave_filter.reset()
         return self._observation(), self._info()
 
-    def _draw_episode(self, rng, options):
-        """``(setpoint, psi0, load)`` of a new episode, drawn from ``rng`` (start, then sea)."""
-        options = dict(options or {})
+    def _draw_start(self, rng, options):
+        """``(setpoint, psi0)`` of a new episode, drawn from ``rng`` (the first draw)."""
+        if not options:
+            return 0.0, rng.uniform(-self.initial_error, self.initial_error)
+        options = dict(options)
         unknown = set(options) - {"psi0", "setpoint"}
         if unknown:
             raise InputError(f"reset options must be 'psi0' and/or 'setpoint', "
                              f"got {sorted(unknown)}")
         setpoint = finite("options.setpoint", options.get("setpoint", 0.0))
         if "psi0" in options:
-            psi0 = finite("options.psi0", options["psi0"])
-        else:
-            psi0 = setpoint + rng.uniform(-self.initial_error, self.initial_error)
+            return setpoint, finite("options.psi0", options["psi0"])
+        return setpoint, setpoint + rng.uniform(-self.initial_error, self.initial_error)
+
+    def _draw_episode(self, rng, options):
+        """``(setpoint, psi0, load)`` of a new episode, drawn from ``rng`` (start, then sea)."""
+        setpoint, psi0 = self._draw_start(rng, options)
         if self.sea is None:
             return setpoint, psi0, None
         if not self.sea.random_frequencies:  # only the phases change: the transfer is kept
@@ -887,9 +892,18 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
 
     def _restart_ships(self, ships):
         """New episodes for ``ships`` (indices), drawn from their generators."""
-        drawn = [self.env._draw_episode(self._rngs[i], None) for i in ships]
-        self.fleet.restart_ships(ships, [d[2] for d in drawn], psi0=[d[1] for d in drawn])
-        self.setpoints[ships] = [d[0] for d in drawn]
+        env = self.env
+        if env.sea is not None and not env.sea.random_frequencies:
+            # only the phases are new: drawn as _draw_episode draws them, set in place
+            starts, phases = [], np.empty((len(ships), env.sea.n_components))
+            for row, i in enumerate(ships):
+                starts.append(env._draw_start(self._rngs[i], None))
+                phases[row] = draw_phases(env.sea, self._rngs[i])
+            self.fleet.rephase_ships(ships, phases, psi0=[s[1] for s in starts])
+        else:
+            starts = [env._draw_episode(self._rngs[i], None) for i in ships]
+            self.fleet.restart_ships(ships, [d[2] for d in starts], psi0=[d[1] for d in starts])
+        self.setpoints[ships] = [d[0] for d in starts]
         self._steps[ships] = 0
         if self._filters is not None:
             for i in ships:

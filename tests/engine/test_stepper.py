@@ -166,6 +166,41 @@ def test_ships_restarted_together_equal_ships_restarted_one_by_one(engine):
     np.testing.assert_array_equal(fleets[0].d, fleets[1].d)
 
 
+@pytest.mark.parametrize("truth", [False, True], ids=["1dof", "4dof"])
+@pytest.mark.parametrize("engine", ["numpy", "numba"])
+def test_ships_rephased_equal_ships_restarted_in_their_loads_with_new_phases(
+        engine, truth, rao_loads):
+    """rephase_ships (new phases set in place) = restart_ships with the loads' with_phases,
+    bit for bit, and the ships not restarted are untouched."""
+    if engine == "numba" and not numba_available():
+        pytest.skip("numba not installed")
+    plant, own = (TRUTH, rao_loads) if truth else (MODEL, rao_loads["yaw"])
+    fleets = [HeldRudderFleet(plant, [own] * 4, dt=0.05, psi0=0.1, engine=engine)
+              for _ in range(2)]
+    for f in fleets:
+        f.advance(0.1, 7.35)
+    m = rao_loads["yaw"].n_components
+    phases = np.random.default_rng(5).uniform(0.0, 2 * np.pi, size=(2, m))
+    new = [({k: w.with_phases(p) for k, w in own.items()} if truth else own.with_phases(p))
+           for p in phases]
+    fleets[0].rephase_ships([3, 0], phases, psi0=[0.3, -0.2], r0=0.01)
+    fleets[1].restart_ships([3, 0], new, psi0=[0.3, -0.2], r0=0.01)
+    for f in fleets:
+        f.advance(np.linspace(-0.2, 0.2, 4), 20.0)
+    np.testing.assert_array_equal(fleets[0].state, fleets[1].state)
+    np.testing.assert_array_equal(fleets[0].d, fleets[1].d)
+    alone = HeldRudderFleet(plant, [own], dt=0.05, psi0=0.1, engine=engine)
+    alone.advance(0.1, 7.35)
+    alone.advance(np.linspace(-0.2, 0.2, 4)[1], 20.0)
+    np.testing.assert_array_equal(fleets[0].state[1], alone.state[0])  # not restarted
+    with pytest.raises(ValueError, match=r"phases must have shape \(2, m <= "):
+        fleets[0].rephase_ships([3, 0], np.zeros((3, m)))
+    with pytest.raises(ValueError, match="phases must be finite"):
+        fleets[0].rephase_ships([1], np.full((1, m), np.nan))
+    with pytest.raises(ValueError, match="distinct"):
+        fleets[0].rephase_ships([1, 1], phases)
+
+
 @pytest.mark.parametrize("ships, loads, kwargs, match", [
     ([1, 1], [None, None], {}, "distinct"),
     ([7], [None], {}, "below 6"),

@@ -588,7 +588,7 @@ class LoadPhasors:
         """
         self.re, self.im = phasor_start(self.omega_e, self.cos_amp, self.sin_amp, self.phase, t)
 
-    def reset_row(self, i: int, t: float) -> None:
+    def reset_row(self, i: int, t: float, rotations: bool = True) -> None:
         """Recompute ship ``i``'s rotations and phasors after its components were
         replaced in place; the other ships are untouched.
 
@@ -598,9 +598,11 @@ class LoadPhasors:
             Ship (row) index, or several.
         t : float
             Time at which its phasors restart, s.
+        rotations : bool, optional
+            Also the rotations (False: only the phases changed, the frequencies did not).
         """
         w = self.omega_e[i]
-        for rot, tau in ((self.half, 0.5 * self.dt), (self.full, self.dt)):
+        for rot, tau in ((self.half, 0.5 * self.dt), (self.full, self.dt)) if rotations else ():
             rot[0][i], rot[1][i] = phasor_rotation(w, tau)
         self.re[i], self.im[i] = phasor_start(w, self.cos_amp[i], self.sin_amp[i],
                                               self.phase[i], t)

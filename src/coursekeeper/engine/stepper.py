@@ -68,7 +68,7 @@ from coursekeeper.ship.truth import (
     initial_state,
     truth_rates,
 )
-from coursekeeper.validation import InputError, finite, one_of, per_ship, positive
+from coursekeeper.validation import InputError, finite, finite_array, one_of, per_ship, positive
 from coursekeeper.waves.wave_load import WaveLoad, stack_loads
 
 CHANNELS = ("sway", "roll", "yaw")
@@ -511,11 +511,7 @@ class HeldRudderFleet:
         psi0, r0 : float or sequence of float, optional
             Initial headings (rad) and yaw rates (rad/s): one for all, or one per ship.
         """
-        ships = np.asarray(ships)
-        if (ships.ndim != 1 or not np.issubdtype(ships.dtype, np.integer)
-                or np.any((ships < 0) | (ships >= self.n_ships))
-                or np.unique(ships).size != ships.size):
-            raise InputError(f"ships must be distinct indices below {self.n_ships}, got {ships!r}")
+        ships = self._ship_indices(ships)
         loads = list(loads)
         if len(loads) != ships.size:
             raise InputError(f"loads must give one entry per ship ({ships.size}), got {len(loads)}")
@@ -532,7 +528,51 @@ class HeldRudderFleet:
                               (omega, cos_amp, sin_amp, phase - omega * self.t), strict=True):
                 a[ships] = 0.0
                 a[ships, :m] = src
-            w.reset_row(ships, self.t)
+        self._start_ships(ships, starts)
+
+    def rephase_ships(self, ships, phases, *, psi0=0.0, r0=0.0):
+        """:meth:`restart_ships` in the ships' own seas with new random phases.
+
+        Each ship keeps its components' frequencies and amplitudes (every channel of the
+        truth model gets the same phases, as its loads of one realisation share them):
+        the same numbers as :meth:`restart_ships` with the loads'
+        :meth:`~coursekeeper.waves.wave_load.WaveLoad.with_phases`, without building them.
+
+        Parameters
+        ----------
+        ships : sequence of int
+            Ship indices, distinct.
+        phases : array_like, shape (len(ships), m)
+            Their random phases ``eps_i`` (rad, eq 12) for the first ``m`` components of
+            every channel (``m`` at most the fleet's components; the others keep theirs).
+        psi0, r0 : float or sequence of float, optional
+            Initial headings (rad) and yaw rates (rad/s): one for all, or one per ship.
+        """
+        ships = self._ship_indices(ships)
+        phases = finite_array("phases", phases, ndim=2)
+        m = phases.shape[1]
+        if phases.shape[0] != ships.size or m > self._waves[0].omega_e.shape[1]:
+            raise InputError(f"phases must have shape ({ships.size}, m <= "
+                             f"{self._waves[0].omega_e.shape[1]}), got {phases.shape}")
+        starts = [per_ship("psi0", psi0, ships.size), per_ship("r0", r0, ships.size)]
+        for w in self._waves:
+            w.phase[ships, :m] = phases - w.omega_e[ships, :m] * self.t
+        self._start_ships(ships, starts, rotations=False)
+
+    def _ship_indices(self, ships) -> np.ndarray:
+        """``ships`` as distinct valid indices, or one InputError line."""
+        ships = np.asarray(ships)
+        if (ships.ndim != 1 or not np.issubdtype(ships.dtype, np.integer)
+                or np.any((ships < 0) | (ships >= self.n_ships))
+                or np.unique(ships).size != ships.size):
+            raise InputError(f"ships must be distinct indices below {self.n_ships}, got {ships!r}")
+        return ships
+
+    def _start_ships(self, ships, starts, rotations: bool = True) -> None:
+        """Reset ``ships``' phasors (components already replaced; ``rotations``: their
+        frequencies too) and states at ``t``."""
+        for w in self._waves:
+            w.reset_row(ships, self.t, rotations)
         self.state[ships, :-1] = self._start
         self.state[ships, -1] = 0.0
         self.state[ships, self.i_psi], self.state[ships, self.i_r] = starts

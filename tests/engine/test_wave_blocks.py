@@ -7,6 +7,7 @@ from coursekeeper.engine.closed_loop import RESYNC_EVERY, phasor_rotation, phaso
 from coursekeeper.engine.wave_blocks import (
     COSINE_ROWS,
     cosine_rows,
+    cosine_table_resync,
     cosine_table_run,
     cosine_table_start,
 )
@@ -72,11 +73,32 @@ def test_resynchronisation_restarts_the_table_exactly(compiled_run):
     par = _components(seed=1)
     _, full, table = _run(par, RESYNC_EVERY // 8, 8, RESYNC_EVERY, compiled_run)
     fresh = np.zeros_like(table)
-    assert full[-1] == jit.njit(cosine_table_start)(fresh, par, RESYNC_EVERY * DT, DT)
+    jit.njit(cosine_table_start)(fresh, par, 0.0, DT)  # the constants
+    total = jit.njit(cosine_table_resync)(fresh, par, RESYNC_EVERY * DT)
     np.testing.assert_array_equal(table, fresh)
+    assert full[-1] == pytest.approx(total, rel=1e-15)  # a sum compiled elsewhere
+    started = np.zeros_like(table)  # the exact phases then: to rounding of the sine
+    jit.njit(cosine_table_start)(started, par, RESYNC_EVERY * DT, DT)
+    scale = np.abs(par[1:3]).max()
+    np.testing.assert_allclose(table, started, rtol=0, atol=1e-14 * scale)
     # without resynchronisation the rounding error does grow (so the test above is not empty)
     _, drift, _ = _run(par, RESYNC_EVERY // 8, 8, 10**9, compiled_run)
     assert drift[-1] != full[-1]
+
+
+@pytest.mark.numba
+@pytest.mark.parametrize("t", [61.3, 4.0e4, 1.0e17], ids=["minute", "half-day", "absurd"])
+def test_resynchronised_rows_are_the_started_ones_at_any_time(t):
+    """The resynchronisation's inline sines (phases within SIN_COS_RANGE) and numpy's
+    beyond it give the rows that a table started at ``t`` has, to rounding."""
+    par = _components(seed=4)
+    started, resynced = np.zeros((COSINE_ROWS, par.shape[1])), np.zeros((COSINE_ROWS, par.shape[1]))
+    now = jit.njit(cosine_table_start)(started, par, t, DT)
+    jit.njit(cosine_table_start)(resynced, par, 0.0, DT)
+    total = jit.njit(cosine_table_resync)(resynced, par, t)
+    scale = np.abs(par[1:3]).max()
+    np.testing.assert_allclose(resynced, started, rtol=0, atol=1e-14 * scale)
+    assert total == pytest.approx(now, rel=0, abs=1e-13 * scale)
 
 
 @pytest.mark.numba
@@ -95,7 +117,8 @@ def test_table_rows_are_the_increment_and_the_moment():
     par = _components(seed=3)
     t = 12.35
     re, im = phasor_start(par[0], par[1], par[2], par[3], t)
-    d, x, kappa = cosine_rows(re, im, par[0], DT)
+    d, x, kappa, sin_theta = cosine_rows(re, im, par[0], DT)
+    np.testing.assert_array_equal(sin_theta, np.sin(0.5 * DT * par[0]))
     before = phasor_start(par[0], par[1], par[2], par[3], t - 0.5 * DT)[0]
     scale = np.abs(par[1:3]).max()
     np.testing.assert_array_equal(x, re)

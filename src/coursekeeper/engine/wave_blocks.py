@@ -24,7 +24,11 @@ wave table of this package is; the moments stay within 1e-12 of the exact sum, r
 to the components' amplitudes (tested in following, beam and head seas).
 
 A cosine table is an array ``(COSINE_ROWS, m)``: row 0 the increments ``d`` at ``t``,
-row 1 the moments at ``t``, row 2 ``kappa``; padding columns are zero and stay zero.
+row 1 the moments at ``t``, rows 2 and 3 the constants ``kappa`` and ``sin(theta)``;
+padding columns are zero and stay zero. A resynchronisation (:func:`cosine_table_resync`)
+evaluates the exact phases with the inline sine and cosine of
+:func:`~coursekeeper.numerics.elementary.fast_sin_cos`, vectorised over components, and
+keeps the constants: about a tenth of a fleet's time went into the scalar library calls.
 
 References
 ----------
@@ -37,11 +41,12 @@ from __future__ import annotations
 import numpy as np
 
 from coursekeeper.engine.closed_loop import phasor_start
+from coursekeeper.numerics.elementary import SIN_COS_RANGE, fast_sin_cos
 from coursekeeper.numerics.jit import kernel
 
-COSINE_ROWS = 3
+COSINE_ROWS = 4
 """Rows of a cosine table: increments ``x(t) - x(t - dt/2)`` and moments ``x(t)`` (N m),
-``kappa = -4 sin^2(w_e dt/4)``."""
+``kappa = -4 sin^2(w_e dt/4)`` and ``sin(w_e dt/2)``."""
 
 BLOCK = 4
 """Steps computed per pass over the components (eight half steps kept in registers)."""
@@ -68,7 +73,7 @@ def padded_width(m: int) -> int:
 
 @kernel
 def cosine_rows(re, im, omega_e, dt):
-    """A component's cosine-table column from its phasor now: ``(d, x, kappa)``.
+    """A component's cosine-table column from its phasor now: ``(d, x, kappa, sin(theta))``.
 
     ``x`` is the phasor's real part; ``d = x(t) - x(t - dt/2)`` is formed as
     ``2 sin^2(theta/2) re - sin(theta) im`` (``theta = w_e dt/2``), without the
@@ -85,12 +90,14 @@ def cosine_rows(re, im, omega_e, dt):
     """
     s_quarter = np.sin(0.25 * dt * omega_e)
     two_s2 = 2.0 * s_quarter * s_quarter
-    return two_s2 * re - np.sin(0.5 * dt * omega_e) * im, re, -2.0 * two_s2
+    sin_theta = np.sin(0.5 * dt * omega_e)
+    return two_s2 * re - sin_theta * im, re, -2.0 * two_s2, sin_theta
 
 
 @kernel
 def cosine_table_start(table, par, t, dt):
-    """Set a cosine table from the exact phases at ``t`` (s); return the moment then, N m.
+    """Set a cosine table, its constants included, from the exact phases at ``t`` (s);
+    return the moment then, N m.
 
     Parameters
     ----------
@@ -108,8 +115,50 @@ def cosine_table_start(table, par, t, dt):
     total = 0.0
     for j in range(table.shape[1]):
         re, im = phasor_start(par[0, j], par[1, j], par[2, j], par[3, j], t)
-        table[0, j], table[1, j], table[2, j] = cosine_rows(re, im, par[0, j], dt)
+        table[0, j], table[1, j], table[2, j], table[3, j] = cosine_rows(re, im, par[0, j], dt)
         total += table[1, j]
+    return total
+
+
+@kernel(fastmath={"reassoc", "contract"})
+def cosine_table_resync(table, par, t):
+    """Reset a cosine table's increments and moments from the exact phases at ``t`` (s),
+    keeping its constants; return the moment then, N m.
+
+    The phases' sines and cosines are :func:`~coursekeeper.numerics.elementary.fast_sin_cos`
+    (vectorised over components; within 2 ulp of numpy's), or numpy's where a phase
+    exceeds :data:`~coursekeeper.numerics.elementary.SIN_COS_RANGE` (runs of days).
+    The sum over components may be reassociated (as in :func:`cosine_block`).
+
+    Parameters
+    ----------
+    table : ndarray, shape (COSINE_ROWS, m)
+        Cosine table set by :func:`cosine_table_start` (or the stepper's packing), its
+        rows 0 and 1 written in place.
+    par : ndarray, shape (4, m)
+        Its components (:func:`cosine_table_start`).
+    t : float
+        Time, s.
+    """
+    total = 0.0
+    beyond = 0  # phases beyond the inline range (a count: it vectorises, a max does not)
+    for j in range(table.shape[1]):
+        theta = par[0, j] * t + par[3, j]
+        beyond += abs(theta) > SIN_COS_RANGE
+        s, c = fast_sin_cos(theta)
+        re = par[1, j] * c + par[2, j] * s
+        im = par[1, j] * s - par[2, j] * c
+        table[0, j] = -0.5 * table[2, j] * re - table[3, j] * im
+        table[1, j] = re
+        total += re
+    if beyond == 0:
+        return total
+    total = 0.0
+    for j in range(table.shape[1]):  # beyond the inline reduction's range: numpy's
+        re, im = phasor_start(par[0, j], par[1, j], par[2, j], par[3, j], t)
+        table[0, j] = -0.5 * table[2, j] * re - table[3, j] * im
+        table[1, j] = re
+        total += re
     return total
 
 
@@ -189,7 +238,7 @@ def cosine_table_run(table, par, d_half, d_full, n_steps, step0, resync, dt):
 
     ``d_half[k]`` gets the moment at the middle of step ``k`` and ``d_full[k + 1]`` at
     its end (N m; ``d_full[0]``, the moment now, is left to the caller). The table is
-    re-evaluated from the exact phases (:func:`cosine_table_start`) at every step
+    re-evaluated from the exact phases (:func:`cosine_table_resync`) at every step
     number ``step0 + k`` that is a multiple of ``resync``.
 
     Parameters
@@ -223,8 +272,8 @@ def cosine_table_run(table, par, d_half, d_full, n_steps, step0, resync, dt):
             d_half[k], d_full[k + 1] = cosine_step(table)
             k += 1
         if (step0 + k) % resync == 0:
-            d_full[k] = cosine_table_start(table, par, (step0 + k) * dt, dt)
+            d_full[k] = cosine_table_resync(table, par, (step0 + k) * dt)
 
 
 __all__ = ["BLOCK", "COMPONENT_PAD", "COSINE_ROWS", "cosine_block", "cosine_rows", "cosine_step",
-           "cosine_table_run", "cosine_table_start", "padded_width"]
+           "cosine_table_resync", "cosine_table_run", "cosine_table_start", "padded_width"]

@@ -627,9 +627,9 @@ _COMPILED_STEPS: dict = {}
 _F64, _F32 = np.dtype(np.float64), np.dtype(np.float32)  # action dtypes taken as they are
 
 
-def _compiled_step(truth: bool):
-    """The vector step of a plant compiled (cached on disk): its parts are compiled first
-    and bound to the module names its source calls."""
+def _compiled_parts(truth: bool):
+    """The vector step's parts for a plant compiled and bound to the module names its
+    source calls; returns the step's dispatcher (cached on disk)."""
     global _OBSERVE_C, _ORDERS_C, _AFTER_C, _ADVANCE_1DOF, _ADVANCE_4DOF
     if truth not in _COMPILED_STEPS:
         from coursekeeper.engine.stepper import fleet_loop
@@ -643,9 +643,40 @@ def _compiled_step(truth: bool):
             _ADVANCE_4DOF = fleet_loop(True)
         else:
             _ADVANCE_1DOF = fleet_loop(False)
-        fn = _vector_step_4dof if truth else _vector_step_1dof
-        _COMPILED_STEPS[truth] = jit.njit(fn, fastmath=False)
+        _COMPILED_STEPS[truth] = jit.njit(_vector_step_4dof if truth else _vector_step_1dof,
+                                          fastmath=False)
     return _COMPILED_STEPS[truth]
+
+
+def _compiled_step(truth: bool, dtype=_F64):
+    """The vector step of a plant for actions of ``dtype``, compiled for the arrays of
+    :meth:`CourseKeepingVectorEnv._advance_compiled`: its entry point, called without
+    numba's type dispatch (about a third of a microsecond for its 16 arguments)."""
+    key = (truth, np.dtype(dtype))
+    if key not in _COMPILED_STEPS:
+        from coursekeeper.numerics import jit
+
+        numba = jit.import_numba()
+        f1, f2, f4 = numba.float64[::1], numba.float64[:, ::1], numba.float64[:, :, :, ::1]
+        i1 = numba.int64[::1]
+        sig = (numba.from_dtype(key[1])[:, ::1], f1, f1, f1, f2, f4, f4, f2, f1, i1, f1, i1,
+               f2, f1, numba.boolean[::1], f2)
+        _COMPILED_STEPS[key] = _compiled_parts(truth).compile(sig)
+    return _COMPILED_STEPS[key]
+
+
+class _StepEntries(dict):
+    """The compiled vector step's entry points of a plant by action dtype, each compiled
+    on its first use (:func:`_compiled_step`)."""
+
+    def __init__(self, truth: bool):
+        super().__init__()
+        self.truth = truth
+        _compiled_parts(truth)  # the observation is compiled too, for the resets
+
+    def __missing__(self, dtype):
+        entry = self[dtype] = _compiled_step(self.truth, dtype)
+        return entry
 
 
 class CourseKeepingVectorEnv(gym.vector.VectorEnv):
@@ -723,7 +754,7 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         # one compiled call per step where observations need no Python (no noise, no filter)
         self._fast = (None if env.engine != "numba" or env.heading_noise or env.rate_noise
                       or env.wave_filter is not None
-                      else _compiled_step(isinstance(env.plant, FourDofVessel)))
+                      else _StepEntries(isinstance(env.plant, FourDofVessel)))
         self._max_order = float(env.actuator.max_angle)
         real = np.zeros(N_STEP_SETTINGS)
         real[[S_MAX_ORDER, S_DT, S_MAX_ANGLE, S_DYN, S_WEIGHT, S_CONTROL_DT, S_REWARD_SCALE]] = (
@@ -861,8 +892,8 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         self._ints[I_STEP0] = fleet.steps_taken
         obs, rewards = np.empty((n, 3)), np.empty(n)
         truncated, rows = np.empty(n, dtype=bool), np.empty((4, n))
-        count = self._fast(a, *self._loop_args, self.setpoints, self._steps, self._real,
-                           self._ints, obs, rewards, truncated, rows)
+        count = self._fast[a.dtype](a, *self._loop_args, self.setpoints, self._steps,
+                                    self._real, self._ints, obs, rewards, truncated, rows)
         if count < 0:
             raise InputError(f"actions must be {n} finite numbers, got {actions!r}")
         fleet.record_steps(self.env._n_sub)

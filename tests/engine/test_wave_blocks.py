@@ -103,9 +103,9 @@ def test_resynchronised_rows_are_the_started_ones_at_any_time(t):
 
 @pytest.mark.numba
 def test_blocks_single_steps_and_the_python_kernel_agree(compiled_run):
-    """Calls of 4 (blocks only), 3 and 1 (single steps only) and the kernel run in Python."""
+    """Calls of 5 (blocks only), 3 and 1 (single steps only) and the kernel run in Python."""
     par = _components(seed=2)
-    runs = [_run(par, 120 // n, n, 50, compiled_run)[1] for n in (4, 3, 1)]
+    runs = [_run(par, 120 // n, n, 50, compiled_run)[1] for n in (5, 3, 1)]
     runs.append(_run(par, 10, 12, 50)[1])  # the kernel as written, in Python (120 steps)
     scale = np.abs(par[1:3]).sum()
     for other in runs[1:]:

@@ -16,11 +16,13 @@ exact in real arithmetic, with rounding errors that grow like ``j eps`` even whe
 ``w_e`` is near zero (following seas), where the plain three-term form grows like
 ``j^2 eps``. A half step costs one fused product and one sum per component, where the
 rotation of :func:`~coursekeeper.engine.closed_loop.phasor_advance` needs a complex
-product and two stored parts; a block of four steps (eight half steps) keeps each
-component's two numbers in registers, so a step costs about a third of the rotation's
-loads and stores (``coursekeeper bench --env``). The tables are re-evaluated from the
-exact phases every :data:`~coursekeeper.engine.closed_loop.RESYNC_EVERY` steps, as every
-wave table of this package is; the moments stay within 1e-12 of the exact sum, relative
+product and two stored parts; a block of five steps (ten half steps) keeps each
+component's two numbers in registers, so a step costs a fraction of the rotation's
+loads and stores, and the environment's ten steps per decision take two passes over
+the components (five steps per pass measured 6 % faster than four, same process). The
+tables are re-evaluated from the exact phases every
+:data:`~coursekeeper.engine.closed_loop.RESYNC_EVERY` steps, as every wave table of this
+package is; the moments stay within 1e-12 of the exact sum, relative
 to the components' amplitudes (tested in following, beam and head seas).
 
 A cosine table is an array ``(COSINE_ROWS, m)``: row 0 the increments ``d`` at ``t``,
@@ -48,8 +50,8 @@ COSINE_ROWS = 4
 """Rows of a cosine table: increments ``x(t) - x(t - dt/2)`` and moments ``x(t)`` (N m),
 ``kappa = -4 sin^2(w_e dt/4)`` and ``sin(w_e dt/2)``."""
 
-BLOCK = 4
-"""Steps computed per pass over the components (eight half steps kept in registers)."""
+BLOCK = 5
+"""Steps computed per pass over the components (ten half steps kept in registers)."""
 
 COMPONENT_PAD = 64
 """Cosine tables hold a multiple of this many components (zero padding). The compiled sums
@@ -164,9 +166,9 @@ def cosine_table_resync(table, par, t):
 
 @kernel(fastmath={"reassoc", "contract"})
 def cosine_block(table):
-    """Advance a cosine table four steps; the moments at the eight half steps, N m.
+    """Advance a cosine table five steps; the moments at the ten half steps, N m.
 
-    Returns ``(d(t + dt/2), d(t + dt), d(t + 3dt/2), ..., d(t + 4dt))``. The sums over
+    Returns ``(d(t + dt/2), d(t + dt), d(t + 3dt/2), ..., d(t + 5dt))``. The sums over
     components may be reassociated (``fastmath`` on this kernel only) so that the loop
     vectorises over components.
 
@@ -175,7 +177,7 @@ def cosine_block(table):
     table : ndarray, shape (COSINE_ROWS, m)
         Cosine table, advanced in place.
     """
-    s1 = s2 = s3 = s4 = s5 = s6 = s7 = s8 = 0.0
+    s1 = s2 = s3 = s4 = s5 = s6 = s7 = s8 = s9 = s10 = 0.0
     for j in range(table.shape[1]):
         kappa = table[2, j]
         x0 = table[1, j]
@@ -195,8 +197,12 @@ def cosine_block(table):
         x7 = x6 + d
         d += kappa * x7
         x8 = x7 + d
+        d += kappa * x8
+        x9 = x8 + d
+        d += kappa * x9
+        x10 = x9 + d
         table[0, j] = d
-        table[1, j] = x8
+        table[1, j] = x10
         s1 += x1
         s2 += x2
         s3 += x3
@@ -205,7 +211,9 @@ def cosine_block(table):
         s6 += x6
         s7 += x7
         s8 += x8
-    return s1, s2, s3, s4, s5, s6, s7, s8
+        s9 += x9
+        s10 += x10
+    return s1, s2, s3, s4, s5, s6, s7, s8, s9, s10
 
 
 @kernel(fastmath={"reassoc", "contract"})
@@ -262,11 +270,12 @@ def cosine_table_run(table, par, d_half, d_full, n_steps, step0, resync, dt):
     """
     k = 0
     while k < n_steps:
-        # up to the next resynchronisation (or the end): blocks of four, then single steps
+        # up to the next resynchronisation (or the end): blocks of five, then single steps
         stop = min(n_steps, k + resync - (step0 + k) % resync)
         while k + BLOCK <= stop:
             (d_half[k], d_full[k + 1], d_half[k + 1], d_full[k + 2], d_half[k + 2],
-             d_full[k + 3], d_half[k + 3], d_full[k + 4]) = cosine_block(table)
+             d_full[k + 3], d_half[k + 3], d_full[k + 4], d_half[k + 4],
+             d_full[k + 5]) = cosine_block(table)
             k += BLOCK
         while k < stop:
             d_half[k], d_full[k + 1] = cosine_step(table)

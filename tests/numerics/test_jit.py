@@ -50,3 +50,38 @@ def test_compile_notices_name_the_autopilot_of_each_loop():
     assert jit._label(data) == "batch._lane_loop[ASMC+NDO]"
     data["args"] = (numba.types.literal(99),)
     assert jit._label(data) == "batch._lane_loop[kind 99]"
+
+
+_WORKER = """
+import sys, time
+from pathlib import Path
+sys.path.insert(0, sys.argv[1])
+from coursekeeper.numerics import jit
+import slow_kernel
+fn = jit.njit(slow_kernel.many_branches)
+here = Path(sys.argv[1])
+(here / f"ready-{sys.argv[2]}").touch()
+while len(list(here.glob("ready-*"))) < 2:  # both processes reach the first call together
+    time.sleep(0.005)
+assert fn(3.0) == slow_kernel.many_branches(3.0)
+print(len(jit.compile_times()))
+"""
+
+
+@pytest.mark.numba
+def test_two_processes_sharing_the_cache_compile_an_entry_point_once(tmp_path):
+    """Started together on a cold cache, one process compiles, the other waits for its
+    lock and loads what it saved (without the lock both compile)."""
+    import os
+
+    lines = "\n".join(f"    if x > {k}.5:\n        y += x * {k}.25 - y / {k + 1}.0"
+                      for k in range(40))
+    (tmp_path / "slow_kernel.py").write_text(f"def many_branches(x):\n    y = 0.0\n{lines}\n"
+                                             "    return y\n")
+    env = {**os.environ, "COURSEKEEPER_CACHE_DIR": str(tmp_path / "cache")}
+    procs = [subprocess.Popen([sys.executable, "-c", _WORKER, str(tmp_path), str(i)], env=env,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for i in range(2)]
+    outs = [p.communicate(timeout=300) for p in procs]
+    assert all(p.returncode == 0 for p in procs), [o[1][-2000:] for o in outs]
+    assert sorted(int(o[0]) for o in outs) == [0, 1]

@@ -41,7 +41,10 @@ First runs. Compiling takes tens of seconds per entry point; a cache hit under a
 being compiled (with the expected time), and of each entry point compiled and how long
 it took (numba's ``numba:compile`` event, which fires only on a cache miss). The
 measured times are kept beside the cache (:data:`COMPILE_TIMES_FILE`) for the next
-estimate, and :func:`compile_times` returns those of this process.
+estimate, and :func:`compile_times` returns those of this process. Processes that share
+the cache folder (pytest-xdist workers, Dask workers on one machine) compile each entry
+point once: each compilation holds a lock file beside the cache, and a process that finds
+it taken waits, then loads what the other saved (:func:`njit`).
 """
 
 from __future__ import annotations
@@ -54,6 +57,7 @@ import re
 import shutil
 import sys
 import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -535,7 +539,8 @@ class inline_threshold:
 def njit(fn, **options):
     """``numba.njit(fn, cache=True, **options)`` with the fingerprinted cache folder.
 
-    The kernels are registered first, so ``fn`` may call any of them.
+    The kernels are registered first, so ``fn`` may call any of them; its compilations
+    are locked across processes (:func:`_compile_once_across_processes`).
 
     Parameters
     ----------
@@ -550,11 +555,59 @@ def njit(fn, **options):
     register_kernels()
     options = {**KERNEL_OPTIONS, "cache": True, **options}
     old = config.CACHE_DIR
-    config.CACHE_DIR = str(cache_dir([inspect.getsourcefile(fn)]))
+    folder = cache_dir([inspect.getsourcefile(fn)])
+    config.CACHE_DIR = str(folder)
     try:
-        return numba.njit(**options)(fn)
+        dispatcher = numba.njit(**options)(fn)
     finally:
         config.CACHE_DIR = old
+    _compile_once_across_processes(dispatcher, folder / f"{fn.__module__}.{fn.__qualname__}.lock")
+    return dispatcher
+
+
+_COMPILING = threading.local()  # this thread's depth of locked compilations
+
+
+def _compile_once_across_processes(dispatcher, lock_path: Path) -> None:
+    """Make processes sharing the cache folder compile ``dispatcher``'s entry points once.
+
+    Its ``compile`` (what numba calls on a signature it has not got in memory: it loads
+    the disk cache, or compiles and saves) runs under an exclusive lock on ``lock_path``,
+    so a second process (a pytest-xdist worker, a Dask worker on the same machine) waits
+    for the first and then loads what it saved instead of compiling the same code again
+    (it is told, when a notice callback is set). Compilations nested in a locked one
+    (callees) take no lock: a process never waits while it holds a lock, so no two can
+    wait for each other. Where ``fcntl`` is missing (Windows) or the lock file cannot be
+    opened, processes compile independently, as numba alone does.
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        return
+    unlocked = dispatcher.compile
+
+    def compile(sig):
+        if getattr(_COMPILING, "depth", 0):
+            return unlocked(sig)
+        try:
+            handle = open(lock_path, "a")  # noqa: SIM115 - held for the compilation
+        except OSError:
+            return unlocked(sig)
+        with handle:
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                say = _NOTICE["callback"]
+                if say is not None:
+                    say(f"waiting for another process compiling {lock_path.stem}")
+                fcntl.flock(handle, fcntl.LOCK_EX)
+            _COMPILING.depth = 1
+            try:
+                return unlocked(sig)
+            finally:
+                _COMPILING.depth = 0  # the lock goes with the file's closing
+
+    dispatcher.compile = compile
 
 
 __all__ = ["CACHE_ENV", "COMPILE_TIMES_FILE", "DEFAULT_COMPILE_SECONDS", "DEFAULT_INLINE_THRESHOLD",

@@ -421,3 +421,29 @@ def test_bad_vector_actions_get_one_line(actions):
     venv.reset(seed=1)
     with pytest.raises(ValueError, match="actions must be 3 finite numbers"):
         venv.step(actions)
+
+
+@pytest.mark.parametrize("options", [{}, {"heading_noise": 1e-3}], ids=["compiled", "python"])
+def test_vector_setpoints_are_checked_and_change_the_course_at_once(options):
+    """Assigned setpoints (ints, one per ship, or one for all) are taken as floats on
+    either path; bad ones get one line; the array handed out cannot be written."""
+    from coursekeeper.gym_env import CourseKeepingVectorEnv
+
+    venv = CourseKeepingVectorEnv(3, episode_s=5.0, **options)
+    with pytest.raises(RuntimeError, match="reset"):
+        venv.setpoints = 0.0
+    venv.reset(seed=4)
+    venv.setpoints = [1, -1, 2]  # integers: taken as radians, as floats
+    obs, *_, infos = venv.step(np.zeros((3, 1), dtype=np.float32))
+    np.testing.assert_array_equal(infos["psi_d"], [1.0, -1.0, 2.0])
+    error = (infos["psi"] - [1.0, -1.0, 2.0] + np.pi) % (2 * np.pi) - np.pi
+    np.testing.assert_allclose(obs[:, 0], error, atol=5e-3 if options else 1e-15)
+    venv.setpoints = 0.5
+    assert venv.setpoints.tolist() == [0.5] * 3
+    with pytest.raises(ValueError, match="read-only"):
+        venv.setpoints[0] = np.nan
+    for bad in ([np.nan, 0.0, 0.0], [0.1, 0.2], "north", np.zeros((3, 2))):
+        with pytest.raises(ValueError, match="setpoints must be"):
+            venv.setpoints = bad
+    obs, rewards, *_ = venv.step(np.zeros((3, 1), dtype=np.float32))
+    assert np.all(np.isfinite(obs)) and np.all(np.isfinite(rewards))

@@ -92,7 +92,7 @@ from coursekeeper.ship.hull import HullSections, stand_in_hull
 from coursekeeper.ship.truth import FourDofVessel
 from coursekeeper.ship.vessel import NAVAL_VESSEL, Vessel
 from coursekeeper.units import INV_TWO_PI, TWO_PI, wrap
-from coursekeeper.validation import InputError, finite, non_negative, one_of, positive
+from coursekeeper.validation import InputError, finite, non_negative, one_of, per_ship, positive
 from coursekeeper.waves.rao import rao_wave_loads
 from coursekeeper.waves.sea import draw_phases, realise
 from coursekeeper.waves.spectra import SeaState
@@ -739,6 +739,26 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         self._info_rows = None  # the infos of the last compiled step, (4, ships)
         self._configure()
 
+    @property
+    def setpoints(self) -> np.ndarray:
+        """Heading setpoint of each environment, rad (read-only view; assign to change).
+
+        Assigning one value or one per environment changes the setpoints at once (a
+        course change within the episodes); each value is checked finite.
+        """
+        if self.fleet is None:
+            raise RuntimeError("call reset() before reading setpoints")
+        view = self._setpoints.view()
+        view.flags.writeable = False
+        return view
+
+    @setpoints.setter
+    def setpoints(self, value) -> None:
+        if self.fleet is None:
+            raise RuntimeError("call reset() before setting setpoints")
+        self._setpoints = np.ascontiguousarray(per_ship("setpoints", value, self.num_envs),
+                                               dtype=float)
+
     def _settings_key(self) -> tuple:
         """The settings the compiled step copies (compared every step: a change, e.g. by
         :meth:`SB3VecEnv.set_attr`, takes effect at once, as on the Python path)."""
@@ -797,7 +817,7 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         self._rngs = [seeding.np_random(s)[0] if s is not None or g is None else g
                       for s, g in zip(seeds, self._rngs, strict=True)]
         drawn = [self.env._draw_episode(rng, options) for rng in self._rngs]
-        self.setpoints = np.array([d[0] for d in drawn])
+        self._setpoints = np.array([d[0] for d in drawn], dtype=float)
         self.fleet = HeldRudderFleet(self.env.plant, [d[2] for d in drawn], self.env.actuator,
                                      dt=self.env.dt, psi0=[d[1] for d in drawn],
                                      engine=self.env.engine)
@@ -892,7 +912,7 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         self._ints[I_STEP0] = fleet.steps_taken
         obs, rewards = np.empty((n, 3)), np.empty(n)
         truncated, rows = np.empty(n, dtype=bool), np.empty((4, n))
-        count = self._fast[a.dtype](a, *self._loop_args, self.setpoints, self._steps,
+        count = self._fast[a.dtype](a, *self._loop_args, self._setpoints, self._steps,
                                     self._real, self._ints, obs, rewards, truncated, rows)
         if count < 0:
             raise InputError(f"actions must be {n} finite numbers, got {actions!r}")
@@ -934,7 +954,7 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         else:
             starts = [env._draw_episode(self._rngs[i], None) for i in ships]
             self.fleet.restart_ships(ships, [d[2] for d in starts], psi0=[d[1] for d in starts])
-        self.setpoints[ships] = [d[0] for d in starts]
+        self._setpoints[ships] = [d[0] for d in starts]
         self._steps[ships] = 0
         if self._filters is not None:
             for i in ships:
@@ -952,11 +972,11 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
             obs, rewards = np.empty((self.num_envs, 3)), np.empty(self.num_envs)
             real = self._real
             _OBSERVE_C(f.state, f.order, f.i_r, f.i_psi, f.i_delta, real[S_MAX_ANGLE],
-                       real[S_DYN], self.setpoints, real[S_WEIGHT], real[S_CONTROL_DT],
+                       real[S_DYN], self._setpoints, real[S_WEIGHT], real[S_CONTROL_DT],
                        real[S_REWARD_SCALE], real[S_SCALE:], obs, rewards)
             return obs, (rewards if reward else None)
         rudder = f.rudder
-        psi, r, setpoints = f.state[:, f.i_psi], f.state[:, f.i_r], self.setpoints
+        psi, r, setpoints = f.state[:, f.i_psi], f.state[:, f.i_r], self._setpoints
         rngs = self._rngs
         if ships is not None:
             rudder, psi, r, setpoints = rudder[ships], psi[ships], r[ships], setpoints[ships]
@@ -986,7 +1006,7 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         return self._observe_all()[0]
 
     def _infos(self) -> dict:
-        return {"psi": self.fleet.psi_all.copy(), "psi_d": self.setpoints.copy(),
+        return {"psi": self.fleet.psi_all.copy(), "psi_d": self._setpoints.copy(),
                 "d": self.fleet.d.copy(), "delta_cmd": self.fleet.order.copy()}
 
 

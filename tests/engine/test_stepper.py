@@ -201,6 +201,37 @@ def test_ships_rephased_equal_ships_restarted_in_their_loads_with_new_phases(
         fleets[0].rephase_ships([1, 1], phases)
 
 
+@pytest.mark.parametrize("engine", ["numpy", "numba"])
+def test_rephasing_a_truth_fleet_with_channels_of_other_widths(engine, rao_loads):
+    """Calm sway and roll beside a 60-component yaw, or a narrower sway: each channel takes
+    the first of the phases (as with_phases on each load would); a bad call changes nothing."""
+    if engine == "numba" and not numba_available():
+        pytest.skip("numba not installed")
+    yaw = rao_loads["yaw"]
+    m = yaw.n_components
+    narrow = WaveLoad(*(getattr(rao_loads["sway"], f)[:20]
+                        for f in ("omega_e", "cos_amp", "sin_amp", "phase")))
+    phases = np.random.default_rng(6).uniform(0.0, 2 * np.pi, size=(1, m))
+    for own in ({"yaw": yaw}, {"sway": narrow, "yaw": yaw}):
+        fleets = [HeldRudderFleet(TRUTH, [own] * 2, dt=0.05, engine=engine) for _ in range(2)]
+        for f in fleets:
+            f.advance(0.05, 3.0)
+        new = {k: w.with_phases(phases[0, :w.n_components]) for k, w in own.items()}
+        fleets[0].rephase_ships([1], phases, psi0=0.2)
+        fleets[1].restart_ships([1], [new], psi0=0.2)
+        for f in fleets:
+            f.advance(-0.1, 10.0)
+        np.testing.assert_array_equal(fleets[0].state, fleets[1].state)
+        before = fleets[0].state.copy(), [w.phase.copy() for w in fleets[0]._waves]
+        with pytest.raises(ValueError, match=rf"m <= {m}\), got \(1, {m + 1}\)"):
+            fleets[0].rephase_ships([1], np.zeros((1, m + 1)))
+        with pytest.raises(ValueError, match="psi0"):
+            fleets[0].rephase_ships([1], phases, psi0=np.nan)
+        np.testing.assert_array_equal(fleets[0].state, before[0])
+        for w, phase in zip(fleets[0]._waves, before[1], strict=True):
+            np.testing.assert_array_equal(w.phase, phase)
+
+
 @pytest.mark.parametrize("ships, loads, kwargs, match", [
     ([1, 1], [None, None], {}, "distinct"),
     ([7], [None], {}, "below 6"),

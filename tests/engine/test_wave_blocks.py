@@ -12,6 +12,7 @@ from coursekeeper.engine.wave_blocks import (
     cosine_table_start,
 )
 from coursekeeper.numerics import jit
+from coursekeeper.numerics.elementary import SIN_COS_RANGE
 
 DT = 0.05
 # following seas (negative), zero and near-zero encounter frequency, beam and head seas
@@ -56,7 +57,7 @@ def compiled_run():
 
 @pytest.mark.numba
 def test_moments_follow_the_exact_sum_through_resynchronisations(compiled_run):
-    """2.6 resynchronisation periods in calls of 10 steps (blocks of four and singles)."""
+    """2.6 resynchronisation periods in calls of 10 steps (two blocks of five each)."""
     par = _components()
     n_calls = int(2.6 * RESYNC_EVERY) // 10
     half, full, _ = _run(par, n_calls, 10, RESYNC_EVERY, compiled_run)
@@ -87,11 +88,14 @@ def test_resynchronisation_restarts_the_table_exactly(compiled_run):
 
 
 @pytest.mark.numba
-@pytest.mark.parametrize("t", [61.3, 4.0e4, 1.0e17], ids=["minute", "half-day", "absurd"])
-def test_resynchronised_rows_are_the_started_ones_at_any_time(t):
+@pytest.mark.parametrize("t, inline", [(61.3, True), (3.0e4, True), (4.0e4, False),
+                                       (1.0e17, False)],
+                         ids=["minute", "eight-hours", "eleven-hours", "absurd"])
+def test_resynchronised_rows_are_the_started_ones_at_any_time(t, inline):
     """The resynchronisation's inline sines (phases within SIN_COS_RANGE) and numpy's
     beyond it give the rows that a table started at ``t`` has, to rounding."""
     par = _components(seed=4)
+    assert (np.abs(par[0] * t + par[3]).max() <= SIN_COS_RANGE) == inline  # the path taken
     started, resynced = np.zeros((COSINE_ROWS, par.shape[1])), np.zeros((COSINE_ROWS, par.shape[1]))
     now = jit.njit(cosine_table_start)(started, par, t, DT)
     jit.njit(cosine_table_start)(resynced, par, 0.0, DT)

@@ -544,19 +544,21 @@ class HeldRudderFleet:
             Ship indices, distinct.
         phases : array_like, shape (len(ships), m)
             Their random phases ``eps_i`` (rad, eq 12) for the first ``m`` components of
-            every channel (``m`` at most the fleet's components; the others keep theirs).
+            every channel (``m`` at most the widest channel's components; a narrower
+            channel takes the first of them, components beyond ``m`` keep theirs).
         psi0, r0 : float or sequence of float, optional
             Initial headings (rad) and yaw rates (rad/s): one for all, or one per ship.
         """
         ships = self._ship_indices(ships)
         phases = finite_array("phases", phases, ndim=2)
-        m = phases.shape[1]
-        if phases.shape[0] != ships.size or m > self._waves[0].omega_e.shape[1]:
-            raise InputError(f"phases must have shape ({ships.size}, m <= "
-                             f"{self._waves[0].omega_e.shape[1]}), got {phases.shape}")
+        widest = max(w.omega_e.shape[1] for w in self._waves)
+        if phases.shape[0] != ships.size or phases.shape[1] > widest:
+            raise InputError(f"phases must have shape ({ships.size}, m <= {widest}), "
+                             f"got {phases.shape}")
         starts = [per_ship("psi0", psi0, ships.size), per_ship("r0", r0, ships.size)]
-        for w in self._waves:
-            w.phase[ships, :m] = phases - w.omega_e[ships, :m] * self.t
+        for w in self._waves:  # checked above: nothing is changed before all is valid
+            m = min(phases.shape[1], w.omega_e.shape[1])  # a narrower (or calm) channel
+            w.phase[ships, :m] = phases[:, :m] - w.omega_e[ships, :m] * self.t
         self._start_ships(ships, starts, rotations=False)
 
     def _ship_indices(self, ships) -> np.ndarray:

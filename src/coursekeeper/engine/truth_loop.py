@@ -108,8 +108,9 @@ def _to_tuple(row, n):  # replaced by numba's to_fixed_tuple when compiling
 
 TIME_BLOCK = 60
 """Steps whose wave loads the compiled loop computes at once, before integrating them: a
-multiple of :data:`~coursekeeper.engine.wave_blocks.BLOCK` that leaves a multiple of it
-before each resynchronisation (``1000 = 16 x 60 + 40``), so no single steps are needed."""
+multiple of :data:`~coursekeeper.engine.wave_blocks.BLOCK`, as the resynchronisation
+interval (1000 steps) is, so every split at a resynchronisation falls between whole
+blocks and no single steps are needed."""
 
 PARALLEL_SHIPS = 32
 """Batches of more ships than this run their blocks on every core (the parallel build);

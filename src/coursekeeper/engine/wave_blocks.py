@@ -23,7 +23,9 @@ the components (five steps per pass measured 6 % faster than four, same process)
 tables are re-evaluated from the exact phases every
 :data:`~coursekeeper.engine.closed_loop.RESYNC_EVERY` steps, as every wave table of this
 package is; the moments stay within 1e-12 of the exact sum, relative
-to the components' amplitudes (tested in following, beam and head seas).
+to the components' amplitudes (tested in following, beam and head seas over 2.6
+resynchronisation periods). Over long runs the phases themselves, ``w_e t + eps`` in
+double precision, limit every method alike (2.5e-11 after 4e5 s, measured).
 
 A cosine table is an array ``(COSINE_ROWS, m)``: row 0 the increments ``d`` at ``t``,
 row 1 the moments at ``t``, rows 2 and 3 the constants ``kappa`` and ``sin(theta)``;
@@ -129,7 +131,9 @@ def cosine_table_resync(table, par, t):
 
     The phases' sines and cosines are :func:`~coursekeeper.numerics.elementary.fast_sin_cos`
     (vectorised over components; within 2 ulp of numpy's), or numpy's where a phase
-    exceeds :data:`~coursekeeper.numerics.elementary.SIN_COS_RANGE` (runs of days).
+    exceeds :data:`~coursekeeper.numerics.elementary.SIN_COS_RANGE` (slower: a ship not
+    restarted for about two hours, 14 rad/s times 7,000 s, in the RAO's fastest
+    components; a restart shifts its phases back near zero).
     The sum over components may be reassociated (as in :func:`cosine_block`).
 
     Parameters

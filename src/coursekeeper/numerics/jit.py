@@ -496,7 +496,7 @@ def cache_dir(extra_files=()) -> Path:
     path = Path(base) / f"numba-{_fingerprint(extra_files)}"
     try:
         path.mkdir(parents=True, exist_ok=True)
-        probe = path / ".write-test"
+        probe = path / f".write-test-{os.getpid()}"  # one per process: workers race
         probe.write_text("")
         probe.unlink()
         os.utime(path)

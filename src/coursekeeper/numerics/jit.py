@@ -561,21 +561,22 @@ def njit(fn, **options):
         dispatcher = numba.njit(**options)(fn)
     finally:
         config.CACHE_DIR = old
-    _compile_once_across_processes(dispatcher, folder / f"{fn.__module__}.{fn.__qualname__}.lock")
+    _compile_once_across_processes(dispatcher, folder, f"{fn.__module__}.{fn.__qualname__}")
     return dispatcher
 
 
 _COMPILING = threading.local()  # this thread's depth of locked compilations
 
 
-def _compile_once_across_processes(dispatcher, lock_path: Path) -> None:
+def _compile_once_across_processes(dispatcher, folder: Path, name: str) -> None:
     """Make processes sharing the cache folder compile ``dispatcher``'s entry points once.
 
     Its ``compile`` (what numba calls on a signature it has not got in memory: it loads
-    the disk cache, or compiles and saves) runs under an exclusive lock on ``lock_path``,
-    so a second process (a pytest-xdist worker, a Dask worker on the same machine) waits
-    for the first and then loads what it saved instead of compiling the same code again
-    (it is told, when a notice callback is set). Compilations nested in a locked one
+    the disk cache, or compiles and saves) runs under an exclusive lock on a file in
+    ``folder`` named by ``name`` and the signature (other signatures, e.g. another
+    autopilot's loop, compile meanwhile), so a second process (a pytest-xdist worker, a
+    Dask worker on the same machine) waits for the first and then loads what it saved
+    instead of compiling the same code again (it is told, when a notice callback is set). Compilations nested in a locked one
     (callees) take no lock: a process never waits while it holds a lock, so no two can
     wait for each other. Where ``fcntl`` is missing (Windows) or the lock file cannot be
     opened, processes compile independently, as numba alone does.
@@ -589,6 +590,8 @@ def _compile_once_across_processes(dispatcher, lock_path: Path) -> None:
     def compile(sig):
         if getattr(_COMPILING, "depth", 0):
             return unlocked(sig)
+        key = hashlib.sha1(str(sig).encode()).hexdigest()[:12]
+        lock_path = folder / f"{name}-{key}.lock"
         try:
             handle = open(lock_path, "a")  # noqa: SIM115 - held for the compilation
         except OSError:
@@ -599,7 +602,7 @@ def _compile_once_across_processes(dispatcher, lock_path: Path) -> None:
             except OSError:
                 say = _NOTICE["callback"]
                 if say is not None:
-                    say(f"waiting for another process compiling {lock_path.stem}")
+                    say(f"waiting for another process compiling {name}")
                 fcntl.flock(handle, fcntl.LOCK_EX)
             _COMPILING.depth = 1
             try:

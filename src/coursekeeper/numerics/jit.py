@@ -576,9 +576,9 @@ def _compile_once_across_processes(dispatcher, folder: Path, name: str) -> None:
     ``folder`` named by ``name`` and the signature (other signatures, e.g. another
     autopilot's loop, compile meanwhile), so a second process (a pytest-xdist worker, a
     Dask worker on the same machine) waits for the first and then loads what it saved
-    instead of compiling the same code again (it is told, when a notice callback is set). Compilations nested in a locked one
-    (callees) take no lock: a process never waits while it holds a lock, so no two can
-    wait for each other. Where ``fcntl`` is missing (Windows) or the lock file cannot be
+    instead of compiling the same code again (it is told, when a notice callback is set).
+    Compilations nested in a locked one (callees) take no lock: a process never waits
+    while it holds a lock, so no two can wait for each other. Where ``fcntl`` is missing (Windows) or the lock file cannot be
     opened, processes compile independently, as numba alone does.
     """
     try:

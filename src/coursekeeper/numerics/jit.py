@@ -578,8 +578,9 @@ def _compile_once_across_processes(dispatcher, folder: Path, name: str) -> None:
     Dask worker on the same machine) waits for the first and then loads what it saved
     instead of compiling the same code again (it is told, when a notice callback is set).
     Compilations nested in a locked one (callees) take no lock: a process never waits
-    while it holds a lock, so no two can wait for each other. Where ``fcntl`` is missing (Windows) or the lock file cannot be
-    opened, processes compile independently, as numba alone does.
+    while it holds a lock, so no two can wait for each other. Where ``fcntl`` is missing
+    (Windows) or the lock file cannot be opened, processes compile independently, as
+    numba alone does.
     """
     try:
         import fcntl

@@ -14,6 +14,7 @@ from coursekeeper.engine import batch
 from coursekeeper.engine.batch import simulate_batch
 from coursekeeper.engine.metrics import compute_metrics
 from coursekeeper.engine.simulate import simulate
+from coursekeeper.numerics import jit
 from coursekeeper.numerics import jit as _jit
 from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.ship.steering import SteeringModel
@@ -241,35 +242,45 @@ def test_benchmark_output_shape():
 
 
 @pytest.mark.parametrize(
-    "make, actuator",
+    "make, actuator, parallel",
     [
         (lambda i: AsmcNdoAutopilot(MODEL.scaled(1 + 0.05 * i), a=10.0 + 5 * i,
-                                    dead_zone=0.002 * i), None),
+                                    dead_zone=0.002 * i), None, True),
         (lambda i: SlidingModeAutopilot(MODEL, eta=1.0 + i), RudderActuator(
-            max_rate=np.deg2rad(20), time_constant=0.2)),
+            max_rate=np.deg2rad(20), time_constant=0.2), False),
         (lambda i: PIDAutopilot.tuned(MODEL, bandwidth=0.15 + 0.02 * i),
-         RudderActuator(max_angle=np.deg2rad(10))),
+         RudderActuator(max_angle=np.deg2rad(10)), False),
     ],
     ids=["asmc_ndo", "smc_machinery", "pid_saturating"],
 )
-def test_vector_lanes_equal_the_single_run_bit_for_bit(make, actuator):
+def test_vector_lanes_equal_the_single_run_bit_for_bit(make, actuator, parallel):
     """Eleven ships: one full block of vector lanes and an incomplete one (padded).
 
     A ship in a vector lane and the same ship alone (one lane, scalar code) run the
     same operations in the same order, so their trajectories agree exactly; the
     metrics to rounding (streamed in the batch, summed after the run by ``simulate``).
-    With more than one core the batch runs the parallel build of the loop and the single
-    run its serial build: the two builds compute the same numbers.
+    With more than one core the ASMC+NDO batch runs the parallel build of the loop and
+    the single run its serial build: the two builds compute the same numbers (the
+    parallel split over ships is the same code for every autopilot; the other two run
+    their batches on one thread, serial builds, which saves their parallel compilations).
     """
     n = batch.LANES + 3
     arrays = make_loads(n, components=60, seed=11)
     loads_n = [WaveLoad(*(a[i] for a in arrays)) for i in range(n)]
     autopilots = [make(i) for i in range(n)]
     setpoints = [i * 2 * DEG for i in range(n)]
-    res = simulate_batch(MODEL, autopilots, loads=loads_n, actuator=actuator, duration=30.0,
-                         dt=0.01, setpoints=setpoints, output="timeseries")
+    numba = jit.import_numba() if jit.numba_available() else None
+    threads = numba.get_num_threads() if numba else 1
+    if numba:
+        numba.set_num_threads(threads if parallel else 1)
+    try:
+        res = simulate_batch(MODEL, autopilots, loads=loads_n, actuator=actuator,
+                             duration=30.0, dt=0.01, setpoints=setpoints, output="timeseries")
+    finally:
+        if numba:
+            numba.set_num_threads(threads)
     kind = autopilots[0].kernel_kind
-    if batch.numba_threads() > 1:
+    if parallel and batch.numba_threads() > 1:
         assert (kind, True) in batch._COMPILED  # the batch ran the parallel build
     for i in (0, 5, batch.LANES, n - 1):
         single = simulate(MODEL, autopilots[i], load=loads_n[i], actuator=actuator,

@@ -384,12 +384,20 @@ class CourseKeepingEnv(gym.Env):
 
     def _draw_episode(self, rng, options):
         """``(setpoint, psi0, load)`` of a new episode, drawn from ``rng`` (start, then sea)."""
+        if self.sea is not None and not self.sea.random_frequencies:
+            # only the phases change: the transfer is kept
+            setpoint, psi0, phase = self._draw_phases(rng, options)
+            return setpoint, psi0, self._loads_with_phases(phase)
         setpoint, psi0 = self._draw_start(rng, options)
         if self.sea is None:
             return setpoint, psi0, None
-        if not self.sea.random_frequencies:  # only the phases change: the transfer is kept
-            return setpoint, psi0, self._loads_with_phases(draw_phases(self.sea, rng))
         return (setpoint, psi0) + (self._loads_of(realise(self.sea, rng)),)
+
+    def _draw_phases(self, rng, options):
+        """``(setpoint, psi0, phases)`` of a new episode in a sea of fixed frequencies,
+        drawn from ``rng`` in :meth:`_draw_episode`'s order (start, then phases)."""
+        setpoint, psi0 = self._draw_start(rng, options)
+        return setpoint, psi0, draw_phases(self.sea, rng)
 
     def _loads_with_phases(self, phase):
         """The episode's loads for the sea's fixed components with the random ``phase``.
@@ -946,11 +954,9 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         env = self.env
         if env.sea is not None and not env.sea.random_frequencies:
             # only the phases are new: drawn as _draw_episode draws them, set in place
-            starts, phases = [], np.empty((len(ships), env.sea.n_components))
-            for row, i in enumerate(ships):
-                starts.append(env._draw_start(self._rngs[i], None))
-                phases[row] = draw_phases(env.sea, self._rngs[i])
-            self.fleet.rephase_ships(ships, phases, psi0=[s[1] for s in starts])
+            starts = [env._draw_phases(self._rngs[i], None) for i in ships]
+            self.fleet.rephase_ships(ships, [d[2] for d in starts],
+                                     psi0=[d[1] for d in starts])
         else:
             starts = [env._draw_episode(self._rngs[i], None) for i in ships]
             self.fleet.restart_ships(ships, [d[2] for d in starts], psi0=[d[1] for d in starts])

@@ -631,7 +631,8 @@ def _vector_step_4dof(actions, plant_a, act_a, order, state, tab, par, loads, se
                     truncated, info)
 
 
-_COMPILED_STEPS: dict = {}
+_STEP_DISPATCHERS: dict = {}  # the vector step of each plant (truth: bool), numba's
+_STEP_ENTRIES: dict = {}  # its entry points by (plant, action dtype)
 _F64, _F32 = np.dtype(np.float64), np.dtype(np.float32)  # action dtypes taken as they are
 
 
@@ -639,7 +640,7 @@ def _compiled_parts(truth: bool):
     """The vector step's parts for a plant compiled and bound to the module names its
     source calls; returns the step's dispatcher (cached on disk)."""
     global _OBSERVE_C, _ORDERS_C, _AFTER_C, _ADVANCE_1DOF, _ADVANCE_4DOF
-    if truth not in _COMPILED_STEPS:
+    if truth not in _STEP_DISPATCHERS:
         from coursekeeper.engine.stepper import fleet_loop
         from coursekeeper.numerics import jit
 
@@ -651,17 +652,17 @@ def _compiled_parts(truth: bool):
             _ADVANCE_4DOF = fleet_loop(True)
         else:
             _ADVANCE_1DOF = fleet_loop(False)
-        _COMPILED_STEPS[truth] = jit.njit(_vector_step_4dof if truth else _vector_step_1dof,
-                                          fastmath=False)
-    return _COMPILED_STEPS[truth]
+        _STEP_DISPATCHERS[truth] = jit.njit(_vector_step_4dof if truth else _vector_step_1dof,
+                                            fastmath=False)
+    return _STEP_DISPATCHERS[truth]
 
 
 def _compiled_step(truth: bool, dtype=_F64):
     """The vector step of a plant for actions of ``dtype``, compiled for the arrays of
     :meth:`CourseKeepingVectorEnv._advance_compiled`: its entry point, called without
-    numba's type dispatch (about a third of a microsecond for its 16 arguments)."""
+    numba's type dispatch (about half a microsecond for its 16 arguments)."""
     key = (truth, np.dtype(dtype))
-    if key not in _COMPILED_STEPS:
+    if key not in _STEP_ENTRIES:
         from coursekeeper.numerics import jit
 
         numba = jit.import_numba()
@@ -669,8 +670,8 @@ def _compiled_step(truth: bool, dtype=_F64):
         i1 = numba.int64[::1]
         sig = (numba.from_dtype(key[1])[:, ::1], f1, f1, f1, f2, f4, f4, f2, f1, i1, f1, i1,
                f2, f1, numba.boolean[::1], f2)
-        _COMPILED_STEPS[key] = _compiled_parts(truth).compile(sig)
-    return _COMPILED_STEPS[key]
+        _STEP_ENTRIES[key] = _compiled_parts(truth).compile(sig)
+    return _STEP_ENTRIES[key]
 
 
 class _StepEntries(dict):

@@ -602,8 +602,9 @@ class LoadPhasors:
             Also the rotations (False: only the phases changed, the frequencies did not).
         """
         w = self.omega_e[i]
-        for rot, tau in ((self.half, 0.5 * self.dt), (self.full, self.dt)) if rotations else ():
-            rot[0][i], rot[1][i] = phasor_rotation(w, tau)
+        if rotations:
+            for rot, tau in ((self.half, 0.5 * self.dt), (self.full, self.dt)):
+                rot[0][i], rot[1][i] = phasor_rotation(w, tau)
         self.re[i], self.im[i] = phasor_start(w, self.cos_amp[i], self.sin_amp[i],
                                               self.phase[i], t)
 

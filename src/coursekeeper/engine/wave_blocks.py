@@ -32,7 +32,7 @@ row 1 the moments at ``t``, rows 2 and 3 the constants ``kappa`` and ``sin(theta
 padding columns are zero and stay zero. A resynchronisation (:func:`cosine_table_resync`)
 evaluates the exact phases with the inline sine and cosine of
 :func:`~coursekeeper.numerics.elementary.fast_sin_cos`, vectorised over components, and
-keeps the constants: about a tenth of a fleet's time went into the scalar library calls.
+keeps the constants (the scalar library calls had taken 6.6 % of a vector step, measured).
 
 References
 ----------

@@ -14,6 +14,11 @@ import coursekeeper
 # Modules that need an optional dependency at import time, and that dependency.
 OPTIONAL = {
     "coursekeeper.gym_env": "gymnasium",
+    "coursekeeper.gym_env.env": "gymnasium",
+    "coursekeeper.gym_env.fleet_step": "gymnasium",
+    "coursekeeper.gym_env.render": "gymnasium",
+    "coursekeeper.gym_env.sb3": "gymnasium",
+    "coursekeeper.gym_env.vector": "gymnasium",
     "coursekeeper.nmea.autopilot": "pynmea2",
     "coursekeeper.nmea.realtime": "pynmea2",
 }

@@ -59,7 +59,7 @@ def train(steps: int, num_envs: int, seed: int, observation: str, reward: str, *
                 learning_rate=3e-4, seed=seed, device="cpu", verbose=0)
     t0 = time.perf_counter()
     model.learn(steps)
-    return model, time.perf_counter() - t0
+    return model, time.perf_counter() - t0  # model.num_timesteps: the env-steps it ran
 
 
 def evaluate(policy, episodes: int, observation: str = "raw", **settings) -> dict:
@@ -84,7 +84,7 @@ def evaluate(policy, episodes: int, observation: str = "raw", **settings) -> dic
     rms = lambda a: np.rad2deg(np.sqrt(np.mean(np.square(a), axis=0)))  # noqa: E731
     return {"return": float(total.mean()), "return_std": float(total.std()),
             "heading_rms_deg": float(rms(errors).mean()),
-            "rudder_rms_deg": float(rms(rudders).mean())}
+            "rudder_rms_deg": float(rms(rudders).mean()), "rms_after_s": steady}
 
 
 def pd_policy(obs, t, venv):
@@ -116,12 +116,15 @@ def sb3_policy(model):
 
 def table(rows, meta) -> str:
     seeds = ", ".join(map(str, meta["seeds"]))
-    lines = [f"Machine: {meta['machine']}; PPO {meta['steps']:,} env-steps on {meta['num_envs']} "
+    ran = meta["steps_run"]
+    asked = ("" if ran == meta["steps"] else
+             f" (asked for {meta['steps']:,}: PPO collects whole rollouts)")
+    lines = [f"Machine: {meta['machine']}; PPO {ran:,} env-steps{asked} on {meta['num_envs']} "
              f"ships, training seeds {seeds} (PPO rows: mean over them, +- their std; "
              f"autopilots: +- the std over the seas), evaluated on {meta['episodes']} held-out "
              f"seas (seeds {EVAL_SEED}-{EVAL_SEED + meta['episodes'] - 1}), "
-             f"{meta['episode_s']:.0f} s each; RMS "
-             f"after {STEADY_S:.0f} s.", "",
+             f"{meta['episode_s']:g} s each; RMS "
+             f"after {meta['rms_after_s']:g} s.", "",
              "| policy | return (cost units) | heading RMS (deg) | rudder RMS (deg) | "
              "training (s) |", "| --- | --- | --- | --- | --- |"]
     for name, r in rows.items():
@@ -149,6 +152,10 @@ def main(argv=None) -> int:
     parser.add_argument("--out", default="train_ppo_results",
                         help="stem of the .md and .json written")
     args = parser.parse_args(argv)
+    for name in ("steps", "num_envs", "episodes"):
+        if getattr(args, name) < 1:
+            option = name.replace("_", "-")
+            parser.error(f"--{option} must be at least 1, got {getattr(args, name)}")
     from coursekeeper.gym_env import CourseKeepingEnv
 
     default = CourseKeepingEnv(sea=None)
@@ -163,7 +170,8 @@ def main(argv=None) -> int:
                                    episode_s=args.episode_s)
             runs[name].append({**evaluate(sb3_policy(model), args.episodes, observation,
                                           episode_s=args.episode_s),
-                               "train_s": seconds, "seed": seed})
+                               "train_s": seconds, "seed": seed,
+                               "steps_run": int(model.num_timesteps)})
             print(json.dumps({name: runs[name][-1]}), flush=True)
         rows[name] = {k: float(np.mean([r[k] for r in runs[name]]))
                       for k in ("return", "heading_rms_deg", "rudder_rms_deg", "train_s")}
@@ -176,8 +184,10 @@ def main(argv=None) -> int:
         rows["ASMC+NDO, sampled every 0.05 s"] = evaluate(
             asmc_ndo_policy(args.episodes), args.episodes, control_dt=0.05, **length)
         rows["PD (2 e + 20 r)"] = evaluate(pd_policy, args.episodes, **length)
+    first = next(iter(runs.values()))[0]
     meta = {"machine": f"{platform.node()} {platform.processor() or platform.machine()}, "
                        f"{os.cpu_count()} cores", "steps": args.steps, "num_envs": args.num_envs,
+            "steps_run": first["steps_run"], "rms_after_s": first["rms_after_s"],
             "seeds": args.seeds, "episodes": args.episodes, "episode_s": args.episode_s}
     text = table(rows, meta)
     print(text)

@@ -400,9 +400,9 @@ def test_settings_changed_after_reset_apply_on_every_path_at_once():
         np.testing.assert_array_equal(changed.step(a)[1], fresh.step(a)[1])
 
 
-@pytest.mark.parametrize("actions", [np.full((1, 3), 0.2), [0.2, 0.2, 0.2],
+@pytest.mark.parametrize("actions", [np.full(3, 0.2), [[0.2], [0.2], [0.2]],
                                      np.full((3, 1), 0.2, dtype=np.float32)])
-def test_vector_actions_of_any_shape_holding_one_per_ship_are_taken(actions):
+def test_vector_actions_of_shape_n_or_n_by_1_are_taken(actions):
     from coursekeeper.gym_env import CourseKeepingVectorEnv
 
     venv = CourseKeepingVectorEnv(3, episode_s=1.0)
@@ -413,7 +413,9 @@ def test_vector_actions_of_any_shape_holding_one_per_ship_are_taken(actions):
     np.testing.assert_array_equal(venv.fleet.order, want)
 
 
-@pytest.mark.parametrize("actions", ["left", [0.1, 0.2], None, [[0.1, "x", 0.2]]])
+@pytest.mark.parametrize("actions", ["left", [0.1, 0.2], None, [[0.1, "x", 0.2]],
+                                     np.full((1, 3), 0.2), [True, False, True],
+                                     np.full((3, 1, 1), 0.2)])
 def test_bad_vector_actions_get_one_line(actions):
     from coursekeeper.gym_env import CourseKeepingVectorEnv
 

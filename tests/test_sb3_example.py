@@ -41,4 +41,21 @@ def test_example_trains_and_writes_its_table(tmp_path):
     rows = json.loads(out.with_suffix(".json").read_text())["rows"]
     assert set(rows) == {"PPO observation=raw reward=cost", "ASMC+NDO, sampled every 0.5 s",
                          "ASMC+NDO, sampled every 0.05 s", "PD (2 e + 20 r)"}
-    assert "| PD (2 e + 20 r) |" in out.with_suffix(".md").read_text()
+    text = out.with_suffix(".md").read_text()
+    assert "| PD (2 e + 20 r) |" in text
+    assert "PPO 512 env-steps (asked for 256" in text  # one rollout: 128 steps x 4 ships
+    assert "30 s each; RMS after 15 s" in text
+
+
+def test_the_table_header_says_what_ran():
+    """The header names the env-steps PPO ran (whole rollouts: more than asked for), the
+    episode length as given (0.5 s is not "0 s") and the RMS window actually used (issue
+    23: "1 env-steps" for 128 run, "0 s each", a fixed 100 s window)."""
+    ex = load_example()
+    pd = ex.evaluate(ex.pd_policy, 1, episode_s=30.0)
+    assert pd["rms_after_s"] == 15.0  # half of a 30 s episode, not the 100 s of long ones
+    meta = {"machine": "m", "steps": 1, "steps_run": 128, "num_envs": 1, "seeds": [0],
+            "episodes": 1, "episode_s": 0.5, "rms_after_s": 0.25}
+    head = ex.table({"PD (2 e + 20 r)": pd}, meta).splitlines()[0]
+    assert "PPO 128 env-steps (asked for 1" in head
+    assert "0.5 s each" in head and "RMS after 0.25 s" in head

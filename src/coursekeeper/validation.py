@@ -22,7 +22,8 @@ class InputError(ValueError):
 
 
 def _as_float(name: str, value) -> float:
-    if isinstance(value, bool):
+    # text is not a number here (float("0.5") would pass it): configuration layers parse it
+    if isinstance(value, (bool, str, bytes)):
         raise InputError(f"{name} must be a number, got {value!r}")
     try:
         x = float(value)

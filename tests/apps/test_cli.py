@@ -407,10 +407,14 @@ def test_env_bench_reports_rates_and_ratios_against_pendulum(capsys, monkeypatch
 
     doc = bench.run_env_benchmark(steps=40, num_envs=4, rounds=1)
     assert set(doc["rates"]) == {"pendulum", "coursekeeping_1dof", "coursekeeping_4dof",
-                                 "pendulum_sync_vector_4", "coursekeeping_vector_4"}
+                                 "pendulum_sync_vector_4", "coursekeeping_vector_4",
+                                 "pendulum_sync_vector_4_sampled", "coursekeeping_vector_4_sampled",
+                                 "coursekeeping_vector_4_random_actions"}
     assert all(v > 0 for v in doc["rates"].values())  # rates only: no wall-clock assertion
     assert set(doc["ratios"]) >= {"single_1dof_over_pendulum", "vector_over_pendulum_sync_vector",
-                                  "one_dof_over_four_dof"}
+                                  "one_dof_over_four_dof",
+                                  "vector_sampled_over_pendulum_sync_vector_sampled",
+                                  "vector_random_actions_over_pendulum_sync_vector_sampled"}
     assert doc["machine"]["cores"] >= 1
     monkeypatch.setattr(bench, "run_env_benchmark", lambda: {"rates": {}})
     assert main(["bench", "--env", "--json"]) == 0

@@ -5,6 +5,7 @@ Frame checks before pynmea2, plausibility, the rate-of-turn check, the policy
 """
 
 import math
+import select
 import socket
 import threading
 import time
@@ -447,7 +448,7 @@ def test_one_datagram_feeds_at_most_64_sentences():
     line = format_sentence("HE", "HDT", ["0.5", "T"])
     with link, out, friend:
         friend.sendto("\r\n".join([line] * 1000).encode(), link.address)
-        time.sleep(0.01)
+        select.select([link._sock], [], [], 5.0)  # arrived (a fixed sleep failed under load)
         serve(pilot, link, 1)
     assert link.received == 1 and pilot.errors == 1000 - 64
 

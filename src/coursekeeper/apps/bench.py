@@ -275,6 +275,15 @@ def _rate_vector(env, steps: int) -> float:
     return steps * env.num_envs / (time.perf_counter() - t0)
 
 
+def _rate_vector_sampled(env, steps: int, draw) -> float:
+    """Env-steps per second of a vector environment with a new action drawn every step
+    by ``draw()`` (what random exploration and most users' loops do)."""
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        env.step(draw())
+    return steps * env.num_envs / (time.perf_counter() - t0)
+
+
 def run_env_benchmark(steps: int = 3000, num_envs: int = 64, rounds: int = 5,
                       seed: int = 0) -> dict:
     """Speed of the Gymnasium environment, with Pendulum-v1 baselines in the same run.
@@ -324,18 +333,39 @@ def run_env_benchmark(steps: int = 3000, num_envs: int = 64, rounds: int = 5,
     lengths = {name: max(steps // 10, 1) for name in cases}
     lengths[f"coursekeeping_vector_{num_envs}"] = max(
         steps // 10, envs[f"coursekeeping_vector_{num_envs}"].unwrapped.env.max_steps)
+    # the two vector envs again with an action drawn every step: action_space.sample()
+    # (Gymnasium's Box.sample costs about as much as the ships' whole step), and the ships'
+    # batched draw (CourseKeepingVectorEnv.random_actions)
+    ships, pendulums = (envs[f"coursekeeping_vector_{num_envs}"],
+                        envs[f"pendulum_sync_vector_{num_envs}"])
+    rng = np.random.default_rng(seed)
+    sync_name, ships_name = f"pendulum_sync_vector_{num_envs}", f"coursekeeping_vector_{num_envs}"
+    sampled = {  # name: (env, the draw of each step, the case whose length it runs)
+        f"{sync_name}_sampled": (pendulums, pendulums.action_space.sample, sync_name),
+        f"{ships_name}_sampled": (ships, ships.action_space.sample, ships_name),
+        f"{ships_name}_random_actions": (ships, lambda: ships.unwrapped.random_actions(rng),
+                                         ships_name)}
+    rates.update(dict.fromkeys(sampled, 0.0))
     for _ in range(rounds):
         for name, env in envs.items():
             rate = (_rate_vector(env, lengths[name]) if "vector" in name
                     else _rate_single(env, steps))
             rates[name] = max(rates[name], rate)
+        for name, (env, draw, length_of) in sampled.items():
+            rates[name] = max(rates[name], _rate_vector_sampled(env, lengths[length_of], draw))
     for env in envs.values():
         env.close()
     vec, sync = rates[f"coursekeeping_vector_{num_envs}"], rates[f"pendulum_sync_vector_{num_envs}"]
     ratios = {"single_1dof_over_pendulum": rates["coursekeeping_1dof"] / rates["pendulum"],
               "single_4dof_over_pendulum": rates["coursekeeping_4dof"] / rates["pendulum"],
               "vector_over_pendulum_sync_vector": vec / sync,
-              "one_dof_over_four_dof": rates["coursekeeping_1dof"] / rates["coursekeeping_4dof"]}
+              "one_dof_over_four_dof": rates["coursekeeping_1dof"] / rates["coursekeeping_4dof"],
+              "vector_sampled_over_pendulum_sync_vector_sampled":
+                  rates[f"coursekeeping_vector_{num_envs}_sampled"]
+                  / rates[f"pendulum_sync_vector_{num_envs}_sampled"],
+              "vector_random_actions_over_pendulum_sync_vector_sampled":
+                  rates[f"coursekeeping_vector_{num_envs}_random_actions"]
+                  / rates[f"pendulum_sync_vector_{num_envs}_sampled"]}
     targets = {"single_1dof_over_pendulum": ">= 1", "vector_over_pendulum_sync_vector": ">= 50",
                "one_dof_over_four_dof": "<= 3"}
     return {"rates": {k: round(v, 1) for k, v in rates.items()},

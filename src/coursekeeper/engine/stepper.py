@@ -544,6 +544,19 @@ class HeldRudderFleet:
             self._pack(np.arange(self.n_ships))
             self._f = list(self._fc)  # views: the compiled loop updates them in place
 
+    # --- pickling: the compiled loop is not data; it is found again on unpickling ---
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state.pop("_loop", None)  # numba's dispatcher (a closure: cannot be pickled)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        if self.engine == "numba":
+            self._loop = _turning_loop(self.truth) if self.turning else _compiled(self.truth)
+        if self.turning or self.engine == "numba":
+            self._f = list(self._fc)  # views again: pickle copied them apart from _fc
+
     def _setup_turning(self, loads) -> None:
         """The TurningLoads stacked (yaw, or the truth model's three channels), the advance
         ``S`` of eq 9's ships, the phasors of the compiled loop and the loads now."""

@@ -50,6 +50,23 @@ REWARDS = ("cost", "degrees")
 """Reward options: the paper's cost rate in rad^2 s, or the same in deg^2 s (times
 ``(180/pi)^2``: the same task and optimum, rewards of order 1)."""
 
+def checked_action(action) -> np.ndarray:
+    """A single environment's action as a float array of shape (1,), or InputError.
+
+    Parameters
+    ----------
+    action : array_like
+        One finite real number (fraction of the rudder limit), shape ``(1,)`` or ``()``.
+    """
+    a = np.asarray(action)
+    if a.dtype.kind not in "fiu" or a.shape not in ((), (1,)):
+        raise InputError(f"action must be one finite number of shape (1,), got {action!r}")
+    a = a.astype(float).reshape(1)
+    if not math.isfinite(a[0]):
+        raise InputError(f"action must be one finite number of shape (1,), got {action!r}")
+    return a
+
+
 def _wrap(angle: float) -> float:
     """:func:`~coursekeeper.units.wrap` on a Python float (the same operations), rad."""
     return angle - TWO_PI * math.floor((angle + math.pi) * INV_TWO_PI)
@@ -79,7 +96,7 @@ class CourseKeepingEnv(gym.Env):
     dt : float
         RK4 step, s.
     episode_s : float
-        Episode length, s.
+        Episode length, s (a whole number, at least one, of ``control_dt``).
     initial_error : float
         Half-width of the uniform initial heading error, rad.
     rudder_weight : float
@@ -162,7 +179,12 @@ class CourseKeepingEnv(gym.Env):
         if n_sub < 1 or abs(n_sub * self.dt - self.control_dt) > 1e-9 * control_dt:
             raise InputError(f"control_dt must be a whole number of dt={dt!r}, got {control_dt!r}")
         self._n_sub = n_sub
-        self.max_steps = int(round(positive("episode_s", episode_s) / self.control_dt))
+        episode_s = positive("episode_s", episode_s)
+        self.max_steps = int(round(episode_s / self.control_dt))
+        whole = abs(self.max_steps * self.control_dt - episode_s) <= 1e-9 * episode_s
+        if self.max_steps < 1 or not whole:
+            raise InputError(f"episode_s must be a whole number (>= 1) of control_dt="
+                             f"{self.control_dt!r} s, got {episode_s!r}")
         self.initial_error = non_negative("initial_error", initial_error)
         self.rudder_weight = non_negative("rudder_weight", rudder_weight)
         self.heading_noise = non_negative("heading_noise", heading_noise)
@@ -335,13 +357,13 @@ class CourseKeepingEnv(gym.Env):
         Parameters
         ----------
         action : array_like, shape (1,)
-            Rudder order as a fraction of the rudder limit, in ``[-1, 1]`` (clipped).
+            Rudder order as a fraction of the rudder limit, in ``[-1, 1]`` (clipped): one
+            finite real number, shape ``(1,)`` or a scalar (text, booleans and other
+            shapes are refused).
         """
         if self.ship is None:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(action, dtype=float).reshape(-1)
-        if a.size != 1 or not math.isfinite(a[0]):
-            raise InputError(f"action must be one finite number, got {action!r}")
+        a = checked_action(action)
         ship = self.ship
         ship.order[0] = min(max(float(a[0]), -1.0), 1.0) * self.actuator.max_angle
         ship.advance_steps(self._n_sub)
@@ -412,4 +434,5 @@ class CourseKeepingEnv(gym.Env):
 
 
 __all__ = ["HEADING_SCALE", "MAX_YAW_RATE", "OBSERVATIONS", "PAPER_SEA", "RATE_SCALE", "REWARDS",
+           "checked_action",
            "CourseKeepingEnv"]

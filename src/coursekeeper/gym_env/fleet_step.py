@@ -157,6 +157,9 @@ class _StepEntries(dict):
         self.truth = truth
         _compiled_parts(truth)  # the observation is compiled too, for the resets
 
+    def __reduce__(self):  # compiled entries are not data: compiled again (cached) on loading
+        return (_StepEntries, (self.truth,))
+
     def __missing__(self, dtype):
         entry = self[dtype] = _compiled_step(self.truth, dtype)
         return entry

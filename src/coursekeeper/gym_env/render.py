@@ -52,8 +52,9 @@ def top_view(psi: float, setpoint: float, rudder: float, wave_heading=None) -> n
     setpoint : float
         Heading setpoint, rad (a green line from the centre).
     rudder : float
-        Rudder angle reached, rad (a red line at the stern; positive turns the bow
-        to starboard, so the blade's trailing edge swings to port).
+        Rudder angle reached, rad (a red line aft from the stern: a positive angle
+        turns the bow to port, ``a3 < 0``, so the blade's trailing edge is drawn to port,
+        where the water pushes the stern to starboard).
     wave_heading : float, optional
         Encounter angle ``beta`` of the sea, rad (:class:`~coursekeeper.waves.spectra.SeaState`):
         the waves travel along ``psi + beta`` (yellow arrow, top left); None: calm.
@@ -72,7 +73,7 @@ def top_view(psi: float, setpoint: float, rudder: float, wave_heading=None) -> n
     _polygon(image, hull, (235, 235, 235))
     _segment(image, centre + 0.55 * half_l * fwd, centre + half_l * fwd, (40, 40, 40), 1.0)
     stern = centre - half_l * fwd
-    _segment(image, stern, stern + 0.12 * RENDER_SIZE * _screen(psi + math.pi - rudder),
+    _segment(image, stern, stern + 0.12 * RENDER_SIZE * _screen(psi + math.pi + rudder),
              (230, 50, 40), 1.5)
     if wave_heading is not None:
         tip, d = np.array([18.0, 18.0]), _screen(psi + wave_heading)

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from coursekeeper.gym_env.render import top_view
 from coursekeeper.gym_env.vector import CourseKeepingVectorEnv
 from coursekeeper.validation import InputError
 
@@ -52,6 +51,9 @@ class SB3VecEnv:
         self._seeds = [None] * num_envs
         self._options = [{} for _ in range(num_envs)]
         self._actions = None
+
+    def __reduce__(self):  # by state, and SB3's class found again (:func:`_unpickled`)
+        return (_unpickled, (type(self) is not SB3VecEnv, self.__dict__))
 
     # --- SB3 VecEnv API ----------------------------------------------------------------
     def reset(self):
@@ -202,13 +204,11 @@ class SB3VecEnv:
         return [False for _ in self._indices(indices)]
 
     def get_images(self) -> list:
-        """Top views of every ship (:func:`top_view`), ``(RENDER_SIZE, RENDER_SIZE, 3)`` uint8."""
-        fleet, env = self.venv.fleet, self.venv.env
-        if fleet is None:
+        """Top views of every ship (:meth:`CourseKeepingVectorEnv.frames`),
+        ``(RENDER_SIZE, RENDER_SIZE, 3)`` uint8 (None for each before the first reset)."""
+        if self.venv.fleet is None:
             return [None] * self.num_envs
-        beta = None if env.sea is None else env.sea.heading
-        return [top_view(float(fleet.psi_all[i]), float(self.venv.setpoints[i]),
-                         float(fleet.rudder[i]), beta) for i in range(self.num_envs)]
+        return list(self.venv.frames())
 
     def close(self) -> None:
         """Nothing to release (kept for the API)."""
@@ -251,14 +251,33 @@ def make_sb3_vec_env(num_envs: int = 64, **settings):
         here, not with this module), so that ``PPO("MlpPolicy", make_sb3_vec_env())``
         trains on it; the duck-typed :class:`SB3VecEnv` otherwise.
     """
+    cls = _sb3_class()
+    return (SB3VecEnv if cls is None else cls)(num_envs, **settings)
+
+
+def _sb3_class():
+    """:class:`SB3VecEnv` made a subclass of SB3's ``VecEnv`` (built once), or None
+    without stable-baselines3."""
     try:
         from stable_baselines3.common.vec_env import VecEnv
     except ImportError:
-        return SB3VecEnv(num_envs, **settings)
+        return None
     if "VecEnv" not in _SB3_CLASSES:
         _SB3_CLASSES["VecEnv"] = type("SB3VecEnv", (SB3VecEnv, VecEnv),
                                       {"__module__": __name__, "__doc__": SB3VecEnv.__doc__})
-    return _SB3_CLASSES["VecEnv"](num_envs, **settings)
+    return _SB3_CLASSES["VecEnv"]
+
+
+def _unpickled(as_sb3: bool, state: dict):
+    """An adapter from its pickled ``state``, of SB3's ``VecEnv`` class again if it was
+    one (the class is made at run time, so pickle cannot find it by name)."""
+    cls = _sb3_class() if as_sb3 else SB3VecEnv
+    if cls is None:
+        raise ImportError("this SB3VecEnv was pickled as a stable-baselines3 VecEnv: "
+                          "install stable-baselines3 to load it")
+    obj = cls.__new__(cls)
+    obj.__dict__.update(state)
+    return obj
 
 
 _SB3_CLASSES: dict = {}

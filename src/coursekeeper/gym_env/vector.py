@@ -35,9 +35,14 @@ from coursekeeper.gym_env.fleet_step import (
     S_WEIGHT,
     _StepEntries,
 )
+from coursekeeper.gym_env.render import top_view
 from coursekeeper.ship.truth import FourDofVessel
 from coursekeeper.units import wrap
 from coursekeeper.validation import InputError, one_of, per_ship
+
+STAGGER_STREAM = 0x57A6
+"""Extra word of the seed sequence of the staggered first episodes' ages (``stagger``): their
+own stream beside the ships' generators, which the offsets leave untouched."""
 
 
 class CourseKeepingVectorEnv(gym.vector.VectorEnv):
@@ -65,7 +70,20 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
     num_envs : int
         Number of environments.
     autoreset_mode : {'next_step', 'same_step'} or gymnasium.vector.AutoresetMode
-        When a truncated environment restarts (above).
+        When a truncated environment restarts (above). Through ``gymnasium.make_vec(...,
+        vectorization_mode="vector_entry_point")`` pass it as a keyword, as every setting
+        (Gymnasium refuses ``vector_kwargs`` for a vector entry point).
+    stagger : bool
+        False (default): every ship's first episode after :meth:`reset` is a whole
+        episode, so all of them end together (every ``episode_s``). True: at each
+        :meth:`reset` ship ``i`` starts its first episode already ``k_i`` steps old, ``k_i``
+        uniform in ``[0, max_steps)``, so that episodes end spread over an episode
+        length and statistics arrive steadily, as RL users stagger vector envs. The
+        first episode of each ship is then shorter; the offsets come from a generator of
+        their own seeded by ``reset``'s seeds (the ships' seas and starts are unchanged).
+    render_mode : {None, 'rgb_array', 'ansi'}
+        :meth:`render` returns one top view (:func:`~coursekeeper.gym_env.render.top_view`)
+        or one text line per ship, as a tuple (as Gymnasium's vector envs do).
     **settings
         As :class:`CourseKeepingEnv` (sea, vessel, actuator, control_dt, dt, ...). With a
         ``wave_filter`` every ship observes through its own filter of the same settings,
@@ -73,9 +91,11 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         the unfiltered, noise-free case).
     """
 
-    metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP, "render_modes": []}
+    metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP,
+                "render_modes": ["rgb_array", "ansi"]}
 
-    def __init__(self, num_envs: int = 8, autoreset_mode="next_step", **settings):
+    def __init__(self, num_envs: int = 8, autoreset_mode="next_step", *, stagger: bool = False,
+                 render_mode: str | None = None, **settings):
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise InputError(f"num_envs must be a positive integer, got {num_envs!r}")
         modes = {"next_step": gym.vector.AutoresetMode.NEXT_STEP,
@@ -85,8 +105,16 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         self.autoreset_mode = modes[one_of("autoreset_mode", mode, tuple(modes))]
         """Gymnasium's autoreset mode of this environment (NEXT_STEP or SAME_STEP)."""
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
-        settings.pop("render_mode", None)
-        self.env = CourseKeepingEnv(**settings)  # settings checked once; spaces; the helpers
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise InputError(f"render_mode must be None, 'rgb_array' or 'ansi' for the vector "
+                             f"environment, got {render_mode!r}")
+        self.render_mode = render_mode
+        if not isinstance(stagger, (bool, np.bool_)):
+            raise InputError(f"stagger must be True or False, got {stagger!r}")
+        self.stagger = bool(stagger)
+        """True when each reset starts the ships' first episodes at random ages (``stagger``)."""
+        # settings checked once; spaces; the helpers (its render_mode draws one ship's lines)
+        self.env = CourseKeepingEnv(render_mode=render_mode, **settings)
         self._filters = None  # one WaveFilter per ship, built from env.wave_filter's settings
         self.num_envs = num_envs
         self.single_observation_space = self.env.observation_space
@@ -183,6 +211,11 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
                                      dt=self.env.dt, psi0=[d[1] for d in drawn],
                                      engine=self.env.engine)
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
+        if self.stagger:  # first episodes of random ages, from a stream of their own
+            stream = (None if any(s is None for s in seeds) else
+                      np.random.SeedSequence([*seeds, STAGGER_STREAM]))
+            self._steps[:] = np.random.default_rng(stream).integers(
+                0, self.env.max_steps, self.num_envs)
         self._restart = np.zeros(self.num_envs, dtype=bool)
         self._restart_pending = False
         self._info_rows = None
@@ -257,13 +290,12 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         if (type(a) is np.ndarray and a.shape == (n, 1) and a.flags.c_contiguous
                 and (a.dtype is _F64 or a.dtype is _F32)):
             return a
-        try:
-            a = np.ascontiguousarray(actions, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(f"actions must be {n} finite numbers, got {actions!r}") from None
-        if a.size != n:
-            raise InputError(f"actions must be {n} finite numbers, got {actions!r}")
-        return a.reshape(n, 1)
+        a = np.asarray(actions)
+        # numbers only, one per ship, shaped (n, 1) or (n,): a (2, 2) for 4 ships is a mistake
+        if a.dtype.kind not in "fiu" or a.shape not in ((n, 1), (n,)):
+            raise InputError(f"actions must be {n} finite numbers of shape ({n}, 1), "
+                             f"got {actions!r}")
+        return np.ascontiguousarray(a, dtype=float).reshape(n, 1)
 
     def _advance_compiled(self, a, actions, infos: bool):
         """:meth:`_advance` in one compiled call (:func:`_vector_step_1dof`) on the checked
@@ -361,6 +393,63 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
             obs *= env.obs_scale
         return obs, rewards
 
+    def random_actions(self, rng: np.random.Generator) -> np.ndarray:
+        """Uniform random actions of every ship in one draw: ``(num_envs, 1)`` float32 in
+        ``[-1, 1)``.
+
+        What ``action_space.sample()`` gives, for random exploration or a baseline, at a
+        fraction of its cost: Gymnasium's ``Box.sample`` takes about as long as the whole
+        64-ship step (docs/reinforcement_learning.md measures both).
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            Source of the draw (the same generator state gives the same actions).
+        """
+        if not isinstance(rng, np.random.Generator):
+            raise InputError(f"rng must be a numpy.random.Generator, got {rng!r}")
+        a = rng.random((self.num_envs, 1), dtype=np.float32)
+        return a * np.float32(2.0) - np.float32(1.0)
+
+    def render(self):
+        """Every ship as ``render_mode`` asks: a tuple of one item per ship (None before
+        :meth:`reset` or without a render mode).
+
+        ``'rgb_array'``: top views, ``(RENDER_SIZE, RENDER_SIZE, 3)`` uint8 each (as
+        :meth:`CourseKeepingEnv.render`); ``'ansi'``: one line of text each.
+        """
+        if self.render_mode is None or self.fleet is None:
+            return None
+        return self.frames() if self.render_mode == "rgb_array" else self.lines()
+
+    def frames(self) -> tuple:
+        """Top views of every ship (:func:`~coursekeeper.gym_env.render.top_view`), a tuple
+        of ``(RENDER_SIZE, RENDER_SIZE, 3)`` uint8 arrays (any render mode; after reset)."""
+        if self.fleet is None:
+            raise RuntimeError("call reset() before frames()")
+        fleet, env = self.fleet, self.env
+        psi, rudder = fleet.psi_all, fleet.rudder
+        frames = []
+        for i in range(self.num_envs):
+            beta = None if env.sea is None else env.sea.heading
+            if beta is not None and env.follow_heading:  # the waves keep their direction
+                beta = beta - float(psi[i])
+            frames.append(top_view(float(psi[i]), float(self._setpoints[i]),
+                                   float(rudder[i]), beta))
+        return tuple(frames)
+
+    def lines(self) -> tuple:
+        """One text line per ship (time, heading error, yaw rate, rudder, in degrees), as
+        the single environment's ``'ansi'`` render (after reset)."""
+        if self.fleet is None:
+            raise RuntimeError("call reset() before lines()")
+        f = self.fleet
+        e = np.rad2deg(wrap(f.psi_all - self._setpoints))
+        r, delta = np.rad2deg(f.r_all), np.rad2deg(f.rudder)
+        t = self._steps * self.env.control_dt
+        return tuple(f"t={t[i]:7.1f} s  error={e[i]:+7.2f} deg  r={r[i]:+6.3f} deg/s  "
+                     f"rudder={delta[i]:+6.2f} deg" for i in range(self.num_envs))
+
     def _observations(self) -> np.ndarray:
         return self._observe_all()[0]
 
@@ -369,4 +458,4 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
                 "d": self.fleet.d.copy(), "delta_cmd": self.fleet.order.copy()}
 
 
-__all__ = ["CourseKeepingVectorEnv"]
+__all__ = ["STAGGER_STREAM", "CourseKeepingVectorEnv"]

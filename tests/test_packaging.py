@@ -47,6 +47,14 @@ def test_sdist_and_wheel_hold_every_module_and_data_file_and_run_the_paper(tmp_p
                                        else "/__init__.py") for m in MODULES}
     assert modules <= names
     assert {f"coursekeeper/data/{n}" for n in data} <= names
+    assert "coursekeeper/py.typed" in names  # PEP 561: the package says it is typed
+    # one version source: the wheel's metadata is coursekeeper.__version__
+    import coursekeeper
+
+    (meta,) = [n for n in names if n.endswith(".dist-info/METADATA")]
+    headers = zipfile.ZipFile(wheel).read(meta).decode().splitlines()
+    assert f"Version: {coursekeeper.__version__}" in headers
+    assert "Classifier: Typing :: Typed" in headers
     target = tmp_path / "site"  # the wheel installed alone; numpy & co from this environment
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-index",
                     "--target", str(target), str(wheel)], check=True, cwd=tmp_path)

@@ -10,9 +10,12 @@ import pytest
 from coursekeeper.apps.config import build_scenario, default_config
 from coursekeeper.autopilots import registry
 from coursekeeper.autopilots.gear_matched import (
+    DEFAULT_CANCELLATION_RATE,
+    FEEDFORWARD_RATE_MARGIN,
     GEAR_RATE_PER_BANDWIDTH,
-    NDO_GEAR_RATIO,
     RATE_FEEDBACK_SHARE,
+    cancellation_rate,
+    feedforward_share,
     gear_bandwidth,
     gear_matched_settings,
 )
@@ -44,7 +47,8 @@ def test_gear_bandwidth_closed_forms():
 @pytest.mark.parametrize("rate", RATES_DEG_S)
 def test_matched_gains_within_the_gear_budget(rate):
     """Balance condition: k + eta / phi <= Lambda_gear for the largest gain each law can
-    reach, k keeping at most half of the budget; the observer a quarter of what is left."""
+    reach, k keeping at most half of the budget; the observer kept fast, and the share of
+    eq 46's cancellation what the gear follows (module eq 1)."""
     budget = gear_bandwidth(gear(rate))
     for name, top in (("smc", "eta"), ("asmc", "eta_max"), ("asmc_ndo", "eta_max")):
         s = gear_matched_settings(name, {}, gear(rate))
@@ -53,8 +57,63 @@ def test_matched_gains_within_the_gear_budget(rate):
         assert full["k"] == min(0.1, RATE_FEEDBACK_SHARE * budget)  # the paper's, or lowered
         assert full["k"] + full[top] / full["phi"] <= budget * (1 + 1e-12)
         assert full["phi"] >= registry.defaults(name)["phi"]  # only ever widened
-    s = {**registry.defaults("asmc_ndo"), **gear_matched_settings("asmc_ndo", {}, gear(rate))}
-    assert s["a"] == pytest.approx(NDO_GEAR_RATIO * (budget - s["k"]))
+    s = gear_matched_settings("asmc_ndo", {}, gear(rate))
+    assert "a" not in s  # the observer stays fast: its estimate must not lag the waves
+    assert s["c"] == pytest.approx(math.radians(rate) / (3.0 * DEFAULT_CANCELLATION_RATE))
+    assert 0.0 < s["c"] < 1.0
+
+
+def test_cancellation_rate_and_share_closed_forms():
+    """Module eqs 1-2: one component's rate through the observer, shares of the gear."""
+    from coursekeeper.ship.vessel import NAVAL_VESSEL
+    from coursekeeper.waves.wave_load import WaveLoad
+
+    design = NAVAL_VESSEL.steering_model()
+    w, amp, a = 1.1, 1.0e6, 30.0
+    one = WaveLoad(np.array([w]), np.array([0.6 * amp]), np.array([0.8 * amp]), np.zeros(1))
+    expected = abs(design.a4 / design.a3) * amp * w * a / math.sqrt(2.0 * (w * w + a * a))
+    assert cancellation_rate(design, one, a) == pytest.approx(expected, rel=1e-12)
+    # two components add in power; a slow observer filters the estimate's rate
+    two = WaveLoad(np.array([w, 2 * w]), np.array([amp, amp]), np.zeros(2), np.zeros(2))
+    assert cancellation_rate(design, two, 1e9) == pytest.approx(
+        abs(design.a4 / design.a3) * amp * w * math.sqrt(5.0 / 2.0), rel=1e-6)
+    assert cancellation_rate(design, one, 0.1) < 0.1 * cancellation_rate(design, one, 30.0)
+    rate = math.radians(20.0)
+    assert feedforward_share(gear(5.0), rate) == pytest.approx(5.0 / (3.0 * 20.0))
+    assert FEEDFORWARD_RATE_MARGIN == 3.0
+    assert feedforward_share(gear(100.0), rate) == 1.0  # a gear that follows it all
+    assert feedforward_share(RudderActuator(time_constant=0.5), rate) == 1.0  # no rate limit
+    s = gear_matched_settings("asmc_ndo", {}, gear(5.0), design=design, load=one)
+    assert s["c"] == pytest.approx(math.radians(5.0) / (3.0 * expected))
+    assert gear_matched_settings("asmc_ndo", {"c": 0.01}, gear(5.0)) == {
+        "c": 0.01, "k": pytest.approx(1.0 / 12.0), "phi": pytest.approx(120.0)}  # kept
+    for bad, match in (((design, "sea", a), "load"), (("ship", one, a), "design"),
+                       ((design, one, -1.0), "a")):
+        with pytest.raises(InputError, match=match):
+            cancellation_rate(*bad)
+    with pytest.raises(InputError, match="rate"):
+        feedforward_share(gear(5.0), -1.0)
+    with pytest.raises(InputError, match="c must lie"):
+        registry.make("asmc_ndo", design, c=1.5)
+
+
+def test_cancellation_rate_against_the_observer_in_the_time_domain():
+    """Eq 2 of the module (spectral) against the observer of eqs 41-42 run on the paper's
+    sea (time domain, open loop): the RMS of d/dt of -(a4/a3) d_hat over 600 s."""
+    from coursekeeper.autopilots.ndo import NonlinearDisturbanceObserver
+
+    config = default_config()
+    config["simulation"]["controllers"] = ["asmc_ndo"]
+    sc = build_scenario(config)
+    observer = NonlinearDisturbanceObserver(sc.plant, a=30.0)
+    res = simulate(sc.plant, observer, load=sc.load, actuator=sc.actuator, duration=600.0,
+                   dt=sc.dt)
+    ff = -(sc.plant.a4 / sc.plant.a3) * res.d_hat
+    late = res.t[1:] > 20.0
+    measured = np.sqrt(np.mean((np.diff(ff) / np.diff(res.t))[late] ** 2))
+    spectral = cancellation_rate(sc.plant, sc.load, 30.0)
+    assert math.radians(20.0) < spectral < math.radians(40.0)  # "some 29 deg/s" at Hs 4 m
+    assert measured == pytest.approx(spectral, rel=0.08)
 
 
 def test_matching_keeps_gentler_settings_and_the_ideal_rudder():
@@ -150,6 +209,18 @@ def test_every_law_steers_on_every_gear(rate, lag, ideal):
     if rate is not None:  # the gear's own rate is never exceeded by the rudder it turns
         rate_seen = np.abs(np.diff(runs["asmc_ndo"].delta)) / np.diff(runs["asmc_ndo"].t)
         assert rate_seen.max() <= math.radians(rate) * (1 + 1e-6)
+    # the NDO better than ASMC on the same sea (seed 1): its in-phase share c of the wave
+    # moment lowers the heading response by about c (by at least c / 2 here; measured
+    # 2.5 % at c = 0.026 on the SOLAS gear, 16 % at c = 0.23 on 20 deg/s; the old slow
+    # observer was within 0.3 % of ASMC either side); a gear lag T turns the share by
+    # atan(w_e T) at w_e = 1.1 rad/s, leaving its in-phase part c cos(atan(w_e T)); a lag
+    # alone (c = 1) leaves |1 - exp(-j atan(w T))|: 0.5 at w_e, more above (measured 0.71)
+    c = sc.autopilots["asmc_ndo"].c
+    in_phase = c / math.hypot(1.0, 1.1 * (lag or 0.0))
+    ndo, asmc = (runs[n].metrics()["psi_rms_deg"] for n in ("asmc_ndo", "asmc"))
+    assert 0.0 < c <= 1.0
+    bound = 1.0 - 0.5 * in_phase if rate is not None else 0.8
+    assert ndo <= bound * asmc, (rate, lag, c, ndo, asmc)
 
 
 def test_the_paper_laws_limit_cycle_on_a_real_gear():
@@ -164,10 +235,12 @@ def test_the_paper_laws_limit_cycle_on_a_real_gear():
         assert not _cycle(res, sc), name
 
 
-def test_the_ndo_beats_asmc_against_a_slow_moment_on_a_slow_gear():
-    """On a 5 deg/s gear the matched laws leave the first-order waves alone alike; a steady
-    yaw moment (wind, current) is where the observer earns its place: ASMC's wide boundary
-    layer leaves a standing heading error, the NDO removes it."""
+def test_the_ndo_against_a_steady_moment_on_a_slow_gear():
+    """A steady yaw moment (wind, current) in waves on a 5 deg/s gear: the fast observer
+    estimates it whole, and eq 46 cancels its share c, so the standing heading error left
+    to the wide boundary layer is (1 - c) times ASMC's (equilibrium of eq 46 with r = 0:
+    ``eta tanh(s / phi) = h1 (1 - c) a4 M``, linear inside the layer) - below ASMC, but
+    only by c (the price of one observer state: module docstring)."""
     from coursekeeper.waves.wave_load import WaveLoad
 
     config = default_config()
@@ -178,18 +251,22 @@ def test_the_ndo_beats_asmc_against_a_slow_moment_on_a_slow_gear():
     steady = 2e5  # N m, a beam wind's yaw moment on a ship of this size
     load = WaveLoad(np.r_[L.omega_e, 0.0], np.r_[L.cos_amp, steady], np.r_[L.sin_amp, 0.0],
                     np.r_[L.phase, 0.0])
-    rms = {}
+    mean, rms = {}, {}
     for name, ap in sc.autopilots.items():
         res = simulate(sc.plant, ap, load=load, actuator=sc.actuator, duration=600.0, dt=sc.dt)
         late = res.t > 300.0
+        mean[name] = float(np.mean(res.psi[late]))
         rms[name] = float(np.sqrt(np.mean(np.rad2deg(res.psi[late]) ** 2)))
         assert not _cycle(res, sc)
-    assert rms["asmc_ndo"] < 0.5 * rms["asmc"], rms
+    c = sc.autopilots["asmc_ndo"].c
+    assert abs(mean["asmc"]) > math.radians(2.0)  # the wide layer's standing error
+    assert mean["asmc_ndo"] / mean["asmc"] == pytest.approx(1.0 - c, abs=0.01), (mean, c)
+    assert rms["asmc_ndo"] < rms["asmc"]
 
 
-def test_matching_keeps_the_observer_gain_behind_a_wave_filter():
+def test_matching_keeps_the_whole_cancellation_behind_a_wave_filter():
     s = gear_matched_settings("asmc_ndo", {}, gear(5.0), wave_filtered=True)
-    assert "a" not in s and s["phi"] == pytest.approx(gear_matched_settings(
+    assert "a" not in s and "c" not in s and s["phi"] == pytest.approx(gear_matched_settings(
         "asmc_ndo", {}, gear(5.0))["phi"])
 
 

@@ -354,7 +354,8 @@ def _build_run(campaign: dict, run: dict):
 
     config = run_config(campaign, run)
     scenario = build_scenario(merge(config, {"simulation": {"controllers": ["smc"]}}))
-    autopilot = make_autopilot(run["controller"], config, _design(run, scenario.plant))
+    autopilot = make_autopilot(run["controller"], config, _design(run, scenario.plant),
+                               scenario.load)
     return config, scenario, autopilot
 
 
@@ -410,7 +411,7 @@ class _RunBuilder:
         law = (key, run["controller"], factors)  # simulators never touch its real-time memory
         if law not in self._autopilots:
             self._autopilots[law] = make_autopilot(run["controller"], config,
-                                                   _design(run, scenario.plant))
+                                                   _design(run, scenario.plant), scenario.load)
         return config, scenario, self._autopilots[law]
 
 

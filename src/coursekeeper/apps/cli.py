@@ -682,7 +682,7 @@ def _cmd_autopilot(args, say):
         ("rudder", args.rudder_talker, "--rudder-talker")) if text is not None}
     scenario = build_scenario(config)
     design = scenario.plant  # the design model of the configured vessel
-    law = make_autopilot(args.controller, config, design)
+    law = make_autopilot(args.controller, config, design, scenario.load)
     if args.rate * law.max_step < 0.5:
         say(f"warning: observer gain {1 / law.max_step:g} 1/s at {args.rate:g} Hz "
             f"(a T = {1 / (law.max_step * args.rate):.1f} > 2): the sampled loop oscillates; "

@@ -247,7 +247,8 @@ SCHEMA = {
     "asmc_ndo": _controller_section("asmc_ndo", {
         "eta0": _in(0.0, 1e6, low_open=True), "alpha": _in(0.0, 1e6, low_open=True),
         "eta_min": _in(0.0, 1e6, low_open=True), "eta_max": _in(0.0, 1e6, low_open=True),
-        "dead_zone": _in(0.0, 1e6), "a": _in(0.0, 1e4, low_open=True), "k": _in(-1e6, 1e6),
+        "dead_zone": _in(0.0, 1e6), "a": _in(0.0, 1e4, low_open=True), "c": _in(0.0, 1.0),
+        "k": _in(-1e6, 1e6),
         "phi": _in(0.0, 1e6, low_open=True), "switching": _choice("tanh", "sign"),
         "gain_units": _choice("deg", "rad")}),
     "pid": {
@@ -709,7 +710,7 @@ def make_actuator(config: dict):
     )
 
 
-def make_autopilot(name: str, config: dict, design):
+def make_autopilot(name: str, config: dict, design, load=None):
     """Build the autopilot ``name`` from its configuration section.
 
     Parameters
@@ -720,6 +721,10 @@ def make_autopilot(name: str, config: dict, design):
         A checked configuration; its ``[name]`` section gives the settings.
     design : SteeringModel
         The design model (eq 9).
+    load : WaveLoad, optional
+        The configured sea's yaw moment (eq 14), the sea the law is designed for: on a
+        rate-limited gear it sets the share of ASMC+NDO's cancellation
+        (:func:`coursekeeper.autopilots.gear_matched.feedforward_share`).
 
     Returns
     -------
@@ -734,7 +739,8 @@ def make_autopilot(name: str, config: dict, design):
         from coursekeeper.autopilots.gear_matched import gear_matched_settings
 
         settings = gear_matched_settings(name, settings, make_actuator(config),
-                                         wave_filtered=wave_filter is not None)
+                                         wave_filtered=wave_filter is not None, design=design,
+                                         load=load)
     law = registry.make(name, design, **settings)
     if wave_filter is None:
         return law
@@ -981,7 +987,8 @@ def build_scenario(config: dict) -> Scenario:
             turning = table_turning_loads(components, chi, vessel.speed, tab,
                                           dofs=("sway", "roll", "yaw") if truth else ("yaw",))
     actuator = make_actuator(config)
-    autopilots = {name: make_autopilot(name, config, plant) for name in sim["controllers"]}
+    autopilots = {name: make_autopilot(name, config, plant, loads["yaw"])
+                  for name in sim["controllers"]}
     return Scenario(
         config=config, vessel=vessel, plant=plant, sea=sea, components=components,
         load=loads["yaw"], truth=truth, truth_loads=None if truth is None else loads,

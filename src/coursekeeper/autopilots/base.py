@@ -62,12 +62,14 @@ CONTROL_PARAMS = (
     "kp", "ki", "kd", "tracking_time",  # PID: rad/rad, 1/s, s, s
     "dead_zone",  # adaptation dead zone on |s|, rad/s (0: the paper's law)
     "ff_gain",  # PID: reference feedforward gain 1/a3 of its design model, s^2 (0: none)
+    "c",  # ASMC+NDO: share of eq 46's cancellation fed forward, dimensionless (1: the paper's)
 )
 """Layout of :meth:`Autopilot.kernel_params`: one vector for every kind, unused
 entries zero. Angles and gains are in radians whatever ``gain_units`` was used."""
 
 (P_A1, P_A2, P_A3, P_A4, P_K, P_H1, P_H2, P_PHI, P_USE_SIGN, P_ETA, P_ETA_MIN, P_ETA_MAX,
- P_ALPHA, P_ETA0, P_A, P_KP, P_KI, P_KD, P_TT, P_DEAD_ZONE, P_FF_GAIN) = range(len(CONTROL_PARAMS))
+ P_ALPHA, P_ETA0, P_A, P_KP, P_KI, P_KD, P_TT, P_DEAD_ZONE, P_FF_GAIN,
+ P_C) = range(len(CONTROL_PARAMS))
 N_CONTROL_PARAMS = len(CONTROL_PARAMS)
 
 
@@ -352,6 +354,7 @@ class Autopilot:
 
 __all__ = ["CONTROL_PARAMS", "KIND_ASMC", "KIND_ASMC_NDO", "KIND_NAMES", "KIND_NDO",
            "KIND_N_STATES", "KIND_PID", "KIND_SMC", "N_CONTROL_PARAMS", "P_A", "P_A1", "P_A2",
+           "P_C",
            "P_A3", "P_A4", "P_ALPHA", "P_DEAD_ZONE", "P_ETA", "P_ETA0", "P_ETA_MAX", "P_ETA_MIN",
            "P_FF_GAIN", "P_H1", "P_H2", "P_K", "P_KD", "P_KI", "P_KP", "P_PHI", "P_TT",
            "P_USE_SIGN",

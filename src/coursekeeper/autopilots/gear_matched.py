@@ -38,10 +38,9 @@ and the boundary layer gets the rest, ``lambda_gear = Lambda_gear - k``. Then:
 * SMC: ``phi >= eta / lambda_gear``;
 * ASMC and ASMC+NDO: ``phi >= eta_max / lambda_gear`` (the bandwidth stays at or below
   ``lambda_gear`` wherever the adaptive gain goes inside its projection bounds);
-* ASMC+NDO: the observer gain ``a <= lambda_gear / 16``, so that the estimate it cancels
-  is the disturbance the loop can still answer (slow moments: wind, current, wave drift),
-  not the first-order waves the gear cannot follow; behind a wave filter the observer
-  sees no first-order wave motion and keeps its gain;
+* ASMC+NDO: the observer stays fast (its gain ``a`` is kept) and eq 46 cancels only the
+  share ``c`` of its estimate that the gear can follow (below); behind a wave filter the
+  observer sees no first-order wave motion and the whole estimate is cancelled;
 * the ideal switching ``sgn(s)`` has no boundary layer to widen: it is refused on a real
   gear (its chattering is a limit cycle by construction);
 * PID (the tuning rule of :meth:`~coursekeeper.autopilots.pid.PIDAutopilot.tuned`, 0.2 rad/s)
@@ -52,13 +51,60 @@ The 30 deg/s come from the paper's sea at Hs 4 m; a rougher sea asks more of the
 (the yaw-rate RMS grows with Hs), which the measured table of ``docs/steering_gear.md``
 shows up to Hs 6 m.
 
-Each rule only ever *widens* the boundary layer, *lowers* ``k`` or *slows* the observer:
-settings already gentler than the gear needs are kept. The NDO is fed the rudder angle
-actually applied (eq 41 with ``delta`` after the gear), so that a rudder lagging its order
-is not mistaken for a disturbance. What this buys and costs is measured in
-``docs/steering_gear.md``: on every gear from 2.3 to 20 deg/s each law keeps the heading
-within the first-order wave response (about 0.6 deg RMS in the paper's sea, where no gear
-slower than about 20 deg/s can cancel those waves), with no limit cycle.
+*The observer on a rate-limited gear: partial cancellation with the phase kept.*
+Eq 46 cancels the estimated disturbance, ``delta_ff = -(a4 / a3) d_hat``, and the observer of
+eqs 41-42 fed the applied rudder estimates, for a model that matches, ``d_hat = a / (s + a) d``
+(eq 37: the error decays as ``exp(-a t)``). Cancelling the whole first-order wave moment of the
+paper's sea takes some 15 deg of rudder RMS at ``w_e ~ 1.1`` rad/s and, with the spectrum's
+tail, about 29 deg/s of rudder rate RMS at Hs 4 m: no real gear follows it. What the gear
+*can* follow is a linear share of it, ``c delta_ff``. With the observer fast (``a >> w_e``:
+its estimate lags the moment by ``atan(w_e / a)``, 2 deg at the paper's 30 1/s) the
+share is in phase with the moment, and the yaw moment left to the ship is
+
+    a4 d - c a4 d_hat  ~  (1 - c) a4 d,
+
+so that the first-order heading response falls by the factor ``1 - c`` below ASMC's, whose
+feedback is the same. Two ways of fitting the same rudder to the gear do not work, and are
+not used: slowing the observer (the old ``a <= lambda_gear / 16`` of this module) leaves an
+estimate that lags the waves by nearly 90 deg, and letting the gear's rate limit clip the
+whole cancellation lags it too; a cancellation that lags by ``phi`` leaves
+``|1 - c exp(-j phi)|``, which exceeds 1 (it adds to the wave) once ``cos phi < c / 2``.
+Linear scaling keeps the phase.
+
+Per unit of rudder rate this is the efficient use of the gear in waves: the in-phase share
+lowers the heading response linearly in ``c``, while more yaw-rate feedback ``K`` (in
+quadrature with the moment at ``w_e``) lowers it only as ``1 - K^2 / (2 w_e^2)``. The share
+is bounded as the feedback's rate is (peaks of three standard deviations followed): its own
+rate RMS at most a third of the gear's rate,
+
+    c = min(1, R / (FEEDFORWARD_RATE_MARGIN rho)),                                (1)
+
+    rho = |a4 / a3| sqrt( sum_i (1/2) |D_i|^2 w_i^2 a^2 / (w_i^2 + a^2) ),           (2)
+
+``rho`` being the rudder rate RMS of the whole cancellation (eq 46 through the observer's
+``a / (s + a)``) in the sea the law is designed for, from its moment components ``D_i`` at
+encounter frequencies ``w_i`` (eq 14; :func:`cancellation_rate`). ``R / 3`` is the same
+margin as the feedback's; on the VERES table it puts ``c`` a little below the share that
+measured best in every cell of the table of ``docs/steering_gear.md`` (a scan of ``c``: the
+best share is 1.3 to 3 times (1), and twice the best share is worse than ASMC, the
+gear then clipping the cancellation and lagging it). ``c`` is fixed by design from the gear
+and the design sea (the sea the configuration describes, as a ship's autopilot has its
+weather setting); without one, :data:`DEFAULT_CANCELLATION_RATE` (the paper's sea at Hs 4 m)
+is assumed. A sea rougher than designed for asks more of the gear than (1) allows: the share
+then stays below ASMC up to about 1.5 times the design Hs (measured), and a sea three times
+as high as designed for undoes it. The feedback part is the same as ASMC's and keeps the
+balance condition ``k + lambda <= Lambda_gear``; the observer is fed the applied rudder
+(eq 41 after the gear), so that a rudder lagging its order is not mistaken for a
+disturbance.
+
+The price: a steady moment (wind, current, wave drift) is cancelled by the same share ``c``
+only, the rest left to the wide boundary layer (a standing heading error ``(1 - c)`` times
+ASMC's). One observer state cannot both cancel the waves in phase (a fast pole) and
+integrate a steady moment fully (a slow one); behind the wave filter it does the latter.
+
+Each rule only ever *widens* the boundary layer, *lowers* ``k`` or ``c``: settings already
+gentler than the gear needs are kept. What this buys and costs is measured in
+``docs/steering_gear.md``.
 """
 
 from __future__ import annotations
@@ -69,7 +115,7 @@ import numpy as np
 
 from coursekeeper.autopilots import registry
 from coursekeeper.ship.actuator import RudderActuator
-from coursekeeper.validation import InputError
+from coursekeeper.validation import InputError, non_negative, positive
 
 GEAR_RATE_PER_BANDWIDTH = float(np.deg2rad(30.0))
 """Gear rate needed per unit of the law's total yaw-rate gain ``k + lambda``, rad/s per 1/s
@@ -81,8 +127,14 @@ GEAR_LAG_MARGIN = 12.0
 RATE_FEEDBACK_SHARE = 0.5
 """Largest share of the gear's budget ``Lambda_gear`` the yaw-rate feedback ``k`` keeps."""
 
-NDO_GEAR_RATIO = 1.0 / 16.0
-"""The observer's gain as a fraction of the gear bandwidth (``a <= lambda_gear / 16``)."""
+FEEDFORWARD_RATE_MARGIN = 3.0
+"""The cancellation's rudder-rate RMS stays this factor below the gear's rate (eq 1 of the
+module docstring)."""
+
+DEFAULT_CANCELLATION_RATE = float(np.deg2rad(29.0))
+"""Rudder-rate RMS of the whole cancellation assumed when no design sea is given, rad/s: the
+paper's sea at Hs 4 m (ITTC T1 8 s, 135 deg, 15 kn, VERES table about the body origin, the
+observer's ``a = 30`` 1/s; :func:`cancellation_rate`)."""
 
 _SWITCHING_GAIN = {"smc": "eta", "asmc": "eta_max", "asmc_ndo": "eta_max"}
 """The setting that bounds each sliding-mode law's switching gain from above."""
@@ -112,8 +164,63 @@ def gear_bandwidth(actuator: RudderActuator) -> float:
     return bound
 
 
+def cancellation_rate(design, load, a: float) -> float:
+    """Rudder-rate RMS of eq 46's whole cancellation in a sea, rad/s (eq 2 of the module).
+
+    Parameters
+    ----------
+    design : SteeringModel
+        The law's design model (eq 9; its ``a3``, 1/s^2, and ``a4``, 1/(kg m^2)).
+    load : WaveLoad
+        The design sea's yaw moment components (eq 14): amplitudes ``D_i``, N m, at
+        encounter frequencies ``w_i``, rad/s.
+    a : float
+        Observer gain, 1/s (eq 38): the estimate is the moment through ``a / (s + a)``.
+
+    Returns
+    -------
+    float
+        ``|a4 / a3| sqrt(sum_i D_i^2 w_i^2 a^2 / (2 (w_i^2 + a^2)))``, rad/s.
+    """
+    from coursekeeper.ship.steering import SteeringModel
+    from coursekeeper.waves.wave_load import WaveLoad
+
+    if not isinstance(design, SteeringModel):
+        raise InputError(f"design must be a SteeringModel, got {design!r}")
+    if not isinstance(load, WaveLoad):
+        raise InputError(f"load must be a WaveLoad, got {load!r}")
+    a = positive("a", a)
+    w2 = load.omega_e ** 2
+    var = 0.5 * load.amplitude ** 2 * w2 * a * a / (w2 + a * a)  # eq 2 of the module
+    return float(abs(design.a4 / design.a3) * math.sqrt(float(np.sum(var))))
+
+
+def feedforward_share(actuator: RudderActuator, rate: float) -> float:
+    """Share ``c`` of eq 46's cancellation that the gear follows in phase (module eq 1).
+
+    Parameters
+    ----------
+    actuator : RudderActuator
+        The steering gear (its rate limit ``max_rate``, rad/s).
+    rate : float
+        Rudder-rate RMS of the whole cancellation in the design sea, rad/s
+        (:func:`cancellation_rate`).
+
+    Returns
+    -------
+    float
+        ``min(1, max_rate / (3 rate))``; 1 for a gear without a rate limit.
+    """
+    if not isinstance(actuator, RudderActuator):
+        raise InputError(f"actuator must be a RudderActuator, got {actuator!r}")
+    rate = non_negative("rate", rate)
+    if actuator.max_rate is None or rate == 0.0:
+        return 1.0
+    return float(min(1.0, actuator.max_rate / (FEEDFORWARD_RATE_MARGIN * rate)))
+
+
 def gear_matched_settings(name: str, settings: dict, actuator: RudderActuator, *,
-                          wave_filtered: bool = False) -> dict:
+                          wave_filtered: bool = False, design=None, load=None) -> dict:
     """Settings of autopilot ``name`` with the boundary layer and observer fit for the gear.
 
     Parameters
@@ -129,16 +236,23 @@ def gear_matched_settings(name: str, settings: dict, actuator: RudderActuator, *
     wave_filtered : bool
         True when the law steers on a wave filter's estimate
         (:class:`~coursekeeper.autopilots.wave_filter.WaveFilteredAutopilot`): the
-        observer's input then holds no first-order wave motion, and its gain is kept.
+        observer's input then holds no first-order wave motion, and the whole estimate is
+        cancelled.
+    design : SteeringModel, optional
+        The law's design model (eq 9), with ``load`` for the share ``c`` of ASMC+NDO.
+    load : WaveLoad, optional
+        The design sea's yaw moment (eq 14); without it (or without ``design``) the
+        cancellation is assumed to need :data:`DEFAULT_CANCELLATION_RATE`.
 
     Returns
     -------
     dict
         A new dict: ``settings`` with ``k`` lowered to ``Lambda_gear / 2``, ``phi`` widened
         to ``eta / lambda_gear`` (SMC) or ``eta_max / lambda_gear`` (ASMC, ASMC+NDO), with
-        ``lambda_gear = Lambda_gear - k``, and, without a wave filter, ``a`` lowered to
-        ``lambda_gear / 16`` (ASMC+NDO), each only where beyond what the gear follows
-        (module docstring); unchanged for an ideal rudder and for PID.
+        ``lambda_gear = Lambda_gear - k``, and, without a wave filter, the share ``c`` of
+        eq 46 lowered to :func:`feedforward_share` (ASMC+NDO; the observer gain ``a`` is
+        kept), each only where beyond what the gear follows (module docstring); unchanged
+        for an ideal rudder and for PID.
 
     Raises
     ------
@@ -169,9 +283,14 @@ def gear_matched_settings(name: str, settings: dict, actuator: RudderActuator, *
     bandwidth = budget - k  # what is left of the gear's budget for the boundary layer
     out["phi"] = float(max(get("phi"), get(_SWITCHING_GAIN[name]) / bandwidth))  # balance
     if name == "asmc_ndo" and not wave_filtered:
-        out["a"] = float(min(get("a"), NDO_GEAR_RATIO * bandwidth))
+        rate = (DEFAULT_CANCELLATION_RATE if design is None or load is None
+                else cancellation_rate(design, load, get("a")))
+        share = float(min(get("c"), feedforward_share(actuator, rate)))  # module eq 1
+        if share != get("c"):
+            out["c"] = share
     return out
 
 
-__all__ = ["GEAR_LAG_MARGIN", "GEAR_RATE_PER_BANDWIDTH", "NDO_GEAR_RATIO",
-           "RATE_FEEDBACK_SHARE", "gear_bandwidth", "gear_matched_settings"]
+__all__ = ["DEFAULT_CANCELLATION_RATE", "FEEDFORWARD_RATE_MARGIN", "GEAR_LAG_MARGIN",
+           "GEAR_RATE_PER_BANDWIDTH", "RATE_FEEDBACK_SHARE", "cancellation_rate",
+           "feedforward_share", "gear_bandwidth", "gear_matched_settings"]

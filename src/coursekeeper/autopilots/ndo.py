@@ -1,5 +1,9 @@
 """Nonlinear disturbance observer (paper eqs 32-42) and the ASMC+NDO autopilot (eqs 43-46).
 
+The autopilot feeds forward the share ``c`` (0 to 1) of eq 46's cancellation,
+``-(c a4 / a3) d_hat``: ``c = 1`` is the paper's law; on a rate-limited steering gear
+:mod:`coursekeeper.autopilots.gear_matched` sets ``c`` to what the gear can follow.
+
 The observer of Chen et al. (2000, 2004), with ``L(r, psi) = a`` (eq 38) and
 ``p = a r / a4`` (eq 39)::
 
@@ -19,11 +23,12 @@ import numpy as np
 
 from coursekeeper.autopilots.base import KIND_ASMC_NDO, KIND_NDO, Autopilot, pack_params
 from coursekeeper.autopilots.base import P_A as CONTROL_A
+from coursekeeper.autopilots.base import P_C as CONTROL_C
 from coursekeeper.autopilots.sliding import clip_kernel
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot
 from coursekeeper.numerics.jit import kernel
 from coursekeeper.ship.steering import SteeringModel
-from coursekeeper.validation import InputError, positive
+from coursekeeper.validation import InputError, finite, positive
 
 
 @kernel
@@ -170,6 +175,10 @@ class AsmcNdoAutopilot(AdaptiveSlidingModeAutopilot):
         Initial gain ``eta0_hat(0)``, in ``gain_units``/s^2 (the paper's 2).
     a : float
         Observer gain, 1/s (30).
+    c : float
+        Share of the estimated disturbance that eq 46 cancels, dimensionless, in [0, 1]
+        (1: the paper's law; a rate-limited gear follows only a share of the first-order
+        wave moment in phase: :func:`~coursekeeper.autopilots.gear_matched.feedforward_share`).
     **settings
         ``alpha``, ``eta_min``, ``eta_max``, ``k``, ``phi``, ``h1``, ``switching``,
         ``gain_units`` as for :class:`~coursekeeper.autopilots.smc.AdaptiveSlidingModeAutopilot`.
@@ -180,8 +189,12 @@ class AsmcNdoAutopilot(AdaptiveSlidingModeAutopilot):
     kernel_kind = KIND_ASMC_NDO
     signal_names = ("s", "eta_hat", "d_hat")
 
-    def __init__(self, design: SteeringModel, *, eta0: float = 2.0, a: float = 30.0, **settings):
+    def __init__(self, design: SteeringModel, *, eta0: float = 2.0, a: float = 30.0,
+                 c: float = 1.0, **settings):
         self.a = positive("a", a)
+        self.c = finite("c", c)
+        if not 0.0 <= self.c <= 1.0:
+            raise InputError(f"c must lie in [0, 1], got {c!r}")
         super().__init__(design, eta0=eta0, **settings)
 
     @property
@@ -193,6 +206,7 @@ class AsmcNdoAutopilot(AdaptiveSlidingModeAutopilot):
         """Settings as a :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` vector (rad units)."""
         p = np.array(super().kernel_params())
         p[CONTROL_A] = self.a
+        p[CONTROL_C] = self.c
         p.setflags(write=False)
         return p
 
@@ -209,10 +223,10 @@ class AsmcNdoAutopilot(AdaptiveSlidingModeAutopilot):
         return xc
 
     def command(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0):
-        """Rudder command of eq 46, rad."""
+        """Rudder command of eq 46 (the share ``c`` of the estimate cancelled), rad."""
         xc = np.asarray(xc)
         return self._law(r, psi, psi_d, r_d, rdot_d, self._gain(xc),
-                         ndo_estimate(xc[..., 1], r, self.a))
+                         ndo_estimate(xc[..., 1], r, self.a) * self.c)
 
     def derivative(self, t, xc, psi, r, psi_d, delta_applied, r_d=0.0, rdot_d=0.0):
         xc = np.asarray(xc)

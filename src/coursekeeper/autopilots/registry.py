@@ -79,7 +79,7 @@ CONTROLLERS = {spec.name: spec for spec in (
                    ("eta0", "alpha", "eta_min", "eta_max", "dead_zone", "k", "phi",
                     "switching", "gain_units")),
     ControllerSpec("asmc_ndo", "ASMC+NDO", "tab:green", AsmcNdoAutopilot,
-                   ("eta0", "alpha", "eta_min", "eta_max", "dead_zone", "a", "k", "phi",
+                   ("eta0", "alpha", "eta_min", "eta_max", "dead_zone", "a", "c", "k", "phi",
                     "switching", "gain_units")),
     ControllerSpec("pid", "PID (baseline)", "tab:gray", PIDAutopilot,
                    ("bandwidth", "damping", "integral_ratio"), in_paper=False,

@@ -233,7 +233,7 @@ R_SP = 19  # reference psi_d, r_d, rdot_d, each at t, t + dt/2, t + dt (9 rows)
 R_P = 28  # controller parameters (N_CONTROL_PARAMS rows)
 R_PL = R_P + N_CONTROL_PARAMS  # plant parameters (N_PLANT rows)
 N_ROWS = R_PL + N_PLANT
-if N_CONTROL_PARAMS != 21 or N_PLANT != 5:  # pragma: no cover - the helpers below spell these out
+if N_CONTROL_PARAMS != 22 or N_PLANT != 5:  # pragma: no cover - the helpers below spell these out
     raise ImportError("batch: _lane_params/_lane5 spell out the parameter layouts; update them")
 
 WAVE_PAD = 8
@@ -259,11 +259,11 @@ def _lane10(a, r, g):
 
 @_jit.kernel
 def _lane_params(a, r, g):
-    """Rows ``r .. r+20`` of column ``g`` (a :data:`CONTROL_PARAMS` vector), as a tuple."""
+    """Rows ``r .. r+21`` of column ``g`` (a :data:`CONTROL_PARAMS` vector), as a tuple."""
     return (a[r, g], a[r + 1, g], a[r + 2, g], a[r + 3, g], a[r + 4, g], a[r + 5, g],
             a[r + 6, g], a[r + 7, g], a[r + 8, g], a[r + 9, g], a[r + 10, g], a[r + 11, g],
             a[r + 12, g], a[r + 13, g], a[r + 14, g], a[r + 15, g], a[r + 16, g],
-            a[r + 17, g], a[r + 18, g], a[r + 19, g], a[r + 20, g])
+            a[r + 17, g], a[r + 18, g], a[r + 19, g], a[r + 20, g], a[r + 21, g])
 
 
 @_jit.kernel

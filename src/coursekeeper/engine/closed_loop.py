@@ -45,6 +45,7 @@ from coursekeeper.autopilots.base import (
     P_A3,
     P_A4,
     P_ALPHA,
+    P_C,
     P_DEAD_ZONE,
     P_ETA,
     P_ETA0,
@@ -109,7 +110,7 @@ def controller_command(kind, p, x0, x1, r, psi, ref):
     if kind == KIND_ASMC or kind == KIND_ASMC_NDO:
         eta = clip_kernel(x0, p[P_ETA_MIN], p[P_ETA_MAX])
     if kind == KIND_ASMC_NDO:
-        estimate = ndo_estimate(x1, r, p[P_A])
+        estimate = ndo_estimate(x1, r, p[P_A]) * p[P_C]  # eq 46, share c fed forward
     return sliding_mode_rudder(r, psi, psi_d, r_d, rdot_d, eta, estimate, p[P_K], p[P_H1],
                                p[P_H2], p[P_PHI], p[P_USE_SIGN], p[P_A2], p[P_A3])
 

@@ -253,7 +253,9 @@ def test_with_the_gear_rate_no_order_asks_for_a_step_the_gear_cannot_make():
 
 def test_a_law_fitted_to_the_gear_steers_the_same_with_the_order_limit():
     """The CLI fits the law to --gear-rate and limits its orders to it: in the paper's
-    sea on a 5 deg/s gear the limit then never binds (same heading, to 1e-9 deg)."""
+    sea on a 5 deg/s gear the limit then binds only on the rare peaks of ASMC+NDO's
+    cancellation share (its rate RMS a third of the gear's: 1 % of the ticks here), and
+    the heading is the same to 0.01 deg."""
     from coursekeeper.apps.bench import make_loads
     from coursekeeper.apps.config import default_config, make_autopilot, merge, validate
     from coursekeeper.ship.actuator import RudderActuator
@@ -270,7 +272,9 @@ def test_a_law_fitted_to_the_gear_steers_the_same_with_the_order_limit():
                               gear_rate=rate)
         runs.append(run_lockstep(pilot, ship, rate=20.0, duration=60.0))
     assert np.max(np.abs(np.diff(runs[1]["order"]))) <= 5 * DEG * 0.05 + 1e-12
-    assert np.allclose(runs[0]["psi"], runs[1]["psi"], atol=1e-9 * DEG, rtol=0)
+    binds = np.abs(np.diff(runs[0]["order"])) > 5 * DEG * 0.05 + 1e-12
+    assert np.mean(binds) < 0.02
+    assert np.allclose(runs[0]["psi"], runs[1]["psi"], atol=0.01 * DEG, rtol=0)
     assert np.sqrt(np.mean(runs[1]["psi"][600:] ** 2)) < 1 * DEG
 
 

@@ -90,9 +90,11 @@ best share is 1.3 to 3 times (1), and twice the best share is worse than ASMC, t
 gear then clipping the cancellation and lagging it). ``c`` is fixed by design from the gear
 and the design sea (the sea the configuration describes, as a ship's autopilot has its
 weather setting); without one, :data:`DEFAULT_CANCELLATION_RATE` (the paper's sea at Hs 4 m)
-is assumed. A sea rougher than designed for asks more of the gear than (1) allows: from the
-same scan, a design for Hs 4 m stays below ASMC at Hs 6 m, while a design for Hs 2 m is
-worse than ASMC at Hs 6 m on gears of 5 deg/s and more. The feedback part is the same as ASMC's and keeps the
+is assumed. A sea rougher than designed for asks more of the gear than (1) allows; measured
+(ASMC+NDO against ASMC, seeds 1-3, VERES table, gears 2.32 to 20 deg/s): a design for Hs 4 m
+in Hs 6 m is 2.2 to 4.6 % below ASMC, a design for Hs 2 m in Hs 4 m 4.2 to 7.3 % below, but
+in Hs 6 m 20 % above on the 20 deg/s gear (6 % above on 10 deg/s); a design for Hs 6 m in
+Hs 2 m stays below (1.6 to 15 %). Design for the roughest sea expected. The feedback part is the same as ASMC's and keeps the
 balance condition ``k + lambda <= Lambda_gear``; the observer is fed the applied rudder
 (eq 41 after the gear), so that a rudder lagging its order is not mistaken for a
 disturbance.

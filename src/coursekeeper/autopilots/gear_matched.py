@@ -94,10 +94,10 @@ is assumed. A sea rougher than designed for asks more of the gear than (1) allow
 (ASMC+NDO against ASMC, seeds 1-3, VERES table, gears 2.32 to 20 deg/s): a design for Hs 4 m
 in Hs 6 m is 2.2 to 4.6 % below ASMC, a design for Hs 2 m in Hs 4 m 4.2 to 7.3 % below, but
 in Hs 6 m 20 % above on the 20 deg/s gear (6 % above on 10 deg/s); a design for Hs 6 m in
-Hs 2 m stays below (1.6 to 15 %). Design for the roughest sea expected. The feedback part is the same as ASMC's and keeps the
-balance condition ``k + lambda <= Lambda_gear``; the observer is fed the applied rudder
-(eq 41 after the gear), so that a rudder lagging its order is not mistaken for a
-disturbance.
+Hs 2 m stays below (1.6 to 15 %). Design for the roughest sea expected. The feedback part
+is the same as ASMC's and keeps the balance condition ``k + lambda <= Lambda_gear``; the
+observer is fed the applied rudder (eq 41 after the gear), so that a rudder lagging its
+order is not mistaken for a disturbance.
 
 The price: a steady moment (wind, current, wave drift) is cancelled by the same share ``c``
 only, the rest left to the wide boundary layer (a standing heading error ``(1 - c)`` times

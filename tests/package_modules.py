@@ -14,6 +14,7 @@ import coursekeeper
 # Modules that need an optional dependency at import time, and that dependency.
 OPTIONAL = {
     "coursekeeper.gym_env": "gymnasium",
+    "coursekeeper.nmea.alarms": "pynmea2",
     "coursekeeper.nmea.autopilot": "pynmea2",
     "coursekeeper.nmea.realtime": "pynmea2",
 }

@@ -200,6 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "unless --overwrite")
     ap.add_argument("--overwrite", action="store_true", help="replace an existing --log file")
     ap.add_argument("--quiet", action="store_true", help="no status lines")
+    _add_link_options(ap)
     ship = sub.add_parser("shipsim", help="simulated ship on NMEA 0183 over UDP (sends HDT, "
                           "ROT, RSA; obeys ROR), for trying an autopilot")
     ship.add_argument("--listen", default="127.0.0.1:10111", help="HOST:PORT for rudder "
@@ -243,6 +244,7 @@ def build_parser() -> argparse.ArgumentParser:
                       "(default 2)")
     ship.add_argument("--noise-seed", dest="noise_seed", type=int, default=0,
                       help="seed of the sensor noise (default 0)")
+    _add_link_options(ship)
     hydro = sub.add_parser("hydro", help="BEM wave excitation table of a hull (capytaine; "
                            "pip install 'coursekeeper[bem]')")
     hydro.add_argument("--out", required=True, help="JSON table to write (read by "
@@ -605,6 +607,43 @@ def _cmd_bench(args, say):
     print(json.dumps(result, indent=None if args.json else 2))
 
 
+def _add_link_options(parser):
+    """Options of both real-time commands: alarm displays, acknowledgement, buffer."""
+    parser.add_argument("--alarm-to", dest="alarm_to", action="append", default=[],
+                        metavar="HOST:PORT", help="a display the alarms (ALR, ALF, ALC) also "
+                        "go to; repeatable. ACK/ACN from these hosts acknowledge them")
+    parser.add_argument("--ack-talker", dest="ack_talker", metavar="TALKER,...",
+                        help="talkers whose ACK/ACN are read, comma list (default IN,CA,BN)")
+    parser.add_argument("--receive-buffer", dest="receive_buffer", type=int,
+                        help="socket receive buffer to ask for, bytes (default 4194304: half "
+                        "a second of a 20,000 datagram/s flood)")
+    parser.add_argument("--require-receive-buffer", dest="require_buffer", action="store_true",
+                        help="refuse to start (exit 2) if the kernel grants less receive "
+                        "buffer than asked for (default: a warning)")
+
+
+def _alerts(args, make, nmea):
+    """The alert manager of a real-time command's ``--alarm-to`` and ``--ack-talker``."""
+    displays = tuple(_address(text, "--alarm-to") for text in args.alarm_to)
+    talkers = {} if args.ack_talker is None else {
+        "ack_talkers": nmea.parse_talkers(args.ack_talker, "--ack-talker")}
+    return make(displays=displays, **talkers)
+
+
+def _open_link(realtime, listen, send, allow, args, say):
+    """The UDP link, its receive buffer checked (a warning, or exit 2 if required)."""
+    size = realtime.RECEIVE_BUFFER if args.receive_buffer is None else args.receive_buffer
+    _in_range("--receive-buffer", size, 4096, 1 << 30, "bytes")
+    link = realtime.UdpLink(listen, send, allow=allow, receive_buffer=size)
+    warning = link.buffer_warning()
+    if warning is not None:
+        if args.require_buffer:
+            link.close()
+            raise UsageError(f"--require-receive-buffer: {warning}")
+        say(f"warning: {warning}")
+    return link
+
+
 def _in_range(option, value, low, high, unit, low_open=False):
     """Refuse an option outside ``[low, high]`` (or ``(low, high]``), NaN included."""
     ok = (low < value if low_open else low <= value) and value <= high
@@ -715,14 +754,19 @@ def _cmd_autopilot(args, say):
             say(f"{realtime.autopilot_status(p, t)}; refused sentences {p.errors}, "
                 f"ignored {p.ignored}, datagrams refused {link.refused}")
 
-    with realtime.UdpLink(listen, send, allow=allow) as link:
+    from coursekeeper.nmea.alarms import autopilot_alerts
+
+    alerts = _alerts(args, lambda **kw: autopilot_alerts(pilot, **kw), nmea)
+    with _open_link(realtime, listen, send, allow, args, say) as link:
         say(f"autopilot {args.controller}: listening on {link.address[0]}:{link.address[1]} "
             f"(senders {', '.join(map(str, link.allow))}), orders to {send[0]}:{send[1]}, "
-            f"{args.rate:g} Hz, HSC {'accepted' if args.accept_hsc else 'ignored'}")
+            f"{args.rate:g} Hz, HSC {'accepted' if args.accept_hsc else 'ignored'}"
+            f"{_alarm_text(alerts)}")
         say(realtime.SIGN_CONVENTION)
         try:
             realtime.run_autopilot(pilot, link, rate=args.rate, duration=args.duration,
-                                   on_tick=report, on_skip=_skip_logger(say, args.rate))
+                                   on_tick=report, on_skip=_skip_logger(say, args.rate),
+                                   alerts=alerts)
         finally:
             if log is not None:
                 log.close()
@@ -772,6 +816,14 @@ class _VoyageLog:
         self._fh.close()
 
 
+def _alarm_text(alerts):
+    """The start line's part on alarm displays."""
+    if not alerts.displays:
+        return ", alarms to the peer only"
+    return (f", alarms also to {', '.join(f'{h}:{p}' for h, p in alerts.displays)} "
+            f"(acknowledged by {','.join(sorted(alerts.ack_talkers))} from there)")
+
+
 def _skip_logger(say, rate):
     """``on_skip`` of the real-time loops: one line for each stall."""
     def log(t, skipped):
@@ -788,7 +840,7 @@ def _cmd_shipsim(args, say):
     from coursekeeper.apps.config import build_scenario
     from coursekeeper.engine.stepper import HeldRudderShip
 
-    _, realtime = _nmea_modules()
+    nmea, realtime = _nmea_modules()
     listen, send = _address(args.listen, "--listen"), _address(args.send, "--send")
     _real_time_options(args)
     _in_range("--psi0", args.psi0, -360.0, 360.0, "deg")
@@ -827,13 +879,15 @@ def _cmd_shipsim(args, say):
             last[0], alarm[0] = t, s.watchdog
             say(realtime.ship_status(s))
 
-    with realtime.UdpLink(listen, send, allow=allow) as link:
+    alerts = _alerts(args, lambda **kw: realtime.ship_alerts(ship, **kw), nmea)
+    with _open_link(realtime, listen, send, allow, args, say) as link:
         say(f"ship: listening on {link.address[0]}:{link.address[1]} (senders "
             f"{', '.join(map(str, link.allow))}), sensors to "
-            f"{send[0]}:{send[1]}, {args.rate:g} Hz, watchdog {args.order_timeout:g} s")
+            f"{send[0]}:{send[1]}, {args.rate:g} Hz, watchdog {args.order_timeout:g} s"
+            f"{_alarm_text(alerts)}")
         say(realtime.SIGN_CONVENTION)
         realtime.run_ship(ship, link, rate=args.rate, duration=args.duration, on_tick=report,
-                          on_skip=_skip_logger(say, args.rate))
+                          on_skip=_skip_logger(say, args.rate), alerts=alerts)
 
 
 def _one_line(exc) -> str:

@@ -29,12 +29,14 @@ import ipaddress
 import math
 import socket
 import struct
+import sys
 import time
 from collections.abc import Callable
 
 import numpy as np
 
 from coursekeeper.engine.stepper import HeldRudderShip
+from coursekeeper.nmea.alarms import AlertManager, autopilot_alerts
 from coursekeeper.nmea.autopilot import (
     ALARMS,
     DEG,
@@ -55,8 +57,11 @@ DATAGRAM_LINES = 64
 """Most sentences read from one datagram (IEC 61162-450 sends one a datagram): a
 64 KB datagram of 3,600 sentences would cost 22 ms, 64 cost under 1 ms."""
 RECEIVE_BUFFER = 4 * 1024 * 1024
-"""Socket receive buffer asked for, bytes (the kernel caps it at ``net.core.rmem_max``):
-room for thousands of datagrams between two ticks."""
+"""Socket receive buffer asked for, bytes (the kernel caps it at ``net.core.rmem_max``).
+Sized for the documented load: a flood of 20,000 datagrams/s while the loop is away from
+the socket for up to half a second. Linux charges a small datagram 832 bytes of buffer
+(measured on loopback) against twice the size asked for, so 4 MiB holds 10,082 of them;
+a stock Debian kernel (``rmem_max`` 212992) grants a tenth of that, 512."""
 
 
 SIGN_CONVENTION = ("signs: on the wire (RSA, ROR, ROT) positive is to starboard, as NMEA "
@@ -248,12 +253,18 @@ class UdpLink:
             raise InputError(f"cannot send to {send[0]} from a socket on {listen[0]}: "
                              f"one IP version for both")
         self._sock = socket.socket(family, socket.SOCK_DGRAM)
+        self.receive_buffer = int(positive("receive_buffer", receive_buffer))
+        """Receive buffer asked for, bytes."""
         try:
-            self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, int(receive_buffer))
+            self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, self.receive_buffer)
             self._sock.bind(listen)
         except OSError as exc:
             self._sock.close()
             raise InputError(f"cannot listen on {listen[0]}:{listen[1]}: {exc.strerror}") from None
+        reported = self._sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF)
+        self.receive_buffer_granted = reported // 2 if sys.platform == "linux" else reported
+        """Receive buffer the kernel granted, bytes, in the unit asked for (Linux reports
+        twice the size set, the doubling being its bookkeeping allowance)."""
         self._sock.setblocking(False)
         self._stamped = _enable_timestamps(self._sock)
 
@@ -271,6 +282,16 @@ class UdpLink:
                 age = max(now_wall - (sec + 1e-9 * nsec), 0.0)
                 return data, sender, now_clock - min(age, 1.0)
         return data, sender, now_clock
+
+    def buffer_warning(self) -> str | None:
+        """One line saying what to set when the kernel granted less receive buffer than
+        asked for (None if it granted all of it)."""
+        asked, got = self.receive_buffer, self.receive_buffer_granted
+        if got >= asked:
+            return None
+        return (f"receive buffer: asked for {asked} bytes, the kernel granted {got} "
+                f"(net.core.rmem_max): a flood overflows it {asked / got:.0f} times sooner "
+                f"and the kernel drops datagrams; set sysctl -w net.core.rmem_max={asked}")
 
     @property
     def address(self) -> tuple[str, int]:
@@ -337,17 +358,19 @@ class UdpLink:
         """
         return [text for text, _, _ in self.receive_from(until)]
 
-    def send(self, lines: list[str]) -> None:
+    def send(self, lines: list[str], to: tuple[str, int] | None = None) -> None:
         """Send the sentences as one datagram, CR LF terminated (NMEA 0183 framing).
 
         Parameters
         ----------
         lines : list of str
             Sentences, without line ends.
+        to : (str, int), optional
+            Address to send to (default :attr:`send_to`).
         """
         try:
             self._sock.sendto("".join(f"{line}\r\n" for line in lines).encode("ascii"),
-                              self.send_to)
+                              self.send_to if to is None else to)
         except ConnectionRefusedError:  # the peer is not up yet: NMEA is fire and forget
             pass
         except OSError:  # a full buffer, no route: this order is lost, the next one goes
@@ -583,6 +606,30 @@ def _loop(tick: Callable[[float, int], None], rate: float, duration: float | Non
     return ticks
 
 
+def ship_alerts(ship: NmeaShip, **settings) -> AlertManager:
+    """The steering gear's alarm (the watchdog, :data:`WATCHDOG_ALARM`) as an
+    :class:`~coursekeeper.nmea.alarms.AlertManager` with the ship's talker.
+
+    Parameters
+    ----------
+    ship : NmeaShip
+        The simulated ship.
+    **settings
+        Further :class:`~coursekeeper.nmea.alarms.AlertManager` settings (``displays``,
+        ``ack_talkers`` ...).
+    """
+    return AlertManager({"watchdog": WATCHDOG_ALARM}, talker=ship.talker, **settings)
+
+
+def _send_with_alerts(link: UdpLink, lines: list[str], alarms: list[str], displays) -> None:
+    """The tick's sentences and its alarms in one datagram to the peer; the alarms alone
+    to each display (never more than 64 sentences in one datagram)."""
+    link.send(lines + alarms)
+    if alarms:
+        for address in displays:
+            link.send(alarms, to=address)
+
+
 def _drain(link: UdpLink, handle: Callable, budget: float) -> None:
     """Hand every waiting datagram to ``handle(text, sender, arrival)``, for at most
     ``budget`` seconds of work (reading and handling); the rest stays queued for the next
@@ -594,9 +641,13 @@ def _drain(link: UdpLink, handle: Callable, budget: float) -> None:
 def run_autopilot(pilot: NmeaAutopilot, link: UdpLink, *, rate: float = 10.0,
                   duration: float | None = None, clock=time.monotonic, sleep=time.sleep,
                   on_tick: Callable | None = None, alarm_period: float = 1.0,
-                  read_share: float = 0.5, on_skip: Callable | None = None) -> int:
+                  read_share: float = 0.5, on_skip: Callable | None = None,
+                  alerts: AlertManager | None = None) -> int:
     """Serve the autopilot on a link: read sentences, send one ``ROR`` per tick and the
-    ``ALR`` alarm states every ``alarm_period`` seconds.
+    alarms (:class:`~coursekeeper.nmea.alarms.AlertManager`: ``ALR`` and ``ALF`` at each
+    change and every ``alarm_period`` while unacknowledged, the whole list every 30 s),
+    with the order to the gear and alone to each display of ``alerts``; ``ACK``/``ACN``
+    from the displays acknowledge them.
 
     Each datagram is fed at its arrival time (:meth:`UdpLink.receive_from`, on the
     tick's clock; one that arrives while the tick reads counts as the tick's time).
@@ -625,12 +676,15 @@ def run_autopilot(pilot: NmeaAutopilot, link: UdpLink, *, rate: float = 10.0,
     on_tick : callable, optional
         ``on_tick(t, pilot)``, called after each tick (logging).
     alarm_period : float, optional
-        Time between ``ALR`` alarm sentences, s.
+        Repetition of unacknowledged alarms, s (when ``alerts`` is not given).
     read_share : float, optional
         Largest share of a tick spent reading datagrams, dimensionless in (0, 1].
     on_skip : callable, optional
         ``on_skip(t, skipped)``, called after a stall with the time, s, and the number of
         ticks skipped (logging).
+    alerts : AlertManager, optional
+        The alarms' state machines, displays and acknowledgement policy (default:
+        :func:`~coursekeeper.nmea.alarms.autopilot_alerts` of ``pilot``, no display).
 
     Returns
     -------
@@ -639,20 +693,20 @@ def run_autopilot(pilot: NmeaAutopilot, link: UdpLink, *, rate: float = 10.0,
     """
     positive("alarm_period", alarm_period)
     budget = positive("read_share", read_share) / positive("rate", rate)
-    last_alarm = [-math.inf]
+    if alerts is None:
+        alerts = autopilot_alerts(pilot, repeat_interval=alarm_period)
 
     def tick(t, periods):
         offset = link.clock() - t  # link clock minus tick clock, s
 
         def handle(text, sender, arrival):  # each datagram at its own arrival time
+            text = alerts.take_commands(text, sender, t)
             pilot.feed_text(text, min(arrival - offset, t), sender, DATAGRAM_LINES)
 
         _drain(link, handle, budget)
-        lines = [pilot.sentence(t)]
-        if t - last_alarm[0] >= alarm_period:
-            last_alarm[0] = t
-            lines += pilot.alarm_sentences(t)
-        link.send(lines)
+        order = pilot.sentence(t)
+        alerts.update(pilot.alarms(t), t)
+        _send_with_alerts(link, [order], alerts.sentences(t), alerts.displays)
         if on_tick is not None:
             on_tick(t, pilot)
 
@@ -662,12 +716,15 @@ def run_autopilot(pilot: NmeaAutopilot, link: UdpLink, *, rate: float = 10.0,
 def run_ship(ship: NmeaShip, link: UdpLink, *, rate: float = 10.0,
              duration: float | None = None, clock=time.monotonic, sleep=time.sleep,
              on_tick: Callable | None = None, read_share: float = 0.5,
-             alarm_period: float = 1.0, on_skip: Callable | None = None) -> int:
+             alarm_period: float = 1.0, on_skip: Callable | None = None,
+             alerts: AlertManager | None = None) -> int:
     """Serve the simulated ship on a link: obey orders, move ``1/rate``, send sensors
     (reading for at most ``read_share`` of the period, as :func:`run_autopilot`), and
-    the watchdog's ``ALR`` (:meth:`NmeaShip.alarm_sentences`) every ``alarm_period``
-    seconds and at once when it trips or clears. After a stall the missed ticks are
-    skipped (:func:`_loop`) and the ship moves on by the whole time missed in one tick.
+    the watchdog's alarm (``ALR``/``ALF`` 010, :data:`WATCHDOG_ALARM`) at once when it
+    trips or clears and every ``alarm_period`` while unacknowledged, to the pilot and
+    to each display of ``alerts`` (whose ``ACK``/``ACN`` acknowledge it). After a stall
+    the missed ticks are skipped (:func:`_loop`) and the ship moves on by the whole time
+    missed in one tick.
 
     Parameters
     ----------
@@ -688,10 +745,13 @@ def run_ship(ship: NmeaShip, link: UdpLink, *, rate: float = 10.0,
     read_share : float, optional
         Largest share of a tick spent reading datagrams, dimensionless in (0, 1].
     alarm_period : float, optional
-        Time between the watchdog's ``ALR`` sentences, s.
+        Repetition of the unacknowledged watchdog alarm, s (when ``alerts`` is not given).
     on_skip : callable, optional
         ``on_skip(t, skipped)``, called after a stall with the time, s, and the number of
         ticks skipped (logging).
+    alerts : AlertManager, optional
+        The watchdog alarm's state machine, displays and acknowledgement policy (default:
+        :func:`ship_alerts` of ``ship``, no display).
 
     Returns
     -------
@@ -701,16 +761,15 @@ def run_ship(ship: NmeaShip, link: UdpLink, *, rate: float = 10.0,
     period = 1.0 / positive("rate", rate)
     budget = positive("read_share", read_share) * period
     positive("alarm_period", alarm_period)
-    last_alarm = [-math.inf, ship.watchdog]  # time sent, state sent
+    if alerts is None:
+        alerts = ship_alerts(ship, repeat_interval=alarm_period)
 
     def tick(t, periods):
-        _drain(link, lambda text, sender, arrival: ship.obey(text), budget)
+        _drain(link, lambda text, sender, arrival: ship.obey(
+            alerts.take_commands(text, sender, t)), budget)
         ship.advance(periods * period)
-        lines = ship.sentences()
-        if t - last_alarm[0] >= alarm_period or ship.watchdog != last_alarm[1]:
-            last_alarm[:] = t, ship.watchdog
-            lines += ship.alarm_sentences()
-        link.send(lines)
+        alerts.update({"watchdog": ship.watchdog}, t)
+        _send_with_alerts(link, ship.sentences(), alerts.sentences(t), alerts.displays)
         if on_tick is not None:
             on_tick(t, ship)
 
@@ -720,4 +779,4 @@ def run_ship(ship: NmeaShip, link: UdpLink, *, rate: float = 10.0,
 __all__ = ["AMIDSHIPS", "DATAGRAM_LINES", "LOOPBACK", "MAX_DATAGRAM", "ORDER_TIMEOUT",
            "RECEIVE_BUFFER", "SIGN_CONVENTION", "WATCHDOG_ALARM", "NmeaShip", "UdpLink",
            "autopilot_status", "parse_address", "parse_networks", "rudder_text",
-           "run_autopilot", "run_lockstep", "run_ship", "ship_status"]
+           "run_autopilot", "run_lockstep", "run_ship", "ship_alerts", "ship_status"]

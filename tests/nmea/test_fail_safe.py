@@ -1,6 +1,5 @@
 """Fail-safe steering: the ship's watchdog, no catch-up bursts, rate limits on the course."""
 
-import threading
 
 import numpy as np
 import pytest
@@ -101,27 +100,8 @@ def test_order_timeout_is_validated():
         NmeaShip(HeldRudderShip(MODEL, None), order_timeout=0.0)
 
 
-def test_on_loopback_a_dead_pilot_process_leaves_the_ship_amidships_and_alarmed():
-    """The real loops on UDP: the pilot runs 1 s, the ship 2.5 s with a 0.6 s watchdog."""
-    ship_link = UdpLink(("127.0.0.1", 0), ("127.0.0.1", 9))
-    pilot_link = UdpLink(("127.0.0.1", 0), ship_link.address)
-    ship_link.send_to = pilot_link.address
-    ship = NmeaShip(HeldRudderShip(MODEL, None, dt=0.05, psi0=15 * DEG), order_timeout=0.6)
-    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL), setpoint=0.0)
-    orders = []
-    with ship_link, pilot_link:
-        thread = threading.Thread(target=run_ship, args=(ship, ship_link), kwargs={
-            "rate": 20.0, "duration": 2.5,
-            "on_tick": lambda t, s: orders.append((s.ship.t, s.order, s.watchdog))})
-        thread.start()
-        run_autopilot(pilot, pilot_link, rate=20.0, duration=1.0)
-        thread.join()
-        heard = [line for text in pilot_link.receive() for line in text.splitlines()]
-    assert any(abs(o) > 5 * DEG and not w for _, o, w in orders)  # it was steered
-    assert ship.watchdog and ship.order == 0.0 and ship.ship.rudder == 0.0
-    # tripped within the timeout of the last valid order (plus a tick of the ship)
-    assert 0.6 < ship.watchdog_since - ship.last_valid_order <= 0.6 + 0.05 + 1e-9
-    assert (f"{WATCHDOG_ALARM[0]:03d}", "A") in alr_fields(heard)
+# (On loopback UDP, with the alarm reaching a display: tests/nmea/test_attacks.py, on the
+# attack harness.)
 
 
 # --- 2. no catch-up bursts after a stall --------------------------------------------

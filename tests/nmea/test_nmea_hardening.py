@@ -440,16 +440,22 @@ def test_a_backlog_is_read_within_the_time_budget_and_none_is_lost():
     assert seen[0][0] < 2000 and link.received == 2000 and pilot.errors == 0
 
 
-def test_one_datagram_feeds_at_most_64_sentences():
+def test_one_datagram_feeds_at_most_64_sentences_and_a_longer_one_is_refused_whole():
+    """300 short sentences (5.1 KB): 64 read, the rest refused; 1000 (17 KB, longer than
+    64 sentences of 82 characters can be): refused whole, never decoded."""
+    from coursekeeper.nmea.realtime import DATAGRAM_BYTES
+
     out, friend = sink(), sender()
     link = UdpLink(("127.0.0.1", 0), out.getsockname())
     pilot = pilot_fed(0.0, setpoint=0.0)
     line = format_sentence("HE", "HDT", ["0.5", "T"])
     with link, out, friend:
+        friend.sendto("\r\n".join([line] * 300).encode(), link.address)
         friend.sendto("\r\n".join([line] * 1000).encode(), link.address)
         time.sleep(0.01)
         serve(pilot, link, 1)
-    assert link.received == 1 and pilot.errors == 1000 - 64
+    assert len("\r\n".join([line] * 300)) <= DATAGRAM_BYTES == 64 * 84
+    assert link.received == 1 and pilot.errors == 300 - 64 and link.oversize == 1
 
 
 def test_a_flood_of_10000_datagrams_a_second_loses_none_and_orders_keep_time():

@@ -691,6 +691,8 @@ def _cmd_autopilot(args, say):
     )
 
     nmea, realtime = _nmea_modules()
+    from coursekeeper.nmea.alarms import ADOPTED_ALARM, autopilot_alerts
+
     listen, send = _address(args.listen, "--listen"), _address(args.send, "--send")
     _real_time_options(args)
     config = validate(load_config(args.config) if args.config else default_config())
@@ -744,6 +746,10 @@ def _cmd_autopilot(args, say):
     def report(t, p):
         if log is not None:
             log.record(t, p)
+        if args.setpoint is None and p.setpoint is not None and not changes[1:]:
+            changes.append(t)  # once: the heading it engaged on is its setpoint now
+            say(f"no --setpoint: holding the heading it engaged on, {np.rad2deg(p.setpoint):.1f}"
+                f" deg (ALR {ADOPTED_ALARM[0]:03d} until acknowledged)")
         if p.hsc_changes != changes[0]:  # every accepted heading command, at once
             changes[0] = p.hsc_changes
             _, old, new, sender = p.last_hsc
@@ -753,8 +759,6 @@ def _cmd_autopilot(args, say):
             last[0] = t
             say(f"{realtime.autopilot_status(p, t)}; refused sentences {p.errors}, "
                 f"ignored {p.ignored}, datagrams refused {link.refused}")
-
-    from coursekeeper.nmea.alarms import autopilot_alerts
 
     alerts = _alerts(args, lambda **kw: autopilot_alerts(pilot, **kw), nmea)
     with _open_link(realtime, listen, send, allow, args, say) as link:

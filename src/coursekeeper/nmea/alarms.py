@@ -285,10 +285,36 @@ class Alert:
         return True
 
 
+ADOPTED_ALARM = (21, "NO SETPOINT GIVEN - HOLDING HEADING")
+"""``ALR`` number and text of the warning that the pilot engaged without a setpoint and
+holds the heading it found (a restarted pilot would otherwise adopt a drifted heading in
+silence)."""
+
+ADOPTED_TIME = 10.0
+"""How long the ``adopted`` condition holds after engaging without a setpoint, s; the
+warning then stays (rectified, unacknowledged) until a display acknowledges it."""
+
+
+def autopilot_conditions(pilot, t: float, adopted_at: float) -> dict:
+    """The pilot's alarm conditions at ``t`` (:meth:`NmeaAutopilot.alarms`) and
+    ``adopted``: within :data:`ADOPTED_TIME` of ``adopted_at``.
+
+    Parameters
+    ----------
+    pilot : NmeaAutopilot
+        The autopilot.
+    t : float
+        Time now, s.
+    adopted_at : float
+        When it took the heading as its setpoint, s (``-inf``: never).
+    """
+    return {**pilot.alarms(t), "adopted": 0.0 <= t - adopted_at <= ADOPTED_TIME}
+
+
 def autopilot_alerts(pilot, **settings) -> AlertManager:
-    """The autopilot's alarms (:data:`~coursekeeper.nmea.autopilot.ALARMS`; the ``HSC``
-    notice as a warning, the others alarms) as an :class:`AlertManager` with the
-    pilot's talker.
+    """The autopilot's alarms (:data:`~coursekeeper.nmea.autopilot.ALARMS`, and
+    :data:`ADOPTED_ALARM`; the ``HSC`` notice and the adopted setpoint as warnings, the
+    others alarms) as an :class:`AlertManager` with the pilot's talker.
 
     Parameters
     ----------
@@ -298,7 +324,7 @@ def autopilot_alerts(pilot, **settings) -> AlertManager:
         Further :class:`AlertManager` settings (``displays``, ``ack_talkers`` ...).
     """
     specs = {name: AlertSpec(number, text, "W" if name == "hsc" else "A")
-             for name, (number, text) in ALARMS.items()}
+             for name, (number, text) in {**ALARMS, "adopted": ADOPTED_ALARM}.items()}
     return AlertManager(specs, talker=pilot.talker, **settings)
 
 
@@ -565,5 +591,6 @@ class AlertManager:
         return "\n".join(rest)
 
 
-__all__ = ["ACK", "ACN", "ALC", "ALF", "DEFAULT_ACK_TALKERS", "PROPRIETARY_BASE",
-           "SILENCE_TIME", "STATES", "Alert", "AlertManager", "AlertSpec", "autopilot_alerts"]
+__all__ = ["ACK", "ACN", "ADOPTED_ALARM", "ADOPTED_TIME", "ALC", "ALF", "DEFAULT_ACK_TALKERS",
+           "PROPRIETARY_BASE", "SILENCE_TIME", "STATES", "Alert", "AlertManager", "AlertSpec",
+           "autopilot_alerts", "autopilot_conditions"]

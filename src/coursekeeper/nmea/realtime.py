@@ -36,7 +36,7 @@ from collections.abc import Callable
 import numpy as np
 
 from coursekeeper.engine.stepper import HeldRudderShip
-from coursekeeper.nmea.alarms import AlertManager, autopilot_alerts
+from coursekeeper.nmea.alarms import AlertManager, autopilot_alerts, autopilot_conditions
 from coursekeeper.nmea.autopilot import (
     ALARMS,
     DEG,
@@ -56,6 +56,12 @@ LOOPBACK = (ipaddress.ip_network("127.0.0.0/8"), ipaddress.ip_network("::1/128")
 DATAGRAM_LINES = 64
 """Most sentences read from one datagram (IEC 61162-450 sends one a datagram): a
 64 KB datagram of 3,600 sentences would cost 22 ms, 64 cost under 1 ms."""
+DATAGRAM_BYTES = DATAGRAM_LINES * (82 + 2)
+"""Longest datagram read, bytes: :data:`DATAGRAM_LINES` sentences of NMEA 0183's 82
+characters and CR LF (5,376). A longer one cannot be honest and is refused whole before
+it is decoded (counted in :attr:`UdpLink.oversize`): 65,507-byte datagrams at 200/s
+kept the pilot from its gyro's sentences (0.4 s of 3 not steering even when cut at 64
+sentences, 11.9 s of 20 before)."""
 RECEIVE_BUFFER = 4 * 1024 * 1024
 """Socket receive buffer asked for, bytes (the kernel caps it at ``net.core.rmem_max``).
 Sized for the documented load: a flood of 20,000 datagrams/s while the loop is away from
@@ -248,6 +254,8 @@ class UdpLink:
         """Datagrams dropped: not from an allowed sender."""
         self.send_errors = 0
         """Datagrams that could not be sent (a full buffer, no route)."""
+        self.oversize = 0
+        """Datagrams refused whole: longer than :data:`DATAGRAM_BYTES`."""
         family = _family(listen[0])
         if _family(send[0]) != family:
             raise InputError(f"cannot send to {send[0]} from a socket on {listen[0]}: "
@@ -323,7 +331,8 @@ class UdpLink:
 
     def receive_from(self, until: float | None = None):
         """Yield ``(text, sender, arrival)`` for every datagram waiting from an allowed
-        sender, decoded as ASCII (undecodable bytes replaced), until none is left or
+        sender, of at most :data:`DATAGRAM_BYTES` (longer ones are counted in
+        :attr:`oversize`), decoded as ASCII (undecodable bytes replaced), until none is left or
         :func:`time.perf_counter` passes ``until`` (the rest stays queued).
 
         ``arrival`` is when the kernel received the datagram, on :attr:`clock` (s): the
@@ -344,6 +353,9 @@ class UdpLink:
                 continue
             if not self.allows(sender[0]):
                 self.refused += 1
+                continue
+            if len(data) > DATAGRAM_BYTES:
+                self.oversize += 1
                 continue
             self.received += 1
             yield data.decode("ascii", errors="replace"), sender[:2], arrival
@@ -695,6 +707,7 @@ def run_autopilot(pilot: NmeaAutopilot, link: UdpLink, *, rate: float = 10.0,
     budget = positive("read_share", read_share) / positive("rate", rate)
     if alerts is None:
         alerts = autopilot_alerts(pilot, repeat_interval=alarm_period)
+    adopted = [-math.inf]  # when it took the heading as setpoint, s
 
     def tick(t, periods):
         offset = link.clock() - t  # link clock minus tick clock, s
@@ -704,8 +717,11 @@ def run_autopilot(pilot: NmeaAutopilot, link: UdpLink, *, rate: float = 10.0,
             pilot.feed_text(text, min(arrival - offset, t), sender, DATAGRAM_LINES)
 
         _drain(link, handle, budget)
+        before = pilot.setpoint
         order = pilot.sentence(t)
-        alerts.update(pilot.alarms(t), t)
+        if before is None and pilot.setpoint is not None:  # heading hold on engage
+            adopted[0] = t
+        alerts.update(autopilot_conditions(pilot, t, adopted[0]), t)
         _send_with_alerts(link, [order], alerts.sentences(t), alerts.displays)
         if on_tick is not None:
             on_tick(t, pilot)
@@ -776,7 +792,8 @@ def run_ship(ship: NmeaShip, link: UdpLink, *, rate: float = 10.0,
     return _loop(tick, rate, duration, clock, sleep, on_skip)
 
 
-__all__ = ["AMIDSHIPS", "DATAGRAM_LINES", "LOOPBACK", "MAX_DATAGRAM", "ORDER_TIMEOUT",
+__all__ = ["AMIDSHIPS", "DATAGRAM_BYTES", "DATAGRAM_LINES", "LOOPBACK", "MAX_DATAGRAM",
+           "ORDER_TIMEOUT",
            "RECEIVE_BUFFER", "SIGN_CONVENTION", "WATCHDOG_ALARM", "NmeaShip", "UdpLink",
            "autopilot_status", "parse_address", "parse_networks", "rudder_text",
            "run_autopilot", "run_lockstep", "run_ship", "ship_alerts", "ship_status"]

@@ -221,7 +221,8 @@ def test_over_udp_the_display_gets_the_pilots_alarms_and_its_ack_stops_the_repea
         if abs(t - 3.0) < 1e-9:
             display.sendto((ack(2) + "\r\n").encode(), link.address)
 
-    with gear, display, stranger, UdpLink(("127.0.0.1", 0), gear.getsockname()) as link:
+    with gear, display, stranger, UdpLink(("127.0.0.1", 0), gear.getsockname(),
+                                          allow="127.0.0.0/8") as link:  # hears the stranger
         run_autopilot(pilot, link, rate=20.0, duration=8.0, clock=fake.clock,
                       sleep=fake.sleep, on_tick=on_tick, alerts=alerts)
         to_gear = drain(gear)
@@ -274,6 +275,15 @@ def test_over_udp_the_ships_watchdog_alarm_reaches_the_display_and_is_acknowledg
     assert sum(line[3:6] == "HDT" for line in to_pilot) == 60
 
 
+def test_the_default_allow_list_is_127_0_0_1_and_1_only():
+    """Issue 22, trust by default: no longer all of 127.0.0.0/8."""
+    with UdpLink(("127.0.0.1", 0), ("127.0.0.1", 9)) as link:
+        assert link.allows("127.0.0.1") and link.allows("::1")
+        assert link.allows("::ffff:127.0.0.1")
+        assert not link.allows("127.0.0.2") and not link.allows("127.1.2.3")
+        assert not link.allows("10.0.0.5")
+
+
 def test_cli_alarm_to_and_ack_talker_are_checked(capsys):
     from coursekeeper.apps.cli import main
 
@@ -281,6 +291,11 @@ def test_cli_alarm_to_and_ack_talker_are_checked(capsys):
     assert "--alarm-to" in capsys.readouterr().err
     assert main(["shipsim", "--send", "127.0.0.1:9", "--ack-talker", "in", "--quiet"]) == 2
     assert "--ack-talker" in capsys.readouterr().err
+    assert main(["autopilot", "--listen", "127.0.0.1:0", "--send", "127.0.0.1:9",
+                 "--alarm-to", "10.0.0.9:10120", "--duration", "0.1"]) == 0
+    err = capsys.readouterr().err
+    assert "warning: --alarm-to 10.0.0.9:10120 is not among the senders read" in err
+    assert "alarms also to 10.0.0.9:10120 (acknowledged by BN,CA,IN from there)" in err
 
 
 def test_sentences_stay_strict_nmea_for_the_pilot():

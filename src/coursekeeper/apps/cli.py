@@ -160,7 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "sentences on (default 127.0.0.1:10110, this machine; 0.0.0.0:PORT for "
                     "every interface)")
     ap.add_argument("--allow", metavar="ADDR,...", help="senders read, comma list of IP "
-                    "addresses or networks (default: this machine only, 127.0.0.0/8 and ::1)")
+                    "addresses or networks (default: this machine only, 127.0.0.1 and ::1)")
     ap.add_argument("--accept-hsc", dest="accept_hsc", action="store_true",
                     help="take HSC heading commands from allowed senders as the setpoint "
                     "(default: ignored); each change is logged and raises an ALR alarm")
@@ -206,7 +206,7 @@ def build_parser() -> argparse.ArgumentParser:
     ship.add_argument("--listen", default="127.0.0.1:10111", help="HOST:PORT for rudder "
                       "orders (default 127.0.0.1:10111, this machine)")
     ship.add_argument("--allow", metavar="ADDR,...", help="senders obeyed, comma list of "
-                      "IP addresses or networks (default: this machine only, 127.0.0.0/8 "
+                      "IP addresses or networks (default: this machine only, 127.0.0.1 "
                       "and ::1)")
     ship.add_argument("--send", required=True, help="HOST:PORT the sensor sentences go to")
     ship.add_argument("--config", help="TOML configuration (vessel, sea, actuator)")
@@ -635,6 +635,10 @@ def _open_link(realtime, listen, send, allow, args, say):
     size = realtime.RECEIVE_BUFFER if args.receive_buffer is None else args.receive_buffer
     _in_range("--receive-buffer", size, 4096, 1 << 30, "bytes")
     link = realtime.UdpLink(listen, send, allow=allow, receive_buffer=size)
+    for host, port in (_address(text, "--alarm-to") for text in args.alarm_to):
+        if not link.allows(host):
+            say(f"warning: --alarm-to {host}:{port} is not among the senders read (--allow): "
+                f"its ACK/ACN will not be heard")
     warning = link.buffer_warning()
     if warning is not None:
         if args.require_buffer:

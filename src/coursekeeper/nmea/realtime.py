@@ -51,8 +51,11 @@ from coursekeeper.nmea.autopilot import (
 from coursekeeper.validation import InputError, non_negative, positive
 
 MAX_DATAGRAM = 65507
-LOOPBACK = (ipaddress.ip_network("127.0.0.0/8"), ipaddress.ip_network("::1/128"))
-"""Senders accepted by default: this machine only."""
+LOOPBACK = (ipaddress.ip_network("127.0.0.1/32"), ipaddress.ip_network("::1/128"))
+"""Senders accepted by default: this machine's loopback addresses 127.0.0.1 and ::1 (the
+addresses its programs send from; the rest of 127.0.0.0/8 is no longer trusted by default,
+issue 22). Any program on this machine can still send from them: the default is "this
+machine", never authentication."""
 DATAGRAM_LINES = 64
 """Most sentences read from one datagram (IEC 61162-450 sends one a datagram): a
 64 KB datagram of 3,600 sentences would cost 22 ms, 64 cost under 1 ms."""

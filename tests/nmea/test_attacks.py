@@ -143,7 +143,7 @@ def test_a_ror_sent_straight_to_the_ship_raises_the_steering_failure_alarm():
 
 def test_a_restarted_pilot_without_a_setpoint_says_so_until_acknowledged():
     """Before: a pilot restarted without --setpoint adopted the drifted heading in
-    silence. Now it holds that heading with ALR/ALF 021, repeated each second, which a
+    silence. Now it holds that heading with ALR/ALF 030, repeated each second, which a
     display must acknowledge."""
     out = run(duration=2.0, psi0=20 * DEG, setpoint=None)
     assert out.pilot_obj.setpoint == pytest.approx(20 * DEG, abs=0.1 * DEG)

@@ -285,7 +285,7 @@ class Alert:
         return True
 
 
-ADOPTED_ALARM = (21, "NO SETPOINT GIVEN - HOLDING HEADING")
+ADOPTED_ALARM = (30, "NO SETPOINT GIVEN - HOLDING HEADING")
 """``ALR`` number and text of the warning that the pilot engaged without a setpoint and
 holds the heading it found (a restarted pilot would otherwise adopt a drifted heading in
 silence)."""

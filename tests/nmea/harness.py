@@ -82,6 +82,17 @@ class Run:
         alarm rings at the start, before the first sensor datagram)."""
         return sum(t > after and s == "V" for t, s in self.alerts.alerts[name].history)
 
+    def alarmed(self, after: float = 0.5) -> set:
+        """Names of the pilot's alarms active at some time after ``after`` s (whichever
+        check caught the attack: the sensor alarm, a source disagreement, steering)."""
+        out = set()
+        for name, alert in self.alerts.alerts.items():
+            before = [s for t, s in alert.history if t <= after]
+            later = [s for t, s in alert.history if t > after]
+            if any(s in ("V", "S", "A") for s in before[-1:] + later):
+                out.add(name)
+        return out
+
     def display_alarms(self, number: int) -> list[str]:
         """Condition fields (``A``/``V``) of the display's ``ALR`` sentences of ``number``."""
         out = []

@@ -156,8 +156,10 @@ def test_every_alf_fits_one_sentence_and_alc_lists_every_active_alert():
     assert {f[8]: f[5] for f in alfs}[str(PROPRIETARY_BASE + ALARMS["hsc"][0])] == "W"
     assert all(text.startswith(f[12]) for f, (_, text) in zip(alfs, ALARMS.values(),
                                                               strict=True))
-    alc = fields(lines, "ALC")  # 5 active alerts, 4 a sentence: 2 sentences, one message
-    assert [(f[0], f[1], f[3]) for f in alc] == [("2", "1", "4"), ("2", "2", "1")]
+    alc = fields(lines, "ALC")  # every alarm active, 4 a sentence, one message
+    n, parts = len(ALARMS), -(-len(ALARMS) // 4)
+    assert [(f[0], f[1], f[3]) for f in alc] == [
+        (str(parts), str(k + 1), str(min(4, n - 4 * k))) for k in range(parts)]
     assert len({f[2] for f in alc}) == 1
     listed = [int(x) - PROPRIETARY_BASE for f in alc for x in f[5::4]]
     assert sorted(listed) == sorted(n for n, _ in ALARMS.values())

@@ -55,8 +55,12 @@ def test_one_hdt_180_deg_45_ms_after_a_gyro_datagram_does_not_stop_the_steering(
     throughout."""
     out = run(lambda t, s: [Send(hdt(s.ship.psi + math.pi), delay=0.045)]
               if abs(t - 1.0) < 0.5 / RATE else [], duration=3.0)
+    pilot = out.pilot_obj
     assert out.sent == 1 and out.not_steering == 0.0 and out.turn < 0.1 * DEG
-    assert out.alarmed(after=1.0) - {"adopted"}  # the heading gate (or source binding)
+    # refused by the heading gate, with the sensor alarm; or, with source binding, one
+    # sentence of another origin ignored (too short to raise a disagreement)
+    assert pilot.heading_refused + pilot.ignored == 1
+    assert not pilot.heading_refused or "sensor" in out.alarmed(after=1.0)
 
 
 def test_jumbo_datagrams_of_valid_hdt_at_200_per_s_do_not_stop_the_steering():

@@ -19,6 +19,7 @@ OPTIONAL = {
     "coursekeeper.gym_env.render": "gymnasium",
     "coursekeeper.gym_env.sb3": "gymnasium",
     "coursekeeper.gym_env.vector": "gymnasium",
+    "coursekeeper.nmea.alarms": "pynmea2",
     "coursekeeper.nmea.autopilot": "pynmea2",
     "coursekeeper.nmea.realtime": "pynmea2",
 }

@@ -132,3 +132,39 @@ def test_four_dof_truth_best_eq9_fit_and_its_residual(zz20):
     lo_x, hi_x = exact.intervals()["T"]
     assert hi_x - lo_x < 0.005 * exact.T
     assert lo < fit.T < hi and hi - lo > 0.05 * fit.T
+
+
+def test_hac_covariance_by_fft_equals_the_sum_over_lags():
+    """The O(n log n) long-run covariance is the flat-top lag sum written out (issue 23:
+    the per-lag products made identify quadratic in the log's length)."""
+    from coursekeeper.ship.identification import _covariance
+
+    rng = np.random.default_rng(3)
+    for n, lags in ((60, 1), (200, 7), (500, 240), (300, 1000)):
+        x = np.cumsum(rng.normal(size=(n, 4)), axis=0) * rng.normal(size=4)
+        bread = np.linalg.inv(x.T @ x + np.eye(4))
+        s = x.T @ x
+        for lag in range(1, min(2 * lags, n - 1)):
+            w = 1.0 if lag <= lags else 2.0 - lag / lags
+            g = x[lag:].T @ x[:-lag]
+            s += w * (g + g.T)
+        vals, vecs = np.linalg.eigh(0.5 * (s + s.T))
+        want = bread @ ((vecs * np.clip(vals, 0.0, None)) @ vecs.T) @ bread
+        got = _covariance(bread, x, lags)
+        assert np.max(np.abs(got - want)) <= 1e-10 * np.max(np.abs(want))
+
+
+def test_compiled_response_equals_the_python_kernel():
+    """The numba-compiled RK4 and sensitivities give the Python kernel's numbers bit for bit."""
+    from coursekeeper.ship import identification as ident
+
+    rng = np.random.default_rng(4)
+    n = 400
+    d = np.cumsum(rng.normal(0.0, 0.01, n))
+    args = (0.1, d, -0.3, -2.3, -0.077, 1e-3, 0.01, 0.2, True)
+    want = [np.zeros(n), np.zeros(n), np.zeros(5 * n), np.zeros(5 * n)]
+    ident._response_kernel(*args, *want)
+    ps, rs, sp, sr = ident.simulate_response(0.1 * np.arange(n), d, -0.3, -2.3, -0.077, 1e-3,
+                                             0.01, 0.2, sensitivities=True)
+    for a, b in zip((ps, rs, sp.ravel(), sr.ravel()), want, strict=True):
+        np.testing.assert_array_equal(a, b)

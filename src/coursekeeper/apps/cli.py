@@ -508,7 +508,7 @@ def _cmd_identify(args, say):
     if not 0.01 <= args.smoothing <= 100.0:  # also refuses NaN
         raise UsageError(f"--smoothing must be in [0.01, 100] s, got {args.smoothing}")
     doc = run_identify(args.log, controller=args.controller, method=args.method,
-                       smoothing=args.smoothing, quadratic=not args.linear)
+                       smoothing=args.smoothing, quadratic=not args.linear, progress=say)
     fit = doc.pop("_fit")
     header = (f"# eq 9 identified by coursekeeper identify ({args.method}) from {args.log}\n"
               f"# a4 and the speed stay the configured vessel's; use with --config\n")

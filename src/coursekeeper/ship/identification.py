@@ -277,12 +277,25 @@ def _covariance(bread_inv, scores, lags: int):
     (Politis' flat-top kernel): unbiased for residuals correlated over at most ``lags``
     samples, where Bartlett's weights would shrink the sum. A negative eigenvalue the
     estimate may then have is clipped to 0.
+
+    The weighted sum of the lagged products ``sum_l w_l sum_t x_{t+l} x_t^T`` is
+    ``U^T X`` with ``U_t = sum_l w_l x_{t+l}``, one FFT convolution per column: linear
+    in the record's length (``O(n log n)``) for any number of lags, where a product per
+    lag was ``O(n lags)``, quadratic when the residuals stay correlated over a fixed
+    share of the record.
     """
+    n = scores.shape[0]
     s = scores.T @ scores
-    for lag in range(1, min(2 * lags, scores.shape[0] - 1)):
-        w = 1.0 if lag <= lags else 2.0 - lag / lags
-        g = scores[lag:].T @ scores[:-lag]
-        s += w * (g + g.T)
+    stop = min(2 * lags, n - 1)  # lags 1 .. stop - 1
+    if stop > 1:
+        lag = np.arange(stop, dtype=float)
+        w = np.where(lag <= lags, 1.0, 2.0 - lag / lags)
+        w[0] = 0.0
+        size = 1 << int(n + stop - 1).bit_length()  # >= the full convolution's length
+        spec = np.fft.rfft(scores, size, axis=0) * np.fft.rfft(w[::-1], size)[:, None]
+        u = np.fft.irfft(spec, size, axis=0)[stop - 1:stop - 1 + n]
+        g = u.T @ scores
+        s += g + g.T
     vals, vecs = np.linalg.eigh(0.5 * (s + s.T))
     s = (vecs * np.clip(vals, 0.0, None)) @ vecs.T
     return bread_inv @ s @ bread_inv
@@ -361,6 +374,7 @@ def equation_error_fit(t, r, delta, *, smoothing: float = 1.0, quadratic: bool =
     regressors = [smooth(r), smooth(r * np.abs(r)), smooth(delta)]
     y = smooth(r, dh)
     x = np.column_stack([regressors[i] for i in free[:-1]] + [np.ones(y.size)])
+    _check_excitation(r, delta, x)
     scale = np.sqrt(np.sum(x**2, axis=0))
     xs = x / scale
     theta_s, *_ = np.linalg.lstsq(xs, y, rcond=None)
@@ -389,6 +403,31 @@ def equation_error_fit(t, r, delta, *, smoothing: float = 1.0, quadratic: bool =
                            residual_rms={"r_dot": float(np.sqrt(np.mean(e**2)))},
                            samples=int(y.size), lags=int(lags),
                            extra={"smoothing_s": float(smoothing)})
+
+
+def _check_excitation(r, delta, x):
+    """Refuse a record whose regressors cannot determine the coefficients: a rudder or
+    rate that never changes, or columns so nearly collinear that least squares returns
+    rounding noise (condition number of the column-scaled regressor above
+    :data:`MAX_CONDITION`)."""
+    for label, v in (("rudder (delta)", delta), ("rate of turn (r)", r)):
+        if not np.ptp(v) > 0.0:
+            raise InputError(f"the {label} never changes in the record: nothing to identify "
+                             f"eq 9 from (use a zig-zag or course changes)")
+    scale = np.sqrt(np.sum(x**2, axis=0))
+    with np.errstate(all="ignore"):
+        cond = float(np.linalg.cond(x / scale)) if np.all(scale > 0) else math.inf
+    if not cond <= MAX_CONDITION:
+        raise InputError(f"the record does not excite eq 9: its regressors (r, r|r|, delta, 1) "
+                         f"are collinear (condition number {cond:.3g} > {MAX_CONDITION:.0e}); "
+                         f"the rudder must move independently of the rate (a zig-zag), or "
+                         f"hold a2 at 0 (--linear) for small rates")
+
+
+MAX_CONDITION = 1e8
+"""Largest condition number of the column-scaled equation-error regressor accepted
+(zig-zags: 15-30; closed-loop course keeping: 3-8; below 1e-8 of relative precision
+left, least squares returns rounding noise)."""
 
 
 # --------------------------------------------------------------------------------------
@@ -427,21 +466,53 @@ def simulate_response(t, delta, a1: float, a2: float, a3: float, b: float = 0.0,
         ``theta = (a1, a2, a3, b, r0)``.
     """
     t = np.asarray(t, dtype=float)
-    d = np.asarray(delta, dtype=float).tolist()
-    n = len(d)
+    d = np.ascontiguousarray(delta, dtype=float)
+    n = d.size
     h = float(t[1] - t[0])
-    rs, ps = [0.0] * n, [0.0] * n
-    r, p = float(r0), float(psi0)
-    rs[0], ps[0] = r, p
-    sens = sensitivities
+    rs, ps = np.zeros(n), np.zeros(n)
+    sr, sp = np.zeros(5 * n if sensitivities else 5), np.zeros(5 * n if sensitivities else 5)
+    _response_loop()(h, d, float(a1), float(a2), float(a3), float(b), float(r0), float(psi0),
+                     bool(sensitivities), ps, rs, sp, sr)
+    if sensitivities:
+        return ps, rs, sp.reshape(n, 5), sr.reshape(n, 5)
+    return ps, rs
+
+
+_LOOP = {}
+
+
+def _response_loop():
+    """:func:`_response_kernel`, compiled when numba is installed (the ``fast`` extra;
+    about 100 times faster), else the Python function itself: one source, same numbers."""
+    if "fn" not in _LOOP:
+        from coursekeeper.numerics import jit
+
+        _LOOP["fn"] = (jit.njit(_response_kernel, fastmath=False) if jit.numba_available()
+                       else _response_kernel)
+    return _LOOP["fn"]
+
+
+def _response_kernel(h, d, a1, a2, a3, b, r0, psi0, sens, ps, rs, sp, sr):
+    """RK4 of eq 9 and (``sens``) its sensitivities on a uniform grid, written in place.
+
+    ``ps, rs`` (length n) get heading (rad) and rate (rad/s); ``sp, sr`` (length 5 n,
+    row-major (n, 5)) ``d psi/d theta`` and ``d r/d theta``, ``theta = (a1, a2, a3, b,
+    r0)``. Plain arithmetic only, so that numba compiles it as it stands.
+    """
+    n = d.size
+    r = r0
+    p = psi0
+    rs[0] = r
+    ps[0] = p
+    s = np.zeros(5)
+    q = np.zeros(5)
+    s[4] = 1.0
     if sens:
-        sr = np.zeros((n, 5))
-        sp = np.zeros((n, 5))
-        s = [0.0, 0.0, 0.0, 0.0, 1.0]
-        q = [0.0] * 5
-        sr[0] = s
+        for i in range(5):
+            sr[i] = s[i]
     for k in range(n - 1):
-        d0, d1 = d[k], d[k + 1]
+        d0 = d[k]
+        d1 = d[k + 1]
         dm = 0.5 * (d0 + d1)
         k1 = a1 * r + a2 * r * abs(r) + a3 * d0 + b
         r2 = r + 0.5 * h * k1
@@ -451,34 +522,69 @@ def simulate_response(t, delta, a1: float, a2: float, a3: float, b: float = 0.0,
         r4 = r + h * k3
         k4 = a1 * r4 + a2 * r4 * abs(r4) + a3 * d1 + b
         if sens:
-            g1, g2 = a1 + 2.0 * a2 * abs(r), a1 + 2.0 * a2 * abs(r2)
-            g3, g4 = a1 + 2.0 * a2 * abs(r3), a1 + 2.0 * a2 * abs(r4)
-            phi = ((r, r * abs(r), d0, 1.0, 0.0), (r2, r2 * abs(r2), dm, 1.0, 0.0),
-                   (r3, r3 * abs(r3), dm, 1.0, 0.0), (r4, r4 * abs(r4), d1, 1.0, 0.0))
+            g1 = a1 + 2.0 * a2 * abs(r)
+            g2 = a1 + 2.0 * a2 * abs(r2)
+            g3 = a1 + 2.0 * a2 * abs(r3)
+            g4 = a1 + 2.0 * a2 * abs(r4)
             for i in range(5):
+                if i == 0:
+                    f1, f2, f3, f4 = r, r2, r3, r4
+                elif i == 1:
+                    f1, f2, f3, f4 = r * abs(r), r2 * abs(r2), r3 * abs(r3), r4 * abs(r4)
+                elif i == 2:
+                    f1, f2, f3, f4 = d0, dm, dm, d1
+                elif i == 3:
+                    f1, f2, f3, f4 = 1.0, 1.0, 1.0, 1.0
+                else:
+                    f1, f2, f3, f4 = 0.0, 0.0, 0.0, 0.0
                 si = s[i]
-                l1 = g1 * si + phi[0][i]
+                l1 = g1 * si + f1
                 s2 = si + 0.5 * h * l1
-                l2 = g2 * s2 + phi[1][i]
+                l2 = g2 * s2 + f2
                 s3 = si + 0.5 * h * l2
-                l3 = g3 * s3 + phi[2][i]
+                l3 = g3 * s3 + f3
                 s4 = si + h * l3
-                l4 = g4 * s4 + phi[3][i]
+                l4 = g4 * s4 + f4
                 q[i] += h / 6.0 * (si + 2.0 * s2 + 2.0 * s3 + s4)
                 s[i] = si + h / 6.0 * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
-            sr[k + 1] = s
-            sp[k + 1] = q
+                sr[5 * (k + 1) + i] = s[i]
+                sp[5 * (k + 1) + i] = q[i]
         p += h / 6.0 * (r + 2.0 * r2 + 2.0 * r3 + r4)
         r += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        rs[k + 1], ps[k + 1] = r, p
-    if sens:
-        return np.array(ps), np.array(rs), sp, sr
-    return np.array(ps), np.array(rs)
+        rs[k + 1] = r
+        ps[k + 1] = p
 
 
 def _noise_level(x) -> float:
     """White-noise level of a smooth signal plus noise, from its second differences."""
     return float(np.std(np.diff(x, 2)) / math.sqrt(6.0))
+
+
+def _weighted_fits(evaluate, theta0, sig, floor_psi, floor_r):
+    """Two Levenberg-Marquardt fits of the output error, each channel divided by its
+    level: first the sensors' noise level ``sig``, then the first fit's residual RMS."""
+    from scipy.optimize import least_squares
+
+    fit = None
+    for _ in range(2):
+        wp, wr = 1.0 / sig[0], 1.0 / sig[1]
+
+        def fun(theta, wp=wp, wr=wr):
+            ep, er, _, _ = evaluate(theta)
+            out = np.concatenate([wp * ep, wr * er])
+            return np.where(np.isfinite(out), out, 1e10)
+
+        def jac(theta, wp=wp, wr=wr):
+            _, _, jp, jr = evaluate(theta)
+            out = np.vstack([wp * jp, wr * jr])
+            return np.where(np.isfinite(out), out, 0.0)
+
+        fit = least_squares(fun, theta0 if fit is None else fit.x, jac=jac, x_scale="jac",
+                            method="lm", xtol=1e-12, ftol=1e-12, max_nfev=200)
+        ep, er, _, _ = evaluate(fit.x)
+        sig = [max(float(np.sqrt(np.mean(ep**2))), floor_psi),
+               max(float(np.sqrt(np.mean(er**2))), floor_r)]
+    return fit, sig
 
 
 def output_error_fit(t, psi, r, delta, *, quadratic: bool = True, level: float = 0.95,
@@ -519,8 +625,6 @@ def output_error_fit(t, psi, r, delta, *, quadratic: bool = True, level: float =
         The estimates, residual RMS ``"psi"`` (rad) and ``"r"`` (rad/s), covariance, and
         the fitted ``r0`` and ``psi0`` in :attr:`IdentifiedModel.extra`.
     """
-    from scipy.optimize import least_squares
-
     level = in_range("level", level, 1e-6, 1.0 - 1e-9)
     t = finite_array("t", t, ndim=1)
     psi = finite_array("psi", psi, ndim=1)
@@ -558,25 +662,8 @@ def output_error_fit(t, psi, r, delta, *, quadratic: bool = True, level: float =
         return cache[key]
 
     sig = [max(_noise_level(psi), floor_psi), max(_noise_level(r), floor_r)]
-    fit = None
-    for _ in range(2):
-        wp, wr = 1.0 / sig[0], 1.0 / sig[1]
-
-        def fun(theta, wp=wp, wr=wr):
-            ep, er, _, _ = evaluate(theta)
-            out = np.concatenate([wp * ep, wr * er])
-            return np.where(np.isfinite(out), out, 1e10)
-
-        def jac(theta, wp=wp, wr=wr):
-            _, _, jp, jr = evaluate(theta)
-            out = np.vstack([wp * jp, wr * jr])
-            return np.where(np.isfinite(out), out, 0.0)
-
-        fit = least_squares(fun, theta0 if fit is None else fit.x, jac=jac, x_scale="jac",
-                            method="lm", xtol=1e-12, ftol=1e-12, max_nfev=200)
-        ep, er, _, _ = evaluate(fit.x)
-        sig = [max(float(np.sqrt(np.mean(ep**2))), floor_psi),
-               max(float(np.sqrt(np.mean(er**2))), floor_r)]
+    with np.errstate(all="ignore"):  # a diverging trial: non-finite residuals, refused below
+        fit, sig = _weighted_fits(evaluate, theta0, sig, floor_psi, floor_r)
     ep, er, jp, jr = evaluate(fit.x)
     if not (np.all(np.isfinite(ep)) and np.all(np.isfinite(er)) and np.all(np.isfinite(jp))
             and np.all(np.isfinite(jr))):
@@ -599,6 +686,111 @@ def output_error_fit(t, psi, r, delta, *, quadratic: bool = True, level: float =
                                          "r": float(np.sqrt(np.mean(er**2)))},
                            samples=int(t.size), lags=int(lags),
                            extra={"r0": float(fit.x[-2]), "psi0": float(fit.x[-1])})
+
+
+@dataclass(frozen=True)
+class Identifiability:
+    """Whether a record determines eq 9, judged from its two fits.
+
+    Parameters
+    ----------
+    refusals : tuple of str
+        Reasons the fitted model is not a model of the ship (empty: usable).
+    warnings : tuple of str
+        Reasons to use it with care.
+    explained : float
+        Share of the rate of turn's variance that the rudder explains through the fitted
+        model (the output error's simulated rate against the recorded one), dimensionless
+        (1: all of it; near 0: the disturbance dominates).
+    """
+
+    refusals: tuple
+    warnings: tuple
+    explained: float
+
+    @property
+    def usable(self) -> bool:
+        """No refusal."""
+        return not self.refusals
+
+
+MIN_EXPLAINED = 0.5
+"""Least share of the rate's variance the rudder must explain (zig-zags 0.997 and more;
+the paper's course keeping in Hs 4 m: 0.01 under ASMC+NDO)."""
+
+WARN_EXPLAINED = 0.9
+"""Below this share, the model is kept with a warning."""
+
+
+def identifiability(t, psi, r, delta, ee: IdentifiedModel, oe: IdentifiedModel,
+                    method: str = "output_error") -> Identifiability:
+    """Judge whether a record determines eq 9: excitation, signs, intervals, agreement.
+
+    A course-keeping log in waves does not: the feedback makes the rudder a function of
+    the wave-driven heading, so the unmeasured wave moment is correlated with the rudder
+    and biases every coefficient, the two estimators differently (measured on 300-600 s
+    logs at Hs 4 m: PID and SMC give ``a3 > 0`` and ``T`` of 0.03 s by output error, ``a1
+    > 0`` by equation error; ASMC+NDO's rudder explains 1 % of the rate). Refused:
+
+    * the rudder explains less than :data:`MIN_EXPLAINED` of the rate of turn's variance
+      through the fitted model (the output error's simulated rate);
+    * ``a3 >= 0`` (a rudder to port, eq-9 sign, turns every ship to port: ``a3 < 0``), or
+      its interval contains 0;
+    * the two estimators disagree on the sign of ``a1`` or ``a3``, or by more than a
+      factor 2 on ``a3``;
+    * ``|T|`` shorter than two sample steps (a response the record cannot resolve).
+
+    Warned: ``a1 >= 0`` (directionally unstable) or its interval containing 0 (``T`` not
+    determined), and an explained share below :data:`WARN_EXPLAINED`.
+
+    Parameters
+    ----------
+    t, psi, r, delta : ndarray
+        The uniform record (s, rad, rad/s, rad).
+    ee, oe : IdentifiedModel
+        Its equation-error and output-error fits.
+    method : str, optional
+        The fit to be used, ``"output_error"`` or ``"equation_error"``.
+
+    Returns
+    -------
+    Identifiability
+    """
+    fit = oe if method == "output_error" else ee
+    with np.errstate(all="ignore"):
+        _, rs = simulate_response(t, delta, oe.a1, oe.a2, oe.a3, oe.b,
+                                  oe.extra.get("r0", float(r[0])), 0.0)
+        var = float(np.var(r))
+        explained = 1.0 - float(np.var(rs - r)) / var if var > 0 else 0.0
+    explained = explained if math.isfinite(explained) else -math.inf
+    ci = fit.intervals()
+    dt = float(t[1] - t[0])
+    refusals, warnings = [], []
+    if explained < MIN_EXPLAINED:
+        refusals.append(f"the rudder explains {max(explained, 0.0):.0%} of the rate of turn "
+                        f"(needs {MIN_EXPLAINED:.0%}): the disturbance dominates")
+    if fit.a3 >= 0.0:
+        refusals.append(f"a3 = {fit.a3:+.3g} 1/s^2, the wrong sign (every ship's is < 0)")
+    elif ci["a3"][1] >= 0.0:
+        refusals.append(f"a3's {fit.level:.0%} interval [{ci['a3'][0]:.3g}, "
+                        f"{ci['a3'][1]:.3g}] contains 0")
+    if (math.copysign(1.0, ee.a3) != math.copysign(1.0, oe.a3)
+            or math.copysign(1.0, ee.a1) != math.copysign(1.0, oe.a1)
+            or not 0.5 <= ee.a3 / oe.a3 <= 2.0):
+        refusals.append(f"the estimators disagree (equation / output error: a1 {ee.a1:.3g} / "
+                        f"{oe.a1:.3g}, a3 {ee.a3:.3g} / {oe.a3:.3g})")
+    if abs(fit.T) < 2.0 * dt:
+        refusals.append(f"T = {fit.T:.3g} s is shorter than two sample steps "
+                        f"({2.0 * dt:g} s)")
+    if fit.a1 >= 0.0:
+        warnings.append(f"a1 = {fit.a1:+.3g} 1/s >= 0: the fitted ship is directionally "
+                        f"unstable")
+    elif ci["a1"][1] >= 0.0:
+        warnings.append(f"a1's {fit.level:.0%} interval [{ci['a1'][0]:.3g}, "
+                        f"{ci['a1'][1]:.3g}] contains 0: T is not determined")
+    if MIN_EXPLAINED <= explained < WARN_EXPLAINED:
+        warnings.append(f"the rudder explains only {explained:.0%} of the rate of turn")
+    return Identifiability(tuple(refusals), tuple(warnings), float(explained))
 
 
 def identify(t, psi, r, delta, *, method: str = "output_error", smoothing: float = 1.0,
@@ -638,6 +830,7 @@ def identify(t, psi, r, delta, *, method: str = "output_error", smoothing: float
     return output_error_fit(t, psi, r, delta, quadratic=quadratic, level=level, initial=ee)
 
 
-__all__ = ["COEFFICIENTS", "MIN_SAMPLES", "UNITS", "IdentifiedModel", "equation_error_fit",
-           "gaussian_kernels", "identify", "output_error_fit", "simulate_response",
-           "uniform_record"]
+__all__ = ["COEFFICIENTS", "MAX_CONDITION", "MIN_EXPLAINED", "MIN_SAMPLES", "UNITS",
+           "WARN_EXPLAINED", "Identifiability", "IdentifiedModel", "equation_error_fit",
+           "gaussian_kernels", "identifiability", "identify", "output_error_fit",
+           "simulate_response", "uniform_record"]

@@ -246,7 +246,7 @@ def test_simulate_your_own_vessel(tmp_path, capsys):
     assert v["a3"] == pytest.approx(
         -0.5 * 1014.0 * 2.0 * (0.054 * 180 / np.pi) * u**2 * 19.0 / inertia)
     bad = tmp_path / "rao.toml"
-    bad.write_text('[vessel]\nname = "patrol"\n[sea]\ndisturbance = "rao"\n')
+    bad.write_text('[vessel]\nname = "patrol"\nlpp_m = 40.0\n[sea]\ndisturbance = "rao"\n')
     assert main(["simulate", "--config", str(bad), "--out", str(tmp_path / "r")]) == 2
     assert "disturbance" in capsys.readouterr().err
     assert not (tmp_path / "r").exists()

@@ -120,6 +120,9 @@ def validate_campaign(raw: dict) -> dict:
     """
     problems = []
     known = {"campaign", "grid", "random", *CONTROLLER_NAMES}
+    if not raw:  # every key has a default, but a campaign of nothing is a mistake
+        raise ConfigError(["the campaign file is empty: give at least a [grid] or [random] "
+                           "section (docs/campaigns.md)"])
     for section in raw:
         if section not in known:
             problems.append(f"unknown section [{section}] (known: {', '.join(sorted(known))})")
@@ -154,6 +157,10 @@ def validate_campaign(raw: dict) -> dict:
             continue
         for value in values:
             _check_value(problems, "grid", key, value)
+        seen = [v for i, v in enumerate(values) if v in values[:i]]
+        if seen:  # a repeated value runs the same conditions twice, pooled as if two seas
+            problems.append(f"grid.{key} repeats {seen[0]!r}: each value once (more sea "
+                            f"realisations: grid.seed)")
     rand = raw.get("random", {})
     for key, bounds in rand.items():
         if key in ("plant", "controller", "spectrum") or not (

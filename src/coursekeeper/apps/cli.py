@@ -33,6 +33,11 @@ OPTION_KEYS = {
 }
 
 
+PAPER_MIN_DURATION_S = 20.0
+"""Shortest run ``paper`` judges the claims on, s: the convergence claim compares the
+settling times of a 10 deg course change (about 8 s), and the costs need more than two
+wave periods (T1 = 8 s)."""
+
 OPTION_ALIASES = {"--rudder-limit": "--max-angle"}
 """Older option names still accepted: old -> the name of the configuration key's concept."""
 
@@ -47,8 +52,37 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _controllers(text):
-    names = [n.strip() for n in text.split(",") if n.strip()]
+    names = [n.strip() for n in text.split(",")]
+    if not all(names):
+        raise argparse.ArgumentTypeError(f"an empty name in {text!r} (a comma list such as "
+                                         f"smc,asmc_ndo)")
     return names
+
+
+def _strict(kind):
+    """``int`` or ``float`` without Python's digit separators: ``1_0`` is refused (Python
+    reads it as 10)."""
+    def parse(text):
+        if "_" in text:
+            raise argparse.ArgumentTypeError(f"invalid {kind.__name__} value: {text!r}")
+        try:
+            return kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"invalid {kind.__name__} value: "
+                                             f"{text!r}") from None
+    parse.__name__ = kind.__name__
+    return parse
+
+
+def _strict_numbers(parser):
+    """Every ``int`` and ``float`` option of ``parser`` and its subcommands read by
+    :func:`_strict`."""
+    for action in parser._actions:
+        if action.type in (int, float):
+            action.type = _strict(action.type)
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                _strict_numbers(sub)
 
 
 def _add_scenario_options(p):
@@ -286,17 +320,20 @@ def build_parser() -> argparse.ArgumentParser:
     ident.add_argument("--quiet", action="store_true", help="no progress messages")
     bench = sub.add_parser("bench", help="measure simulation speed")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
-    bench.add_argument("--ships", type=int, default=2000,
-                       help="ships simulated side by side in the batch engine (default 2000)")
-    bench.add_argument("--duration", type=float, default=60.0,
-                       help="simulated time per ship, s (default 60)")
+    bench.add_argument("--ships", type=int,
+                       help="ships simulated side by side in the batch engine (default 2000; "
+                       "not with --env or --campaign)")
+    bench.add_argument("--duration", type=float,
+                       help="simulated time per ship, s (default 60; not with --env)")
     bench.add_argument("--env", action="store_true",
                        help="time the Gymnasium environment against Pendulum-v1 instead")
     bench.add_argument("--campaign", action="store_true",
                        help="time a campaign of --runs runs of --duration s end to end "
                        "against the bare batch engine on the same runs instead")
-    bench.add_argument("--runs", type=int, default=5000,
-                       help="runs of the --campaign benchmark (default 5000)")
+    bench.add_argument("--runs", type=int,
+                       help="runs of the --campaign benchmark (default 5000; its 4-DOF part "
+                       "runs at most 500 of them); only with --campaign")
+    _strict_numbers(parser)
     return parser
 
 
@@ -377,6 +414,15 @@ def _cmd_paper(args, say):
     if not 2 <= args.claim_seeds <= 1000:
         raise UsageError(f"--claim-seeds must be in [2, 1000], got {args.claim_seeds}")
     config = _config_from_args(args)
+    duration = config["simulation"]["duration_s"]
+    if duration < PAPER_MIN_DURATION_S:
+        raise UsageError(f"paper judges the claims over each run: simulation.duration_s "
+                         f"(--duration) {duration:g} s is shorter than "
+                         f"{PAPER_MIN_DURATION_S:g} s (a 10 deg course change settles in "
+                         f"about 8 s, a wave period is 8 s); run short cases with simulate")
+    if duration < 300.0:
+        say(f"warning: the claims are judged on {duration:g} s runs (Section IV's are 600 s); "
+            f"their intervals are wide")
     if config["simulation"]["plant"] != "1dof":
         raise UsageError("paper reproduces Section IV on the 1-DOF model (simulation.plant = "
                          "'1dof'); run the truth model with: coursekeeper simulate --plant 4dof")
@@ -398,6 +444,8 @@ def _cmd_paper(args, say):
     for c in document["claims"]:
         say(f"claim: {c['claim']}: paper {c['paper']}, ours {format_ours(c)} "
             f"-> {'holds' if c['holds'] else 'does not hold'}")
+    for c in document.get("claims_skipped", []):
+        say(f"claim not judged: {c['claim']}: {c['reason']}")
     say(f"wrote {out}")
 
 
@@ -457,8 +505,11 @@ def _cmd_campaign(args, say):
 
     if args.scheduler and args.workers:
         raise UsageError("give --scheduler or --workers, not both")
-    if args.workers is not None and args.workers < 1:
-        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    if args.workers is not None and not 1 <= args.workers <= max_local_workers():
+        raise UsageError(f"--workers must be in [1, {max_local_workers()}] (4 per CPU core "
+                         f"of this machine), got {args.workers}")
+    if args.scheduler is not None:
+        _scheduler_address(args.scheduler)
     campaign = load_campaign(args.config)
     folder = campaign_folder(args.out, overwrite=args.overwrite)  # before any cluster starts
     client = cluster = None
@@ -470,7 +521,11 @@ def _cmd_campaign(args, say):
                 raise UsageError("--scheduler/--workers need dask: pip install "
                                  "'coursekeeper[dask]'") from None
             if args.scheduler:
-                client = Client(args.scheduler)
+                try:
+                    client = Client(args.scheduler, timeout=SCHEDULER_TIMEOUT_S)
+                except (OSError, TimeoutError, ValueError) as exc:
+                    raise UsageError(f"--scheduler {args.scheduler}: cannot connect within "
+                                     f"{SCHEDULER_TIMEOUT_S:g} s ({_one_line(exc)})") from None
             else:
                 cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1,
                                        processes=True, host="127.0.0.1",
@@ -483,11 +538,44 @@ def _cmd_campaign(args, say):
               file=sys.stderr)
         raise
     finally:
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
+        _close_quietly(client, cluster)
     say(f"wrote {out}/runs.csv, summary.csv and figures")
+
+
+SCHEDULER_TIMEOUT_S = 10.0
+"""How long ``campaign --scheduler`` waits for the scheduler, s."""
+
+
+def max_local_workers() -> int:
+    """Most workers ``campaign --workers`` starts: 4 per CPU core (each is a process of
+    about 150 MB; more only queue on the cores)."""
+    import os
+
+    return 4 * (os.cpu_count() or 1)
+
+
+def _scheduler_address(text):
+    """Refuse a ``--scheduler`` that is no ``[tcp://]HOST:PORT`` address, before connecting."""
+    import re
+
+    m = re.fullmatch(r"(?:(tcp|tls|inproc|ucx|ws|wss)://)?(\[[0-9a-fA-F:]+\]|[^:/\s]+):(\d+)",
+                     text.strip())
+    if m is None or not 0 < int(m.group(3)) < 65536:
+        raise UsageError(f"--scheduler must be an address such as tcp://10.0.0.5:8786, got "
+                         f"{text!r}")
+
+
+def _close_quietly(client, cluster):
+    """Close the Dask client and local cluster; an interrupt (a second Ctrl-C) or an error
+    of the shutdown itself (distributed's ``dictionary changed size during iteration``)
+    ends it without a traceback."""
+    for thing in (client, cluster):
+        if thing is None:
+            continue
+        try:
+            thing.close()
+        except (Exception, KeyboardInterrupt):  # noqa: BLE001 - shutting down anyway
+            pass
 
 
 def _cmd_manoeuvres(args, say):
@@ -543,6 +631,9 @@ def _cmd_hydro(args, say):
     from coursekeeper.waves.bem import compute_table, save_table
 
     out = Path(args.out)
+    if out.is_dir() or out.is_symlink():
+        raise UsageError(f"--out {out} is a folder or a link, not a file (the table is one JSON "
+                         f"file)")
     if out.exists() and not args.overwrite:
         raise UsageError(f"--out {out} exists; pass --overwrite to replace it")
     if out.parent and not out.parent.is_dir():
@@ -566,6 +657,7 @@ def _cmd_hydro(args, say):
             hull = load_sections_csv(args.hull_csv, x_origin_from_ap=origin)
         except OSError as exc:
             raise UsageError(f"--hull-csv: cannot read {args.hull_csv}: {exc}") from None
+    _needs("capytaine", "hydro", "bem")
     say(f"hydro: {len(omegas)} frequencies x {len(headings)} headings, "
         f"{'mesh ' + args.mesh if args.mesh else (hull.name if hull else 'naval vessel')}")
     doc = compute_table(hull, mesh_file=args.mesh,
@@ -578,7 +670,17 @@ def _cmd_hydro(args, say):
 
 
 def _cmd_bench(args, say):
+    mode = "--env" if args.env else "--campaign" if args.campaign else None
+    unused = {"--env": ("--campaign", "--ships", "--duration", "--runs"),
+              "--campaign": ("--ships",), None: ("--runs",)}[mode]
+    given = [flag for flag in unused if getattr(args, flag[2:]) not in (None, False)]
+    if given:
+        raise UsageError(f"bench {mode or '(batch engine)'} does not use {', '.join(given)}"
+                         + ("" if mode else ": --runs sets the --campaign benchmark"))
+    ships = 2000 if args.ships is None else args.ships
+    duration = 60.0 if args.duration is None else args.duration
     if args.env:
+        _needs("gymnasium", "bench --env", "rl")
         from coursekeeper.apps.bench import run_env_benchmark
 
         print(json.dumps(run_env_benchmark(), indent=None if args.json else 2))
@@ -586,23 +688,36 @@ def _cmd_bench(args, say):
     if args.campaign:
         from coursekeeper.apps.bench import run_campaign_benchmark
 
-        if not 1 <= args.runs <= 1_000_000:
-            raise UsageError(f"--runs must be in [1, 1000000], got {args.runs}")
-        if not 0 < args.duration <= 3600:
-            raise UsageError(f"--duration must be in (0, 3600] s, got {args.duration}")
-        result = run_campaign_benchmark(runs=args.runs, duration=args.duration)
+        runs = 5000 if args.runs is None else args.runs
+        if not 1 <= runs <= 1_000_000:
+            raise UsageError(f"--runs must be in [1, 1000000], got {runs}")
+        if not 0 < duration <= 3600:
+            raise UsageError(f"--duration must be in (0, 3600] s, got {duration}")
+        result = run_campaign_benchmark(runs=runs, duration=duration,
+                                        four_dof_runs=min(500, runs))
         print(json.dumps(result, indent=None if args.json else 2))
         return
     try:
         from coursekeeper.apps.bench import run_benchmark
     except ImportError as exc:
         raise UsageError(f"bench: the benchmark needs the batch engine ({exc})") from None
-    if not 1 <= args.ships <= 1_000_000:
-        raise UsageError(f"--ships must be in [1, 1000000], got {args.ships}")
-    if not 0 < args.duration <= 3600:  # also refuses NaN
-        raise UsageError(f"--duration must be in (0, 3600] s, got {args.duration}")
-    result = run_benchmark(ships=args.ships, duration=args.duration)
+    if not 1 <= ships <= 1_000_000:
+        raise UsageError(f"--ships must be in [1, 1000000], got {ships}")
+    if not 0 < duration <= 3600:  # also refuses NaN
+        raise UsageError(f"--duration must be in (0, 3600] s, got {duration}")
+    result = run_benchmark(ships=ships, duration=duration)
     print(json.dumps(result, indent=None if args.json else 2))
+
+
+def _needs(module, what, extra):
+    """Refuse in one line when an optional dependency is not installed."""
+    import importlib
+
+    try:
+        importlib.import_module(module)
+    except ImportError:
+        raise UsageError(f"{what} needs {module}, which is not installed: pip install "
+                         f"'coursekeeper[{extra}]'") from None
 
 
 def _in_range(option, value, low, high, unit, low_open=False):
@@ -624,9 +739,13 @@ def _address(text, option):
     from coursekeeper.nmea.realtime import parse_address
 
     try:
-        return parse_address(text, option)
+        address = parse_address(text, option)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    if option == "--send" and int(address[1]) == 0:  # port 0 means "any" only to listen
+        raise UsageError(f"--send {text!r}: port 0 is no destination (give the receiver's "
+                         f"port, 1-65535)")
+    return address
 
 
 def _nmea_modules():
@@ -799,6 +918,10 @@ def _cmd_shipsim(args, say):
     _in_range("--order-timeout", args.order_timeout, 0.0, 60.0, "s", low_open=True)
     if args.dt is not None:
         _in_range("--dt", args.dt, 0.0, 1.0, "s", low_open=True)
+        if args.dt > 1.0 / args.rate * (1.0 + 1e-9):
+            raise UsageError(f"--dt {args.dt:g} s is longer than a sentence period (1/--rate "
+                             f"= {1.0 / args.rate:g} s): the ship steps at least once a "
+                             f"sentence; give --dt <= {1.0 / args.rate:g} or a lower --rate")
     allow = None if args.allow is None else realtime.parse_networks(args.allow, "--allow")
     # the ship runs in real time: its step and run length are its own, not simulate's
     config = _config_from_args(args, skip=("dt", "duration"))
@@ -892,5 +1015,6 @@ if __name__ == "__main__":
     sys.exit(main())
 
 
-__all__ = ["OPTION_ALIASES", "OPTION_KEYS", "UsageError", "build_parser", "main",
+__all__ = ["OPTION_ALIASES", "OPTION_KEYS", "PAPER_MIN_DURATION_S", "SCHEDULER_TIMEOUT_S",
+           "max_local_workers", "UsageError", "build_parser", "main",
            "option_table"]

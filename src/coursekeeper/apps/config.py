@@ -380,6 +380,17 @@ def validate(config: dict) -> dict:
         problems.append(f"simulation.output_dt_s must not exceed simulation.duration_s, "
                         f"got {sim['output_dt_s']!r}")
     sea = full["sea"]
+    vessel = full["vessel"]
+    if (vessel["name"] not in KNOWN_VESSELS and not _vessel_overrides(vessel)
+            and not sea.get("hull_csv")):
+        problems.append(f"vessel.name {vessel['name']!r} is not a vessel coursekeeper knows "
+                        f"({', '.join(KNOWN_VESSELS)}) and [vessel] gives none of its data "
+                        f"(lpp_m, beam_m, ...) nor sea.hull_csv; a new name alone would switch "
+                        f"the loads to strip theory on the naval vessel's stand-in hull")
+    if sea.get("hull_csv") and disturbance_source(full) != "strip":
+        problems.append(f"sea.hull_csv is read only with sea.disturbance = 'strip' (here "
+                        f"{disturbance_source(full)!r}), got {sea['hull_csv']!r}: drop it or "
+                        f"set sea.disturbance = 'strip'")
     if sim["plant"] == "4dof" and not is_own_ship(full) and disturbance_source(full) == "strip":
         problems.append(f"sea.disturbance must be 'rao', 'bem' (or 'auto') with "
                         f"simulation.plant = '4dof': the truth model needs the sway force and "
@@ -490,6 +501,11 @@ def disturbance_source(config: dict) -> str:
     if chosen != "auto":
         return chosen
     return "strip" if is_own_ship(config) else "rao"
+
+
+KNOWN_VESSELS = ("naval_vessel",)
+"""Vessel names with packaged data; any other ``vessel.name`` labels a ship of your own
+and needs its data (``[vessel]`` keys or ``sea.hull_csv``)."""
 
 
 def is_own_ship(config: dict) -> bool:
@@ -992,7 +1008,8 @@ def build_scenario(config: dict) -> Scenario:
     )
 
 
-__all__ = ["MAX_OBSERVER_A_DT", "is_own_ship", "CONTROLLER_NAMES", "FINITE", "MAX_COMPONENTS",
+__all__ = ["MAX_OBSERVER_A_DT", "KNOWN_VESSELS", "is_own_ship", "CONTROLLER_NAMES", "FINITE",
+           "MAX_COMPONENTS",
            "MAX_CONFIG_BYTES", "MAX_STORED_VALUES", "MAX_WORK", "POSITIVE", "SCHEMA",
            "SIGNALS_PER_CONTROLLER", "WORK_RATE", "ConfigError", "Scenario", "build_scenario",
            "default_config", "disturbance_source", "dumps_config", "load_config",

@@ -667,6 +667,48 @@ def claims_over_seeds(study: dict, *, resolution: float = 0.0,
     return claims
 
 
+def skipped_claims(study: dict) -> list:
+    """The Section IV claims :func:`claims_over_seeds` could not judge, and why.
+
+    The numerical claims and the rudder's saturation compare ASMC+NDO with ASMC, so they
+    need both laws; the yaw and rudder changes are relative to ASMC's costs, not defined
+    when those are 0 (calm water, Hs 0); the convergence claim needs ASMC+NDO and another
+    law.
+
+    Parameters
+    ----------
+    study : dict
+        The study (:func:`seed_study`).
+
+    Returns
+    -------
+    list of dict
+        ``{"claim", "reason"}`` for each claim left out (empty: all judged).
+    """
+    laws = list(study["keeping"])
+    ran = f"ran: {', '.join(laws)}"
+    values = seed_values(study)
+    pair = "asmc" in laws and "asmc_ndo" in laws
+    out = []
+    for key, text, *_ in SEED_CLAIMS:
+        if key in values:
+            continue
+        if not pair:
+            why = f"needs ASMC and ASMC+NDO ({ran})"
+        elif key == "ndo_error_pct":
+            why = "the NDO's error is not defined in every seed (no disturbance)"
+        else:
+            why = "not defined: ASMC's cost is 0 (calm water), so there is no relative change"
+        out.append({"claim": text, "reason": why})
+    if "on_stops_pct" not in values:
+        out.append({"claim": "the rudder order reaches its limit and saturates",
+                    "reason": f"needs ASMC and ASMC+NDO ({ran})"})
+    if "asmc_ndo" not in study["settling_time_s"] or len(study["settling_time_s"]) < 2:
+        out.append({"claim": "ASMC+NDO converges fastest to the reference heading",
+                    "reason": f"needs ASMC+NDO and another law ({ran})"})
+    return out
+
+
 def seed_costs(study: dict, level: float = CLAIM_LEVEL) -> dict:
     """Mean yaw and rudder costs of each law over the seeds, with their t-intervals.
 
@@ -1020,12 +1062,15 @@ def run_paper(config: dict, *, progress=None, seeds: int = CLAIM_SEEDS
         per[reading["key"]] = reading_document(
             reading, study, resolution=scenario.output_dt, main=i == 0,
             controllers=metrics if i == 0 else None)
+        if i == 0:
+            skipped = skipped_claims(study)
         if progress:
             progress(f"{READING_SHORT[reading['key']]} reading ({reading['rudder_arm_m']:.2f} m)"
                      f": {len(study['keeping'])} laws x {seeds} seeds in "
                      f"{time.perf_counter() - t0:.2f} s")
     claims = per[readings[0]["key"]]["claims"]
     document = metrics_document(scenario, metrics, claims, readings=per)
+    document["claims_skipped"] = skipped
     if scenario.actuator.max_rate is None and scenario.actuator.time_constant is None:
         document["real_gear"] = real_gear_runs(readings[0]["config"], progress=progress)
     return scenario, results, document
@@ -1079,7 +1124,7 @@ def real_gear_runs(config: dict, rate_deg_s: float = PAPER_GEAR_RATE_DEG_S, *,
 
 __all__ = ["CLAIMS_METHOD", "CLAIM_LEVEL", "CLAIM_SEEDS", "CLEAR_MARGIN_PCT", "METRIC_COLUMNS",
            "PAPER_CLAIMS", "PAPER_GEAR_RATE_DEG_S", "READING_LABELS", "READING_SHORT",
-           "SEED_CLAIMS", "real_gear_runs",
+           "SEED_CLAIMS", "real_gear_runs", "skipped_claims",
            "SEED_COST_COLUMNS", "arm_readings", "band_claim", "claims_over_seeds",
            "clear_winner", "controller_metrics", "convergence_over_seeds", "convergence_times",
            "evaluate_claims", "metrics_document", "pct_change", "reading_document",

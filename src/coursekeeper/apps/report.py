@@ -36,8 +36,11 @@ def _pair(config, load=None):
         res = simulate(sc.plant, ap, load=load, actuator=sc.actuator, duration=sc.duration,
                        dt=sc.dt, output_dt=sc.output_dt)
         out[name] = res.metrics()
-    yaw = -100.0 * (out["asmc_ndo"]["yaw_cost"] / out["asmc"]["yaw_cost"] - 1.0)
-    rudder = 100.0 * (out["asmc_ndo"]["rudder_cost"] / out["asmc"]["rudder_cost"] - 1.0)
+    from coursekeeper.apps.paper import pct_change
+
+    # NaN where ASMC's cost is 0 (calm water, Hs 0): the relative change is not defined
+    yaw = -pct_change(out["asmc_ndo"]["yaw_cost"], out["asmc"]["yaw_cost"])
+    rudder = pct_change(out["asmc_ndo"]["rudder_cost"], out["asmc"]["rudder_cost"])
     return {"yaw_reduction_pct": yaw, "rudder_change_pct": rudder,
             "saturated_asmc": out["asmc"]["saturated_fraction"],
             "saturated_asmc_ndo": out["asmc_ndo"]["saturated_fraction"],
@@ -605,6 +608,10 @@ def claims_lines(document) -> list:
             cells.append(f"{format_ours(x)}{band}: **{_verdict(x)}**")
         test = c["criterion"].split(": ", 1)[-1] if "band" in c else c["criterion"]
         lines.append(f"| {c['claim']} | {c['paper']} | " + " | ".join(cells) + f" | {test} |")
+    skipped = document.get("claims_skipped") or []
+    if skipped:
+        lines += ["", "Not judged: " + "; ".join(f"\"{c['claim']}\" ({c['reason']})"
+                                                for c in skipped) + "."]
     lines += ["", *holds_text(readings)]
     return lines
 
@@ -692,6 +699,11 @@ def real_gear_lines(document) -> list:
     return lines
 
 
+def _pct(value) -> str:
+    """A relative change, %, or "not defined" (NaN: relative to a zero cost, calm water)."""
+    return f"{value:.1f}" if np.isfinite(value) else "not defined"
+
+
 def render_report(document, exp, config) -> str:
     """The ``report.md`` text.
 
@@ -756,7 +768,7 @@ def render_report(document, exp, config) -> str:
     for r in exp["printed"]:
         lines.append(f"| {r['variant']} | {r['yaw_moment_rms_n_m']:.3g} | "
                      f"{r['psi_rms_asmc_deg']:.3g} | {r['psi_rms_asmc_ndo_deg']:.3g} | "
-                     f"{r['yaw_reduction_pct']:.1f} |")
+                     f"{_pct(r['yaw_reduction_pct'])} |")
     lines += _units_lines(exp["units"])
     lines += _source_lines(exp, document)
     return "\n".join(lines)

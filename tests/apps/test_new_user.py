@@ -1,0 +1,175 @@
+"""What a new user met (issue 23): tracebacks, hangs and nonsense accepted with exit 0.
+
+Each case was a traceback, a hang or exit 0 on main; each is now one line and exit 2,
+with nothing written (or, where the input is valid, a run that works).
+"""
+
+import json
+import sys
+
+import pytest
+
+from coursekeeper.apps.cli import main
+
+
+def one_line(capsys, *words):
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and "Traceback" not in err[0], err
+    for w in words:
+        assert w in err[0], (w, err[0])
+    return err[0]
+
+
+SMALL = "[campaign]\nduration_s = 5.0\n[grid]\nhs_m = [2.0]\ncontroller = [\"smc\"]\n"
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["simulate", "--hs", "1_0"], ["--hs", "1_0"]),  # Python reads 1_0 as 10
+    (["simulate", "--controllers", "smc,,asmc"], ["--controllers", "empty name"]),
+    (["paper", "--duration", "1"], ["duration", "20 s"]),
+    (["bench", "--runs", "5"], ["--runs", "--campaign"]),
+    (["bench", "--env", "--campaign"], ["--env", "--campaign"]),
+    (["bench", "--campaign", "--ships", "3"], ["--ships"]),
+    (["shipsim", "--send", "127.0.0.1:10110", "--dt", "1", "--rate", "20"],
+     ["--dt", "0.05"]),
+    (["autopilot", "--send", "127.0.0.1:0"], ["--send", "port 0"]),
+])
+def test_nonsense_options_are_refused(argv, words, tmp_path, capsys):
+    out = tmp_path / "o"
+    extra = ["--out", str(out)] if argv[0] in ("simulate", "paper") else []
+    assert main(argv + extra) == 2
+    one_line(capsys, *words)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("text, words", [
+    ('[vessel]\nname = "titanic"\n', ["vessel.name", "titanic"]),
+    ('[sea]\nhull_csv = "nowhere.csv"\n', ["sea.hull_csv", "strip"]),
+])
+def test_nonsense_configurations_are_refused(text, words, tmp_path, capsys):
+    """A bare unknown vessel name switched the loads from the RAO table to strip theory
+    (1.79 -> 0.77 MN m) with exit 0; an unused hull table pointing nowhere passed."""
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(text)
+    assert main(["simulate", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2
+    one_line(capsys, *words)
+
+
+def test_an_own_ship_named_with_its_data_is_still_accepted():
+    from coursekeeper.apps.config import disturbance_source, validate
+
+    cfg = validate({"vessel": {"name": "patrol", "lpp_m": 40.0}})
+    assert disturbance_source(cfg) == "strip"
+
+
+@pytest.mark.parametrize("text, words", [
+    ("", ["empty"]),
+    (SMALL.replace("[2.0]", "[2.0, 2.0]"), ["grid.hs_m", "repeats 2.0"]),
+])
+def test_nonsense_campaigns_are_refused(text, words, tmp_path, capsys):
+    path = tmp_path / "c.toml"
+    path.write_text(text)
+    assert main(["campaign", str(path), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    one_line(capsys, *words)
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--scheduler", "garbage"], ["--scheduler", "garbage"]),  # ValueError on main
+    (["--workers", "1000000"], ["--workers", "4 per CPU core"]),  # a hang on main
+])
+def test_campaign_cluster_options_are_checked_before_any_cluster(args, words, tmp_path,
+                                                                 capsys):
+    path = tmp_path / "c.toml"
+    path.write_text(SMALL)
+    assert main(["campaign", str(path), "--out", str(tmp_path / "o"), "--quiet", *args]) == 2
+    one_line(capsys, *words)
+
+
+def test_an_unreachable_scheduler_is_one_line_within_its_timeout(tmp_path, capsys,
+                                                                 monkeypatch):
+    pytest.importorskip("distributed")
+    from coursekeeper.apps import cli
+
+    monkeypatch.setattr(cli, "SCHEDULER_TIMEOUT_S", 1.0)
+    path = tmp_path / "c.toml"
+    path.write_text(SMALL)
+    assert main(["campaign", str(path), "--out", str(tmp_path / "o"), "--quiet",
+                 "--scheduler", "tcp://127.0.0.1:9"]) == 2  # 48 lines after 30 s on main
+    one_line(capsys, "--scheduler", "cannot connect")
+
+
+def test_closing_a_cluster_that_fails_to_close_ends_quietly():
+    """Ctrl-C during a local cluster's shutdown raised distributed's 'dictionary changed
+    size during iteration' on main."""
+    from coursekeeper.apps.cli import _close_quietly
+
+    class Broken:
+        closed = 0
+
+        def close(self):
+            Broken.closed += 1
+            raise RuntimeError("dictionary changed size during iteration")
+
+    class Interrupted:
+        def close(self):
+            raise KeyboardInterrupt
+
+    _close_quietly(Broken(), Interrupted())
+    _close_quietly(None, Broken())
+    assert Broken.closed == 2
+
+
+@pytest.mark.parametrize("argv, module, extra", [
+    (["bench", "--env"], "gymnasium", "rl"),
+    (["hydro", "--out", "table.json"], "capytaine", "bem"),
+])
+def test_a_missing_extra_is_named_in_one_line(argv, module, extra, tmp_path, capsys,
+                                              monkeypatch):
+    """ModuleNotFoundError on main in the README's own [fast] install."""
+    monkeypatch.setitem(sys.modules, module, None)  # import raises ImportError
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    one_line(capsys, module, f"coursekeeper[{extra}]")
+    assert not (tmp_path / "table.json").exists()
+
+
+def test_hydro_refuses_a_folder_before_solving(tmp_path, capsys, monkeypatch):
+    """--out FOLDER --overwrite solved for minutes, then raised IsADirectoryError."""
+    from coursekeeper.waves import bem
+
+    def never(*a, **k):
+        raise AssertionError("solved before checking --out")
+
+    monkeypatch.setattr(bem, "compute_table", never)
+    (tmp_path / "folder").mkdir()
+    assert main(["hydro", "--out", str(tmp_path / "folder"), "--overwrite"]) == 2
+    one_line(capsys, "folder")
+
+
+def test_paper_in_calm_water_runs_and_says_what_is_not_defined(tmp_path, capsys):
+    """--hs 0 is in range: ZeroDivisionError on main. Calm water runs; the yaw and rudder
+    changes relative to ASMC's zero costs are reported as not defined, not judged."""
+    out = tmp_path / "p"
+    assert main(["paper", "--hs", "0", "--duration", "20", "--dt", "0.02", "--output-dt",
+                 "0.1", "--report-seeds", "1", "--claim-seeds", "2", "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "claim not judged: the NDO reduces the ASMC's yaw cost" in err
+    doc = json.loads((out / "metrics.json").read_text())
+    skipped = {c["claim"]: c["reason"] for c in doc["claims_skipped"]}
+    assert any("calm water" in r for r in skipped.values())
+    assert all(c["claim"] not in skipped for c in doc["claims"])
+    report = (out / "report.md").read_text()
+    assert "Not judged:" in report and "| nan |" not in report and "not defined" in report
+
+
+def test_paper_with_one_law_names_the_claims_it_skips(tmp_path, capsys):
+    """--controllers smc printed an empty claims table with exit 0 on main."""
+    from coursekeeper.apps.paper import SEED_CLAIMS, skipped_claims
+
+    study = {"keeping": {"smc": [{"yaw_cost": 1.0, "rudder_cost": 1.0,
+                                  "saturated_fraction": 0.0}] * 2},
+             "settling_time_s": {"smc": [8.0, 8.0]}}
+    skipped = skipped_claims(study)
+    assert len(skipped) == len(SEED_CLAIMS) + 2
+    assert all("ran: smc" in c["reason"] for c in skipped)

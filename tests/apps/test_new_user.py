@@ -173,3 +173,75 @@ def test_paper_with_one_law_names_the_claims_it_skips(tmp_path, capsys):
     skipped = skipped_claims(study)
     assert len(skipped) == len(SEED_CLAIMS) + 2
     assert all("ran: smc" in c["reason"] for c in skipped)
+
+
+# --------------------------------------------------------------------------------------
+# --overwrite on single-file outputs replaces only what coursekeeper wrote
+
+
+FOREIGN = b"#!/usr/bin/env python\nprint('my own script')\n"
+
+
+@pytest.fixture
+def zigzag_log(tmp_path):
+    import numpy as np
+
+    from coursekeeper.apps.manoeuvres import zigzag
+    from coursekeeper.ship.vessel import NAVAL_VESSEL
+
+    zz = zigzag(NAVAL_VESSEL.steering_model(), speed=NAVAL_VESSEL.speed, duration=100.0,
+                dt=0.1)
+    path = tmp_path / "log.csv"
+    np.savetxt(path, np.column_stack([zz.t, np.rad2deg(zz.psi), np.rad2deg(zz.r),
+                                      np.rad2deg(zz.delta)]), delimiter=",", comments="",
+               header="t_s,psi_deg,r_deg_s,delta_deg", fmt="%.10g")
+    return path
+
+
+def test_identify_overwrite_keeps_a_users_file(zigzag_log, tmp_path, capsys):
+    """On main --overwrite replaced any file, a user's .py included."""
+    mine = tmp_path / "mine.py"
+    mine.write_bytes(FOREIGN)
+    assert main(["identify", str(zigzag_log), "--out", str(mine), "--overwrite",
+                 "--quiet"]) == 2
+    one_line(capsys, "mine.py", "kept")
+    assert mine.read_bytes() == FOREIGN
+    ours = tmp_path / "id.toml"  # its own output is replaced
+    assert main(["identify", str(zigzag_log), "--out", str(ours), "--quiet"]) == 0
+    first = ours.read_bytes()
+    ours.write_bytes(first.replace(b"a1 = ", b"a1 =  "))
+    assert main(["identify", str(zigzag_log), "--out", str(ours), "--overwrite",
+                 "--quiet"]) == 0
+    assert ours.read_bytes() == first
+
+
+def test_autopilot_log_overwrite_keeps_a_users_file(tmp_path, capsys):
+    from coursekeeper.apps.cli import _VoyageLog
+    from coursekeeper.validation import InputError
+
+    mine = tmp_path / "mine.csv"
+    mine.write_bytes(b"t_s,psi_deg,r_deg_s,delta_deg\n0,1,2,3\n")
+    with pytest.raises(InputError, match="kept"):
+        _VoyageLog(str(mine), overwrite=True)
+    assert mine.read_bytes() == b"t_s,psi_deg,r_deg_s,delta_deg\n0,1,2,3\n"
+    ours = tmp_path / "voyage.csv"
+    _VoyageLog(str(ours), overwrite=False).close()
+    ours.write_text(ours.read_text() + "1,2,3,4,5\n")
+    _VoyageLog(str(ours), overwrite=True).close()  # a previous voyage log: replaced
+    assert ours.read_text() == "t_s,psi_deg,r_deg_s,delta_deg,order_deg\n"
+
+
+def test_hydro_overwrite_keeps_a_users_file_and_replaces_a_table(tmp_path, capsys,
+                                                                 monkeypatch):
+    from coursekeeper.apps.output_folder import is_bem_table
+    from coursekeeper.waves import bem
+
+    mine = tmp_path / "table.json"
+    mine.write_bytes(b'{"my": "data"}\n')
+    monkeypatch.setattr(bem, "compute_table", lambda *a, **k: pytest.fail("solved first"))
+    assert main(["hydro", "--out", str(mine), "--overwrite"]) == 2
+    one_line(capsys, "table.json", "kept")
+    assert mine.read_bytes() == b'{"my": "data"}\n'
+    assert is_bem_table(bem.__file__.replace("waves/bem.py",
+                                             "data/naval_vessel_bem_excitation.json"))
+    assert not is_bem_table(mine)

@@ -595,10 +595,15 @@ def _cmd_identify(args, say):
 
     if not 0.01 <= args.smoothing <= 100.0:  # also refuses NaN
         raise UsageError(f"--smoothing must be in [0.01, 100] s, got {args.smoothing}")
+    from coursekeeper.apps.output_folder import IDENTIFY_HEADER, check_output_file, first_line
+
+    check_output_file(args.out, "--out", overwrite=args.overwrite,  # before any work
+                      written_by=lambda f: first_line(f).startswith(IDENTIFY_HEADER),
+                      what="a configuration written by coursekeeper identify")
     doc = run_identify(args.log, controller=args.controller, method=args.method,
                        smoothing=args.smoothing, quadratic=not args.linear, progress=say)
     fit = doc.pop("_fit")
-    header = (f"# eq 9 identified by coursekeeper identify ({args.method}) from {args.log}\n"
+    header = (f"{IDENTIFY_HEADER} ({args.method}) from {args.log}\n"
               f"# a4 and the speed stay the configured vessel's; use with --config\n")
     write_new_file(args.out, header + dumps_config(doc["config"]), overwrite=args.overwrite)
     ci = fit.intervals()
@@ -625,17 +630,14 @@ def _grid(text, option, low, high):
 
 
 def _cmd_hydro(args, say):
-    from pathlib import Path
 
+    from coursekeeper.apps.output_folder import check_output_file, is_bem_table
     from coursekeeper.ship.hull import NAVAL_VESSEL_X_ORIGIN_FROM_AP, load_sections_csv
     from coursekeeper.waves.bem import compute_table, save_table
 
-    out = Path(args.out)
-    if out.is_dir() or out.is_symlink():
-        raise UsageError(f"--out {out} is a folder or a link, not a file (the table is one JSON "
-                         f"file)")
-    if out.exists() and not args.overwrite:
-        raise UsageError(f"--out {out} exists; pass --overwrite to replace it")
+    out = check_output_file(args.out, "--out", overwrite=args.overwrite,
+                            written_by=is_bem_table,
+                            what="an excitation table written by coursekeeper hydro")
     if out.parent and not out.parent.is_dir():
         raise UsageError(f"--out: no folder {out.parent}")
     omegas = _grid(args.omega, "--omega", 1e-3, 20.0)
@@ -852,23 +854,31 @@ class _VoyageLog:
 
     One row per tick while steering: ``t_s``, ``psi_deg`` (unwrapped, so a turn through
     north stays continuous), ``r_deg_s``, ``delta_deg`` (rudder reached, eq-9 sign) and
-    ``order_deg``. A file that exists is refused unless ``overwrite``.
+    ``order_deg``. A file that exists is refused unless ``overwrite``, and then replaced
+    only if it is a previous voyage log (its header line).
     """
 
     def __init__(self, path, *, overwrite: bool):
         import os
 
+        from coursekeeper.apps.output_folder import (
+            VOYAGE_LOG_HEADER,
+            check_output_file,
+            first_line,
+        )
+
         if not isinstance(path, str) or not path.strip():
             raise UsageError(f"--log must name a file, got {path!r}")
         if os.path.lexists(path) and not overwrite:
             raise UsageError(f"--log {path!r} exists: add --overwrite to replace it")
-        if os.path.isdir(path) or os.path.islink(path):
-            raise UsageError(f"--log {path!r} is a folder or a link, not a file")
+        check_output_file(path, "--log", overwrite=overwrite,
+                          written_by=lambda f: first_line(f) == VOYAGE_LOG_HEADER,
+                          what="a voyage log written by coursekeeper autopilot")
         try:
             self._fh = open(path, "w", newline="", encoding="utf-8")  # noqa: SIM115
         except OSError as exc:
             raise UsageError(f"--log {path!r} cannot be written ({exc.strerror})") from None
-        self._fh.write("t_s,psi_deg,r_deg_s,delta_deg,order_deg\n")
+        self._fh.write(VOYAGE_LOG_HEADER + "\n")
         self._psi = None  # last logged heading, rad, unwrapped
 
     def record(self, t, pilot):

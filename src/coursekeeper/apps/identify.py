@@ -176,13 +176,15 @@ def write_new_file(path, text: str, *, overwrite: bool = False) -> Path:
     text : str
         Its content.
     overwrite : bool, optional
-        Replace an existing regular file.
+        Replace an existing file that ``identify`` wrote (its first line
+        :data:`~coursekeeper.apps.output_folder.IDENTIFY_HEADER`); any other file is
+        refused, kept as it is.
     """
-    p = Path(path)
-    if p.is_dir() or p.is_symlink():
-        raise InputError(f"--out {os.fspath(p)!r} is a folder or a link, not a file")
-    if p.exists() and not overwrite:
-        raise InputError(f"--out {os.fspath(p)!r} exists; pass --overwrite to replace it")
+    from coursekeeper.apps.output_folder import IDENTIFY_HEADER, check_output_file, first_line
+
+    p = check_output_file(path, "--out", overwrite=overwrite,
+                          written_by=lambda f: first_line(f).startswith(IDENTIFY_HEADER),
+                          what="a configuration written by coursekeeper identify")
     if not p.parent.is_dir():
         raise InputError(f"--out {os.fspath(p)!r}: no folder {os.fspath(p.parent)!r}")
     tmp = p.with_name(f".{p.name}.tmp{os.getpid()}")

@@ -426,6 +426,74 @@ class OutputFolder:
             self.abort()
 
 
-__all__ = ["owned_entries", "MANIFEST_NAME", "OutputFolder", "foreign_entries", "ordinary_mode",
-           "read_manifest",
-           "write_manifest"]
+def first_line(path) -> str:
+    """The first line of a file (at most 4 kB of it), decoded leniently; '' if unreadable."""
+    try:
+        with open(path, "rb") as fh:
+            return fh.readline(4096).decode("utf-8", "replace").rstrip("\r\n")
+    except OSError:
+        return ""
+
+
+IDENTIFY_HEADER = "# eq 9 identified by coursekeeper identify"
+"""How the configuration ``identify --out`` writes begins."""
+
+VOYAGE_LOG_HEADER = "t_s,psi_deg,r_deg_s,delta_deg,order_deg"
+"""The header line of ``autopilot --log``."""
+
+
+def is_bem_table(path) -> bool:
+    """True if ``path`` is an excitation table ``coursekeeper hydro`` wrote (a JSON object
+    with its keys and capytaine's version in its ``meta``)."""
+    try:
+        if Path(path).stat().st_size > 1 << 30:
+            return False
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return (isinstance(doc, dict) and {"amp", "phase", "axes", "dof_order"} <= set(doc)
+            and isinstance(doc.get("meta"), dict) and "capytaine" in doc["meta"])
+
+
+def check_output_file(path, option: str, *, overwrite: bool, written_by, what: str) -> Path:
+    """Check a single-file output before any work: refused if it exists, unless
+    ``overwrite`` and the file is one this program wrote (``written_by(path)``).
+
+    A user's file of the same name (a script, a CSV of their own) is never replaced: it
+    is refused with one line, as a folder holding foreign files is.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    option : str
+        The option naming it, for the message (``"--out"``, ``"--log"``).
+    overwrite : bool
+        Replace a previous output.
+    written_by : callable
+        ``path -> bool``: whether an existing file is a previous output.
+    what : str
+        What a previous output is, for the message (``"an identify configuration"``).
+
+    Returns
+    -------
+    Path
+    """
+    p = Path(path)
+    name = os.fspath(path)
+    if not name.strip():
+        raise InputError(f"{option} must name a file, got {name!r}")
+    if p.is_dir() or p.is_symlink():
+        raise InputError(f"{option} {name!r} is a folder or a link, not a file")
+    if p.exists():
+        if not overwrite:
+            raise InputError(f"{option} {name!r} exists; pass --overwrite to replace it")
+        if not written_by(p):
+            raise InputError(f"{option} {name!r} is not {what} (coursekeeper did not write "
+                             f"it): --overwrite replaces only its own output; the file is kept")
+    return p
+
+
+__all__ = ["IDENTIFY_HEADER", "MANIFEST_NAME", "VOYAGE_LOG_HEADER", "OutputFolder",
+           "check_output_file", "first_line", "foreign_entries", "is_bem_table",
+           "ordinary_mode", "owned_entries", "read_manifest", "write_manifest"]

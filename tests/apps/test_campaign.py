@@ -247,3 +247,12 @@ def test_campaign_curves_join_grid_values_only_and_legends_sit_outside(tmp_path,
     lines, legend_x = saved["yaw_rms_vs_hs.png"]
     assert all(set(x) <= {2.0, 4.0} for x in lines) and len(lines) == 2
     assert all(x0 >= 1.0 for _, x0 in saved.values())  # right of every axes
+
+
+def test_no_empty_polar_figure_when_the_encounter_angle_is_not_varied(tmp_path):
+    """yaw_rms_polar.png was an empty grid when heading_deg was not varied (issue 23)."""
+    camp = validate_campaign({"campaign": {"duration_s": 5.0, "dt_s": 0.05},
+                              "grid": {"controller": ["smc"], "hs_m": [2.0, 4.0]}})
+    run_campaign(camp, tmp_path / "c", progress=False)
+    assert {p.name for p in (tmp_path / "c").glob("*.png")} == {
+        "yaw_rms_vs_hs.png", "rudder_vs_yaw_cost.png"}

@@ -61,3 +61,18 @@ def test_quiet_commands_are_silent(monkeypatch, tmp_path):
     assert main(["simulate", "--out", str(tmp_path / "o"), "--controllers", "pid",
                  "--duration", "1", "--dt", "0.05", "--quiet"]) == 0
     assert jit._NOTICE["callback"] is None
+
+
+def other_tiny(x):
+    return 3.0 * x - 1.0
+
+
+def test_a_later_entry_point_is_announced_with_the_shorter_expected_time(notices):
+    """The first-run notice said "about 10 s" for every law; the laws after the first take
+    about 4 s (the kernels they share are compiled once): issue 23."""
+    jit.njit(tiny)(1.0)
+    notices.clear()
+    jit.njit(other_tiny)(1.0)  # never compiled in this cache folder: no measured time
+    assert notices[0] == (f"compiling test_first_run.other_tiny (about "
+                          f"{jit.DEFAULT_LATER_COMPILE_SECONDS:.0f} s)")
+    assert jit.DEFAULT_LATER_COMPILE_SECONDS < jit.DEFAULT_COMPILE_SECONDS

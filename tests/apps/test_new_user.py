@@ -245,3 +245,15 @@ def test_hydro_overwrite_keeps_a_users_file_and_replaces_a_table(tmp_path, capsy
     assert is_bem_table(bem.__file__.replace("waves/bem.py",
                                              "data/naval_vessel_bem_excitation.json"))
     assert not is_bem_table(mine)
+
+
+def test_simulate_does_not_claim_the_papers_table_and_report_names_its_interval(tmp_path):
+    out = tmp_path / "s"
+    assert main(["simulate", "--controllers", "smc", "--duration", "5", "--dt", "0.05",
+                 "--out", str(out), "--quiet"]) == 0
+    assert not (out / "table1.md").read_text().startswith("# Table 1")
+    from coursekeeper.apps.report import _sweep_note
+
+    rows = [{"seed": s} for s in (1, 2, 3)]
+    assert "3-seed 95 % interval" in _sweep_note(rows)
+    assert "no interval" in _sweep_note([{"seed": 1}])

@@ -163,3 +163,32 @@ def test_gains_on_the_same_bound_stay_distinguishable(tmp_path):
     assert widths == sorted(widths, reverse=True)  # the narrower above the wider
     labels = [t.get_text() for t in b.get_legend().get_texts()]
     assert sum("at η_max from 0 s" in x for x in labels) == 2
+
+
+def test_numbered_titles_only_for_the_papers_run(tmp_path):
+    """simulate named its figures "Fig. 3" for any run (issue 23)."""
+    res = fake_results()
+    for draw, args in ((plots.figure_yaw, ()), (plots.figure_rudder, (LIMIT,)),
+                       (plots.figure_sliding, ()), (plots.figure_ndo, ())):
+        first = res["asmc_ndo"] if draw is plots.figure_ndo else res
+        own = draw(first, tmp_path / "own.png", *args, numbered=False)
+        paper = draw(first, tmp_path / "paper.png", *args)
+        assert not any("Fig." in ax.get_title() for ax in own.axes), draw.__name__
+        assert any(ax.get_title().startswith("Fig. ") for ax in paper.axes), draw.__name__
+
+
+def test_zigzag_legends_sit_outside_the_peaks(tmp_path, monkeypatch):
+    """The zig-zag legend covered the last peaks (upper right, inside the data)."""
+    import matplotlib.pyplot as plt
+
+    from coursekeeper.apps.manoeuvres import manoeuvre_report
+
+    figures = []
+    close = plt.close
+    monkeypatch.setattr(plt, "close", lambda fig=None: figures.append(fig) or close(fig))
+    manoeuvre_report(tmp_path / "m")
+    zig = [f for f in figures if f is not None and any(
+        "zig-zag" in ax.get_title() for ax in f.axes)]
+    assert len(zig) == 1
+    for ax in zig[0].axes:
+        assert legend_outside(zig[0], ax)

@@ -712,8 +712,31 @@ def summarise(rows: list[dict]) -> list[dict]:
     return out
 
 
+def _polar_figure(plt, grouped, outside, out):
+    """``yaw_rms_polar.png``: heading error RMS against the encounter angle, per law."""
+    from coursekeeper.apps.plots import COLOURS, LABELS
+
+    fig = plt.figure(figsize=(7.5, 6))
+    ax = fig.add_subplot(projection="polar")
+    for c, xs, ys, xr, yr in grouped("heading_deg"):
+        colour = COLOURS.get(c)
+        ax.plot(np.deg2rad(xs), ys, marker="o", label=LABELS.get(c, c), color=colour)
+        if xr.size:
+            ax.scatter(np.deg2rad(xr), yr, s=10, alpha=0.4, color=colour)
+    ax.set_theta_zero_location("N")
+    ax.set_theta_direction(-1)
+    ax.set_title("heading error RMS [deg] against encounter angle\n(0 = following, "
+                 "180 = head seas)", pad=18)
+    outside(ax, fig, left=0.06, bottom=0.06, top=0.84)
+    fig.savefig(out / "yaw_rms_polar.png", dpi=110)
+    plt.close(fig)
+
+
 def campaign_figures(rows: list[dict], out: Path, grid: dict | None = None) -> None:
     """Yaw RMS against encounter angle (polar) and wave height; rudder vs yaw cost.
+
+    The polar figure is drawn only when the runs hold two encounter angles or more (one
+    angle would be an empty grid).
 
     The curves join the means over the other conditions at the grid's values; runs of the
     random sample (values off the grid) are drawn as single faint points, so that a line
@@ -758,20 +781,9 @@ def campaign_figures(rows: list[dict], out: Path, grid: dict | None = None) -> N
         ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
         fig.subplots_adjust(left=left, right=0.74, bottom=bottom, top=top)
 
-    fig = plt.figure(figsize=(7.5, 6))
-    ax = fig.add_subplot(projection="polar")
-    for c, xs, ys, xr, yr in grouped("heading_deg"):
-        colour = COLOURS.get(c)
-        ax.plot(np.deg2rad(xs), ys, marker="o", label=LABELS.get(c, c), color=colour)
-        if xr.size:
-            ax.scatter(np.deg2rad(xr), yr, s=10, alpha=0.4, color=colour)
-    ax.set_theta_zero_location("N")
-    ax.set_theta_direction(-1)
-    ax.set_title("heading error RMS [deg] against encounter angle\n(0 = following, "
-                 "180 = head seas)", pad=18)
-    outside(ax, fig, left=0.06, bottom=0.06, top=0.84)
-    fig.savefig(out / "yaw_rms_polar.png", dpi=110)
-    plt.close(fig)
+    headings = {r.get("heading_deg") for r in rows} - {None}
+    if len(headings) >= 2:  # an encounter angle that is not varied: no polar curve to draw
+        _polar_figure(plt, grouped, outside, out)
 
     fig, ax = plt.subplots(figsize=(8, 4))
     random_runs = False

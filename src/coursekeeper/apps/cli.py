@@ -476,7 +476,7 @@ def _cmd_simulate(args, say):
         lines = ["# Simulation", "", f"Configuration: see config.toml. Controllers: "
                  f"{', '.join(results)}.", "", *[f"* {line}" for line in summary], "",
                  "See table1.md for the metrics.", ""]
-        write_paper_files(staging, scenario, results, document, "\n".join(lines))
+        write_paper_files(staging, scenario, results, document, "\n".join(lines), paper=False)
     for line in summary:
         say(line)
     say(f"wrote {args.out}")

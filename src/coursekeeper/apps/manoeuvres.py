@@ -370,11 +370,13 @@ def _manoeuvre_files(out, dt: float, say) -> dict:
     fig_c.savefig(out / "turning_circle.png", dpi=110)
     ax_z[0].set(ylabel="[deg]", title="20/20 zig-zag (solid: heading, dotted: rudder)")
     ax_z[1].set(xlabel="time [s]", ylabel="[deg]", title="10/10 zig-zag")
+    from coursekeeper.apps.plots import LEGEND_OUTSIDE
+
     for ax in ax_z:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="upper right")
+        ax.legend(**LEGEND_OUTSIDE)  # right of the axes: inside, it covered the last peaks
     fig_z.tight_layout()
-    fig_z.savefig(out / "zigzag.png", dpi=110)
+    fig_z.savefig(out / "zigzag.png", dpi=110, bbox_inches="tight")
     plt.close(fig_c)
     plt.close(fig_z)
     import json

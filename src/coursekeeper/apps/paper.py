@@ -886,7 +886,8 @@ SEED_COST_COLUMNS = ("yaw_cost", "rudder_cost")
 """Costs Table 1 also gives as means over the seeds, with their intervals."""
 
 
-def write_table1(path_md, path_csv, rows: list) -> None:
+def write_table1(path_md, path_csv, rows: list, *,
+                 title: str = "Table 1: cost values of the simulation") -> None:
     """Write Table 1 (``table1.md``, ``table1.csv``) from labelled rows.
 
     Parameters
@@ -896,6 +897,8 @@ def write_table1(path_md, path_csv, rows: list) -> None:
     rows : list of dict
         Rows of :func:`table1_rows` (``label``, ``controller``, ``metrics``; optional
         ``reading``, ``rudder_arm_m``, ``over_seeds``).
+    title : str, optional
+        Heading of ``table1.md`` (the paper's "Table 1" by default).
     """
     metrics = [r["metrics"] for r in rows]
     cols = [c for c in METRIC_COLUMNS if any(c in m for m in metrics)]
@@ -919,7 +922,7 @@ def write_table1(path_md, path_csv, rows: list) -> None:
                         r["label"], *cells, *extra])
     seed_cols = [f"{c} over {n_seeds} seeds" for c in SEED_COST_COLUMNS] if seeded else []
     head = "| controller | " + " | ".join(cols + seed_cols) + " |"
-    lines = ["# Table 1: cost values of the simulation", "",
+    lines = [f"# {title}", "",
              "Costs are integrals over the run in rad^2 s: yaw cost = int e^2 dt, "
              "rudder cost = int delta^2 dt (applied rudder)."]
     if seeded:
@@ -959,7 +962,7 @@ def _write_timeseries(path, results):
 
 
 def write_paper_files(folder, scenario: Scenario, results: dict, document: dict,
-                      report_text: str, extra_figures=None) -> None:
+                      report_text: str, extra_figures=None, *, paper: bool = True) -> None:
     """Write every output file into the existing folder ``folder``.
 
     Parameters
@@ -976,18 +979,25 @@ def write_paper_files(folder, scenario: Scenario, results: dict, document: dict,
         The ``report.md`` content (Markdown).
     extra_figures : iterable of callable, optional
         Each called with the folder, to draw further figures into it.
+    paper : bool, optional
+        The paper's run (default): the figures and the table are titled with the paper's
+        numbers (Fig. 3, Table 1); False for any other run (``simulate``), whose files
+        keep their names but not the paper's numbers.
     """
     tmp = Path(folder)
-    plots.figure_yaw(results, tmp / "fig3_yaw.png")
-    plots.figure_rudder(results, tmp / "fig4_rudder.png", scenario.actuator.max_angle)
+    plots.figure_yaw(results, tmp / "fig3_yaw.png", numbered=paper)
+    plots.figure_rudder(results, tmp / "fig4_rudder.png", scenario.actuator.max_angle,
+                        numbered=paper)
     bounds = {name: (ap.bounds.low, ap.bounds.high) for name, ap in scenario.autopilots.items()
               if getattr(ap, "bounds", None) is not None}
-    plots.figure_sliding(results, tmp / "fig5_sliding.png", bounds=bounds)
+    plots.figure_sliding(results, tmp / "fig5_sliding.png", bounds=bounds, numbered=paper)
     if "asmc_ndo" in results:
-        plots.figure_ndo(results["asmc_ndo"], tmp / "fig6_ndo.png")
+        plots.figure_ndo(results["asmc_ndo"], tmp / "fig6_ndo.png", numbered=paper)
     for draw in extra_figures or ():
         draw(tmp)
-    write_table1(tmp / "table1.md", tmp / "table1.csv", table1_rows(document))
+    write_table1(tmp / "table1.md", tmp / "table1.csv", table1_rows(document),
+                 title=("Table 1: cost values of the simulation" if paper
+                        else "Cost values of this run"))
     (tmp / "metrics.json").write_text(json.dumps(document, indent=2) + "\n")
     _write_timeseries(tmp / "timeseries.csv", results)
     (tmp / "config.toml").write_text(dumps_config(scenario.config))

@@ -47,7 +47,12 @@ def _rms(x):
     return float(np.sqrt(np.mean(x * x))) if x.size else float("nan")
 
 
-def figure_yaw(results, path):
+def _fig(number: str, numbered: bool) -> str:
+    """A title's figure number of the paper (``"Fig. 3: "``), or nothing for another run."""
+    return f"Fig. {number}: " if numbered else ""
+
+
+def figure_yaw(results, path, *, numbered=True):
     """Figure 3: heading error ψ − ψd of each autopilot, deg, one panel per autopilot.
 
     The panels share their axes, so the sizes compare at a glance, and no trace lies
@@ -60,6 +65,8 @@ def figure_yaw(results, path):
         The runs, by controller name.
     path : str or Path
         PNG file to write.
+    numbered : bool, optional
+        Title it with the paper's figure number (default; False for a run of one's own).
 
     Returns
     -------
@@ -75,13 +82,13 @@ def figure_yaw(results, path):
         ax.set_ylabel("ψ − ψd [deg]")
         ax.grid(alpha=0.3)
         ax.legend(**LEGEND_OUTSIDE)
-    axes[0].set_title("Fig. 3: heading error ψ − ψd under each autopilot (the paper's "
-                      "\"yaw angle\")")
+    axes[0].set_title(_fig("3", numbered) + "heading error ψ − ψd under each autopilot "
+                      "(the paper's \"yaw angle\")")
     axes[-1].set_xlabel("time [s]")
     return _finish(fig, path)
 
 
-def figure_rudder(results, path, max_angle):
+def figure_rudder(results, path, max_angle, *, numbered=True):
     """Figure 4: applied rudder angle, deg, one panel per autopilot, with the limit.
 
     Parameters
@@ -92,6 +99,8 @@ def figure_rudder(results, path, max_angle):
         PNG file to write.
     max_angle : float
         Rudder limit, rad (drawn in degrees, dashed, in every panel).
+    numbered : bool, optional
+        Title it with the paper's figure number (default; False for a run of one's own).
 
     Returns
     -------
@@ -111,12 +120,13 @@ def figure_rudder(results, path, max_angle):
         ax.set_ylabel("δ [deg]")
         ax.grid(alpha=0.3)
         ax.legend(**LEGEND_OUTSIDE)
-    axes[0].set_title("Fig. 4: applied rudder angle δ under each autopilot (dashed: limit)")
+    axes[0].set_title(_fig("4", numbered)
+                      + "applied rudder angle δ under each autopilot (dashed: limit)")
     axes[-1].set_xlabel("time [s]")
     return _finish(fig, path)
 
 
-def figure_sliding(results, path, bounds=None):
+def figure_sliding(results, path, bounds=None, *, numbered=True):
     """Figure 5: (a) sliding variable, deg/s; (b) switching gain estimate, deg/s^2.
 
     Parameters
@@ -129,6 +139,8 @@ def figure_sliding(results, path, bounds=None):
         Projection bounds ``(eta_min, eta_max)`` of the adaptive autopilots, rad/s^2, by
         controller name: drawn dotted in panel (b); the legend says when a gain reaches
         ``eta_max``.
+    numbered : bool, optional
+        Title it with the paper's figure number (default; False for a run of one's own).
 
     Returns
     -------
@@ -167,9 +179,10 @@ def figure_sliding(results, path, bounds=None):
             b.plot(res.t, eta, color=style["color"], lw=widths[min(k, 2)],
                    ls=styles[min(k, 2)], alpha=0.85, zorder=3 + k, label=label)
             k += 1
-    a.set(ylabel="s [deg/s]", title="Fig. 5(a): sliding variable s")
+    a.set(ylabel="s [deg/s]", title=_fig("5(a)", numbered) + "sliding variable s")
     b.set(xlabel="time [s]", ylabel="η̂ [deg/s²]",
-          title="Fig. 5(b): switching gain (SMC η, ASMC η̂, ASMC+NDO η̂0; dotted: bounds)")
+          title=_fig("5(b)", numbered)
+          + "switching gain (SMC η, ASMC η̂, ASMC+NDO η̂0; dotted: bounds)")
     for ax in (a, b):
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
@@ -187,7 +200,7 @@ TRANSIENT_S = 5.0
 """Start-up time of the NDO left off the scale of Figure 6(c) when it dwarfs the rest, s."""
 
 
-def figure_ndo(result, path):
+def figure_ndo(result, path, *, numbered=True):
     """Figure 6: (a) wave yaw moment and NDO estimate, N m; (b) the same in a 40 s window
     around the largest moment, where the two traces part; (c) estimation error, N m.
 
@@ -201,6 +214,8 @@ def figure_ndo(result, path):
         The ASMC+NDO run (with ``d`` and ``d_hat``).
     path : str or Path
         PNG file to write.
+    numbered : bool, optional
+        Title it with the paper's figure number (default; False for a run of one's own).
 
     Returns
     -------
@@ -224,15 +239,15 @@ def figure_ndo(result, path):
     err = d - d_hat
     b.plot(t, err, lw=0.9, color="tab:red", label="d − d̂")
     settled = err[t >= (t[0] + TRANSIENT_S)] if t.size else err
-    title = "Fig. 6(c): estimation error"
+    title = _fig("6(c)", numbered) + "estimation error"
     if settled.size and np.max(np.abs(err)) > 2.0 * np.max(np.abs(settled)) > 0:
         # the start-up transient would flatten the rest: keep it off scale, and say so
         span = 1.3 * float(np.max(np.abs(settled)))
         b.set_ylim(-span, span)
         title += (f" (start-up transient off scale: peak {np.max(np.abs(err)):.2g} MN m "
                   f"in the first {TRANSIENT_S:g} s)")
-    a.set(title="Fig. 6(a): disturbance and its estimate")
-    z.set(title=f"Fig. 6(b): the same, {ZOOM_S:g} s around the largest moment")
+    a.set(title=_fig("6(a)", numbered) + "disturbance and its estimate")
+    z.set(title=_fig("6(b)", numbered) + f"the same, {ZOOM_S:g} s around the largest moment")
     b.set(xlabel="time [s]", ylabel="d − d̂ [MN m]", title=title)
     for ax in (a, z, b):
         ax.grid(alpha=0.3)

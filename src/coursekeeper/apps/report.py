@@ -699,6 +699,18 @@ def real_gear_lines(document) -> list:
     return lines
 
 
+def _sweep_note(rows) -> str:
+    """What the brackets of the sweep tables are: the interval over the report's seeds."""
+    seeds = sorted({r["seed"] for r in rows})
+    if len(seeds) < 2:
+        return (f"Each row is one sea realisation (seed {seeds[0]}): the brackets repeat the "
+                f"value, no interval (run with --report-seeds 2 or more for one).")
+    return (f"Each cell of the sweep tables below is the mean over {len(seeds)} sea "
+            f"realisations (seeds {seeds[0]} to {seeds[-1]}, `--report-seeds`), and the "
+            f"brackets its {len(seeds)}-seed 95 % interval (mean +- 1.96 standard errors; "
+            f"with so few seeds a rough one).")
+
+
 def _pct(value) -> str:
     """A relative change, %, or "not defined" (NaN: relative to a zero cost, calm water)."""
     return f"{value:.1f}" if np.isfinite(value) else "not defined"
@@ -737,6 +749,7 @@ def render_report(document, exp, config) -> str:
               "against a band (above). The experiments below, in the main reading of the "
               "rudder arm, show what the size of the NDO's benefit depends on.", "",
               "### Sea state", "",
+              _sweep_note(exp["hs"]), "",
               "![NDO benefit against Hs](ndo_vs_hs.png)", "",
               "| Hs [m] | yaw-cost reduction [%] | rudder-cost change [%] | ASMC on stops | "
               "NDO error |", "|---|---|---|---|---|"]

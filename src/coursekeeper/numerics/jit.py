@@ -257,8 +257,14 @@ COMPILE_TIMES_FILE = "compile_times.json"
 """File, in the cache folder, of the last measured compile time of each entry point, s."""
 
 DEFAULT_COMPILE_SECONDS = 10.0
-"""Compile time expected of an entry point never compiled here before, s (measured on the
-project's shared 2-core machine: 6 to 15 s per batch-loop controller kind)."""
+"""Compile time expected of the first entry point a process compiles that was never
+compiled here before, s (measured on the project's shared 2-core machine: 6 to 15 s for
+the first batch-loop controller kind, which compiles the kernels they share)."""
+
+DEFAULT_LATER_COMPILE_SECONDS = 4.0
+"""Compile time expected of a later entry point in the same process, never compiled here
+before, s (the second to fourth laws of a first ``paper`` run took about 4 s each: the
+shared kernels are compiled once)."""
 
 _NOTICE = {"callback": None, "told": False, "depth": 0, "start": 0.0, "label": "",
            "times": {}, "installed": False}
@@ -341,7 +347,8 @@ def _on_compile_start(data) -> None:
     if say is None:
         return
     path = _times_file(data)
-    est = _read_times(path).get(label, DEFAULT_COMPILE_SECONDS)
+    est = _read_times(path).get(
+        label, DEFAULT_LATER_COMPILE_SECONDS if _NOTICE["told"] else DEFAULT_COMPILE_SECONDS)
     if not _NOTICE["told"]:
         _NOTICE["told"] = True
         say(f"compiling the simulation engine (once, about {est:.0f} s for {label}; "
@@ -614,7 +621,8 @@ def _compile_once_across_processes(dispatcher, folder: Path, name: str) -> None:
     dispatcher.compile = compile
 
 
-__all__ = ["CACHE_ENV", "COMPILE_TIMES_FILE", "DEFAULT_COMPILE_SECONDS", "DEFAULT_INLINE_THRESHOLD",
+__all__ = ["CACHE_ENV", "COMPILE_TIMES_FILE", "DEFAULT_COMPILE_SECONDS",
+           "DEFAULT_INLINE_THRESHOLD", "DEFAULT_LATER_COMPILE_SECONDS",
            "INLINE", "INLINE_THRESHOLD", "KEEP_CACHES",
            "KERNEL_OPTIONS", "NO_NUMBA_ENV", "VECTOR_WIDTH_ENV", "cache_dir", "compiled_form",
            "compile_times", "import_numba", "inline_threshold", "kernel", "label_kinds", "maximum",

@@ -257,3 +257,50 @@ def test_simulate_does_not_claim_the_papers_table_and_report_names_its_interval(
     rows = [{"seed": s} for s in (1, 2, 3)]
     assert "3-seed 95 % interval" in _sweep_note(rows)
     assert "no interval" in _sweep_note([{"seed": 1}])
+
+
+def test_bench_campaign_runs_bound_its_four_dof_part(monkeypatch, capsys):
+    """--runs was ignored by the 4-DOF part of bench --campaign (500 runs whatever)."""
+    from coursekeeper.apps import bench
+
+    seen = {}
+    monkeypatch.setattr(bench, "run_campaign_benchmark",
+                        lambda **kw: seen.update(kw) or {"ok": True})
+    assert main(["bench", "--campaign", "--runs", "7", "--duration", "2"]) == 0
+    assert seen == {"runs": 7, "duration": 2.0, "four_dof_runs": 7}
+    assert main(["bench", "--campaign", "--runs", "9000"]) == 0
+    assert seen["four_dof_runs"] == 500
+
+
+@pytest.mark.slow
+def test_ctrl_c_while_a_local_cluster_starts_exits_130_in_two_lines(tmp_path):
+    """SIGINT during campaign --workers gave distributed's tracebacks ('dictionary changed
+    size during iteration', 'AssertionError: Status.init' from its exit hook) on main."""
+    pytest.importorskip("distributed")
+    import os
+    import signal
+    import subprocess
+    import time
+
+    path = tmp_path / "c.toml"
+    path.write_text("[campaign]\nduration_s = 300.0\n[grid]\nhs_m = [2.0, 3.0, 4.0]\n"
+                    "controller = [\"smc\"]\nseed = [1, 2, 3, 4]\n")
+    code = "import sys; from coursekeeper.apps.cli import main; sys.exit(main(sys.argv[1:]))"
+    proc = subprocess.Popen([sys.executable, "-c", code, "campaign", str(path), "--out",
+                             str(tmp_path / "o"), "--workers", "2"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+    seen, t0 = [], time.monotonic()
+    while time.monotonic() - t0 < 120:  # the cluster is up: its first line
+        seen.append(proc.stderr.readline())
+        if "dask:" in seen[-1] or not seen[-1]:
+            break
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    err = "".join(seen) + err
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "exception" not in err, err
+    after = err.split("dask:", 1)[-1].strip().splitlines()[1:]  # below the client's line
+    assert [x for x in after if "campaign:" not in x] == [
+        "interrupted: finished chunks are kept; run the same command to resume",
+        "interrupted"], err

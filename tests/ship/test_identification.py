@@ -168,3 +168,20 @@ def test_compiled_response_equals_the_python_kernel():
                                              0.01, 0.2, sensitivities=True)
     for a, b in zip((ps, rs, sp.ravel(), sr.ravel()), want, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def test_identify_refuses_a_record_the_rudder_does_not_explain():
+    """The library's identify() applies the same verdict as the command (issue 23): a rate
+    driven by an unmeasured disturbance, with a rudder that moves but does not act."""
+    from coursekeeper.ship.identification import identify
+    from coursekeeper.validation import InputError
+
+    rng = np.random.default_rng(7)
+    n, dt = 3000, 0.1
+    t = dt * np.arange(n)
+    r = np.convolve(rng.normal(0.0, 1e-3, n), np.ones(50) / 50, mode="same")
+    psi = np.cumsum(r) * dt
+    delta = np.deg2rad(5.0) * np.sin(0.05 * t)
+    with pytest.raises(InputError, match="does not determine eq 9"):
+        identify(t, psi, r, delta)
+    assert identify(t, psi, r, delta, check=False).samples == n  # asked for: returned

@@ -513,7 +513,9 @@ def _cmd_campaign(args, say):
     campaign = load_campaign(args.config)
     folder = campaign_folder(args.out, overwrite=args.overwrite)  # before any cluster starts
     client = cluster = None
+    interrupt = _PersistentInterrupt()
     try:
+        interrupt.install()
         if args.scheduler or args.workers:
             try:
                 from distributed import Client, LocalCluster
@@ -534,12 +536,56 @@ def _cmd_campaign(args, say):
             say(f"dask: {client}")
         out = run_campaign(campaign, folder, client=client, progress=not args.quiet)
     except KeyboardInterrupt:
+        interrupt.handled = True
         print("interrupted: finished chunks are kept; run the same command to resume",
               file=sys.stderr)
+        _silence_cluster_logs()
+        _close_quietly(client, cluster)
+        client = cluster = None
+        _close_half_started_clusters()
         raise
     finally:
+        interrupt.handled = True
         _close_quietly(client, cluster)
+        interrupt.restore()
     say(f"wrote {out}/runs.csv, summary.csv and figures")
+
+
+class _PersistentInterrupt:
+    """A Ctrl-C that is not lost: distributed runs code (a garbage-collection callback) in
+    which a KeyboardInterrupt is swallowed ("Exception ignored in ..."), and the campaign
+    then ran on to its end. The handler raises KeyboardInterrupt and, until the command
+    has handled it, raises it again every second (``_thread.interrupt_main``)."""
+
+    def __init__(self):
+        self.handled = False
+        self._old = None
+
+    def install(self):
+        import signal
+
+        try:
+            self._old = signal.signal(signal.SIGINT, self._on_sigint)
+        except ValueError:  # not the main thread: Python's own handling
+            self._old = None
+
+    def restore(self):
+        import signal
+
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old)
+            self._old = None
+
+    def _on_sigint(self, signum, frame):
+        import _thread
+        import threading
+
+        if not self.handled:
+            timer = threading.Timer(1.0, lambda: None if self.handled
+                                    else _thread.interrupt_main())
+            timer.daemon = True
+            timer.start()
+        raise KeyboardInterrupt
 
 
 SCHEDULER_TIMEOUT_S = 10.0
@@ -563,6 +609,31 @@ def _scheduler_address(text):
     if m is None or not 0 < int(m.group(3)) < 65536:
         raise UsageError(f"--scheduler must be an address such as tcp://10.0.0.5:8786, got "
                          f"{text!r}")
+
+
+def _silence_cluster_logs():
+    """Mute the cluster's own shutdown noise once the user stopped it (workers cancelled
+    mid-start: "Task exception was never retrieved", nanny warnings)."""
+    import logging
+
+    for name in ("asyncio", "distributed", "tornado"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+
+
+def _close_half_started_clusters():
+    """Close, quietly, a local cluster a Ctrl-C caught while it was starting (not yet
+    returned to us), and take back distributed's exit hook, which would otherwise close it
+    again at exit and print its traceback (``AssertionError: Status.init``)."""
+    import atexit
+
+    _silence_cluster_logs()
+    try:
+        from distributed.deploy import spec
+    except ImportError:  # pragma: no cover - no cluster was started without dask
+        return
+    for cluster in list(spec.SpecCluster._instances):
+        _close_quietly(None, cluster)
+    atexit.unregister(spec.close_clusters)
 
 
 def _close_quietly(client, cluster):

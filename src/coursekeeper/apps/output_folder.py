@@ -427,7 +427,13 @@ class OutputFolder:
 
 
 def first_line(path) -> str:
-    """The first line of a file (at most 4 kB of it), decoded leniently; '' if unreadable."""
+    """The first line of a file (at most 4 kB of it), decoded leniently; '' if unreadable.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    """
     try:
         with open(path, "rb") as fh:
             return fh.readline(4096).decode("utf-8", "replace").rstrip("\r\n")
@@ -444,7 +450,13 @@ VOYAGE_LOG_HEADER = "t_s,psi_deg,r_deg_s,delta_deg,order_deg"
 
 def is_bem_table(path) -> bool:
     """True if ``path`` is an excitation table ``coursekeeper hydro`` wrote (a JSON object
-    with its keys and capytaine's version in its ``meta``)."""
+    with its keys and capytaine's version in its ``meta``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    """
     try:
         if Path(path).stat().st_size > 1 << 30:
             return False

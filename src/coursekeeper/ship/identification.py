@@ -794,7 +794,8 @@ def identifiability(t, psi, r, delta, ee: IdentifiedModel, oe: IdentifiedModel,
 
 
 def identify(t, psi, r, delta, *, method: str = "output_error", smoothing: float = 1.0,
-             quadratic: bool = True, level: float = 0.95) -> IdentifiedModel:
+             quadratic: bool = True, level: float = 0.95,
+             check: bool = True) -> IdentifiedModel:
     """Identify eq 9 from a record: checked, put on a uniform grid, fitted.
 
     Parameters
@@ -816,18 +817,33 @@ def identify(t, psi, r, delta, *, method: str = "output_error", smoothing: float
         Fit ``a2`` (default); False holds it at 0.
     level : float, optional
         Confidence level, dimensionless.
+    check : bool, optional
+        Refuse a record that does not determine eq 9 (:func:`identifiability`; default);
+        False returns the fit whatever it is worth.
 
     Returns
     -------
     IdentifiedModel
+
+    Raises
+    ------
+    InputError
+        A bad record or, with ``check``, one :func:`identifiability` refuses (the reasons
+        on one line).
     """
     if method not in ("output_error", "equation_error"):
         raise InputError(f"method must be 'output_error' or 'equation_error', got {method!r}")
     t, psi, r, delta = uniform_record(t, psi, r, delta)
     ee = equation_error_fit(t, r, delta, smoothing=smoothing, quadratic=quadratic, level=level)
-    if method == "equation_error":
+    if method == "equation_error" and not check:
         return ee
-    return output_error_fit(t, psi, r, delta, quadratic=quadratic, level=level, initial=ee)
+    oe = output_error_fit(t, psi, r, delta, quadratic=quadratic, level=level, initial=ee)
+    if check:
+        verdict = identifiability(t, psi, r, delta, ee, oe, method)
+        if not verdict.usable:
+            raise InputError(f"the record does not determine eq 9: "
+                             f"{'; '.join(verdict.refusals[:2])}")
+    return oe if method == "output_error" else ee
 
 
 __all__ = ["COEFFICIENTS", "MAX_CONDITION", "MIN_EXPLAINED", "MIN_SAMPLES", "UNITS",

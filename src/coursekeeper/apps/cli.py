@@ -33,6 +33,11 @@ OPTION_KEYS = {
 }
 
 
+PAPER_MIN_DURATION_S = 20.0
+"""Shortest run ``paper`` judges the claims on, s: the convergence claim compares the
+settling times of a 10 deg course change (about 8 s), and the costs need more than two
+wave periods (T1 = 8 s)."""
+
 OPTION_ALIASES = {"--rudder-limit": "--max-angle"}
 """Older option names still accepted: old -> the name of the configuration key's concept."""
 
@@ -47,8 +52,37 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _controllers(text):
-    names = [n.strip() for n in text.split(",") if n.strip()]
+    names = [n.strip() for n in text.split(",")]
+    if not all(names):
+        raise argparse.ArgumentTypeError(f"an empty name in {text!r} (a comma list such as "
+                                         f"smc,asmc_ndo)")
     return names
+
+
+def _strict(kind):
+    """``int`` or ``float`` without Python's digit separators: ``1_0`` is refused (Python
+    reads it as 10)."""
+    def parse(text):
+        if "_" in text:
+            raise argparse.ArgumentTypeError(f"invalid {kind.__name__} value: {text!r}")
+        try:
+            return kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"invalid {kind.__name__} value: "
+                                             f"{text!r}") from None
+    parse.__name__ = kind.__name__
+    return parse
+
+
+def _strict_numbers(parser):
+    """Every ``int`` and ``float`` option of ``parser`` and its subcommands read by
+    :func:`_strict`."""
+    for action in parser._actions:
+        if action.type in (int, float):
+            action.type = _strict(action.type)
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                _strict_numbers(sub)
 
 
 def _add_scenario_options(p):
@@ -288,17 +322,20 @@ def build_parser() -> argparse.ArgumentParser:
     ident.add_argument("--quiet", action="store_true", help="no progress messages")
     bench = sub.add_parser("bench", help="measure simulation speed")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
-    bench.add_argument("--ships", type=int, default=2000,
-                       help="ships simulated side by side in the batch engine (default 2000)")
-    bench.add_argument("--duration", type=float, default=60.0,
-                       help="simulated time per ship, s (default 60)")
+    bench.add_argument("--ships", type=int,
+                       help="ships simulated side by side in the batch engine (default 2000; "
+                       "not with --env or --campaign)")
+    bench.add_argument("--duration", type=float,
+                       help="simulated time per ship, s (default 60; not with --env)")
     bench.add_argument("--env", action="store_true",
                        help="time the Gymnasium environment against Pendulum-v1 instead")
     bench.add_argument("--campaign", action="store_true",
                        help="time a campaign of --runs runs of --duration s end to end "
                        "against the bare batch engine on the same runs instead")
-    bench.add_argument("--runs", type=int, default=5000,
-                       help="runs of the --campaign benchmark (default 5000)")
+    bench.add_argument("--runs", type=int,
+                       help="runs of the --campaign benchmark (default 5000; its 4-DOF part "
+                       "runs at most 500 of them); only with --campaign")
+    _strict_numbers(parser)
     return parser
 
 
@@ -379,6 +416,15 @@ def _cmd_paper(args, say):
     if not 2 <= args.claim_seeds <= 1000:
         raise UsageError(f"--claim-seeds must be in [2, 1000], got {args.claim_seeds}")
     config = _config_from_args(args)
+    duration = config["simulation"]["duration_s"]
+    if duration < PAPER_MIN_DURATION_S:
+        raise UsageError(f"paper judges the claims over each run: simulation.duration_s "
+                         f"(--duration) {duration:g} s is shorter than "
+                         f"{PAPER_MIN_DURATION_S:g} s (a 10 deg course change settles in "
+                         f"about 8 s, a wave period is 8 s); run short cases with simulate")
+    if duration < 300.0:
+        say(f"warning: the claims are judged on {duration:g} s runs (Section IV's are 600 s); "
+            f"their intervals are wide")
     if config["simulation"]["plant"] != "1dof":
         raise UsageError("paper reproduces Section IV on the 1-DOF model (simulation.plant = "
                          "'1dof'); run the truth model with: coursekeeper simulate --plant 4dof")
@@ -400,6 +446,8 @@ def _cmd_paper(args, say):
     for c in document["claims"]:
         say(f"claim: {c['claim']}: paper {c['paper']}, ours {format_ours(c)} "
             f"-> {'holds' if c['holds'] else 'does not hold'}")
+    for c in document.get("claims_skipped", []):
+        say(f"claim not judged: {c['claim']}: {c['reason']}")
     say(f"wrote {out}")
 
 
@@ -430,7 +478,7 @@ def _cmd_simulate(args, say):
         lines = ["# Simulation", "", f"Configuration: see config.toml. Controllers: "
                  f"{', '.join(results)}.", "", *[f"* {line}" for line in summary], "",
                  "See table1.md for the metrics.", ""]
-        write_paper_files(staging, scenario, results, document, "\n".join(lines))
+        write_paper_files(staging, scenario, results, document, "\n".join(lines), paper=False)
     for line in summary:
         say(line)
     say(f"wrote {args.out}")
@@ -459,12 +507,17 @@ def _cmd_campaign(args, say):
 
     if args.scheduler and args.workers:
         raise UsageError("give --scheduler or --workers, not both")
-    if args.workers is not None and args.workers < 1:
-        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    if args.workers is not None and not 1 <= args.workers <= max_local_workers():
+        raise UsageError(f"--workers must be in [1, {max_local_workers()}] (4 per CPU core "
+                         f"of this machine), got {args.workers}")
+    if args.scheduler is not None:
+        _scheduler_address(args.scheduler)
     campaign = load_campaign(args.config)
     folder = campaign_folder(args.out, overwrite=args.overwrite)  # before any cluster starts
     client = cluster = None
+    interrupt = _PersistentInterrupt()
     try:
+        interrupt.install()
         if args.scheduler or args.workers:
             try:
                 from distributed import Client, LocalCluster
@@ -472,7 +525,11 @@ def _cmd_campaign(args, say):
                 raise UsageError("--scheduler/--workers need dask: pip install "
                                  "'coursekeeper[dask]'") from None
             if args.scheduler:
-                client = Client(args.scheduler)
+                try:
+                    client = Client(args.scheduler, timeout=SCHEDULER_TIMEOUT_S)
+                except (OSError, TimeoutError, ValueError) as exc:
+                    raise UsageError(f"--scheduler {args.scheduler}: cannot connect within "
+                                     f"{SCHEDULER_TIMEOUT_S:g} s ({_one_line(exc)})") from None
             else:
                 cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1,
                                        processes=True, host="127.0.0.1",
@@ -481,15 +538,117 @@ def _cmd_campaign(args, say):
             say(f"dask: {client}")
         out = run_campaign(campaign, folder, client=client, progress=not args.quiet)
     except KeyboardInterrupt:
+        interrupt.handled = True
         print("interrupted: finished chunks are kept; run the same command to resume",
               file=sys.stderr)
+        _silence_cluster_logs()
+        _close_quietly(client, cluster)
+        client = cluster = None
+        _close_half_started_clusters()
         raise
     finally:
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
+        interrupt.handled = True
+        _close_quietly(client, cluster)
+        interrupt.restore()
     say(f"wrote {out}/runs.csv, summary.csv and figures")
+
+
+class _PersistentInterrupt:
+    """A Ctrl-C that is not lost: distributed runs code (a garbage-collection callback) in
+    which a KeyboardInterrupt is swallowed ("Exception ignored in ..."), and the campaign
+    then ran on to its end. The handler raises KeyboardInterrupt and, until the command
+    has handled it, raises it again every second (``_thread.interrupt_main``)."""
+
+    def __init__(self):
+        self.handled = False
+        self._old = None
+
+    def install(self):
+        import signal
+
+        try:
+            self._old = signal.signal(signal.SIGINT, self._on_sigint)
+        except ValueError:  # not the main thread: Python's own handling
+            self._old = None
+
+    def restore(self):
+        import signal
+
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old)
+            self._old = None
+
+    def _on_sigint(self, signum, frame):
+        import _thread
+        import threading
+
+        if not self.handled:
+            timer = threading.Timer(1.0, lambda: None if self.handled
+                                    else _thread.interrupt_main())
+            timer.daemon = True
+            timer.start()
+        raise KeyboardInterrupt
+
+
+SCHEDULER_TIMEOUT_S = 10.0
+"""How long ``campaign --scheduler`` waits for the scheduler, s."""
+
+
+def max_local_workers() -> int:
+    """Most workers ``campaign --workers`` starts: 4 per CPU core (each is a process of
+    about 150 MB; more only queue on the cores)."""
+    import os
+
+    return 4 * (os.cpu_count() or 1)
+
+
+def _scheduler_address(text):
+    """Refuse a ``--scheduler`` that is no ``[tcp://]HOST:PORT`` address, before connecting."""
+    import re
+
+    m = re.fullmatch(r"(?:(tcp|tls|inproc|ucx|ws|wss)://)?(\[[0-9a-fA-F:]+\]|[^:/\s]+):(\d+)",
+                     text.strip())
+    if m is None or not 0 < int(m.group(3)) < 65536:
+        raise UsageError(f"--scheduler must be an address such as tcp://10.0.0.5:8786, got "
+                         f"{text!r}")
+
+
+def _silence_cluster_logs():
+    """Mute the cluster's own shutdown noise once the user stopped it (workers cancelled
+    mid-start: "Task exception was never retrieved", nanny warnings)."""
+    import logging
+
+    for name in ("asyncio", "distributed", "tornado"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+
+
+def _close_half_started_clusters():
+    """Close, quietly, a local cluster a Ctrl-C caught while it was starting (not yet
+    returned to us), and take back distributed's exit hook, which would otherwise close it
+    again at exit and print its traceback (``AssertionError: Status.init``)."""
+    import atexit
+
+    _silence_cluster_logs()
+    try:
+        from distributed.deploy import spec
+    except ImportError:  # pragma: no cover - no cluster was started without dask
+        return
+    for cluster in list(spec.SpecCluster._instances):
+        _close_quietly(None, cluster)
+    atexit.unregister(spec.close_clusters)
+
+
+def _close_quietly(client, cluster):
+    """Close the Dask client and local cluster; an interrupt (a second Ctrl-C) or an error
+    of the shutdown itself (distributed's ``dictionary changed size during iteration``)
+    ends it without a traceback."""
+    for thing in (client, cluster):
+        if thing is None:
+            continue
+        try:
+            thing.close()
+        except (Exception, KeyboardInterrupt):  # noqa: BLE001 - shutting down anyway
+            pass
 
 
 def _cmd_manoeuvres(args, say):
@@ -509,10 +668,15 @@ def _cmd_identify(args, say):
 
     if not 0.01 <= args.smoothing <= 100.0:  # also refuses NaN
         raise UsageError(f"--smoothing must be in [0.01, 100] s, got {args.smoothing}")
+    from coursekeeper.apps.output_folder import IDENTIFY_HEADER, check_output_file, first_line
+
+    check_output_file(args.out, "--out", overwrite=args.overwrite,  # before any work
+                      written_by=lambda f: first_line(f).startswith(IDENTIFY_HEADER),
+                      what="a configuration written by coursekeeper identify")
     doc = run_identify(args.log, controller=args.controller, method=args.method,
-                       smoothing=args.smoothing, quadratic=not args.linear)
+                       smoothing=args.smoothing, quadratic=not args.linear, progress=say)
     fit = doc.pop("_fit")
-    header = (f"# eq 9 identified by coursekeeper identify ({args.method}) from {args.log}\n"
+    header = (f"{IDENTIFY_HEADER} ({args.method}) from {args.log}\n"
               f"# a4 and the speed stay the configured vessel's; use with --config\n")
     write_new_file(args.out, header + dumps_config(doc["config"]), overwrite=args.overwrite)
     ci = fit.intervals()
@@ -539,14 +703,14 @@ def _grid(text, option, low, high):
 
 
 def _cmd_hydro(args, say):
-    from pathlib import Path
 
+    from coursekeeper.apps.output_folder import check_output_file, is_bem_table
     from coursekeeper.ship.hull import NAVAL_VESSEL_X_ORIGIN_FROM_AP, load_sections_csv
     from coursekeeper.waves.bem import compute_table, save_table
 
-    out = Path(args.out)
-    if out.exists() and not args.overwrite:
-        raise UsageError(f"--out {out} exists; pass --overwrite to replace it")
+    out = check_output_file(args.out, "--out", overwrite=args.overwrite,
+                            written_by=is_bem_table,
+                            what="an excitation table written by coursekeeper hydro")
     if out.parent and not out.parent.is_dir():
         raise UsageError(f"--out: no folder {out.parent}")
     omegas = _grid(args.omega, "--omega", 1e-3, 20.0)
@@ -568,6 +732,7 @@ def _cmd_hydro(args, say):
             hull = load_sections_csv(args.hull_csv, x_origin_from_ap=origin)
         except OSError as exc:
             raise UsageError(f"--hull-csv: cannot read {args.hull_csv}: {exc}") from None
+    _needs("capytaine", "hydro", "bem")
     say(f"hydro: {len(omegas)} frequencies x {len(headings)} headings, "
         f"{'mesh ' + args.mesh if args.mesh else (hull.name if hull else 'naval vessel')}")
     doc = compute_table(hull, mesh_file=args.mesh,
@@ -580,7 +745,17 @@ def _cmd_hydro(args, say):
 
 
 def _cmd_bench(args, say):
+    mode = "--env" if args.env else "--campaign" if args.campaign else None
+    unused = {"--env": ("--campaign", "--ships", "--duration", "--runs"),
+              "--campaign": ("--ships",), None: ("--runs",)}[mode]
+    given = [flag for flag in unused if getattr(args, flag[2:]) not in (None, False)]
+    if given:
+        raise UsageError(f"bench {mode or '(batch engine)'} does not use {', '.join(given)}"
+                         + ("" if mode else ": --runs sets the --campaign benchmark"))
+    ships = 2000 if args.ships is None else args.ships
+    duration = 60.0 if args.duration is None else args.duration
     if args.env:
+        _needs("gymnasium", "bench --env", "rl")
         from coursekeeper.apps.bench import run_env_benchmark
 
         print(json.dumps(run_env_benchmark(), indent=None if args.json else 2))
@@ -588,22 +763,24 @@ def _cmd_bench(args, say):
     if args.campaign:
         from coursekeeper.apps.bench import run_campaign_benchmark
 
-        if not 1 <= args.runs <= 1_000_000:
-            raise UsageError(f"--runs must be in [1, 1000000], got {args.runs}")
-        if not 0 < args.duration <= 3600:
-            raise UsageError(f"--duration must be in (0, 3600] s, got {args.duration}")
-        result = run_campaign_benchmark(runs=args.runs, duration=args.duration)
+        runs = 5000 if args.runs is None else args.runs
+        if not 1 <= runs <= 1_000_000:
+            raise UsageError(f"--runs must be in [1, 1000000], got {runs}")
+        if not 0 < duration <= 3600:
+            raise UsageError(f"--duration must be in (0, 3600] s, got {duration}")
+        result = run_campaign_benchmark(runs=runs, duration=duration,
+                                        four_dof_runs=min(500, runs))
         print(json.dumps(result, indent=None if args.json else 2))
         return
     try:
         from coursekeeper.apps.bench import run_benchmark
     except ImportError as exc:
         raise UsageError(f"bench: the benchmark needs the batch engine ({exc})") from None
-    if not 1 <= args.ships <= 1_000_000:
-        raise UsageError(f"--ships must be in [1, 1000000], got {args.ships}")
-    if not 0 < args.duration <= 3600:  # also refuses NaN
-        raise UsageError(f"--duration must be in (0, 3600] s, got {args.duration}")
-    result = run_benchmark(ships=args.ships, duration=args.duration)
+    if not 1 <= ships <= 1_000_000:
+        raise UsageError(f"--ships must be in [1, 1000000], got {ships}")
+    if not 0 < duration <= 3600:  # also refuses NaN
+        raise UsageError(f"--duration must be in (0, 3600] s, got {duration}")
+    result = run_benchmark(ships=ships, duration=duration)
     print(json.dumps(result, indent=None if args.json else 2))
 
 
@@ -648,6 +825,17 @@ def _open_link(realtime, listen, send, allow, args, say):
     return link
 
 
+def _needs(module, what, extra):
+    """Refuse in one line when an optional dependency is not installed."""
+    import importlib
+
+    try:
+        importlib.import_module(module)
+    except ImportError:
+        raise UsageError(f"{what} needs {module}, which is not installed: pip install "
+                         f"'coursekeeper[{extra}]'") from None
+
+
 def _in_range(option, value, low, high, unit, low_open=False):
     """Refuse an option outside ``[low, high]`` (or ``(low, high]``), NaN included."""
     ok = (low < value if low_open else low <= value) and value <= high
@@ -667,9 +855,13 @@ def _address(text, option):
     from coursekeeper.nmea.realtime import parse_address
 
     try:
-        return parse_address(text, option)
+        address = parse_address(text, option)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    if option == "--send" and int(address[1]) == 0:  # port 0 means "any" only to listen
+        raise UsageError(f"--send {text!r}: port 0 is no destination (give the receiver's "
+                         f"port, 1-65535)")
+    return address
 
 
 def _nmea_modules():
@@ -785,23 +977,31 @@ class _VoyageLog:
 
     One row per tick while steering: ``t_s``, ``psi_deg`` (unwrapped, so a turn through
     north stays continuous), ``r_deg_s``, ``delta_deg`` (rudder reached, eq-9 sign) and
-    ``order_deg``. A file that exists is refused unless ``overwrite``.
+    ``order_deg``. A file that exists is refused unless ``overwrite``, and then replaced
+    only if it is a previous voyage log (its header line).
     """
 
     def __init__(self, path, *, overwrite: bool):
         import os
 
+        from coursekeeper.apps.output_folder import (
+            VOYAGE_LOG_HEADER,
+            check_output_file,
+            first_line,
+        )
+
         if not isinstance(path, str) or not path.strip():
             raise UsageError(f"--log must name a file, got {path!r}")
         if os.path.lexists(path) and not overwrite:
             raise UsageError(f"--log {path!r} exists: add --overwrite to replace it")
-        if os.path.isdir(path) or os.path.islink(path):
-            raise UsageError(f"--log {path!r} is a folder or a link, not a file")
+        check_output_file(path, "--log", overwrite=overwrite,
+                          written_by=lambda f: first_line(f) == VOYAGE_LOG_HEADER,
+                          what="a voyage log written by coursekeeper autopilot")
         try:
             self._fh = open(path, "w", newline="", encoding="utf-8")  # noqa: SIM115
         except OSError as exc:
             raise UsageError(f"--log {path!r} cannot be written ({exc.strerror})") from None
-        self._fh.write("t_s,psi_deg,r_deg_s,delta_deg,order_deg\n")
+        self._fh.write(VOYAGE_LOG_HEADER + "\n")
         self._psi = None  # last logged heading, rad, unwrapped
 
     def record(self, t, pilot):
@@ -859,6 +1059,10 @@ def _cmd_shipsim(args, say):
     _in_range("--order-timeout", args.order_timeout, 0.0, 60.0, "s", low_open=True)
     if args.dt is not None:
         _in_range("--dt", args.dt, 0.0, 1.0, "s", low_open=True)
+        if args.dt > 1.0 / args.rate * (1.0 + 1e-9):
+            raise UsageError(f"--dt {args.dt:g} s is longer than a sentence period (1/--rate "
+                             f"= {1.0 / args.rate:g} s): the ship steps at least once a "
+                             f"sentence; give --dt <= {1.0 / args.rate:g} or a lower --rate")
     allow = None if args.allow is None else realtime.parse_networks(args.allow, "--allow")
     # the ship runs in real time: its step and run length are its own, not simulate's
     config = _config_from_args(args, skip=("dt", "duration"))
@@ -954,5 +1158,6 @@ if __name__ == "__main__":
     sys.exit(main())
 
 
-__all__ = ["OPTION_ALIASES", "OPTION_KEYS", "UsageError", "build_parser", "main",
+__all__ = ["OPTION_ALIASES", "OPTION_KEYS", "PAPER_MIN_DURATION_S", "SCHEDULER_TIMEOUT_S",
+           "max_local_workers", "UsageError", "build_parser", "main",
            "option_table"]

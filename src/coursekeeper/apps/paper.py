@@ -667,6 +667,48 @@ def claims_over_seeds(study: dict, *, resolution: float = 0.0,
     return claims
 
 
+def skipped_claims(study: dict) -> list:
+    """The Section IV claims :func:`claims_over_seeds` could not judge, and why.
+
+    The numerical claims and the rudder's saturation compare ASMC+NDO with ASMC, so they
+    need both laws; the yaw and rudder changes are relative to ASMC's costs, not defined
+    when those are 0 (calm water, Hs 0); the convergence claim needs ASMC+NDO and another
+    law.
+
+    Parameters
+    ----------
+    study : dict
+        The study (:func:`seed_study`).
+
+    Returns
+    -------
+    list of dict
+        ``{"claim", "reason"}`` for each claim left out (empty: all judged).
+    """
+    laws = list(study["keeping"])
+    ran = f"ran: {', '.join(laws)}"
+    values = seed_values(study)
+    pair = "asmc" in laws and "asmc_ndo" in laws
+    out = []
+    for key, text, *_ in SEED_CLAIMS:
+        if key in values:
+            continue
+        if not pair:
+            why = f"needs ASMC and ASMC+NDO ({ran})"
+        elif key == "ndo_error_pct":
+            why = "the NDO's error is not defined in every seed (no disturbance)"
+        else:
+            why = "not defined: ASMC's cost is 0 (calm water), so there is no relative change"
+        out.append({"claim": text, "reason": why})
+    if "on_stops_pct" not in values:
+        out.append({"claim": "the rudder order reaches its limit and saturates",
+                    "reason": f"needs ASMC and ASMC+NDO ({ran})"})
+    if "asmc_ndo" not in study["settling_time_s"] or len(study["settling_time_s"]) < 2:
+        out.append({"claim": "ASMC+NDO converges fastest to the reference heading",
+                    "reason": f"needs ASMC+NDO and another law ({ran})"})
+    return out
+
+
 def seed_costs(study: dict, level: float = CLAIM_LEVEL) -> dict:
     """Mean yaw and rudder costs of each law over the seeds, with their t-intervals.
 
@@ -844,7 +886,8 @@ SEED_COST_COLUMNS = ("yaw_cost", "rudder_cost")
 """Costs Table 1 also gives as means over the seeds, with their intervals."""
 
 
-def write_table1(path_md, path_csv, rows: list) -> None:
+def write_table1(path_md, path_csv, rows: list, *,
+                 title: str = "Table 1: cost values of the simulation") -> None:
     """Write Table 1 (``table1.md``, ``table1.csv``) from labelled rows.
 
     Parameters
@@ -854,6 +897,8 @@ def write_table1(path_md, path_csv, rows: list) -> None:
     rows : list of dict
         Rows of :func:`table1_rows` (``label``, ``controller``, ``metrics``; optional
         ``reading``, ``rudder_arm_m``, ``over_seeds``).
+    title : str, optional
+        Heading of ``table1.md`` (the paper's "Table 1" by default).
     """
     metrics = [r["metrics"] for r in rows]
     cols = [c for c in METRIC_COLUMNS if any(c in m for m in metrics)]
@@ -877,7 +922,7 @@ def write_table1(path_md, path_csv, rows: list) -> None:
                         r["label"], *cells, *extra])
     seed_cols = [f"{c} over {n_seeds} seeds" for c in SEED_COST_COLUMNS] if seeded else []
     head = "| controller | " + " | ".join(cols + seed_cols) + " |"
-    lines = ["# Table 1: cost values of the simulation", "",
+    lines = [f"# {title}", "",
              "Costs are integrals over the run in rad^2 s: yaw cost = int e^2 dt, "
              "rudder cost = int delta^2 dt (applied rudder)."]
     if seeded:
@@ -917,7 +962,7 @@ def _write_timeseries(path, results):
 
 
 def write_paper_files(folder, scenario: Scenario, results: dict, document: dict,
-                      report_text: str, extra_figures=None) -> None:
+                      report_text: str, extra_figures=None, *, paper: bool = True) -> None:
     """Write every output file into the existing folder ``folder``.
 
     Parameters
@@ -934,18 +979,25 @@ def write_paper_files(folder, scenario: Scenario, results: dict, document: dict,
         The ``report.md`` content (Markdown).
     extra_figures : iterable of callable, optional
         Each called with the folder, to draw further figures into it.
+    paper : bool, optional
+        The paper's run (default): the figures and the table are titled with the paper's
+        numbers (Fig. 3, Table 1); False for any other run (``simulate``), whose files
+        keep their names but not the paper's numbers.
     """
     tmp = Path(folder)
-    plots.figure_yaw(results, tmp / "fig3_yaw.png")
-    plots.figure_rudder(results, tmp / "fig4_rudder.png", scenario.actuator.max_angle)
+    plots.figure_yaw(results, tmp / "fig3_yaw.png", numbered=paper)
+    plots.figure_rudder(results, tmp / "fig4_rudder.png", scenario.actuator.max_angle,
+                        numbered=paper)
     bounds = {name: (ap.bounds.low, ap.bounds.high) for name, ap in scenario.autopilots.items()
               if getattr(ap, "bounds", None) is not None}
-    plots.figure_sliding(results, tmp / "fig5_sliding.png", bounds=bounds)
+    plots.figure_sliding(results, tmp / "fig5_sliding.png", bounds=bounds, numbered=paper)
     if "asmc_ndo" in results:
-        plots.figure_ndo(results["asmc_ndo"], tmp / "fig6_ndo.png")
+        plots.figure_ndo(results["asmc_ndo"], tmp / "fig6_ndo.png", numbered=paper)
     for draw in extra_figures or ():
         draw(tmp)
-    write_table1(tmp / "table1.md", tmp / "table1.csv", table1_rows(document))
+    write_table1(tmp / "table1.md", tmp / "table1.csv", table1_rows(document),
+                 title=("Table 1: cost values of the simulation" if paper
+                        else "Cost values of this run"))
     (tmp / "metrics.json").write_text(json.dumps(document, indent=2) + "\n")
     _write_timeseries(tmp / "timeseries.csv", results)
     (tmp / "config.toml").write_text(dumps_config(scenario.config))
@@ -1020,12 +1072,15 @@ def run_paper(config: dict, *, progress=None, seeds: int = CLAIM_SEEDS
         per[reading["key"]] = reading_document(
             reading, study, resolution=scenario.output_dt, main=i == 0,
             controllers=metrics if i == 0 else None)
+        if i == 0:
+            skipped = skipped_claims(study)
         if progress:
             progress(f"{READING_SHORT[reading['key']]} reading ({reading['rudder_arm_m']:.2f} m)"
                      f": {len(study['keeping'])} laws x {seeds} seeds in "
                      f"{time.perf_counter() - t0:.2f} s")
     claims = per[readings[0]["key"]]["claims"]
     document = metrics_document(scenario, metrics, claims, readings=per)
+    document["claims_skipped"] = skipped
     if scenario.actuator.max_rate is None and scenario.actuator.time_constant is None:
         document["real_gear"] = real_gear_runs(readings[0]["config"], progress=progress)
     return scenario, results, document
@@ -1079,7 +1134,7 @@ def real_gear_runs(config: dict, rate_deg_s: float = PAPER_GEAR_RATE_DEG_S, *,
 
 __all__ = ["CLAIMS_METHOD", "CLAIM_LEVEL", "CLAIM_SEEDS", "CLEAR_MARGIN_PCT", "METRIC_COLUMNS",
            "PAPER_CLAIMS", "PAPER_GEAR_RATE_DEG_S", "READING_LABELS", "READING_SHORT",
-           "SEED_CLAIMS", "real_gear_runs",
+           "SEED_CLAIMS", "real_gear_runs", "skipped_claims",
            "SEED_COST_COLUMNS", "arm_readings", "band_claim", "claims_over_seeds",
            "clear_winner", "controller_metrics", "convergence_over_seeds", "convergence_times",
            "evaluate_claims", "metrics_document", "pct_change", "reading_document",

@@ -260,9 +260,12 @@ def test_alarms_off_heading_and_sensor_loss_as_alr_sentences():
                           off_heading_limit=5 * DEG, timeout=0.5)
     noon = datetime.datetime(2026, 12, 13, 12, 0, 0, tzinfo=datetime.UTC)
 
-    def states(t):
-        return {int(m.alarm_id): m.condition
-                for m in map(pynmea2.parse, pilot.alarm_sentences(t, utc=noon))}
+    def states(t):  # the alarms 1-5 (the source and model alarms 21-25: all clear here)
+        got = {int(m.alarm_id): m.condition
+               for m in map(pynmea2.parse, pilot.alarm_sentences(t, utc=noon))}
+        assert {n: got.pop(n) for n in (21, 22, 23, 24, 25)} == dict.fromkeys(
+            (21, 22, 23, 24, 25), "V")
+        return got
 
     # nothing heard yet: sensor alarm
     assert states(0.0) == {1: "V", 2: "A", 3: "V", 4: "V", 5: "V"}

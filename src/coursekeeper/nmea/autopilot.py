@@ -54,6 +54,9 @@ import pynmea2
 from coursekeeper.autopilots.base import Autopilot
 from coursekeeper.autopilots.reference_model import HeadingReference
 from coursekeeper.autopilots.wave_filter import WaveFilter, WaveFilteredAutopilot
+from coursekeeper.nmea.innovation import MODEL_ALARM, InnovationSettings, InnovationTest
+from coursekeeper.nmea.sources import ALARMS as SOURCE_ALARMS
+from coursekeeper.nmea.sources import SourceSelector, TagBlockError, split_tag_block
 from coursekeeper.nmea.talkers import TALKERS
 from coursekeeper.ship.steering import SteeringModel
 from coursekeeper.units import wrap_angle
@@ -132,7 +135,8 @@ class ALR(pynmea2.TalkerSentence):
 
 ALARMS = {"off_heading": (1, "OFF HEADING"), "sensor": (2, "HEADING OR ROT SENSOR LOST"),
           "fault": (3, "AUTOPILOT CONTROLLER FAULT"), "hsc": (4, "SETPOINT CHANGED BY HSC"),
-          "steering": (5, "STEERING FAILURE - RUDDER DISAGREES WITH ORDER")}
+          "steering": (5, "STEERING FAILURE - RUDDER DISAGREES WITH ORDER"),
+          "model": MODEL_ALARM, **{f"{q}_source": a for q, a in SOURCE_ALARMS.items()}}
 """Alarm names, their ``ALR`` numbers and texts."""
 
 FALLBACK_MAX_RATE = 10.0 * DEG
@@ -576,7 +580,9 @@ once its last valid reading is older than ``timeout``.
                  heading_gate: float = 1.5 * DEG, heading_alarm_time: float = 5.0,
                  wave_filter: WaveFilter | None = None, reference: HeadingReference | None = None,
                  gear_rate: float | None = None, max_setpoint_rate: float | None = None,
-                 steering_tolerance: float = 5.0 * DEG, steering_alarm_time: float = 5.0):
+                 steering_tolerance: float = 5.0 * DEG, steering_alarm_time: float = 5.0,
+                 innovation: InnovationSettings | bool | None = None,
+                 sources: SourceSelector | dict | None = None):
         if not isinstance(autopilot, Autopilot):
             raise InputError(f"autopilot must be an Autopilot, got {autopilot!r}")
         if wave_filter is not None:
@@ -624,12 +630,25 @@ once its last valid reading is older than ``timeout``.
         self.max_setpoint_rate = (math.inf if max_setpoint_rate == math.inf
                                   else positive("max_setpoint_rate", max_setpoint_rate))
         self._given_setpoint = None if setpoint is None else finite("setpoint", setpoint)
+        self.sources = sources if isinstance(sources, SourceSelector) else \
+            SourceSelector(sources, timeout=self.timeout)
+        """The source of each input (:class:`~coursekeeper.nmea.sources.SourceSelector`)."""
+        self.model_test = None
+        """The model innovation test (:class:`~coursekeeper.nmea.innovation.InnovationTest`),
+        None without a design model or with ``innovation=False``."""
+        if innovation not in (None, False) and design is not None:  # opt-in (see docs)
+            self.model_test = InnovationTest(
+                design, None if innovation is True else innovation,
+                max_angle=self.max_angle, gear_rate=self.gear_rate)
         self.reset()
 
     def reset(self) -> None:
         """Forget every reading and the controller's memory."""
         self.autopilot.reset()
         self._latest = {q: (None, -math.inf) for q in QUANTITIES}  # value, receive time
+        if getattr(self, "model_test", None) is not None:
+            self.model_test.reset()
+        self.sources.reset()
         self.setpoint = self._given_setpoint
         self.reference_heading = None
         """The reference model's heading, rad (None without a reference model or before
@@ -670,7 +689,7 @@ once its last valid reading is older than ``timeout``.
         """The last setpoint change by ``HSC``: ``(t, old setpoint or None, new, sender)``
         (s, rad, rad, the sender's address or None)."""
 
-    def feed(self, line: str, t: float, sender=None) -> Reading | None:
+    def feed(self, line: str, t: float, sender=None, tags=None) -> Reading | None:
         """Read one sentence received at time ``t`` (s); returns what it carried, or None
         if nothing was taken from it.
 
@@ -681,8 +700,11 @@ once its last valid reading is older than ``timeout``.
         t : float
             Receive time, s.
         sender : optional
-            Who sent it (e.g. the ``(host, port)`` of a datagram), recorded with an
-            accepted ``HSC``.
+            Who sent it (the ``(host, port)`` of a datagram): part of its source
+            (:attr:`sources`), recorded with an accepted ``HSC``.
+        tags : dict, optional
+            Its IEC 61162-450 tag block (:func:`~coursekeeper.nmea.sources.split_tag_block`;
+            the source ``s`` is part of its source).
 
         Raises
         ------
@@ -699,6 +721,10 @@ once its last valid reading is older than ``timeout``.
                 quantity == "setpoint" and not self.accept_hsc):
             self.ignored += 1
             return None
+        origin = self.sources.origin(reading, sender, tags)
+        if not self.sources.accept(quantity, origin, value, t, self._latest["yaw_rate"][0]):
+            self.ignored += 1  # another source of the quantity: compared, never read
+            return None
         if quantity == "yaw_rate" and value is not None and abs(value) > self.max_rate:
             raise NmeaError(f"ROT.rate_of_turn beyond {self.max_rate / ROT_UNIT:.0f} deg/min, "
                             f"got {value / ROT_UNIT:g}")
@@ -707,6 +733,8 @@ once its last valid reading is older than ``timeout``.
                             f"got {-value / DEG:g}")
         if quantity == "heading" and value is not None:
             self._gate_heading(value, t, reading)
+        elif self.model_test is not None and value is not None:
+            self._test_model(quantity, value, t, reading)
         held, when = self._latest[quantity]
         if value is None and held is not None and 0.0 <= t - when <= self.timeout:
             # An invalid reading while a valid one is fresh: two sources disagree (or one
@@ -741,6 +769,8 @@ once its last valid reading is older than ``timeout``.
             Cap on the sentences read from one text (the rest are counted in
             :attr:`errors`), which bounds the work one datagram can cause.
         """
+        if text.startswith(("UdPbC\0", "RaUdP\0")):  # IEC 61162-450 datagram header
+            text = text[6:]
         lines = [line for line in text.splitlines() if line.strip()]
         if max_lines is not None and len(lines) > max_lines:
             self.errors += len(lines) - max_lines
@@ -748,9 +778,10 @@ once its last valid reading is older than ``timeout``.
         count = 0
         for line in lines:
             try:
-                self.feed(line, t, sender)
+                tags, sentence = split_tag_block(line)
+                self.feed(sentence, t, sender, tags)
                 count += 1
-            except NmeaError:
+            except (NmeaError, TagBlockError):
                 self.errors += 1
         return count
 
@@ -786,7 +817,23 @@ once its last valid reading is older than ``timeout``.
                                 f"{reading.talker} is {miss / DEG:+.2f} deg off the heading "
                                 f"predicted from the last good one and the rate of turn "
                                 f"(gate {gate / DEG:.2f} deg)")
+        if self.model_test is not None:
+            self._test_model("heading", psi, t, reading)
         self._anchor = (psi, t, self._segment, angle)
+
+    def _test_model(self, quantity: str, value: float, t: float, reading: Reading) -> None:
+        """Feed the rudder read to the model test, or test a heading or rate sample."""
+        test = self.model_test
+        if quantity == "rudder":
+            test.rudder_read(value, t)
+            return
+        if quantity not in ("heading", "yaw_rate"):
+            return
+        if not test.test(quantity, value, t, self._fresh("yaw_rate", t)):
+            unit, scale = ("deg", DEG) if quantity == "heading" else ("deg/min", ROT_UNIT)
+            raise NmeaError(f"{reading.sentence} from {reading.talker}: {value / scale:.2f} "
+                            f"{unit} disagrees with the steering model (innovation "
+                            f"{test.last_nis:.1f} > {test.gamma:.1f} of chi-square)")
 
     def _check_rate(self, psi: float | None, t: float) -> None:
         """Add a heading to the rate-of-turn check and judge it over a full window."""
@@ -835,6 +882,8 @@ once its last valid reading is older than ``timeout``.
         """
         previous, since = (self.last_order if self.engaged else None), self._last_tick
         self.last_order = self._order(t)
+        if self.model_test is not None:
+            self.model_test.order_sent(self.last_order, t)
         self._check_steering(t, previous, since)
         return self.last_order
 
@@ -928,7 +977,10 @@ once its last valid reading is older than ``timeout``.
                  "fault": self._status == "controller fault",
                  "hsc": changed is not None and 0.0 <= t - changed <= self.hsc_alarm_time,
                  "steering": self._disagree_since is not None
-                 and t - self._disagree_since > self.steering_alarm_time}
+                 and t - self._disagree_since > self.steering_alarm_time,
+                 "model": self.model_test is not None
+                 and 0.0 <= t - self.model_test.last_refusal <= self.heading_alarm_time,
+                 **{f"{q}_source": on for q, on in self.sources.alarms(t).items()}}
         for name, on in state.items():
             if on != self._alarm_state[name] or self._alarm_since[name] is None:
                 self._alarm_state[name], self._alarm_since[name] = on, t

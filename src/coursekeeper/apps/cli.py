@@ -168,6 +168,20 @@ def build_parser() -> argparse.ArgumentParser:
                        ("--rudder-talker", "RSA")):
         ap.add_argument(flag, metavar="TALKER,...", help=f"read {what} only from these "
                         f"talkers, comma list (e.g. HE,HC; default: any)")
+    for flag, what in (("heading", "HDT/HDG"), ("rate", "ROT"), ("rudder", "RSA"),
+                       ("setpoint", "HSC")):
+        ap.add_argument(f"--{flag}-source", metavar="SOURCE", help=f"the one source of {what}: "
+                        f"TALKER/SENTENCE[/s:TAG][@HOST[:PORT]] (e.g. HE/HDT@10.0.0.5:4000, "
+                        f"II/HDT/s:GP0001); other sources are compared and alarmed, never "
+                        f"read (default: the first valid source seen)")
+        if flag != "setpoint":
+            ap.add_argument(f"--{flag}-backup", metavar="SOURCE", help=f"a backup source of "
+                            f"{what}, taken only on the operator's 'use backup {flag}' typed "
+                            f"on standard input")
+    ap.add_argument("--model-test", dest="model_test", action="store_true",
+                    help="test every heading and rate-of-turn sample against the steering "
+                    "model and the rudder (docs/nmea.md); a refused sample stops the steering "
+                    "until the operator types 'resume'")
     ap.add_argument("--max-setpoint-rate", dest="max_setpoint_rate", type=float,
                     help="fastest change of the setpoint steered, deg/s: a new HSC (or "
                     "setpoint) is approached at this rate (default: the ship's steady turn rate "
@@ -680,6 +694,17 @@ def _cmd_autopilot(args, say):
         ("heading", args.heading_talker, "--heading-talker"),
         ("yaw_rate", args.rate_talker, "--rate-talker"),
         ("rudder", args.rudder_talker, "--rudder-talker")) if text is not None}
+    from coursekeeper.nmea.sources import SourceSelector, parse_source
+
+    names = {"heading": "heading", "rate": "yaw_rate", "rudder": "rudder", "setpoint": "setpoint"}
+    try:
+        chosen = {q: parse_source(getattr(args, f"{f}_source"), q, f"--{f}-source")
+                  for f, q in names.items() if getattr(args, f"{f}_source") is not None}
+        backups = {q: parse_source(getattr(args, f"{f}_backup"), q, f"--{f}-backup")
+                   for f, q in names.items() if getattr(args, f"{f}_backup", None) is not None}
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    selector = SourceSelector(chosen, backups, timeout=args.timeout, log=say)
     scenario = build_scenario(config)
     design = scenario.plant  # the design model of the configured vessel
     law = make_autopilot(args.controller, config, design)
@@ -698,11 +723,15 @@ def _cmd_autopilot(args, say):
                                gear_rate=None if gear_rate is None
                                else float(np.deg2rad(gear_rate)),
                                max_setpoint_rate=None if args.max_setpoint_rate is None
-                               else float(np.deg2rad(args.max_setpoint_rate)))
+                               else float(np.deg2rad(args.max_setpoint_rate)),
+                               sources=selector, innovation=True if args.model_test else None)
     last, changes = [-1.0], [0]
+    commands = _operator_commands()
     log = _VoyageLog(args.log, overwrite=args.overwrite) if args.log is not None else None
 
     def report(t, p):
+        while commands:
+            say(_operator_command(commands.popleft(), p, t))
         if log is not None:
             log.record(t, p)
         if p.hsc_changes != changes[0]:  # every accepted heading command, at once
@@ -726,6 +755,40 @@ def _cmd_autopilot(args, say):
         finally:
             if log is not None:
                 log.close()
+
+
+def _operator_commands():
+    """Lines typed on standard input, read by a thread into a queue (the operator's console:
+    only whoever started the program can type there; nothing on the network can)."""
+    import collections
+    import sys
+    import threading
+
+    queue = collections.deque(maxlen=16)
+
+    def read():
+        try:
+            for line in sys.stdin:
+                if line.strip():
+                    queue.append(line)
+        except (OSError, ValueError):  # no standard input (closed, a daemon)
+            return
+
+    threading.Thread(target=read, daemon=True).start()
+    return queue
+
+
+def _operator_command(line, pilot, t) -> str:
+    """Apply one operator command (``use backup heading``, ``resume``); one line back."""
+    from coursekeeper.nmea.sources import parse_command
+
+    if line.strip() == "resume":
+        return pilot.resume(t)
+    try:
+        quantity, which = parse_command(line)
+        return pilot.use_source(quantity, which, t)
+    except ValueError as exc:
+        return f"operator command refused: {exc}"
 
 
 class _VoyageLog:

@@ -649,6 +649,10 @@ once its last valid reading is older than ``timeout``.
         if getattr(self, "model_test", None) is not None:
             self.model_test.reset()
         self.sources.reset()
+        self.model_hold = None
+        """Time the model test first refused a sample (s), None if it has not: from then on
+        the pilot does not steer (rudder amidships, ``ROR`` status ``V``) until
+        :meth:`resume`, the operator's decision."""
         self.setpoint = self._given_setpoint
         self.reference_heading = None
         """The reference model's heading, rad (None without a reference model or before
@@ -821,6 +825,45 @@ once its last valid reading is older than ``timeout``.
             self._test_model("heading", psi, t, reading)
         self._anchor = (psi, t, self._segment, angle)
 
+    def resume(self, t: float) -> str:
+        """The operator's ``resume`` after a model alarm: the model test restarts from the
+        next heading and the pilot steers again. Returns one line saying so.
+
+        Parameters
+        ----------
+        t : float
+            Time now, s.
+        """
+        held, self.model_hold = self.model_hold, None
+        if self.model_test is not None:
+            self.model_test.reset()
+        if held is None:
+            return "resume: nothing held"
+        return f"resume: steering again after the model alarm of t {held:.2f} s (operator)"
+
+    def use_source(self, quantity: str, which: str, t: float) -> str:
+        """The operator's choice of source for an input (``"backup"``, ``"primary"``,
+        ``"next"``; :meth:`~coursekeeper.nmea.sources.SourceSelector.use`): the readings
+        held of that input are dropped and the heading gate and the model test start
+        again from the new source's first reading. Returns one line saying what changed.
+
+        Parameters
+        ----------
+        quantity : {'heading', 'yaw_rate', 'rudder', 'setpoint'}
+            Which input.
+        which : {'backup', 'primary', 'next'}
+            The source to use.
+        t : float
+            Time now, s.
+        """
+        text = self.sources.use(quantity, which, t)
+        self._latest[quantity] = (None, -math.inf)
+        if quantity in ("heading", "yaw_rate"):
+            self._anchor = None
+            if self.model_test is not None:
+                self.model_test.reset()
+        return text
+
     def _test_model(self, quantity: str, value: float, t: float, reading: Reading) -> None:
         """Feed the rudder read to the model test, or test a heading or rate sample."""
         test = self.model_test
@@ -830,6 +873,8 @@ once its last valid reading is older than ``timeout``.
         if quantity not in ("heading", "yaw_rate"):
             return
         if not test.test(quantity, value, t, self._fresh("yaw_rate", t)):
+            if self.model_hold is None:
+                self.model_hold = t
             unit, scale = ("deg", DEG) if quantity == "heading" else ("deg/min", ROT_UNIT)
             raise NmeaError(f"{reading.sentence} from {reading.talker}: {value / scale:.2f} "
                             f"{unit} disagrees with the steering model (innovation "
@@ -909,9 +954,11 @@ once its last valid reading is older than ``timeout``.
         self._last_tick = t
         previous = self.last_order if self.engaged else None
         psi, r = self._fresh("heading", t), self._fresh("yaw_rate", t)
-        if psi is None or r is None:
+        if psi is None or r is None or self.model_hold is not None:
             self._status = "no heading" if psi is None else (
-                "no rate of turn" if self._rate_agrees else "rate of turn disagrees with heading")
+                "no rate of turn" if r is None and self._rate_agrees else
+                "rate of turn disagrees with heading" if r is None else
+                "heading disagrees with steering model: operator to resume")
             if self.engaged:
                 self.autopilot.reset()
                 self.engaged = False
@@ -978,8 +1025,9 @@ once its last valid reading is older than ``timeout``.
                  "hsc": changed is not None and 0.0 <= t - changed <= self.hsc_alarm_time,
                  "steering": self._disagree_since is not None
                  and t - self._disagree_since > self.steering_alarm_time,
-                 "model": self.model_test is not None
-                 and 0.0 <= t - self.model_test.last_refusal <= self.heading_alarm_time,
+                 "model": self.model_test is not None and (
+                     self.model_hold is not None
+                     or 0.0 <= t - self.model_test.last_refusal <= self.heading_alarm_time),
                  **{f"{q}_source": on for q, on in self.sources.alarms(t).items()}}
         for name, on in state.items():
             if on != self._alarm_state[name] or self._alarm_since[name] is None:

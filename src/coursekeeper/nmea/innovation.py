@@ -4,27 +4,31 @@ A small extended Kalman filter runs the pilot's steering model (eq 9) with the r
 actually applied (``RSA`` when it is read, else the orders sent through a model of the
 gear) and predicts the heading and the rate of turn at the time of each sample:
 
-    psi' = r,    r' = a1 r + a2 r|r| + a3 delta + b + w,    b' = v      (eqs 3, 9)
+    psi' = r,    r' = a1 r + a2 r|r| + a3 delta + w + b,    b' = white noise    (eqs 3, 9)
 
-``w`` is the wave yaw acceleration (``a4 d`` of eq 9), unknown to the pilot and taken as
-white noise of intensity ``wave_acceleration**2 * wave_time`` (rad^2/s^3); ``b`` a slowly
-wandering yaw acceleration (wind, current, the model's own error), a random walk of
-intensity ``bias_rate**2`` (rad^2/s^5). Each sample's innovation ``nu`` (measured minus
-predicted) is normalised by its predicted variance ``S = H P H' + R``; for honest sensors
-``nu**2 / S`` is chi-square with one degree of freedom, and a sample beyond
-:func:`threshold` (``false_alarm`` per sample, 1e-7 by default: ``nu`` beyond 5.3 of its
-standard deviations) is refused: it does not correct the filter and must not be used by
-the law. The heading gate of :class:`~coursekeeper.nmea.autopilot.NmeaAutopilot` judges
-a sample against the last heading that passed and the rate of turn, both of which a
-spoofer can forge together; this test judges it against the rudder the ship really has,
-which a heading spoofer does not control: a forged heading (and rate of turn) that the
-rudder cannot explain leaves the model within seconds, long before the ship, steered
-against the forgery, has turned 2 deg (docs/safety.md gives the measurements).
+``w`` is the wave yaw acceleration (``a4 d`` of eq 9), unknown to the pilot: the output of
+an oscillator driven by white noise (centre ``wave_frequency``, damping ``wave_damping``,
+standard deviation ``wave_acceleration``), a band of encounter frequencies with nothing at
+zero, so that a lasting yaw acceleration cannot hide in it; ``b`` is a slowly wandering
+yaw acceleration (wind, current, the model's own error), a random walk of rate
+``bias_rate``. Each sample's innovation ``nu`` (measured minus predicted) has the
+predicted variance ``S = H P H' + R``; for honest sensors ``nu**2 / S`` is chi-square with
+one degree of freedom. Three tests at the level ``false_alarm`` (1e-7 by default), each
+from the chi-square (or normal) law of honest innovations:
 
-The filter's ``nu**2 / S`` is chi-square only as far as the waves are the white noise the
-filter assumes; their yaw moment is narrow-band (1 to 3 rad/s of encounter frequency in
-the paper's sea), so the false-alarm rate is measured, not only derived: see
-``tests/nmea/test_innovation.py`` and docs/safety.md.
+* the sample alone: ``nu**2 / S`` beyond :func:`threshold` (5.3 standard deviations);
+* the mean over ``window`` (1 s): ``z = sum(nu) / sqrt(sum(S))`` beyond the same bound
+  (a slow drift whose samples each pass);
+* the sum of ``nu**2 / S`` over the window beyond :func:`chi2_bound` of as many degrees
+  of freedom (two streams interleaved, e.g. a spoof at 100 Hz beside the gyro, whose
+  innovations are each small but too large together).
+
+A refused sample does not correct the filter and is not used by the law. The heading gate
+of :class:`~coursekeeper.nmea.autopilot.NmeaAutopilot` judges a sample against the last
+heading that passed and the rate of turn, both of which a spoofer can forge together; this
+test judges it against the rudder the ship really has, which a heading spoofer does not
+control. The waves are not white, so the false-alarm rate is measured as well as derived
+(``tests/nmea/test_innovation.py``, docs/safety.md).
 """
 
 from __future__ import annotations
@@ -71,6 +75,24 @@ def threshold(false_alarm: float) -> float:
     return (0.5 * (lo + hi)) ** 2
 
 
+def chi2_bound(n: int, false_alarm: float) -> float:
+    """Bound on a sum of ``n`` honest ``nu**2 / S`` (chi-square, ``n`` degrees of freedom)
+    exceeded with probability ``false_alarm`` (Wilson and Hilferty's cube-root normal
+    approximation: at 1e-7 within 1.5 % of the exact quantile for n >= 20, larger below,
+    by 9 % at n = 3).
+
+    Parameters
+    ----------
+    n : int
+        Degrees of freedom (samples summed).
+    false_alarm : float
+        Probability, dimensionless in (0, 0.5).
+    """
+    z = math.sqrt(threshold(2.0 * false_alarm))  # one-sided normal quantile
+    c = 2.0 / (9.0 * n)
+    return n * (1.0 - c + z * math.sqrt(c)) ** 3
+
+
 @dataclass(frozen=True)
 class InnovationSettings:
     """Noise model and test level of :class:`InnovationTest`.
@@ -81,7 +103,8 @@ class InnovationSettings:
         Standard deviation of a heading sample, rad (0.2 deg: the gyro noise the
         heading gate is sized for).
     rate_noise : float
-        Standard deviation of a rate-of-turn sample, rad/s (5 deg/min).
+        Standard deviation of a rate-of-turn sample, rad/s (7 deg/min: a rate gyro of 5
+        deg/min and the rudder sampled at 20 Hz under a law that chatters).
     wave_acceleration : float
         Standard deviation of the wave yaw acceleration ``a4 d``, rad/s^2 (2 deg/s^2:
         the paper's sea at Hs 6 m gives 1.8, at Hs 4 m 1.2).
@@ -100,7 +123,7 @@ class InnovationSettings:
     """
 
     heading_noise: float = 0.2 * DEG
-    rate_noise: float = 5.0 * DEG / 60.0
+    rate_noise: float = 7.0 * DEG / 60.0
     wave_acceleration: float = 2.0 * DEG
     wave_frequency: float = 1.8
     wave_damping: float = 0.5
@@ -150,6 +173,7 @@ class InnovationTest:
         self.gear_rate = None if gear_rate is None else positive("gear_rate", gear_rate)
         self.timeout = positive("timeout", timeout)
         self.gamma = threshold(self.settings.false_alarm)
+        self._sum_bounds = {}  # samples in the window: chi2_bound
         s = self.settings
         self._r = {"heading": s.heading_noise ** 2, "yaw_rate": s.rate_noise ** 2}
         self.reset()
@@ -171,11 +195,16 @@ class InnovationTest:
         self.last_refusal = -math.inf
         """Time of the last sample refused, s."""
         self._last_pass = -math.inf  # time of the last heading that passed, s
-        self._windows = {"heading": deque(), "yaw_rate": deque()}  # (t, nu, S) that passed
+        self._windows = {"heading": deque(), "yaw_rate": deque()}  # (t, nu, S, nis) passed
+        self.last_sum = None
+        """Sum of ``nu**2 / S`` over the window of the last sample tested."""
         self.last_z = None
         """Normalised mean innovation over the window of the last sample tested."""
         self.largest_z = 0.0
         """Largest ``|z|`` of a sample that passed."""
+        self.largest_sum = 0.0
+        """Largest sum of ``nu**2 / S`` over a window, as a share of its bound, of a sample
+        that passed."""
 
     # --- the rudder the ship has ----------------------------------------------------
 
@@ -290,13 +319,19 @@ class InnovationTest:
         sum_nu = sum(w[1] for w in window) + nu
         sum_s = sum(w[2] for w in window) + S
         self.last_z = sum_nu / math.sqrt(sum_s)
-        if nis > self.gamma or self.last_z ** 2 > self.gamma:
+        self.last_sum = sum(w[3] for w in window) + nis
+        n = len(window) + 1
+        if n not in self._sum_bounds:
+            self._sum_bounds[n] = chi2_bound(n, self.settings.false_alarm)
+        if (nis > self.gamma or self.last_z ** 2 > self.gamma
+                or self.last_sum > self._sum_bounds[n]):
             self.refused += 1
             self.last_refusal = t
             return False
         self.largest_nis = max(self.largest_nis, nis)
         self.largest_z = max(self.largest_z, abs(self.last_z))
-        window.append((t, nu, S))
+        self.largest_sum = max(self.largest_sum, self.last_sum / self._sum_bounds[n])
+        window.append((t, nu, S, nis))
         if i == 0:
             self._last_pass = t
         K = self.P[:, i] / S
@@ -311,4 +346,5 @@ class InnovationTest:
         return None if self.x is None else float(wrap_angle(self.x[0]))
 
 
-__all__ = ["MAX_STEP", "MODEL_ALARM", "InnovationSettings", "InnovationTest", "threshold"]
+__all__ = ["MAX_STEP", "MODEL_ALARM", "InnovationSettings", "InnovationTest", "chi2_bound",
+           "threshold"]

@@ -13,10 +13,10 @@ zero, so that a lasting yaw acceleration cannot hide in it; ``b`` is a slowly wa
 yaw acceleration (wind, current, the model's own error), a random walk of rate
 ``bias_rate``. Each sample's innovation ``nu`` (measured minus predicted) has the
 predicted variance ``S = H P H' + R``; for honest sensors ``nu**2 / S`` is chi-square with
-one degree of freedom. Three tests at the level ``false_alarm`` (1e-7 by default), each
+one degree of freedom. Three tests at the level ``false_alarm`` (1e-9 by default), each
 from the chi-square (or normal) law of honest innovations:
 
-* the sample alone: ``nu**2 / S`` beyond :func:`threshold` (5.3 standard deviations);
+* the sample alone: ``nu**2 / S`` beyond :func:`threshold` (6.1 standard deviations);
 * the mean over ``window`` (1 s): ``z = sum(nu) / sqrt(sum(S))`` beyond the same bound
   (a slow drift whose samples each pass);
 * the sum of ``nu**2 / S`` over the window beyond :func:`chi2_bound` of as many degrees
@@ -117,7 +117,8 @@ class InnovationSettings:
         Random-walk rate of the slowly varying yaw acceleration ``b``, rad/s^2 per sqrt(s)
         (0.02 deg/s^2).
     false_alarm : float
-        Probability that an honest sample is refused, per sample (1e-7).
+        Probability that an honest sample is refused, per sample (1e-9: 6.1 standard
+        deviations; 1e-7 came within 11 % of refusing an honest sample in an hour).
     window : float
         Span of the mean-innovation test, s (1).
     """
@@ -128,7 +129,7 @@ class InnovationSettings:
     wave_frequency: float = 1.8
     wave_damping: float = 0.5
     bias_rate: float = 0.02 * DEG
-    false_alarm: float = 1e-7
+    false_alarm: float = 1e-9
     window: float = 1.0
 
     def __post_init__(self):

@@ -1,0 +1,180 @@
+"""Issue 22, item 2: the model innovation test (heading and rate of turn against eq 9 with the
+applied rudder) catches the spoofs the 1.5 deg heading gate lets through, with a measured
+false-alarm rate in the paper's sea."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pynmea2")
+
+from coursekeeper.apps.config import build_scenario, default_config, merge, validate  # noqa: E402
+from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot  # noqa: E402
+from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
+from coursekeeper.nmea.autopilot import (  # noqa: E402
+    ROT_UNIT,
+    NmeaAutopilot,
+    fixed,
+    format_sentence,
+    heading_field,
+)
+from coursekeeper.nmea.innovation import (  # noqa: E402
+    InnovationSettings,
+    InnovationTest,
+    chi2_bound,
+    threshold,
+)
+from coursekeeper.nmea.realtime import NmeaShip, run_lockstep  # noqa: E402
+
+DEG = np.pi / 180
+RATE = 20.0
+
+
+def sea(hs, seed):
+    """The paper's sea (ITTC, T = 8 s, 135 deg, 15 kn) at ``hs`` m: model and wave load."""
+    scenario = build_scenario(validate(merge(default_config(), {"sea": {"hs_m": hs,
+                                                                        "seed": seed}})))
+    return scenario.plant, scenario.load
+
+
+def test_the_thresholds_are_the_chi_square_quantiles():
+    from scipy.stats import chi2
+
+    for p in (1e-3, 1e-7, 1e-9):
+        assert threshold(p) == pytest.approx(chi2.isf(p, 1), rel=1e-9)
+    for n in (20, 60, 120):  # Wilson-Hilferty, the bound of the window sum
+        assert chi2_bound(n, 1e-9) == pytest.approx(chi2.isf(1e-9, n), rel=0.03)
+        assert chi2_bound(n, 1e-9) >= chi2.isf(1e-9, n) * 0.995
+    with pytest.raises(ValueError, match="false_alarm"):
+        InnovationSettings(false_alarm=0.7)
+
+
+def test_the_filter_predicts_the_ship_from_the_rudder_alone():
+    """Calm water, no sensor noise, a 20 deg rudder step: the filter started from the first
+    heading and fed only the rudder (RSA at 20 Hz) predicts the heading 10 s later as eq 9
+    does (an independent integration by the ship's own stepper, RK4)."""
+    model, _ = sea(0.0, 1)
+    ship = HeldRudderShip(model, None, dt=0.05)
+    test = InnovationTest(model)
+    assert test.test("heading", 0.0, 0.0, 0.0)
+    for k in range(201):
+        test.rudder_read(20 * DEG, k / RATE)
+    ship.advance(20 * DEG, 10.0)
+    assert test.heading == pytest.approx(ship.psi, abs=0.02 * abs(ship.psi))
+    assert abs(ship.psi) > 20 * DEG  # a real turn, so the comparison means something
+
+
+def attack(hs, omega, consistent, *, seed=1, onset=20.0, duration=40.0):
+    """A blind 100 Hz spoof from the gyro's own talker and sender (no source binding can
+    tell them apart) from ``onset``: ``HDT`` starting at the heading then and turning at
+    ``omega`` rad/s, with a consistent ``ROT`` = ``omega`` if ``consistent``; the gyro goes
+    on at 20 Hz (0.2 deg, 5 deg/min of noise). Returns the ship's turn since the onset
+    before the first alarm (rad), the tick of the alarm, the headings and rates and orders
+    per tick, and the pilot."""
+    model, load = sea(hs, seed)
+    ship = NmeaShip(HeldRudderShip(model, load if hs > 0 else None, dt=0.05),
+                    heading_noise=0.2 * DEG, rate_noise=5 * ROT_UNIT, rng=seed)
+    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(model), setpoint=0.0, innovation=True)
+    start, alarm, before = None, None, 0.0
+    psi, r, orders = [], [], []
+    for k in range(int(duration * RATE)):
+        t = ship.ship.t
+        pilot.feed_text("\n".join(ship.sentences()), t)
+        if t >= onset:
+            start = ship.ship.psi if start is None else start
+            for j in range(5):
+                ts = t + 0.005 + 0.01 * j
+                lines = [format_sentence("II", "HDT", [heading_field(
+                    (start + omega * (ts - onset)) / DEG), "T"])]
+                if consistent:
+                    lines.append(format_sentence("II", "ROT", [fixed(omega / ROT_UNIT, 3), "A"]))
+                pilot.feed_text("\n".join(lines), ts)
+        order = pilot.order(t + 0.049)
+        alarms = pilot.alarms(t + 0.049)
+        assert t >= onset or not any(alarms.values())  # no alarm before the attack
+        if start is not None and alarm is None:
+            before = max(before, abs(ship.ship.psi - start))
+            if alarms["model"]:
+                alarm = k
+        psi.append(ship.ship.psi)
+        r.append(ship.ship.r)
+        orders.append(order)
+        ship.obey(pilot.sentence_for(order))
+        ship.advance(1.0 / RATE)
+    return before, alarm, np.array(psi), np.array(r), orders, pilot
+
+
+SPOOFS = [(0.2, False), (1.0, False), (0.2, True), (1.0, True)]
+NAMES = ["drift 0.2 deg/s", "drift 1 deg/s", "consistent ROT 0.2 deg/s",
+         "consistent ROT 1 deg/s"]
+
+
+@pytest.mark.parametrize("omega, consistent", SPOOFS, ids=NAMES)
+def test_in_calm_water_a_spoof_is_caught_and_the_ship_only_coasts(omega, consistent):
+    """Alarm before the ship turned 0.5 deg; from the alarm the pilot orders amidships
+    (ROR V) and the ship coasts exactly as eq 9 with the rudder amidships from that state
+    (an independent run of the plant): the spoof steers it no further."""
+    model, _ = sea(0.0, 1)
+    before, alarm, psi, r, orders, pilot = attack(0.0, omega * DEG, consistent)
+    print(f"alarm {(alarm / RATE - 20.0):.2f} s after the onset, turn before it "
+          f"{before / DEG:.3f} deg, largest turn {np.max(np.abs(psi[400:] - psi[400])) / DEG:.2f}")
+    assert alarm is not None and before < 0.5 * DEG
+    assert all(o is None for o in orders[alarm:])  # never steers on the spoof
+    assert pilot.model_hold is not None and "operator to resume" in pilot.status
+    held = alarm + 1  # the first tick the ship obeys the amidships order
+    twin = HeldRudderShip(model, None, dt=0.05, psi0=psi[held], r0=r[held])
+    for k in range(held + 1, len(psi)):
+        twin.advance(0.0, 1.0 / RATE)
+        assert psi[k] == pytest.approx(twin.psi, abs=1e-9)
+
+
+@pytest.mark.parametrize("hs", [4.0, 6.0])
+@pytest.mark.parametrize("omega, consistent", SPOOFS, ids=NAMES)
+def test_in_the_papers_sea_a_spoof_is_alarmed_before_the_ship_turns_2_deg(hs, omega,
+                                                                          consistent):
+    before, alarm, psi, _, orders, pilot = attack(hs, omega * DEG, consistent)
+    print(f"Hs {hs} m: alarm {(alarm / RATE - 20.0):.2f} s after the onset, turn before it "
+          f"{before / DEG:.3f} deg")
+    assert alarm is not None and alarm / RATE - 20.0 <= 3.0
+    assert before < 0.5 * DEG  # the issue's criterion is 2 deg
+    assert all(o is None for o in orders[alarm:])
+
+
+def test_resume_after_the_spoof_steers_again():
+    """The 1 deg/s consistent spoof stops 10 s after it began; the operator resumes 2 s
+    later: the pilot steers again on the gyro and holds the course, with no new alarm."""
+    model, _ = sea(0.0, 1)
+    ship = NmeaShip(HeldRudderShip(model, None, dt=0.05, psi0=3 * DEG))
+    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(model), setpoint=0.0, innovation=True)
+    lines = []
+    for _ in range(int(60 * RATE)):
+        t = ship.ship.t
+        pilot.feed_text("\n".join(ship.sentences()), t)
+        if 20.0 <= t < 30.0:
+            pilot.feed_text(format_sentence("II", "ROT", ["60.000", "A"]), t + 0.005)
+        if abs(t - 32.0) < 1e-9:
+            lines.append(pilot.resume(t))
+        ship.obey(pilot.sentence(t + 0.01))
+        ship.advance(1.0 / RATE)
+    assert pilot.model_hold is None and pilot.status == "steering"
+    assert "operator" in lines[0] and abs(ship.ship.psi) < 0.5 * DEG
+    assert pilot.model_test.last_refusal < 30.0
+
+
+@pytest.mark.parametrize("hs, seed", [(4.0, 21), (6.0, 22)])
+def test_no_false_alarm_in_ten_minutes_of_honest_noisy_sensors_in_the_papers_sea(hs, seed):
+    """Gyro 0.2 deg and rate gyro 5 deg/min of noise, 20 Hz, 10 min, ASMC: no sample refused,
+    and the largest statistics stay below their bounds with a margin (docs/safety.md gives
+    the one-hour runs)."""
+    model, load = sea(hs, seed)
+    ship = NmeaShip(HeldRudderShip(model, load, dt=0.05), heading_noise=0.2 * DEG,
+                    rate_noise=5 * ROT_UNIT, rng=seed)
+    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(model), setpoint=0.0, innovation=True)
+    run_lockstep(pilot, ship, rate=RATE, duration=600.0)
+    test = pilot.model_test
+    print(f"Hs {hs} m: largest nu^2/S {test.largest_nis:.1f} of {test.gamma:.1f}, |z| "
+          f"{test.largest_z:.2f} of {np.sqrt(test.gamma):.2f}, window sum "
+          f"{test.largest_sum:.2f} of its bound")
+    assert test.refused == 0 and pilot.model_hold is None and pilot.status == "steering"
+    assert test.largest_nis < 0.8 * test.gamma
+    assert test.largest_z < 0.8 * np.sqrt(test.gamma)
+    assert test.largest_sum < 0.8

@@ -725,8 +725,7 @@ once its last valid reading is older than ``timeout``.
                 quantity == "setpoint" and not self.accept_hsc):
             self.ignored += 1
             return None
-        origin = self.sources.origin(reading, sender, tags)
-        if not self.sources.accept(quantity, origin, value, t, self._latest["yaw_rate"][0]):
+        if not self.sources.accept_reading(reading, sender, tags, t, self._latest["yaw_rate"][0]):
             self.ignored += 1  # another source of the quantity: compared, never read
             return None
         if quantity == "yaw_rate" and value is not None and abs(value) > self.max_rate:

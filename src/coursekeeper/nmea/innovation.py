@@ -51,6 +51,9 @@ MODEL_ALARM = (25, "HEADING OR ROT DISAGREES WITH STEERING MODEL")
 MAX_STEP = 0.05
 """Longest step of the filter's prediction, s."""
 
+MAX_WINDOW = 400
+"""Most samples in a window of the mean and sum tests (bounded work and memory)."""
+
 
 
 def threshold(false_alarm: float) -> float:
@@ -197,6 +200,7 @@ class InnovationTest:
         """Time of the last sample refused, s."""
         self._last_pass = -math.inf  # time of the last heading that passed, s
         self._windows = {"heading": deque(), "yaw_rate": deque()}  # (t, nu, S, nis) passed
+        self._sums = {"heading": [0.0, 0.0, 0.0], "yaw_rate": [0.0, 0.0, 0.0]}  # their sums
         self.last_sum = None
         """Sum of ``nu**2 / S`` over the window of the last sample tested."""
         self.last_z = None
@@ -314,13 +318,16 @@ class InnovationTest:
         S = self.P[i, i] + self._r[quantity]
         nis = nu * nu / S
         self.last_nis = nis
-        window = self._windows[quantity]
-        while window and t - window[0][0] > self.settings.window:
-            window.popleft()
-        sum_nu = sum(w[1] for w in window) + nu
-        sum_s = sum(w[2] for w in window) + S
-        self.last_z = sum_nu / math.sqrt(sum_s)
-        self.last_sum = sum(w[3] for w in window) + nis
+        window, sums = self._windows[quantity], self._sums[quantity]
+        while window and (t - window[0][0] > self.settings.window
+                          or len(window) >= MAX_WINDOW):
+            old = window.popleft()
+            for j in range(3):
+                sums[j] -= old[j + 1]
+        if not window:
+            sums[:] = [0.0, 0.0, 0.0]  # no rounding left over
+        self.last_z = (sums[0] + nu) / math.sqrt(sums[1] + S)
+        self.last_sum = sums[2] + nis
         n = len(window) + 1
         if n not in self._sum_bounds:
             self._sum_bounds[n] = chi2_bound(n, self.settings.false_alarm)
@@ -333,6 +340,9 @@ class InnovationTest:
         self.largest_z = max(self.largest_z, abs(self.last_z))
         self.largest_sum = max(self.largest_sum, self.last_sum / self._sum_bounds[n])
         window.append((t, nu, S, nis))
+        sums[0] += nu
+        sums[1] += S
+        sums[2] += nis
         if i == 0:
             self._last_pass = t
         K = self.P[:, i] / S
@@ -347,5 +357,5 @@ class InnovationTest:
         return None if self.x is None else float(wrap_angle(self.x[0]))
 
 
-__all__ = ["MAX_STEP", "MODEL_ALARM", "InnovationSettings", "InnovationTest", "chi2_bound",
-           "threshold"]
+__all__ = ["MAX_STEP", "MAX_WINDOW", "MODEL_ALARM", "InnovationSettings", "InnovationTest",
+           "chi2_bound", "threshold"]

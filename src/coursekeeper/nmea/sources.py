@@ -307,6 +307,35 @@ class SourceSelector:
         host, port = (None, None) if sender is None else (str(sender[0]), int(sender[1]))
         return Source(reading.talker, reading.sentence, host, port, (tags or {}).get("s"))
 
+    def accept_reading(self, reading, sender, tags, t: float, rate=None) -> bool:
+        """:meth:`accept` for a :class:`~coursekeeper.nmea.autopilot.Reading` with its
+        sender and tag block (the origin is made only when it is not the bound source's).
+
+        Parameters
+        ----------
+        reading : Reading
+            What was read.
+        sender : (str, int) or None
+            The datagram's sender.
+        tags : dict or None
+            Its tag block.
+        t : float
+            Its arrival time, s.
+        rate : float, optional
+            The rate of turn now, rad/s.
+        """
+        quantity, value = reading.quantity, reading.value
+        bound = self.bound.get(quantity)
+        if bound is not None and bound.talker == reading.talker and \
+                bound.sentence == reading.sentence and \
+                (bound.host is None or (sender is not None and bound.host == sender[0])) and \
+                (bound.port is None or (sender is not None and bound.port == sender[1])) and \
+                (bound.tag is None or (tags is not None and bound.tag == tags.get("s"))):
+            if value is not None:
+                self._latest[quantity] = (value, t)
+            return True
+        return self.accept(quantity, self.origin(reading, sender, tags), value, t, rate)
+
     def accept(self, quantity: str, origin: Source, value, t: float, rate=None) -> bool:
         """Whether a reading is the bound source's (to be read); else it is compared,
         counted and logged.

@@ -568,6 +568,17 @@ once its last valid reading is older than ``timeout``.
     steering_alarm_time : float
         How long the difference may last before the ``steering`` alarm, s (5); it
         clears when they agree again. Checked only while steering with a fresh ``RSA``.
+    innovation : InnovationSettings or bool, optional
+        The model innovation test (:mod:`coursekeeper.nmea.innovation`, :attr:`model_test`):
+        ``True`` or settings to test every heading and rate-of-turn sample against the
+        design model and the rudder (needs a design model); a refused sample raises the
+        ``model`` alarm and holds the steering (rudder amidships) until :meth:`resume`.
+        Default: off.
+    sources : SourceSelector or dict, optional
+        The source of each input (:class:`~coursekeeper.nmea.sources.SourceSelector`, or
+        its ``{quantity: source}``); readings from other sources are compared (the
+        ``<quantity>_source`` alarms) and never read. Default: each input bound to the
+        first valid reading's origin.
     """
 
     def __init__(self, autopilot: Autopilot, *, max_angle: float = np.deg2rad(35.0),
@@ -999,7 +1010,8 @@ once its last valid reading is older than ``timeout``.
 
     def alarms(self, t: float) -> dict:
         """Alarm conditions at time ``t`` (s): ``{"off_heading", "sensor", "fault",
-        "hsc", "steering"}`` to bool.
+        "hsc", "steering", "model", "heading_source", "yaw_rate_source",
+        "rudder_source", "setpoint_source"}`` to bool.
 
         Off heading: a fresh heading more than ``off_heading_limit`` from the
         setpoint. Sensor: no fresh, valid heading or rate of turn (or a rate of turn
@@ -1008,7 +1020,9 @@ once its last valid reading is older than ``timeout``.
         non-finite order (until it steers again). HSC: the setpoint was changed by
         an ``HSC`` in the last ``hsc_alarm_time`` seconds. Steering: the rudder read
         (``RSA``) has differed from :attr:`expected_rudder` by more than
-        ``steering_tolerance`` for longer than ``steering_alarm_time``.
+        ``steering_tolerance`` for longer than ``steering_alarm_time``. Model: the model
+        test refused a sample (held until :meth:`resume`). ``<quantity>_source``: a second
+        source of that quantity disagrees with the bound one (:attr:`sources`).
 
         Parameters
         ----------

@@ -214,12 +214,28 @@ class InnovationTest:
     # --- the rudder the ship has ----------------------------------------------------
 
     def rudder_read(self, delta: float, t: float) -> None:
-        """The rudder angle read (``RSA``), rad (eq-9 sign), at ``t`` (s)."""
+        """The rudder angle read (``RSA``).
+
+        Parameters
+        ----------
+        delta : float
+            Rudder angle, rad (eq-9 sign).
+        t : float
+            Its arrival time, s.
+        """
         self._advance(t)
         self._rudder = (float(delta), t)
 
     def order_sent(self, order: float | None, t: float) -> None:
-        """A rudder order sent at ``t`` (s), rad (None: amidships)."""
+        """A rudder order sent (the gear model's input while no ``RSA`` is read).
+
+        Parameters
+        ----------
+        order : float or None
+            Rudder order, rad (eq-9 sign); None: amidships.
+        t : float
+            Time it was sent, s.
+        """
         self._advance(t)
         self._order = (0.0 if order is None else float(order), t)
 

@@ -280,3 +280,33 @@ def test_over_udp_a_second_gyro_on_another_port_is_alarmed():
             thread.join()
     assert any(a for _, a in ticks)
     assert all(h is None or abs(h) < 1e-9 for h, _ in ticks)
+
+
+def test_the_operators_commands_reach_the_pilot():
+    """What the autopilot command does with a line typed on its standard input."""
+    from coursekeeper.apps.cli import _operator_command
+
+    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL), sources=SourceSelector(
+        {"heading": "II/HDT@127.0.0.1:40000"}, {"heading": "II/HDT@127.0.0.1:40001"}))
+    assert "(operator)" in _operator_command("use backup heading\n", pilot, 1.0)
+    assert pilot.sources.bound["heading"] == Source("II", "HDT", *OTHER)
+    assert _operator_command("resume", pilot, 1.0) == "resume: nothing held"
+    assert _operator_command("use backup rudder", pilot, 1.0).startswith(
+        "operator command refused: no backup source configured for rudder")
+    assert _operator_command("rm -rf /", pilot, 1.0).startswith("operator command refused")
+
+
+def test_the_autopilot_command_binds_its_sources_and_reads_commands(tmp_path):
+    """``coursekeeper autopilot`` on loopback for 2 s with a configured heading source and
+    ``use next heading`` on its standard input: it starts, says the change, exits 0."""
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", "coursekeeper.apps.cli", "autopilot", "--listen", ":0",
+           "--send", ":9", "--duration", "2", "--heading-source", "II/HDT@127.0.0.1:40000",
+           "--heading-backup", "II/HDT@127.0.0.1:40001", "--model-test"]
+    out = subprocess.run(cmd, input="use next heading\n", capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert "heading: source II/HDT@127.0.0.1:40000 -> the next valid source seen (operator)" \
+        in out.stdout + out.stderr

@@ -1,6 +1,5 @@
 """Fail-safe steering: the ship's watchdog, no catch-up bursts, rate limits on the course."""
 
-import threading
 
 import numpy as np
 import pytest
@@ -101,27 +100,8 @@ def test_order_timeout_is_validated():
         NmeaShip(HeldRudderShip(MODEL, None), order_timeout=0.0)
 
 
-def test_on_loopback_a_dead_pilot_process_leaves_the_ship_amidships_and_alarmed():
-    """The real loops on UDP: the pilot runs 1 s, the ship 2.5 s with a 0.6 s watchdog."""
-    ship_link = UdpLink(("127.0.0.1", 0), ("127.0.0.1", 9))
-    pilot_link = UdpLink(("127.0.0.1", 0), ship_link.address)
-    ship_link.send_to = pilot_link.address
-    ship = NmeaShip(HeldRudderShip(MODEL, None, dt=0.05, psi0=15 * DEG), order_timeout=0.6)
-    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL), setpoint=0.0)
-    orders = []
-    with ship_link, pilot_link:
-        thread = threading.Thread(target=run_ship, args=(ship, ship_link), kwargs={
-            "rate": 20.0, "duration": 2.5,
-            "on_tick": lambda t, s: orders.append((s.ship.t, s.order, s.watchdog))})
-        thread.start()
-        run_autopilot(pilot, pilot_link, rate=20.0, duration=1.0)
-        thread.join()
-        heard = [line for text in pilot_link.receive() for line in text.splitlines()]
-    assert any(abs(o) > 5 * DEG and not w for _, o, w in orders)  # it was steered
-    assert ship.watchdog and ship.order == 0.0 and ship.ship.rudder == 0.0
-    # tripped within the timeout of the last valid order (plus a tick of the ship)
-    assert 0.6 < ship.watchdog_since - ship.last_valid_order <= 0.6 + 0.05 + 1e-9
-    assert (f"{WATCHDOG_ALARM[0]:03d}", "A") in alr_fields(heard)
+# (On loopback UDP, with the alarm reaching a display: tests/nmea/test_attacks.py, on the
+# attack harness.)
 
 
 # --- 2. no catch-up bursts after a stall --------------------------------------------
@@ -253,7 +233,9 @@ def test_with_the_gear_rate_no_order_asks_for_a_step_the_gear_cannot_make():
 
 def test_a_law_fitted_to_the_gear_steers_the_same_with_the_order_limit():
     """The CLI fits the law to --gear-rate and limits its orders to it: in the paper's
-    sea on a 5 deg/s gear the limit then never binds (same heading, to 1e-9 deg)."""
+    sea on a 5 deg/s gear the limit then binds only on the rare peaks of ASMC+NDO's
+    cancellation share (its rate RMS a third of the gear's: 1 % of the ticks here), and
+    the heading is the same to 0.01 deg."""
     from coursekeeper.apps.bench import make_loads
     from coursekeeper.apps.config import default_config, make_autopilot, merge, validate
     from coursekeeper.ship.actuator import RudderActuator
@@ -270,7 +252,9 @@ def test_a_law_fitted_to_the_gear_steers_the_same_with_the_order_limit():
                               gear_rate=rate)
         runs.append(run_lockstep(pilot, ship, rate=20.0, duration=60.0))
     assert np.max(np.abs(np.diff(runs[1]["order"]))) <= 5 * DEG * 0.05 + 1e-12
-    assert np.allclose(runs[0]["psi"], runs[1]["psi"], atol=1e-9 * DEG, rtol=0)
+    binds = np.abs(np.diff(runs[0]["order"])) > 5 * DEG * 0.05 + 1e-12
+    assert np.mean(binds) < 0.02
+    assert np.allclose(runs[0]["psi"], runs[1]["psi"], atol=0.01 * DEG, rtol=0)
     assert np.sqrt(np.mean(runs[1]["psi"][600:] ** 2)) < 1 * DEG
 
 

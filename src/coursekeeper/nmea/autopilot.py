@@ -54,6 +54,9 @@ import pynmea2
 from coursekeeper.autopilots.base import Autopilot
 from coursekeeper.autopilots.reference_model import HeadingReference
 from coursekeeper.autopilots.wave_filter import WaveFilter, WaveFilteredAutopilot
+from coursekeeper.nmea.innovation import MODEL_ALARM, InnovationSettings, InnovationTest
+from coursekeeper.nmea.sources import ALARMS as SOURCE_ALARMS
+from coursekeeper.nmea.sources import SourceSelector, TagBlockError, split_tag_block
 from coursekeeper.nmea.talkers import TALKERS
 from coursekeeper.ship.steering import SteeringModel
 from coursekeeper.units import wrap_angle
@@ -132,7 +135,8 @@ class ALR(pynmea2.TalkerSentence):
 
 ALARMS = {"off_heading": (1, "OFF HEADING"), "sensor": (2, "HEADING OR ROT SENSOR LOST"),
           "fault": (3, "AUTOPILOT CONTROLLER FAULT"), "hsc": (4, "SETPOINT CHANGED BY HSC"),
-          "steering": (5, "STEERING FAILURE - RUDDER DISAGREES WITH ORDER")}
+          "steering": (5, "STEERING FAILURE - RUDDER DISAGREES WITH ORDER"),
+          "model": MODEL_ALARM, **{f"{q}_source": a for q, a in SOURCE_ALARMS.items()}}
 """Alarm names, their ``ALR`` numbers and texts."""
 
 FALLBACK_MAX_RATE = 10.0 * DEG
@@ -564,6 +568,17 @@ once its last valid reading is older than ``timeout``.
     steering_alarm_time : float
         How long the difference may last before the ``steering`` alarm, s (5); it
         clears when they agree again. Checked only while steering with a fresh ``RSA``.
+    innovation : InnovationSettings or bool, optional
+        The model innovation test (:mod:`coursekeeper.nmea.innovation`, :attr:`model_test`):
+        ``True`` or settings to test every heading and rate-of-turn sample against the
+        design model and the rudder (needs a design model); a refused sample raises the
+        ``model`` alarm and holds the steering (rudder amidships) until :meth:`resume`.
+        Default: off.
+    sources : SourceSelector or dict, optional
+        The source of each input (:class:`~coursekeeper.nmea.sources.SourceSelector`, or
+        its ``{quantity: source}``); readings from other sources are compared (the
+        ``<quantity>_source`` alarms) and never read. Default: each input bound to the
+        first valid reading's origin.
     """
 
     def __init__(self, autopilot: Autopilot, *, max_angle: float = np.deg2rad(35.0),
@@ -576,7 +591,9 @@ once its last valid reading is older than ``timeout``.
                  heading_gate: float = 1.5 * DEG, heading_alarm_time: float = 5.0,
                  wave_filter: WaveFilter | None = None, reference: HeadingReference | None = None,
                  gear_rate: float | None = None, max_setpoint_rate: float | None = None,
-                 steering_tolerance: float = 5.0 * DEG, steering_alarm_time: float = 5.0):
+                 steering_tolerance: float = 5.0 * DEG, steering_alarm_time: float = 5.0,
+                 innovation: InnovationSettings | bool | None = None,
+                 sources: SourceSelector | dict | None = None):
         if not isinstance(autopilot, Autopilot):
             raise InputError(f"autopilot must be an Autopilot, got {autopilot!r}")
         if wave_filter is not None:
@@ -624,12 +641,29 @@ once its last valid reading is older than ``timeout``.
         self.max_setpoint_rate = (math.inf if max_setpoint_rate == math.inf
                                   else positive("max_setpoint_rate", max_setpoint_rate))
         self._given_setpoint = None if setpoint is None else finite("setpoint", setpoint)
+        self.sources = sources if isinstance(sources, SourceSelector) else \
+            SourceSelector(sources, timeout=self.timeout)
+        """The source of each input (:class:`~coursekeeper.nmea.sources.SourceSelector`)."""
+        self.model_test = None
+        """The model innovation test (:class:`~coursekeeper.nmea.innovation.InnovationTest`),
+        None without a design model or with ``innovation=False``."""
+        if innovation not in (None, False) and design is not None:  # opt-in (see docs)
+            self.model_test = InnovationTest(
+                design, None if innovation is True else innovation,
+                max_angle=self.max_angle, gear_rate=self.gear_rate)
         self.reset()
 
     def reset(self) -> None:
         """Forget every reading and the controller's memory."""
         self.autopilot.reset()
         self._latest = {q: (None, -math.inf) for q in QUANTITIES}  # value, receive time
+        if getattr(self, "model_test", None) is not None:
+            self.model_test.reset()
+        self.sources.reset()
+        self.model_hold = None
+        """Time the model test first refused a sample (s), None if it has not: from then on
+        the pilot does not steer (rudder amidships, ``ROR`` status ``V``) until
+        :meth:`resume`, the operator's decision."""
         self.setpoint = self._given_setpoint
         self.reference_heading = None
         """The reference model's heading, rad (None without a reference model or before
@@ -670,7 +704,7 @@ once its last valid reading is older than ``timeout``.
         """The last setpoint change by ``HSC``: ``(t, old setpoint or None, new, sender)``
         (s, rad, rad, the sender's address or None)."""
 
-    def feed(self, line: str, t: float, sender=None) -> Reading | None:
+    def feed(self, line: str, t: float, sender=None, tags=None) -> Reading | None:
         """Read one sentence received at time ``t`` (s); returns what it carried, or None
         if nothing was taken from it.
 
@@ -681,8 +715,11 @@ once its last valid reading is older than ``timeout``.
         t : float
             Receive time, s.
         sender : optional
-            Who sent it (e.g. the ``(host, port)`` of a datagram), recorded with an
-            accepted ``HSC``.
+            Who sent it (the ``(host, port)`` of a datagram): part of its source
+            (:attr:`sources`), recorded with an accepted ``HSC``.
+        tags : dict, optional
+            Its IEC 61162-450 tag block (:func:`~coursekeeper.nmea.sources.split_tag_block`;
+            the source ``s`` is part of its source).
 
         Raises
         ------
@@ -699,6 +736,9 @@ once its last valid reading is older than ``timeout``.
                 quantity == "setpoint" and not self.accept_hsc):
             self.ignored += 1
             return None
+        if not self.sources.accept_reading(reading, sender, tags, t, self._latest["yaw_rate"][0]):
+            self.ignored += 1  # another source of the quantity: compared, never read
+            return None
         if quantity == "yaw_rate" and value is not None and abs(value) > self.max_rate:
             raise NmeaError(f"ROT.rate_of_turn beyond {self.max_rate / ROT_UNIT:.0f} deg/min, "
                             f"got {value / ROT_UNIT:g}")
@@ -707,6 +747,8 @@ once its last valid reading is older than ``timeout``.
                             f"got {-value / DEG:g}")
         if quantity == "heading" and value is not None:
             self._gate_heading(value, t, reading)
+        elif self.model_test is not None and value is not None:
+            self._test_model(quantity, value, t, reading)
         held, when = self._latest[quantity]
         if value is None and held is not None and 0.0 <= t - when <= self.timeout:
             # An invalid reading while a valid one is fresh: two sources disagree (or one
@@ -741,6 +783,8 @@ once its last valid reading is older than ``timeout``.
             Cap on the sentences read from one text (the rest are counted in
             :attr:`errors`), which bounds the work one datagram can cause.
         """
+        if text.startswith(("UdPbC\0", "RaUdP\0")):  # IEC 61162-450 datagram header
+            text = text[6:]
         lines = [line for line in text.splitlines() if line.strip()]
         if max_lines is not None and len(lines) > max_lines:
             self.errors += len(lines) - max_lines
@@ -748,9 +792,10 @@ once its last valid reading is older than ``timeout``.
         count = 0
         for line in lines:
             try:
-                self.feed(line, t, sender)
+                tags, sentence = split_tag_block(line)
+                self.feed(sentence, t, sender, tags)
                 count += 1
-            except NmeaError:
+            except (NmeaError, TagBlockError):
                 self.errors += 1
         return count
 
@@ -786,7 +831,64 @@ once its last valid reading is older than ``timeout``.
                                 f"{reading.talker} is {miss / DEG:+.2f} deg off the heading "
                                 f"predicted from the last good one and the rate of turn "
                                 f"(gate {gate / DEG:.2f} deg)")
+        if self.model_test is not None:
+            self._test_model("heading", psi, t, reading)
         self._anchor = (psi, t, self._segment, angle)
+
+    def resume(self, t: float) -> str:
+        """The operator's ``resume`` after a model alarm: the model test restarts from the
+        next heading and the pilot steers again. Returns one line saying so.
+
+        Parameters
+        ----------
+        t : float
+            Time now, s.
+        """
+        held, self.model_hold = self.model_hold, None
+        if self.model_test is not None:
+            self.model_test.reset()
+        if held is None:
+            return "resume: nothing held"
+        return f"resume: steering again after the model alarm of t {held:.2f} s (operator)"
+
+    def use_source(self, quantity: str, which: str, t: float) -> str:
+        """The operator's choice of source for an input (``"backup"``, ``"primary"``,
+        ``"next"``; :meth:`~coursekeeper.nmea.sources.SourceSelector.use`): the readings
+        held of that input are dropped and the heading gate and the model test start
+        again from the new source's first reading. Returns one line saying what changed.
+
+        Parameters
+        ----------
+        quantity : {'heading', 'yaw_rate', 'rudder', 'setpoint'}
+            Which input.
+        which : {'backup', 'primary', 'next'}
+            The source to use.
+        t : float
+            Time now, s.
+        """
+        text = self.sources.use(quantity, which, t)
+        self._latest[quantity] = (None, -math.inf)
+        if quantity in ("heading", "yaw_rate"):
+            self._anchor = None
+            if self.model_test is not None:
+                self.model_test.reset()
+        return text
+
+    def _test_model(self, quantity: str, value: float, t: float, reading: Reading) -> None:
+        """Feed the rudder read to the model test, or test a heading or rate sample."""
+        test = self.model_test
+        if quantity == "rudder":
+            test.rudder_read(value, t)
+            return
+        if quantity not in ("heading", "yaw_rate"):
+            return
+        if not test.test(quantity, value, t, self._fresh("yaw_rate", t)):
+            if self.model_hold is None:
+                self.model_hold = t
+            unit, scale = ("deg", DEG) if quantity == "heading" else ("deg/min", ROT_UNIT)
+            raise NmeaError(f"{reading.sentence} from {reading.talker}: {value / scale:.2f} "
+                            f"{unit} disagrees with the steering model (innovation "
+                            f"{test.last_nis:.1f} > {test.gamma:.1f} of chi-square)")
 
     def _check_rate(self, psi: float | None, t: float) -> None:
         """Add a heading to the rate-of-turn check and judge it over a full window."""
@@ -835,6 +937,8 @@ once its last valid reading is older than ``timeout``.
         """
         previous, since = (self.last_order if self.engaged else None), self._last_tick
         self.last_order = self._order(t)
+        if self.model_test is not None:
+            self.model_test.order_sent(self.last_order, t)
         self._check_steering(t, previous, since)
         return self.last_order
 
@@ -860,9 +964,11 @@ once its last valid reading is older than ``timeout``.
         self._last_tick = t
         previous = self.last_order if self.engaged else None
         psi, r = self._fresh("heading", t), self._fresh("yaw_rate", t)
-        if psi is None or r is None:
+        if psi is None or r is None or self.model_hold is not None:
             self._status = "no heading" if psi is None else (
-                "no rate of turn" if self._rate_agrees else "rate of turn disagrees with heading")
+                "no rate of turn" if r is None and self._rate_agrees else
+                "rate of turn disagrees with heading" if r is None else
+                "heading disagrees with steering model: operator to resume")
             if self.engaged:
                 self.autopilot.reset()
                 self.engaged = False
@@ -904,7 +1010,8 @@ once its last valid reading is older than ``timeout``.
 
     def alarms(self, t: float) -> dict:
         """Alarm conditions at time ``t`` (s): ``{"off_heading", "sensor", "fault",
-        "hsc", "steering"}`` to bool.
+        "hsc", "steering", "model", "heading_source", "yaw_rate_source",
+        "rudder_source", "setpoint_source"}`` to bool.
 
         Off heading: a fresh heading more than ``off_heading_limit`` from the
         setpoint. Sensor: no fresh, valid heading or rate of turn (or a rate of turn
@@ -913,7 +1020,9 @@ once its last valid reading is older than ``timeout``.
         non-finite order (until it steers again). HSC: the setpoint was changed by
         an ``HSC`` in the last ``hsc_alarm_time`` seconds. Steering: the rudder read
         (``RSA``) has differed from :attr:`expected_rudder` by more than
-        ``steering_tolerance`` for longer than ``steering_alarm_time``.
+        ``steering_tolerance`` for longer than ``steering_alarm_time``. Model: the model
+        test refused a sample (held until :meth:`resume`). ``<quantity>_source``: a second
+        source of that quantity disagrees with the bound one (:attr:`sources`).
 
         Parameters
         ----------
@@ -928,7 +1037,11 @@ once its last valid reading is older than ``timeout``.
                  "fault": self._status == "controller fault",
                  "hsc": changed is not None and 0.0 <= t - changed <= self.hsc_alarm_time,
                  "steering": self._disagree_since is not None
-                 and t - self._disagree_since > self.steering_alarm_time}
+                 and t - self._disagree_since > self.steering_alarm_time,
+                 "model": self.model_test is not None and (
+                     self.model_hold is not None
+                     or 0.0 <= t - self.model_test.last_refusal <= self.heading_alarm_time),
+                 **{f"{q}_source": on for q, on in self.sources.alarms(t).items()}}
         for name, on in state.items():
             if on != self._alarm_state[name] or self._alarm_since[name] is None:
                 self._alarm_state[name], self._alarm_since[name] = on, t

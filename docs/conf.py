@@ -69,10 +69,14 @@ try:
 
     html_theme = "pydata_sphinx_theme"
     html_theme_options = {"navigation_with_keys": False, "show_toc_level": 2}
+    # the pages are one flat toctree: the theme's left section bar would stay empty on
+    # every page (the pages are in the top bar), so it goes and the content gets its width
+    html_sidebars = {"**": []}
 except ImportError:  # the build still works with Sphinx's own theme
     html_theme = "alabaster"
 html_title = f"coursekeeper {release}"
-html_static_path = []
+html_static_path = ["_static"]
+html_css_files = ["coursekeeper.css"]
 
 # Module docstrings are written to be read in a terminal (``help(module)``): some carry
 # underlined headings, which docutils refuses inside an automodule, and ``|d - d_hat|``

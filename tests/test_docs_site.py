@@ -53,6 +53,11 @@ def test_site_builds_with_warnings_as_errors(tmp_path):
     assert "rad/s^2" in api or "rad/s²" in api  # the docstrings' units came through
     for page in ("physics", "wave_loads", "configuration", "first_run"):
         assert (out / f"{page}.html").is_file()
+    config = (out / "configuration.html").read_text()
+    assert "coursekeeper.css" in config  # wide tables wrap or scroll, never cut off
+    assert (out / "_static" / "coursekeeper.css").is_file()
+    if "pydata" in config:  # no empty section bar beside the content on a wide screen
+        assert "bd-sidebar-primary bd-sidebar hide-on-wide" in config
     examples = sorted((out / "auto_examples").glob("plot_*.html"))
     assert [p.stem for p in examples] == sorted(p.stem for p in DOCS.glob("examples/plot_*.py"))
     images = list((out / "_images").glob("sphx_glr_plot_*.png"))

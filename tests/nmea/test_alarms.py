@@ -241,7 +241,8 @@ def test_over_udp_the_display_gets_the_pilots_alarms_and_its_ack_stops_the_repea
                                      ALARMS["sensor"][1]]]
     assert max(heard) == 3.05  # nothing more: acknowledged, no repeat until the refresh
     assert pilot.status == "no heading"  # still active: its cause is still there
-    assert sum(line[3:6] == "ROR" for line in to_gear) == 160  # orders every tick
+    # orders every tick, and the amidships order on stopping
+    assert sum(line[3:6] == "ROR" for line in to_gear) == 160 + 1
     assert any(line[3:6] == "ALR" for line in to_gear)
 
 

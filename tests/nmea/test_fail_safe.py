@@ -155,7 +155,8 @@ def test_after_a_3_s_stall_the_pilot_sends_one_order_for_the_present_not_a_burst
                               on_skip=lambda t, n: skips.append((t, n)))
         sent = ror_count(sink)
     assert skips == [(pytest.approx(3.5), 59)]
-    assert ticks == len(times) == sent == 100 - 59  # one order a tick, none for the missed
+    # one order a tick, none for the missed, and the amidships order on stopping
+    assert ticks == len(times) == sent - 1 == 100 - 59
     gaps = np.diff(times)
     assert gaps.max() == pytest.approx(3.0) and gaps.min() >= 0.05 - 1e-9
     after = np.array(times)[np.array(times) >= 3.5]

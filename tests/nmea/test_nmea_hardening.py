@@ -480,7 +480,9 @@ def test_a_flood_waiting_in_the_buffer_is_read_whole_and_every_tick_still_orders
                       on_tick=lambda t, p: ticks.append(t))
         orders = sent_orders(out)
     assert link.received == 400 and pilot.errors == 0 and pilot.status == "steering"
-    assert len(orders) == len(ticks) >= 2 and all(o is not None for o in orders[1:])
+    # one order a tick, then the last word when it stops: amidships, V (None)
+    assert len(orders) == len(ticks) + 1 >= 3 and orders[-1] is None
+    assert all(o is not None for o in orders[1:-1])
 
 
 datagram_bytes = st.one_of(datagram.map(lambda text: text.encode("utf-8", "replace")),
@@ -499,7 +501,7 @@ def test_fuzzed_bytes_through_the_udp_loop_give_only_valid_orders(udp_pair, payl
               link.address)  # and an honest one: it may steer
     serve(pilot, link, 3)
     orders = sent_orders(out)
-    assert len(orders) == 3
+    assert len(orders) == 3 + 1 and orders[-1] is None  # 3 ticks, and amidships on stopping
     assert all(o is None or (math.isfinite(o) and abs(o) <= pilot.max_angle + 1e-4)
                for o in orders)
 
@@ -614,3 +616,30 @@ def test_the_autopilot_log_is_a_record_identify_reads(tmp_path):
     assert record is not None
     with pytest.raises(UsageError, match="exists"):
         _VoyageLog(str(path), overwrite=False)
+
+
+@pytest.mark.parametrize("stop", ["duration", "interrupt"])
+def test_a_pilot_that_stops_leaves_the_rudder_amidships(stop):
+    """Issue 23: at the end of ``--duration`` the pilot sent no last order, so the gear
+    held 8.3 deg and the ship turned 17 deg in 10 s. Now its last ROR, however it stops
+    (its duration, Ctrl-C), is amidships with status V."""
+    out = sink()
+    link = UdpLink(("127.0.0.1", 0), out.getsockname())
+    pilot = pilot_fed(0.0, psi_deg=10.0, setpoint=0.0)  # 10 deg off: a real order
+    stopped = []
+
+    def on_tick(t, p):
+        if stop == "interrupt" and t >= 0.2:
+            stopped.append(t)
+            raise KeyboardInterrupt
+
+    with link, out:
+        if stop == "interrupt":
+            with pytest.raises(KeyboardInterrupt):
+                serve(pilot, link, 10, on_tick=on_tick)
+        else:
+            serve(pilot, link, 10)
+        orders = sent_orders(out)
+    assert abs(orders[-2]) > np.deg2rad(1.0)  # it was steering
+    assert orders[-1] is None  # and its last word: amidships, V (parse gives None)
+    assert orders.count(None) == 1

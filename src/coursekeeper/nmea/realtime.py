@@ -666,6 +666,8 @@ def run_autopilot(pilot: NmeaAutopilot, link: UdpLink, *, rate: float = 10.0,
 
     Each datagram is fed at its arrival time (:meth:`UdpLink.receive_from`, on the
     tick's clock; one that arrives while the tick reads counts as the tick's time).
+    When it stops, for whatever reason, the last order sent is amidships with status
+    ``V``: the gear never holds a rudder angle of a pilot that is gone.
     Each tick reads every datagram waiting, but for at most ``read_share`` of the
     period (0.5: 25 ms at 20 Hz), so that a flood cannot delay the orders; what is
     left stays in the socket's buffer for the next tick (and beyond that buffer
@@ -729,7 +731,11 @@ def run_autopilot(pilot: NmeaAutopilot, link: UdpLink, *, rate: float = 10.0,
         if on_tick is not None:
             on_tick(t, pilot)
 
-    return _loop(tick, rate, duration, clock, sleep, on_skip)
+    try:
+        return _loop(tick, rate, duration, clock, sleep, on_skip)
+    finally:  # stopping (the duration, Ctrl-C, a failure): the rudder amidships, status V,
+        # so that the gear does not hold the last order (the gear's watchdog then alarms)
+        link.send([pilot.sentence_for(None)])
 
 
 def run_ship(ship: NmeaShip, link: UdpLink, *, rate: float = 10.0,

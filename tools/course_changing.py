@@ -7,9 +7,12 @@ schedule ``psi_d(t)``: feedback-only tracking, as before the feedforward existed
 
 Writes the markdown table of docs/course_changing.md to stdout::
 
-    PYTHONPATH=src python tools/course_changing.py
+    PYTHONPATH=src python tools/course_changing.py [calm|waves]
+
+(a sea named: only its rows).
 """
 
+import sys
 import time
 
 import numpy as np
@@ -68,6 +71,8 @@ def main():
                                                                  0.5 * DEG),
     }
     seas = {"calm": None, "waves": scenario.load}
+    if len(sys.argv) > 1:  # one sea's rows only
+        seas = {sys.argv[1]: seas[sys.argv[1]]}
     print("| sea | change (deg) | autopilot | setpoint | overshoot (deg) | time to new course "
           "(s, first within 1 deg) | last exit from 1 deg (s) | max rudder (deg) | "
           "max turn rate (deg/s) | mean abs(r - r_d) in the turn (deg/s) |")

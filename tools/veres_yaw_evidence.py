@@ -31,7 +31,7 @@ import numpy as np
 import coursekeeper.waves.rao as rao_mod
 from coursekeeper.ship.hull import NAVAL_VESSEL_XG, naval_vessel_sections
 from coursekeeper.waves.bem import MIDSHIP_FROM_ORIGIN, default_bem_table
-from coursekeeper.waves.rao import VERES_REFERENCE_X, ForceRAO, interpolate, load_force_rao
+from coursekeeper.waves.rao import ForceRAO, interpolate, load_force_rao
 from coursekeeper.waves.sea import wave_number
 from coursekeeper.waves.strip import strip_yaw_coefficients
 
@@ -162,18 +162,21 @@ def simulate(seeds) -> None:
     from coursekeeper.apps.paper import run_scenario
 
     tabulated = load_force_rao(reference_x=0.0)
-    variants = {"as tabulated (about the body origin, the default)": tabulated,
-                "moved from the CG": load_force_rao(reference_x=VERES_REFERENCE_X),
-                "negated, about the body origin": negated_yaw(tabulated)}
-    saved = rao_mod._DEFAULT
+    variants = {"as tabulated (about the body origin, the paper command's)": ("tabulated", None),
+                "moved from the CG (the default)": ("cg", None),
+                "negated, about the body origin": ("tabulated", negated_yaw(tabulated))}
+    saved = dict(rao_mod._DEFAULT)
     try:
         for plant in ("1dof", "4dof"):
-            for label, table in variants.items():
-                rao_mod._DEFAULT = table
+            for label, (reference, table) in variants.items():
+                rao_mod._DEFAULT.clear()
+                rao_mod._DEFAULT.update(saved)
+                if table is not None:  # the cached table of that reference point, replaced
+                    rao_mod._DEFAULT[rao_mod.rao_reference_x(reference)] = table
                 rms = {}
                 for seed in seeds:
                     cfg = merge(default_config(), {
-                        "sea": {"seed": seed},
+                        "sea": {"seed": seed, "rao_reference": reference},
                         "simulation": {"plant": plant, "controllers": ["asmc", "asmc_ndo"]}})
                     for name, res in run_scenario(build_scenario(cfg)).items():
                         rms.setdefault(name, []).append(res.metrics()["psi_rms_deg"])
@@ -181,7 +184,8 @@ def simulate(seeds) -> None:
                                  f"{np.mean(v):.4f})" for k, v in rms.items())
                 print(f"  {plant}, {label}: heading RMS deg per seed {text}")
     finally:
-        rao_mod._DEFAULT = saved
+        rao_mod._DEFAULT.clear()
+        rao_mod._DEFAULT.update(saved)
 
 
 def main() -> None:
@@ -217,8 +221,8 @@ def main() -> None:
                   f"{in_phase_sign_agreement(t, x, bem_yaw):.2f}, strip "
                   f"{in_phase_sign_agreement(t, x, strip_yaw):.2f}")
     print("3. Yaw-moment RMS at the paper sea (135 deg, seed 1):")
-    for label, x in (("about the CG (evidence)", NAVAL_VESSEL_XG),
-                     ("about the body origin (loaded)", 0.0),
+    for label, x in (("about the CG (evidence, the default)", NAVAL_VESSEL_XG),
+                     ("about the body origin (as tabulated, the paper command's)", 0.0),
                      ("about midships", MIDSHIP_FROM_ORIGIN)):
         print(f"   {label}: {yaw_rms_paper_sea(tab.moved_reference(-x)) / 1e6:.3f} MN m")
     if args.veres:

@@ -213,25 +213,27 @@ def test_bem_rms_at_the_paper_sea():
     """Yaw RMS at ITTC Hs 4 m, T1 8 s, 60 components, 15 kn, 135 deg (measured values).
 
     The strip FK moment of the stand-in hull is 0.77 MN m; the VERES table's, about the
-    body origin, 1.79 MN m as loaded (its moments taken about the origin), 1.51 MN m if they
-    are about the CG (where the evidence puts them), 2.06 if about midships. The BEM on the
-    stand-in hull gives 1.29 MN m: the FK part matches the strip source and diffraction adds
-    80 %, 28 % below the VERES table as loaded, 15 % below it about the CG (the stand-in's
-    sections are not the real hull's); see docs/wave_loads.md.
+    body origin, 1.51 MN m as loaded (its moments moved from the CG, where the evidence puts
+    them), 1.79 MN m as tabulated (taken as about the origin: MSS's and the paper's reading),
+    2.06 if about midships. The BEM on the stand-in hull gives 1.29 MN m: the FK part
+    matches the strip source and diffraction adds 80 %, 15 % below the VERES table as loaded,
+    28 % below it as tabulated (the stand-in's sections are not the real hull's); see
+    docs/wave_loads.md.
     """
     data = wave_sources.source_comparison(headings_deg=[135.0], rao_headings_deg=(135.0,),
                                  frequencies=[0.5, 1.0])
     rms = {s: data["yaw_rms"][s][0] for s in data["sources"]}
-    assert rms["veres"] == pytest.approx(1.79e6, rel=0.01)
-    assert rms["veres_cg"] == pytest.approx(1.51e6, rel=0.01)
+    assert rms["veres"] == pytest.approx(1.51e6, rel=0.01)
+    assert rms["veres_tabulated"] == pytest.approx(1.79e6, rel=0.01)
     assert rms["bem_fk"] == pytest.approx(rms["strip"], rel=0.10)
     assert 1.5 < rms["bem"] / rms["bem_fk"] < 2.0
     assert rms["bem"] == pytest.approx(1.29e6, rel=0.05)
     # the issue's independent panel-method measurement on this stand-in hull: FK plus
-    # diffraction gives 0.7 to 0.9 of the vessel's own VERES yaw moment at 135 deg
-    assert 0.7 <= rms["bem"] / rms["veres"] <= 0.9
+    # diffraction gives 0.7 to 0.9 of the vessel's VERES yaw moment (as tabulated) at 135 deg
+    assert 0.7 <= rms["bem"] / rms["veres_tabulated"] <= 0.9
+    assert rms["bem"] / rms["veres"] == pytest.approx(0.85, abs=0.01)
     low, high = data["veres_band"][0]
-    assert low == pytest.approx(rms["veres_cg"]) and high == pytest.approx(2.06e6, rel=0.02)
+    assert low == pytest.approx(rms["veres"]) and high == pytest.approx(2.06e6, rel=0.02)
     assert high == pytest.approx(rms["veres_midship"])
 
 

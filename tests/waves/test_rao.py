@@ -16,10 +16,13 @@ from coursekeeper.ship.hull import NAVAL_VESSEL_XG
 from coursekeeper.units import G_STANDARD
 from coursekeeper.waves.rao import (
     DOFS,
+    RAO_REFERENCES,
     VERES_REFERENCE_X,
     ForceRAO,
+    default_force_rao,
     interpolate,
     load_force_rao,
+    rao_reference_x,
     rao_wave_load,
     rao_wave_loads,
 )
@@ -322,18 +325,27 @@ def _long_wave(table, f=0):
     return (h[YAW] / h[SWAY]).real, -(h[PITCH] / h[HEAVE]).real, (h[ROLL] / h[SWAY]).real
 
 
-def test_loader_moves_the_moments_from_the_cg_to_the_body_origin_when_asked(
+def test_loader_moves_the_moments_from_the_cg_to_the_body_origin_by_default(
         rao, tabulated, about_cg, tmp_path):
     assert VERES_REFERENCE_X == NAVAL_VESSEL_XG == XG
-    # the default is still the table as tabulated (moments taken about the body origin)
-    np.testing.assert_array_equal(rao.complex, tabulated.complex)
-    rao = about_cg
-    h, t = rao.complex, tabulated.complex
+    assert RAO_REFERENCES == {"cg": XG, "tabulated": 0.0}
+    # the default is the table moved from the CG (the evidence's point) to the body origin
+    np.testing.assert_array_equal(rao.complex, about_cg.complex)
+    np.testing.assert_array_equal(default_force_rao().complex, about_cg.complex)
+    np.testing.assert_array_equal(default_force_rao("cg").complex, about_cg.complex)
+    np.testing.assert_array_equal(default_force_rao("tabulated").complex, tabulated.complex)
+    np.testing.assert_array_equal(default_force_rao(0.0).complex, tabulated.complex)
+    assert default_force_rao() is default_force_rao("cg")  # cached per point
+    assert not np.array_equal(rao.complex[YAW], tabulated.complex[YAW])
+    h, t = about_cg.complex, tabulated.complex
     np.testing.assert_allclose(h[YAW], t[YAW] + XG * t[SWAY], rtol=1e-9, atol=1e-6)  # N_O
     np.testing.assert_allclose(h[PITCH], t[PITCH] - XG * t[HEAVE], rtol=1e-9, atol=1e-6)
     for j in (SURGE, SWAY, HEAVE, ROLL):  # forces and roll (about the x axis) unchanged
-        np.testing.assert_array_equal(rao.amp[j], tabulated.amp[j])
-        np.testing.assert_array_equal(rao.phase[j], tabulated.phase[j])
+        np.testing.assert_array_equal(about_cg.amp[j], tabulated.amp[j])
+        np.testing.assert_array_equal(about_cg.phase[j], tabulated.phase[j])
+    # a number is the point's x: midships moves N by -x Y
+    mid = default_force_rao(MIDSHIP).complex
+    np.testing.assert_allclose(mid[YAW], t[YAW] + MIDSHIP * t[SWAY], rtol=1e-9, atol=1e-6)
     # a user's file is taken as about the body origin unless told otherwise
     small = _write(tmp_path, _small_table())
     np.testing.assert_array_equal(load_force_rao(small).complex, load_force_rao(
@@ -343,6 +355,11 @@ def test_loader_moves_the_moments_from_the_cg_to_the_body_origin_when_asked(
     np.testing.assert_allclose(moved[YAW], table[YAW] + 2.0 * table[SWAY], atol=1e-12)
     with pytest.raises(ValueError, match="reference_x"):
         load_force_rao(reference_x=float("nan"))
+    for bad, match in (("origin", "one of"), (True, "one of"), (None, "one of"),
+                       (float("inf"), "finite"), (101.0, "within")):
+        with pytest.raises(ValueError, match=match):
+            rao_reference_x(bad)
+    assert rao_reference_x("cg") == XG and rao_reference_x(-2) == -2.0
 
 
 def test_yaw_in_phase_part_has_the_sign_of_bem_and_strip_whatever_the_reference():

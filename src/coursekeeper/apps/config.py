@@ -141,6 +141,23 @@ def _json_path(v):
     return _path(v)
 
 
+def _rao_reference(v):
+    from coursekeeper.waves.rao import MAX_REFERENCE_X, RAO_REFERENCES
+
+    if isinstance(v, str):
+        return None if v in RAO_REFERENCES else f"must be one of {list(RAO_REFERENCES)} " \
+            "or a number in m"
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return f"must be one of {list(RAO_REFERENCES)} or a number in m"
+    if not math.isfinite(v) or abs(v) > MAX_REFERENCE_X:
+        return f"must be a finite number in [-{MAX_REFERENCE_X:g}, {MAX_REFERENCE_X:g}] m"
+    return None
+
+
+_rao_reference.text = ("`\"cg\"`, `\"tabulated\"` or the x of the point in m, in [-100, 100] "
+                       "(optional; unset: `\"cg\"`, the `paper` command: `\"tabulated\"`)")
+
+
 _json_path.text = "path of a JSON excitation table (from `coursekeeper hydro`)"
 
 
@@ -216,6 +233,10 @@ SCHEMA = {
         "follow_heading": (False, _bool),
         "hull_csv": (None, _optional(_path)),
         "bem_table": (None, _optional(_json_path)),
+        # Where the VERES table's moments are taken (coursekeeper.waves.rao.rao_reference_x):
+        # "cg" (unset: the evidence's point, moved to the body origin), "tabulated" (as MSS
+        # and the paper use it; the paper command's choice when unset), or x in m.
+        "rao_reference": (None, _rao_reference),
     },
     "actuator": {
         "max_angle_deg": (35.0, _in(0.0, 90.0, low_open=True)),
@@ -471,14 +492,15 @@ def disturbance_source(config: dict) -> str:
     ``sea.disturbance = "auto"`` (the default) is the VERES force-RAO table for the
     naval vessel, on the 1-DOF model and on the 4-DOF truth model alike, and strip
     theory (eq 14, corrected) for a user's own vessel (any ``[vessel]`` override or
-    another ``vessel.name``; the 4-DOF model refuses those). The RAO is the paper's
-    regime: at the paper's sea its yaw moment (RMS 1.79 MN m) is the vessel's own VERES
-    moment, the rudder reaches its 35 deg stops as Section IV says (ASMC 3 % of the
-    time), and the NDO's benefit comes out near the paper's (-74.5 % yaw cost at +4.4 %
-    rudder cost against -50.1 % at +3 %). The strip moment, Froude-Krylov only
-    (0.767 MN m), never saturates the rudder (-99.1 % at +7.7 %); the BEM table,
-    Froude-Krylov plus diffraction on the stand-in hull (1.29 MN m), lies 28 % below
-    VERES, outside its +-15 % reference-point band, and saturates 0.1 % of the time
+    another ``vessel.name``; the 4-DOF model refuses those). The RAO is the vessel's own
+    VERES moment, with diffraction: at the paper's sea its yaw moment about the body
+    origin (moved from the CG, ``sea.rao_reference``; :func:`rao_reference`) has an RMS
+    of 1.51 MN m and the rudder reaches its 35 deg stops (ASMC 0.66 % of the time, the
+    NDO -96.8 % yaw cost at +5.9 % rudder cost); with the moments as tabulated, as the
+    ``paper`` command runs them, 1.79 MN m, 3.0 % and -74.5 % at +4.4 % (paper: -50.1 % at
+    +3 %). The strip moment, Froude-Krylov only (0.767 MN m), never saturates the rudder
+    (-99.1 % at +7.7 %); the BEM table, Froude-Krylov plus diffraction on the stand-in hull
+    (1.29 MN m), lies 15 % below VERES and saturates 0.1 % of the time
     (docs/wave_loads.md; the ``paper`` report shows every claim under each source).
 
     Parameters
@@ -490,6 +512,27 @@ def disturbance_source(config: dict) -> str:
     if chosen != "auto":
         return chosen
     return "strip" if is_own_ship(config) else "rao"
+
+
+def rao_reference(config: dict):
+    """The moment reference point of the VERES table a checked configuration runs.
+
+    ``sea.rao_reference`` unset is ``"cg"`` (the evidence's point,
+    :func:`coursekeeper.waves.rao.default_force_rao`); the ``paper`` command sets
+    ``"tabulated"`` when it is unset (:func:`coursekeeper.apps.paper.paper_reading`).
+
+    Parameters
+    ----------
+    config : dict
+        Checked configuration (:func:`validate`).
+
+    Returns
+    -------
+    str or float
+        ``"cg"``, ``"tabulated"`` or the point's x in m (body frame, forward +).
+    """
+    chosen = config["sea"].get("rao_reference")
+    return "cg" if chosen is None else chosen
 
 
 def is_own_ship(config: dict) -> bool:
@@ -924,7 +967,7 @@ def build_scenario(config: dict) -> Scenario:
     from coursekeeper.ship.vessel import Vessel
     from coursekeeper.units import KNOT
     from coursekeeper.waves.bem import bem_wave_loads, load_bem_table
-    from coursekeeper.waves.rao import rao_wave_loads
+    from coursekeeper.waves.rao import default_force_rao, rao_wave_loads
     from coursekeeper.waves.sea import realise
     from coursekeeper.waves.spectra import SeaState
     from coursekeeper.waves.strip import strip_wave_load
@@ -956,7 +999,8 @@ def build_scenario(config: dict) -> Scenario:
         if own_ship:
             raise ConfigError([f"sea.disturbance = 'rao' uses the naval vessel's RAO table; "
                                f"for vessel.name = {v['name']!r} with its own data use 'strip'"])
-        loads = rao_wave_loads(components, sea.heading, vessel.speed)
+        rao_table = default_force_rao(rao_reference(config))  # resolved once, here
+        loads = rao_wave_loads(components, sea.heading, vessel.speed, rao=rao_table)
     else:
         if s.get("hull_csv"):
             hull = load_sections_csv(s["hull_csv"], x_origin_from_ap=vessel.lcg - vessel.xg)
@@ -977,7 +1021,7 @@ def build_scenario(config: dict) -> Scenario:
             from coursekeeper.waves.bem import default_bem_table
 
             tab = (table if table is not None else default_bem_table()) if source == "bem" \
-                else None
+                else rao_table
             turning = table_turning_loads(components, chi, vessel.speed, tab,
                                           dofs=("sway", "roll", "yaw") if truth else ("yaw",))
     actuator = make_actuator(config)
@@ -996,6 +1040,7 @@ __all__ = ["MAX_OBSERVER_A_DT", "is_own_ship", "CONTROLLER_NAMES", "FINITE", "MA
            "MAX_CONFIG_BYTES", "MAX_STORED_VALUES", "MAX_WORK", "POSITIVE", "SCHEMA",
            "SIGNALS_PER_CONTROLLER", "WORK_RATE", "ConfigError", "Scenario", "build_scenario",
            "default_config", "disturbance_source", "dumps_config", "load_config",
+           "rao_reference",
            "make_actuator", "make_autopilot", "make_heading_reference", "make_setpoint", "merge",
            "paper_config",
            "read_toml", "reference_table",

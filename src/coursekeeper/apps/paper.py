@@ -3,7 +3,9 @@
 :func:`run_paper` simulates each configured autopilot in the configured sea, in two
 readings of the rudder's lever arm (:func:`arm_readings`: the paper's eq 7 literally,
 ``LCG`` = 20.41 m, as the main result; the arm about the body origin, 23.79 m, beside
-it), runs every law over several sea realisations with the batch engine
+it), with the VERES table's moments as tabulated (:func:`paper_reading`: as MSS and the
+paper used it; the library moves them from the CG), runs every law over several sea
+realisations with the batch engine
 (:func:`seed_study`) and judges each of Section IV's claims over those seeds
 (:func:`claims_over_seeds`). :func:`write_paper_outputs` writes Figures 3-6, Table 1,
 ``metrics.json``, ``timeseries.csv``, ``config.toml`` and ``report.md``. The output
@@ -29,6 +31,7 @@ from coursekeeper.apps.config import (
     disturbance_source,
     dumps_config,
     merge,
+    rao_reference,
 )
 from coursekeeper.apps.output_folder import OutputFolder
 from coursekeeper.engine.simulate import simulate
@@ -297,6 +300,32 @@ READING_SHORT = {"paper": "paper's eq 7", "body_origin": "body origin",
 """Short names of the readings, for table rows."""
 
 
+PAPER_RAO_REFERENCE = "tabulated"
+"""The VERES table's moment reference of the ``paper`` command when ``sea.rao_reference``
+is unset: the moments as tabulated, taken as about the body origin, as MSS's
+``waveForceRAO.m`` and the paper used the table (the library's default is ``"cg"``,
+``docs/wave_loads.md``)."""
+
+
+def paper_reading(config: dict) -> dict:
+    """The configuration in the paper's reading of the wave table: ``sea.rao_reference``
+    set to :data:`PAPER_RAO_REFERENCE` unless the configuration sets it.
+
+    Parameters
+    ----------
+    config : dict
+        Checked configuration (:func:`~coursekeeper.apps.config.validate`).
+
+    Returns
+    -------
+    dict
+        A copy with ``sea.rao_reference`` set (so ``config.toml`` records the choice).
+    """
+    if config.get("sea", {}).get("rao_reference") is not None:
+        return merge(config, {})
+    return merge(config, {"sea": {"rao_reference": PAPER_RAO_REFERENCE}})
+
+
 def arm_readings(config: dict) -> list:
     """The two readings of the rudder's lever arm that ``paper`` runs, the main one first.
 
@@ -319,7 +348,8 @@ def arm_readings(config: dict) -> list:
     list of dict
         Two readings, each with ``key`` (``"paper"``, ``"body_origin"`` or
         ``"configured"``), ``label``, ``rudder_arm_m`` (m) and ``config`` (the
-        configuration with that arm set).
+        configuration with that arm set, and the wave table in the paper's reading,
+        :func:`paper_reading`).
     """
     from dataclasses import fields
 
@@ -344,7 +374,8 @@ def arm_readings(config: dict) -> list:
             raise InputError(f"vessel.rudder_arm_m of the {READING_SHORT[key]} reading must be "
                              f"> 0 m, got {arms[key]!r} (from vessel.lcg_m and vessel.xg_m)")
         out.append({"key": key, "label": READING_LABELS[key], "rudder_arm_m": arms[key],
-                    "config": merge(config, {"vessel": {"rudder_arm_m": arms[key]}})})
+                    "config": merge(paper_reading(config),
+                                    {"vessel": {"rudder_arm_m": arms[key]}})})
     return out
 
 
@@ -716,7 +747,9 @@ def metrics_document(scenario: Scenario, metrics: dict, claims: list,
     metrics are computed at every step, whatever the output interval);
     ``sea.disturbance`` and ``sea.yaw_moment_rms_n_m`` are those of the load the runs
     applied (``"auto"`` resolved by
-    :func:`~coursekeeper.apps.config.disturbance_source`). Controller metrics are floats,
+    :func:`~coursekeeper.apps.config.disturbance_source`), with ``sea.rao_reference`` for
+    the RAO source (:func:`~coursekeeper.apps.config.rao_reference`). Controller metrics
+    are floats,
     or ``null`` with a reason
     (:func:`coursekeeper.engine.metrics.document_metrics`).
 
@@ -753,6 +786,8 @@ def metrics_document(scenario: Scenario, metrics: dict, claims: list,
                 "heading_deg": float(np.rad2deg(sea.heading)),
                 "components": sea.n_components, "seed": s["seed"],
                 "disturbance": disturbance, "disturbance_configured": s["disturbance"],
+                **({"rao_reference": rao_reference(scenario.config)}
+                   if disturbance == "rao" else {}),
                 "hs_from_m0_m": float(4.0 * np.sqrt(scenario.components.variance)),
                 "yaw_moment_rms_n_m": float(np.sqrt(yaw_load.variance))},
         "controllers": {name: document_metrics(m) for name, m in metrics.items()},
@@ -1078,7 +1113,8 @@ def real_gear_runs(config: dict, rate_deg_s: float = PAPER_GEAR_RATE_DEG_S, *,
 
 
 __all__ = ["CLAIMS_METHOD", "CLAIM_LEVEL", "CLAIM_SEEDS", "CLEAR_MARGIN_PCT", "METRIC_COLUMNS",
-           "PAPER_CLAIMS", "PAPER_GEAR_RATE_DEG_S", "READING_LABELS", "READING_SHORT",
+           "PAPER_CLAIMS", "PAPER_GEAR_RATE_DEG_S", "PAPER_RAO_REFERENCE", "paper_reading",
+           "READING_LABELS", "READING_SHORT",
            "SEED_CLAIMS", "real_gear_runs",
            "SEED_COST_COLUMNS", "arm_readings", "band_claim", "claims_over_seeds",
            "clear_winner", "controller_metrics", "convergence_over_seeds", "convergence_times",

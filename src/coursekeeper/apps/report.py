@@ -511,14 +511,27 @@ def units_text(rows) -> list:
 
 
 
+def _reference_text(document) -> str:
+    """How the run took the VERES table's moments (``metrics.json`` ``sea.rao_reference``)."""
+    ref = document.get("sea", {}).get("rao_reference", "cg")
+    if ref == "tabulated":
+        return ("as tabulated (`sea.rao_reference = \"tabulated\"`, the paper's reading, as "
+                "MSS applies the table; the library moves them from the CG)")
+    if ref == "cg":
+        return "moved from the CG to the body origin (`sea.rao_reference = \"cg\"`)"
+    return f"moved from x = {ref} m to the body origin (`sea.rao_reference = {ref}`)"
+
+
 def _source_lines(exp, document):
     """The claims-under-each-source and source-comparison sections of ``report.md``."""
     variants = exp.get("source_claims", {})
     lines = ["", "### Every claim under each wave-load source", "",
              "The headline run above uses the VERES RAO (`sea.disturbance = \"auto\"` for "
-             "the naval vessel): its yaw moment is the vessel's own, and under it the rudder "
-             "reaches its stops as the paper says. The same claims under the strip moment "
-             "(eq 14 corrected, and as printed) and under the BEM excitation:", ""]
+             "the naval vessel) with its moments "
+             + _reference_text(document) + ": its yaw moment is the vessel's own, and under "
+             "it the rudder reaches its stops as the paper says. The same claims under the "
+             "strip moment (eq 14 corrected, and as printed) and under the BEM excitation:",
+             ""]
     ok = [k for k, v in variants.items() if "claims" in v]
     if ok:
         lines += ["| claim | paper | " + " | ".join(
@@ -550,9 +563,10 @@ def _source_lines(exp, document):
         lines += ["### The wave-load sources compared", "",
                   f"![wave-load sources]({SOURCES_FIGURE})", "",
                   f"Yaw-moment RMS [MN m] against encounter angle ({data['sea']}), strip "
-                  "theory and BEM on the naval vessel's stand-in hull, VERES about the body "
-                  "origin (as loaded) and, for comparison, as if about the CG (where the "
-                  "evidence puts its point) or midships; "
+                  "theory and BEM on the naval vessel's stand-in hull, VERES about the CG "
+                  "(where the evidence puts its point, the library's default) and, for "
+                  "comparison, as tabulated (taken as about the body origin, as MSS and the "
+                  "paper use it) or as if about midships; "
                   "docs/wave_loads.md states each source's conventions.", "",
                   comparison_markdown(data)]
     return lines

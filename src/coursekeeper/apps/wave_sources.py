@@ -26,23 +26,20 @@ from coursekeeper.waves.bem import (
     RHO,
     default_bem_table,
 )
-from coursekeeper.waves.rao import (
-    VERES_REFERENCE_X,
-    default_force_rao,
-    load_force_rao,
-)
+from coursekeeper.waves.rao import default_force_rao
 from coursekeeper.waves.sea import wave_number
 
-SOURCES = ("strip", "veres", "veres_cg", "veres_midship", "bem", "bem_fk")
+SOURCES = ("strip", "veres", "veres_tabulated", "veres_midship", "bem", "bem_fk")
 """Sources of :func:`source_comparison`: strip theory (eq 14), the VERES table with its
-moments tabulated about the CG (as :mod:`coursekeeper.waves.rao` finds and loads it), or,
-for comparison, as if tabulated about the body origin or about midships (all transferred
-to the body origin), the BEM excitation and its Froude-Krylov part."""
+moments tabulated about the CG (as :mod:`coursekeeper.waves.rao` finds and loads it by
+default), or, for comparison, as if tabulated about the body origin (the moments as
+tabulated: MSS's and the paper's reading) or about midships (all transferred to the body
+origin), the BEM excitation and its Froude-Krylov part."""
 
 SOURCE_LABELS = {
     "strip": "strip theory FK (eq 14)",
-    "veres": "VERES RAO, about body origin (loaded)",
-    "veres_cg": "VERES RAO, if about the CG (evidence)",
+    "veres": "VERES RAO, about the CG (default)",
+    "veres_tabulated": "VERES RAO, as tabulated (if about the body origin; paper)",
     "veres_midship": "VERES RAO, if about midships",
     "bem": "BEM FK + diffraction",
     "bem_fk": "BEM FK part",
@@ -67,10 +64,9 @@ def _sea_and_speed(config_or_sea):
 @functools.lru_cache(maxsize=1)
 def _tables() -> dict:
     """The tabulated sources, moments about the body origin (VERES under each hypothesis)."""
-    tabulated = load_force_rao(reference_x=0.0)
-    return {"veres": default_force_rao(),
-            "veres_cg": load_force_rao(reference_x=VERES_REFERENCE_X),
-            "veres_midship": tabulated.moved_reference(-MIDSHIP_FROM_ORIGIN),
+    return {"veres": default_force_rao("cg"),
+            "veres_tabulated": default_force_rao("tabulated"),
+            "veres_midship": default_force_rao(MIDSHIP_FROM_ORIGIN),
             "bem": default_bem_table(), "bem_fk": default_bem_table("froude_krylov")}
 
 
@@ -146,7 +142,7 @@ def source_comparison(config=None, seeds=(1,), *, headings_deg=DEFAULT_HEADINGS_
             for s in SOURCES:
                 load = _source_load(s, components, math.radians(h), speed, hull, rho, g)
                 rms[s][i] += math.sqrt(load.variance) / len(seeds)
-    veres = np.stack([rms["veres"], rms["veres_cg"], rms["veres_midship"]])
+    veres = np.stack([rms["veres"], rms["veres_tabulated"], rms["veres_midship"]])
     band = np.stack([veres.min(axis=0), veres.max(axis=0)], axis=-1)
     return {
         "sources": SOURCES, "labels": dict(SOURCE_LABELS), "speed_m_s": speed,
@@ -197,7 +193,7 @@ def draw(folder, data: dict | None = None, name: str = "wave_load_sources.png") 
     import matplotlib.pyplot as plt
 
     data = source_comparison() if data is None else data
-    styles = {"strip": ("C0", "-"), "veres": ("C1", "-"), "veres_cg": ("C1", "-."),
+    styles = {"strip": ("C0", "-"), "veres": ("C1", "-"), "veres_tabulated": ("C1", "-."),
               "veres_midship": ("C1", "--"),
               "bem": ("C3", "-"), "bem_fk": ("C3", ":")}
     heads = list(data["rao_amplitude"])

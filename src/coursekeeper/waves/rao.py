@@ -131,15 +131,15 @@ this module assumes, is below; ``tests/test_rao.py`` checks each finding.
    of the centre of flotation (``N/Y + M/Z``), as in the VERES runs (6-9 m); a
    negated row would put it 0.6 m aft. ``docs/wave_loads.md`` lists the numbers.
 
-   So the yaw sign is kept. :func:`load_force_rao` still reads the moments as about
-   the body origin by default (as tabulated, as before); with
-   ``reference_x=VERES_REFERENCE_X`` it moves them from the CG to the body origin,
-   ``N_O = N_CG + xG Y`` (``ForceRAO.moved_reference(-xG)``; pitch likewise, roll and
-   the forces unchanged), which is what the evidence favours. The default is not
-   switched yet: it changes every result in the RAO sea, the paper's headline among them
-   (the NDO's yaw-cost reduction in the paper's reading, 8 seeds: 52.5 % -> 82.5 %), and
-   every measured table in the documentation with it (issue 21 keeps it open). Roll is
-   taken on the waterline, as MSS reads VERES.
+   So the yaw sign is kept, and the moments are read as about the CG: the packaged
+   table (:func:`default_force_rao`, :func:`load_force_rao` without ``path``) has them
+   moved from the CG to the body origin, ``N_O = N_CG + xG Y``
+   (``ForceRAO.moved_reference(-xG)``; pitch likewise, roll and the forces unchanged),
+   the point of eq 2 and of the other sources. ``reference="tabulated"`` keeps the
+   moments as tabulated, taken as about the body origin: what MSS's ``waveForceRAO.m``
+   does and what the paper used, so ``coursekeeper paper`` runs it
+   (``sea.rao_reference``, ``docs/wave_loads.md``). Roll is taken on the waterline, as
+   MSS reads VERES.
 
 Interpolation
 -------------
@@ -199,8 +199,50 @@ HEADING_CHOICES = ("auto", "as_tabulated", "mss_reversed")
 VERES_REFERENCE_X = NAVAL_VESSEL_XG
 """x of the packaged VERES table's moment reference point in the body frame as the evidence
 places it, m: the CG (xG = -3.38 m), the origin of VERES's motion coordinates (module
-notes, 4); ``load_force_rao(reference_x=VERES_REFERENCE_X)`` applies it (not the default
-yet)."""
+notes, 4); the packaged table is loaded with it by default."""
+
+RAO_REFERENCES = {"cg": VERES_REFERENCE_X, "tabulated": 0.0}
+"""Named reference points of the packaged table's moments, x in the body frame, m:
+``"cg"`` (the default, the evidence's) and ``"tabulated"`` (the moments as tabulated, taken
+as about the body origin: MSS's ``waveForceRAO.m`` and the paper's reading)."""
+
+MAX_REFERENCE_X = 100.0
+"""Largest ``|x|`` of a numeric moment reference point, m (twice the vessel's length)."""
+
+
+def rao_reference_x(reference) -> float:
+    """The x of a moment reference point of the packaged table, m (body frame, forward +).
+
+    Parameters
+    ----------
+    reference : {"cg", "tabulated"} or float
+        A name of :data:`RAO_REFERENCES`, or the x of the point in m, within
+        +-:data:`MAX_REFERENCE_X`.
+
+    Returns
+    -------
+    float
+        The point's x, m: -3.38 for ``"cg"``, 0 for ``"tabulated"``.
+
+    Raises
+    ------
+    InputError
+        Another name, a non-finite number or one out of range, in one line.
+    """
+    if isinstance(reference, str):
+        if reference not in RAO_REFERENCES:
+            raise InputError(f"rao reference must be one of {list(RAO_REFERENCES)} or a "
+                             f"number in m, got {reference!r}")
+        return float(RAO_REFERENCES[reference])
+    if isinstance(reference, bool) or not isinstance(reference, (int, float, np.floating,
+                                                                 np.integer)):
+        raise InputError(f"rao reference must be one of {list(RAO_REFERENCES)} or a number "
+                         f"in m, got {reference!r}")
+    x = finite("rao reference", reference)
+    if abs(x) > MAX_REFERENCE_X:
+        raise InputError(f"rao reference must lie within +-{MAX_REFERENCE_X:g} m, got {x!r}")
+    return x
+
 
 _PACKAGED = "naval_vessel_force_rao.json"
 _SNAP_TOL = 1.0e-3  # rad; the file prints radians to three decimals (error <= 5e-4)
@@ -402,9 +444,10 @@ def load_force_rao(path=None, headings: str = "auto", reference_x: float | None 
     reference_x : float, optional
         x of the table's moment reference point in the body frame, m (forward +); the
         moments are moved from there to the body origin (``N_O = N + reference_x Y``,
-        :meth:`ForceRAO.moved_reference`). Default 0: the table as tabulated, its
-        moments taken as about the origin. :data:`VERES_REFERENCE_X` (the CG, -3.38 m)
-        is where the evidence puts the packaged table's point (module notes, 4).
+        :meth:`ForceRAO.moved_reference`). Default: :data:`VERES_REFERENCE_X` (the CG,
+        -3.38 m, where the evidence puts it; module notes, 4) for the packaged table, 0
+        for a file (its moments taken as about the body origin). 0 keeps the moments as
+        tabulated.
 
     Returns
     -------
@@ -419,7 +462,7 @@ def load_force_rao(path=None, headings: str = "auto", reference_x: float | None 
     """
     one_of("headings", headings, HEADING_CHOICES)
     if reference_x is None:
-        reference_x = 0.0
+        reference_x = VERES_REFERENCE_X if path is None else 0.0
     reference_x = finite("reference_x", reference_x)
     raw, where = read_table_document(path, _PACKAGED, "force RAO file")
     table = force_rao_from_dict(raw, where, headings)
@@ -540,20 +583,31 @@ def force_rao_from_dict(raw, where: str = "force RAO table", headings: str = "au
     )
 
 
-_DEFAULT: ForceRAO | None = None
+_DEFAULT: dict[float, ForceRAO] = {}
 
 
-def default_force_rao() -> ForceRAO:
-    """The packaged naval-vessel table, loaded once and cached (moments about the body origin).
+def default_force_rao(reference="cg") -> ForceRAO:
+    """The packaged naval-vessel table, loaded once per reference point and cached.
 
-    :func:`load_force_rao` with its defaults: the moments as tabulated, taken as about the
-    body origin (the evidence puts them about the CG, :data:`VERES_REFERENCE_X`; module
-    notes, 4), the yaw sign as tabulated.
+    Parameters
+    ----------
+    reference : {"cg", "tabulated"} or float, optional
+        Where the table's moments are taken to be (:func:`rao_reference_x`): ``"cg"``
+        (the default, the evidence's point; module notes, 4) moves them from the CG to
+        the body origin, ``N_O = N_CG + xG Y`` (pitch likewise, roll and forces
+        unchanged); ``"tabulated"`` keeps them as tabulated (MSS's and the paper's
+        reading); a number is the point's x in the body frame, m.
+
+    Returns
+    -------
+    ForceRAO
+        Moments about the body origin, the yaw sign as tabulated.
     """
-    global _DEFAULT
-    if _DEFAULT is None:
-        _DEFAULT = load_force_rao()
-    return _DEFAULT
+    x = rao_reference_x(reference)
+    table = _DEFAULT.get(x)
+    if table is None:
+        table = _DEFAULT[x] = load_force_rao(reference_x=x)
+    return table
 
 
 def _bracket(axis: np.ndarray, x: np.ndarray):
@@ -703,7 +757,8 @@ def rao_wave_loads(
     -------
     dict of str to WaveLoad
         Forces in N, moments in N m, about the table's reference point (the body origin
-        for the packaged table, :func:`load_force_rao`).
+        for the packaged table, its moments moved there from the CG,
+        :func:`default_force_rao`).
     """
     omega, zeta, eps = _components(components)
     heading = finite("heading", heading)
@@ -754,6 +809,7 @@ def rao_wave_load(
 
 
 __all__ = ["MAX_TABLE_BYTES", "read_table_document", "DOFS", "HEADING_CHOICES",
-           "LONG_WAVE_EXPONENT", "MIRROR_SIGN", "VERES_REFERENCE_X", "ForceRAO",
+           "LONG_WAVE_EXPONENT", "MAX_REFERENCE_X", "MIRROR_SIGN", "RAO_REFERENCES",
+           "VERES_REFERENCE_X", "ForceRAO", "rao_reference_x",
            "default_force_rao", "force_rao_from_dict", "interpolate", "load_force_rao",
            "rao_wave_load", "rao_wave_loads"]

@@ -69,7 +69,13 @@ import numpy as np  # noqa: E402
 from scipy import stats  # noqa: E402
 
 from coursekeeper.apps.cli import main  # noqa: E402
-from coursekeeper.apps.config import build_scenario, default_config, merge, validate  # noqa: E402
+from coursekeeper.apps.config import (  # noqa: E402
+    build_scenario,
+    default_config,
+    merge,
+    rao_reference,
+    validate,
+)
 from coursekeeper.apps.paper import (  # noqa: E402
     arm_readings,
     band_claim,
@@ -84,10 +90,12 @@ from coursekeeper.apps.paper import (  # noqa: E402
     write_table1,
 )
 from coursekeeper.validation import InputError  # noqa: E402
-from coursekeeper.waves.rao import rao_wave_loads  # noqa: E402
+from coursekeeper.waves.rao import default_force_rao, rao_wave_loads  # noqa: E402
 
 SEEDS = range(1, 9)
-PAPER = {"vessel": {"rudder_arm_m": 20.41}, "simulation": {"controllers": ["asmc", "asmc_ndo"]}}
+PAPER = {"vessel": {"rudder_arm_m": 20.41}, "sea": {"rao_reference": "tabulated"},
+         "simulation": {"controllers": ["asmc", "asmc_ndo"]}}
+"""The paper's reading: its eq 7's arm, the VERES table as tabulated (paper_reading)."""
 
 
 def test_seed_interval_is_the_t_interval_and_its_prediction_band_covers_a_new_seed():
@@ -145,12 +153,15 @@ def printed_eq10(cfg):
     sc = build_scenario(cfg)
     comp = dataclasses.replace(sc.components,
                                amplitude=sc.components.amplitude / np.sqrt(sc.sea.hs))
-    return rao_wave_loads(comp, sc.sea.heading, sc.vessel.speed)["yaw"]
+    table = default_force_rao(rao_reference(cfg))
+    return rao_wave_loads(comp, sc.sea.heading, sc.vessel.speed, rao=table)["yaw"]
 
 
 @pytest.mark.parametrize("wrong, overrides, load_of, fails", [
     ("the other arm (body origin, 23.79 m)", {"vessel": {"rudder_arm_m": 23.79}}, None,
      ["the NDO reduces th"]),
+    ("the table moved from the CG (the library's reading)", {"sea": {"rao_reference": "cg"}},
+     None, ["the NDO reduces th", "at 3 % more rudder"]),
     ("a detuned NDO (a = 3)", {"asmc_ndo": {"a": 3.0}}, None,
      ["the NDO reduces th", "at 3 % more rudder", "the NDO's mean est"]),
     ("an NDO all but off (a = 0.3)", {"asmc_ndo": {"a": 0.3}}, None,

@@ -244,7 +244,8 @@ class CourseKeepingEnv(gym.Env):
         Text line, top-view image, or that image in a window (module docstring).
     loads_source : {'auto', 'strip', 'rao', 'bem'}
         Wave-load source: ``'auto'`` is the VERES RAO table for the paper's vessel
-        (both plants, the paper's regime) and the strip moment for another vessel or
+        (both plants; its moments moved from the CG to the body origin,
+        :func:`coursekeeper.waves.rao.default_force_rao`) and the strip moment for another vessel or
         a given ``hull`` (as ``sea.disturbance = "auto"``); ``'bem'`` the capytaine excitation table
         (:mod:`coursekeeper.waves.bem`, the paper's vessel only); ``'strip'`` only on ``'1dof'``.
     engine : {'auto', 'numba', 'numpy'}

@@ -749,7 +749,8 @@ def rao_wave_loads(
     dofs : sequence of str
         DOF names of :data:`DOFS`.
     rao : ForceRAO, optional
-        Table; default the packaged naval-vessel table.
+        Table; default the packaged naval-vessel table, its moments moved from the CG
+        (:func:`default_force_rao`).
     g : float
         Acceleration of gravity, m/s^2.
 
@@ -794,7 +795,8 @@ def rao_wave_load(
     speed : float
         Forward speed, m/s.
     rao : ForceRAO, optional
-        Table; default the packaged naval-vessel table.
+        Table; default the packaged naval-vessel table, its moments moved from the CG
+        (:func:`default_force_rao`).
     dof : str, optional
         DOF name of :data:`DOFS` (default "yaw").
     g : float, optional

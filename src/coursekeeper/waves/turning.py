@@ -383,7 +383,8 @@ def table_turning_loads(components, direction, speed, rao=None, dofs=("sway", "r
     speed : float
         Ship speed ``U``, m/s (the table's speed, and the 1-DOF advance).
     rao : ForceRAO, optional
-        The table (default the packaged VERES table; pass
+        The table (default the packaged VERES table, its moments moved from the CG to the
+        body origin, :func:`coursekeeper.waves.rao.default_force_rao`; pass
         :func:`coursekeeper.waves.bem.default_bem_table` for the BEM one).
     dofs : sequence of str
         Channels, names of :data:`coursekeeper.waves.rao.DOFS`.

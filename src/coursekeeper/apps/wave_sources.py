@@ -200,11 +200,20 @@ def draw(folder, data: dict | None = None, name: str = "wave_load_sources.png") 
     fig, axes = plt.subplots(1, len(heads) + 1, figsize=(4.0 * (len(heads) + 1), 4.3),
                              layout="constrained")
     w = data["frequency_rad_s"]
+    table = _tables()["veres"].freq  # beyond its frequencies the table is held flat
     for ax, h in zip(axes, heads, strict=False):
         for s in data["sources"]:
             c, ls = styles.get(s, ("k", "-"))
+            # strip theory drawn last and marked: at 90 deg it lies on the BEM's FK part
+            top = {"zorder": 3, "marker": "o", "markevery": 6, "ms": 3} if s == "strip" else {}
             ax.plot(w, data["rao_amplitude"][h][s] / 1e6, color=c, ls=ls,
-                    label=data["labels"][s])
+                    label=data["labels"][s], **top)
+        for lo, hi in ((w.min(), table.min()), (table.max(), w.max())):
+            if hi > lo:
+                ax.axvspan(lo, hi, color="0.85", zorder=0, lw=0)
+        ax.text(0.99, 0.98, f"grey: beyond the VERES table\n({table.min():.2f}-"
+                f"{table.max():.2f} rad/s), held flat", transform=ax.transAxes,
+                ha="right", va="top", fontsize=7)
         title = f"yaw moment RAO, beta = {h:g} deg"
         if h % 180 == 0:  # head and following seas: zero by symmetry, any value is noise
             title += "\n(zero by symmetry: numerical noise)"

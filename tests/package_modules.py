@@ -21,6 +21,7 @@ OPTIONAL = {
     "coursekeeper.gym_env.vector": "gymnasium",
     "coursekeeper.nmea.alarms": "pynmea2",
     "coursekeeper.nmea.autopilot": "pynmea2",
+    "coursekeeper.nmea.position": "pynmea2",
     "coursekeeper.nmea.realtime": "pynmea2",
 }
 

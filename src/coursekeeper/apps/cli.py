@@ -250,7 +250,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--quiet", action="store_true", help="no status lines")
     _add_link_options(ap)
     ship = sub.add_parser("shipsim", help="simulated ship on NMEA 0183 over UDP (sends HDT, "
-                          "ROT, RSA; obeys ROR), for trying an autopilot")
+                          "ROT, RSA and its position, RMC, GGA, VTG; obeys ROR), for trying "
+                          "an autopilot")
     ship.add_argument("--listen", default="127.0.0.1:10111", help="HOST:PORT for rudder "
                       "orders (default 127.0.0.1:10111, this machine)")
     ship.add_argument("--allow", metavar="ADDR,...", help="senders obeyed, comma list of "
@@ -270,6 +271,11 @@ def build_parser() -> argparse.ArgumentParser:
                              ("--dt", float, "RK4 step, s (default: 1/rate in steps of at "
                               "most 0.05 s)")):
         ship.add_argument(flag, type=kind, help=text)
+    ship.add_argument("--start", metavar="LAT,LON", help="start position, deg (north and "
+                      "east positive; default 63.44,10.40): the ship sends RMC, GGA and VTG "
+                      "of a simulated fix once a second, dead-reckoned along its heading")
+    ship.add_argument("--no-position", dest="no_position", action="store_true",
+                      help="send no position sentences (RMC, GGA, VTG)")
     ship.add_argument("--max-angle", "--rudder-limit", dest="max_angle", type=float,
                       help="rudder limit, deg (--rudder-limit: its older name)")
     ship.add_argument("--gear-rate", dest="gear_rate", type=float,
@@ -865,6 +871,24 @@ def _real_time_options(args):
         _in_range("--duration", args.duration, 0.0, 1e9, "s", low_open=True)
 
 
+def _start(args):
+    """``--start LAT,LON`` (deg) as radians, or None for the default start."""
+    import math
+
+    if args.start is None:
+        return None
+    parts = args.start.split(",")
+    try:
+        lat, lon = (float(x) for x in parts)
+    except ValueError:
+        raise UsageError(f"--start must be LAT,LON in degrees, got {args.start!r}") from None
+    if not (math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 85.0
+            and abs(lon) <= 180.0):
+        raise UsageError(f"--start must be a latitude within +-85 deg and a longitude within "
+                         f"+-180 deg, got {args.start!r}")
+    return math.radians(lat), math.radians(lon)
+
+
 def _address(text, option):
     from coursekeeper.nmea.realtime import parse_address
 
@@ -1146,7 +1170,8 @@ def _cmd_shipsim(args, say):
         HeldRudderShip(plant, load, scenario.actuator, dt=dt, psi0=np.deg2rad(args.psi0)),
         heading_noise=np.deg2rad(args.heading_noise),
         rate_noise=np.deg2rad(args.rot_noise) / 60.0, rng=args.noise_seed,
-        order_timeout=args.order_timeout)
+        order_timeout=args.order_timeout,
+        speed=None if args.no_position else scenario.vessel.speed, start=_start(args))
     last, alarm = [-1.0], [False]
 
     def report(t, s):

@@ -48,6 +48,7 @@ from coursekeeper.nmea.autopilot import (
     parse_rudder_order,
     ship_sentences,
 )
+from coursekeeper.nmea.position import DEFAULT_START, DeadReckoning, fix_sentences
 from coursekeeper.validation import InputError, non_negative, positive
 
 MAX_DATAGRAM = 65507
@@ -422,6 +423,16 @@ class NmeaShip:
         rudder order (``ROR`` status ``A``) for longer, the rudder is ordered amidships
         and :attr:`watchdog` is raised (``ALR`` :data:`WATCHDOG_ALARM` in
         :meth:`alarm_sentences`) until a valid order arrives, which is obeyed again.
+    speed : float, optional
+        Speed of the ship, m/s: with it the ship also sends its position and course over
+        ground once a second of its time (``RMC``, ``GGA``, ``VTG`` of a simulated fix,
+        :mod:`coursekeeper.nmea.position`), dead-reckoned along its heading from
+        ``start``; None (default): no position sentences.
+    start : tuple of float, optional
+        ``(latitude, longitude)`` of the start, rad (default
+        :data:`~coursekeeper.nmea.position.DEFAULT_START`).
+    fix_talker : str, optional
+        Talker identifier of the position sentences (default ``"GP"``).
 
     Notes
     -----
@@ -432,7 +443,8 @@ class NmeaShip:
     """
 
     def __init__(self, ship: HeldRudderShip, *, talker: str = "II", heading_noise: float = 0.0,
-                 rate_noise: float = 0.0, rng=None, order_timeout: float = ORDER_TIMEOUT):
+                 rate_noise: float = 0.0, rng=None, order_timeout: float = ORDER_TIMEOUT,
+                 speed: float | None = None, start=None, fix_talker: str = "GP"):
         if not isinstance(ship, HeldRudderShip):
             raise InputError(f"ship must be a HeldRudderShip, got {ship!r}")
         self.ship, self.talker = ship, talker
@@ -452,15 +464,34 @@ class NmeaShip:
         """Ship time the watchdog state last changed, s."""
         self.watchdog_trips = 0
         """How many times the watchdog has tripped."""
+        self.speed = None if speed is None else non_negative("speed", speed)
+        self.fix_talker = fix_talker
+        self.track = (None if speed is None else
+                      DeadReckoning(DEFAULT_START if start is None else start))
+        """The ship's dead-reckoned position (None without ``speed``)."""
+        self._next_fix = ship.t  # ship time of the next position sentences, s
 
-    def sentences(self) -> list[str]:
-        """``HDT``, ``ROT`` and ``RSA`` of the present state (with the sensor noise)."""
+    def sentences(self, utc=None) -> list[str]:
+        """``HDT``, ``ROT`` and ``RSA`` of the present state (with the sensor noise), and
+        once a second of ship time, with ``speed``, ``RMC``, ``GGA`` and ``VTG``.
+
+        Parameters
+        ----------
+        utc : datetime.datetime, optional
+            Time stamp of the position sentences (default: now, UTC).
+        """
         s = self.ship
         psi, r = s.psi, s.r
         if self.rng is not None:
             psi += self.heading_noise * self.rng.standard_normal()
             r += self.rate_noise * self.rng.standard_normal()
-        return ship_sentences(psi, r, s.rudder, talker=self.talker)
+        out = ship_sentences(psi, r, s.rudder, talker=self.talker)
+        if self.track is not None and s.t >= self._next_fix - 1e-9:
+            self._next_fix = s.t + 1.0
+            lat, lon = self.track.position
+            when = datetime.datetime.now(datetime.UTC) if utc is None else utc
+            out += fix_sentences(lat, lon, self.speed, s.psi, when, talker=self.fix_talker)
+        return out
 
     def obey(self, text: str) -> None:
         """Take the last rudder order in ``text`` (one or more lines; other sentence
@@ -523,6 +554,7 @@ class NmeaShip:
             Time, s (a whole number of the ship's ``dt``).
         """
         self.check_watchdog()
+        psi_before = self.ship.psi
         dt = self.ship.dt
         steps = int(round(positive("duration", duration) / dt))
         # steps that start by the deadline keep the order (as ``advance(dt)`` one by one)
@@ -535,6 +567,8 @@ class NmeaShip:
         else:
             self.ship.advance(self.order, duration)
         self.check_watchdog()
+        if self.track is not None:  # along the heading at the ship's speed (no sway, no current)
+            self.track.advance(psi_before, self.ship.psi, self.speed, steps * dt)
 
 
 def run_lockstep(pilot: NmeaAutopilot, ship: NmeaShip, *, rate: float = 10.0,

@@ -63,7 +63,10 @@ def test_version(capsys):
     out = capsys.readouterr().out.strip()
     assert out == f"coursekeeper {coursekeeper.__version__}"
     project = tomllib.loads((Path(__file__).parents[2] / "pyproject.toml").read_text())
-    assert project["project"]["version"] == coursekeeper.__version__
+    # one version source: pyproject reads it from the package (the wheel test checks it)
+    assert "version" in project["project"]["dynamic"]
+    assert project["tool"]["setuptools"]["dynamic"]["version"] == {
+        "attr": "coursekeeper.__version__"}
 
 
 def test_psi0_and_the_old_and_new_rudder_limit_names(tmp_path):

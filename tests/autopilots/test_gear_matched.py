@@ -318,6 +318,7 @@ def test_paper_command_rows_on_the_solas_gear():
     assert PAPER_GEAR_RATE_DEG_S == pytest.approx(SOLAS_RATE_DEG_S, abs=0.005)
     config = default_config()
     config["simulation"]["duration_s"] = 400.0
+    config["sea"]["rao_reference"] = "tabulated"  # the paper command's reading of the table
     gear_doc = real_gear_runs(config)
     assert gear_doc["max_rate_deg_s"] == PAPER_GEAR_RATE_DEG_S
     assert gear_doc["paper_settings"]["asmc_ndo"]["limit_cycle"]

@@ -266,7 +266,7 @@ def test_config_bem_source_and_4dof():
         validate(merge(default_config(), {"sea": {"disturbance": "strip"},
                                           "simulation": {"plant": "4dof"}}))
     with pytest.raises(ConfigError, match="hydro"):
-        build_scenario(merge(cfg, {"vessel": {"name": "my ship"}}))
+        build_scenario(merge(cfg, {"vessel": {"name": "my ship", "lpp_m": 60.0}}))
 
 
 def _write_gdf(path, vertices, faces):

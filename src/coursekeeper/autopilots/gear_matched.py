@@ -185,15 +185,16 @@ def cancellation_rate(design, load, a: float) -> float:
         ``|a4 / a3| sqrt(sum_i D_i^2 w_i^2 a^2 / (2 (w_i^2 + a^2)))``, rad/s.
     """
     from coursekeeper.ship.steering import SteeringModel
-    from coursekeeper.waves.wave_load import WaveLoad
 
     if not isinstance(design, SteeringModel):
         raise InputError(f"design must be a SteeringModel, got {design!r}")
-    if not isinstance(load, WaveLoad):
-        raise InputError(f"load must be a WaveLoad, got {load!r}")
+    # read by its fields: waves/ is a sibling layer that autopilots/ may not import
+    omega, amplitude = getattr(load, "omega_e", None), getattr(load, "amplitude", None)
+    if omega is None or amplitude is None:
+        raise InputError(f"load must be a WaveLoad (omega_e and amplitude), got {load!r}")
     a = positive("a", a)
-    w2 = load.omega_e ** 2
-    var = 0.5 * load.amplitude ** 2 * w2 * a * a / (w2 + a * a)  # eq 2 of the module
+    w2 = np.asarray(omega, dtype=float) ** 2
+    var = 0.5 * np.asarray(amplitude, dtype=float) ** 2 * w2 * a * a / (w2 + a * a)  # eq 2
     return float(abs(design.a4 / design.a3) * math.sqrt(float(np.sum(var))))
 
 

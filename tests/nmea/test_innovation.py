@@ -178,3 +178,101 @@ def test_no_false_alarm_in_ten_minutes_of_honest_noisy_sensors_in_the_papers_sea
     assert test.largest_nis < 0.8 * test.gamma
     assert test.largest_z < 0.8 * np.sqrt(test.gamma)
     assert test.largest_sum < 0.8
+
+
+def test_the_filter_learns_the_rudder_effectiveness_of_the_ship():
+    """Calm water, noise-free sensors, the ship's a3 0.6 times the model's, a rudder
+    swinging +-15 deg: the filter's effectiveness error ``c`` converges to -0.4 (the
+    ship's a3 over the model's, minus one) and it predicts the heading again."""
+    model, _ = sea(0.0, 1)
+    ship = HeldRudderShip(model.scaled(f3=0.6), None, dt=0.05)
+    test = InnovationTest(model)
+    assert test.test("heading", 0.0, 0.0, 0.0)
+    for k in range(1, 1201):  # 60 s at 20 Hz
+        delta = 15 * DEG * np.sign(np.sin(0.3 * k / RATE))
+        test.rudder_read(delta, (k - 1) / RATE)
+        ship.advance(delta, 1.0 / RATE)
+        assert test.test("yaw_rate", ship.r, k / RATE)
+        assert test.test("heading", ship.psi, k / RATE)
+    assert test.x[5] == pytest.approx(-0.4, abs=0.03)
+    assert test.refused == 0 and test.untested == 0
+
+
+def mismatched(ship_model, hs, seed, *, psi0=0.0, actuator=None, rsa=True, gear_rate=None,
+               duration=40.0, load=None):
+    """Honest sensors (0.2 deg, 5 deg/min, 20 Hz), ASMC and the model test on the paper's
+    eq 9 at 15 kn, steering a ship of ``ship_model`` from ``psi0`` to 0; a refusal is
+    resumed at once. Returns the test and the largest ``nu**2 / S`` and ``|z|`` as shares
+    of their bounds, refused samples included."""
+    model, wave = sea(hs, seed)
+    ship = NmeaShip(HeldRudderShip(ship_model or model, wave if load is None else load,
+                                   actuator, dt=0.05, psi0=psi0),
+                    heading_noise=0.2 * DEG, rate_noise=5 * ROT_UNIT, rng=seed)
+    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(model), setpoint=0.0, innovation=True,
+                          gear_rate=gear_rate)
+    test, worst, inner = pilot.model_test, [0.0, 0.0], pilot.model_test.test
+
+    def recorded(*args):
+        ok = inner(*args)
+        if test.last_nis is not None:
+            worst[0] = max(worst[0], test.last_nis / test.gamma)
+            worst[1] = max(worst[1], abs(test.last_z) / np.sqrt(test.gamma))
+        return ok
+
+    test.test = recorded
+    for _ in range(int(duration * RATE)):
+        t = ship.ship.t
+        lines = [line for line in ship.sentences() if rsa or "RSA" not in line]
+        pilot.feed_text("\n".join(lines), t)
+        order = pilot.order(t)
+        if pilot.model_hold is not None:
+            pilot.resume(t)
+        ship.obey(pilot.sentence_for(order))
+        ship.advance(1.0 / RATE)
+    return test, worst[0], worst[1]
+
+
+@pytest.mark.parametrize("case", ["speed 10 kn", "a3 0.6x", "truth plant"])
+def test_a_course_change_on_a_ship_unlike_the_model_raises_no_false_alarm(case):
+    """Hs 6 m, a 30 deg course change (the ship starts 30 deg off), the ship not the
+    pilot's model: at 10 kn (eq 9 of the vessel at 10 kn, the pilot's at 15), with 0.6 of
+    the model's rudder effectiveness, or the surge-sway-roll-yaw truth plant. A filter that
+    trusts the model's a3 and eq 3 refused an honest sample at 10 kn (the mean test at 102 %
+    of its bound) and came within 2-4 % of it in the other two (the truth plant refused one
+    with seed 25); estimating ``c`` and the turn noise (a rolling ship's heading turns at
+    ``r cos(phi)``) keep every statistic under 80 % of its bound."""
+    plant, load = None, None
+    if case == "speed 10 kn":
+        scenario = build_scenario(validate(merge(default_config(), {
+            "sea": {"hs_m": 6.0, "seed": 22}, "vessel": {"speed_kn": 10.0}})))
+        plant, load = scenario.plant, scenario.load
+    elif case == "a3 0.6x":
+        plant = sea(0.0, 1)[0].scaled(f3=0.6)
+    else:
+        scenario = build_scenario(validate(merge(default_config(), {
+            "sea": {"hs_m": 6.0, "seed": 22}, "simulation": {"plant": "4dof"}})))
+        plant, load = scenario.truth, scenario.truth_loads
+    test, nis, z = mismatched(plant, 6.0, 22, psi0=30 * DEG, load=load)
+    print(f"{case}: refused {test.refused}, nu^2/S {nis:.2f}, |z| {z:.2f} of the bound, "
+          f"c {test.x[5]:+.2f}")
+    assert test.refused == 0 and nis < 0.8 and z < 0.8
+
+
+@pytest.mark.parametrize("told", [False, True])
+def test_without_rsa_the_gear_must_be_known_to_test(told):
+    """A 2.32 deg/s gear with 0.5 s lag and no ``RSA``: told its rate, the filter drives
+    its gear model with the orders and tests every sample without a refusal; not told,
+    an order reached at once would be refused several times a minute (270 an hour
+    measured), so the samples are not tested (counted in ``untested``)."""
+    from coursekeeper.ship.actuator import RudderActuator
+
+    gear = RudderActuator(max_rate=2.32 * DEG, time_constant=0.5)
+    test, nis, z = mismatched(None, 4.0, 21, actuator=gear, rsa=False,
+                              gear_rate=2.32 * DEG if told else None, duration=30.0)
+    print(f"told {told}: refused {test.refused}, untested {test.untested}, nu^2/S {nis:.2f}, "
+          f"|z| {z:.2f} of the bound")
+    assert test.refused == 0
+    if told:
+        assert test.untested <= 1 and nis < 0.8 and z < 0.8  # the first, before any order
+    else:
+        assert test.untested >= 2 * 30 * RATE - 2 and not test.rudder_known(30.0)

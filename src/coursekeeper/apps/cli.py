@@ -212,10 +212,12 @@ def build_parser() -> argparse.ArgumentParser:
             ap.add_argument(f"--{flag}-backup", metavar="SOURCE", help=f"a backup source of "
                             f"{what}, taken only on the operator's 'use backup {flag}' typed "
                             f"on standard input")
-    ap.add_argument("--model-test", dest="model_test", action="store_true",
+    ap.add_argument("--model-test", dest="model_test", action=argparse.BooleanOptionalAction,
+                    default=True,
                     help="test every heading and rate-of-turn sample against the steering "
                     "model and the rudder (docs/nmea.md); a refused sample stops the steering "
-                    "until the operator types 'resume'")
+                    "until the operator types 'resume' (default: on; it needs RSA or "
+                    "--gear-rate to test)")
     ap.add_argument("--max-setpoint-rate", dest="max_setpoint_rate", type=float,
                     help="fastest change of the setpoint steered, deg/s: a new HSC (or "
                     "setpoint) is approached at this rate (default: the ship's steady turn rate "
@@ -961,7 +963,7 @@ def _cmd_autopilot(args, say):
                                else float(np.deg2rad(gear_rate)),
                                max_setpoint_rate=None if args.max_setpoint_rate is None
                                else float(np.deg2rad(args.max_setpoint_rate)),
-                               sources=selector, innovation=True if args.model_test else None)
+                               sources=selector, innovation=bool(args.model_test))
     last, changes = [-1.0], [0]
     commands = _operator_commands()
     log = _VoyageLog(args.log, overwrite=args.overwrite) if args.log is not None else None

@@ -4,14 +4,23 @@ A small extended Kalman filter runs the pilot's steering model (eq 9) with the r
 actually applied (``RSA`` when it is read, else the orders sent through a model of the
 gear) and predicts the heading and the rate of turn at the time of each sample:
 
-    psi' = r,    r' = a1 r + a2 r|r| + a3 delta + w + b,    b' = white noise    (eqs 3, 9)
+    psi' = r,    r' = a1 r + a2 r|r| + (1 + c) a3 delta + w + b,    b', c' = white noise
+                                                                               (eqs 3, 9)
 
 ``w`` is the wave yaw acceleration (``a4 d`` of eq 9), unknown to the pilot: the output of
 an oscillator driven by white noise (centre ``wave_frequency``, damping ``wave_damping``,
 standard deviation ``wave_acceleration``), a band of encounter frequencies with nothing at
 zero, so that a lasting yaw acceleration cannot hide in it; ``b`` is a slowly wandering
 yaw acceleration (wind, current, the model's own error), a random walk of rate
-``bias_rate``. Each sample's innovation ``nu`` (measured minus predicted) has the
+``bias_rate``; ``c`` is the error of the model's rudder effectiveness ``a3`` (a ship at
+another speed or loading than designed for), a fraction of ``a3`` that starts at 0 with
+standard deviation ``effectiveness`` and wanders at ``effectiveness_rate``: without it a
+ship whose rudder is 0.6 times as effective as the model's is refused in a course change
+in the paper's sea (docs/nmea.md gives the measured tolerance). The rudder must be known:
+while no ``RSA`` is fresh and no gear rate was given, samples correct the filter but are
+not tested (:attr:`InnovationTest.untested`), since an order reached at once by a real
+gear of 2.32-5 deg/s is refused several times a minute. Each sample's innovation ``nu``
+(measured minus predicted) has the
 predicted variance ``S = H P H' + R``; for honest sensors ``nu**2 / S`` is chi-square with
 one degree of freedom. Three tests at the level ``false_alarm`` (1e-9 by default), each
 from the chi-square (or normal) law of honest innovations:
@@ -124,6 +133,16 @@ class InnovationSettings:
         deviations; 1e-7 came within 11 % of refusing an honest sample in an hour).
     window : float
         Span of the mean-innovation test, s (1).
+    effectiveness : float
+        Standard deviation of the rudder-effectiveness error ``c`` at the start, a
+        fraction of ``a3`` (0.5).
+    effectiveness_rate : float
+        Its random-walk rate, fraction per sqrt(s) (0.01).
+    turn_noise : float
+        White noise on ``psi' = r`` in proportion to the rate of turn, sqrt(s) (0.1): the
+        heading of a rolling ship turns at ``r cos(phi)``, not at the rate a rate gyro
+        reads (eq 3 holds upright), and a rate sensor has a scale error of its own; it
+        widens the test only while the ship turns.
     """
 
     heading_noise: float = 0.2 * DEG
@@ -134,11 +153,14 @@ class InnovationSettings:
     bias_rate: float = 0.02 * DEG
     false_alarm: float = 1e-9
     window: float = 1.0
+    effectiveness: float = 0.5
+    effectiveness_rate: float = 0.01
+    turn_noise: float = 0.1
 
     def __post_init__(self):
         for name in ("heading_noise", "rate_noise", "wave_acceleration", "wave_frequency",
-                     "wave_damping",
-                     "bias_rate", "window"):
+                     "wave_damping", "bias_rate", "window", "effectiveness",
+                     "effectiveness_rate", "turn_noise"):
             positive(f"innovation.{name}", getattr(self, name))
         threshold(self.false_alarm)
 
@@ -184,7 +206,8 @@ class InnovationTest:
 
     def reset(self) -> None:
         """Forget the state: the next heading starts the filter again."""
-        self.x = None  # [psi (rad, unwrapped), r (rad/s), b (rad/s^2)]
+        self.x = None  # [psi (rad, unwrapped), r (rad/s), wave u (rad/s), v (rad/s^2),
+        #                b (rad/s^2), c (fraction of a3)]
         self.P = None
         self.t = None
         self._rudder = None  # (rudder applied, rad, its time s) from RSA
@@ -192,6 +215,9 @@ class InnovationTest:
         self._gear = 0.0
         self.refused = 0
         """Samples refused by the test."""
+        self.untested = 0
+        """Samples not tested because the rudder was not known (no fresh ``RSA``, no gear
+        rate)."""
         self.last_nis = None
         """``nu**2 / S`` of the last sample tested (dimensionless)."""
         self.largest_nis = 0.0
@@ -239,6 +265,18 @@ class InnovationTest:
         self._advance(t)
         self._order = (0.0 if order is None else float(order), t)
 
+    def rudder_known(self, t: float) -> bool:
+        """True if the rudder applied at ``t`` is known: an ``RSA`` of the last second, or a
+        gear rate to drive the gear model with the orders.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        """
+        fresh = self._rudder is not None and 0.0 <= t - self._rudder[1] <= 1.0
+        return fresh or self.gear_rate is not None
+
     def _delta(self, t: float, h: float) -> float:
         """The rudder applied over the next step ``h`` from ``t``: the ``RSA`` while fresh
         (1 s), else the gear model driven by the orders."""
@@ -262,6 +300,7 @@ class InnovationTest:
         m, s = self.model, self.settings
         w0, z = s.wave_frequency, s.wave_damping
         qw, qb = 4.0 * z * w0 * s.wave_acceleration ** 2, s.bias_rate ** 2
+        qc = s.effectiveness_rate ** 2
         x, P = self.x, self.P
         now = self.t
         while now < t - 1e-12:
@@ -270,34 +309,38 @@ class InnovationTest:
             rudder = float(m.rudder_acceleration(delta))
 
             def rate(y, rudder=rudder):
-                psi, r, u, v, b = y
-                return np.array([r, m.a1 * r + m.a2 * r * abs(r) + rudder + v + b, v,
-                                 -w0 * w0 * u - 2.0 * z * w0 * v, 0.0])
+                psi, r, u, v, b, c = y
+                return np.array([r, m.a1 * r + m.a2 * r * abs(r) + (1.0 + c) * rudder + v + b,
+                                 v, -w0 * w0 * u - 2.0 * z * w0 * v, 0.0, 0.0])
 
             k1 = rate(x)
             x1 = x + h * k1
             x = x + 0.5 * h * (k1 + rate(x1))  # Heun's step of eq 9 and the wave model
-            F = np.zeros((5, 5))
+            F = np.zeros((6, 6))
             F[0, 1] = 1.0
             F[1, 1], F[1, 3], F[1, 4] = m.a1 + 2.0 * m.a2 * abs(x[1]), 1.0, 1.0
+            F[1, 5] = rudder
             F[2, 3] = 1.0
             F[3, 2], F[3, 3] = -w0 * w0, -2.0 * z * w0
             Fh = F * h
-            Phi = np.eye(5) + Fh @ (np.eye(5) + Fh @ (np.eye(5) + Fh / 3.0) / 2.0)
-            half = np.eye(5) + 0.5 * Fh
-            Qc = np.zeros((5, 5))
-            Qc[3, 3], Qc[4, 4] = qw * h, qb * h
+            eye = np.eye(6)
+            Phi = eye + Fh @ (eye + Fh @ (eye + Fh / 3.0) / 2.0)
+            half = eye + 0.5 * Fh
+            Qc = np.zeros((6, 6))
+            Qc[3, 3], Qc[4, 4], Qc[5, 5] = qw * h, qb * h, qc * h
+            Qc[0, 0] = (s.turn_noise * x[1]) ** 2 * h
             P = Phi @ P @ Phi.T + half @ Qc @ half.T
             now += h
         self.x, self.P, self.t = x, P, t
 
     def _start(self, psi: float, t: float, r: float | None) -> None:
         s = self.settings
-        self.x = np.array([psi, 0.0 if r is None else r, 0.0, 0.0, 0.0])
+        self.x = np.array([psi, 0.0 if r is None else r, 0.0, 0.0, 0.0, 0.0])
         rate_var = (s.rate_noise ** 2 if r is not None else (5.0 * DEG) ** 2)
         wave_var = s.wave_acceleration ** 2
         self.P = np.diag([s.heading_noise ** 2, rate_var,
-                          wave_var / s.wave_frequency ** 2, wave_var, (0.5 * DEG) ** 2])
+                          wave_var / s.wave_frequency ** 2, wave_var, (0.5 * DEG) ** 2,
+                          s.effectiveness ** 2])
         self.t = t
 
     def test(self, quantity: str, value: float, t: float, rate: float | None = None) -> bool:
@@ -333,6 +376,13 @@ class InnovationTest:
         nu = float(wrap_angle(value - predicted)) if i == 0 else value - predicted
         S = self.P[i, i] + self._r[quantity]
         nis = nu * nu / S
+        if not self.rudder_known(t):  # nothing to judge against: correct, do not test
+            self.untested += 1
+            self.last_nis = None
+            if i == 0:
+                self._last_pass = t
+            self._correct(i, nu, S)
+            return True
         self.last_nis = nis
         window, sums = self._windows[quantity], self._sums[quantity]
         while window and (t - window[0][0] > self.settings.window
@@ -361,11 +411,15 @@ class InnovationTest:
         sums[2] += nis
         if i == 0:
             self._last_pass = t
+        self._correct(i, nu, S)
+        return True
+
+    def _correct(self, i: int, nu: float, S: float) -> None:
+        """The Kalman correction with the innovation ``nu`` of state ``i``."""
         K = self.P[:, i] / S
         self.x = self.x + K * nu
         self.P = self.P - np.outer(K, self.P[i, :])
         self.P = 0.5 * (self.P + self.P.T)
-        return True
 
     @property
     def heading(self) -> float | None:

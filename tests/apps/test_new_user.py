@@ -225,9 +225,14 @@ def test_autopilot_log_overwrite_keeps_a_users_file(tmp_path, capsys):
         _VoyageLog(str(mine), overwrite=True)
     assert mine.read_bytes() == b"t_s,psi_deg,r_deg_s,delta_deg\n0,1,2,3\n"
     ours = tmp_path / "voyage.csv"
-    _VoyageLog(str(ours), overwrite=False).close()
+    log = _VoyageLog(str(ours), overwrite=False)
+    log.start()
+    log.close()
     ours.write_text(ours.read_text() + "1,2,3,4,5\n")
-    _VoyageLog(str(ours), overwrite=True).close()  # a previous voyage log: replaced
+    again = _VoyageLog(str(ours), overwrite=True)  # a previous voyage log: replaced,
+    assert ours.read_text().endswith("1,2,3,4,5\n")  # once the pilot starts, not before
+    again.start()
+    again.close()
     assert ours.read_text() == "t_s,psi_deg,r_deg_s,delta_deg,order_deg\n"
 
 

@@ -112,8 +112,20 @@ def test_cancellation_rate_against_the_observer_in_the_time_domain():
     late = res.t[1:] > 20.0
     measured = np.sqrt(np.mean((np.diff(ff) / np.diff(res.t))[late] ** 2))
     spectral = cancellation_rate(sc.plant, sc.load, 30.0)
-    assert math.radians(20.0) < spectral < math.radians(40.0)  # "some 29 deg/s" at Hs 4 m
+    # the default assumed without a design sea is this sea's (the paper's, CG table)
+    assert spectral == pytest.approx(DEFAULT_CANCELLATION_RATE, rel=0.01)
     assert measured == pytest.approx(spectral, rel=0.08)
+
+
+def test_a_calm_design_sea_does_not_give_the_whole_cancellation():
+    """Designed in calm water the whole cancellation needs no rudder rate, which would set
+    c = 1: on a 5 deg/s gear in Hs 4 m that is 2.4 deg of heading RMS against ASMC's
+    0.4 (the review's measurement). A calm design sea is taken as the default sea."""
+    config = default_config()
+    config["sea"]["hs_m"] = 0.0
+    sc = build_scenario(config)
+    s = gear_matched_settings("asmc_ndo", {}, gear(5.0), design=sc.plant, load=sc.load)
+    assert s["c"] == pytest.approx(math.radians(5.0) / (3.0 * DEFAULT_CANCELLATION_RATE))
 
 
 def test_matching_keeps_gentler_settings_and_the_ideal_rudder():

@@ -308,3 +308,24 @@ def test_sentences_stay_strict_nmea_for_the_pilot():
     m.update({"watchdog": True}, 0.0)
     text = "\r\n".join(ship_sentences(0.0, 0.0, 0.0) + m.sentences(0.0, NOON))
     assert pilot.feed_text(text, 0.0) == 6 and pilot.errors == 0 and pilot.ignored == 0
+
+
+def test_acknowledgements_in_iec_61162_450_framing_are_honoured():
+    """A display on an IEC 61162-450 network sends its ACK after a ``UdPbC`` header and a
+    tag block (the review found them silently dropped): honoured as the plain sentence;
+    a command in a broken tag block is refused and counted; other lines pass through."""
+    body = "s:CA0001"
+    checksum = 0
+    for c in body:
+        checksum ^= ord(c)
+    tagged = f"\\{body}*{checksum:02X}\\{ack(7)}"
+    m = manager()
+    m.update({"x": True}, 1.0)
+    other = format_sentence("HE", "HDT", ["10.0", "T"])
+    rest = m.take_commands(f"UdPbC\0{tagged}\r\n{other}", DISPLAY, 1.5)
+    assert m.state("x") == "A" and m.commands == 1 and rest.strip() == other
+    m.update({"x": False}, 2.0)
+    m.update({"x": True}, 3.0)  # raised again, unacknowledged
+    broken = f"\\{body}*00\\{ack(7)}"
+    assert m.take_commands(broken, DISPLAY, 3.5) == "" and m.state("x") == "V"
+    assert m.commands_refused == 1

@@ -598,6 +598,8 @@ def test_the_autopilot_log_is_a_record_identify_reads(tmp_path):
 
     path = tmp_path / "voyage.csv"
     log = _VoyageLog(str(path), overwrite=False)
+    assert not path.exists()  # checked, not yet opened: a pilot that fails to start
+    log.start()  # (its link refused, say) truncates nothing
     # from 350 deg to a setpoint of 20 deg: the turn crosses north
     pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL), setpoint=np.deg2rad(20.0))
     ship = NmeaShip(HeldRudderShip(MODEL, None, dt=0.05, psi0=np.deg2rad(350.0)))

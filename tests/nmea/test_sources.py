@@ -175,11 +175,13 @@ def test_same_sender_other_tag_source_is_another_source():
     assert not pilot.sources.bound["heading"].matches(Source("II", "HDT", *GYRO))
 
 
-@pytest.mark.parametrize("variation, alarm", [("", True), ("5.0,E", True), ("0.5,E", False)])
+# without variation the compass cannot be compared with the gyro: logged and counted, not
+# alarmed (a ship's magnetic compass is no disagreement: the review found a standing alarm)
+@pytest.mark.parametrize("variation, alarm", [("", False), ("5.0,E", True), ("0.5,E", False)])
 def test_a_magnetic_compass_beside_the_gyro(variation, alarm):
     """``$HCHDG,h,,,,`` at 10 Hz beside the gyro (the issue: 12.9 deg rudder steps): never
-    read, steering throughout; alarmed when it cannot be compared (no variation) or when
-    it differs by more than 2 deg (true = magnetic + variation)."""
+    read, steering throughout; alarmed when it differs by more than 2 deg (true = magnetic
+    + variation), not when it cannot be compared (no variation)."""
     def compass(t, psi, r):
         if round(t * RATE) % 2:
             return []
@@ -310,3 +312,39 @@ def test_the_autopilot_command_binds_its_sources_and_reads_commands(tmp_path):
     assert out.returncode == 0, out.stderr
     assert "heading: source II/HDT@127.0.0.1:40000 -> the next valid source seen (operator)" \
         in out.stdout + out.stderr
+
+
+def test_a_refused_reading_binds_nothing_and_bind_after_needs_readings_in_a_row():
+    """The review's attack: one ROT of 10 rad/s from another port was refused but bound the
+    rate of turn, so the real gyro was never read. Implausible values are now judged
+    before the source; with ``bind_after=3`` one plausible datagram binds nothing either,
+    and two senders competing from the start bind nothing and raise the alarm."""
+    from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot
+    from coursekeeper.nmea.autopilot import NmeaAutopilot
+    from coursekeeper.nmea.sources import SourceSelector
+    from coursekeeper.ship.vessel import NAVAL_VESSEL
+
+    model = NAVAL_VESSEL.steering_model()
+    pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(model), setpoint=0.0)
+    rogue, gyro = ("127.0.0.1", 6666), ("127.0.0.1", 10110)
+    with pytest.raises(ValueError, match="ROT.rate_of_turn beyond"):
+        pilot.feed(format_sentence("TI", "ROT", ["34000.0", "A"]), 0.0, rogue)
+    pilot.feed(format_sentence("TI", "ROT", ["0.0", "A"]), 0.05, gyro)
+    pilot.feed(format_sentence("HE", "HDT", ["1.0", "T"]), 0.05, gyro)
+    assert pilot.sources.bound["yaw_rate"].port == 10110  # the gyro, not the rogue
+    assert pilot.order(0.1) is not None
+    three = SourceSelector(bind_after=3)
+    hdt = format_sentence("HE", "HDT", ["1.0", "T"])
+    from coursekeeper.nmea.autopilot import parse_sentence
+
+    reading = parse_sentence(hdt)
+    assert not three.accept_reading(reading, rogue, None, 0.0)  # one datagram: nothing
+    for k in range(4):  # the rogue and the gyro alternate: neither binds, the alarm rings
+        assert not three.accept_reading(reading, gyro, None, 0.1 + 0.2 * k)
+        assert not three.accept_reading(reading, rogue, None, 0.2 + 0.2 * k)
+    assert "heading" not in three.bound and three.alarms(1.0)["heading"]
+    for k in range(3):  # the gyro alone: bound on its third reading
+        assert three.accept_reading(reading, gyro, None, 2.0 + 0.1 * k) is (k == 2)
+    assert three.bound["heading"].port == 10110
+    with pytest.raises(ValueError, match="bind_after"):
+        SourceSelector(bind_after=0)

@@ -1019,6 +1019,8 @@ def _cmd_autopilot(args, say):
             f"{_alarm_text(alerts)}")
         say(realtime.SIGN_CONVENTION)
         try:
+            if log is not None:
+                log.start()
             realtime.run_autopilot(pilot, link, rate=args.rate, duration=args.duration,
                                    on_tick=report, on_skip=_skip_logger(say, args.rate),
                                    alerts=alerts)
@@ -1086,12 +1088,17 @@ class _VoyageLog:
         check_output_file(path, "--log", overwrite=overwrite,
                           written_by=lambda f: first_line(f) == VOYAGE_LOG_HEADER,
                           what="a voyage log written by coursekeeper autopilot")
-        try:
-            self._fh = open(path, "w", newline="", encoding="utf-8")  # noqa: SIM115
-        except OSError as exc:
-            raise UsageError(f"--log {path!r} cannot be written ({exc.strerror})") from None
-        self._fh.write(VOYAGE_LOG_HEADER + "\n")
+        self._path, self._header = path, VOYAGE_LOG_HEADER
+        self._fh = None  # opened by start(): a pilot that cannot start truncates nothing
         self._psi = None  # last logged heading, rad, unwrapped
+
+    def start(self):
+        """Open the log (replacing a previous voyage log) once the link is up."""
+        try:
+            self._fh = open(self._path, "w", newline="", encoding="utf-8")  # noqa: SIM115
+        except OSError as exc:
+            raise UsageError(f"--log {self._path!r} cannot be written ({exc.strerror})") from None
+        self._fh.write(self._header + "\n")
 
     def record(self, t, pilot):
         import math
@@ -1102,6 +1109,8 @@ class _VoyageLog:
         order = pilot.last_order
         if pilot.status != "steering" or None in m.values() or order is None:
             return
+        if self._fh is None:
+            return
         psi = m["heading"] if self._psi is None else (
             self._psi + float(wrap_angle(m["heading"] - self._psi)))
         self._psi = psi
@@ -1110,7 +1119,8 @@ class _VoyageLog:
             math.degrees(order))) + "\n")
 
     def close(self):
-        self._fh.close()
+        if self._fh is not None:
+            self._fh.close()
 
 
 def _alarm_text(alerts):

@@ -56,7 +56,7 @@ Eq 46 cancels the estimated disturbance, ``delta_ff = -(a4 / a3) d_hat``, and th
 eqs 41-42 fed the applied rudder estimates, for a model that matches, ``d_hat = a / (s + a) d``
 (eq 37: the error decays as ``exp(-a t)``). Cancelling the whole first-order wave moment of the
 paper's sea takes some 15 deg of rudder RMS at ``w_e ~ 1.1`` rad/s and, with the spectrum's
-tail, about 29 deg/s of rudder rate RMS at Hs 4 m: no real gear follows it. What the gear
+tail, about 26 deg/s of rudder rate RMS at Hs 4 m: no real gear follows it. What the gear
 *can* follow is a linear share of it, ``c delta_ff``. With the observer fast (``a >> w_e``:
 its estimate lags the moment by ``atan(w_e / a)``, 2 deg at the paper's 30 1/s) the
 share is in phase with the moment, and the yaw moment left to the ship is
@@ -133,10 +133,11 @@ FEEDFORWARD_RATE_MARGIN = 3.0
 """The cancellation's rudder-rate RMS stays this factor below the gear's rate (eq 1 of the
 module docstring)."""
 
-DEFAULT_CANCELLATION_RATE = float(np.deg2rad(29.0))
-"""Rudder-rate RMS of the whole cancellation assumed when no design sea is given, rad/s: the
-paper's sea at Hs 4 m (ITTC T1 8 s, 135 deg, 15 kn, VERES table about the body origin, the
-observer's ``a = 30`` 1/s; :func:`cancellation_rate`)."""
+DEFAULT_CANCELLATION_RATE = float(np.deg2rad(26.2))
+"""Rudder-rate RMS of the whole cancellation assumed when no design sea is given, or a calm
+one, rad/s: the paper's sea at Hs 4 m (ITTC T1 8 s, 135 deg, 15 kn, VERES table about the
+CG, the default; the observer's ``a = 30`` 1/s; :func:`cancellation_rate`; 29.2 deg/s
+with the table as tabulated)."""
 
 _SWITCHING_GAIN = {"smc": "eta", "asmc": "eta_max", "asmc_ndo": "eta_max"}
 """The setting that bounds each sliding-mode law's switching gain from above."""
@@ -288,6 +289,8 @@ def gear_matched_settings(name: str, settings: dict, actuator: RudderActuator, *
     if name == "asmc_ndo" and not wave_filtered:
         rate = (DEFAULT_CANCELLATION_RATE if design is None or load is None
                 else cancellation_rate(design, load, get("a")))
+        if rate <= 0.0:  # a calm design sea says nothing of the sea it will meet: c = 1
+            rate = DEFAULT_CANCELLATION_RATE  # there would be the worst setting in waves
         share = float(min(get("c"), feedforward_share(actuator, rate)))  # module eq 1
         if share != get("c"):
             out["c"] = share

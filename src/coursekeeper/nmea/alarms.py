@@ -56,6 +56,7 @@ from dataclasses import dataclass
 import pynmea2
 
 from coursekeeper.nmea.autopilot import ALARMS, MAX_LENGTH, NmeaError, _message, format_sentence
+from coursekeeper.nmea.sources import TagBlockError, split_tag_block
 from coursekeeper.nmea.talkers import TALKERS
 from coursekeeper.validation import InputError, non_negative, positive
 
@@ -587,7 +588,20 @@ class AlertManager:
         """
         if "ACK" not in text and "ACN" not in text:
             return text
-        rest = [line for line in text.splitlines() if self.command(line, sender, t) is None]
+        if text.startswith(("UdPbC\0", "RaUdP\0")):  # IEC 61162-450 datagram header
+            text = text[6:]
+        rest = []
+        for line in text.splitlines():
+            try:  # a 61162-450 tag block before the sentence, read as the sensors' are
+                _, sentence = split_tag_block(line)
+            except TagBlockError:
+                if line.lstrip().startswith("\\") and ("ACK" in line or "ACN" in line):
+                    self._refuse()  # a command in a broken tag block: refused, counted
+                    continue
+                rest.append(line)
+                continue
+            if self.command(sentence, sender, t) is None:
+                rest.append(line)
         return "\n".join(rest)
 
 

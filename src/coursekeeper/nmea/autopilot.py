@@ -736,15 +736,16 @@ once its last valid reading is older than ``timeout``.
                 quantity == "setpoint" and not self.accept_hsc):
             self.ignored += 1
             return None
-        if not self.sources.accept_reading(reading, sender, tags, t, self._latest["yaw_rate"][0]):
-            self.ignored += 1  # another source of the quantity: compared, never read
-            return None
+        # implausible values are refused before the source is judged: they bind nothing
         if quantity == "yaw_rate" and value is not None and abs(value) > self.max_rate:
             raise NmeaError(f"ROT.rate_of_turn beyond {self.max_rate / ROT_UNIT:.0f} deg/min, "
                             f"got {value / ROT_UNIT:g}")
         if quantity == "rudder" and value is not None and abs(value) > self.rudder_range:
             raise NmeaError(f"RSA.rsa_starboard beyond {self.rudder_range / DEG:g} deg, "
                             f"got {-value / DEG:g}")
+        if not self.sources.accept_reading(reading, sender, tags, t, self._latest["yaw_rate"][0]):
+            self.ignored += 1  # another source of the quantity: compared, never read
+            return None
         if quantity == "heading" and value is not None:
             self._gate_heading(value, t, reading)
         elif self.model_test is not None and value is not None:

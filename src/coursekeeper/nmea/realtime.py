@@ -490,7 +490,8 @@ class NmeaShip:
             self._next_fix = s.t + 1.0
             lat, lon = self.track.position
             when = datetime.datetime.now(datetime.UTC) if utc is None else utc
-            out += fix_sentences(lat, lon, self.speed, s.psi, when, talker=self.fix_talker)
+            if abs(lat) < 0.5 * math.pi:  # a flat-earth track run past a pole: no fix, no crash
+                out += fix_sentences(lat, lon, self.speed, s.psi, when, talker=self.fix_talker)
         return out
 
     def obey(self, text: str) -> None:

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 from coursekeeper.nmea.talkers import TALKERS
 from coursekeeper.units import wrap_angle
-from coursekeeper.validation import InputError
+from coursekeeper.validation import InputError, positive_int
 
 DEG = math.pi / 180.0
 SENTENCES = {"heading": ("HDT", "HDG"), "yaw_rate": ("ROT",), "rudder": ("RSA",),
@@ -214,14 +214,52 @@ def split_tag_block(line: str) -> tuple[dict, str]:
 class _Record:
     """Differences of one origin from the bound source, over a window."""
 
-    __slots__ = ("count", "diffs", "logged", "unlogged", "verdict_at")
+    __slots__ = ("count", "diffs", "invalid", "logged", "total", "uncomparable", "unlogged",
+                 "verdict_at")
 
     def __init__(self):
-        self.diffs = deque()  # (t, difference or None for an invalid reading)
+        # (t, difference, or None with the kind: "invalid" the bound sentence with status
+        # V, "uncomparable" another sentence that cannot be compared, e.g. HDG without
+        # variation)
+        self.diffs = deque()
+        self.total = 0.0  # running sum of the differences in the window
+        self.invalid = 0  # invalid readings of the bound sentence in the window
+        self.uncomparable = 0  # readings of another sentence that could not be compared
         self.count = 0
         self.logged = -math.inf
         self.unlogged = 0
         self.verdict_at = None  # t of the last "disagrees" verdict
+
+    def push(self, t: float, diff, kind: str = "invalid") -> None:
+        """A difference (None: not comparable, of ``kind``) into the window, at most
+        WINDOW_ENTRIES kept: a flood costs the same per reading however long it lasts."""
+        if len(self.diffs) >= WINDOW_ENTRIES:
+            self.pop()
+        self.diffs.append((t, diff, kind))
+        if diff is not None:
+            self.total += diff
+        elif kind == "invalid":
+            self.invalid += 1
+        else:
+            self.uncomparable += 1
+
+    def pop(self) -> None:
+        """The oldest difference out of the window."""
+        _, diff, kind = self.diffs.popleft()
+        if diff is not None:
+            self.total -= diff
+        elif kind == "invalid":
+            self.invalid -= 1
+        else:
+            self.uncomparable -= 1
+
+
+WINDOW_ENTRIES = 400
+"""Most differences kept per origin (2 s of a 200 Hz sender): the running mean's window."""
+
+BIND_AFTER = 1
+"""Default of ``bind_after``: an unconfigured quantity binds to the first plausible valid
+reading (refused values bind nothing: they are judged before the source)."""
 
 
 class SourceSelector:
@@ -248,11 +286,17 @@ class SourceSelector:
         ``log_period`` seconds (with the count since).
     log_period : float
         s (10).
+    bind_after : int
+        Valid readings in a row from one origin, with no other origin between them, before
+        an unconfigured quantity binds to it (:data:`BIND_AFTER`, 1). With 3, one datagram
+        binds nothing, and two senders competing from the start bind nothing and raise the
+        quantity's disagreement alarm (the pilot does not steer until the operator binds
+        one); configured sources (``--heading-source`` ...) are the sure way.
     """
 
     def __init__(self, sources=None, backups=None, *, thresholds=None, window: float = 2.0,
                  alarm_time: float = 5.0, timeout: float = 1.0, log=None,
-                 log_period: float = 10.0):
+                 log_period: float = 10.0, bind_after: int = BIND_AFTER):
         self.configured = self._sources(sources, "sources")
         self.backups = self._sources(backups, "backups")
         self.thresholds = dict(THRESHOLDS)
@@ -267,6 +311,7 @@ class SourceSelector:
                 raise InputError(f"{key} must be a positive number of seconds, got {value!r}")
         self.window, self.alarm_time, self.timeout = window, alarm_time, timeout
         self.log, self.log_period = log, log_period
+        self.bind_after = positive_int("bind_after", bind_after)
         self.reset()
 
     @staticmethod
@@ -286,6 +331,7 @@ class SourceSelector:
         self.using_backup = {q: False for q in SENTENCES}
         self._latest = {q: None for q in SENTENCES}  # (value, t) of the bound source
         self._records = {q: {} for q in SENTENCES}
+        self._candidates = {}  # quantity: (origin, valid readings in a row, last t)
         self.ignored = 0
         """Readings from a source not bound."""
         self.switches = []
@@ -354,17 +400,42 @@ class SourceSelector:
             The rate of turn now, rad/s (to carry the bound heading to ``t``).
         """
         bound = self.bound.get(quantity)
-        if bound is None and value is not None:  # nothing configured: the first valid one
-            bound = self.bound[quantity] = origin
-            if self.log is not None:
-                self.log(f"{quantity} bound to {origin} (the first valid source seen)")
-        if bound is not None and bound.matches(origin):
+        if bound is None:  # nothing configured: the first origin that keeps to itself
+            return self._candidate_reading(quantity, origin, value, t)
+        if bound.matches(origin):
             if value is not None:
                 self._latest[quantity] = (value, t)
             return True
         self.ignored += 1
         self._compare(quantity, origin, value, t, rate)
         return False
+
+    def _candidate_reading(self, quantity, origin, value, t) -> bool:
+        """A reading of a quantity bound to nothing: it binds its origin after
+        ``bind_after`` valid readings in a row with no other origin between them (with
+        more than 1, one datagram or the first of two competing senders binds nothing); a
+        rival origin while a candidate is fresh raises the quantity's disagreement alarm.
+        Nothing is read until then."""
+        if value is None:
+            return False
+        candidate = self._candidates.get(quantity)
+        if candidate is not None and candidate[0].matches(origin):
+            count = candidate[1] + 1
+        else:
+            if candidate is not None and 0.0 <= t - candidate[2] <= self.window:
+                self._record(quantity, origin).verdict_at = t  # two senders compete
+            count = 1
+        if count < self.bind_after:
+            self._candidates[quantity] = (origin, count, t)
+            self.ignored += 1
+            return False
+        self._candidates.pop(quantity, None)
+        self.bound[quantity] = origin
+        if self.log is not None:
+            self.log(f"{quantity} bound to {origin} (the first source to send "
+                     f"{self.bind_after} valid reading(s) in a row)")
+        self._latest[quantity] = (value, t)
+        return True
 
     def _record(self, quantity, origin) -> _Record:
         records = self._records[quantity]
@@ -379,6 +450,9 @@ class SourceSelector:
         latest = self._latest[quantity]
         if latest is not None and 0.0 <= t - latest[1] <= self.timeout:
             ref, when = latest
+            bound = self.bound.get(quantity)
+            kind = ("invalid" if bound is not None and origin.sentence == bound.sentence
+                    else "uncomparable")
             if value is None:
                 diff = None
             elif quantity in ("heading", "setpoint"):
@@ -386,14 +460,16 @@ class SourceSelector:
                 diff = float(wrap_angle(value - ahead))
             else:
                 diff = value - ref
-            rec.diffs.append((t, diff))
+            rec.push(t, diff, kind)
         while rec.diffs and t - rec.diffs[0][0] > self.window:
-            rec.diffs.popleft()
+            rec.pop()
         if rec.diffs and t - rec.diffs[0][0] >= 0.45 * self.window and len(rec.diffs) >= 2:
-            values = [d for _, d in rec.diffs if d is not None]
-            invalid = len(rec.diffs) - len(values)
-            mean = sum(values) / len(values) if values else 0.0
-            if invalid * 2 > len(rec.diffs) or abs(mean) > self.thresholds[quantity]:
+            compared = len(rec.diffs) - rec.invalid - rec.uncomparable
+            # a second source of the bound sentence sending status V is alarmed (a forged
+            # V); another sentence that cannot be compared (an HDG without variation) is
+            # logged and counted, not alarmed: a ship's magnetic compass is no disagreement
+            if rec.invalid * 2 > len(rec.diffs) or (
+                    compared >= 2 and abs(rec.total / compared) > self.thresholds[quantity]):
                 rec.verdict_at = t
         if quantity == "setpoint":
             rec.verdict_at = t  # a second source of commands: always the alarm

@@ -606,7 +606,9 @@ def default_force_rao(reference="cg") -> ForceRAO:
     x = rao_reference_x(reference)
     table = _DEFAULT.get(x)
     if table is None:
-        table = _DEFAULT[x] = load_force_rao(reference_x=x)
+        table = load_force_rao(reference_x=x)
+        if len(_DEFAULT) < 8:  # the named points and a few others: the cache stays bounded
+            _DEFAULT[x] = table
     return table
 
 

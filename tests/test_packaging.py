@@ -67,7 +67,7 @@ def test_sdist_and_wheel_hold_every_module_and_data_file_and_run_the_paper(tmp_p
     assert where.stdout.startswith(str(target))  # the installed wheel, not the checkout
     out = tmp_path / "paper"
     done = subprocess.run([sys.executable, "-m", "coursekeeper.apps.cli", "paper",
-                           "--duration", "5", "--report-seeds", "1", "--out", str(out),
+                           "--duration", "20", "--report-seeds", "1", "--out", str(out),
                            "--quiet"], capture_output=True, text=True, cwd=tmp_path, env=run_env)
     assert done.returncode == 0, done.stderr[-2000:]
     for name in ("metrics.json", "table1.md", "report.md", "fig3_yaw.png"):

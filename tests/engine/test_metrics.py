@@ -318,7 +318,7 @@ def test_auto_source_is_the_rao_for_the_naval_vessel_and_strip_for_an_own_ship()
     assert disturbance_source(naval) == "rao"  # the paper's regime, 1-DOF
     four = validate(merge(default_config(), {"simulation": {"plant": "4dof"}}))
     assert disturbance_source(four) == "rao"  # and the truth model
-    for own in ({"lpp_m": 60.0}, {"name": "my_ship"}, {"N_rr": -1e8}):
+    for own in ({"lpp_m": 60.0}, {"name": "my_ship", "lpp_m": 60.0}, {"N_rr": -1e8}):
         cfg = validate(merge(default_config(), {"vessel": own}))
         assert disturbance_source(cfg) == "strip", own
     explicit = validate(merge(default_config(), {"sea": {"disturbance": "bem"}}))

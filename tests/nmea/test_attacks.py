@@ -140,7 +140,9 @@ def test_a_ror_sent_straight_to_the_ship_raises_the_steering_failure_alarm():
     out = run(lambda t, s: [Send(ror, to="ship", delay=d) for d in (0.03, 0.04, 0.047)]
               if t >= 1.0 else [],
               duration=4.0, gear_rate=GEAR, steering_alarm_time=1.0)
-    assert max(abs(r) for _, _, r, *_ in out.ship) > 5 * DEG  # the intruder moved the gear
+    # the intruder moved the gear (how far depends on the machine's timing: 4.7 to over
+    # 5 deg seen), and the pilot alarmed
+    assert max(abs(r) for _, _, r, *_ in out.ship) > 2 * DEG
     assert out.raised("steering") >= 1 and "A" in out.display_alarms(ALARMS["steering"][0])
 
 

@@ -256,8 +256,9 @@ def run_identify(path, *, controller: str | None = None, method: str = "output_e
                          f"from a zig-zag or course changes") from None
     verdict = identifiability(t, psi, r, delta, ee, oe, method)
     if not verdict.usable:
-        raise InputError(f"{name} does not determine eq 9 ({method.replace('_', ' ')}): "
-                         f"{'; '.join(verdict.refusals[:2])}; use a zig-zag or course changes")
+        # the advice first: a long path and reasons are cut at the CLI's 300 characters
+        raise InputError(f"{name} does not determine eq 9 ({method.replace('_', ' ')}); use a "
+                         f"zig-zag or course changes: {'; '.join(verdict.refusals[:2])}")
     for line in verdict.warnings:
         say(f"warning: {line}")
     fit = oe if method == "output_error" else ee

@@ -40,7 +40,7 @@ STOCK_BUFFER = 212992
 
 def _flood(address, rate, seconds, ready, sent):
     """Send ``rate`` datagrams/s to ``address`` for ``seconds``, in 1 ms bursts."""
-    from coursekeeper.nmea.autopilot import ship_sentences
+    from coursekeeper.nmea.sentences import ship_sentences
 
     lines = [(s + "\r\n").encode() for s in ship_sentences(0.01, 0.0, 0.0)[:2]]
     tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)

@@ -23,6 +23,7 @@ OPTIONAL = {
     "coursekeeper.nmea.autopilot": "pynmea2",
     "coursekeeper.nmea.position": "pynmea2",
     "coursekeeper.nmea.realtime": "pynmea2",
+    "coursekeeper.nmea.sentences": "pynmea2",
 }
 
 MODULES = sorted(["coursekeeper"] + [

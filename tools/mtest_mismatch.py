@@ -17,8 +17,9 @@ import numpy as np
 from coursekeeper.apps.config import build_scenario, default_config, merge, validate
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot
 from coursekeeper.engine.stepper import HeldRudderShip
-from coursekeeper.nmea.autopilot import ROT_UNIT, NmeaAutopilot
+from coursekeeper.nmea.autopilot import NmeaAutopilot
 from coursekeeper.nmea.realtime import NmeaShip
+from coursekeeper.nmea.sentences import ROT_UNIT
 from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.waves.wave_load import WaveLoad
 

@@ -130,7 +130,7 @@ def test_nmea_autopilot_engaging_mid_turn_does_not_brake_the_turn(model):
     reference at rest and the observer at z = 0 ordered +21 deg (SMC) and +35 deg
     (ASMC+NDO), the opposite way."""
     from coursekeeper.autopilots.smc import SlidingModeAutopilot
-    from coursekeeper.nmea.autopilot import ROT_UNIT, format_sentence
+    from coursekeeper.nmea.sentences import ROT_UNIT, format_sentence
 
     for law in (SlidingModeAutopilot(model), AsmcNdoAutopilot(model)):
         pilot = NmeaAutopilot(law, setpoint=45 * DEG,

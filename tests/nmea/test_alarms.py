@@ -15,13 +15,7 @@ from coursekeeper.nmea.alarms import (  # noqa: E402
     AlertSpec,
     autopilot_alerts,
 )
-from coursekeeper.nmea.autopilot import (  # noqa: E402
-    ALARMS,
-    MAX_LENGTH,
-    NmeaAutopilot,
-    format_sentence,
-    ship_sentences,
-)
+from coursekeeper.nmea.autopilot import ALARMS, NmeaAutopilot  # noqa: E402
 from coursekeeper.nmea.realtime import (  # noqa: E402
     WATCHDOG_ALARM,
     NmeaShip,
@@ -30,6 +24,7 @@ from coursekeeper.nmea.realtime import (  # noqa: E402
     run_ship,
     ship_alerts,
 )
+from coursekeeper.nmea.sentences import MAX_LENGTH, format_sentence, ship_sentences  # noqa: E402
 from coursekeeper.ship.vessel import NAVAL_VESSEL  # noqa: E402
 from coursekeeper.validation import InputError  # noqa: E402
 

@@ -18,13 +18,9 @@ from harness import DEG, RATE, Send, run  # noqa: E402
 from test_strict_parsing import HOSTILE  # noqa: E402
 
 from coursekeeper.nmea.alarms import ADOPTED_ALARM  # noqa: E402
-from coursekeeper.nmea.autopilot import (  # noqa: E402
-    ALARMS,
-    format_sentence,
-    heading_field,
-    rudder_order_sentence,
-)
+from coursekeeper.nmea.autopilot import ALARMS  # noqa: E402
 from coursekeeper.nmea.realtime import WATCHDOG_ALARM  # noqa: E402
+from coursekeeper.nmea.sentences import format_sentence, heading_field, rudder_order_sentence  # noqa: E402
 
 GEAR = 5 * DEG  # a 5 deg/s steering gear: 0.25 deg a tick at 20 Hz
 

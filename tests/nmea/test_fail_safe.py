@@ -8,7 +8,7 @@ pytest.importorskip("pynmea2")
 
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot  # noqa: E402
 from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
-from coursekeeper.nmea.autopilot import NmeaAutopilot, rudder_order_sentence  # noqa: E402
+from coursekeeper.nmea.autopilot import NmeaAutopilot  # noqa: E402
 from coursekeeper.nmea.realtime import (  # noqa: E402
     ORDER_TIMEOUT,
     WATCHDOG_ALARM,
@@ -19,6 +19,7 @@ from coursekeeper.nmea.realtime import (  # noqa: E402
     run_ship,
     ship_status,
 )
+from coursekeeper.nmea.sentences import rudder_order_sentence  # noqa: E402
 from coursekeeper.ship.vessel import NAVAL_VESSEL  # noqa: E402
 
 MODEL = NAVAL_VESSEL.steering_model()
@@ -192,7 +193,7 @@ def attacked(attack, *, ticks=600, **kw):
     """20 Hz lockstep on a 5 deg/s gear, with after each sensor datagram a spoofed
     ``RSA`` +30 deg or an ``HSC`` alternating 0/180 deg; the orders (rad) and headings."""
     from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
-    from coursekeeper.nmea.autopilot import format_sentence
+    from coursekeeper.nmea.sentences import format_sentence
     from coursekeeper.ship.actuator import RudderActuator
 
     gear = RudderActuator(max_angle=35 * DEG, max_rate=5 * DEG)
@@ -260,7 +261,7 @@ def test_a_law_fitted_to_the_gear_steers_the_same_with_the_order_limit():
 
 
 def ship_sentences_at(psi, r, rudder):
-    from coursekeeper.nmea.autopilot import ship_sentences
+    from coursekeeper.nmea.sentences import ship_sentences
 
     return ship_sentences(psi, r, rudder)
 
@@ -287,7 +288,7 @@ def test_alternating_hsc_0_180_at_20_hz_cannot_flip_the_orders():
 def test_a_new_setpoint_is_approached_at_the_setpoint_rate():
     """HSC 0 -> 30 deg at t = 1 s: from that tick on the setpoint steered is
     min(R (t - 0.95 s), 30 deg) (one tick's step at the tick the command arrives)."""
-    from coursekeeper.nmea.autopilot import format_sentence
+    from coursekeeper.nmea.sentences import format_sentence
 
     ship = NmeaShip(HeldRudderShip(MODEL, None, dt=0.05), order_timeout=60.0)
     pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL), setpoint=0.0, accept_hsc=True,
@@ -332,7 +333,7 @@ def steering_run(*, intruder=None, spoof_rsa=False, duration=120.0, lag=None, se
     Returns the times the steering alarm was raised (s) and the pilot."""
     from coursekeeper.apps.bench import make_loads
     from coursekeeper.apps.config import default_config, make_autopilot, merge, validate
-    from coursekeeper.nmea.autopilot import format_sentence
+    from coursekeeper.nmea.sentences import format_sentence
     from coursekeeper.ship.actuator import RudderActuator
     from coursekeeper.waves.wave_load import WaveLoad
 

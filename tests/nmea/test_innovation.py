@@ -10,13 +10,7 @@ pytest.importorskip("pynmea2")
 from coursekeeper.apps.config import build_scenario, default_config, merge, validate  # noqa: E402
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot  # noqa: E402
 from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
-from coursekeeper.nmea.autopilot import (  # noqa: E402
-    ROT_UNIT,
-    NmeaAutopilot,
-    fixed,
-    format_sentence,
-    heading_field,
-)
+from coursekeeper.nmea.autopilot import NmeaAutopilot  # noqa: E402
 from coursekeeper.nmea.innovation import (  # noqa: E402
     InnovationSettings,
     InnovationTest,
@@ -24,6 +18,7 @@ from coursekeeper.nmea.innovation import (  # noqa: E402
     threshold,
 )
 from coursekeeper.nmea.realtime import NmeaShip, run_lockstep  # noqa: E402
+from coursekeeper.nmea.sentences import ROT_UNIT, fixed, format_sentence, heading_field  # noqa: E402
 
 DEG = np.pi / 180
 RATE = 20.0

@@ -14,15 +14,7 @@ from coursekeeper.autopilots.pid import PIDAutopilot  # noqa: E402
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot  # noqa: E402
 from coursekeeper.engine.simulate import simulate  # noqa: E402
 from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
-from coursekeeper.nmea.autopilot import (  # noqa: E402
-    ROT_UNIT,
-    NmeaAutopilot,
-    NmeaError,
-    format_sentence,
-    parse_rudder_order,
-    parse_sentence,
-    rudder_order_sentence,
-)
+from coursekeeper.nmea.autopilot import NmeaAutopilot  # noqa: E402
 from coursekeeper.nmea.realtime import (  # noqa: E402
     NmeaShip,
     UdpLink,
@@ -30,6 +22,14 @@ from coursekeeper.nmea.realtime import (  # noqa: E402
     run_autopilot,
     run_lockstep,
     run_ship,
+)
+from coursekeeper.nmea.sentences import (  # noqa: E402
+    ROT_UNIT,
+    NmeaError,
+    format_sentence,
+    parse_rudder_order,
+    parse_sentence,
+    rudder_order_sentence,
 )
 from coursekeeper.ship.vessel import NAVAL_VESSEL  # noqa: E402
 from coursekeeper.waves.wave_load import WaveLoad  # noqa: E402

@@ -23,10 +23,17 @@ from coursekeeper.autopilots.ndo import AsmcNdoAutopilot  # noqa: E402
 from coursekeeper.autopilots.pid import PIDAutopilot  # noqa: E402
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot  # noqa: E402
 from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
-from coursekeeper.nmea.autopilot import (  # noqa: E402
+from coursekeeper.nmea.autopilot import NmeaAutopilot, steady_turn_rate  # noqa: E402
+from coursekeeper.nmea.realtime import (  # noqa: E402
+    NmeaShip,
+    UdpLink,
+    parse_address,
+    run_autopilot,
+    run_lockstep,
+)
+from coursekeeper.nmea.sentences import (  # noqa: E402
     MAX_LENGTH,
     ROT_UNIT,
-    NmeaAutopilot,
     NmeaError,
     format_sentence,
     heading_field,
@@ -34,14 +41,6 @@ from coursekeeper.nmea.autopilot import (  # noqa: E402
     parse_sentence,
     rudder_order_sentence,
     ship_sentences,
-    steady_turn_rate,
-)
-from coursekeeper.nmea.realtime import (  # noqa: E402
-    NmeaShip,
-    UdpLink,
-    parse_address,
-    run_autopilot,
-    run_lockstep,
 )
 from coursekeeper.ship.vessel import NAVAL_VESSEL  # noqa: E402
 from coursekeeper.waves.wave_load import WaveLoad  # noqa: E402

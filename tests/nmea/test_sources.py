@@ -12,14 +12,9 @@ pytest.importorskip("pynmea2")
 
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot  # noqa: E402
 from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
-from coursekeeper.nmea.autopilot import (  # noqa: E402
-    ROT_UNIT,
-    NmeaAutopilot,
-    fixed,
-    format_sentence,
-    heading_field,
-)
+from coursekeeper.nmea.autopilot import NmeaAutopilot  # noqa: E402
 from coursekeeper.nmea.realtime import NmeaShip, UdpLink, run_autopilot  # noqa: E402
+from coursekeeper.nmea.sentences import ROT_UNIT, fixed, format_sentence, heading_field  # noqa: E402
 from coursekeeper.nmea.sources import (  # noqa: E402
     ALARMS,
     Source,
@@ -335,7 +330,7 @@ def test_a_refused_reading_binds_nothing_and_bind_after_needs_readings_in_a_row(
     assert pilot.order(0.1) is not None
     three = SourceSelector(bind_after=3)
     hdt = format_sentence("HE", "HDT", ["1.0", "T"])
-    from coursekeeper.nmea.autopilot import parse_sentence
+    from coursekeeper.nmea.sentences import parse_sentence
 
     reading = parse_sentence(hdt)
     assert not three.accept_reading(reading, rogue, None, 0.0)  # one datagram: nothing

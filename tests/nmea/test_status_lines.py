@@ -10,11 +10,7 @@ pytest.importorskip("pynmea2")
 
 from coursekeeper.autopilots.pid import PIDAutopilot  # noqa: E402
 from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
-from coursekeeper.nmea.autopilot import (  # noqa: E402
-    NmeaAutopilot,
-    rudder_order_sentence,
-    ship_sentences,
-)
+from coursekeeper.nmea.autopilot import NmeaAutopilot  # noqa: E402
 from coursekeeper.nmea.realtime import (  # noqa: E402
     SIGN_CONVENTION,
     NmeaShip,
@@ -22,6 +18,7 @@ from coursekeeper.nmea.realtime import (  # noqa: E402
     rudder_text,
     ship_status,
 )
+from coursekeeper.nmea.sentences import rudder_order_sentence, ship_sentences  # noqa: E402
 from coursekeeper.ship.vessel import NAVAL_VESSEL  # noqa: E402
 
 MODEL = NAVAL_VESSEL.steering_model()

@@ -823,9 +823,11 @@ def _add_link_options(parser):
 
 def _alerts(args, make, nmea):
     """The alert manager of a real-time command's ``--alarm-to`` and ``--ack-talker``."""
+    from coursekeeper.nmea import sentences  # loaded with nmea (pynmea2 checked there)
+
     displays = tuple(_address(text, "--alarm-to") for text in args.alarm_to)
     talkers = {} if args.ack_talker is None else {
-        "ack_talkers": nmea.parse_talkers(args.ack_talker, "--ack-talker")}
+        "ack_talkers": sentences.parse_talkers(args.ack_talker, "--ack-talker")}
     return make(displays=displays, **talkers)
 
 
@@ -953,7 +955,9 @@ def _cmd_autopilot(args, say):
     if args.setpoint is not None:
         _in_range("--setpoint", args.setpoint, -360.0, 360.0, "deg")
     allow = None if args.allow is None else realtime.parse_networks(args.allow, "--allow")
-    talkers = {q: nmea.parse_talkers(text, flag) for q, text, flag in (
+    from coursekeeper.nmea import sentences
+
+    talkers = {q: sentences.parse_talkers(text, flag) for q, text, flag in (
         ("heading", args.heading_talker, "--heading-talker"),
         ("yaw_rate", args.rate_talker, "--rate-talker"),
         ("rudder", args.rudder_talker, "--rudder-talker")) if text is not None}

@@ -55,7 +55,8 @@ from dataclasses import dataclass
 
 import pynmea2
 
-from coursekeeper.nmea.autopilot import ALARMS, MAX_LENGTH, NmeaError, _message, format_sentence
+from coursekeeper.nmea.autopilot import ALARMS
+from coursekeeper.nmea.sentences import MAX_LENGTH, NmeaError, _message, format_sentence
 from coursekeeper.nmea.sources import TagBlockError, split_tag_block
 from coursekeeper.nmea.talkers import TALKERS
 from coursekeeper.validation import InputError, non_negative, positive

@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from coursekeeper.nmea.autopilot import fixed, format_sentence
+from coursekeeper.nmea.sentences import fixed, format_sentence
 from coursekeeper.units import KNOT, wrap_angle
 from coursekeeper.validation import InputError, finite, in_range, non_negative
 

@@ -37,10 +37,10 @@ import numpy as np
 
 from coursekeeper.engine.stepper import HeldRudderShip
 from coursekeeper.nmea.alarms import AlertManager, autopilot_alerts, autopilot_conditions
-from coursekeeper.nmea.autopilot import (
-    ALARMS,
+from coursekeeper.nmea.autopilot import ALARMS, NmeaAutopilot
+from coursekeeper.nmea.position import DEFAULT_START, DeadReckoning, fix_sentences
+from coursekeeper.nmea.sentences import (
     DEG,
-    NmeaAutopilot,
     NmeaError,
     fixed,
     format_sentence,
@@ -48,7 +48,6 @@ from coursekeeper.nmea.autopilot import (
     parse_rudder_order,
     ship_sentences,
 )
-from coursekeeper.nmea.position import DEFAULT_START, DeadReckoning, fix_sentences
 from coursekeeper.validation import InputError, non_negative, positive
 
 MAX_DATAGRAM = 65507

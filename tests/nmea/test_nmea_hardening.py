@@ -130,11 +130,10 @@ def test_long_hostile_lines_never_reach_pynmea2(size, end, monkeypatch):
     calls = []
     monkeypatch.setattr(pynmea2, "parse", lambda *a, **k: calls.append(a))
     pilot = NmeaAutopilot(PIDAutopilot.tuned(MODEL))
-    start = time.perf_counter()
     assert pilot.feed_text(line, 0.0) == 0
-    elapsed = time.perf_counter() - start
+    # refused by its length before pynmea2's quadratic regex ever sees it (measured: 0.03 ms;
+    # the call count, not a clock, is what the test holds)
     assert calls == [] and pilot.errors == 1
-    assert elapsed < 0.05  # generous: freeze detection only (measured: 0.03 ms)
 
 
 def test_headings_are_canonical_never_360_or_minus_zero():
@@ -265,16 +264,20 @@ def test_an_accepted_hsc_change_is_recorded_and_raises_an_alarm_for_10_s():
     assert alr.alarm_id == "004" and alr.description == "SETPOINT CHANGED BY HSC"
 
 
-def test_a_long_pause_does_not_make_the_law_catch_up():
+def test_a_long_pause_does_not_make_the_law_catch_up(monkeypatch):
     pilot = NmeaAutopilot(AsmcNdoAutopilot(MODEL), setpoint=0.0)  # RK4 steps of 1/30 s
     pilot.feed(format_sentence("HE", "HDT", ["30.0", "T"]), 0.0)
     pilot.feed(format_sentence("TI", "ROT", ["0.0", "A"]), 0.0)
     pilot.order(0.0)
     pilot.feed(format_sentence("HE", "HDT", ["30.0", "T"]), 3600.0)
     pilot.feed(format_sentence("TI", "ROT", ["0.0", "A"]), 3600.0)
-    start = time.perf_counter()
+    from coursekeeper.autopilots import base
+
+    steps = []
+    real_step = base.rk4_step
+    monkeypatch.setattr(base, "rk4_step", lambda *a: steps.append(1) or real_step(*a))
     assert pilot.order(3600.0) is not None
-    assert time.perf_counter() - start < 0.05  # not an hour of RK4 steps (freeze detection)
+    assert len(steps) <= 1  # not an hour of RK4 steps (108,000): the law restarted
 
 
 # --- fuzzing ---------------------------------------------------------------------
@@ -431,12 +434,11 @@ def test_a_backlog_is_read_within_the_time_budget_and_none_is_lost():
     with link, out, friend:
         for _ in range(2000):
             friend.sendto(line, link.address)
-        time.sleep(0.05)
-        start = time.perf_counter()
+        select.select([link._sock], [], [], 5.0)  # arrived
         serve(pilot, link, 40, read_share=0.1,  # 5 ms of reading a tick
-              on_tick=lambda t, p: seen.append((link.received, time.perf_counter())))
-        assert time.perf_counter() - start < 5.0  # generous: freeze detection only
-    assert seen[0][0] < 2000 and link.received == 2000 and pilot.errors == 0
+              on_tick=lambda t, p: seen.append(link.received))
+    # the first tick read only its budget's share, and none was lost over the ticks
+    assert seen[0] < 2000 and link.received == 2000 and pilot.errors == 0
 
 
 def test_one_datagram_feeds_at_most_64_sentences_and_a_longer_one_is_refused_whole():

@@ -32,6 +32,21 @@ DEG = math.pi / 180.0
 RATE = 20.0
 
 
+
+class FakeTime:
+    """A clock that sleeps instantly, for the real-time loops' ``clock`` and ``sleep``
+    (the loops then run as fast as the CPU allows, on simulated time)."""
+
+    def __init__(self):
+        self.now = 0.0
+
+    def clock(self):
+        return self.now
+
+    def sleep(self, delay):
+        self.now += delay
+
+
 @dataclass
 class Send:
     """One datagram of the attacker: ``payload`` to ``to`` (``"pilot"`` or ``"ship"``),

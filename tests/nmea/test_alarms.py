@@ -7,6 +7,8 @@ import pytest
 
 pytest.importorskip("pynmea2")
 
+from harness import FakeTime  # noqa: E402
+
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot  # noqa: E402
 from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
 from coursekeeper.nmea.alarms import (  # noqa: E402
@@ -174,17 +176,6 @@ def test_settings_are_validated():
 
 
 # --- over real UDP on loopback ----------------------------------------------------------
-
-class FakeTime:
-    def __init__(self):
-        self.now = 0.0
-
-    def clock(self):
-        return self.now
-
-    def sleep(self, delay):
-        self.now += delay
-
 
 def drain(sock):
     sock.setblocking(False)

@@ -14,6 +14,7 @@ import pytest
 
 pytest.importorskip("pynmea2")
 import pynmea2  # noqa: E402
+from harness import FakeTime  # noqa: E402
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
@@ -342,19 +343,6 @@ def test_fuzzed_lines_parse_or_raise_nmea_error_only(text):
 
 
 # --- the UDP loop: authority, flood, fuzz ------------------------------------------
-
-class FakeTime:
-    """A clock that sleeps instantly (the loops run as fast as the CPU allows)."""
-
-    def __init__(self):
-        self.now = 0.0
-
-    def clock(self):
-        return self.now
-
-    def sleep(self, delay):
-        self.now += delay
-
 
 def sink():
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)

@@ -12,21 +12,26 @@ from coursekeeper.autopilots import registry
 from coursekeeper.autopilots.gear_matched import (
     DEFAULT_CANCELLATION_RATE,
     FEEDFORWARD_RATE_MARGIN,
+    GEAR_HEADING_DAMPING,
     GEAR_RATE_PER_BANDWIDTH,
-    RATE_FEEDBACK_SHARE,
     cancellation_rate,
     feedforward_share,
     gear_bandwidth,
     gear_matched_settings,
+    rate_feedback_gain,
 )
 from coursekeeper.engine.metrics import limit_cycle
 from coursekeeper.engine.simulate import simulate
 from coursekeeper.ship.actuator import RudderActuator
+from coursekeeper.ship.steering import SteeringModel
+from coursekeeper.ship.vessel import NAVAL_VESSEL
 from coursekeeper.validation import InputError
 
 SOLAS_RATE_DEG_S = 65.0 / 28.0  # SOLAS II-1/29: 35 deg one side to 30 deg the other in 28 s
 RATES_DEG_S = (SOLAS_RATE_DEG_S, 5.0, 10.0, 20.0)
 LAWS = ("smc", "asmc", "asmc_ndo", "pid")
+SHIP = NAVAL_VESSEL.steering_model()
+LEVEL = 1.01  # "level with PID": within 1 %, less than the three-seed interval of the tables
 
 
 def gear(rate_deg_s, lag=None):
@@ -47,20 +52,53 @@ def test_gear_bandwidth_closed_forms():
 @pytest.mark.parametrize("rate", RATES_DEG_S)
 def test_matched_gains_within_the_gear_budget(rate):
     """Balance condition: k + eta / phi <= Lambda_gear for the largest gain each law can
-    reach, k keeping at most half of the budget; the observer kept fast, and the share of
-    eq 46's cancellation what the gear follows (module eq 1)."""
+    reach, k the share of module eq 3; the observer kept fast, and the share of eq 46's
+    cancellation what the gear follows (module eq 1)."""
     budget = gear_bandwidth(gear(rate))
     for name, top in (("smc", "eta"), ("asmc", "eta_max"), ("asmc_ndo", "eta_max")):
-        s = gear_matched_settings(name, {}, gear(rate))
+        s = gear_matched_settings(name, {}, gear(rate), design=SHIP)
         full = {**registry.defaults(name), **s}
-        assert full["k"] <= RATE_FEEDBACK_SHARE * budget * (1 + 1e-12)
-        assert full["k"] == min(0.1, RATE_FEEDBACK_SHARE * budget)  # the paper's, or lowered
+        assert full["k"] == min(0.1, rate_feedback_gain(SHIP, budget))  # the paper's, or lowered
+        assert full["k"] > SHIP.a1  # a stable surface, h2 = k - a1 > 0
         assert full["k"] + full[top] / full["phi"] <= budget * (1 + 1e-12)
         assert full["phi"] >= registry.defaults(name)["phi"]  # only ever widened
-    s = gear_matched_settings("asmc_ndo", {}, gear(rate))
+        registry.make(name, SHIP, **s)  # settings the law takes
+    s = gear_matched_settings("asmc_ndo", {}, gear(rate), design=SHIP)
     assert "a" not in s  # the observer stays fast: its estimate must not lag the waves
     assert s["c"] == pytest.approx(math.radians(rate) / (3.0 * DEFAULT_CANCELLATION_RATE))
     assert 0.0 < s["c"] < 1.0
+
+
+def test_rate_feedback_gain_places_the_heading_poles():
+    """Module eq 3: inside the layer the heading loop's poles are -(k - a1) and
+    -(Lambda - k); their sum is the budget's, their damping ratio GEAR_HEADING_DAMPING;
+    critical damping would be the stiffest split (the largest product for that sum)."""
+    for rate in RATES_DEG_S:
+        budget = gear_bandwidth(gear(rate))
+        k = rate_feedback_gain(SHIP, budget)
+        slow, fast = sorted((budget - k, k - SHIP.a1))  # lambda and h2 / h1
+        assert budget - k == pytest.approx(slow)  # the slower pole on the boundary layer
+        assert slow + fast == pytest.approx(budget - SHIP.a1, rel=1e-12)
+        zeta = (slow + fast) / (2.0 * math.sqrt(slow * fast))
+        assert zeta == pytest.approx(GEAR_HEADING_DAMPING, rel=1e-12)
+        # the stiffness is a fixed share of the largest the budget allows, 1 / zeta^2
+        best = ((budget - SHIP.a1) / 2.0) ** 2
+        assert slow * fast == pytest.approx(best / GEAR_HEADING_DAMPING**2, rel=1e-12)
+    # the SOLAS gear takes back part of the hull's yaw damping (k < 0), still k > a1
+    assert SHIP.a1 < rate_feedback_gain(SHIP, gear_bandwidth(gear(SOLAS_RATE_DEG_S))) < 0.0
+    # the surface of the closed loop: the matched law's linear part has these poles
+    budget = gear_bandwidth(gear(5.0))
+    law = registry.make("smc", SHIP, **gear_matched_settings("smc", {}, gear(5.0),
+                                                             design=SHIP))
+    poles = np.sort(np.roots([1.0, law.eta / law.phi + law.surface.h2 / law.surface.h1,
+                              law.eta / law.phi * law.surface.h2 / law.surface.h1]).real)
+    k = rate_feedback_gain(SHIP, budget)
+    np.testing.assert_allclose(poles, np.sort([-(k - SHIP.a1), -(budget - k)]), rtol=1e-9)
+    unstable = SteeringModel(a1=0.2, a2=0.0, a3=SHIP.a3, a4=SHIP.a4)
+    with pytest.raises(InputError, match="too slow for this ship"):
+        rate_feedback_gain(unstable, 0.1)
+    with pytest.raises(InputError, match="design must be a SteeringModel"):
+        rate_feedback_gain("ship", 0.1)
 
 
 def test_cancellation_rate_and_share_closed_forms():
@@ -85,8 +123,10 @@ def test_cancellation_rate_and_share_closed_forms():
     assert feedforward_share(RudderActuator(time_constant=0.5), rate) == 1.0  # no rate limit
     s = gear_matched_settings("asmc_ndo", {}, gear(5.0), design=design, load=one)
     assert s["c"] == pytest.approx(math.radians(5.0) / (3.0 * expected))
-    assert gear_matched_settings("asmc_ndo", {"c": 0.01}, gear(5.0)) == {
-        "c": 0.01, "k": pytest.approx(1.0 / 12.0), "phi": pytest.approx(120.0)}  # kept
+    k5 = rate_feedback_gain(design, 1.0 / 6.0)
+    assert gear_matched_settings("asmc_ndo", {"c": 0.01}, gear(5.0), design=design) == {
+        "c": 0.01, "k": pytest.approx(k5),
+        "phi": pytest.approx(10.0 / (1.0 / 6.0 - k5))}  # kept (eta_max 10 deg/s^2)
     for bad, match in (((design, "sea", a), "load"), (("ship", one, a), "design"),
                        ((design, one, -1.0), "a")):
         with pytest.raises(InputError, match=match):
@@ -129,23 +169,28 @@ def test_a_calm_design_sea_does_not_give_the_whole_cancellation():
 
 
 def test_matching_keeps_gentler_settings_and_the_ideal_rudder():
-    assert gear_matched_settings("asmc_ndo", {"phi": 2.0}, RudderActuator()) == {"phi": 2.0}
-    assert gear_matched_settings("pid", {"bandwidth": 0.3}, gear(2.3)) == {"bandwidth": 0.3}
-    wide = gear_matched_settings("smc", {"phi": 500.0, "eta": 2.0}, gear(20.0))
+    def fit(name, settings, actuator):
+        return gear_matched_settings(name, settings, actuator, design=SHIP)
+
+    assert fit("asmc_ndo", {"phi": 2.0}, RudderActuator()) == {"phi": 2.0}
+    assert fit("pid", {"bandwidth": 0.3}, gear(2.3)) == {"bandwidth": 0.3}
+    wide = fit("smc", {"phi": 500.0, "eta": 2.0}, gear(20.0))
     assert wide["phi"] == 500.0 and "k" not in wide  # already gentler than the gear needs
     # the user's own gains count: a larger eta needs a wider layer, a large k is lowered
-    assert (gear_matched_settings("smc", {"eta": 4.0}, gear(5.0))["phi"]
-            == pytest.approx(2 * gear_matched_settings("smc", {"eta": 2.0}, gear(5.0))["phi"]))
-    assert gear_matched_settings("asmc", {"k": 1.0}, gear(20.0))["k"] == pytest.approx(1.0 / 3.0)
+    assert (fit("smc", {"eta": 4.0}, gear(5.0))["phi"]
+            == pytest.approx(2 * fit("smc", {"eta": 2.0}, gear(5.0))["phi"]))
+    assert fit("asmc", {"k": 1.0}, gear(20.0))["k"] == pytest.approx(
+        rate_feedback_gain(SHIP, gear_bandwidth(gear(20.0))))
 
 
 def test_matching_refuses_what_it_cannot_fit():
     with pytest.raises(InputError, match="asmc.switching"):
-        gear_matched_settings("asmc", {"switching": "sign"}, gear(5.0))
-    assert gear_matched_settings("asmc", {"switching": "sign"}, RudderActuator()) == {
+        gear_matched_settings("asmc", {"switching": "sign"}, gear(5.0), design=SHIP)
+    assert gear_matched_settings("asmc", {"switching": "sign"}, RudderActuator(),
+                                 design=SHIP) == {
         "switching": "sign"}  # the ideal rudder: the paper's sgn law as it is
     with pytest.raises(InputError, match="too slow"):
-        gear_matched_settings("smc", {}, RudderActuator(max_rate=1e-12))
+        gear_matched_settings("smc", {}, RudderActuator(max_rate=1e-12), design=SHIP)
 
 
 def test_limit_cycle_detector_on_known_signals():
@@ -203,16 +248,17 @@ GEARS = [(r, None) for r in RATES_DEG_S] + [(None, 0.5), (5.0, 1.0)]  # (deg/s, 
 
 @pytest.mark.parametrize(("rate", "lag"), GEARS)
 def test_every_law_steers_on_every_gear(rate, lag, ideal):
-    """No limit cycle; heading RMS within 1.5x of the ideal-rudder run, or no worse than
-    PID, which leaves the first-order waves alone; orders within limits; the adaptive gain
-    inside its projection bounds."""
+    """No limit cycle; heading RMS within 1.5x of the ideal-rudder run, or level with PID,
+    which leaves the first-order waves alone (within 1 %: on the slowest gears every law
+    sits on the floor of the first-order heading the gear cannot follow, docs/steering_gear.md);
+    orders within limits; the adaptive gain inside its projection bounds."""
     runs, sc = _runs(rate, lag=lag)
     limit = sc.actuator.max_angle
     pid = runs["pid"].metrics()["psi_rms_deg"]
     for name, res in runs.items():
         assert not _cycle(res, sc), (name, rate)
         rms = res.metrics()["psi_rms_deg"]
-        assert rms <= max(1.5 * ideal[name], pid) * (1 + 1e-9), (name, rate, rms, pid)
+        assert rms <= max(1.5 * ideal[name], LEVEL * pid), (name, rate, rms, pid)
         assert np.all(np.abs(res.delta) <= limit * (1 + 1e-12))
         assert np.all(np.isfinite(res.delta_cmd))
         if name in ("asmc", "asmc_ndo"):
@@ -277,9 +323,9 @@ def test_the_ndo_against_a_steady_moment_on_a_slow_gear():
 
 
 def test_matching_keeps_the_whole_cancellation_behind_a_wave_filter():
-    s = gear_matched_settings("asmc_ndo", {}, gear(5.0), wave_filtered=True)
+    s = gear_matched_settings("asmc_ndo", {}, gear(5.0), wave_filtered=True, design=SHIP)
     assert "a" not in s and "c" not in s and s["phi"] == pytest.approx(gear_matched_settings(
-        "asmc_ndo", {}, gear(5.0))["phi"])
+        "asmc_ndo", {}, gear(5.0), design=SHIP)["phi"])
 
 
 def _filtered_runs(rate):
@@ -369,22 +415,19 @@ def test_command_line_gear_options(tmp_path, capsys):
 
 
 def test_fitted_laws_on_the_truth_model():
-    """On the surge-sway-roll-yaw truth plant (laws designed on eq 9) and a 5 deg/s gear:
-    no limit cycle and every law at or below PID. On the SOLAS-minimum gear, with the
-    VERES moments about the CG (the default), the sliding laws stay 6-10 % above PID here
-    (9-14 % over three 600 s seeds, docs/steering_gear.md; an open gap of issue 21): the
-    bound below holds them to that, so that a worse fit fails."""
-    runs, sc = _runs(5.0, plant="4dof", duration=400.0)
-    pid = runs["pid"].metrics()["psi_rms_deg"]
-    for name, res in runs.items():
-        assert not _cycle(res, sc), name
-        assert res.metrics()["psi_rms_deg"] <= pid * (1 + 1e-9), name
-    runs, sc = _runs(SOLAS_RATE_DEG_S, plant="4dof", duration=400.0)
-    pid = runs["pid"].metrics()["psi_rms_deg"]
-    for name, res in runs.items():
-        assert not _cycle(res, sc), name
-        assert res.metrics()["psi_rms_deg"] <= 1.12 * pid, name
-    assert runs["asmc_ndo"].metrics()["psi_rms_deg"] < runs["asmc"].metrics()["psi_rms_deg"]
+    """On the surge-sway-roll-yaw truth plant (laws designed on eq 9), on a 5 deg/s gear and
+    on the SOLAS minimum: no limit cycle and every law level with PID or below it. The
+    first split of the gear's budget (``k = Lambda_gear / 2``) left the sliding laws 9-14 %
+    above PID on the SOLAS gear (its heading loop too soft for the truth's slowly varying
+    yaw moments); module eq 3 of gear_matched brings them to it (docs/steering_gear.md)."""
+    for rate in (5.0, SOLAS_RATE_DEG_S):
+        runs, sc = _runs(rate, plant="4dof", duration=400.0)
+        pid = runs["pid"].metrics()["psi_rms_deg"]
+        for name, res in runs.items():
+            assert not _cycle(res, sc), (name, rate)
+            assert res.metrics()["psi_rms_deg"] <= LEVEL * pid, (name, rate)
+        assert (runs["asmc_ndo"].metrics()["psi_rms_deg"]
+                < runs["asmc"].metrics()["psi_rms_deg"]), rate
 
 
 def test_paper_refuses_loads_that_follow_the_heading(tmp_path, capsys):

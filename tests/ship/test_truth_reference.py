@@ -21,10 +21,8 @@ import pytest
 
 from coursekeeper.numerics.rk4 import rk4_step
 from coursekeeper.ship.truth import (
-    I_PHI,
-    I_U,
-    I_V,
     T_K_PHI,
+    T_N_PHI_UPHI,
     T_N_PHI_UV,
     FourDofVessel,
     truth_rates,
@@ -60,25 +58,22 @@ def forces(t):
 
 
 def _variants():
-    """Parameter columns: the model; the model with the source's yaw-heel coding; old K_phi."""
+    """Parameter columns: the model; the model as the source codes it; the old K_phi."""
     q = np.array(MODEL.kernel_params())
     old = q.copy()
     old[T_K_PHI] += 0.776 * MODEL.vessel.mass * MODEL.vessel.g  # the unused Kb of the source
-    return np.stack([q, q, old], axis=1), np.array([0.0, 1.0, 0.0])
+    return np.stack([q, MODEL.with_source_yaw_heel_coding().kernel_params(), old], axis=1)
 
 
 def _integrate():
-    q, coded = _variants()
+    q = _variants()
     h, every = META["step_s"], META["store_every"]
     n = round(META["duration_s"] / h)
     t_grid = np.arange(n + 1) * h
     f_grid, f_half = forces(t_grid), forces(t_grid[:-1] + 0.5 * h)
 
     def rates(t, y, y_w, k_w, n_w):
-        u, v, phi = y[:, I_U], y[:, I_V], y[:, I_PHI]
-        # navalvessel.m codes N_phi|uv| phi |u v| as phi |u phi|: the difference as a yaw load
-        n_coded = coded * q[T_N_PHI_UV] * phi * (np.abs(u * phi) - np.abs(u * v))
-        out = truth_rates(*(y[:, i] for i in range(6)), 0.0, y_w, k_w, n_w + n_coded, q)
+        out = truth_rates(*(y[:, i] for i in range(6)), 0.0, y_w, k_w, n_w, q)
         return np.stack(np.broadcast_arrays(*out), axis=-1)
 
     y = np.zeros((q.shape[1], 8))
@@ -125,10 +120,14 @@ def test_the_file_is_what_its_metadata_says():
 
 
 @pytest.mark.slow
-def test_truth_model_equals_navalvessel_but_for_the_yaw_heel_coding(runs):
-    """With navalvessel.m's ``phi |u phi|`` for ``N_phi|uv|`` emulated as a yaw load, the
-    model is the source: every state agrees to the file's 9 digits and the rounding of
-    two RK4s (the 2.5 % of the issue with four orders of magnitude to spare)."""
+def test_truth_model_as_the_source_codes_it_equals_navalvessel(runs):
+    """With the yaw heel term as navalvessel.m codes it (``phi |u phi|``,
+    :meth:`FourDofVessel.with_source_yaw_heel_coding`) the model is the source: every state
+    agrees to the file's 9 digits and the rounding of two RK4s (the 2.5 % of the issue with
+    four orders of magnitude to spare)."""
+    coded = MODEL.with_source_yaw_heel_coding()
+    assert coded.params[T_N_PHI_UV] == 0.0 and coded.params[T_N_PHI_UPHI] == MODEL.N_phi_uv
+    assert coded.with_source_yaw_heel_coding() == coded  # moving it twice moves nothing
     err = errors(runs[:, 1])
     assert all(e < TOLERANCE for e in err.values()), err
     assert all(e < 1e-6 for e in err.values()), err
@@ -136,9 +135,10 @@ def test_truth_model_equals_navalvessel_but_for_the_yaw_heel_coding(runs):
 
 @pytest.mark.slow
 def test_truth_model_matches_navalvessel_within_the_issue_tolerance(runs):
-    """The model as it is (``N_phi|uv| phi |u v|``, as the coefficient is named) against
-    the source as coded: within 2.5 % in u, v, p and phi; yaw rate within 5 %, the whole
-    gap being the yaw-heel term (the previous test removes it)."""
+    """The model as named (``N_phi|uv| phi |u v|``, the default) against the source as
+    coded: within 2.5 % in u, v, p and phi; yaw rate within 5 %, the whole gap being the
+    yaw heel term (the previous test removes it, docs/physics.md says why the default keeps
+    the name's reading)."""
     err = errors(runs[:, 0])
     assert all(err[name] < TOLERANCE for name in ("u", "v", "p", "phi")), err
     assert err["r"] < 2 * TOLERANCE, err

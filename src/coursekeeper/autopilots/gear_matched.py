@@ -30,11 +30,33 @@ gain of the law:
 and a lag ``T`` bounds it too, ``Lambda_gear <= 1 / (GEAR_LAG_MARGIN T)`` (the loop's
 corner a twelfth of the gear's own: a lag's phase at the wave frequency, 29 deg for
 ``T = 0.5 s``, is what the laws cannot follow; measured, a sixth left them 2-4 % behind
-PID on a 0.5 s lag). The budget is shared: ``k`` keeps at most half of it,
-and the boundary layer gets the rest, ``lambda_gear = Lambda_gear - k``. Then:
+PID on a 0.5 s lag).
 
-* every sliding-mode law: ``k <= Lambda_gear / 2`` (the paper's 0.1 is kept on gears of
-  6 deg/s and more);
+*Sharing the budget between k and the boundary layer.* Inside the layer the loop is
+``s' = -lambda s`` on ``s = h1 r + h2 e`` with ``h2 = (k - a1) h1`` (eq 18), so the
+heading error obeys
+
+    e'' + (lambda + h2 / h1) e' + lambda (h2 / h1) e = 0,
+
+two poles, ``-lambda`` and ``-(k - a1)``, whose sum ``Lambda_gear - a1`` the budget fixes
+(the layer gets what ``k`` leaves, ``lambda = lambda_gear = Lambda_gear - k``). Their
+product, the loop's heading stiffness, sets how well a slowly varying yaw moment is
+resisted (a law without integral action has nothing else against it); it is largest when
+the two poles meet (critical damping, ``k = (Lambda_gear + a1) / 2``, negative on a slow
+gear: the law then takes back part of the hull's own yaw damping, ``k - a1`` staying
+positive). Each split is a damping ratio ``zeta`` of the heading
+loop; the rule takes ``zeta = GEAR_HEADING_DAMPING`` with the slower pole on ``lambda``:
+
+    k_gear = a1 + (Lambda_gear - a1) (1 + sqrt(1 - 1 / zeta^2)) / 2.                  (3)
+
+A larger ``zeta`` gives up stiffness for less heading gain at the wave frequency; the value
+is the measured trade between the two plants (``docs/steering_gear.md``: on the eq 9 ship
+the stiffness buys nothing, on the surge-sway-roll-yaw truth model the slowly varying yaw
+moments are half the heading error). The earlier rule (``k = Lambda_gear / 2``, ``zeta``
+1.7 on the SOLAS gear) left the 4-DOF ship 14 % behind PID there. Then:
+
+* every sliding-mode law: ``k <= k_gear`` (the paper's 0.1 is kept where ``k_gear`` is
+  larger, on gears of about 8 deg/s and more);
 * SMC: ``phi >= eta / lambda_gear``;
 * ASMC and ASMC+NDO: ``phi >= eta_max / lambda_gear`` (the bandwidth stays at or below
   ``lambda_gear`` wherever the adaptive gain goes inside its projection bounds);
@@ -126,8 +148,9 @@ GEAR_RATE_PER_BANDWIDTH = float(np.deg2rad(30.0))
 GEAR_LAG_MARGIN = 12.0
 """The total gain stays at least this factor below the gear's own corner ``1 / T``."""
 
-RATE_FEEDBACK_SHARE = 0.5
-"""Largest share of the gear's budget ``Lambda_gear`` the yaw-rate feedback ``k`` keeps."""
+GEAR_HEADING_DAMPING = 1.1
+"""Damping ratio of the heading loop inside the boundary layer that sets how the gear's
+budget is shared between ``k`` and the layer (eq 3 of the module docstring)."""
 
 FEEDFORWARD_RATE_MARGIN = 3.0
 """The cancellation's rudder-rate RMS stays this factor below the gear's rate (eq 1 of the
@@ -223,8 +246,44 @@ def feedforward_share(actuator: RudderActuator, rate: float) -> float:
     return float(min(1.0, actuator.max_rate / (FEEDFORWARD_RATE_MARGIN * rate)))
 
 
-def gear_matched_settings(name: str, settings: dict, actuator: RudderActuator, *,
-                          wave_filtered: bool = False, design=None, load=None) -> dict:
+def rate_feedback_gain(design, budget: float) -> float:
+    """The yaw-rate feedback ``k_gear`` a gear's budget leaves a sliding-mode law, 1/s.
+
+    Parameters
+    ----------
+    design : SteeringModel
+        The law's design model (eq 9; its ``a1``, 1/s).
+    budget : float
+        The gear's budget ``Lambda_gear`` for the total yaw-rate gain, 1/s
+        (:func:`gear_bandwidth`).
+
+    Returns
+    -------
+    float
+        ``a1 + (Lambda_gear - a1) (1 + sqrt(1 - 1 / zeta^2)) / 2`` with ``zeta =``
+        :data:`GEAR_HEADING_DAMPING` (module eq 3): the heading loop's poles
+        ``-(k - a1)`` and ``-(Lambda_gear - k)`` at damping ratio ``zeta``.
+
+    Raises
+    ------
+    InputError
+        A budget at or below ``a1`` (an unstable ship, ``a1 > 0``, on a gear too slow to
+        hold it).
+    """
+    from coursekeeper.ship.steering import SteeringModel
+
+    if not isinstance(design, SteeringModel):
+        raise InputError(f"design must be a SteeringModel, got {design!r}")
+    budget = positive("budget", budget)
+    if budget <= design.a1:
+        raise InputError(f"actuator.max_rate is too slow for this ship: its budget "
+                         f"{budget!r} 1/s must exceed the ship's a1 = {design.a1!r} 1/s")
+    zeta = GEAR_HEADING_DAMPING
+    return float(design.a1 + 0.5 * (budget - design.a1) * (1.0 + math.sqrt(1.0 - zeta**-2)))
+
+
+def gear_matched_settings(name: str, settings: dict, actuator: RudderActuator, *, design,
+                          wave_filtered: bool = False, load=None) -> dict:
     """Settings of autopilot ``name`` with the boundary layer and observer fit for the gear.
 
     Parameters
@@ -237,21 +296,22 @@ def gear_matched_settings(name: str, settings: dict, actuator: RudderActuator, *
         take the class defaults.
     actuator : RudderActuator
         The steering gear.
+    design : SteeringModel
+        The law's design model (eq 9): its ``a1`` shares the gear's budget (module eq 3),
+        with ``load`` it gives the share ``c`` of ASMC+NDO.
     wave_filtered : bool
         True when the law steers on a wave filter's estimate
         (:class:`~coursekeeper.autopilots.wave_filter.WaveFilteredAutopilot`): the
         observer's input then holds no first-order wave motion, and the whole estimate is
         cancelled.
-    design : SteeringModel, optional
-        The law's design model (eq 9), with ``load`` for the share ``c`` of ASMC+NDO.
     load : WaveLoad, optional
-        The design sea's yaw moment (eq 14); without it (or without ``design``) the
-        cancellation is assumed to need :data:`DEFAULT_CANCELLATION_RATE`.
+        The design sea's yaw moment (eq 14); without it the cancellation is assumed to
+        need :data:`DEFAULT_CANCELLATION_RATE`.
 
     Returns
     -------
     dict
-        A new dict: ``settings`` with ``k`` lowered to ``Lambda_gear / 2``, ``phi`` widened
+        A new dict: ``settings`` with ``k`` lowered to :func:`rate_feedback_gain`, ``phi`` widened
         to ``eta / lambda_gear`` (SMC) or ``eta_max / lambda_gear`` (ASMC, ASMC+NDO), with
         ``lambda_gear = Lambda_gear - k``, and, without a wave filter, the share ``c`` of
         eq 46 lowered to :func:`feedforward_share` (ASMC+NDO; the observer gain ``a`` is
@@ -281,13 +341,13 @@ def gear_matched_settings(name: str, settings: dict, actuator: RudderActuator, *
     if get("switching") == "sign":
         raise InputError(f"{name}.switching 'sign' cannot be fitted to a real steering gear "
                          "(no boundary layer); use 'tanh' or actuator.match_autopilots = false")
-    k = float(min(get("k"), RATE_FEEDBACK_SHARE * budget))
+    k = float(min(get("k"), rate_feedback_gain(design, budget)))  # module eq 3
     if k != get("k"):
         out["k"] = k
     bandwidth = budget - k  # what is left of the gear's budget for the boundary layer
     out["phi"] = float(max(get("phi"), get(_SWITCHING_GAIN[name]) / bandwidth))  # balance
     if name == "asmc_ndo" and not wave_filtered:
-        rate = (DEFAULT_CANCELLATION_RATE if design is None or load is None
+        rate = (DEFAULT_CANCELLATION_RATE if load is None
                 else cancellation_rate(design, load, get("a")))
         if rate <= 0.0:  # a calm design sea says nothing of the sea it will meet: c = 1
             rate = DEFAULT_CANCELLATION_RATE  # there would be the worst setting in waves
@@ -297,6 +357,7 @@ def gear_matched_settings(name: str, settings: dict, actuator: RudderActuator, *
     return out
 
 
-__all__ = ["DEFAULT_CANCELLATION_RATE", "FEEDFORWARD_RATE_MARGIN", "GEAR_LAG_MARGIN",
-           "GEAR_RATE_PER_BANDWIDTH", "RATE_FEEDBACK_SHARE", "cancellation_rate",
-           "feedforward_share", "gear_bandwidth", "gear_matched_settings"]
+__all__ = ["DEFAULT_CANCELLATION_RATE", "FEEDFORWARD_RATE_MARGIN", "GEAR_HEADING_DAMPING",
+           "GEAR_LAG_MARGIN", "GEAR_RATE_PER_BANDWIDTH", "cancellation_rate",
+           "feedforward_share", "gear_bandwidth", "gear_matched_settings",
+           "rate_feedback_gain"]

@@ -39,8 +39,13 @@ Modelling choices, stated because the source does not fix them:
   an assumption);
 * ``psi' = r cos(phi)`` (Euler-angle kinematics for small pitch; ``navalvessel.m``
   integrates ``psi' = r``, which no other state feels);
-* the heel-induced yaw term ``N_phi_uv phi |u v|`` as its name says (``navalvessel.m``
-  codes it ``phi |u phi|``).
+* the heel-induced yaw term ``N_phi_uv phi |u v|`` as its name says; ``navalvessel.m``
+  codes it ``phi |u phi|``, which reads as a slip of the pen: the same coefficient name
+  in sway and roll (``Ybauv``, ``Kbauv``, commented ``Y_{phi |v u|}``) is coded
+  ``phi |u v|`` there. :meth:`FourDofVessel.with_source_yaw_heel_coding` gives the model
+  as the source codes it (the coefficient on ``phi |u phi|``, field ``N_phi_uphi``), which
+  reproduces ``navalvessel.m`` to rounding; the model as named differs from it by 3.6 % RMS
+  in yaw rate in the reference test (``docs/physics.md``).
 
 The model was checked against ``navalvessel.m`` run in GNU Octave under the same external
 forces (``tools/octave/navalvessel_reference.m``; the test data
@@ -55,7 +60,7 @@ autopilot is :mod:`coursekeeper.engine.truth_loop`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
@@ -73,7 +78,7 @@ TRUTH_PARAMS = (
     "Y_uv", "Y_ur", "Y_vv", "Y_vr", "Y_rv", "Y_phi_uv", "Y_phi_ur", "Y_phi_uu",
     "K_uv", "K_ur", "K_vv", "K_vr", "K_rv", "K_rr", "K_phi_uv", "K_phi_ur", "K_phi_uu",
     "K_up", "K_pp", "K_p", "K_phi", "K_phi3",  # K_phi: restoring -rho g V GM, N m/rad
-    "N_uv", "N_ur", "N_rr", "N_rv", "N_vv", "N_phi_uv", "N_phi_ur", "N_phi_uu",
+    "N_uv", "N_ur", "N_rr", "N_rv", "N_vv", "N_phi_uv", "N_phi_ur", "N_phi_uu", "N_phi_uphi",
     "lift", "stall", "rudder_z", "arm",  # 0.5 rho A C_L' (N s^2/m^2/rad), rad, m, m
     *(f"m_inv{i}{j}" for i in range(4) for j in range(4)),  # inverse mass matrix
 )
@@ -82,7 +87,7 @@ TRUTH_PARAMS = (
  T_Y_UV, T_Y_UR, T_Y_VV, T_Y_VR, T_Y_RV, T_Y_PHI_UV, T_Y_PHI_UR, T_Y_PHI_UU,
  T_K_UV, T_K_UR, T_K_VV, T_K_VR, T_K_RV, T_K_RR, T_K_PHI_UV, T_K_PHI_UR, T_K_PHI_UU,
  T_K_UP, T_K_PP, T_K_P, T_K_PHI, T_K_PHI3,
- T_N_UV, T_N_UR, T_N_RR, T_N_RV, T_N_VV, T_N_PHI_UV, T_N_PHI_UR, T_N_PHI_UU,
+ T_N_UV, T_N_UR, T_N_RR, T_N_RV, T_N_VV, T_N_PHI_UV, T_N_PHI_UR, T_N_PHI_UU, T_N_PHI_UPHI,
  T_LIFT, T_STALL, T_RUDDER_Z, T_ARM, T_MINV) = range(len(TRUTH_PARAMS) - 15)
 N_TRUTH_PARAMS = len(TRUTH_PARAMS)
 
@@ -145,6 +150,9 @@ class FourDofVessel:
         Heel-induced yaw moment per ``phi |u v|`` and ``phi u |u|``, kg.
     N_phi_ur : float
         Heel-induced yaw moment per ``phi u |r|``, kg m.
+    N_phi_uphi : float
+        Heel-induced yaw moment per ``phi |u phi|``, kg m/s: zero here, the source's coding
+        of ``N_phi_uv`` (:meth:`with_source_yaw_heel_coding`).
     """
 
     vessel: Vessel = field(default_factory=lambda: NAVAL_VESSEL)
@@ -179,6 +187,7 @@ class FourDofVessel:
     N_phi_uv: float = -214000.0
     N_phi_ur: float = -4.98e6
     N_phi_uu: float = -8000.0
+    N_phi_uphi: float = 0.0
 
     def __post_init__(self):
         if not isinstance(self.vessel, Vessel):
@@ -190,6 +199,19 @@ class FourDofVessel:
                 finite(f"truth.{name}", value)
         if np.linalg.cond(self.mass_matrix) > 1e12:
             raise InputError("truth mass matrix is singular; check ixx and the added masses")
+
+    def with_source_yaw_heel_coding(self) -> FourDofVessel:
+        """This model with the yaw heel term as ``navalvessel.m`` codes it.
+
+        Returns
+        -------
+        FourDofVessel
+            A copy whose ``N_phi_uv`` (on ``phi |u v|``) is moved to ``N_phi_uphi`` (on
+            ``phi |u phi|``, the source's ``Nbauv*b*abs(u*b)``); every other coefficient
+            kept. It matches the source run in GNU Octave to rounding
+            (``tests/ship/test_truth_reference.py``).
+        """
+        return replace(self, N_phi_uv=0.0, N_phi_uphi=self.N_phi_uphi + self.N_phi_uv)
 
     @property
     def zg(self) -> float:
@@ -298,7 +320,7 @@ def truth_rates(uu, v, p, r, phi, psi, delta, y_w, k_w, n_w, q):
            + q[T_K_PHI3] * phi * phi * phi)
     n_h = (q[T_N_UV] * au * v + q[T_N_UR] * au * r + q[T_N_RR] * r * ar + q[T_N_RV] * r * av
            + q[T_N_VV] * v * av + q[T_N_PHI_UV] * phi * auv + q[T_N_PHI_UR] * phi * uu * ar
-           + q[T_N_PHI_UU] * phi * uu * au)
+           + q[T_N_PHI_UU] * phi * uu * au + q[T_N_PHI_UPHI] * phi * np.abs(uu * phi))
     # hydrodynamics + rigid-body centripetal terms + rudder + waves, then M^-1
     f_x = x_h + m * (v * r + xg * r * r - zg * p * r)
     f_y = y_h - m * uu * r + y_rud + y_w
@@ -366,7 +388,8 @@ def initial_state(model: FourDofVessel, psi0: float = 0.0, batch: int | None = N
 __all__ = ["I_P", "I_PHI", "I_PSI", "I_R", "I_U", "I_V", "I_X", "I_Y", "N_TRUTH_PARAMS",
            "STATE_NAMES", "TRUTH_PARAMS", "T_ARM", "T_K_P", "T_K_PHI", "T_K_PHI3", "T_K_PHI_UR",
            "T_K_PHI_UU", "T_K_PHI_UV", "T_K_PP", "T_K_RR", "T_K_RV", "T_K_UP", "T_K_UR", "T_K_UV",
-           "T_K_VR", "T_K_VV", "T_LIFT", "T_M", "T_MINV", "T_N_PHI_UR", "T_N_PHI_UU", "T_N_PHI_UV",
+           "T_K_VR", "T_K_VV", "T_LIFT", "T_M", "T_MINV", "T_N_PHI_UPHI", "T_N_PHI_UR",
+           "T_N_PHI_UU", "T_N_PHI_UV",
            "T_N_RR", "T_N_RV", "T_N_UR", "T_N_UV", "T_N_VV", "T_RUDDER_Z", "T_STALL", "T_THRUST",
            "T_XG", "T_X_UU", "T_X_VR", "T_Y_PHI_UR", "T_Y_PHI_UU", "T_Y_PHI_UV", "T_Y_RV", "T_Y_UR",
            "T_Y_UV", "T_Y_VR", "T_Y_VV", "T_ZG", "FourDofVessel", "four_dof_rhs", "initial_state",

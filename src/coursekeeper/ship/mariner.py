@@ -24,7 +24,7 @@ is the perturbation; here ``u`` is the surge speed itself.
 
 The steering gear is the source's: 40 deg, 5 deg/s, a first-order lag of 1 s
 (:meth:`Mariner.actuator`). Checked against ``mariner.m`` run in GNU Octave
-(``tools/octave/mariner_reference.m``, ``tests/ship/data/mariner_octave.json``).
+(``tools/octave/mss_ship_reference.m``, ``tests/ship/data/mariner_octave.json``).
 
 State order, batch first: ``[u, v, r, x, y, psi]`` (m/s, m/s, rad/s, m, m, rad).
 """

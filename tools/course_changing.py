@@ -17,7 +17,8 @@ import time
 
 import numpy as np
 
-from coursekeeper.apps.config import build_scenario, default_config
+from coursekeeper.apps.config import default_config
+from coursekeeper.apps.scenario import build_scenario
 from coursekeeper.autopilots.reference_model import HeadingReference
 from coursekeeper.engine.simulate import simulate
 from coursekeeper.units import wrap_angle

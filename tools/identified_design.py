@@ -19,8 +19,9 @@ import sys
 import numpy as np
 
 from coursekeeper.apps.campaign import plan_runs, run_chunk, validate_campaign
-from coursekeeper.apps.config import build_scenario, make_autopilot, validate
+from coursekeeper.apps.config import validate
 from coursekeeper.apps.manoeuvres import zigzag
+from coursekeeper.apps.scenario import build_scenario, make_autopilot
 from coursekeeper.ship.identification import identify
 from coursekeeper.ship.vessel import NAVAL_VESSEL
 

@@ -14,7 +14,8 @@ import time
 
 import numpy as np
 
-from coursekeeper.apps.config import build_scenario, default_config, merge, validate
+from coursekeeper.apps.config import default_config, merge, validate
+from coursekeeper.apps.scenario import build_scenario
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot
 from coursekeeper.engine.stepper import HeldRudderShip
 from coursekeeper.nmea.autopilot import NmeaAutopilot

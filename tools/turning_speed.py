@@ -10,7 +10,8 @@ import time
 
 import numpy as np
 
-from coursekeeper.apps.config import build_scenario, default_config, merge
+from coursekeeper.apps.config import default_config, merge
+from coursekeeper.apps.scenario import build_scenario
 from coursekeeper.engine import batch
 from coursekeeper.engine.simulate import simulate
 from coursekeeper.engine.truth_loop import simulate_truth

@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from coursekeeper.apps.config import build_scenario, default_config, merge
+from coursekeeper.apps.config import default_config, merge
+from coursekeeper.apps.scenario import build_scenario
 from coursekeeper.autopilots.reference_model import HeadingReference
 from coursekeeper.engine.simulate import simulate
 

@@ -15,13 +15,8 @@ import time
 
 import numpy as np
 
-from coursekeeper.apps.config import (
-    build_scenario,
-    default_config,
-    make_autopilot,
-    merge,
-    validate,
-)
+from coursekeeper.apps.config import default_config, merge, validate
+from coursekeeper.apps.scenario import build_scenario, make_autopilot
 from coursekeeper.autopilots import registry
 from coursekeeper.engine.truth_loop import simulate_truth
 

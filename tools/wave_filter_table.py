@@ -19,7 +19,8 @@ import time
 
 import numpy as np
 
-from coursekeeper.apps.config import build_scenario, default_config, merge
+from coursekeeper.apps.config import default_config, merge
+from coursekeeper.apps.scenario import build_scenario
 from coursekeeper.autopilots import registry
 from coursekeeper.autopilots.wave_filter import (
     DEG,

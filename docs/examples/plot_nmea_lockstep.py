@@ -11,7 +11,8 @@ sends ``HDT``, ``ROT`` and ``RSA``; the ASMC+NDO autopilot answers with ``ROR``.
 import matplotlib.pyplot as plt
 import numpy as np
 
-from coursekeeper.apps.config import build_scenario, default_config
+from coursekeeper.apps.config import default_config
+from coursekeeper.apps.scenario import build_scenario
 from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
 from coursekeeper.engine.stepper import HeldRudderShip
 from coursekeeper.nmea.autopilot import NmeaAutopilot

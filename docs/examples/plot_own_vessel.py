@@ -12,7 +12,8 @@ the PID baseline, each designed on the ship's own model.
 import matplotlib.pyplot as plt
 import numpy as np
 
-from coursekeeper.apps.config import build_scenario, default_config, disturbance_source, merge
+from coursekeeper.apps.config import default_config, disturbance_source, merge
+from coursekeeper.apps.scenario import build_scenario
 from coursekeeper.engine.simulate import simulate
 
 config = merge(default_config(), {

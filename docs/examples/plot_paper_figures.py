@@ -14,8 +14,9 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 
 from coursekeeper.apps import plots
-from coursekeeper.apps.config import build_scenario, default_config, merge, validate
+from coursekeeper.apps.config import default_config, merge, validate
 from coursekeeper.apps.paper import controller_metrics, run_scenario
+from coursekeeper.apps.scenario import build_scenario
 
 config = validate(merge(default_config(), {"simulation": {"duration_s": 30.0}}))
 scenario = build_scenario(config)

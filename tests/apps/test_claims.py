@@ -69,13 +69,7 @@ import numpy as np  # noqa: E402
 from scipy import stats  # noqa: E402
 
 from coursekeeper.apps.cli import main  # noqa: E402
-from coursekeeper.apps.config import (  # noqa: E402
-    build_scenario,
-    default_config,
-    merge,
-    rao_reference,
-    validate,
-)
+from coursekeeper.apps.config import default_config, merge, rao_reference, validate  # noqa: E402
 from coursekeeper.apps.paper import (  # noqa: E402
     arm_readings,
     band_claim,
@@ -89,6 +83,7 @@ from coursekeeper.apps.paper import (  # noqa: E402
     table1_rows,
     write_table1,
 )
+from coursekeeper.apps.scenario import build_scenario  # noqa: E402
 from coursekeeper.validation import InputError  # noqa: E402
 from coursekeeper.waves.rao import default_force_rao, rao_wave_loads  # noqa: E402
 

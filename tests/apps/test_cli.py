@@ -254,7 +254,7 @@ def test_simulate_your_own_vessel(tmp_path, capsys):
 
 def test_simulate_the_truth_model(tmp_path, capsys):
     """--plant 4dof: the same outputs from the truth model, with surge, sway, roll."""
-    from coursekeeper.apps.config import build_scenario
+    from coursekeeper.apps.scenario import build_scenario
     from coursekeeper.engine.truth_loop import simulate_truth
     from coursekeeper.ship.truth import FourDofVessel
     from coursekeeper.waves.rao import rao_wave_loads
@@ -347,7 +347,7 @@ def test_configuration_reference_is_the_schema():
 @pytest.mark.parametrize("source", ["rao", "bem"])
 def test_the_truth_model_runs_in_the_configured_table(source, tmp_path):
     """--plant 4dof uses the chosen table's sway, roll and yaw loads, and says so."""
-    from coursekeeper.apps.config import build_scenario
+    from coursekeeper.apps.scenario import build_scenario
     from coursekeeper.waves.bem import bem_wave_loads
     from coursekeeper.waves.rao import rao_wave_loads
 

@@ -9,15 +9,8 @@ import pytest
 
 from coursekeeper.apps.campaign import run_campaign, validate_campaign
 from coursekeeper.apps.cli import main
-from coursekeeper.apps.config import (
-    ConfigError,
-    build_scenario,
-    default_config,
-    make_heading_reference,
-    make_setpoint,
-    merge,
-    validate,
-)
+from coursekeeper.apps.config import ConfigError, default_config, merge, validate
+from coursekeeper.apps.scenario import build_scenario, make_heading_reference, make_setpoint
 from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
 from coursekeeper.autopilots.reference_model import HeadingReference, ReferenceSetpoint
 from coursekeeper.engine.stepper import HeldRudderShip

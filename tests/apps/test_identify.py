@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from coursekeeper.apps.cli import main
-from coursekeeper.apps.config import build_scenario, load_config
+from coursekeeper.apps.config import load_config
 from coursekeeper.apps.manoeuvres import zigzag
+from coursekeeper.apps.scenario import build_scenario
 from coursekeeper.ship.vessel import NAVAL_VESSEL
 
 TRUTH = NAVAL_VESSEL.steering_model()

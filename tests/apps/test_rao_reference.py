@@ -15,7 +15,6 @@ import pytest
 
 from coursekeeper.apps.config import (
     ConfigError,
-    build_scenario,
     default_config,
     dumps_config,
     merge,
@@ -28,6 +27,7 @@ from coursekeeper.apps.paper import (
     metrics_document,
     paper_reading,
 )
+from coursekeeper.apps.scenario import build_scenario
 from coursekeeper.ship.hull import NAVAL_VESSEL_XG
 from coursekeeper.waves.rao import default_force_rao, rao_wave_loads
 

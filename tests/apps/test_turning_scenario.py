@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from coursekeeper.apps.campaign import validate_campaign
-from coursekeeper.apps.config import build_scenario, default_config, merge
+from coursekeeper.apps.config import default_config, merge
 from coursekeeper.apps.paper import run_scenario
+from coursekeeper.apps.scenario import build_scenario
 
 
 def _scenario(**sections):

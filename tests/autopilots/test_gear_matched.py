@@ -7,7 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from coursekeeper.apps.config import build_scenario, default_config
+from coursekeeper.apps.config import default_config
+from coursekeeper.apps.scenario import build_scenario
 from coursekeeper.autopilots import registry
 from coursekeeper.autopilots.gear_matched import (
     DEFAULT_CANCELLATION_RATE,

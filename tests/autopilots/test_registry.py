@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from coursekeeper.apps import plots
-from coursekeeper.apps.config import CONTROLLER_NAMES, SCHEMA, build_scenario, default_config
+from coursekeeper.apps.config import CONTROLLER_NAMES, SCHEMA, default_config
+from coursekeeper.apps.scenario import build_scenario
 from coursekeeper.autopilots import registry
 from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
 from coursekeeper.autopilots.pid import PIDAutopilot

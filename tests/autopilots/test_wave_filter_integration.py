@@ -4,14 +4,8 @@ import numpy as np
 import pytest
 
 from coursekeeper.apps.campaign import validate_campaign
-from coursekeeper.apps.config import (
-    ConfigError,
-    default_config,
-    make_autopilot,
-    merge,
-    validate,
-    wave_filter_peak_frequency,
-)
+from coursekeeper.apps.config import ConfigError, default_config, merge, validate
+from coursekeeper.apps.scenario import make_autopilot, wave_filter_peak_frequency
 from coursekeeper.autopilots.wave_filter import DEG, WaveFilter, WaveFilteredAutopilot
 from coursekeeper.engine.stepper import HeldRudderShip
 from coursekeeper.nmea.autopilot import NmeaAutopilot
@@ -114,7 +108,7 @@ def test_filtered_law_on_the_truth_plant():
     through the filter ASMC+NDO moves its rudder far less, the heading stays inside a
     few-degree off-heading alarm, and the rudder never passes its 35 deg limit (40 s at
     20 ms steps: the filtered law runs in the Python loop)."""
-    from coursekeeper.apps.config import build_scenario
+    from coursekeeper.apps.scenario import build_scenario
     from coursekeeper.engine.truth_loop import simulate_truth
 
     def run(filtered):

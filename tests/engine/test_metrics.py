@@ -237,7 +237,8 @@ def test_a_change_that_never_settles_has_no_settling_or_rise_time(load):
 
 
 def _scenario(sea=None, **simulation):
-    from coursekeeper.apps.config import build_scenario, default_config, merge
+    from coursekeeper.apps.config import default_config, merge
+    from coursekeeper.apps.scenario import build_scenario
 
     return build_scenario(merge(default_config(), {"sea": sea or {},
                                                    "simulation": {"duration_s": 20.0,
@@ -274,8 +275,9 @@ def test_metrics_document_states_what_was_run():
 
 
 def test_metrics_document_carries_null_with_reason_in_calm_water():
-    from coursekeeper.apps.config import build_scenario, default_config, merge
+    from coursekeeper.apps.config import default_config, merge
     from coursekeeper.apps.paper import controller_metrics, metrics_document, run_scenario
+    from coursekeeper.apps.scenario import build_scenario
 
     sc = build_scenario(merge(default_config(), {
         "sea": {"hs_m": 0.0}, "simulation": {"duration_s": 10.0,

@@ -239,7 +239,8 @@ def test_a_law_fitted_to_the_gear_steers_the_same_with_the_order_limit():
     cancellation share (its rate RMS a third of the gear's: 1 % of the ticks here), and
     the heading is the same to 0.01 deg."""
     from coursekeeper.apps.bench import make_loads
-    from coursekeeper.apps.config import default_config, make_autopilot, merge, validate
+    from coursekeeper.apps.config import default_config, merge, validate
+    from coursekeeper.apps.scenario import make_autopilot
     from coursekeeper.ship.actuator import RudderActuator
     from coursekeeper.waves.wave_load import WaveLoad
 
@@ -332,7 +333,8 @@ def steering_run(*, intruder=None, spoof_rsa=False, duration=120.0, lag=None, se
     intruder's ROR reaching the gear after each order of the pilot, or a spoofed RSA.
     Returns the times the steering alarm was raised (s) and the pilot."""
     from coursekeeper.apps.bench import make_loads
-    from coursekeeper.apps.config import default_config, make_autopilot, merge, validate
+    from coursekeeper.apps.config import default_config, merge, validate
+    from coursekeeper.apps.scenario import make_autopilot
     from coursekeeper.nmea.sentences import format_sentence
     from coursekeeper.ship.actuator import RudderActuator
     from coursekeeper.waves.wave_load import WaveLoad

@@ -7,7 +7,8 @@ import pytest
 
 pytest.importorskip("pynmea2")
 
-from coursekeeper.apps.config import build_scenario, default_config, merge, validate  # noqa: E402
+from coursekeeper.apps.config import default_config, merge, validate  # noqa: E402
+from coursekeeper.apps.scenario import build_scenario  # noqa: E402
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot  # noqa: E402
 from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
 from coursekeeper.nmea.autopilot import NmeaAutopilot  # noqa: E402

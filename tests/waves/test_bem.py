@@ -249,13 +249,8 @@ def test_source_comparison_table_and_figure(tmp_path):
 
 
 def test_config_bem_source_and_4dof():
-    from coursekeeper.apps.config import (
-        ConfigError,
-        build_scenario,
-        default_config,
-        merge,
-        validate,
-    )
+    from coursekeeper.apps.config import ConfigError, default_config, merge, validate
+    from coursekeeper.apps.scenario import build_scenario
 
     cfg = merge(default_config(), {"sea": {"disturbance": "bem"}})
     sc = build_scenario(cfg)
@@ -279,7 +274,8 @@ def _write_gdf(path, vertices, faces):
 def test_hydro_command_writes_a_table_the_config_reads(tmp_path):
     pytest.importorskip("capytaine")
     from coursekeeper.apps.cli import main
-    from coursekeeper.apps.config import build_scenario, default_config, merge
+    from coursekeeper.apps.config import default_config, merge
+    from coursekeeper.apps.scenario import build_scenario
 
     out = tmp_path / "table.json"
     argv = ["hydro", "--out", str(out), "--omega", "0.6:1.2:3", "--headings", "0:180:5",

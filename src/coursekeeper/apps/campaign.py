@@ -357,7 +357,7 @@ def _design(run: dict, plant):
 
 def _build_run(campaign: dict, run: dict):
     """Configuration, scenario and autopilot of one run (SI objects), built alone."""
-    from coursekeeper.apps.config import build_scenario, make_autopilot
+    from coursekeeper.apps.scenario import build_scenario, make_autopilot
 
     config = run_config(campaign, run)
     scenario = build_scenario(merge(config, {"simulation": {"controllers": ["smc"]}}))
@@ -388,7 +388,7 @@ class _RunBuilder:
         configuration of a shared shape keeps the first run's ``sea.seed``)."""
         from dataclasses import replace
 
-        from coursekeeper.apps.config import make_autopilot
+        from coursekeeper.apps.scenario import make_autopilot
         from coursekeeper.waves.sea import draw_phases, realise
 
         key = json.dumps({k: v for k, v in run.items() if k not in _NOT_SCENARIO},

@@ -474,7 +474,6 @@ def _cmd_paper(args, say):
 
 
 def _cmd_simulate(args, say):
-    from coursekeeper.apps.config import build_scenario
     from coursekeeper.apps.output_folder import OutputFolder
     from coursekeeper.apps.paper import (
         controller_metrics,
@@ -482,6 +481,7 @@ def _cmd_simulate(args, say):
         run_scenario,
         write_paper_files,
     )
+    from coursekeeper.apps.scenario import build_scenario
     from coursekeeper.units import wrap_angle
 
     config = _config_from_args(args)
@@ -918,15 +918,8 @@ def _nmea_modules():
 def _cmd_autopilot(args, say):
     import numpy as np
 
-    from coursekeeper.apps.config import (
-        build_scenario,
-        default_config,
-        load_config,
-        make_autopilot,
-        make_heading_reference,
-        merge,
-        validate,
-    )
+    from coursekeeper.apps.config import default_config, load_config, merge, validate
+    from coursekeeper.apps.scenario import build_scenario, make_autopilot, make_heading_reference
 
     nmea, realtime = _nmea_modules()
     from coursekeeper.nmea.alarms import ADOPTED_ALARM, autopilot_alerts
@@ -1148,7 +1141,7 @@ def _cmd_shipsim(args, say):
 
     import numpy as np
 
-    from coursekeeper.apps.config import build_scenario
+    from coursekeeper.apps.scenario import build_scenario
     from coursekeeper.engine.stepper import HeldRudderShip
 
     nmea, realtime = _nmea_modules()

@@ -25,15 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from coursekeeper.apps import plots
-from coursekeeper.apps.config import (
-    Scenario,
-    build_scenario,
-    disturbance_source,
-    dumps_config,
-    merge,
-    rao_reference,
-)
+from coursekeeper.apps.config import disturbance_source, dumps_config, merge, rao_reference
 from coursekeeper.apps.output_folder import OutputFolder
+from coursekeeper.apps.scenario import Scenario, build_scenario
 from coursekeeper.engine.simulate import simulate
 from coursekeeper.ship.actuator import SOLAS_MIN_RATE
 from coursekeeper.units import m_s_to_knots

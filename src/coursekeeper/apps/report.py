@@ -20,7 +20,8 @@ import dataclasses
 import numpy as np
 
 from coursekeeper.apps import plots
-from coursekeeper.apps.config import build_scenario, merge
+from coursekeeper.apps.config import merge
+from coursekeeper.apps.scenario import build_scenario
 from coursekeeper.engine.simulate import simulate
 from coursekeeper.waves.sea import encounter_frequency, wave_number
 from coursekeeper.waves.strip import printed_strip_yaw_coefficients

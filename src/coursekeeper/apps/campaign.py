@@ -51,6 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
+from coursekeeper.apps.campaign_figures import campaign_figures
 from coursekeeper.apps.config import (
     CONTROLLER_NAMES,
     SCHEMA,
@@ -61,6 +62,15 @@ from coursekeeper.apps.config import (
     validate,
 )
 from coursekeeper.apps.output_folder import OutputFolder, ordinary_mode
+from coursekeeper.validation import (
+    Check,
+    Choice,
+    InputError,
+    Integer,
+    Number,
+    Optional,
+    collect,
+)
 
 CONDITION_KEYS = {
     "hs_m": ("sea", "hs_m"), "period_s": ("sea", "period_s"), "spectrum": ("sea", "spectrum"),
@@ -73,45 +83,99 @@ CONDITION_KEYS = {
     "reference_model": ("reference_model", "enabled"),
 }
 PLANTS = ("1dof", "4dof")
-CAMPAIGN_KEYS = {"duration_s": 600.0, "dt_s": 0.01, "chunk_size": 50, "samples": 0, "seed": 0,
-                 "uncertainty": 0.0, "output_dt_s": None}
 MAX_RUNS = 10_000_000
 """Most runs of one campaign (its plan is held in memory; split larger studies)."""
+CAMPAIGN_SCHEMA = {
+    # a campaign's run length and steps are a run configuration's: the same checks
+    "duration_s": (600.0, SCHEMA["simulation"]["duration_s"][1]),
+    "dt_s": (0.01, SCHEMA["simulation"]["dt_s"][1]),
+    "chunk_size": (50, Integer(1, 100_000)),
+    "samples": (0, Integer(0, MAX_RUNS)),
+    "seed": (0, SCHEMA["sea"]["seed"][1]),
+    "uncertainty": (0.0, Number(0.0, 1.0, high_open=True)),
+    "output_dt_s": (None, Optional(SCHEMA["simulation"]["output_dt_s"][1])),
+}
+"""``[campaign]`` key -> (default, field check of :mod:`coursekeeper.validation`)."""
+CAMPAIGN_KEYS = {key: default for key, (default, _) in CAMPAIGN_SCHEMA.items()}
+"""``[campaign]`` keys and their defaults (``output_dt_s`` unset: ``dt_s``)."""
 DEFAULT_GRID = {"controller": ["asmc", "asmc_ndo"], "plant": ["1dof"], "seed": [1]}
 GRID_ALIASES = {"controllers": "controller"}
 """Other names of grid keys: ``controllers``, as in ``simulation.controllers``, is
 ``controller``."""
 
 
-def _check_value(problems, where, key, value):
-    """Check one condition value against the run-configuration schema."""
-    if key == "plant":
-        if value not in PLANTS:
-            problems.append(f"{where}.plant must be one of {list(PLANTS)}, got {value!r}")
-        return
-    if key == "controller":
-        if value not in CONTROLLER_NAMES:
-            problems.append(f"{where}.controller must be one of {list(CONTROLLER_NAMES)}, "
-                            f"got {value!r}")
-        return
+class GridValues(Check):
+    """A ``[grid]`` entry: a non-empty list, each value once (its values are checked by the
+    condition's own check, :func:`condition_check`)."""
+
+    text = "non-empty list of distinct values"
+
+    def __call__(self, name: str, value):
+        if not isinstance(value, list) or not value:
+            raise InputError(f"{name} must be a non-empty list, got {value!r}")
+        seen = [v for i, v in enumerate(value) if v in value[:i]]
+        if seen:  # a repeated value runs the same conditions twice, pooled as if two seas
+            raise InputError(f"{name} repeats {seen[0]!r}: each value once (more sea "
+                             f"realisations: grid.seed)")
+        return value
+
+
+class RandomBounds(Check):
+    """A ``[random]`` entry: a ``[low, high]`` pair of numbers, ``low <= high``."""
+
+    text = "[low, high] pair of numbers"
+
+    def __call__(self, name: str, value):
+        if not (isinstance(value, list) and len(value) == 2
+                and all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in value)
+                and value[0] <= value[1]):
+            raise InputError(f"{name} must be a [low, high] pair of numbers, got {value!r}")
+        return value
+
+
+_CONDITION_CHECKS = {"plant": SCHEMA["simulation"]["plant"][1],
+                     "controller": Choice(*CONTROLLER_NAMES)}
+
+
+def condition_check(key: str) -> Check | None:
+    """The field check of a campaign condition: its run-configuration key's own check of
+    :data:`~coursekeeper.apps.config.SCHEMA` (``hs_m`` is ``sea.hs_m``'s, ``"asmc_ndo.a"``
+    is ``asmc_ndo.a``'s), or None for an unknown key.
+
+    Parameters
+    ----------
+    key : str
+        A condition key (:data:`CONDITION_KEYS`, ``plant``, ``controller``) or a
+        ``"<section>.<key>"`` setting.
+    """
+    if key in _CONDITION_CHECKS:
+        return _CONDITION_CHECKS[key]
     if "." in key:
         section, name = key.split(".", 1)
     elif key in CONDITION_KEYS:
         section, name = CONDITION_KEYS[key]
     else:
-        problems.append(f"unknown key {where}.{key} = {value!r}")
-        return
+        return None
     if section not in SCHEMA or name not in SCHEMA[section]:
+        return None
+    return SCHEMA[section][name][1]
+
+
+def _check_value(problems, where, key, value):
+    """Check one condition value through its run-configuration key's check."""
+    check = condition_check(key)
+    if check is None:
         problems.append(f"unknown key {where}.{key} = {value!r}")
-        return
-    check = SCHEMA[section][name][1]
-    why = check(value) if check else None
-    if why:
-        problems.append(f"{where}.{key} {why}, got {value!r}")
+    else:
+        collect(problems, check, f"{where}.{key}", value)
 
 
 def validate_campaign(raw: dict) -> dict:
     """Check a campaign table and complete it; every problem is reported at once.
+
+    Every value goes through a field check (:data:`CAMPAIGN_SCHEMA`, the run
+    configuration's :data:`~coursekeeper.apps.config.SCHEMA` for each condition), then
+    every combination of the grid is checked as a run configuration.
 
     Parameters
     ----------
@@ -128,22 +192,10 @@ def validate_campaign(raw: dict) -> dict:
             problems.append(f"unknown section [{section}] (known: {', '.join(sorted(known))})")
     camp = dict(CAMPAIGN_KEYS)
     for key, value in raw.get("campaign", {}).items():
-        if key not in CAMPAIGN_KEYS:
+        if key not in CAMPAIGN_SCHEMA:
             problems.append(f"unknown key campaign.{key} = {value!r}")
-            continue
-        camp[key] = value
-    for key in ("duration_s", "dt_s"):
-        v = camp[key]
-        bad = isinstance(v, bool) or not isinstance(v, (int, float))
-        if bad or not math.isfinite(v) or v <= 0:
-            problems.append(f"campaign.{key} must be a number > 0, got {v!r}")
-    for key, low in (("chunk_size", 1), ("samples", 0), ("seed", 0)):
-        v = camp[key]
-        if isinstance(v, bool) or not isinstance(v, int) or v < low:
-            problems.append(f"campaign.{key} must be an integer >= {low}, got {v!r}")
-    u = camp["uncertainty"]
-    if isinstance(u, bool) or not isinstance(u, (int, float)) or not 0.0 <= u < 1.0:
-        problems.append(f"campaign.uncertainty must be in [0, 1), got {u!r}")
+        elif collect(problems, CAMPAIGN_SCHEMA[key][1], f"campaign.{key}", value):
+            camp[key] = value
     given = dict(raw.get("grid", {}))
     for alias, key in GRID_ALIASES.items():  # the run configuration's name, accepted too
         if alias in given:
@@ -152,34 +204,27 @@ def validate_campaign(raw: dict) -> dict:
             given[key] = given.pop(alias)
     grid = {**DEFAULT_GRID, **given}
     for key, values in grid.items():
-        if not isinstance(values, list) or not values:
-            problems.append(f"grid.{key} must be a non-empty list, got {values!r}")
+        if not isinstance(values, list) or not values:  # its values cannot be checked
+            collect(problems, GridValues(), f"grid.{key}", values)
             continue
         for value in values:
             _check_value(problems, "grid", key, value)
-        seen = [v for i, v in enumerate(values) if v in values[:i]]
-        if seen:  # a repeated value runs the same conditions twice, pooled as if two seas
-            problems.append(f"grid.{key} repeats {seen[0]!r}: each value once (more sea "
-                            f"realisations: grid.seed)")
+        collect(problems, GridValues(), f"grid.{key}", values)
     rand = raw.get("random", {})
     for key, bounds in rand.items():
-        if key in ("plant", "controller", "spectrum") or not (
-                isinstance(bounds, list) and len(bounds) == 2
-                and all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds)
-                and bounds[0] <= bounds[1]):
-            problems.append(f"random.{key} must be a [low, high] pair of numbers, got {bounds!r}")
-            continue
-        for b in bounds:
-            _check_value(problems, "random", key, int(b) if key == "seed" else float(b))
+        if key in ("plant", "controller", "spectrum"):  # names: no range to draw from
+            problems.append(f"random.{key} must be a [low, high] pair of numbers, got "
+                            f"{bounds!r}")
+        elif collect(problems, RandomBounds(), f"random.{key}", bounds):
+            for b in bounds:
+                _check_value(problems, "random", key, int(b) if key == "seed" else float(b))
     if rand and not camp["samples"]:
         problems.append("random ranges are given but campaign.samples is 0")
     lengths = [len(v) for v in grid.values() if isinstance(v, list)]
-    n_runs = math.prod(lengths) + (camp["samples"] if isinstance(camp["samples"], int) else 0)
+    n_runs = math.prod(lengths) + camp["samples"]
     if n_runs > MAX_RUNS:
         problems.append(f"the campaign has {n_runs:.3g} runs (grid product plus "
                         f"campaign.samples), more than {MAX_RUNS:,}: split it into campaigns")
-    if isinstance(camp["chunk_size"], int) and camp["chunk_size"] > 100_000:
-        problems.append(f"campaign.chunk_size must be in [1, 100000], got {camp['chunk_size']}")
     settings = {name: raw[name] for name in CONTROLLER_NAMES if name in raw}
     try:
         validate({**settings, "simulation": {"duration_s": camp["duration_s"],
@@ -713,112 +758,10 @@ def summarise(rows: list[dict]) -> list[dict]:
     return out
 
 
-def _polar_figure(plt, grouped, outside, out):
-    """``yaw_rms_polar.png``: heading error RMS against the encounter angle, per law."""
-    from coursekeeper.apps.plots import COLOURS, LABELS
-
-    fig = plt.figure(figsize=(7.5, 6))
-    ax = fig.add_subplot(projection="polar")
-    for c, xs, ys, xr, yr in grouped("heading_deg"):
-        colour = COLOURS.get(c)
-        ax.plot(np.deg2rad(xs), ys, marker="o", label=LABELS.get(c, c), color=colour)
-        if xr.size:
-            ax.scatter(np.deg2rad(xr), yr, s=10, alpha=0.4, color=colour)
-    ax.set_theta_zero_location("N")
-    ax.set_theta_direction(-1)
-    ax.set_title("heading error RMS [deg] against encounter angle\n(0 = following, "
-                 "180 = head seas)", pad=18)
-    outside(ax, fig, left=0.06, bottom=0.06, top=0.84)
-    fig.savefig(out / "yaw_rms_polar.png", dpi=110)
-    plt.close(fig)
-
-
-def campaign_figures(rows: list[dict], out: Path, grid: dict | None = None) -> None:
-    """Yaw RMS against encounter angle (polar) and wave height; rudder vs yaw cost.
-
-    The polar figure is drawn only when the runs hold two encounter angles or more (one
-    angle would be an empty grid).
-
-    The curves join the means over the other conditions at the grid's values; runs of the
-    random sample (values off the grid) are drawn as single faint points, so that a line
-    never runs through random draws. Legends sit outside the data.
-
-    Parameters
-    ----------
-    rows : list of dict
-        Rows of ``runs.csv`` (inputs and metrics of every run).
-    out : Path
-        Folder the PNG figures are written to.
-    grid : dict, optional
-        The campaign's ``[grid]`` (lists of values by key); without it every value of a
-        row counts as a grid value.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from coursekeeper.apps.plots import COLOURS, LABELS
-
-    controllers = list(dict.fromkeys(r["controller"] for r in rows))
-
-    def on_grid(key, value):
-        return grid is None or key not in grid or value in grid[key]
-
-    def grouped(x_key):
-        for c in controllers:
-            # runs that do not set x_key (their configuration's default) are not on its axis
-            mine = [r for r in rows if r["controller"] == c and r.get(x_key) is not None]
-            xs = sorted({r.get(x_key) for r in mine if on_grid(x_key, r.get(x_key))})
-            ys = [np.mean([r["psi_rms_deg"] for r in mine if r.get(x_key) == x]) for x in xs]
-            off = [r for r in mine if not on_grid(x_key, r.get(x_key))]
-            yield (c, np.array(xs, dtype=float), np.array(ys),
-                   np.array([r[x_key] for r in off], dtype=float),
-                   np.array([r["psi_rms_deg"] for r in off]))
-
-    def outside(ax, fig, left=0.1, bottom=0.12, top=0.88):
-        # fixed margins, the legend in the right quarter: a tight layout measures every
-        # text first and cost a third of the figures' time
-        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
-        fig.subplots_adjust(left=left, right=0.74, bottom=bottom, top=top)
-
-    headings = {r.get("heading_deg") for r in rows} - {None}
-    if len(headings) >= 2:  # an encounter angle that is not varied: no polar curve to draw
-        _polar_figure(plt, grouped, outside, out)
-
-    fig, ax = plt.subplots(figsize=(8, 4))
-    random_runs = False
-    for c, xs, ys, xr, yr in grouped("hs_m"):
-        colour = COLOURS.get(c)
-        ax.plot(xs, ys, marker="o", label=LABELS.get(c, c), color=colour)
-        if xr.size:
-            random_runs = True
-            ax.scatter(xr, yr, s=10, alpha=0.4, color=colour)
-    if random_runs:
-        ax.scatter([], [], s=10, alpha=0.4, color="0.4", label="random runs (one each)")
-    ax.set(xlabel="significant wave height Hs [m]", ylabel="heading error RMS [deg]",
-           title="heading error against wave height (grid: mean over the other conditions)")
-    ax.grid(alpha=0.3)
-    outside(ax, fig)
-    fig.savefig(out / "yaw_rms_vs_hs.png", dpi=110)
-    plt.close(fig)
-
-    fig, ax = plt.subplots(figsize=(7.5, 5))
-    for c in controllers:
-        mine = [r for r in rows if r["controller"] == c]
-        ax.scatter([r["yaw_cost"] for r in mine], [r["rudder_cost"] for r in mine], s=12,
-                   alpha=0.6, label=LABELS.get(c, c), color=COLOURS.get(c))
-    ax.set(xscale="log", xlabel="yaw cost ∫e² dt [rad² s]", ylabel="rudder cost ∫δ² dt [rad² s]",
-           title="rudder cost against yaw cost, one point per run")
-    ax.grid(alpha=0.3)
-    outside(ax, fig)
-    fig.savefig(out / "rudder_vs_yaw_cost.png", dpi=110)
-    plt.close(fig)
-
-
-__all__ = ["MAX_CHECKED_COMBINATIONS", "CAMPAIGN_FILES", "CAMPAIGN_KEYS", "CONDITION_COLUMNS",
+__all__ = ["MAX_CHECKED_COMBINATIONS", "CAMPAIGN_FILES", "CAMPAIGN_KEYS", "CAMPAIGN_SCHEMA",
+           "CONDITION_COLUMNS", "GridValues", "RandomBounds", "condition_check",
            "CONDITION_KEYS", "DEFAULT_GRID", "GRID_ALIASES", "MAX_RUNS", "PLANTS",
            "SUMMARY_METRICS", "assemble",
-           "atomic_write_text", "campaign_figures", "campaign_folder", "load_campaign",
+           "atomic_write_text", "campaign_folder", "load_campaign",
            "plan_digest", "plan_runs", "run_campaign", "run_chunk", "run_config", "summarise",
            "validate_campaign"]

@@ -122,7 +122,7 @@ def in_range(name: str, value, low: float, high: float, *, low_open: bool = Fals
     return x
 
 
-def int_in_range(name: str, value, low: int, high: int | None = None) -> int:
+def int_in_range(name: str, value, low: int, high: int | None = None, *, note: str = "") -> int:
     """Return ``value`` as an int in ``[low, high]`` (``>= low`` without ``high``) or raise
     :class:`InputError`.
 
@@ -136,13 +136,15 @@ def int_in_range(name: str, value, low: int, high: int | None = None) -> int:
         Smallest value admitted.
     high : int, optional
         Largest value admitted (none if None).
+    note : str, optional
+        Why the range is what it is, for the error message (``" (4 per CPU core)"``).
     """
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise InputError(f"{name} must be an integer, got {value!r}")
     if high is not None and not low <= value <= high:
-        raise InputError(f"{name} must be in [{low}, {high}], got {value!r}")
+        raise InputError(f"{name} must be in [{low}, {high}]{note}, got {value!r}")
     if value < low:
-        raise InputError(f"{name} must be >= {low}, got {value!r}")
+        raise InputError(f"{name} must be >= {low}{note}, got {value!r}")
     return int(value)
 
 
@@ -327,14 +329,16 @@ class Integer(Check):
         Smallest value (default 1).
     high : int, optional
         Largest value (unbounded if None).
+    note : str, optional
+        Why the range is what it is, for the error message.
     """
 
-    def __init__(self, low: int = 1, high: int | None = None):
-        self.low, self.high = low, high
+    def __init__(self, low: int = 1, high: int | None = None, *, note: str = ""):
+        self.low, self.high, self.note = low, high, note
         self.text = f"integer in [{low}, {high}]" if high is not None else f"integer >= {low}"
 
     def __call__(self, name: str, value):
-        int_in_range(name, value, self.low, self.high)
+        int_in_range(name, value, self.low, self.high, note=self.note)
         return value
 
     def json_schema(self) -> dict:

@@ -138,7 +138,7 @@ def test_nmea_autopilot_engaging_mid_turn_does_not_brake_the_turn(model):
 
 
 def test_turn_options_imply_the_reference_model_and_a_radius_is_bounded():
-    from coursekeeper.apps.cli import _config_from_args, build_parser
+    from coursekeeper.apps.cli_args import _config_from_args, build_parser
 
     args = build_parser().parse_args(["simulate", "--turn-rate", "2", "--setpoint", "30"])
     config = _config_from_args(args)

@@ -89,9 +89,9 @@ def test_campaign_cluster_options_are_checked_before_any_cluster(args, words, tm
 def test_an_unreachable_scheduler_is_one_line_within_its_timeout(tmp_path, capsys,
                                                                  monkeypatch):
     pytest.importorskip("distributed")
-    from coursekeeper.apps import cli
+    from coursekeeper.apps import cli_campaign
 
-    monkeypatch.setattr(cli, "SCHEDULER_TIMEOUT_S", 1.0)
+    monkeypatch.setattr(cli_campaign, "SCHEDULER_TIMEOUT_S", 1.0)
     path = tmp_path / "c.toml"
     path.write_text(SMALL)
     assert main(["campaign", str(path), "--out", str(tmp_path / "o"), "--quiet",
@@ -102,7 +102,7 @@ def test_an_unreachable_scheduler_is_one_line_within_its_timeout(tmp_path, capsy
 def test_closing_a_cluster_that_fails_to_close_ends_quietly():
     """Ctrl-C during a local cluster's shutdown raised distributed's 'dictionary changed
     size during iteration' on main."""
-    from coursekeeper.apps.cli import _close_quietly
+    from coursekeeper.apps.cli_campaign import _close_quietly
 
     class Broken:
         closed = 0
@@ -216,7 +216,7 @@ def test_identify_overwrite_keeps_a_users_file(zigzag_log, tmp_path, capsys):
 
 
 def test_autopilot_log_overwrite_keeps_a_users_file(tmp_path, capsys):
-    from coursekeeper.apps.cli import _VoyageLog
+    from coursekeeper.apps.cli_realtime import _VoyageLog
     from coursekeeper.validation import InputError
 
     mine = tmp_path / "mine.csv"

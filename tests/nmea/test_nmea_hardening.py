@@ -578,7 +578,8 @@ def test_shipsim_takes_its_own_dt_and_the_autopilot_its_configured_rudder_limit(
 def test_the_autopilot_log_is_a_record_identify_reads(tmp_path):
     """--log: one row per steering tick, heading unwrapped through north, refused if it
     exists; the file reads back through coursekeeper identify's reader."""
-    from coursekeeper.apps.cli import UsageError, _VoyageLog
+    from coursekeeper.apps.cli_args import UsageError
+    from coursekeeper.apps.cli_realtime import _VoyageLog
     from coursekeeper.apps.identify import read_log
     from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot
     from coursekeeper.engine.stepper import HeldRudderShip

@@ -281,7 +281,7 @@ def test_over_udp_a_second_gyro_on_another_port_is_alarmed():
 
 def test_the_operators_commands_reach_the_pilot():
     """What the autopilot command does with a line typed on its standard input."""
-    from coursekeeper.apps.cli import _operator_command
+    from coursekeeper.apps.cli_realtime import _operator_command
 
     pilot = NmeaAutopilot(AdaptiveSlidingModeAutopilot(MODEL), sources=SourceSelector(
         {"heading": "II/HDT@127.0.0.1:40000"}, {"heading": "II/HDT@127.0.0.1:40001"}))

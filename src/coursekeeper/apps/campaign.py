@@ -170,6 +170,46 @@ def _check_value(problems, where, key, value):
         collect(problems, check, f"{where}.{key}", value)
 
 
+def _campaign_keys(problems: list, table: dict) -> dict:
+    """``[campaign]`` completed with its defaults, each key through its check."""
+    camp = dict(CAMPAIGN_KEYS)
+    for key, value in table.items():
+        if key not in CAMPAIGN_SCHEMA:
+            problems.append(f"unknown key campaign.{key} = {value!r}")
+        elif collect(problems, CAMPAIGN_SCHEMA[key][1], f"campaign.{key}", value):
+            camp[key] = value
+    return camp
+
+
+def _grid(problems: list, table: dict) -> dict:
+    """``[grid]`` completed with :data:`DEFAULT_GRID`, each list and value through its check."""
+    given = dict(table)
+    for alias, key in GRID_ALIASES.items():  # the run configuration's name, accepted too
+        if alias in given:
+            if key in given:
+                problems.append(f"grid.{key} and grid.{alias} are one key; give one")
+            given[key] = given.pop(alias)
+    grid = {**DEFAULT_GRID, **given}
+    for key, values in grid.items():
+        if isinstance(values, list):
+            for value in values:
+                _check_value(problems, "grid", key, value)
+        collect(problems, GridValues(), f"grid.{key}", values)
+    return grid
+
+
+def _random_problems(problems: list, table: dict) -> None:
+    """Each ``[random]`` range through :class:`RandomBounds` and its bounds through the
+    condition's check."""
+    for key, bounds in table.items():
+        if key in ("plant", "controller", "spectrum"):  # names: no range to draw from
+            problems.append(f"random.{key} must be a [low, high] pair of numbers, got "
+                            f"{bounds!r}")
+        elif collect(problems, RandomBounds(), f"random.{key}", bounds):
+            for b in bounds:
+                _check_value(problems, "random", key, int(b) if key == "seed" else float(b))
+
+
 def validate_campaign(raw: dict) -> dict:
     """Check a campaign table and complete it; every problem is reported at once.
 
@@ -182,46 +222,19 @@ def validate_campaign(raw: dict) -> dict:
     raw : dict
         The parsed campaign TOML.
     """
-    problems = []
-    known = {"campaign", "grid", "random", *CONTROLLER_NAMES}
     if not raw:  # every key has a default, but a campaign of nothing is a mistake
         raise ConfigError(["the campaign file is empty: give at least a [grid] or [random] "
                            "section (docs/campaigns.md)"])
-    for section in raw:
-        if section not in known:
-            problems.append(f"unknown section [{section}] (known: {', '.join(sorted(known))})")
-    camp = dict(CAMPAIGN_KEYS)
-    for key, value in raw.get("campaign", {}).items():
-        if key not in CAMPAIGN_SCHEMA:
-            problems.append(f"unknown key campaign.{key} = {value!r}")
-        elif collect(problems, CAMPAIGN_SCHEMA[key][1], f"campaign.{key}", value):
-            camp[key] = value
-    given = dict(raw.get("grid", {}))
-    for alias, key in GRID_ALIASES.items():  # the run configuration's name, accepted too
-        if alias in given:
-            if key in given:
-                problems.append(f"grid.{key} and grid.{alias} are one key; give one")
-            given[key] = given.pop(alias)
-    grid = {**DEFAULT_GRID, **given}
-    for key, values in grid.items():
-        if not isinstance(values, list) or not values:  # its values cannot be checked
-            collect(problems, GridValues(), f"grid.{key}", values)
-            continue
-        for value in values:
-            _check_value(problems, "grid", key, value)
-        collect(problems, GridValues(), f"grid.{key}", values)
+    known = {"campaign", "grid", "random", *CONTROLLER_NAMES}
+    problems = [f"unknown section [{section}] (known: {', '.join(sorted(known))})"
+                for section in raw if section not in known]
+    camp = _campaign_keys(problems, raw.get("campaign", {}))
+    grid = _grid(problems, raw.get("grid", {}))
     rand = raw.get("random", {})
-    for key, bounds in rand.items():
-        if key in ("plant", "controller", "spectrum"):  # names: no range to draw from
-            problems.append(f"random.{key} must be a [low, high] pair of numbers, got "
-                            f"{bounds!r}")
-        elif collect(problems, RandomBounds(), f"random.{key}", bounds):
-            for b in bounds:
-                _check_value(problems, "random", key, int(b) if key == "seed" else float(b))
+    _random_problems(problems, rand)
     if rand and not camp["samples"]:
         problems.append("random ranges are given but campaign.samples is 0")
-    lengths = [len(v) for v in grid.values() if isinstance(v, list)]
-    n_runs = math.prod(lengths) + camp["samples"]
+    n_runs = math.prod(len(v) for v in grid.values() if isinstance(v, list)) + camp["samples"]
     if n_runs > MAX_RUNS:
         problems.append(f"the campaign has {n_runs:.3g} runs (grid product plus "
                         f"campaign.samples), more than {MAX_RUNS:,}: split it into campaigns")

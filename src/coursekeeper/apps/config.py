@@ -338,6 +338,15 @@ def validate(config: dict) -> dict:
                 problems.append(f"unknown key {section}.{key} = {value!r}")
             elif collect(problems, SCHEMA[section][key][1], f"{section}.{key}", value):
                 full[section][key] = value
+    _rule_problems(problems, full)
+    if problems:
+        raise ConfigError(problems)
+    return full
+
+
+def _rule_problems(problems: list, full: dict) -> None:
+    """The rules that relate keys of a completed configuration, appended to ``problems``
+    (the size of the run only when nothing else is wrong)."""
     names = full["simulation"]["controllers"]
     sim = full["simulation"]
     for key in ("duration_s", "output_dt_s"):
@@ -392,9 +401,6 @@ def validate(config: dict) -> dict:
     given = [pid.get(k) is not None for k in ("kp", "ki", "kd")]
     if any(given) and not all(given):
         problems.append("pid.kp, pid.ki and pid.kd must be given together (or none, to tune)")
-    if problems:
-        raise ConfigError(problems)
-    return full
 
 
 def _size_text(n_bytes: float) -> str:

@@ -9,15 +9,8 @@ import pytest
 
 from coursekeeper.apps.campaign import run_campaign, validate_campaign
 from coursekeeper.apps.cli import main
-from coursekeeper.apps.config import (
-    ConfigError,
-    build_scenario,
-    default_config,
-    make_heading_reference,
-    make_setpoint,
-    merge,
-    validate,
-)
+from coursekeeper.apps.config import ConfigError, default_config, merge, validate
+from coursekeeper.apps.scenario import build_scenario, make_heading_reference, make_setpoint
 from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
 from coursekeeper.autopilots.reference_model import HeadingReference, ReferenceSetpoint
 from coursekeeper.engine.stepper import HeldRudderShip
@@ -145,7 +138,7 @@ def test_nmea_autopilot_engaging_mid_turn_does_not_brake_the_turn(model):
 
 
 def test_turn_options_imply_the_reference_model_and_a_radius_is_bounded():
-    from coursekeeper.apps.cli import _config_from_args, build_parser
+    from coursekeeper.apps.cli_args import _config_from_args, build_parser
 
     args = build_parser().parse_args(["simulate", "--turn-rate", "2", "--setpoint", "30"])
     config = _config_from_args(args)

@@ -42,6 +42,7 @@ from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
 from coursekeeper.engine import batch
 from coursekeeper.engine.simulate import simulate
+from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.ship.hull import naval_vessel_sections
 from coursekeeper.ship.vessel import NAVAL_VESSEL
 from coursekeeper.waves.sea import realise
@@ -94,8 +95,16 @@ def peak_rss_mb() -> float:
     return peak / 1024.0 if sys.platform != "darwin" else peak / 2**20
 
 
+def load_average() -> list | None:
+    """The machine's load average over 1, 5 and 15 minutes (None where the system has none)."""
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except (AttributeError, OSError):  # pragma: no cover - not Unix
+        return None
+
+
 def machine_info() -> dict:
-    """Processor, cores, threads and library versions of this run."""
+    """Processor, cores, threads, load average and library versions of this run."""
     cpu = platform.processor() or ""
     try:
         with open("/proc/cpuinfo") as f:
@@ -107,7 +116,8 @@ def machine_info() -> dict:
         pass
     info = {"cpu": cpu, "cores": batch.cpu_count(), "python": platform.python_version(),
             "numpy": np.__version__, "platform": platform.platform(),
-            "backend": batch.resolve_backend("auto"), "threads": batch.numba_threads()}
+            "backend": batch.resolve_backend("auto"), "threads": batch.numba_threads(),
+            "load_average": load_average()}
     if info["backend"] == "numba":
         from coursekeeper.numerics import jit as _jit
 
@@ -151,6 +161,115 @@ def time_batch(ships: int, duration: float, components: int = 60, dt: float = 0.
     ap = AsmcNdoAutopilot(model)
     return _time(lambda: batch.simulate_batch(model, ap, loads=loads, duration=duration, dt=dt,
                                               backend=backend), repeat)
+
+
+WAVE_FORMS = ("recurrence", "direct")
+"""How :func:`numpy_batch` evaluates the wave moment: by rotating each component's phasor
+one step at a time (``recurrence``) or from eq 14's cosines and sines at every RK4 stage
+time (``direct``)."""
+
+
+def numpy_batch(model, autopilot, loads, duration: float, dt: float = 0.01, *,
+                actuator: RudderActuator | None = None, waves: str = "recurrence") -> dict:
+    """The independent numpy batch: the batch engine's ships, integrated in plain numpy.
+
+    The speed baseline of issue 24 (and a check of the engine): ``ships`` closed loops of
+    eq 9 under one autopilot, each ship its own wave components, by classical RK4 at the
+    step ``dt``, written with numpy arrays over the batch dimension and nothing of
+    :mod:`coursekeeper.engine`. Eq 9 and the rudder saturation are written out here; the
+    control law and its states come from the autopilot's own vectorised methods
+    (``command``, ``derivative``, ``project``: eqs 46, 26-27 and 41-42 for ASMC+NDO); the
+    wave yaw moment is eq 14's sum ``sum_j C_j cos(w_j t + e_j) + S_j sin(w_j t + e_j)``
+    at ``t``, ``t + dt/2`` and ``t + dt`` of every step. The ships start on course
+    (heading, yaw rate and setpoint zero, the autopilot's initial state), as
+    :func:`~coursekeeper.engine.batch.simulate_batch` starts them by default, and the
+    heading RMS is the trapezoidal integral of the wrapped heading error squared over
+    every step, as the engine's metrics are.
+
+    Parameters
+    ----------
+    model : SteeringModel
+        The ships' plant (eq 9), one for all.
+    autopilot : Autopilot
+        The controller of every ship (its methods take arrays of ships).
+    loads : tuple of 4 ndarray, each shape (ships, n)
+        ``(omega_e (rad/s), cos_amp (N m), sin_amp (N m), phase (rad))`` of each ship's
+        components (:func:`make_loads`).
+    duration : float
+        Simulated time per ship, s (a whole number of steps).
+    dt : float, optional
+        RK4 step, s.
+    actuator : RudderActuator, optional
+        Rudder saturation (default 35 deg); machinery dynamics are not modelled here.
+    waves : {"recurrence", "direct"}, optional
+        The wave moment by turning each component's phasor ``(C - iS) exp(i(w t + e))``
+        by ``exp(i w dt/2)`` and ``exp(i w dt)`` each step (complex numpy arrays), or by
+        eq 14's cosines and sines at every stage time (:data:`WAVE_FORMS`).
+
+    Returns
+    -------
+    dict
+        ``psi_rms_deg`` (heading RMS of each ship, deg), ``yaw_cost`` (integral of the
+        heading error squared, rad^2 s) and ``steps``.
+    """
+    from coursekeeper.validation import InputError, one_of
+
+    waves = one_of("waves", waves, WAVE_FORMS)
+    actuator = RudderActuator() if actuator is None else actuator
+    if actuator.has_dynamics:
+        raise InputError("numpy_batch models the rudder's saturation only, got an actuator "
+                         "with machinery dynamics")
+    omega, cos_amp, sin_amp, phase = (np.atleast_2d(np.asarray(a, dtype=float)) for a in loads)
+    ships = omega.shape[0]
+    n_steps = int(round(duration / dt))
+    if n_steps < 1 or abs(n_steps * dt - duration) > 1e-9 * duration:
+        raise InputError(f"duration must be a whole number of steps dt={dt!r}, got {duration!r}")
+    a1, a2, a3, a4 = model.a1, model.a2, model.a3, model.a4
+    stall = np.inf if model.stall_angle is None else model.stall_angle
+    max_angle = actuator.max_angle
+
+    def moment(t):  # eq 14
+        theta = omega * t + phase
+        return (cos_amp * np.cos(theta) + sin_amp * np.sin(theta)).sum(axis=1)
+
+    def rates(t, r, psi, xc, d):
+        delta = np.clip(autopilot.command(t, xc, psi, r, 0.0), -max_angle, max_angle)
+        r_dot = a1 * r + a2 * r * np.abs(r) + a3 * np.clip(delta, -stall, stall) + a4 * d  # eq 9
+        return r_dot, r, autopilot.derivative(t, xc, psi, r, 0.0, delta)
+
+    def error2(psi):
+        e = psi - 2.0 * np.pi * np.floor((psi + np.pi) / (2.0 * np.pi))  # in [-pi, pi)
+        return e * e
+
+    r, psi = np.zeros(ships), np.zeros(ships)
+    xc = np.tile(np.asarray(autopilot.initial_state(), dtype=float), (ships, 1))
+    phasor = (cos_amp - 1j * sin_amp) * np.exp(1j * phase)
+    half, full = np.exp(0.5j * dt * omega), np.exp(1j * dt * omega)
+    d0 = moment(0.0) if waves == "direct" else phasor.real.sum(axis=1)
+    h, w = 0.5 * dt, dt / 6.0
+    e2 = error2(psi)
+    sum_e2 = 0.5 * e2
+    for k in range(n_steps):
+        t = k * dt
+        if waves == "direct":
+            d_half, d1 = moment(t + h), moment(t + dt)
+        else:
+            d_half = (phasor * half).real.sum(axis=1)
+            phasor = phasor * full
+            d1 = phasor.real.sum(axis=1)
+        k1 = rates(t, r, psi, xc, d0)
+        k2 = rates(t + h, r + h * k1[0], psi + h * k1[1], xc + h * k1[2], d_half)
+        k3 = rates(t + h, r + h * k2[0], psi + h * k2[1], xc + h * k2[2], d_half)
+        k4 = rates(t + dt, r + dt * k3[0], psi + dt * k3[1], xc + dt * k3[2], d1)
+        r = r + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+        psi = psi + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+        xc = autopilot.project(xc + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]))
+        d0 = d1
+        e2 = error2(psi)
+        sum_e2 = sum_e2 + e2
+    yaw_cost = dt * (sum_e2 - 0.5 * e2)  # trapezoid over every step
+    return {"psi_rms_deg": np.rad2deg(np.sqrt(yaw_cost / (n_steps * dt))),
+            "yaw_cost": yaw_cost, "steps": n_steps}
 
 
 def run_benchmark(ships: int = 2000, duration: float = 60.0, components: int = 60, *,
@@ -284,6 +403,21 @@ def _rate_vector_sampled(env, steps: int, draw) -> float:
     return steps * env.num_envs / (time.perf_counter() - t0)
 
 
+def _vector_env_makers(num_envs: int) -> dict:
+    """Makers of the two vector environments compared: ``num_envs`` pendulums in a
+    ``SyncVectorEnv`` and ``num_envs`` ships in one ``CourseKeepingVectorEnv``."""
+    import gymnasium
+
+    from coursekeeper.gym_env import ENV_ID
+
+    return {
+        f"pendulum_sync_vector_{num_envs}": lambda: gymnasium.make_vec(
+            "Pendulum-v1", num_envs=num_envs, vectorization_mode="sync"),
+        f"coursekeeping_vector_{num_envs}": lambda: gymnasium.make_vec(
+            ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point"),
+    }
+
+
 def run_env_benchmark(steps: int = 3000, num_envs: int = 64, rounds: int = 5,
                       seed: int = 0) -> dict:
     """Speed of the Gymnasium environment, with Pendulum-v1 baselines in the same run.
@@ -317,10 +451,7 @@ def run_env_benchmark(steps: int = 3000, num_envs: int = 64, rounds: int = 5,
         "pendulum": lambda: gymnasium.make("Pendulum-v1"),
         "coursekeeping_1dof": lambda: gymnasium.make(ENV_ID),
         "coursekeeping_4dof": lambda: gymnasium.make(ENV_ID, plant="4dof"),
-        f"pendulum_sync_vector_{num_envs}": lambda: gymnasium.make_vec(
-            "Pendulum-v1", num_envs=num_envs, vectorization_mode="sync"),
-        f"coursekeeping_vector_{num_envs}": lambda: gymnasium.make_vec(
-            ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point"),
+        **_vector_env_makers(num_envs),
     }
     envs = {}
     for name, make in cases.items():  # built, reset and warmed (compiled) before timing
@@ -376,6 +507,69 @@ def run_env_benchmark(steps: int = 3000, num_envs: int = 64, rounds: int = 5,
             "machine": machine_info()}
 
 
+def _campaign_config(n: int, duration: float, dt: float, controller: str, chunk_size: int,
+                     plant: str = "1dof"):
+    """A validated campaign of ``n`` sea seeds of the paper's sea under ``controller``."""
+    from coursekeeper.apps.campaign import validate_campaign
+
+    return validate_campaign({
+        "campaign": {"duration_s": duration, "dt_s": dt, "chunk_size": chunk_size},
+        "grid": {"controller": [controller], "plant": [plant],
+                 "seed": list(range(1, n + 1))}})
+
+
+def _timed_campaign(camp) -> float:
+    """Wall time (s) of ``camp`` end to end, into a temporary folder."""
+    import tempfile
+    from pathlib import Path
+
+    from coursekeeper.apps.campaign import run_campaign
+
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        run_campaign(camp, Path(tmp) / "campaign", progress=False)
+        return time.perf_counter() - t0
+
+
+class _CampaignRuns:
+    """A 1-DOF campaign of ``runs`` runs and the bare engine on the same runs, warm.
+
+    The runs are built once (not timed); :meth:`time_engine` runs them through one
+    metrics-only :func:`~coursekeeper.engine.batch.simulate_batch`, :meth:`time_campaign`
+    runs the campaign end to end (planning, building, engine, chunk files, tables,
+    figures). Both compiled and warmed here (a two-run campaign, a batch of more than one
+    block of lanes).
+    """
+
+    def __init__(self, runs, duration, dt, controller, chunk_size):
+        from coursekeeper.apps.campaign import _RunBuilder, plan_runs
+
+        self.duration, self.dt = duration, dt
+        _timed_campaign(_campaign_config(2, duration, dt, controller, chunk_size))  # warm
+        self.camp = _campaign_config(runs, duration, dt, controller, chunk_size)
+        builder = _RunBuilder(self.camp)
+        built = [builder.build(run) for run in plan_runs(self.camp)]
+        self.actuator = built[0][1].actuator
+        self.plants = [s.plant for _, s, _ in built]
+        self.autopilots = [a for _, _, a in built]
+        self.loads = [s.load for _, s, _ in built]
+        n = batch.LANES + 1  # more than one block: the parallel build, compiled now
+        batch.simulate_batch(self.plants[:n], self.autopilots[:n], loads=self.loads[:n],
+                             actuator=self.actuator, duration=dt, dt=dt, output="metrics")
+
+    def time_engine(self) -> float:
+        """Wall time (s) of the bare engine on the campaign's runs."""
+        t0 = time.perf_counter()
+        batch.simulate_batch(self.plants, self.autopilots, loads=self.loads,
+                             actuator=self.actuator, duration=self.duration, dt=self.dt,
+                             output="metrics")
+        return time.perf_counter() - t0
+
+    def time_campaign(self) -> float:
+        """Wall time (s) of the campaign end to end."""
+        return _timed_campaign(self.camp)
+
+
 def run_campaign_benchmark(runs: int = 5000, duration: float = 60.0, dt: float = 0.01,
                            controller: str = "asmc_ndo", chunk_size: int = 250,
                            four_dof_runs: int = 500, rounds: int = 3) -> dict:
@@ -418,43 +612,19 @@ def run_campaign_benchmark(runs: int = 5000, duration: float = 60.0, dt: float =
         4-DOF campaign over its bare lanes; the 4-DOF campaign over the 1-DOF engine, the
         earlier benchmark's definition), settings and the machine.
     """
-    import tempfile
-    from pathlib import Path
-
-    from coursekeeper.apps.campaign import _RunBuilder, plan_runs, run_campaign, validate_campaign
+    from coursekeeper.apps.campaign import _RunBuilder, plan_runs
     from coursekeeper.engine.truth_loop import PARALLEL_SHIPS, simulate_truth_batch
 
     def campaign_of(n, plant="1dof"):
-        return validate_campaign({
-            "campaign": {"duration_s": duration, "dt_s": dt, "chunk_size": chunk_size},
-            "grid": {"controller": [controller], "plant": [plant],
-                     "seed": list(range(1, n + 1))}})
+        return _campaign_config(n, duration, dt, controller, chunk_size, plant)
 
-    def timed_campaign(camp):
-        with tempfile.TemporaryDirectory() as tmp:
-            t0 = time.perf_counter()
-            run_campaign(camp, Path(tmp) / "campaign", progress=False)
-            return time.perf_counter() - t0
-
-    timed_campaign(campaign_of(2))  # warm: compiled kernels, imports, figure fonts
-    camp = campaign_of(runs)
-    builder = _RunBuilder(camp)
-    built = [builder.build(run) for run in plan_runs(camp)]
-    scenario = built[0][1]
-    warm = built[:batch.LANES + 1]  # more than one block: the parallel build, compiled now
-    batch.simulate_batch([s.plant for _, s, _ in warm], [a for _, _, a in warm],
-                         loads=[s.load for _, s, _ in warm], actuator=scenario.actuator,
-                         duration=dt, dt=dt, output="metrics")
+    one_dof = _CampaignRuns(runs, duration, dt, controller, chunk_size)
     engine_s = campaign_s = math.inf
     for _ in range(rounds):
-        t0 = time.perf_counter()
-        batch.simulate_batch([s.plant for _, s, _ in built], [a for _, _, a in built],
-                             loads=[s.load for _, s, _ in built], actuator=scenario.actuator,
-                             duration=duration, dt=dt, output="metrics")
-        engine_s = min(engine_s, time.perf_counter() - t0)
-        campaign_s = min(campaign_s, timed_campaign(camp))
-    del built
-    timed_campaign(campaign_of(1, "4dof"))
+        engine_s = min(engine_s, one_dof.time_engine())
+        campaign_s = min(campaign_s, one_dof.time_campaign())
+    del one_dof
+    _timed_campaign(campaign_of(1, "4dof"))
     truth_camp = campaign_of(four_dof_runs, "4dof")
     truth_builder = _RunBuilder(truth_camp)
     built = [truth_builder.build(run) for run in plan_runs(truth_camp)]
@@ -470,7 +640,7 @@ def run_campaign_benchmark(runs: int = 5000, duration: float = 60.0, dt: float =
                              loads=[s.truth_loads for _, s, _ in built],
                              actuator=scenario.actuator, duration=duration, dt=dt)
         engine4_s = min(engine4_s, time.perf_counter() - t0)
-        four_s = min(four_s, timed_campaign(truth_camp))
+        four_s = min(four_s, _timed_campaign(truth_camp))
     del built
     steps = int(round(duration / dt))
     rates = {"campaign_1dof": runs * steps / campaign_s, "engine_1dof": runs * steps / engine_s,
@@ -498,6 +668,196 @@ def run_campaign_benchmark(runs: int = 5000, duration: float = 60.0, dt: float =
             "machine": machine_info()}
 
 
+TARGETS = {"batch_over_numpy_batch": (">=", 20.0),
+           "vector_env_over_pendulum_sync_vector": (">=", 50.0),
+           "campaign_over_engine": ("<=", 2.0)}
+"""The speed targets of issue 24 (item 7) that :func:`run_targets_benchmark` measures:
+the batch engine at least 20 times the independent numpy batch (ship-steps per second),
+the 64-ship vector environment at least 50 times a ``SyncVectorEnv`` of 64 ``Pendulum-v1``
+(env-steps per second), a 5,000-run campaign within twice the bare engine (wall time)."""
+
+
+def run_targets_benchmark(ships: int = 2000, duration: float = 60.0, components: int = 60, *,
+                          dt: float = 0.01, numpy_ships: int = 200,
+                          numpy_duration: float = 10.0, num_envs: int = 64,
+                          env_steps: int = 300, runs: int = 5000, chunk_size: int = 250,
+                          rounds: int = 3, seed: int = 0) -> dict:
+    """The three speed targets of issue 24 (:data:`TARGETS`), measured in one process.
+
+    Everything is built, compiled and warmed first; then ``rounds`` interleaved rounds
+    each time, in turn, the batch engine (``ships`` ASMC+NDO ships x ``duration``, metrics
+    only), the independent numpy batch (:func:`numpy_batch`) on the first ``numpy_ships``
+    ships of that batch for ``numpy_duration`` (both its wave forms), the vector
+    environment of ``num_envs`` ships and the ``SyncVectorEnv`` of ``num_envs``
+    ``Pendulum-v1`` (a fixed action; each round holds resets), and the bare engine then
+    the campaign on the same ``runs`` runs of ``duration``. Each case keeps its best
+    round, so that the load of other processes falls on a case and its baseline alike.
+    The numpy batch is also checked: its heading RMS per ship against the engine's on the
+    same ships (``max_rel_diff_psi_rms``).
+
+    Parameters
+    ----------
+    ships : int
+        Ships of the timed batch.
+    duration : float
+        Simulated time of each batch ship and of each campaign run, s.
+    components : int
+        Wave components per ship.
+    dt : float
+        RK4 step, s.
+    numpy_ships : int
+        Ships of the numpy batch (the first of the batch's; at most ``ships``).
+    numpy_duration : float
+        Simulated time of each numpy-batch ship, s (at most ``duration``).
+    num_envs : int
+        Environments of the two vector environments.
+    env_steps : int
+        Steps of the pendulums' vector environment per round (the ships' run at least
+        one episode).
+    runs : int
+        Runs of the campaign.
+    chunk_size : int
+        Runs per campaign chunk.
+    rounds : int
+        Interleaved rounds.
+    seed : int
+        Seed of the environments' resets.
+
+    Returns
+    -------
+    dict
+        ``targets`` (each ``{"ratio", "target", "met"}``), the measured rates and times
+        of each case (``batch``, ``numpy_batch``, ``env``, ``campaign``), ``settings``,
+        ``machine`` (:func:`machine_info`, its load average taken before the run) and
+        ``load_average_end``.
+    """
+    machine = machine_info()
+    model = NAVAL_VESSEL.steering_model()
+    ap = AsmcNdoAutopilot(model)
+    n_steps, _ = batch.step_counts(duration, dt, None)
+    numpy_ships = min(numpy_ships, ships)
+    numpy_duration = min(numpy_duration, duration)
+    numpy_steps, _ = batch.step_counts(numpy_duration, dt, None)
+    loads = make_loads(ships, components)
+    subset = tuple(a[:numpy_ships] for a in loads)
+    batch.simulate_batch(model, ap, loads=tuple(a[:batch.LANES + 1] for a in loads),
+                         duration=dt, dt=dt)  # compiled (parallel build) before timing
+    reference = batch.simulate_batch(model, ap, loads=subset, duration=numpy_duration, dt=dt)
+    for form in WAVE_FORMS:
+        numpy_batch(model, ap, tuple(a[:2] for a in subset), dt, dt, waves=form)
+    makers = _vector_env_makers(num_envs)
+    envs = {}
+    for name, make in makers.items():
+        env = envs[name] = make()
+        env.reset(seed=seed)
+        _rate_vector(env, 20)
+    sync_name, ships_name = makers
+    lengths = {sync_name: max(env_steps, 1),
+               ships_name: max(env_steps, envs[ships_name].unwrapped.env.max_steps)}
+    campaign = _CampaignRuns(runs, duration, dt, "asmc_ndo", chunk_size)
+    best = {"batch": math.inf, "numpy_batch": math.inf, "numpy_batch_direct": math.inf,
+            "engine": math.inf, "campaign": math.inf}
+    env_rates = dict.fromkeys(envs, 0.0)
+    out_numpy = None
+
+    def numpy_run(form):
+        return numpy_batch(model, ap, subset, numpy_duration, dt, waves=form)
+
+    for _ in range(rounds):
+        best["batch"] = min(best["batch"], _time(lambda: batch.simulate_batch(
+            model, ap, loads=loads, duration=duration, dt=dt)))
+        t0 = time.perf_counter()
+        out_numpy = numpy_run("recurrence")
+        best["numpy_batch"] = min(best["numpy_batch"], time.perf_counter() - t0)
+        best["numpy_batch_direct"] = min(best["numpy_batch_direct"],
+                                         _time(lambda: numpy_run("direct")))
+        for name, env in envs.items():
+            env_rates[name] = max(env_rates[name], _rate_vector(env, lengths[name]))
+        best["engine"] = min(best["engine"], campaign.time_engine())
+        best["campaign"] = min(best["campaign"], campaign.time_campaign())
+    for env in envs.values():
+        env.close()
+    del campaign
+    batch_rate = ships * n_steps / best["batch"]
+    numpy_rate = numpy_ships * numpy_steps / best["numpy_batch"]
+    agreement = float(np.max(np.abs(out_numpy["psi_rms_deg"]
+                                    / reference.metrics["psi_rms_deg"] - 1.0)))
+    ratios = {"batch_over_numpy_batch": batch_rate / numpy_rate,
+              "vector_env_over_pendulum_sync_vector": env_rates[ships_name]
+              / env_rates[sync_name],
+              "campaign_over_engine": best["campaign"] / best["engine"]}
+
+    def verdict(name):
+        sense, bound = TARGETS[name]
+        ratio = ratios[name]
+        met = ratio >= bound if sense == ">=" else ratio <= bound
+        return {"ratio": round(ratio, 3), "target": f"{sense} {bound:g}", "met": bool(met)}
+
+    def sig(x):  # four significant digits: the noise of a shared machine is larger
+        return float(f"{x:.4g}")
+
+    return {
+        "targets": {name: verdict(name) for name in TARGETS},
+        "batch": {"ships": ships, "steps": n_steps, "components": components,
+                  "controller": "asmc_ndo", "output": "metrics", "seconds": sig(best["batch"]),
+                  "ship_steps_per_s": sig(batch_rate)},
+        "numpy_batch": {"ships": numpy_ships, "steps": numpy_steps, "waves": "recurrence",
+                        "seconds": sig(best["numpy_batch"]), "ship_steps_per_s": sig(numpy_rate),
+                        "direct_waves_ship_steps_per_s": sig(
+                            numpy_ships * numpy_steps / best["numpy_batch_direct"]),
+                        "max_rel_diff_psi_rms": agreement},
+        "env": {"num_envs": num_envs, "steps": lengths, "action": "fixed",
+                "env_steps_per_s": {k: sig(v) for k, v in env_rates.items()}},
+        "campaign": {"runs": runs, "duration_s": duration, "chunk_size": chunk_size,
+                     "seconds": sig(best["campaign"]), "engine_seconds": sig(best["engine"])},
+        "settings": {"rounds": rounds, "dt_s": dt, "seed": seed},
+        "machine": machine,
+        "load_average_end": load_average(),
+    }
+
+
+def format_targets(doc: dict) -> str:
+    """The result of :func:`run_targets_benchmark` as lines of text: each ratio beside its
+    target, the rates it comes from and the machine.
+
+    Parameters
+    ----------
+    doc : dict
+        The result of :func:`run_targets_benchmark`.
+    """
+    t, b, nb, env, camp = (doc[k] for k in ("targets", "batch", "numpy_batch", "env",
+                                            "campaign"))
+    rates = env["env_steps_per_s"]
+    sync_name, ships_name = rates
+    rows = [
+        ("batch_over_numpy_batch", "batch engine / independent numpy batch",
+         f"{b['ship_steps_per_s']:.3g} / {nb['ship_steps_per_s']:.3g} ship-steps/s; "
+         f"{b['ships']} ships x {b['steps']} steps against {nb['ships']} x {nb['steps']}; "
+         f"its heading RMS within {nb['max_rel_diff_psi_rms']:.1e} of the engine's"),
+        ("vector_env_over_pendulum_sync_vector",
+         f"{env['num_envs']}-ship vector env / SyncVectorEnv of {env['num_envs']} Pendulum-v1",
+         f"{rates[ships_name]:.3g} / {rates[sync_name]:.3g} env-steps/s, fixed action"),
+        ("campaign_over_engine", f"{camp['runs']:,}-run campaign / bare engine",
+         f"{camp['seconds']:.3g} s / {camp['engine_seconds']:.3g} s, "
+         f"{camp['duration_s']:g} s runs"),
+    ]
+    m = doc["machine"]
+    load = " ".join(f"{x:g}" for x in m["load_average"]) if m.get("load_average") else "n/a"
+    end = doc.get("load_average_end")
+    rounds = doc["settings"]["rounds"]
+    lines = [f"speed targets (issue 24), {rounds} interleaved round{'s' * (rounds != 1)} in one "
+             "process, best round of each case:"]
+    width = max(len(label) for _, label, _ in rows)
+    for name, label, detail in rows:
+        v = t[name]
+        lines.append(f"  {label:<{width}}  {v['ratio']:8.2f} x   target {v['target']:<5}  "
+                     f"{'met' if v['met'] else 'MISSED'}   ({detail})")
+    lines.append(f"machine: {m['platform']}, {m['cores']} CPUs ({m['cpu'] or 'unknown CPU'}), "
+                 f"backend {m['backend']}, load average {load} (1, 5, 15 min) before"
+                 + (f", {' '.join(f'{x:g}' for x in end)} after" if end else ""))
+    return "\n".join(lines)
+
+
 def measure_memory(ships: int = 100_000, duration: float = 600.0, components: int = 60,
                    dt: float = 0.01) -> dict:
     """Peak resident memory (MB) of a metrics-only ASMC+NDO batch, in a fresh process.
@@ -522,7 +882,7 @@ def measure_memory(ships: int = 100_000, duration: float = 600.0, components: in
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-__all__ = ["machine_info", "make_loads", "measure_memory", "peak_rss_mb", "run_benchmark",
-           "run_campaign_benchmark",
-           "run_env_benchmark",
+__all__ = ["TARGETS", "WAVE_FORMS", "format_targets", "load_average", "machine_info",
+           "make_loads", "measure_memory", "numpy_batch", "peak_rss_mb", "run_benchmark",
+           "run_campaign_benchmark", "run_env_benchmark", "run_targets_benchmark",
            "time_batch"]

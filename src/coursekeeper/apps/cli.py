@@ -356,7 +356,12 @@ def build_parser() -> argparse.ArgumentParser:
                        "against the bare batch engine on the same runs instead")
     bench.add_argument("--runs", type=int,
                        help="runs of the --campaign benchmark (default 5000; its 4-DOF part "
-                       "runs at most 500 of them); only with --campaign")
+                       "runs at most 500 of them) or of --targets' campaign")
+    bench.add_argument("--targets", action="store_true",
+                       help="measure the three speed targets of issue 24 in one run: the batch "
+                       "engine against an independent numpy batch (>= 20x), the 64-ship vector "
+                       "env against a SyncVectorEnv of 64 Pendulum-v1 (>= 50x), a --runs-run "
+                       "campaign against the bare engine (<= 2x)")
     _strict_numbers(parser)
     return parser
 
@@ -767,15 +772,31 @@ def _cmd_hydro(args, say):
 
 
 def _cmd_bench(args, say):
-    mode = "--env" if args.env else "--campaign" if args.campaign else None
-    unused = {"--env": ("--campaign", "--ships", "--duration", "--runs"),
+    mode = ("--targets" if args.targets else "--env" if args.env
+            else "--campaign" if args.campaign else None)
+    unused = {"--targets": ("--env", "--campaign"),
+              "--env": ("--campaign", "--ships", "--duration", "--runs"),
               "--campaign": ("--ships",), None: ("--runs",)}[mode]
     given = [flag for flag in unused if getattr(args, flag[2:]) not in (None, False)]
     if given:
         raise UsageError(f"bench {mode or '(batch engine)'} does not use {', '.join(given)}"
-                         + ("" if mode else ": --runs sets the --campaign benchmark"))
+                         + ("" if mode else ": --runs sets the --campaign and --targets "
+                            "benchmarks"))
     ships = 2000 if args.ships is None else args.ships
     duration = 60.0 if args.duration is None else args.duration
+    if args.targets:
+        _needs("gymnasium", "bench --targets", "rl")
+        from coursekeeper.apps.bench import format_targets, run_targets_benchmark
+
+        runs = 5000 if args.runs is None else args.runs
+        for option, value, high in (("--ships", ships, 1_000_000), ("--runs", runs, 1_000_000)):
+            if not 1 <= value <= high:
+                raise UsageError(f"{option} must be in [1, {high}], got {value}")
+        if not 0 < duration <= 3600:
+            raise UsageError(f"--duration must be in (0, 3600] s, got {duration}")
+        result = run_targets_benchmark(ships=ships, duration=duration, runs=runs)
+        print(json.dumps(result) if args.json else format_targets(result))
+        return
     if args.env:
         _needs("gymnasium", "bench --env", "rl")
         from coursekeeper.apps.bench import run_env_benchmark

@@ -232,9 +232,12 @@ def numpy_batch(model, autopilot, loads, duration: float, dt: float = 0.01, *,
         theta = omega * t + phase
         return (cos_amp * np.cos(theta) + sin_amp * np.sin(theta)).sum(axis=1)
 
+    def limit(x, bound):  # minimum(maximum()): np.clip costs twice as much on small arrays
+        return x if bound == np.inf else np.minimum(np.maximum(x, -bound), bound)
+
     def rates(t, r, psi, xc, d):
-        delta = np.clip(autopilot.command(t, xc, psi, r, 0.0), -max_angle, max_angle)
-        r_dot = a1 * r + a2 * r * np.abs(r) + a3 * np.clip(delta, -stall, stall) + a4 * d  # eq 9
+        delta = limit(autopilot.command(t, xc, psi, r, 0.0), max_angle)
+        r_dot = a1 * r + a2 * r * np.abs(r) + a3 * limit(delta, stall) + a4 * d  # eq 9
         return r_dot, r, autopilot.derivative(t, xc, psi, r, 0.0, delta)
 
     def error2(psi):

@@ -352,7 +352,12 @@ def build_parser() -> argparse.ArgumentParser:
                        "against the bare batch engine on the same runs instead")
     bench.add_argument("--runs", type=int,
                        help="runs of the --campaign benchmark (default 5000; its 4-DOF part "
-                       "runs at most 500 of them); only with --campaign")
+                       "runs at most 500 of them) or of --targets' campaign")
+    bench.add_argument("--targets", action="store_true",
+                       help="measure the three speed targets of issue 24 in one run: the batch "
+                       "engine against an independent numpy batch (>= 20x), the 64-ship vector "
+                       "env against a SyncVectorEnv of 64 Pendulum-v1 (>= 50x), a --runs-run "
+                       "campaign against the bare engine (<= 2x)")
     conf = sub.add_parser("config", help="the configuration's JSON Schema (every key, its "
                           "type, range and default) or its reference table")
     conf.add_argument("what", choices=("schema", "table"), help="schema: JSON Schema "

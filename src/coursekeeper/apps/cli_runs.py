@@ -223,15 +223,29 @@ _BENCH_DURATION = Number(0.0, 3600.0, low_open=True, unit="s")
 
 
 def _cmd_bench(args, say):
-    mode = "--env" if args.env else "--campaign" if args.campaign else None
-    unused = {"--env": ("--campaign", "--ships", "--duration", "--runs"),
+    mode = ("--targets" if args.targets else "--env" if args.env
+            else "--campaign" if args.campaign else None)
+    unused = {"--targets": ("--env", "--campaign"),
+              "--env": ("--campaign", "--ships", "--duration", "--runs"),
               "--campaign": ("--ships",), None: ("--runs",)}[mode]
     given = [flag for flag in unused if getattr(args, flag[2:]) not in (None, False)]
     if given:
         raise UsageError(f"bench {mode or '(batch engine)'} does not use {', '.join(given)}"
-                         + ("" if mode else ": --runs sets the --campaign benchmark"))
+                         + ("" if mode else ": --runs sets the --campaign and --targets "
+                            "benchmarks"))
     ships = 2000 if args.ships is None else args.ships
     duration = 60.0 if args.duration is None else args.duration
+    if args.targets:
+        _needs("gymnasium", "bench --targets", "rl")
+        from coursekeeper.apps.bench import format_targets, run_targets_benchmark
+
+        runs = 5000 if args.runs is None else args.runs
+        Integer(1, 1_000_000)("--ships", ships)
+        Integer(1, 1_000_000)("--runs", runs)
+        _BENCH_DURATION("--duration", duration)
+        result = run_targets_benchmark(ships=ships, duration=duration, runs=runs)
+        print(json.dumps(result) if args.json else format_targets(result))
+        return
     if args.env:
         _needs("gymnasium", "bench --env", "rl")
         from coursekeeper.apps.bench import run_env_benchmark

@@ -5,6 +5,8 @@ import sys
 
 import pytest
 
+from coursekeeper.numerics.jit import fixed_tuple
+
 
 @pytest.mark.numba
 def test_kernels_of_a_module_imported_after_the_first_compile_are_registered():
@@ -58,12 +60,14 @@ from pathlib import Path
 sys.path.insert(0, sys.argv[1])
 from coursekeeper.numerics import jit
 import slow_kernel
+numba = jit.import_numba()
 fn = jit.njit(slow_kernel.many_branches)
 here = Path(sys.argv[1])
 (here / f"ready-{sys.argv[2]}").touch()
-while len(list(here.glob("ready-*"))) < 2:  # both processes reach the first call together
+while len(list(here.glob("ready-*"))) < 2:  # both processes reach the compile together
     time.sleep(0.005)
-assert fn(3.0) == slow_kernel.many_branches(3.0)
+entry = jit.compile_locked(fn, (numba.float64,))
+assert entry(3.0) == fn(3.0) == slow_kernel.many_branches(3.0)
 print(len(jit.compile_times()))
 """
 
@@ -71,7 +75,7 @@ print(len(jit.compile_times()))
 @pytest.mark.numba
 def test_two_processes_sharing_the_cache_compile_an_entry_point_once(tmp_path):
     """Started together on a cold cache, one process compiles, the other waits for its
-    lock and loads what it saved (without the lock both compile)."""
+    lock (filelock) and loads what it saved (without the lock both compile)."""
     import os
 
     lines = "\n".join(f"    if x > {k}.5:\n        y += x * {k}.25 - y / {k + 1}.0"
@@ -85,3 +89,91 @@ def test_two_processes_sharing_the_cache_compile_an_entry_point_once(tmp_path):
     outs = [p.communicate(timeout=300) for p in procs]
     assert all(p.returncode == 0 for p in procs), [o[1][-2000:] for o in outs]
     assert sorted(int(o[0]) for o in outs) == [0, 1]
+
+
+def _pyproject_extras() -> dict:
+    import tomllib
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "pyproject.toml").read_text()
+    return tomllib.loads(text)["project"]["optional-dependencies"]
+
+
+def test_the_numba_pin_of_every_extra_is_the_range_the_engine_checks():
+    from coursekeeper.numerics import jit
+
+    extras = _pyproject_extras()
+    pins = {name: [r for r in reqs if r.startswith("numba")] for name, reqs in extras.items()}
+    pins = {name: reqs for name, reqs in pins.items() if reqs}
+    assert set(pins) == {"fast", "test", "docs", "all"}
+    assert all(reqs == [jit.NUMBA_REQUIREMENT] for reqs in pins.values()), pins
+    for name in pins:  # the lock and the cache folder come with numba
+        assert {r.split(">")[0] for r in extras[name]} >= {"filelock", "platformdirs"}, name
+
+
+@pytest.mark.numba
+def test_the_installed_numba_is_inside_the_declared_range():
+    from importlib.metadata import version
+
+    from coursekeeper.numerics import jit
+
+    installed = version("numba")
+    assert jit.check_numba_version(installed) == installed
+    assert jit.import_numba().__version__ == installed
+
+
+@pytest.mark.parametrize("fake", ["0.67.0", "0.67.99", "0.69.0", "0.69.0rc1", "1.0", "0"])
+def test_a_numba_outside_the_range_is_refused_in_one_line_naming_both_versions(fake):
+    from coursekeeper.numerics import jit
+
+    with pytest.raises(jit.NumbaVersionError) as err:
+        jit.check_numba_version(fake)
+    text = str(err.value)
+    assert "\n" not in text and f"numba {fake} is installed" in text
+    assert jit.NUMBA_REQUIREMENT in text
+    assert isinstance(err.value, ImportError)
+
+
+@pytest.mark.parametrize("edge", ["0.68.0", "0.68.1", "0.68.12", "0.68.0rc1"])
+def test_the_ends_of_the_range_are_accepted(edge):
+    from coursekeeper.numerics import jit
+
+    assert jit.check_numba_version(edge) == edge
+
+
+def test_the_cache_folder_follows_the_overrides_else_the_platform_user_cache(monkeypatch,
+                                                                             tmp_path):
+    import platformdirs
+
+    from coursekeeper.numerics import jit
+
+    monkeypatch.setattr(jit, "_fingerprint", lambda extra_files=(): "0123456789abcdef")
+    monkeypatch.setitem(jit._STATE, "pruned", True)
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
+    monkeypatch.setenv(jit.CACHE_ENV, str(tmp_path / "ck"))
+    assert jit.cache_dir() == tmp_path / "ck" / "numba-0123456789abcdef"
+    monkeypatch.delenv(jit.CACHE_ENV)
+    assert jit.cache_dir() == tmp_path / "numba" / "numba-0123456789abcdef"
+    monkeypatch.delenv("NUMBA_CACHE_DIR")
+    monkeypatch.setattr(platformdirs, "user_cache_dir",
+                        lambda name, appauthor=None: str(tmp_path / "user" / name))
+    assert jit.cache_dir() == tmp_path / "user" / "coursekeeper" / "numba-0123456789abcdef"
+
+
+def _first_three(row):
+    return fixed_tuple(row, 3)
+
+
+def _first_one(row):
+    return fixed_tuple(row, 1)
+
+
+@pytest.mark.numba
+def test_fixed_tuple_compiles_to_the_row_prefix_numpy_gives():
+    import numpy as np
+
+    from coursekeeper.numerics import jit
+
+    row = np.array([1.5, -2.0, 3.25, 7.0])
+    assert jit.njit(_first_three)(row) == _first_three(row) == (1.5, -2.0, 3.25)
+    assert jit.njit(_first_one)(row) == _first_one(row) == (1.5,)

@@ -240,8 +240,7 @@ WAVE_PAD = 8
 """Components are padded with zeros to a multiple of this (no scalar remainder loop)."""
 
 
-def _to_tuple(row, n):  # replaced by numba's to_fixed_tuple when compiling
-    return tuple(row[:n])
+_to_tuple = _jit.fixed_tuple  # a row's first n entries as a tuple (written out, compiled)
 
 
 @_jit.kernel
@@ -446,10 +445,7 @@ def _compiled(kind: int, parallel: bool = True):
     key = (int(kind), bool(parallel))
     if key not in _COMPILED:
         numba = _jit.import_numba()
-        from numba.np.unsafe.ndarray import to_fixed_tuple
-
         globals()["prange"] = numba.prange
-        globals()["_to_tuple"] = to_fixed_tuple
         name = "parallel" if parallel else "serial"
         if name not in _COMPILED:
             fn = _lane_loop if parallel else _serial_twin(_lane_loop)
@@ -461,7 +457,7 @@ def _compiled(kind: int, parallel: bool = True):
                numba.boolean, numba.float64, i64, i64, i64, f3, f2, numba.boolean, f2,
                numba.boolean, f2, i64)
         with _jit.inline_threshold():
-            _COMPILED[key] = dispatcher.compile(sig)
+            _COMPILED[key] = _jit.compile_locked(dispatcher, sig)
     return _COMPILED[key]
 
 

@@ -122,8 +122,7 @@ def _turning_fleet(loads) -> bool:
 
 
 # --- the compiled loops (source in plain Python; built lazily by fleet_loop()) --------------
-def _to_tuple(row, n):  # replaced by numba's to_fixed_tuple when compiling
-    return tuple(row[:n])
+_to_tuple = _jit.fixed_tuple  # a row's first n entries as a tuple (written out, compiled)
 
 
 @kernel
@@ -409,16 +408,13 @@ def _turning_loop(truth: bool):
     key = ("turning", bool(truth))
     if key not in _COMPILED:
         numba = _jit.import_numba()
-        from numba.np.unsafe.ndarray import to_fixed_tuple
-
-        globals()["_to_tuple"] = to_fixed_tuple
         fn = _fleet_turning_4dof if truth else _fleet_turning_1dof
         f1, f2, f4 = numba.float64[::1], numba.float64[:, ::1], numba.float64[:, :, :, ::1]
         i64 = numba.int64
         sig = (f1, f1, f1, f2, f1, f4, f4, f2, f2, f2, f1, f1, f2, f2, f2, i64, i64, i64,
                numba.float64)
         with _jit.inline_threshold():
-            _COMPILED[key] = _jit.njit(fn, fastmath={"contract"}).compile(sig)
+            _COMPILED[key] = _jit.compile_locked(_jit.njit(fn, fastmath={"contract"}), sig)
     return _COMPILED[key]
 
 
@@ -436,16 +432,13 @@ def fleet_loop(truth: bool):
     """
     if truth not in _COMPILED:
         numba = _jit.import_numba()
-        from numba.np.unsafe.ndarray import to_fixed_tuple
-
-        globals()["_to_tuple"] = to_fixed_tuple
         fn = _fleet_4dof if truth else _fleet_1dof
         f1, f2, f4, i64 = (numba.float64[::1], numba.float64[:, ::1], numba.float64[:, :, :, ::1],
                            numba.int64)
         sig = (f1, f1, f1, f2, f4, f4, f2, i64, i64, i64, numba.float64)
         with _jit.inline_threshold():
             dispatcher = _jit.njit(fn, fastmath={"contract"})
-            _COMPILED[truth] = dispatcher, dispatcher.compile(sig)
+            _COMPILED[truth] = dispatcher, _jit.compile_locked(dispatcher, sig)
     return _COMPILED[truth][0]
 
 

@@ -113,8 +113,7 @@ def _rk4_11(y, k1, k2, k3, k4, w):
             y[10] + w * (k1[10] + 2.0 * k2[10] + 2.0 * k3[10] + k4[10]))
 
 
-def _to_tuple(row, n):  # replaced by numba's to_fixed_tuple when compiling
-    return tuple(row[:n])
+_to_tuple = _jit.fixed_tuple  # a row's first n entries as a tuple (written out, compiled)
 
 
 TIME_BLOCK = 60
@@ -280,12 +279,9 @@ def _compiled(kind: int, parallel: bool = False):
     key = (int(kind), bool(parallel))
     if key not in _COMPILED:
         numba = _jit.import_numba()
-        from numba.np.unsafe.ndarray import to_fixed_tuple
-
         from coursekeeper.engine.batch import _serial_twin
 
         globals()["prange"] = numba.prange
-        globals()["_to_tuple"] = to_fixed_tuple
         name = "parallel" if parallel else "serial"
         if name not in _COMPILED:
             fn = _truth_lanes if parallel else _serial_twin(_truth_lanes)
@@ -295,7 +291,7 @@ def _compiled(kind: int, parallel: bool = False):
         sig = (numba.types.literal(key[0]), f2, f1, f1, f4, f4, f2, f1, f2, numba.boolean,
                numba.float64, i64, i64, i64, f3, f2, f2, numba.boolean, f2)
         with _jit.inline_threshold():
-            _COMPILED[key] = _COMPILED[name].compile(sig)
+            _COMPILED[key] = _jit.compile_locked(_COMPILED[name], sig)
     return _COMPILED[key]
 
 
@@ -705,7 +701,7 @@ def _compiled_turning(kind: int):
         sig = (numba.types.literal(int(kind)), f1, f1, f1, f1, f3, f3, f1, f1, f1, f8, f8, f8,
                f8, f2, numba.boolean, f8, i64, i64, i64, f2, f2)
         with _jit.inline_threshold():
-            _COMPILED[key] = _COMPILED["turning"].compile(sig)
+            _COMPILED[key] = _jit.compile_locked(_COMPILED["turning"], sig)
     return _COMPILED[key]
 
 

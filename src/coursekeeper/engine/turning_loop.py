@@ -514,7 +514,7 @@ def compiled_block(kind: int):
         sig = (numba.types.literal(key), f1, f1, f1, f1, f2, f2, f1, f1, f1, f8, f8, f8, f2,
                numba.boolean, f8, i64, i64, i64, f2, f1)
         with _jit.inline_threshold():
-            _COMPILED[key] = _COMPILED["fn"].compile(sig)
+            _COMPILED[key] = _jit.compile_locked(_COMPILED["fn"], sig)
     return _COMPILED[key]
 
 

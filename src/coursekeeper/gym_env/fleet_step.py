@@ -144,7 +144,7 @@ def _compiled_step(truth: bool, dtype=_F64):
         i1 = numba.int64[::1]
         sig = (numba.from_dtype(key[1])[:, ::1], f1, f1, f1, f2, f4, f4, f2, f1, i1, f1, i1,
                f2, f1, numba.boolean[::1], f2)
-        _STEP_ENTRIES[key] = _compiled_parts(truth).compile(sig)
+        _STEP_ENTRIES[key] = jit.compile_locked(_compiled_parts(truth), sig)
     return _STEP_ENTRIES[key]
 
 

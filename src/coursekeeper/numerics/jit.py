@@ -34,7 +34,9 @@ Compiled code is cached on disk (``cache=True``). numba validates a cache entry
 only against the file of the compiled function, not against the kernels it calls
 from other modules, so the cache lives in a folder named by a fingerprint of every
 kernel's source file, this file and the numba version: editing a kernel cannot
-resurrect a stale binary.
+resurrect a stale binary. Its base is ``$COURSEKEEPER_CACHE_DIR``, else
+``$NUMBA_CACHE_DIR``, else the platform's user cache folder
+(``platformdirs.user_cache_dir("coursekeeper")``: ``~/.cache/coursekeeper`` on Linux).
 
 First runs. Compiling takes tens of seconds per entry point; a cache hit under a second.
 :func:`set_compile_notice` installs a callback told, once a process, that the engine is
@@ -43,8 +45,30 @@ it took (numba's ``numba:compile`` event, which fires only on a cache miss). The
 measured times are kept beside the cache (:data:`COMPILE_TIMES_FILE`) for the next
 estimate, and :func:`compile_times` returns those of this process. Processes that share
 the cache folder (pytest-xdist workers, Dask workers on one machine) compile each entry
-point once: each compilation holds a lock file beside the cache, and a process that finds
-it taken waits, then loads what the other saved (:func:`njit`).
+point once: :func:`compile_locked` holds a lock file beside the cache
+(``filelock.FileLock``, on every platform) while it compiles a signature, and a process
+that finds it taken waits, then loads what the other saved.
+
+numba's API. numba is pinned to the range this package was tested on
+(:data:`NUMBA_REQUIREMENT`, checked at import by :func:`check_numba_version`: outside it
+the compiled engine refuses to load, :class:`NumbaVersionError`). Everything here goes
+through numba's documented API (``numba.njit``, ``numba.extending.register_jitable`` and
+``overload``, ``numba.types``, the ``numba.core.event`` Event API, ``NUMBA_CPU_FEATURES``)
+and llvmlite's (``llvmlite.binding.set_option``, ``get_host_cpu_features``), with
+two exceptions, each kept in one small function and tested on numba 0.68:
+
+* :func:`_numba_cache_folder` assigns ``numba.config.CACHE_DIR`` (the setting of
+  ``NUMBA_CACHE_DIR``) while a dispatcher is made. numba reads the environment variable
+  when it is imported and chooses a function's cache folder when the function is
+  decorated, and the folder here depends on the entry point's module and on
+  ``$COURSEKEEPER_CACHE_DIR`` at that moment, so the variable cannot be set once.
+* :func:`compile_locked` calls ``Dispatcher.compile(signature)``, which loads the disk
+  cache or compiles and saves one signature and returns its entry point; numba's
+  reference does not list it (its documented form, eager ``njit(signature)``, compiles
+  at decoration, outside any lock), but numba's own code and tests use it throughout.
+
+The fixed-length tuple of an array row (:func:`fixed_tuple`) is compiled from numba's
+``overload`` (a literal length), not from the internal ``numba.np.unsafe`` intrinsic.
 """
 
 from __future__ import annotations
@@ -57,7 +81,7 @@ import re
 import shutil
 import sys
 import tempfile
-import threading
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -85,7 +109,12 @@ to compile and run slower; LLVM inlines them instead (:data:`INLINE_THRESHOLD`).
 INLINE_THRESHOLD = 5000
 """LLVM inlining threshold while the batch loop compiles. At LLVM's default the
 closed-loop kernels stay out-of-line calls (several per RK4 stage, each passing its
-arguments through memory), about 25 % slower. :class:`inline_threshold` sets it for
+arguments through memory). Measured (numba 0.68.1, the 2-core project machine, ASMC+NDO,
+60 wave components, best of 5, two runs each, fresh caches): 1,000 ships x 20 s in 0.085
+and 0.12 s with it against 0.57 and 0.52 s without (4 to 7 times), 8 ships x 60 s (the
+serial build) 0.004 and 0.003 s against 0.012 and 0.014 s, and the first (parallel)
+compile 9 and 12 s against 12 and 18 s. numba offers no per-function setting (it leaves LLVM's
+threshold alone), so :class:`inline_threshold` sets llvmlite's process-wide option for
 the duration of a compilation only."""
 
 DEFAULT_INLINE_THRESHOLD = 225
@@ -167,7 +196,24 @@ def select(cond, a, b):
     return out[()] if out.ndim == 0 else out
 
 
-def compiled_form(fn):
+def fixed_tuple(row, n):
+    """The first ``n`` entries of the 1-d array ``row`` as a tuple, for kernels.
+
+    ``tuple(row[:n])`` in numpy. Compiled, ``n`` must be a compile-time constant (a
+    literal or a module-level integer) and the tuple is written out,
+    ``(row[0], ..., row[n - 1])``, so that its entries live in registers.
+
+    Parameters
+    ----------
+    row : ndarray, 1-d
+        Values, of any unit (at least ``n`` of them).
+    n : int
+        Length of the tuple.
+    """
+    return tuple(row[:n])
+
+
+def compiled_form(fn, **overload_options):
     """Record the decorated typing function as ``fn``'s form in compiled code.
 
     ``@compiled_form(select)`` over ``def _select(cond, a, b): return lambda cond, a, b:
@@ -181,9 +227,12 @@ def compiled_form(fn):
     ----------
     fn : callable
         The numpy primitive whose compiled form the decorated function gives.
+    **overload_options
+        Further options of ``numba.extending.overload`` (``prefer_literal=True``: the
+        typing function sees constant integer arguments as literals).
     """
     def record(typing_function):
-        _COMPILED_FORMS.append((fn, typing_function))
+        _COMPILED_FORMS.append((fn, typing_function, overload_options))
         return typing_function
 
     return record
@@ -212,11 +261,30 @@ def _maximum(a, b):
     return lambda a, b: a if a > b else b
 
 
+_TUPLE_FORMS: dict = {}  # length -> the written-out tuple of fixed_tuple
+
+
+@compiled_form(fixed_tuple, prefer_literal=True)
+def _fixed_tuple(row, n):
+    from numba import types
+
+    if not (isinstance(n, types.IntegerLiteral) and isinstance(row, types.Array)
+            and row.ndim == 1):
+        return None  # numba then reports that no form of fixed_tuple fits
+    count = int(n.literal_value)
+    if count not in _TUPLE_FORMS:
+        namespace = {"__name__": __name__}
+        items = "".join(f"row[{i}], " for i in range(count))
+        exec(f"def fixed_tuple_{count}(row, n):\n    return ({items})\n", namespace)  # noqa: S102
+        _TUPLE_FORMS[count] = namespace[f"fixed_tuple_{count}"]
+    return _TUPLE_FORMS[count]
+
+
 def _register_primitives() -> None:
     from numba.extending import overload
 
-    for fn, typing_function in _COMPILED_FORMS:
-        overload(fn, jit_options=KERNEL_OPTIONS)(typing_function)
+    for fn, typing_function, overload_options in _COMPILED_FORMS:
+        overload(fn, jit_options=KERNEL_OPTIONS, **overload_options)(typing_function)
 
 
 def prefer_wide_vectors() -> bool:
@@ -244,11 +312,59 @@ def prefer_wide_vectors() -> bool:
     return True
 
 
+NUMBA_REQUIREMENT = "numba>=0.68,<0.69"
+"""The numba versions the compiled engine is tested on (the ``fast`` extra pins the same
+range; tests/numerics/test_jit.py checks that the two agree)."""
+
+
+class NumbaVersionError(ImportError):
+    """The installed numba is outside :data:`NUMBA_REQUIREMENT`."""
+
+
+def _release(version: str) -> tuple:
+    """``(major, minor, micro)`` of a version string (``"0.68.1"``, ``"0.69.0rc1"``)."""
+    found = re.match(r"\s*(\d+)(?:\.(\d+))?(?:\.(\d+))?", str(version))
+    if found is None:
+        raise NumbaVersionError(f"numba version {version!r} cannot be read; coursekeeper's "
+                                f"compiled engine needs {NUMBA_REQUIREMENT}")
+    return tuple(int(g or 0) for g in found.groups())
+
+
+def check_numba_version(version: str) -> str:
+    """Refuse a numba outside :data:`NUMBA_REQUIREMENT` with one line; return ``version``.
+
+    Parameters
+    ----------
+    version : str
+        A numba version string (``numba.__version__``).
+
+    Raises
+    ------
+    NumbaVersionError
+        Naming the installed and the supported versions.
+    """
+    bounds = dict(re.findall(r"(>=|<)\s*([\w.]+)", NUMBA_REQUIREMENT))
+    release = _release(version)
+    if not _release(bounds[">="]) <= release < _release(bounds["<"]):
+        raise NumbaVersionError(
+            f"numba {version} is installed; coursekeeper's compiled engine is tested on "
+            f"{NUMBA_REQUIREMENT} (pip install '{NUMBA_REQUIREMENT}', or set "
+            f"{NO_NUMBA_ENV}=1 to run on numpy)")
+    return version
+
+
 def import_numba():
-    """``import numba``, after :func:`prefer_wide_vectors`; the package's one way in."""
+    """``import numba``, after :func:`prefer_wide_vectors`; the package's one way in.
+
+    Raises
+    ------
+    NumbaVersionError
+        If the installed numba is outside :data:`NUMBA_REQUIREMENT`.
+    """
     prefer_wide_vectors()
     import numba
 
+    check_numba_version(numba.__version__)
     _listen_for_compiles(numba)
     return numba
 
@@ -311,17 +427,22 @@ def label_kinds(labels: dict) -> None:
 
 
 def _label(data) -> str:
+    from numba import types
+
     fn = data["dispatcher"].py_func
-    literal = [a for a in data["args"] if type(a).__name__.startswith("IntegerLiteral")]
+    literal = [a for a in data["args"] if isinstance(a, types.IntegerLiteral)]
     value = literal[0].literal_value if literal else None
     kind = f"[{_KIND_LABELS.get(value, f'kind {value}')}]" if literal else ""
     return f"{fn.__module__.rsplit('.', 1)[-1]}.{fn.__name__}{kind}"
 
 
+_FOLDERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # py_func -> cache folder
+
+
 def _times_file(data) -> Path:
-    """The compile-times file beside the dispatcher's own cache (a temporary folder if
-    it has none)."""
-    folder = getattr(getattr(data["dispatcher"], "_cache", None), "_cache_path", None)
+    """The compile-times file in the cache folder :func:`njit` gave the dispatcher's
+    function (a temporary folder for a function compiled some other way)."""
+    folder = _FOLDERS.get(data["dispatcher"].py_func)
     return Path(folder or tempfile.gettempdir()) / COMPILE_TIMES_FILE
 
 
@@ -483,9 +604,10 @@ def prune_caches(base: Path, current: Path, keep: int = KEEP_CACHES) -> list[Pat
 def cache_dir(extra_files=()) -> Path:
     """Folder of the compiled-code cache for the current kernel sources.
 
-    ``$COURSEKEEPER_CACHE_DIR``, else ``$NUMBA_CACHE_DIR``, else
-    ``$XDG_CACHE_HOME/coursekeeper`` (``~/.cache/coursekeeper``), with a
-    ``numba-<fingerprint>`` subfolder; a temporary folder if none is writable.
+    ``$COURSEKEEPER_CACHE_DIR``, else ``$NUMBA_CACHE_DIR``, else the platform's user
+    cache folder (``platformdirs.user_cache_dir("coursekeeper")``: ``~/.cache/coursekeeper``
+    on Linux, ``~/Library/Caches/coursekeeper`` on macOS, ``%LOCALAPPDATA%`` on Windows),
+    with a ``numba-<fingerprint>`` subfolder; a temporary folder if none is writable.
     The folder's time stamp is renewed on each use, and once per process the
     folders of older kernel versions beyond :data:`KEEP_CACHES` are removed
     (:func:`prune_caches`), so that edits and upgrades do not pile up binaries.
@@ -498,8 +620,9 @@ def cache_dir(extra_files=()) -> Path:
     """
     base = os.environ.get(CACHE_ENV) or os.environ.get("NUMBA_CACHE_DIR")
     if not base:
-        xdg = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-        base = os.path.join(xdg, "coursekeeper")
+        import platformdirs
+
+        base = platformdirs.user_cache_dir("coursekeeper", appauthor=False)
     path = Path(base) / f"numba-{_fingerprint(extra_files)}"
     try:
         path.mkdir(parents=True, exist_ok=True)
@@ -543,11 +666,45 @@ class inline_threshold:
         return False
 
 
+class _numba_cache_folder:
+    """Context manager: numba's cache folder (``numba.config.CACHE_DIR``, the value of
+    ``NUMBA_CACHE_DIR``) set to ``folder`` while dispatchers are made, then restored.
+
+    The one assignment to numba's configuration (module docstring): numba picks a
+    function's cache folder when it is decorated, from this setting; the environment
+    variable it comes from is read only when numba is imported (and again before each
+    compilation, if some ``NUMBA_*`` variable changed, which leaves this value alone).
+    Tested on numba 0.68.
+
+    Parameters
+    ----------
+    folder : Path
+        Cache folder of the dispatchers made inside the context.
+    """
+
+    def __init__(self, folder: Path):
+        self.folder = str(folder)
+
+    def __enter__(self):
+        import numba
+
+        self.old = numba.config.CACHE_DIR
+        numba.config.CACHE_DIR = self.folder
+        return self
+
+    def __exit__(self, *exc):
+        import numba
+
+        numba.config.CACHE_DIR = self.old
+        return False
+
+
 def njit(fn, **options):
     """``numba.njit(fn, cache=True, **options)`` with the fingerprinted cache folder.
 
-    The kernels are registered first, so ``fn`` may call any of them; its compilations
-    are locked across processes (:func:`_compile_once_across_processes`).
+    The kernels are registered first, so ``fn`` may call any of them. It compiles
+    lazily, on each call with new argument types, as numba does; :func:`compile_locked`
+    compiles a given signature once across processes.
 
     Parameters
     ----------
@@ -557,76 +714,69 @@ def njit(fn, **options):
         Further options of ``numba.njit``.
     """
     numba = import_numba()
-    from numba.core import config
 
     register_kernels()
     options = {**KERNEL_OPTIONS, "cache": True, **options}
-    old = config.CACHE_DIR
     folder = cache_dir([inspect.getsourcefile(fn)])
-    config.CACHE_DIR = str(folder)
-    try:
+    with _numba_cache_folder(folder):
         dispatcher = numba.njit(**options)(fn)
-    finally:
-        config.CACHE_DIR = old
-    _compile_once_across_processes(dispatcher, folder, f"{fn.__module__}.{fn.__qualname__}")
+    _FOLDERS[fn] = folder
     return dispatcher
 
 
-_COMPILING = threading.local()  # this thread's depth of locked compilations
+def compile_locked(dispatcher, sig):
+    """Compile (or load from the disk cache) ``dispatcher`` for ``sig``, once across processes.
 
+    ``dispatcher.compile(sig)`` (module docstring) runs under an exclusive lock
+    (``filelock.FileLock``) on a file in the dispatcher's cache folder named by its
+    function and the signature (other signatures, e.g. another autopilot's loop, compile
+    meanwhile), so a second process (a pytest-xdist worker, a Dask worker on the same
+    machine) waits for the first and then loads what it saved instead of compiling the
+    same code again (it is told, when a notice callback is set). The functions it calls
+    compile inside the locked compilation and take no lock of their own, so a process
+    never waits while it holds a lock. If the lock file cannot be made (a read-only
+    folder), processes compile independently, as numba alone does.
 
-def _compile_once_across_processes(dispatcher, folder: Path, name: str) -> None:
-    """Make processes sharing the cache folder compile ``dispatcher``'s entry points once.
+    Parameters
+    ----------
+    dispatcher : numba Dispatcher
+        A dispatcher made by :func:`njit`.
+    sig : tuple of numba types
+        Argument types.
 
-    Its ``compile`` (what numba calls on a signature it has not got in memory: it loads
-    the disk cache, or compiles and saves) runs under an exclusive lock on a file in
-    ``folder`` named by ``name`` and the signature (other signatures, e.g. another
-    autopilot's loop, compile meanwhile), so a second process (a pytest-xdist worker, a
-    Dask worker on the same machine) waits for the first and then loads what it saved
-    instead of compiling the same code again (it is told, when a notice callback is set).
-    Compilations nested in a locked one (callees) take no lock: a process never waits
-    while it holds a lock, so no two can wait for each other. Where ``fcntl`` is missing
-    (Windows) or the lock file cannot be opened, processes compile independently, as
-    numba alone does.
+    Returns
+    -------
+    callable
+        The compiled entry point for ``sig`` (called without numba's type dispatch).
     """
+    import filelock
+
+    fn = dispatcher.py_func
+    folder = _FOLDERS.get(fn) or cache_dir([inspect.getsourcefile(fn)])
+    name = f"{fn.__module__}.{fn.__qualname__}"
+    key = hashlib.sha1(str(tuple(sig)).encode()).hexdigest()[:12]
+    lock = filelock.FileLock(str(Path(folder) / f"{name}-{key}.lock"))
     try:
-        import fcntl
-    except ImportError:  # pragma: no cover - not POSIX
-        return
-    unlocked = dispatcher.compile
-
-    def compile(sig):
-        if getattr(_COMPILING, "depth", 0):
-            return unlocked(sig)
-        key = hashlib.sha1(str(sig).encode()).hexdigest()[:12]
-        lock_path = folder / f"{name}-{key}.lock"
         try:
-            handle = open(lock_path, "a")  # noqa: SIM115 - held for the compilation
-        except OSError:
-            return unlocked(sig)
-        with handle:
-            try:
-                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                say = _NOTICE["callback"]
-                if say is not None:
-                    say(f"waiting for another process compiling {name}")
-                fcntl.flock(handle, fcntl.LOCK_EX)
-            _COMPILING.depth = 1
-            try:
-                return unlocked(sig)
-            finally:
-                _COMPILING.depth = 0  # the lock goes with the file's closing
-
-    dispatcher.compile = compile
+            lock.acquire(timeout=0)
+        except filelock.Timeout:
+            say = _NOTICE["callback"]
+            if say is not None:
+                say(f"waiting for another process compiling {name}")
+            lock.acquire()
+    except OSError:  # no lock file: compile alone
+        return dispatcher.compile(sig)
+    try:
+        return dispatcher.compile(sig)
+    finally:
+        lock.release()
 
 
 __all__ = ["CACHE_ENV", "COMPILE_TIMES_FILE", "DEFAULT_COMPILE_SECONDS",
-           "DEFAULT_INLINE_THRESHOLD", "DEFAULT_LATER_COMPILE_SECONDS",
-           "INLINE", "INLINE_THRESHOLD", "KEEP_CACHES",
-           "KERNEL_OPTIONS", "NO_NUMBA_ENV", "VECTOR_WIDTH_ENV", "cache_dir", "compiled_form",
-           "compile_times", "import_numba", "inline_threshold", "kernel", "label_kinds", "maximum",
-           "minimum",
-           "njit", "set_compile_notice",
-           "numba_available", "prefer_wide_vectors", "prune_caches", "register_kernels", "select",
-           "sign"]
+           "DEFAULT_INLINE_THRESHOLD", "DEFAULT_LATER_COMPILE_SECONDS", "INLINE",
+           "INLINE_THRESHOLD", "KEEP_CACHES", "KERNEL_OPTIONS", "NO_NUMBA_ENV",
+           "NUMBA_REQUIREMENT", "NumbaVersionError", "VECTOR_WIDTH_ENV", "cache_dir",
+           "check_numba_version", "compile_locked", "compile_times", "compiled_form",
+           "fixed_tuple", "import_numba", "inline_threshold", "kernel", "label_kinds", "maximum",
+           "minimum", "njit", "numba_available", "prefer_wide_vectors", "prune_caches",
+           "register_kernels", "select", "set_compile_notice", "sign"]

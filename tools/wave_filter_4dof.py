@@ -41,7 +41,8 @@ def run_4dof(name, filtered, *, duration=660.0, peak_factor=1.0, hs=4.0, seed=1)
     sc = build_scenario(merge(cfg, {"simulation": {"controllers": [name]}}))
     ap = make_autopilot(name, cfg, sc.plant)
     if filtered and not online and peak_factor != 1.0:
-        from coursekeeper.autopilots.wave_filter import WaveFilter, WaveFilteredAutopilot
+        from coursekeeper.autopilots.wave_filter import WaveFilter
+        from coursekeeper.autopilots.wave_filtered_autopilot import WaveFilteredAutopilot
         s = ap.wave_filter.copy_settings()
         s["peak_frequency"] *= peak_factor
         ap = WaveFilteredAutopilot(ap.autopilot, WaveFilter(**s))

@@ -25,9 +25,9 @@ from coursekeeper.autopilots.wave_filter import (
     DEG,
     ROT_UNIT,
     WaveFilter,
-    WaveFilteredAutopilot,
     encounter_peak_frequency,
 )
+from coursekeeper.autopilots.wave_filtered_autopilot import WaveFilteredAutopilot
 from coursekeeper.engine.stepper import HeldRudderShip
 from coursekeeper.nmea.autopilot import NmeaAutopilot
 from coursekeeper.nmea.realtime import NmeaShip, run_lockstep

@@ -17,9 +17,9 @@ from coursekeeper.autopilots.wave_filter import (
     ROT_UNIT,
     SteadyStateWaveFilter,
     WaveFilter,
-    WaveFilteredAutopilot,
     encounter_peak_frequency,
 )
+from coursekeeper.autopilots.wave_filtered_autopilot import WaveFilteredAutopilot
 from coursekeeper.engine.simulate import simulate
 from coursekeeper.ship.vessel import NAVAL_VESSEL
 from coursekeeper.validation import InputError

@@ -12,7 +12,8 @@ from coursekeeper.apps.config import (
     validate,
     wave_filter_peak_frequency,
 )
-from coursekeeper.autopilots.wave_filter import DEG, WaveFilter, WaveFilteredAutopilot
+from coursekeeper.autopilots.wave_filter import DEG, WaveFilter
+from coursekeeper.autopilots.wave_filtered_autopilot import WaveFilteredAutopilot
 from coursekeeper.engine.stepper import HeldRudderShip
 from coursekeeper.nmea.autopilot import NmeaAutopilot
 from coursekeeper.nmea.realtime import NmeaShip, run_lockstep
@@ -105,7 +106,7 @@ def test_config_online_peak_frequency(model):
     with pytest.raises(ConfigError, match="online_max_rad_s"):
         make_autopilot("smc", validate(merge(cfg, {"wave_filter": {"online_max_rad_s": 0.5}})),
                        model)
-    from coursekeeper.autopilots.wave_filter import ScheduledWaveFilter
+    from coursekeeper.autopilots.scheduled_wave_filter import ScheduledWaveFilter
     assert isinstance(ap.continuous, ScheduledWaveFilter)  # the simulator's twin
 
 

@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 
 from coursekeeper.autopilots import registry
+from coursekeeper.autopilots.scheduled_wave_filter import ScheduledWaveFilter
 from coursekeeper.autopilots.wave_filter import (
     DEG,
-    ScheduledWaveFilter,
     SteadyStateWaveFilter,
     WaveFilter,
-    WaveFilteredAutopilot,
 )
+from coursekeeper.autopilots.wave_filtered_autopilot import WaveFilteredAutopilot
 from coursekeeper.autopilots.wave_frequency import WaveFrequencyEstimator
 from coursekeeper.engine.simulate import simulate
 from coursekeeper.validation import InputError

@@ -803,7 +803,7 @@ def make_autopilot(name: str, config: dict, design, load=None):
     law = registry.make(name, design, **settings)
     if wave_filter is None:
         return law
-    from coursekeeper.autopilots.wave_filter import WaveFilteredAutopilot
+    from coursekeeper.autopilots.wave_filtered_autopilot import WaveFilteredAutopilot
 
     return WaveFilteredAutopilot(law, wave_filter)
 

@@ -22,5 +22,5 @@ __getattr__, __dir__ = lazy_exports(__name__, {
     "SlidingModeAutopilot": "coursekeeper.autopilots.smc",
     "SteadyStateWaveFilter": "coursekeeper.autopilots.wave_filter",
     "WaveFilter": "coursekeeper.autopilots.wave_filter",
-    "WaveFilteredAutopilot": "coursekeeper.autopilots.wave_filter",
+    "WaveFilteredAutopilot": "coursekeeper.autopilots.wave_filtered_autopilot",
 })

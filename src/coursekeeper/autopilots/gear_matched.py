@@ -301,7 +301,7 @@ def gear_matched_settings(name: str, settings: dict, actuator: RudderActuator, *
         with ``load`` it gives the share ``c`` of ASMC+NDO.
     wave_filtered : bool
         True when the law steers on a wave filter's estimate
-        (:class:`~coursekeeper.autopilots.wave_filter.WaveFilteredAutopilot`): the
+        (:class:`~coursekeeper.autopilots.wave_filtered_autopilot.WaveFilteredAutopilot`): the
         observer's input then holds no first-order wave motion, and the whole estimate is
         cancelled.
     load : WaveLoad, optional

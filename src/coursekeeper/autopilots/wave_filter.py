@@ -41,7 +41,8 @@ symbols ``x``, ``P``, ``F``, ``H``, ``Q``, ``R``):
   interval);
 * :class:`SteadyStateWaveFilter` - the steady-state Kalman-Bucy filter of the same model
   (constant gain from the continuous Riccati equation), whose five states the
-  continuous simulator integrates with the plant (:class:`WaveFilteredAutopilot`).
+  continuous simulator integrates with the plant
+  (:class:`~coursekeeper.autopilots.wave_filtered_autopilot.WaveFilteredAutopilot`).
 
 Why the continuous simulator gets a Kalman-Bucy filter: the simulator
 (:func:`coursekeeper.engine.simulate.simulate`) integrates every autopilot state
@@ -51,8 +52,9 @@ inside the ODE; the steady-state continuous filter is the limit of the discrete 
 at a fast sample rate with the measurement noise density ``R dt`` (``dt`` =
 ``sample_time``), it has no covariance to propagate (five states, not twenty), and
 after its transient (a few seconds) it equals the time-varying filter. Noise is
-studied on the real-time path (:class:`WaveFilter` in :meth:`WaveFilteredAutopilot.step`,
-e.g. the NMEA lockstep run with sensor noise).
+studied on the real-time path (:class:`WaveFilter` in
+:meth:`~coursekeeper.autopilots.wave_filtered_autopilot.WaveFilteredAutopilot.step`, e.g. the
+NMEA lockstep run with sensor noise).
 
 **Online peak frequency.** ``WaveFilter(design, "online")`` (or with a
 :class:`~coursekeeper.autopilots.wave_frequency.WaveFrequencyEstimator`) estimates ``w0``
@@ -71,13 +73,14 @@ complement of the LF estimate, whose corner depends on ``w0`` and on the tuning;
 paper's sea it settled at 1.05 rad/s, against 1.14 rad/s for the open-loop residual and
 1.17 rad/s for the mean frequency of the heading spectrum of an unfiltered run.
 The discrete filter retunes its model; the continuous simulator integrates
-:class:`ScheduledWaveFilter`, the same estimator as differential equations and the
-steady-state gain scheduled on the estimate (interpolated between Riccati solutions
-computed once on a grid of ``w0``): :class:`SteadyStateWaveFilter` itself has one
-fixed ``w0``.
+:class:`~coursekeeper.autopilots.scheduled_wave_filter.ScheduledWaveFilter` (its own
+module), the same estimator as differential equations and the steady-state gain
+scheduled on the estimate (interpolated between Riccati solutions computed once on a grid
+of ``w0``): :class:`SteadyStateWaveFilter` itself has one fixed ``w0``.
 
-:class:`WaveFilteredAutopilot` wraps any autopilot: its law receives the filter's LF
-heading and rate instead of the measurements.
+:class:`~coursekeeper.autopilots.wave_filtered_autopilot.WaveFilteredAutopilot` (its own
+module) wraps any autopilot: its law receives the filter's LF heading and rate instead of
+the measurements.
 """
 
 from __future__ import annotations
@@ -87,7 +90,6 @@ import math
 import numpy as np
 import scipy.linalg
 
-from coursekeeper.autopilots.base import Autopilot
 from coursekeeper.autopilots.wave_frequency import WaveFrequencyEstimator
 from coursekeeper.ship.steering import SteeringModel
 from coursekeeper.units import wrap
@@ -222,7 +224,8 @@ _SETTINGS_DOC = """
         (``"online"``: its defaults, noise compensated with ``heading_noise``), the model
         retuned at every :meth:`WaveFilter.step` where the estimate has moved by more
         than 1 % (the steady-state filter refuses it; the simulator's twin of an online
-        filter is :class:`ScheduledWaveFilter`).
+        filter is
+        :class:`~coursekeeper.autopilots.scheduled_wave_filter.ScheduledWaveFilter`).
     damping : float, optional
         Relative damping ``lambda`` of the wave model, dimensionless (0.1; Fossen 2011
         uses 0.05 to 0.1; larger widens the band the filter removes).
@@ -543,285 +546,6 @@ class SteadyStateWaveFilter(_WaveFilterModel):
                 + nu @ self.L.T)
 
 
-
-_GAIN_TABLES: dict = {}
-
-
-def _scheduled_gains(wave_filter, low, high, n):
-    """Steady-state gains on ``n`` log-spaced ``w0`` in ``[low, high]`` (rad/s), shape
-    ``(n, 5, m)``; cached on the settings (campaigns build one filter per run)."""
-    settings = wave_filter.copy_settings()
-    del settings["peak_frequency"]
-    d = settings.pop("design")
-    key = (d.a1, d.a3, tuple(sorted(settings.items())), low, high, n)
-    if key not in _GAIN_TABLES:
-        if len(_GAIN_TABLES) >= 32:
-            _GAIN_TABLES.clear()
-        gains = np.array([SteadyStateWaveFilter(d, float(w), **settings).L
-                          for w in np.geomspace(low, high, n)])
-        gains.setflags(write=False)
-        _GAIN_TABLES[key] = gains
-    return _GAIN_TABLES[key]
-
-
-class ScheduledWaveFilter:
-    """The continuous-time wave filter with an online peak frequency (gain scheduling).
-
-    The continuous simulator's twin of ``WaveFilter(design, "online")``: the five filter
-    states of :class:`SteadyStateWaveFilter`, followed by the estimator's states (its
-    band-pass, :meth:`~coursekeeper.autopilots.wave_frequency.WaveFrequencyEstimator.
-    continuous_model`; the LF model's open-loop rudder response ``psi_delta, r_delta``;
-    the averages ``m0, m2``), integrated together::
-
-        e = wrap(psi_m - psi_delta),   psi_delta' = r_delta + k e,
-        r_delta' = a1 r_delta + a3 delta,
-        x_bp' = A_bp x_bp + b_bp e,    m0 = y^2 / (1 + s T/2)^2,   m2 = y'^2 / (1 + s T/2)^2
-        w0 = sqrt((m2 + w_init^2 P0) / (m0 + P0)) in [w_min, w_max]
-        x' = A(w0) x + B delta + L(w0) (z - H(w0) x)
-
-    ``L(w0)`` is the steady-state Kalman-Bucy gain of the frozen model at ``w0``,
-    interpolated linearly in ``log w0`` between solutions of the Riccati equation on 48
-    frequencies spaced evenly in ``log w0`` over the estimator's range (the Riccati
-    solutions computed once, here). Scheduling a steady-state gain on a slowly varying
-    parameter is sound when the parameter moves slowly against the filter's own
-    dynamics: ``w0`` follows averages with a time constant of a minute, the filter's
-    poles are at seconds. There is no measurement noise in the simulator, so the
-    estimator's noise compensation is not used (``heading_noise`` is the filter's design
-    value only).
-
-    Parameters
-    ----------
-    wave_filter : WaveFilter
-        A filter with an online peak frequency; its settings and estimator's settings.
-    """
-
-    N_GRID = 48
-
-    def __init__(self, wave_filter: WaveFilter):
-        if not isinstance(wave_filter, WaveFilter) or wave_filter.frequency_estimator is None:
-            raise InputError(f"wave_filter must be a WaveFilter with an online peak frequency, "
-                             f"got {wave_filter!r}")
-        est = wave_filter.frequency_estimator
-        self.estimator = WaveFrequencyEstimator(**est.settings())
-        self.grid = np.geomspace(est.minimum, est.maximum, self.N_GRID)
-        self.gains = _scheduled_gains(wave_filter, est.minimum, est.maximum, self.N_GRID)
-        self.wave_filter = wave_filter
-        self.A_bp, self.b_bp, self.c_bp, self.cd_bp = est.continuous_model()
-        self.n_band = len(self.b_bp)
-        self.n_states = N_FILTER_STATES + self.n_band + 6
-        self.state_names = (tuple(STATE_NAMES) + tuple(f"bp{i}" for i in range(self.n_band))
-                            + ("psi_delta", "r_delta", "m0a", "m0", "m2a", "m2"))
-
-    def peak_frequency(self, x) -> np.ndarray:
-        """``w0`` (rad/s) of the state ``x`` (shape (..., n_states)).
-
-        Parameters
-        ----------
-        x : ndarray
-            Scheduled-filter state.
-        """
-        x = np.asarray(x, dtype=float)
-        return self.estimator.frequency_of(x[..., -3], x[..., -1])
-
-    def gain(self, w0) -> np.ndarray:
-        """The scheduled gain ``L(w0)``, shape (..., 5, m), interpolated in ``log w0``.
-
-        Parameters
-        ----------
-        w0 : float or ndarray
-            Peak frequency, rad/s (within the grid).
-        """
-        u = np.log(np.asarray(w0, dtype=float) / self.grid[0]) / np.log(
-            self.grid[-1] / self.grid[0]) * (self.N_GRID - 1)
-        u = np.clip(u, 0.0, self.N_GRID - 1 - 1e-12)
-        i = np.floor(u).astype(int)
-        a = (u - i)[..., None, None]
-        return (1.0 - a) * self.gains[i] + a * self.gains[i + 1]
-
-    def derivative(self, x, psi, r, delta):
-        """``x'`` of the scheduled-filter state, broadcast over leading batch axes.
-
-        Parameters
-        ----------
-        x : ndarray, shape (..., n_states)
-            Filter, band-pass, rudder-response and average states.
-        psi : float or ndarray
-            Measured heading, rad.
-        r : float or ndarray
-            Measured yaw rate, rad/s (unused without ``use_rate``).
-        delta : float or ndarray
-            Rudder angle applied, rad.
-
-        Returns
-        -------
-        ndarray, shape (..., n_states)
-            ``d x / dt`` in the state units per second.
-        """
-        wf = self.wave_filter
-        x = np.asarray(x, dtype=float)
-        psi, r, delta = (np.asarray(v, dtype=float) for v in (psi, r, delta))
-        n5, nb = N_FILTER_STATES, self.n_band
-        xf, xb, ol = x[..., :n5], x[..., n5:n5 + nb], x[..., n5 + nb:n5 + nb + 2]
-        w0 = self.peak_frequency(x)
-        lam, a1, a3 = wf.damping, wf.design.a1, wf.design.a3
-        xi, pw, pl, rl, b = (xf[..., i] for i in range(n5))
-        wave_rate = -w0**2 * xi - 2.0 * lam * w0 * pw
-        nu = [wrap(psi - (pw + pl))]
-        if wf.use_rate:
-            nu.append(r - (wave_rate + rl))
-        nu = np.stack(np.broadcast_arrays(*nu), axis=-1)
-        corr = np.einsum("...ij,...j->...i", self.gain(w0), nu)
-        dxf = np.stack(np.broadcast_arrays(pw, wave_rate, rl, a1 * rl + a3 * (b + delta),
-                                           np.zeros_like(b)), axis=-1) + corr
-        e = wrap(psi - ol[..., 0])
-        dxb = xb @ self.A_bp.T + np.asarray(e)[..., None] * self.b_bp
-        dol = np.stack(np.broadcast_arrays(ol[..., 1] + OPEN_LOOP_CORRECTION * e,
-                                           a1 * ol[..., 1] + a3 * delta), axis=-1)
-        y, yd = xb @ self.c_bp, xb @ self.cd_bp
-        half = 0.5 * self.estimator.time_constant
-        m = x[..., -4:]
-        dm = np.stack([(y**2 - m[..., 0]) / half, (m[..., 0] - m[..., 1]) / half,
-                       (yd**2 - m[..., 2]) / half, (m[..., 2] - m[..., 3]) / half], axis=-1)
-        lead = np.broadcast_shapes(*(a.shape[:-1] for a in (dxf, dxb, dol, dm)))
-        return np.concatenate([np.broadcast_to(a, lead + a.shape[-1:])
-                               for a in (dxf, dxb, dol, dm)], axis=-1)
-
-
-class WaveFilteredAutopilot(Autopilot):
-    """Any autopilot fed the wave filter's LF heading and yaw rate.
-
-    In the continuous simulator the filter is :class:`SteadyStateWaveFilter` (its five
-    states first in the controller state, then the wrapped law's); in real time
-    (:meth:`step`) it is :class:`WaveFilter`, the discrete Kalman filter, run at each
-    call before the law's own step. Both are built from the same settings.
-
-    Parameters
-    ----------
-    autopilot : Autopilot
-        The law (any kind); its real-time memory is its own.
-    wave_filter : WaveFilter
-        The filter, with its settings (the continuous twin is built from them: a
-        :class:`SteadyStateWaveFilter`, or with an online peak frequency a
-        :class:`ScheduledWaveFilter`, whose ``w0`` is the extra signal ``"w0"``).
-
-    Notes
-    -----
-    There is no batch kernel (``kernel_kind`` None): :func:`~coursekeeper.engine.simulate.simulate`
-    runs it in its Python RK4 loop.
-    """
-
-    kernel_kind = None
-
-    def __init__(self, autopilot: Autopilot, wave_filter: WaveFilter):
-        if not isinstance(autopilot, Autopilot) or isinstance(autopilot, WaveFilteredAutopilot):
-            raise InputError(f"autopilot must be an Autopilot (not already filtered), "
-                             f"got {autopilot!r}")
-        if not isinstance(wave_filter, WaveFilter):
-            raise InputError(f"wave_filter must be a WaveFilter, got {wave_filter!r}")
-        self.autopilot, self.wave_filter = autopilot, wave_filter
-        if wave_filter.frequency_estimator is None:
-            self.continuous = SteadyStateWaveFilter(**wave_filter.copy_settings())
-            names, extra = STATE_NAMES, ()
-        else:
-            self.continuous = ScheduledWaveFilter(wave_filter)
-            names, extra = self.continuous.state_names, ("w0",)
-        self._nf = len(names)
-        self.n_states = self._nf + autopilot.n_states
-        self.state_names = tuple(f"wf_{n}" for n in names) + tuple(autopilot.state_names)
-        self.signal_names = (tuple(autopilot.signal_names) + ("psi_lf", "r_lf", "psi_wave")
-                             + extra)
-        self.reset()
-
-    @property
-    def design(self):
-        """The wrapped law's design model (None if it has none)."""
-        return getattr(self.autopilot, "design", None)
-
-    @property
-    def max_step(self) -> float:
-        """The wrapped law's :attr:`~coursekeeper.autopilots.base.Autopilot.max_step`, s."""
-        return self.autopilot.max_step
-
-    def initial_state(self) -> np.ndarray:
-        return np.concatenate([np.zeros(self._nf), self.autopilot.initial_state()])
-
-    def _split(self, xc):
-        xc = np.asarray(xc, dtype=float)
-        return xc[..., :self._nf], xc[..., self._nf:]
-
-    def command(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0):
-        xf, xa = self._split(xc)
-        return self.autopilot.command(t, xa, xf[..., I_PSI], xf[..., I_R], psi_d, r_d, rdot_d)
-
-    def derivative(self, t, xc, psi, r, psi_d, delta_applied, r_d=0.0, rdot_d=0.0):
-        xf, xa = self._split(xc)
-        dxf = self.continuous.derivative(xf, psi, r, delta_applied)
-        dxa = np.asarray(self.autopilot.derivative(t, xa, xf[..., I_PSI], xf[..., I_R], psi_d,
-                                                   delta_applied, r_d, rdot_d), dtype=float)
-        dxa = np.broadcast_to(dxa, dxf.shape[:-1] + (self.autopilot.n_states,))
-        return np.concatenate([dxf, dxa], axis=-1)
-
-    def project(self, xc):
-        xf, xa = self._split(xc)
-        if self.autopilot.n_states == 0:
-            return xc
-        return np.concatenate([xf, np.asarray(self.autopilot.project(xa), dtype=float)], axis=-1)
-
-    def diagnostics(self, t, xc, psi, r, psi_d, r_d=0.0, rdot_d=0.0) -> dict:
-        xf, xa = self._split(xc)
-        out = dict(self.autopilot.diagnostics(t, xa, xf[..., I_PSI], xf[..., I_R], psi_d,
-                                              r_d, rdot_d))
-        out.update(psi_lf=xf[..., I_PSI], r_lf=xf[..., I_R], psi_wave=xf[..., I_PSI_W])
-        if isinstance(self.continuous, ScheduledWaveFilter):
-            out["w0"] = self.continuous.peak_frequency(xf)
-        return out
-
-    def reset(self) -> None:
-        """Forget all memory of the filter and of the wrapped law."""
-        self.wave_filter.reset()
-        self.autopilot.reset()
-        self._last_cmd = 0.0
-
-    def step(self, t: float, psi: float, r: float, psi_d: float, delta_applied=None, *,
-             r_d: float = 0.0, rdot_d: float = 0.0) -> float:
-        """Filter the measurements of time ``t`` and return the law's rudder command.
-
-        Parameters
-        ----------
-        t : float
-            Time of the measurements, s (non-decreasing).
-        psi : float
-            Measured heading, rad.
-        r : float
-            Measured rate of turn, rad/s.
-        psi_d : float
-            Heading setpoint, rad.
-        delta_applied : float, optional
-            Rudder angle reached, rad (default: the previous command).
-        r_d : float
-            Reference turn rate, rad/s (0: course keeping).
-        rdot_d : float
-            Reference turn acceleration, rad/s^2 (0: course keeping).
-
-        Returns
-        -------
-        float
-            Commanded rudder angle, rad.
-        """
-        delta = self._last_cmd if delta_applied is None else delta_applied
-        psi_lf, r_lf = self.wave_filter.step(t, psi, r, delta)
-        cmd = self.autopilot.step(t, psi_lf, r_lf, psi_d, delta_applied=delta_applied, r_d=r_d,
-                                  rdot_d=rdot_d)
-        self._last_cmd = cmd
-        return cmd
-
-    @property
-    def state(self) -> np.ndarray:
-        """Filter estimate then the wrapped law's state (real-time :meth:`step`)."""
-        return np.concatenate([self.wave_filter.x, self.autopilot.state])
-
-
 __all__ = ["DEG", "I_BIAS", "I_PSI", "I_PSI_W", "I_R", "I_XI", "N_FILTER_STATES",
-           "OPEN_LOOP_CORRECTION", "ROT_UNIT", "STATE_NAMES", "ScheduledWaveFilter",
-           "SteadyStateWaveFilter",
-           "WaveFilter", "WaveFilteredAutopilot", "encounter_peak_frequency"]
+           "OPEN_LOOP_CORRECTION", "ROT_UNIT", "STATE_NAMES", "SteadyStateWaveFilter",
+           "WaveFilter", "encounter_peak_frequency"]

@@ -18,7 +18,8 @@ import numpy as np
 
 from coursekeeper.autopilots.base import Autopilot
 from coursekeeper.autopilots.reference_model import HeadingReference
-from coursekeeper.autopilots.wave_filter import WaveFilter, WaveFilteredAutopilot
+from coursekeeper.autopilots.wave_filter import WaveFilter
+from coursekeeper.autopilots.wave_filtered_autopilot import WaveFilteredAutopilot
 from coursekeeper.nmea.innovation import MODEL_ALARM, InnovationSettings, InnovationTest
 from coursekeeper.nmea.sentences import (
     DEG,
@@ -165,7 +166,7 @@ once its last valid reading is older than ``timeout``.
     wave_filter : WaveFilter, optional
         A wave filter (:class:`~coursekeeper.autopilots.wave_filter.WaveFilter`): the law
         then steers on its LF heading and rate (``autopilot`` is wrapped in a
-        :class:`~coursekeeper.autopilots.wave_filter.WaveFilteredAutopilot`, held in
+        :class:`~coursekeeper.autopilots.wave_filtered_autopilot.WaveFilteredAutopilot`, held in
         :attr:`autopilot`); the alarms still judge the measured heading.
     reference : HeadingReference, optional
         A course-changing reference model

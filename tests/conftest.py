@@ -19,7 +19,7 @@ import pytest
 from coursekeeper.numerics.jit import numba_available
 from coursekeeper.ship.hull import naval_vessel_sections
 from coursekeeper.ship.vessel import NAVAL_VESSEL
-from coursekeeper.waves.rao import rao_wave_loads
+from coursekeeper.waves.rao_loads import rao_wave_loads
 from coursekeeper.waves.sea import realise
 from coursekeeper.waves.spectra import SeaState
 from coursekeeper.waves.strip import strip_wave_load

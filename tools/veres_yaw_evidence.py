@@ -28,10 +28,11 @@ import math
 
 import numpy as np
 
-import coursekeeper.waves.rao as rao_mod
+import coursekeeper.waves.rao_file as rao_file_mod
 from coursekeeper.ship.hull import NAVAL_VESSEL_XG, naval_vessel_sections
 from coursekeeper.waves.bem import MIDSHIP_FROM_ORIGIN, default_bem_table
-from coursekeeper.waves.rao import ForceRAO, interpolate, load_force_rao
+from coursekeeper.waves.rao import ForceRAO, interpolate, rao_reference_x
+from coursekeeper.waves.rao_file import load_force_rao
 from coursekeeper.waves.sea import wave_number
 from coursekeeper.waves.strip import strip_yaw_coefficients
 
@@ -148,7 +149,7 @@ def veres_long_wave(path) -> None:
 
 def yaw_rms_paper_sea(table: ForceRAO, seed: int = 1) -> float:
     """Yaw-moment RMS (N m) at ITTC Hs 4 m, T1 8 s, 60 components, 15 kn, 135 deg."""
-    from coursekeeper.waves.rao import rao_wave_load
+    from coursekeeper.waves.rao_loads import rao_wave_load
     from coursekeeper.waves.sea import realise
     from coursekeeper.waves.spectra import SeaState
 
@@ -165,14 +166,14 @@ def simulate(seeds) -> None:
     variants = {"as tabulated (about the body origin, the paper command's)": ("tabulated", None),
                 "moved from the CG (the default)": ("cg", None),
                 "negated, about the body origin": ("tabulated", negated_yaw(tabulated))}
-    saved = dict(rao_mod._DEFAULT)
+    saved = dict(rao_file_mod._DEFAULT)
     try:
         for plant in ("1dof", "4dof"):
             for label, (reference, table) in variants.items():
-                rao_mod._DEFAULT.clear()
-                rao_mod._DEFAULT.update(saved)
+                rao_file_mod._DEFAULT.clear()
+                rao_file_mod._DEFAULT.update(saved)
                 if table is not None:  # the cached table of that reference point, replaced
-                    rao_mod._DEFAULT[rao_mod.rao_reference_x(reference)] = table
+                    rao_file_mod._DEFAULT[rao_reference_x(reference)] = table
                 rms = {}
                 for seed in seeds:
                     cfg = merge(default_config(), {
@@ -184,8 +185,8 @@ def simulate(seeds) -> None:
                                  f"{np.mean(v):.4f})" for k, v in rms.items())
                 print(f"  {plant}, {label}: heading RMS deg per seed {text}")
     finally:
-        rao_mod._DEFAULT.clear()
-        rao_mod._DEFAULT.update(saved)
+        rao_file_mod._DEFAULT.clear()
+        rao_file_mod._DEFAULT.update(saved)
 
 
 def main() -> None:

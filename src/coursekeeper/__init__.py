@@ -37,7 +37,7 @@ __getattr__, __dir__ = lazy_exports(__name__, {
     "Vessel": "coursekeeper.ship.vessel",
     "wrap_angle": "coursekeeper.units",
     "InputError": "coursekeeper.validation",
-    "rao_wave_load": "coursekeeper.waves.rao",
+    "rao_wave_load": "coursekeeper.waves.rao_loads",
     "realise": "coursekeeper.waves.sea",
     "SeaState": "coursekeeper.waves.spectra",
     "strip_wave_load": "coursekeeper.waves.strip",

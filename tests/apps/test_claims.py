@@ -90,7 +90,8 @@ from coursekeeper.apps.paper import (  # noqa: E402
     write_table1,
 )
 from coursekeeper.validation import InputError  # noqa: E402
-from coursekeeper.waves.rao import default_force_rao, rao_wave_loads  # noqa: E402
+from coursekeeper.waves.rao_file import default_force_rao  # noqa: E402
+from coursekeeper.waves.rao_loads import rao_wave_loads  # noqa: E402
 
 SEEDS = range(1, 9)
 PAPER = {"vessel": {"rudder_arm_m": 20.41}, "sea": {"rao_reference": "tabulated"},

@@ -257,7 +257,7 @@ def test_simulate_the_truth_model(tmp_path, capsys):
     from coursekeeper.apps.config import build_scenario
     from coursekeeper.engine.truth_loop import simulate_truth
     from coursekeeper.ship.truth import FourDofVessel
-    from coursekeeper.waves.rao import rao_wave_loads
+    from coursekeeper.waves.rao_loads import rao_wave_loads
 
     out = tmp_path / "truth"
     assert main(["simulate", "--plant", "4dof", "--controllers", "asmc_ndo", "--duration", "30",
@@ -349,7 +349,7 @@ def test_the_truth_model_runs_in_the_configured_table(source, tmp_path):
     """--plant 4dof uses the chosen table's sway, roll and yaw loads, and says so."""
     from coursekeeper.apps.config import build_scenario
     from coursekeeper.waves.bem import bem_wave_loads
-    from coursekeeper.waves.rao import rao_wave_loads
+    from coursekeeper.waves.rao_loads import rao_wave_loads
 
     out = tmp_path / source
     assert main(["simulate", "--plant", "4dof", "--disturbance", source, "--controllers",

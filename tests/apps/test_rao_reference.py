@@ -29,7 +29,8 @@ from coursekeeper.apps.paper import (
     paper_reading,
 )
 from coursekeeper.ship.hull import NAVAL_VESSEL_XG
-from coursekeeper.waves.rao import default_force_rao, rao_wave_loads
+from coursekeeper.waves.rao_file import default_force_rao
+from coursekeeper.waves.rao_loads import rao_wave_loads
 
 SHORT = {"simulation": {"duration_s": 60.0, "controllers": ["asmc_ndo"]}}
 

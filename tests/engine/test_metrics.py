@@ -28,7 +28,7 @@ from coursekeeper.engine.truth_loop import simulate_truth
 from coursekeeper.numerics import jit as _jit
 from coursekeeper.ship.truth import FourDofVessel
 from coursekeeper.ship.vessel import NAVAL_VESSEL
-from coursekeeper.waves.rao import rao_wave_loads
+from coursekeeper.waves.rao_loads import rao_wave_loads
 from coursekeeper.waves.wave_load import WaveLoad
 
 MODEL = NAVAL_VESSEL.steering_model()

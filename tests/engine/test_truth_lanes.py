@@ -13,7 +13,7 @@ from coursekeeper.engine.truth_loop import (
 )
 from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.ship.truth import FourDofVessel
-from coursekeeper.waves.rao import rao_wave_loads
+from coursekeeper.waves.rao_loads import rao_wave_loads
 from coursekeeper.waves.sea import realise
 from coursekeeper.waves.spectra import SeaState
 

@@ -310,7 +310,7 @@ def test_truth_batch_lanes_in_turning_loads_are_their_single_runs_bit_for_bit():
     differ from ship to ship. A batch mixing TurningLoads and fixed-angle dicts is
     refused."""
     from coursekeeper.engine.truth_loop import simulate_truth_batch
-    from coursekeeper.waves.rao import rao_wave_loads
+    from coursekeeper.waves.rao_loads import rao_wave_loads
 
     seas = [realise(SeaState(hs=4.0, period=8.0, heading=0.0), seed) for seed in (1, 2, 3)]
     loads = [table_turning_loads(sea, CHI + shift, U) for sea, shift in

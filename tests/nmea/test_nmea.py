@@ -237,7 +237,7 @@ def test_a_non_finite_order_is_never_sent():
 def test_the_nmea_autopilot_keeps_the_truth_model_on_course():
     """The simulated NMEA ship can be the surge-sway-roll-yaw truth model."""
     from coursekeeper.ship.truth import FourDofVessel
-    from coursekeeper.waves.rao import rao_wave_loads
+    from coursekeeper.waves.rao_loads import rao_wave_loads
     from coursekeeper.waves.sea import realise
     from coursekeeper.waves.spectra import SeaState
 

@@ -176,7 +176,7 @@ def test_manoeuvres_command_writes_figures_and_imo_table(tmp_path, capsys):
 
 
 def _rao_loads(seed=1):
-    from coursekeeper.waves.rao import rao_wave_loads
+    from coursekeeper.waves.rao_loads import rao_wave_loads
     from coursekeeper.waves.sea import realise
     from coursekeeper.waves.spectra import SeaState
 

@@ -12,13 +12,9 @@ import pytest
 from coursekeeper.apps import wave_sources
 from coursekeeper.ship.hull import box_hull, naval_vessel_sections
 from coursekeeper.waves import bem
-from coursekeeper.waves.rao import (
-    DOFS,
-    ForceRAO,
-    default_force_rao,
-    rao_wave_loads,
-    read_table_document,
-)
+from coursekeeper.waves.rao import DOFS, ForceRAO
+from coursekeeper.waves.rao_file import default_force_rao, read_table_document
+from coursekeeper.waves.rao_loads import rao_wave_loads
 from coursekeeper.waves.sea import realise
 from coursekeeper.waves.spectra import SeaState
 from coursekeeper.waves.strip import strip_yaw_coefficients

@@ -1,4 +1,5 @@
-"""Tests of the VERES force-RAO table and the wave loads built from it (coursekeeper.waves.rao)."""
+"""Tests of the VERES force-RAO table and the wave loads built from it (coursekeeper.waves.rao,
+rao_file, rao_loads)."""
 
 from __future__ import annotations
 
@@ -19,13 +20,11 @@ from coursekeeper.waves.rao import (
     RAO_REFERENCES,
     VERES_REFERENCE_X,
     ForceRAO,
-    default_force_rao,
     interpolate,
-    load_force_rao,
     rao_reference_x,
-    rao_wave_load,
-    rao_wave_loads,
 )
+from coursekeeper.waves.rao_file import default_force_rao, load_force_rao
+from coursekeeper.waves.rao_loads import rao_wave_load, rao_wave_loads
 from coursekeeper.waves.sea import WaveComponents
 from coursekeeper.waves.wave_load import WaveLoad
 
@@ -585,7 +584,7 @@ def test_non_json_and_missing_files_are_rejected(tmp_path):
 
 def test_hostile_table_files_are_refused_in_one_line(tmp_path):
     from coursekeeper.validation import InputError
-    from coursekeeper.waves.rao import read_table_document
+    from coursekeeper.waves.rao_file import read_table_document
 
     fifo = tmp_path / "table.json"
     os.mkfifo(fifo)  # opening it would block

@@ -8,7 +8,9 @@ import pytest
 from coursekeeper import NAVAL_VESSEL, SeaState, naval_vessel_sections, realise
 from coursekeeper.validation import InputError
 from coursekeeper.waves.bem import bem_wave_loads, default_bem_table
-from coursekeeper.waves.rao import DOFS, MIRROR_SIGN, default_force_rao, rao_wave_loads
+from coursekeeper.waves.rao import DOFS, MIRROR_SIGN
+from coursekeeper.waves.rao_file import default_force_rao
+from coursekeeper.waves.rao_loads import rao_wave_loads
 from coursekeeper.waves.strip import strip_wave_load, strip_yaw_coefficients
 from coursekeeper.waves.turning import (
     TurningLoad,

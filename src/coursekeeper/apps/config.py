@@ -989,7 +989,8 @@ def build_scenario(config: dict) -> Scenario:
     from coursekeeper.ship.vessel import Vessel
     from coursekeeper.units import KNOT
     from coursekeeper.waves.bem import bem_wave_loads, load_bem_table
-    from coursekeeper.waves.rao import default_force_rao, rao_wave_loads
+    from coursekeeper.waves.rao_file import default_force_rao
+    from coursekeeper.waves.rao_loads import rao_wave_loads
     from coursekeeper.waves.sea import realise
     from coursekeeper.waves.spectra import SeaState
     from coursekeeper.waves.strip import strip_wave_load

@@ -26,7 +26,7 @@ from coursekeeper.waves.bem import (
     RHO,
     default_bem_table,
 )
-from coursekeeper.waves.rao import default_force_rao
+from coursekeeper.waves.rao_file import default_force_rao
 from coursekeeper.waves.sea import wave_number
 
 SOURCES = ("strip", "veres", "veres_tabulated", "veres_midship", "bem", "bem_fk")
@@ -82,7 +82,7 @@ def _source_rao(source, omega, beta, speed, hull, rho, g):
 
 
 def _source_load(source, components, beta, speed, hull, rho, g):
-    from coursekeeper.waves.rao import rao_wave_load
+    from coursekeeper.waves.rao_loads import rao_wave_load
     from coursekeeper.waves.strip import strip_wave_load
 
     if source == "strip":

@@ -20,7 +20,7 @@ from coursekeeper.ship.truth import FourDofVessel
 from coursekeeper.ship.vessel import NAVAL_VESSEL, Vessel
 from coursekeeper.units import INV_TWO_PI, TWO_PI, wrap
 from coursekeeper.validation import InputError, finite, non_negative, one_of, positive
-from coursekeeper.waves.rao import rao_wave_loads
+from coursekeeper.waves.rao_loads import rao_wave_loads
 from coursekeeper.waves.sea import draw_phases, realise
 from coursekeeper.waves.spectra import SeaState
 from coursekeeper.waves.strip import strip_wave_load
@@ -110,7 +110,7 @@ class CourseKeepingEnv(gym.Env):
     loads_source : {'auto', 'strip', 'rao', 'bem'}
         Wave-load source: ``'auto'`` is the VERES RAO table for the paper's vessel
         (both plants; its moments moved from the CG to the body origin,
-        :func:`coursekeeper.waves.rao.default_force_rao`) and the strip moment for another
+        :func:`coursekeeper.waves.rao_file.default_force_rao`) and the strip moment for another
         vessel or
         a given ``hull`` (as ``sea.disturbance = "auto"``); ``'bem'`` the capytaine excitation table
         (:mod:`coursekeeper.waves.bem`, the paper's vessel only); ``'strip'`` only on ``'1dof'``.

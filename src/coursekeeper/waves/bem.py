@@ -7,7 +7,7 @@ computed by the boundary element method (BEM) of capytaine (Ancellin & Dias
 2019, *J. Open Source Software* 4(36), 1341) over a grid of wave frequencies and
 headings, and tabulated as a :class:`~coursekeeper.waves.rao.ForceRAO` so that the
 same machinery as the VERES table reads it (polar interpolation, phases shared
-across channels, encounter frequency; :func:`coursekeeper.waves.rao.rao_wave_loads`).
+across channels, encounter frequency; :func:`coursekeeper.waves.rao_loads.rao_wave_loads`).
 
 The packaged table ``data/naval_vessel_bem_excitation.json`` holds the solution
 for the naval vessel's stand-in hull (:func:`coursekeeper.ship.hull.naval_vessel_sections`),
@@ -82,13 +82,9 @@ import numpy as np
 from coursekeeper.ship.hull import HullSections, naval_vessel_sections
 from coursekeeper.units import G_STANDARD, KNOT
 from coursekeeper.validation import InputError, finite, positive, positive_int
-from coursekeeper.waves.rao import (
-    DOFS,
-    ForceRAO,
-    force_rao_from_dict,
-    rao_wave_loads,
-    read_table_document,
-)
+from coursekeeper.waves.rao import DOFS, ForceRAO
+from coursekeeper.waves.rao_file import force_rao_from_dict, read_table_document
+from coursekeeper.waves.rao_loads import rao_wave_loads
 
 RHO = 1014.0
 """Water density of the naval vessel data, kg/m^3."""
@@ -452,7 +448,7 @@ def table_document(total, froude_krylov, omegas, headings, *, source: str, meta:
                    ) -> dict:
     """The JSON object of an excitation table (the RAO file's keys plus a superset).
 
-    Keys read by :func:`coursekeeper.waves.rao.load_force_rao`: ``dof_order``, ``axes``
+    Keys read by :func:`coursekeeper.waves.rao_file.load_force_rao`: ``dof_order``, ``axes``
     (``freq_rad_s``, ``dir_rad`` (0 following .. pi head seas, no relabelling),
     ``vel_m_s = [0]``), ``amp``, ``phase`` (shape ``[6][freq][dir][1]``, the total
     excitation, phase unwrapped along frequency). Added: ``froude_krylov`` (its
@@ -619,7 +615,7 @@ def bem_wave_loads(components, heading, speed, table: ForceRAO | None = None,
                    dofs=("sway", "roll", "yaw"), g: float = G_STANDARD):
     """First-order BEM wave loads of one sea realisation, consistently phased.
 
-    The same machinery as :func:`coursekeeper.waves.rao.rao_wave_loads` on the BEM
+    The same machinery as :func:`coursekeeper.waves.rao_loads.rao_wave_loads` on the BEM
     table: looked up at the wave frequency, oscillating at the encounter frequency
     (eq 13) of the ship at ``speed`` (the BEM itself is at zero speed).
 

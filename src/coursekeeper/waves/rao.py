@@ -12,6 +12,11 @@ The file states neither its heading convention, nor its frequency axis, nor its
 phase convention, nor the moment reference point. What the data show, and what
 this module assumes, is below; ``tests/test_rao.py`` checks each finding.
 
+This module holds the table (:class:`ForceRAO`, its axes and conventions) and its
+interpolation (:func:`interpolate`); reading a table file and the packaged table are
+:mod:`coursekeeper.waves.rao_file`, the wave loads built from a table
+:mod:`coursekeeper.waves.rao_loads`.
+
 1. Headings: the printed direction labels are wrong; 0 = following seas
    ------------------------------------------------------------------------
    The file labels its 12 columns ``0, 15, 30, ..., 150, 180`` deg (printed as
@@ -39,8 +44,8 @@ this module assumes, is below; ``tests/test_rao.py`` checks each finding.
    the MSS processing reverses the column order (see MSS ``read_veres_TF.m``) but
    this file kept the VERES label vector, which is not symmetric under
    ``h -> 180 - h`` because the VERES 165 deg (MSS 15 deg) column is missing.
-   :func:`load_force_rao` relabels by default (``headings="auto"`` detects the
-   beam-sea surge null; see there).
+   :func:`~coursekeeper.waves.rao_file.load_force_rao` relabels by default
+   (``headings="auto"`` detects the beam-sea surge null; see there).
 
    After relabelling, column 0 is following seas (waves travelling along +x)
    and column 11 head seas, as the MSS convention says ("beta_wave: 0
@@ -82,9 +87,10 @@ this module assumes, is below; ``tests/test_rao.py`` checks each finding.
    wave frequency*; tabulated against the encounter frequency it would change
    with U at every heading but 90 deg. So the table is a true multi-speed table
    whose abscissa is the wave frequency, as MSS treats it (``freqs =
-   vessel.forceRAO.w; % RAO wave frequencies``). :func:`rao_wave_load`
-   therefore looks the RAO up at the wave frequency ``w_i`` and makes the
-   moment oscillate at the encounter frequency ``w_e,i`` of eq 13.
+   vessel.forceRAO.w; % RAO wave frequencies``).
+   :func:`~coursekeeper.waves.rao_loads.rao_wave_load` therefore looks the RAO up at the
+   wave frequency ``w_i`` and makes the moment oscillate at the encounter frequency
+   ``w_e,i`` of eq 13.
 
 3. Phase convention: a lead against the elevation at the origin, unwrapped
    ----------------------------------------------------------------------
@@ -132,8 +138,9 @@ this module assumes, is below; ``tests/test_rao.py`` checks each finding.
    negated row would put it 0.6 m aft. ``docs/wave_loads.md`` lists the numbers.
 
    So the yaw sign is kept, and the moments are read as about the CG: the packaged
-   table (:func:`default_force_rao`, :func:`load_force_rao` without ``path``) has them
-   moved from the CG to the body origin, ``N_O = N_CG + xG Y``
+   table (:func:`~coursekeeper.waves.rao_file.default_force_rao`,
+   :func:`~coursekeeper.waves.rao_file.load_force_rao` without ``path``) has them moved
+   from the CG to the body origin, ``N_O = N_CG + xG Y``
    (``ForceRAO.moved_reference(-xG)``; pitch likewise, roll and the forces unchanged),
    the point of eq 2 and of the other sources. ``reference="tabulated"`` keeps the
    moments as tabulated, taken as about the body origin: what MSS's ``waveForceRAO.m``
@@ -171,40 +178,37 @@ No warnings are issued; the policy is fixed and documented here.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
-from importlib import resources
-from pathlib import Path
 
 import numpy as np
 
 from coursekeeper.ship.hull import NAVAL_VESSEL_XG
-from coursekeeper.units import G_STANDARD
 from coursekeeper.validation import InputError, finite, finite_array, one_of
-from coursekeeper.waves.sea import encounter_frequency
-from coursekeeper.waves.wave_load import WaveLoad
 
 DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 """Degree-of-freedom names, in the table's order (body frame, x fwd, y stbd, z down)."""
 
+
 MIRROR_SIGN = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
 """``s_j`` of ``H_j(2 pi - beta) = s_j H_j(beta)`` for a port-starboard symmetric hull."""
+
 
 LONG_WAVE_EXPONENT = np.array([2.0, 2.0, 0.0, 2.0, 0.0, 2.0])
 """Exponent ``n_j`` of the amplitude taper ``(w / w_min)^n_j`` below the table."""
 
-HEADING_CHOICES = ("auto", "as_tabulated", "mss_reversed")
 
 VERES_REFERENCE_X = NAVAL_VESSEL_XG
 """x of the packaged VERES table's moment reference point in the body frame as the evidence
 places it, m: the CG (xG = -3.38 m), the origin of VERES's motion coordinates (module
 notes, 4); the packaged table is loaded with it by default."""
 
+
 RAO_REFERENCES = {"cg": VERES_REFERENCE_X, "tabulated": 0.0}
 """Named reference points of the packaged table's moments, x in the body frame, m:
 ``"cg"`` (the default, the evidence's) and ``"tabulated"`` (the moments as tabulated, taken
 as about the body origin: MSS's ``waveForceRAO.m`` and the paper's reading)."""
+
 
 MAX_REFERENCE_X = 100.0
 """Largest ``|x|`` of a numeric moment reference point, m (twice the vessel's length)."""
@@ -242,16 +246,6 @@ def rao_reference_x(reference) -> float:
     if abs(x) > MAX_REFERENCE_X:
         raise InputError(f"rao reference must lie within +-{MAX_REFERENCE_X:g} m, got {x!r}")
     return x
-
-
-_PACKAGED = "naval_vessel_force_rao.json"
-_SNAP_TOL = 1.0e-3  # rad; the file prints radians to three decimals (error <= 5e-4)
-
-
-def _snap_degrees(angles: np.ndarray) -> np.ndarray:
-    """Snap angles printed to 3 decimals in rad onto whole degrees when within 1e-3 rad."""
-    whole = np.deg2rad(np.round(np.rad2deg(angles)))
-    return np.where(np.abs(angles - whole) <= _SNAP_TOL, whole, angles)
 
 
 def _strictly_increasing(name: str, a: np.ndarray) -> None:
@@ -394,224 +388,6 @@ class ForceRAO:
         )
 
 
-def _beam_null_column(amp: np.ndarray) -> int | None:
-    """Column where the surge RAO vanishes (beam seas), or None if there is none."""
-    surge = amp[0, :, :, 0]
-    scale = surge.max(axis=1, keepdims=True)
-    if np.any(scale <= 0.0):
-        return None
-    rel = (surge / scale).mean(axis=0)
-    c = int(np.argmin(rel))
-    return c if rel[c] < 1.0e-3 else None
-
-
-def _resolve_headings(labels: np.ndarray, amp: np.ndarray, headings: str):
-    reversed_labels = _snap_degrees(math.pi - labels[::-1])
-    if headings == "as_tabulated":
-        return labels, "as_tabulated"
-    if headings == "mss_reversed":
-        return reversed_labels, "mss_reversed"
-    c = _beam_null_column(amp)
-    if c is not None:
-        if abs(labels[c] - math.pi / 2) < 1.0e-2:
-            return labels, "as_tabulated"
-        if abs(reversed_labels[c] - math.pi / 2) < 1.0e-2:
-            return reversed_labels, "mss_reversed"
-    raise InputError(
-        "headings='auto' could not place the beam-sea surge null at 90 deg with either the "
-        "tabulated direction labels or pi - reversed(labels); pass headings='as_tabulated' "
-        "or headings='mss_reversed' explicitly"
-    )
-
-
-def load_force_rao(path=None, headings: str = "auto", reference_x: float | None = None
-                   ) -> ForceRAO:
-    """Load a force RAO table from JSON (default: the packaged naval-vessel table).
-
-    Parameters
-    ----------
-    path : str or Path, optional
-        JSON file with keys ``dof_order`` (the six names of :data:`DOFS`), ``axes``
-        (``freq_rad_s``, ``dir_rad``, ``vel_m_s``), ``amp`` and ``phase`` (nested
-        ``[dof][freq][dir][vel]``, N/m or N m/m and rad), optionally ``source``.
-        Default: ``coursekeeper/data/naval_vessel_force_rao.json``.
-    headings : {"auto", "as_tabulated", "mss_reversed"}
-        How to read ``dir_rad``. ``"mss_reversed"`` uses ``pi - reversed(dir_rad)``
-        (the MSS column reversal, see the module notes); ``"auto"`` picks the
-        labelling that puts the surge null (beam seas) at 90 deg and raises if
-        neither does. Direction labels within 1e-3 rad of a whole degree are
-        snapped onto it (the MSS file prints radians to three decimals).
-    reference_x : float, optional
-        x of the table's moment reference point in the body frame, m (forward +); the
-        moments are moved from there to the body origin (``N_O = N + reference_x Y``,
-        :meth:`ForceRAO.moved_reference`). Default: :data:`VERES_REFERENCE_X` (the CG,
-        -3.38 m, where the evidence puts it; module notes, 4) for the packaged table, 0
-        for a file (its moments taken as about the body origin). 0 keeps the moments as
-        tabulated.
-
-    Returns
-    -------
-    ForceRAO
-        Moments about the body origin (x = 0), roll on the table's waterline.
-
-    Raises
-    ------
-    ValueError
-        If the file is not JSON, lacks a key, or has axes or arrays of the wrong
-        shape, non-finite or negative amplitudes; the message names the field.
-    """
-    one_of("headings", headings, HEADING_CHOICES)
-    if reference_x is None:
-        reference_x = VERES_REFERENCE_X if path is None else 0.0
-    reference_x = finite("reference_x", reference_x)
-    raw, where = read_table_document(path, _PACKAGED, "force RAO file")
-    table = force_rao_from_dict(raw, where, headings)
-    return table if reference_x == 0.0 else table.moved_reference(-reference_x)
-
-
-MAX_TABLE_BYTES = 64 << 20
-"""Largest RAO or excitation table read (64 MiB; the packaged ones are well below 1 MiB)."""
-
-
-def read_table_document(path, packaged: str, what: str) -> tuple[dict, str]:
-    """Read a JSON table: the packaged one (``path`` None) or a user's file, checked.
-
-    Parameters
-    ----------
-    path : str or path-like or None
-        The file; None reads ``coursekeeper/data/<packaged>``.
-    packaged : str
-        File name of the packaged table.
-    what : str
-        What the table is, for messages (``"force RAO file"``).
-
-    Returns
-    -------
-    raw : object
-        The parsed JSON.
-    where : str
-        The file's name, for messages.
-
-    Raises
-    ------
-    InputError
-        A missing, unreadable, non-regular or oversized file (a FIFO or device is never
-        opened), or one that is not JSON, in one line naming it.
-    """
-    import os
-    import stat
-
-    if path is None:
-        ref = resources.files("coursekeeper").joinpath("data", packaged)
-        text, where = ref.read_text(encoding="utf-8"), f"coursekeeper/data/{packaged}"
-    else:
-        where = str(path)
-        try:
-            info = os.stat(path)
-            if not stat.S_ISREG(info.st_mode):
-                raise InputError(f"{what} {where} is not a regular file")
-            if info.st_size > MAX_TABLE_BYTES:
-                raise InputError(f"{what} {where} is larger than {MAX_TABLE_BYTES >> 20} MiB")
-            text = Path(path).read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise InputError(f"cannot read {what} {where}: {exc}") from None
-    try:
-        raw = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{what} {where} is not valid JSON: {exc}") from None
-    return raw, where
-
-
-def force_rao_from_dict(raw, where: str = "force RAO table", headings: str = "auto") -> ForceRAO:
-    """Check and convert the parsed JSON object of a force RAO file.
-
-    Parameters
-    ----------
-    raw : dict
-        The keys of :func:`load_force_rao`'s file (extra keys are ignored).
-    where : str
-        Name of the source, for messages.
-    headings : {"auto", "as_tabulated", "mss_reversed"}
-        See :func:`load_force_rao`.
-
-    Returns
-    -------
-    ForceRAO
-    """
-    one_of("headings", headings, HEADING_CHOICES)
-    if not isinstance(raw, dict):
-        raise InputError(f"force RAO file {where} must hold a JSON object")
-    for key in ("dof_order", "axes", "amp", "phase"):
-        if key not in raw:
-            raise InputError(f"force RAO file {where} lacks the key {key!r}")
-    if list(raw["dof_order"]) != list(DOFS):
-        raise InputError(f"{where}: dof_order must be {list(DOFS)}, got {raw['dof_order']!r}")
-    axes = raw["axes"]
-    if not isinstance(axes, dict):
-        raise InputError(f"{where}: axes must be an object")
-    for key in ("freq_rad_s", "dir_rad", "vel_m_s"):
-        if key not in axes:
-            raise InputError(f"{where}: axes lacks the key {key!r}")
-    freq = finite_array(f"{where}: axes.freq_rad_s", axes["freq_rad_s"], ndim=1)
-    labels = _snap_degrees(finite_array(f"{where}: axes.dir_rad", axes["dir_rad"], ndim=1))
-    speed = finite_array(f"{where}: axes.vel_m_s", axes["vel_m_s"], ndim=1)
-    _strictly_increasing(f"{where}: axes.dir_rad", labels)
-    shape = (len(DOFS), freq.size, labels.size, speed.size)
-    arrays = {}
-    for key in ("amp", "phase"):
-        try:
-            a = np.asarray(raw[key], dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(
-                f"{where}: {key} must be a numeric array of shape {shape} (ragged or "
-                "non-numeric entries found)"
-            ) from None
-        if a.shape != shape:
-            raise InputError(f"{where}: {key} must have shape {shape}, got {a.shape}")
-        arrays[key] = finite_array(f"{where}: {key}", a)
-    if np.any(arrays["amp"] < 0.0):
-        raise InputError(f"{where}: amp must be >= 0")
-    heading, how = _resolve_headings(labels, arrays["amp"], headings)
-    return ForceRAO(
-        freq,
-        heading,
-        speed,
-        arrays["amp"],
-        arrays["phase"],
-        source=str(raw.get("source", where)),
-        heading_labels=how,
-    )
-
-
-_DEFAULT: dict[float, ForceRAO] = {}
-
-
-def default_force_rao(reference="cg") -> ForceRAO:
-    """The packaged naval-vessel table, loaded once per reference point and cached.
-
-    Parameters
-    ----------
-    reference : {"cg", "tabulated"} or float, optional
-        Where the table's moments are taken to be (:func:`rao_reference_x`): ``"cg"``
-        (the default, the evidence's point; module notes, 4) moves them from the CG to
-        the body origin, ``N_O = N_CG + xG Y`` (pitch likewise, roll and forces
-        unchanged); ``"tabulated"`` keeps them as tabulated (MSS's and the paper's
-        reading); a number is the point's x in the body frame, m.
-
-    Returns
-    -------
-    ForceRAO
-        Moments about the body origin, the yaw sign as tabulated.
-    """
-    x = rao_reference_x(reference)
-    table = _DEFAULT.get(x)
-    if table is None:
-        table = load_force_rao(reference_x=x)
-        if len(_DEFAULT) < 8:  # the named points and a few others: the cache stays bounded
-            _DEFAULT[x] = table
-    return table
-
-
 def _bracket(axis: np.ndarray, x: np.ndarray):
     """Lower index and weight of linear interpolation on ``axis``, clamped at the ends."""
     if axis.size == 1:
@@ -702,118 +478,5 @@ def interpolate(rao: ForceRAO, dof: str, omega, heading, speed):
     )
 
 
-def _components(components):
-    try:
-        omega = finite_array("components.omega", components.omega, ndim=1)
-        amplitude = finite_array("components.amplitude", components.amplitude, ndim=1)
-        phase = finite_array("components.phase", components.phase, ndim=1)
-    except AttributeError as exc:
-        raise InputError(
-            f"components must have attributes omega, amplitude and phase ({exc})"
-        ) from None
-    if not (omega.shape == amplitude.shape == phase.shape):
-        raise InputError(
-            "components.omega, amplitude and phase must share one shape, got "
-            f"{omega.shape}, {amplitude.shape}, {phase.shape}"
-        )
-    if np.any(omega < 0.0):
-        raise InputError("components.omega must be >= 0 (wave frequencies)")
-    if np.any(amplitude < 0.0):
-        raise InputError("components.amplitude must be >= 0")
-    return omega, amplitude, phase
-
-
-def rao_wave_loads(
-    components,
-    heading,
-    speed,
-    dofs=("sway", "roll", "yaw"),
-    rao: ForceRAO | None = None,
-    g: float = G_STANDARD,
-) -> dict[str, WaveLoad]:
-    """First-order wave loads of one sea realisation in several DOFs, consistently phased.
-
-    For each DOF ``j``: ``F_j(t) = sum_i zeta_i |H_j,i| cos(w_e,i t + eps_i +
-    phi_j,i)``, written as eq 14 with ``C_i = zeta_i |H| cos(phi)`` and ``S_i =
-    -zeta_i |H| sin(phi)``; ``H`` is looked up at the wave frequency ``w_i``, the
-    load oscillates at the encounter frequency ``w_e,i`` (eq 13). All loads share
-    ``omega_e`` and the random phases ``eps_i`` of the components.
-
-    Parameters
-    ----------
-    components : object
-        Sea realisation with 1-D arrays ``omega`` (wave frequency, rad/s),
-        ``amplitude`` (m) and ``phase`` (rad), e.g. ``coursekeeper.waves.sea.WaveComponents``.
-    heading : float
-        Encounter angle ``beta``, rad (pi head seas).
-    speed : float
-        Forward speed, m/s.
-    dofs : sequence of str
-        DOF names of :data:`DOFS`.
-    rao : ForceRAO, optional
-        Table; default the packaged naval-vessel table, its moments moved from the CG
-        (:func:`default_force_rao`).
-    g : float
-        Acceleration of gravity, m/s^2.
-
-    Returns
-    -------
-    dict of str to WaveLoad
-        Forces in N, moments in N m, about the table's reference point (the body origin
-        for the packaged table, its moments moved there from the CG,
-        :func:`default_force_rao`).
-    """
-    omega, zeta, eps = _components(components)
-    heading = finite("heading", heading)
-    speed = finite("speed", speed)
-    rao = default_force_rao() if rao is None else rao
-    omega_e = np.asarray(encounter_frequency(omega, speed, heading, g), dtype=float)
-    loads = {}
-    for dof in dofs:
-        h = np.atleast_1d(interpolate(rao, dof, omega, heading, speed))
-        loads[dof] = WaveLoad(omega_e, zeta * h.real, -zeta * h.imag, eps)
-    return loads
-
-
-def rao_wave_load(
-    components,
-    heading,
-    speed,
-    rao: ForceRAO | None = None,
-    dof: str = "yaw",
-    g: float = G_STANDARD,
-) -> WaveLoad:
-    """First-order wave load of one DOF (default: the yaw moment ``d`` of eq 14).
-
-    See :func:`rao_wave_loads`; this returns its single entry.
-
-    Parameters
-    ----------
-    components : object
-        Sea realisation with 1-D arrays ``omega`` (wave frequency, rad/s),
-        ``amplitude`` (m) and ``phase`` (rad), e.g. ``coursekeeper.waves.sea.WaveComponents``.
-    heading : float
-        Encounter angle ``beta``, rad (pi head seas).
-    speed : float
-        Forward speed, m/s.
-    rao : ForceRAO, optional
-        Table; default the packaged naval-vessel table, its moments moved from the CG
-        (:func:`default_force_rao`).
-    dof : str, optional
-        DOF name of :data:`DOFS` (default "yaw").
-    g : float, optional
-        Acceleration of gravity, m/s^2.
-
-    Returns
-    -------
-    WaveLoad
-        The yaw moment in N m (or the chosen DOF's force/moment).
-    """
-    return rao_wave_loads(components, heading, speed, dofs=(dof,), rao=rao, g=g)[dof]
-
-
-__all__ = ["MAX_TABLE_BYTES", "read_table_document", "DOFS", "HEADING_CHOICES",
-           "LONG_WAVE_EXPONENT", "MAX_REFERENCE_X", "MIRROR_SIGN", "RAO_REFERENCES",
-           "VERES_REFERENCE_X", "ForceRAO", "rao_reference_x",
-           "default_force_rao", "force_rao_from_dict", "interpolate", "load_force_rao",
-           "rao_wave_load", "rao_wave_loads"]
+__all__ = ["DOFS", "LONG_WAVE_EXPONENT", "MAX_REFERENCE_X", "MIRROR_SIGN", "RAO_REFERENCES",
+           "VERES_REFERENCE_X", "ForceRAO", "interpolate", "rao_reference_x"]

@@ -384,7 +384,7 @@ def table_turning_loads(components, direction, speed, rao=None, dofs=("sway", "r
         Ship speed ``U``, m/s (the table's speed, and the 1-DOF advance).
     rao : ForceRAO, optional
         The table (default the packaged VERES table, its moments moved from the CG to the
-        body origin, :func:`coursekeeper.waves.rao.default_force_rao`; pass
+        body origin, :func:`coursekeeper.waves.rao_file.default_force_rao`; pass
         :func:`coursekeeper.waves.bem.default_bem_table` for the BEM one).
     dofs : sequence of str
         Channels, names of :data:`coursekeeper.waves.rao.DOFS`.
@@ -404,7 +404,8 @@ def table_turning_loads(components, direction, speed, rao=None, dofs=("sway", "r
     InputError
         If a tabulated heading is not a grid angle.
     """
-    from coursekeeper.waves.rao import default_force_rao, interpolate
+    from coursekeeper.waves.rao import interpolate
+    from coursekeeper.waves.rao_file import default_force_rao
 
     omega, zeta, eps = _components(components)
     rao = default_force_rao() if rao is None else rao

@@ -12,7 +12,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from coursekeeper.apps.manoeuvres import zigzag
-from coursekeeper.ship.identification import identify, simulate_response
+from coursekeeper.ship.identification import identify
+from coursekeeper.ship.output_error import simulate_response
 from coursekeeper.ship.vessel import NAVAL_VESSEL
 
 truth = NAVAL_VESSEL.steering_model()

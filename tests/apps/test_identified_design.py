@@ -56,7 +56,7 @@ def test_four_dof_design_on_its_eq9_fit():
     SMC's gain 1/a3 rises by the fit's 1/0.49, about twice, so it steers much tighter at
     more rudder (here 0.58x heading, 1.30x rudder; docs/identification.md measures 300 s
     over three seeds: -41 % heading, +31 % rudder, as the a3 x 0.5 design's -39 %, +34 %)."""
-    from coursekeeper.ship.identification import output_error_fit
+    from coursekeeper.ship.output_error import output_error_fit
     from coursekeeper.ship.truth import FourDofVessel
 
     zz = zigzag(FourDofVessel(), duration=200.0, dt=0.1)

@@ -128,12 +128,10 @@ def test_course_keeping_logs_in_waves_are_refused(course_keeping_log, controller
 
 def test_the_verdict_names_the_reasons_and_passes_a_zigzag(course_keeping_log):
     from coursekeeper.apps.identify import read_log
-    from coursekeeper.ship.identification import (
-        equation_error_fit,
-        identifiability,
-        output_error_fit,
-        uniform_record,
-    )
+    from coursekeeper.ship.equation_error import equation_error_fit
+    from coursekeeper.ship.identification import identifiability
+    from coursekeeper.ship.identification_record import uniform_record
+    from coursekeeper.ship.output_error import output_error_fit
 
     def verdict(*record):
         t, psi, r, d = uniform_record(*record)

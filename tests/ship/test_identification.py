@@ -5,14 +5,10 @@ import numpy as np
 import pytest
 
 from coursekeeper.apps.manoeuvres import zigzag
-from coursekeeper.ship.identification import (
-    equation_error_fit,
-    gaussian_kernels,
-    identify,
-    output_error_fit,
-    simulate_response,
-    uniform_record,
-)
+from coursekeeper.ship.equation_error import equation_error_fit, gaussian_kernels
+from coursekeeper.ship.identification import identify
+from coursekeeper.ship.identification_record import uniform_record
+from coursekeeper.ship.output_error import output_error_fit, simulate_response
 from coursekeeper.ship.vessel import NAVAL_VESSEL
 from coursekeeper.validation import InputError
 
@@ -137,7 +133,7 @@ def test_four_dof_truth_best_eq9_fit_and_its_residual(zz20):
 def test_hac_covariance_by_fft_equals_the_sum_over_lags():
     """The O(n log n) long-run covariance is the flat-top lag sum written out (issue 23:
     the per-lag products made identify quadratic in the log's length)."""
-    from coursekeeper.ship.identification import _covariance
+    from coursekeeper.ship.identification_record import _covariance
 
     rng = np.random.default_rng(3)
     for n, lags in ((60, 1), (200, 7), (500, 240), (300, 1000)):
@@ -156,7 +152,7 @@ def test_hac_covariance_by_fft_equals_the_sum_over_lags():
 
 def test_compiled_response_equals_the_python_kernel():
     """The numba-compiled RK4 and sensitivities give the Python kernel's numbers bit for bit."""
-    from coursekeeper.ship import identification as ident
+    from coursekeeper.ship import output_error as ident
 
     rng = np.random.default_rng(4)
     n = 400

@@ -229,12 +229,10 @@ def run_identify(path, *, controller: str | None = None, method: str = "output_e
         (:func:`~coursekeeper.ship.identification.identifiability`: closed-loop course
         keeping in waves, too little excitation), with the reasons on one line.
     """
-    from coursekeeper.ship.identification import (
-        equation_error_fit,
-        identifiability,
-        output_error_fit,
-        uniform_record,
-    )
+    from coursekeeper.ship.equation_error import equation_error_fit
+    from coursekeeper.ship.identification import identifiability
+    from coursekeeper.ship.identification_record import uniform_record
+    from coursekeeper.ship.output_error import output_error_fit
 
     if method not in ("output_error", "equation_error"):
         raise InputError(f"--method must be output_error or equation_error, got {method!r}")

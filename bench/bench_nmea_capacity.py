@@ -10,7 +10,7 @@ Runs ``run_autopilot`` (ASMC, 20 Hz, the real clock) on a loopback ``UdpLink`` w
 separate process floods it with one-sentence datagrams (valid ``HDT`` and ``ROT``
 alternating, in bursts every millisecond) at each rate, for each receive buffer asked
 for: 212992 bytes (what a stock Debian kernel grants: ``net.core.rmem_max`` 212992, the
-size asked for capped there) and :data:`~coursekeeper.nmea.realtime.RECEIVE_BUFFER`
+size asked for capped there) and :data:`~coursekeeper.nmea.udp_link.RECEIVE_BUFFER`
 (4 MiB, which needs ``rmem_max`` >= 4194304). For each run: datagrams sent, read,
 lost (sent minus read after a final drain), the rate kept up with, and the lateness of
 the ticks against their schedule (median, 99th percentile, largest; ms). The flood
@@ -64,7 +64,8 @@ def run_once(rate: float, seconds: float, buffer: int) -> dict:
     """One flood against one receive buffer; the counts and tick lateness."""
     from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot
     from coursekeeper.nmea.autopilot import NmeaAutopilot
-    from coursekeeper.nmea.realtime import UdpLink, run_autopilot
+    from coursekeeper.nmea.realtime import run_autopilot
+    from coursekeeper.nmea.udp_link import UdpLink
     from coursekeeper.ship.vessel import NAVAL_VESSEL
 
     sink = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -100,7 +101,7 @@ def run_once(rate: float, seconds: float, buffer: int) -> dict:
 
 def main(argv=None) -> None:
     """Run the floods and print JSON."""
-    from coursekeeper.nmea.realtime import RECEIVE_BUFFER
+    from coursekeeper.nmea.udp_link import RECEIVE_BUFFER
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rates", type=float, nargs="+", default=[5000, 10000, 20000])

@@ -24,6 +24,8 @@ OPTIONAL = {
     "coursekeeper.nmea.position": "pynmea2",
     "coursekeeper.nmea.realtime": "pynmea2",
     "coursekeeper.nmea.sentences": "pynmea2",
+    "coursekeeper.nmea.simulated_ship": "pynmea2",
+    "coursekeeper.nmea.status_lines": "pynmea2",
 }
 
 MODULES = sorted(["coursekeeper"] + [

@@ -18,8 +18,8 @@ from coursekeeper.apps.config import build_scenario, default_config, merge, vali
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot
 from coursekeeper.engine.stepper import HeldRudderShip
 from coursekeeper.nmea.autopilot import NmeaAutopilot
-from coursekeeper.nmea.realtime import NmeaShip
 from coursekeeper.nmea.sentences import ROT_UNIT
+from coursekeeper.nmea.simulated_ship import NmeaShip
 from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.waves.wave_load import WaveLoad
 

@@ -30,7 +30,8 @@ from coursekeeper.autopilots.wave_filter import (
 from coursekeeper.autopilots.wave_filtered_autopilot import WaveFilteredAutopilot
 from coursekeeper.engine.stepper import HeldRudderShip
 from coursekeeper.nmea.autopilot import NmeaAutopilot
-from coursekeeper.nmea.realtime import NmeaShip, run_lockstep
+from coursekeeper.nmea.realtime import run_lockstep
+from coursekeeper.nmea.simulated_ship import NmeaShip
 
 NOISES = {"none": (0.0, 0.0), "0.1 deg + 2 deg/min": (0.1 * DEG, 2 * ROT_UNIT),
           "0.2 deg + 5 deg/min": (0.2 * DEG, 5 * ROT_UNIT)}

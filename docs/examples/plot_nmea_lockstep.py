@@ -15,7 +15,9 @@ from coursekeeper.apps.config import build_scenario, default_config
 from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
 from coursekeeper.engine.stepper import HeldRudderShip
 from coursekeeper.nmea.autopilot import NmeaAutopilot
-from coursekeeper.nmea.realtime import NmeaShip, autopilot_status, run_lockstep, ship_status
+from coursekeeper.nmea.realtime import run_lockstep
+from coursekeeper.nmea.simulated_ship import NmeaShip
+from coursekeeper.nmea.status_lines import autopilot_status, ship_status
 from coursekeeper.ship.vessel import NAVAL_VESSEL
 
 model = NAVAL_VESSEL.steering_model()

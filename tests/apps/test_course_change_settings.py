@@ -22,7 +22,8 @@ from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
 from coursekeeper.autopilots.reference_model import HeadingReference, ReferenceSetpoint
 from coursekeeper.engine.stepper import HeldRudderShip
 from coursekeeper.nmea.autopilot import NmeaAutopilot
-from coursekeeper.nmea.realtime import NmeaShip, run_lockstep
+from coursekeeper.nmea.realtime import run_lockstep
+from coursekeeper.nmea.simulated_ship import NmeaShip
 from coursekeeper.units import KNOT
 from coursekeeper.waves.wave_load import WaveLoad
 

@@ -105,16 +105,16 @@ def test_the_nmea_ship_follows_the_heading(tmp_path, monkeypatch):
     scenario's TurningLoad, whose encounter angle at the ship's start (--psi0) is the
     configured heading_deg: there it is the scenario's fixed-angle load."""
     from coursekeeper.apps.cli import main
-    from coursekeeper.nmea import realtime
+    from coursekeeper.nmea import simulated_ship
 
     made = []
-    original = realtime.NmeaShip.__init__
+    original = simulated_ship.NmeaShip.__init__
 
     def spy(self, ship, **kwargs):
         made.append(ship)
         original(self, ship, **kwargs)
 
-    monkeypatch.setattr(realtime.NmeaShip, "__init__", spy)
+    monkeypatch.setattr(simulated_ship.NmeaShip, "__init__", spy)
     config = tmp_path / "turning.toml"
     config.write_text("[sea]\nfollow_heading = true\n")
     assert main(["shipsim", "--config", str(config), "--send", "127.0.0.1:9", "--listen",

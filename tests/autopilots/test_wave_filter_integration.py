@@ -16,7 +16,8 @@ from coursekeeper.autopilots.wave_filter import DEG, WaveFilter
 from coursekeeper.autopilots.wave_filtered_autopilot import WaveFilteredAutopilot
 from coursekeeper.engine.stepper import HeldRudderShip
 from coursekeeper.nmea.autopilot import NmeaAutopilot
-from coursekeeper.nmea.realtime import NmeaShip, run_lockstep
+from coursekeeper.nmea.realtime import run_lockstep
+from coursekeeper.nmea.simulated_ship import NmeaShip
 
 
 def test_config_switch_wraps_every_autopilot(model):

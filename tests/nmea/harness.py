@@ -23,7 +23,9 @@ from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot
 from coursekeeper.engine.stepper import HeldRudderShip
 from coursekeeper.nmea.alarms import autopilot_alerts
 from coursekeeper.nmea.autopilot import NmeaAutopilot
-from coursekeeper.nmea.realtime import NmeaShip, UdpLink, run_autopilot, run_ship, ship_alerts
+from coursekeeper.nmea.realtime import run_autopilot, run_ship
+from coursekeeper.nmea.simulated_ship import NmeaShip, ship_alerts
+from coursekeeper.nmea.udp_link import UdpLink
 from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.ship.vessel import NAVAL_VESSEL
 

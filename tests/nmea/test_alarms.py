@@ -18,15 +18,10 @@ from coursekeeper.nmea.alarms import (  # noqa: E402
     autopilot_alerts,
 )
 from coursekeeper.nmea.autopilot import ALARMS, NmeaAutopilot  # noqa: E402
-from coursekeeper.nmea.realtime import (  # noqa: E402
-    WATCHDOG_ALARM,
-    NmeaShip,
-    UdpLink,
-    run_autopilot,
-    run_ship,
-    ship_alerts,
-)
+from coursekeeper.nmea.realtime import run_autopilot, run_ship  # noqa: E402
 from coursekeeper.nmea.sentences import MAX_LENGTH, format_sentence, ship_sentences  # noqa: E402
+from coursekeeper.nmea.simulated_ship import WATCHDOG_ALARM, NmeaShip, ship_alerts  # noqa: E402
+from coursekeeper.nmea.udp_link import UdpLink  # noqa: E402
 from coursekeeper.ship.vessel import NAVAL_VESSEL  # noqa: E402
 from coursekeeper.validation import InputError  # noqa: E402
 

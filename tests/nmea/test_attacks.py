@@ -19,8 +19,8 @@ from test_strict_parsing import HOSTILE  # noqa: E402
 
 from coursekeeper.nmea.alarms import ADOPTED_ALARM  # noqa: E402
 from coursekeeper.nmea.autopilot import ALARMS  # noqa: E402
-from coursekeeper.nmea.realtime import WATCHDOG_ALARM  # noqa: E402
 from coursekeeper.nmea.sentences import format_sentence, heading_field, rudder_order_sentence  # noqa: E402
+from coursekeeper.nmea.simulated_ship import WATCHDOG_ALARM  # noqa: E402
 
 GEAR = 5 * DEG  # a 5 deg/s steering gear: 0.25 deg a tick at 20 Hz
 

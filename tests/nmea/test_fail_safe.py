@@ -9,17 +9,11 @@ pytest.importorskip("pynmea2")
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot  # noqa: E402
 from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
 from coursekeeper.nmea.autopilot import NmeaAutopilot  # noqa: E402
-from coursekeeper.nmea.realtime import (  # noqa: E402
-    ORDER_TIMEOUT,
-    WATCHDOG_ALARM,
-    NmeaShip,
-    UdpLink,
-    run_autopilot,
-    run_lockstep,
-    run_ship,
-    ship_status,
-)
+from coursekeeper.nmea.realtime import run_autopilot, run_lockstep, run_ship  # noqa: E402
 from coursekeeper.nmea.sentences import rudder_order_sentence  # noqa: E402
+from coursekeeper.nmea.simulated_ship import ORDER_TIMEOUT, WATCHDOG_ALARM, NmeaShip  # noqa: E402
+from coursekeeper.nmea.status_lines import ship_status  # noqa: E402
+from coursekeeper.nmea.udp_link import UdpLink  # noqa: E402
 from coursekeeper.ship.vessel import NAVAL_VESSEL  # noqa: E402
 
 MODEL = NAVAL_VESSEL.steering_model()

@@ -12,8 +12,10 @@ pytest.importorskip("pynmea2")
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot  # noqa: E402
 from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
 from coursekeeper.nmea.autopilot import NmeaAutopilot  # noqa: E402
-from coursekeeper.nmea.realtime import NmeaShip, UdpLink, run_lockstep  # noqa: E402
+from coursekeeper.nmea.realtime import run_lockstep  # noqa: E402
 from coursekeeper.nmea.sentences import format_sentence, heading_field  # noqa: E402
+from coursekeeper.nmea.simulated_ship import NmeaShip  # noqa: E402
+from coursekeeper.nmea.udp_link import UdpLink  # noqa: E402
 from coursekeeper.ship.vessel import NAVAL_VESSEL  # noqa: E402
 
 MODEL = NAVAL_VESSEL.steering_model()

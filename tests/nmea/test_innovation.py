@@ -17,8 +17,9 @@ from coursekeeper.nmea.innovation import (  # noqa: E402
     chi2_bound,
     threshold,
 )
-from coursekeeper.nmea.realtime import NmeaShip, run_lockstep  # noqa: E402
+from coursekeeper.nmea.realtime import run_lockstep  # noqa: E402
 from coursekeeper.nmea.sentences import ROT_UNIT, fixed, format_sentence, heading_field  # noqa: E402
+from coursekeeper.nmea.simulated_ship import NmeaShip  # noqa: E402
 
 DEG = np.pi / 180
 RATE = 20.0

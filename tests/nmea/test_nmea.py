@@ -15,14 +15,7 @@ from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingMod
 from coursekeeper.engine.simulate import simulate  # noqa: E402
 from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
 from coursekeeper.nmea.autopilot import NmeaAutopilot  # noqa: E402
-from coursekeeper.nmea.realtime import (  # noqa: E402
-    NmeaShip,
-    UdpLink,
-    parse_address,
-    run_autopilot,
-    run_lockstep,
-    run_ship,
-)
+from coursekeeper.nmea.realtime import run_autopilot, run_lockstep, run_ship  # noqa: E402
 from coursekeeper.nmea.sentences import (  # noqa: E402
     ROT_UNIT,
     NmeaError,
@@ -31,6 +24,8 @@ from coursekeeper.nmea.sentences import (  # noqa: E402
     parse_sentence,
     rudder_order_sentence,
 )
+from coursekeeper.nmea.simulated_ship import NmeaShip  # noqa: E402
+from coursekeeper.nmea.udp_link import UdpLink, parse_address  # noqa: E402
 from coursekeeper.ship.vessel import NAVAL_VESSEL  # noqa: E402
 from coursekeeper.waves.wave_load import WaveLoad  # noqa: E402
 

@@ -25,13 +25,7 @@ from coursekeeper.autopilots.pid import PIDAutopilot  # noqa: E402
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot  # noqa: E402
 from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
 from coursekeeper.nmea.autopilot import NmeaAutopilot, steady_turn_rate  # noqa: E402
-from coursekeeper.nmea.realtime import (  # noqa: E402
-    NmeaShip,
-    UdpLink,
-    parse_address,
-    run_autopilot,
-    run_lockstep,
-)
+from coursekeeper.nmea.realtime import run_autopilot, run_lockstep  # noqa: E402
 from coursekeeper.nmea.sentences import (  # noqa: E402
     MAX_LENGTH,
     ROT_UNIT,
@@ -43,6 +37,8 @@ from coursekeeper.nmea.sentences import (  # noqa: E402
     rudder_order_sentence,
     ship_sentences,
 )
+from coursekeeper.nmea.simulated_ship import NmeaShip  # noqa: E402
+from coursekeeper.nmea.udp_link import UdpLink, parse_address  # noqa: E402
 from coursekeeper.ship.vessel import NAVAL_VESSEL  # noqa: E402
 from coursekeeper.waves.wave_load import WaveLoad  # noqa: E402
 
@@ -432,7 +428,7 @@ def test_a_backlog_is_read_within_the_time_budget_and_none_is_lost():
 def test_one_datagram_feeds_at_most_64_sentences_and_a_longer_one_is_refused_whole():
     """300 short sentences (5.1 KB): 64 read, the rest refused; 1000 (17 KB, longer than
     64 sentences of 82 characters can be): refused whole, never decoded."""
-    from coursekeeper.nmea.realtime import DATAGRAM_BYTES
+    from coursekeeper.nmea.udp_link import DATAGRAM_BYTES
 
     out, friend = sink(), sender()
     link = UdpLink(("127.0.0.1", 0), out.getsockname())
@@ -583,7 +579,7 @@ def test_the_autopilot_log_is_a_record_identify_reads(tmp_path):
     from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot
     from coursekeeper.engine.stepper import HeldRudderShip
     from coursekeeper.nmea.autopilot import NmeaAutopilot
-    from coursekeeper.nmea.realtime import NmeaShip
+    from coursekeeper.nmea.simulated_ship import NmeaShip
 
     path = tmp_path / "voyage.csv"
     log = _VoyageLog(str(path), overwrite=False)

@@ -16,7 +16,7 @@ from coursekeeper.nmea.position import (  # noqa: E402
     latitude_fields,
     longitude_fields,
 )
-from coursekeeper.nmea.realtime import NmeaShip  # noqa: E402
+from coursekeeper.nmea.simulated_ship import NmeaShip  # noqa: E402
 from coursekeeper.ship.vessel import NAVAL_VESSEL  # noqa: E402
 from coursekeeper.units import KNOT  # noqa: E402
 

@@ -8,7 +8,7 @@ import pytest
 
 pytest.importorskip("pynmea2")
 
-from coursekeeper.nmea.realtime import RECEIVE_BUFFER, UdpLink  # noqa: E402
+from coursekeeper.nmea.udp_link import RECEIVE_BUFFER, UdpLink  # noqa: E402
 
 RMEM_MAX = int(Path("/proc/sys/net/core/rmem_max").read_text())
 TOO_MUCH = 2 * RMEM_MAX + 65536  # more than the kernel may grant

@@ -13,8 +13,9 @@ pytest.importorskip("pynmea2")
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot  # noqa: E402
 from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
 from coursekeeper.nmea.autopilot import NmeaAutopilot  # noqa: E402
-from coursekeeper.nmea.realtime import NmeaShip, UdpLink, run_autopilot  # noqa: E402
+from coursekeeper.nmea.realtime import run_autopilot  # noqa: E402
 from coursekeeper.nmea.sentences import ROT_UNIT, fixed, format_sentence, heading_field  # noqa: E402
+from coursekeeper.nmea.simulated_ship import NmeaShip  # noqa: E402
 from coursekeeper.nmea.sources import (  # noqa: E402
     ALARMS,
     Source,
@@ -24,6 +25,7 @@ from coursekeeper.nmea.sources import (  # noqa: E402
     parse_source,
     split_tag_block,
 )
+from coursekeeper.nmea.udp_link import UdpLink  # noqa: E402
 from coursekeeper.ship.vessel import NAVAL_VESSEL  # noqa: E402
 
 MODEL = NAVAL_VESSEL.steering_model()

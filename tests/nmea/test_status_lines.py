@@ -11,14 +11,14 @@ pytest.importorskip("pynmea2")
 from coursekeeper.autopilots.pid import PIDAutopilot  # noqa: E402
 from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
 from coursekeeper.nmea.autopilot import NmeaAutopilot  # noqa: E402
-from coursekeeper.nmea.realtime import (  # noqa: E402
+from coursekeeper.nmea.sentences import rudder_order_sentence, ship_sentences  # noqa: E402
+from coursekeeper.nmea.simulated_ship import NmeaShip  # noqa: E402
+from coursekeeper.nmea.status_lines import (  # noqa: E402
     SIGN_CONVENTION,
-    NmeaShip,
     autopilot_status,
     rudder_text,
     ship_status,
 )
-from coursekeeper.nmea.sentences import rudder_order_sentence, ship_sentences  # noqa: E402
 from coursekeeper.ship.vessel import NAVAL_VESSEL  # noqa: E402
 
 MODEL = NAVAL_VESSEL.steering_model()

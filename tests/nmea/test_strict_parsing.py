@@ -9,8 +9,9 @@ pytest.importorskip("pynmea2")
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot  # noqa: E402
 from coursekeeper.engine.stepper import HeldRudderShip  # noqa: E402
 from coursekeeper.nmea.autopilot import NmeaAutopilot  # noqa: E402
-from coursekeeper.nmea.realtime import NmeaShip, run_lockstep  # noqa: E402
+from coursekeeper.nmea.realtime import run_lockstep  # noqa: E402
 from coursekeeper.nmea.sentences import NmeaError, parse_sentence, parse_talkers  # noqa: E402
+from coursekeeper.nmea.simulated_ship import NmeaShip  # noqa: E402
 from coursekeeper.nmea.talkers import TALKERS  # noqa: E402
 from coursekeeper.ship.vessel import NAVAL_VESSEL  # noqa: E402
 

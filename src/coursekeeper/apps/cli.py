@@ -831,11 +831,13 @@ def _alerts(args, make, nmea):
     return make(displays=displays, **talkers)
 
 
-def _open_link(realtime, listen, send, allow, args, say):
+def _open_link(listen, send, allow, args, say):
     """The UDP link, its receive buffer checked (a warning, or exit 2 if required)."""
-    size = realtime.RECEIVE_BUFFER if args.receive_buffer is None else args.receive_buffer
+    from coursekeeper.nmea import udp_link
+
+    size = udp_link.RECEIVE_BUFFER if args.receive_buffer is None else args.receive_buffer
     _in_range("--receive-buffer", size, 4096, 1 << 30, "bytes")
-    link = realtime.UdpLink(listen, send, allow=allow, receive_buffer=size)
+    link = udp_link.UdpLink(listen, send, allow=allow, receive_buffer=size)
     for host, port in (_address(text, "--alarm-to") for text in args.alarm_to):
         if not link.allows(host):
             say(f"warning: --alarm-to {host}:{port} is not among the senders read (--allow): "
@@ -894,7 +896,7 @@ def _start(args):
 
 
 def _address(text, option):
-    from coursekeeper.nmea.realtime import parse_address
+    from coursekeeper.nmea.udp_link import parse_address
 
     try:
         address = parse_address(text, option)
@@ -929,6 +931,7 @@ def _cmd_autopilot(args, say):
     )
 
     nmea, realtime = _nmea_modules()
+    from coursekeeper.nmea import status_lines, udp_link
     from coursekeeper.nmea.alarms import ADOPTED_ALARM, autopilot_alerts
 
     listen, send = _address(args.listen, "--listen"), _address(args.send, "--send")
@@ -954,7 +957,7 @@ def _cmd_autopilot(args, say):
                   low_open=True)
     if args.setpoint is not None:
         _in_range("--setpoint", args.setpoint, -360.0, 360.0, "deg")
-    allow = None if args.allow is None else realtime.parse_networks(args.allow, "--allow")
+    allow = None if args.allow is None else udp_link.parse_networks(args.allow, "--allow")
     from coursekeeper.nmea import sentences
 
     talkers = {q: sentences.parse_talkers(text, flag) for q, text, flag in (
@@ -1012,16 +1015,16 @@ def _cmd_autopilot(args, say):
             say(f"setpoint {was} -> {np.rad2deg(new):.1f} deg by HSC from {sender[0]}")
         if t - last[0] >= 1.0:
             last[0] = t
-            say(f"{realtime.autopilot_status(p, t)}; refused sentences {p.errors}, "
+            say(f"{status_lines.autopilot_status(p, t)}; refused sentences {p.errors}, "
                 f"ignored {p.ignored}, datagrams refused {link.refused}")
 
     alerts = _alerts(args, lambda **kw: autopilot_alerts(pilot, **kw), nmea)
-    with _open_link(realtime, listen, send, allow, args, say) as link:
+    with _open_link(listen, send, allow, args, say) as link:
         say(f"autopilot {args.controller}: listening on {link.address[0]}:{link.address[1]} "
             f"(senders {', '.join(map(str, link.allow))}), orders to {send[0]}:{send[1]}, "
             f"{args.rate:g} Hz, HSC {'accepted' if args.accept_hsc else 'ignored'}"
             f"{_alarm_text(alerts)}")
-        say(realtime.SIGN_CONVENTION)
+        say(status_lines.SIGN_CONVENTION)
         try:
             if log is not None:
                 log.start()
@@ -1152,6 +1155,8 @@ def _cmd_shipsim(args, say):
     from coursekeeper.engine.stepper import HeldRudderShip
 
     nmea, realtime = _nmea_modules()
+    from coursekeeper.nmea import simulated_ship, status_lines, udp_link
+
     listen, send = _address(args.listen, "--listen"), _address(args.send, "--send")
     _real_time_options(args)
     _in_range("--psi0", args.psi0, -360.0, 360.0, "deg")
@@ -1166,7 +1171,7 @@ def _cmd_shipsim(args, say):
             raise UsageError(f"--dt {args.dt:g} s is longer than a sentence period (1/--rate "
                              f"= {1.0 / args.rate:g} s): the ship steps at least once a "
                              f"sentence; give --dt <= {1.0 / args.rate:g} or a lower --rate")
-    allow = None if args.allow is None else realtime.parse_networks(args.allow, "--allow")
+    allow = None if args.allow is None else udp_link.parse_networks(args.allow, "--allow")
     # the ship runs in real time: its step and run length are its own, not simulate's
     config = _config_from_args(args, skip=("dt", "duration"))
     scenario = build_scenario(config)
@@ -1182,7 +1187,7 @@ def _cmd_shipsim(args, say):
         # heading_deg is the encounter angle where this ship starts (--psi0)
         load = replace(scenario.turning, direction=scenario.turning.direction
                        - scenario.psi0 + math.radians(args.psi0))
-    ship = realtime.NmeaShip(
+    ship = simulated_ship.NmeaShip(
         HeldRudderShip(plant, load, scenario.actuator, dt=dt, psi0=np.deg2rad(args.psi0)),
         heading_noise=np.deg2rad(args.heading_noise),
         rate_noise=np.deg2rad(args.rot_noise) / 60.0, rng=args.noise_seed,
@@ -1193,15 +1198,15 @@ def _cmd_shipsim(args, say):
     def report(t, s):
         if t - last[0] >= 1.0 or s.watchdog != alarm[0]:  # a watchdog change at once
             last[0], alarm[0] = t, s.watchdog
-            say(realtime.ship_status(s))
+            say(status_lines.ship_status(s))
 
-    alerts = _alerts(args, lambda **kw: realtime.ship_alerts(ship, **kw), nmea)
-    with _open_link(realtime, listen, send, allow, args, say) as link:
+    alerts = _alerts(args, lambda **kw: simulated_ship.ship_alerts(ship, **kw), nmea)
+    with _open_link(listen, send, allow, args, say) as link:
         say(f"ship: listening on {link.address[0]}:{link.address[1]} (senders "
             f"{', '.join(map(str, link.allow))}), sensors to "
             f"{send[0]}:{send[1]}, {args.rate:g} Hz, watchdog {args.order_timeout:g} s"
             f"{_alarm_text(alerts)}")
-        say(realtime.SIGN_CONVENTION)
+        say(status_lines.SIGN_CONVENTION)
         realtime.run_ship(ship, link, rate=args.rate, duration=args.duration, on_tick=report,
                           on_skip=_skip_logger(say, args.rate), alerts=alerts)
 

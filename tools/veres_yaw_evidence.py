@@ -160,7 +160,7 @@ def yaw_rms_paper_sea(table: ForceRAO, seed: int = 1) -> float:
 def simulate(seeds) -> None:
     """Heading RMS of ASMC and ASMC+NDO, 1-DOF and 4-DOF, under each yaw-row hypothesis."""
     from coursekeeper.apps.config import build_scenario, default_config, merge
-    from coursekeeper.apps.paper import run_scenario
+    from coursekeeper.apps.scenario_runs import run_scenario
 
     tabulated = load_force_rao(reference_x=0.0)
     variants = {"as tabulated (about the body origin, the paper command's)": ("tabulated", None),

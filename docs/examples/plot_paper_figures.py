@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt
 
 from coursekeeper.apps import plots
 from coursekeeper.apps.config import build_scenario, default_config, merge, validate
-from coursekeeper.apps.paper import controller_metrics, run_scenario
+from coursekeeper.apps.scenario_runs import controller_metrics, run_scenario
 
 config = validate(merge(default_config(), {"simulation": {"duration_s": 30.0}}))
 scenario = build_scenario(config)

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from coursekeeper.apps.paper import CLEAR_MARGIN_PCT, clear_winner, evaluate_claims
+from coursekeeper.apps.claims import CLEAR_MARGIN_PCT, clear_winner, evaluate_claims
 from coursekeeper.apps.report import format_ours
 
 OK = {"yaw_cost": 1.0, "rudder_cost": 1.0, "ndo_error_fraction": None}
@@ -68,6 +68,12 @@ import dataclasses  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy import stats  # noqa: E402
 
+from coursekeeper.apps.claims import (  # noqa: E402
+    band_claim,
+    claims_over_seeds,
+    convergence_over_seeds,
+    seed_interval,
+)
 from coursekeeper.apps.cli import main  # noqa: E402
 from coursekeeper.apps.config import (  # noqa: E402
     build_scenario,
@@ -76,18 +82,13 @@ from coursekeeper.apps.config import (  # noqa: E402
     rao_reference,
     validate,
 )
-from coursekeeper.apps.paper import (  # noqa: E402
-    arm_readings,
-    band_claim,
-    claims_over_seeds,
+from coursekeeper.apps.paper import arm_readings  # noqa: E402
+from coursekeeper.apps.paper_outputs import table1_rows, write_table1  # noqa: E402
+from coursekeeper.apps.scenario_runs import (  # noqa: E402
     controller_metrics,
-    convergence_over_seeds,
     convergence_times,
     run_scenario,
-    seed_interval,
     seed_study,
-    table1_rows,
-    write_table1,
 )
 from coursekeeper.validation import InputError  # noqa: E402
 from coursekeeper.waves.rao_file import default_force_rao  # noqa: E402
@@ -269,7 +270,7 @@ def test_one_run_judges_a_number_only_within_its_tolerance():
 
 
 def test_a_calm_sea_leaves_the_undefined_numbers_out():
-    from coursekeeper.apps.paper import seed_values
+    from coursekeeper.apps.claims import seed_values
 
     calm = {"yaw_cost": 0.0, "rudder_cost": 0.0, "saturated_fraction": 0.0,
             "ndo_error_fraction": None}

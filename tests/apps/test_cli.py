@@ -84,7 +84,7 @@ def test_paper_writes_every_file(paper_run):
 
 
 def test_paper_report_judges_every_claim_under_each_source(paper_run):
-    from coursekeeper.apps.report import SOURCE_VARIANTS
+    from coursekeeper.apps.report_experiments import SOURCE_VARIANTS
 
     doc = json.loads((paper_run / "metrics.json").read_text())
     per = doc["report_experiments"]["source_claims"]
@@ -121,7 +121,7 @@ def test_paper_report_judges_every_claim_under_each_source(paper_run):
 
 def test_report_names_a_source_an_own_ship_cannot_run():
     from coursekeeper.apps.config import merge
-    from coursekeeper.apps.report import source_claims
+    from coursekeeper.apps.report_experiments import source_claims
 
     cfg = validate(merge(default_config(), {"vessel": {"lpp_m": 55.0},
                                             "simulation": {"duration_s": 10.0, "dt_s": 0.05,
@@ -324,11 +324,11 @@ def test_hostile_config_files(tmp_path, capsys):
 
 def test_a_bug_keeps_its_traceback(tmp_path, monkeypatch):
     """Only input errors become exit 2: a ValueError from a bug propagates."""
-    import coursekeeper.apps.paper
+    import coursekeeper.apps.scenario_runs
 
     def bug(*args, **kwargs):
         raise ValueError("an internal bug")
-    monkeypatch.setattr(coursekeeper.apps.paper, "run_scenario", bug)
+    monkeypatch.setattr(coursekeeper.apps.scenario_runs, "run_scenario", bug)
     with pytest.raises(ValueError, match="an internal bug"):
         main(["simulate", "--out", str(tmp_path / "o"), "--quiet"])
     assert not (tmp_path / "o").exists()

@@ -93,7 +93,7 @@ def course_keeping_log(tmp_path_factory):
     """300 s of course keeping in the paper's sea (Hs 4 m), PID, SMC and ASMC+NDO, 10 Hz,
     in the layout of ``simulate``'s timeseries.csv."""
     from coursekeeper.apps.config import default_config, merge, validate
-    from coursekeeper.apps.paper import run_scenario
+    from coursekeeper.apps.scenario_runs import run_scenario
 
     config = validate(merge(default_config(), {
         "sea": {"hs_m": 4.0}, "simulation": {"duration_s": 300.0, "output_dt_s": 0.1,

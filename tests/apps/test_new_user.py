@@ -165,7 +165,7 @@ def test_paper_in_calm_water_runs_and_says_what_is_not_defined(tmp_path, capsys)
 
 def test_paper_with_one_law_names_the_claims_it_skips(tmp_path, capsys):
     """--controllers smc printed an empty claims table with exit 0 on main."""
-    from coursekeeper.apps.paper import SEED_CLAIMS, skipped_claims
+    from coursekeeper.apps.claims import SEED_CLAIMS, skipped_claims
 
     study = {"keeping": {"smc": [{"yaw_cost": 1.0, "rudder_cost": 1.0,
                                   "saturated_fraction": 0.0}] * 2},

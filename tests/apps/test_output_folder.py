@@ -7,6 +7,8 @@ import stat
 import pytest
 
 import coursekeeper.apps.paper
+import coursekeeper.apps.paper_outputs
+import coursekeeper.apps.scenario_runs
 from coursekeeper.apps.campaign import run_campaign, validate_campaign
 from coursekeeper.apps.cli import main
 from coursekeeper.apps.output_folder import MANIFEST_NAME, OutputFolder
@@ -31,7 +33,8 @@ def no_simulation(monkeypatch):
     """Fail the test if a simulation starts (refusals must come before any work)."""
     def boom(*args, **kwargs):
         raise AssertionError("a simulation ran although the destination is refused")
-    monkeypatch.setattr(coursekeeper.apps.paper, "run_scenario", boom)
+    monkeypatch.setattr(coursekeeper.apps.scenario_runs, "run_scenario", boom)  # simulate
+    monkeypatch.setattr(coursekeeper.apps.paper, "run_scenario", boom)  # paper's run_paper
 
 
 def test_missing_folder_and_parents_are_made_with_ordinary_permissions(tmp_path):
@@ -150,7 +153,7 @@ def test_unwritable_destination_is_refused_before_any_simulation(tmp_path, capsy
 def test_failure_mid_run_leaves_nothing_behind(tmp_path, monkeypatch):
     def broken(*args, **kwargs):
         raise RuntimeError("disk full")  # a failure while writing, not an input error
-    monkeypatch.setattr(coursekeeper.apps.paper, "write_paper_files", broken)
+    monkeypatch.setattr(coursekeeper.apps.paper_outputs, "write_paper_files", broken)
     with pytest.raises(RuntimeError):
         simulate(tmp_path / "new" / "results")
     assert list(tmp_path.iterdir()) == []  # no staging folder, no made parents

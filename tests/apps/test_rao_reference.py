@@ -113,7 +113,7 @@ def test_follow_heading_loads_take_the_same_table():
 def test_heading_rms_of_the_1dof_runs_under_each_reference():
     """docs/wave_loads.md's consequence table, seed 1, 600 s: the smaller moment about
     the CG gives the smaller heading error (ASMC+NDO 0.047 -> 0.011 deg)."""
-    from coursekeeper.apps.paper import run_scenario
+    from coursekeeper.apps.scenario_runs import run_scenario
 
     rms = {}
     for reference in ("tabulated", "cg"):

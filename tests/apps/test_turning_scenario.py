@@ -5,7 +5,7 @@ import pytest
 
 from coursekeeper.apps.campaign import validate_campaign
 from coursekeeper.apps.config import build_scenario, default_config, merge
-from coursekeeper.apps.paper import run_scenario
+from coursekeeper.apps.scenario_runs import run_scenario
 
 
 def _scenario(**sections):

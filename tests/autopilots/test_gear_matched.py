@@ -233,7 +233,7 @@ def _runs(rate=None, matched=True, controllers=LAWS, duration=600.0, lag=None, p
     config["actuator"]["match_autopilots"] = matched
     config["simulation"]["controllers"] = list(controllers)
     sc = build_scenario(config)
-    from coursekeeper.apps.paper import run_scenario
+    from coursekeeper.apps.scenario_runs import run_scenario
 
     return run_scenario(replace(sc, duration=duration)), sc
 
@@ -370,8 +370,8 @@ def test_wave_filtered_laws_steer_on_the_slowest_and_fastest_gear(rate, filtered
 def test_paper_command_rows_on_the_solas_gear():
     """The paper command's real-gear rows: every law on the SOLAS-minimum gear, as set
     (ASMC+NDO in a limit cycle) and fitted (none), in Table 1 and the report."""
-    from coursekeeper.apps.paper import PAPER_GEAR_RATE_DEG_S, real_gear_runs, table1_rows
-    from coursekeeper.apps.report import real_gear_lines
+    from coursekeeper.apps.paper_outputs import table1_rows
+    from coursekeeper.apps.real_gear import PAPER_GEAR_RATE_DEG_S, real_gear_lines, real_gear_runs
 
     assert PAPER_GEAR_RATE_DEG_S == pytest.approx(SOLAS_RATE_DEG_S, abs=0.005)
     config = default_config()

@@ -245,7 +245,8 @@ def _scenario(sea=None, **simulation):
 
 
 def test_metrics_document_states_what_was_run():
-    from coursekeeper.apps.paper import controller_metrics, metrics_document, run_scenario
+    from coursekeeper.apps.paper import metrics_document
+    from coursekeeper.apps.scenario_runs import controller_metrics, run_scenario
 
     # 4dof: the truth model runs in the RAO loads, whatever sea.disturbance says
     sc = _scenario(plant="4dof", controllers=["asmc_ndo"], output_dt_s=1.0)
@@ -275,7 +276,8 @@ def test_metrics_document_states_what_was_run():
 
 def test_metrics_document_carries_null_with_reason_in_calm_water():
     from coursekeeper.apps.config import build_scenario, default_config, merge
-    from coursekeeper.apps.paper import controller_metrics, metrics_document, run_scenario
+    from coursekeeper.apps.paper import metrics_document
+    from coursekeeper.apps.scenario_runs import controller_metrics, run_scenario
 
     sc = build_scenario(merge(default_config(), {
         "sea": {"hs_m": 0.0}, "simulation": {"duration_s": 10.0,
@@ -295,7 +297,7 @@ def test_metrics_document_carries_null_with_reason_in_calm_water():
 
 
 def test_claims_with_a_run_that_never_settles():
-    from coursekeeper.apps.paper import evaluate_claims
+    from coursekeeper.apps.claims import evaluate_claims
 
     ok = {"yaw_cost": 1.0, "rudder_cost": 1.0, "ndo_error_fraction": None}
     claims = evaluate_claims({"asmc": ok, "asmc_ndo": ok},

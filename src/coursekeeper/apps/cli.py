@@ -425,13 +425,10 @@ def _option_names(problems):
 
 def _cmd_paper(args, say):
     from coursekeeper.apps.output_folder import OutputFolder
-    from coursekeeper.apps.paper import run_paper, write_paper_files
-    from coursekeeper.apps.report import (
-        experiment_figures,
-        format_ours,
-        render_report,
-        run_experiments,
-    )
+    from coursekeeper.apps.paper import run_paper
+    from coursekeeper.apps.paper_outputs import write_paper_files
+    from coursekeeper.apps.report import format_ours, render_report
+    from coursekeeper.apps.report_experiments import experiment_figures, run_experiments
 
     if not 1 <= args.report_seeds <= 100:
         raise UsageError(f"--report-seeds must be in [1, 100], got {args.report_seeds}")
@@ -476,12 +473,9 @@ def _cmd_paper(args, say):
 def _cmd_simulate(args, say):
     from coursekeeper.apps.config import build_scenario
     from coursekeeper.apps.output_folder import OutputFolder
-    from coursekeeper.apps.paper import (
-        controller_metrics,
-        metrics_document,
-        run_scenario,
-        write_paper_files,
-    )
+    from coursekeeper.apps.paper import metrics_document
+    from coursekeeper.apps.paper_outputs import write_paper_files
+    from coursekeeper.apps.scenario_runs import controller_metrics, run_scenario
     from coursekeeper.units import wrap_angle
 
     config = _config_from_args(args)

@@ -94,7 +94,7 @@ def course_keeping_log(tmp_path_factory):
     """300 s of course keeping in the paper's sea (Hs 4 m), PID, SMC and ASMC+NDO, 10 Hz,
     in the layout of ``simulate``'s timeseries.csv."""
     from coursekeeper.apps.config import default_config, merge, validate
-    from coursekeeper.apps.paper import run_scenario
+    from coursekeeper.apps.scenario_runs import run_scenario
 
     config = validate(merge(default_config(), {
         "sea": {"hs_m": 4.0}, "simulation": {"duration_s": 300.0, "output_dt_s": 0.1,
@@ -129,12 +129,10 @@ def test_course_keeping_logs_in_waves_are_refused(course_keeping_log, controller
 
 def test_the_verdict_names_the_reasons_and_passes_a_zigzag(course_keeping_log):
     from coursekeeper.apps.identify import read_log
-    from coursekeeper.ship.identification import (
-        equation_error_fit,
-        identifiability,
-        output_error_fit,
-        uniform_record,
-    )
+    from coursekeeper.ship.equation_error import equation_error_fit
+    from coursekeeper.ship.identification import identifiability
+    from coursekeeper.ship.identification_record import uniform_record
+    from coursekeeper.ship.output_error import output_error_fit
 
     def verdict(*record):
         t, psi, r, d = uniform_record(*record)

@@ -29,7 +29,8 @@ from coursekeeper.apps.paper import (
 )
 from coursekeeper.apps.scenario import build_scenario
 from coursekeeper.ship.hull import NAVAL_VESSEL_XG
-from coursekeeper.waves.rao import default_force_rao, rao_wave_loads
+from coursekeeper.waves.rao_file import default_force_rao
+from coursekeeper.waves.rao_loads import rao_wave_loads
 
 SHORT = {"simulation": {"duration_s": 60.0, "controllers": ["asmc_ndo"]}}
 
@@ -112,7 +113,7 @@ def test_follow_heading_loads_take_the_same_table():
 def test_heading_rms_of_the_1dof_runs_under_each_reference():
     """docs/wave_loads.md's consequence table, seed 1, 600 s: the smaller moment about
     the CG gives the smaller heading error (ASMC+NDO 0.047 -> 0.011 deg)."""
-    from coursekeeper.apps.paper import run_scenario
+    from coursekeeper.apps.scenario_runs import run_scenario
 
     rms = {}
     for reference in ("tabulated", "cg"):

@@ -6,10 +6,12 @@ import pytest
 from coursekeeper.apps.campaign import validate_campaign
 from coursekeeper.apps.config import ConfigError, default_config, merge, validate
 from coursekeeper.apps.scenario import make_autopilot, wave_filter_peak_frequency
-from coursekeeper.autopilots.wave_filter import DEG, WaveFilter, WaveFilteredAutopilot
+from coursekeeper.autopilots.wave_filter import DEG, WaveFilter
+from coursekeeper.autopilots.wave_filtered_autopilot import WaveFilteredAutopilot
 from coursekeeper.engine.stepper import HeldRudderShip
 from coursekeeper.nmea.autopilot import NmeaAutopilot
-from coursekeeper.nmea.realtime import NmeaShip, run_lockstep
+from coursekeeper.nmea.realtime import run_lockstep
+from coursekeeper.nmea.simulated_ship import NmeaShip
 
 
 def test_config_switch_wraps_every_autopilot(model):
@@ -99,7 +101,7 @@ def test_config_online_peak_frequency(model):
     with pytest.raises(ConfigError, match="online_max_rad_s"):
         make_autopilot("smc", validate(merge(cfg, {"wave_filter": {"online_max_rad_s": 0.5}})),
                        model)
-    from coursekeeper.autopilots.wave_filter import ScheduledWaveFilter
+    from coursekeeper.autopilots.scheduled_wave_filter import ScheduledWaveFilter
     assert isinstance(ap.continuous, ScheduledWaveFilter)  # the simulator's twin
 
 

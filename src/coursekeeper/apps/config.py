@@ -496,7 +496,7 @@ def rao_reference(config: dict):
     """The moment reference point of the VERES table a checked configuration runs.
 
     ``sea.rao_reference`` unset is ``"cg"`` (the evidence's point,
-    :func:`coursekeeper.waves.rao.default_force_rao`); the ``paper`` command sets
+    :func:`coursekeeper.waves.rao_file.default_force_rao`); the ``paper`` command sets
     ``"tabulated"`` when it is unset (:func:`coursekeeper.apps.paper.paper_reading`).
 
     Parameters

@@ -78,7 +78,7 @@ class Scenario:
         each instant (:mod:`coursekeeper.waves.turning`), the waves travelling towards
         ``heading_deg + psi0_deg`` (so that ``heading_deg`` is the encounter angle at the
         start); ``yaw`` for the 1-DOF plant, ``sway``, ``roll``, ``yaw`` (a table) for
-        the truth model. The runs of :func:`~coursekeeper.apps.paper.run_scenario` then
+        the truth model. The runs of :func:`~coursekeeper.apps.scenario_runs.run_scenario` then
         use it instead of :attr:`load` / :attr:`truth_loads` (which stay the fixed-angle
         loads of the initial heading), and so do campaigns (as single runs).
     """
@@ -178,7 +178,7 @@ def make_autopilot(name: str, config: dict, design, load=None):
     law = registry.make(name, design, **settings)
     if wave_filter is None:
         return law
-    from coursekeeper.autopilots.wave_filter import WaveFilteredAutopilot
+    from coursekeeper.autopilots.wave_filtered_autopilot import WaveFilteredAutopilot
 
     return WaveFilteredAutopilot(law, wave_filter)
 
@@ -281,7 +281,7 @@ def make_wave_filter(config: dict, design):
     :func:`wave_filter_peak_frequency` (clipped to ``[online_min_rad_s, online_max_rad_s]``;
     their geometric mean where the spectrum peak is met at zero frequency, following
     seas); in the simulator through
-    :class:`~coursekeeper.autopilots.wave_filter.ScheduledWaveFilter`.
+    :class:`~coursekeeper.autopilots.scheduled_wave_filter.ScheduledWaveFilter`.
 
     Parameters
     ----------
@@ -352,7 +352,8 @@ def build_scenario(config: dict) -> Scenario:
     from coursekeeper.ship.vessel import Vessel
     from coursekeeper.units import KNOT
     from coursekeeper.waves.bem import bem_wave_loads, load_bem_table
-    from coursekeeper.waves.rao import default_force_rao, rao_wave_loads
+    from coursekeeper.waves.rao_file import default_force_rao
+    from coursekeeper.waves.rao_loads import rao_wave_loads
     from coursekeeper.waves.sea import realise
     from coursekeeper.waves.spectra import SeaState
     from coursekeeper.waves.strip import strip_wave_load

@@ -11,7 +11,7 @@ at its own instants and the ship moves in between under the last rudder order
   of eq 14, state ``[r, psi, delta]``, or
 * the surge-sway-roll-yaw truth model (a :class:`~coursekeeper.ship.truth.FourDofVessel`)
   under wave sway force, roll and yaw moments (``{"sway", "roll", "yaw"}``
-  WaveLoads, e.g. :func:`coursekeeper.waves.rao.rao_wave_loads`), state
+  WaveLoads, e.g. :func:`coursekeeper.waves.rao_loads.rao_wave_loads`), state
   ``[u, v, p, r, phi, psi, x, y, delta]``,
 
 with the rudder machinery, integrated by fixed-step RK4 with the kernels of

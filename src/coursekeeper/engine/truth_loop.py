@@ -415,7 +415,7 @@ def simulate_truth(model: FourDofVessel, autopilot, *, loads: dict | None = None
         Controller (designed on eq 9).
     loads : dict of WaveLoad or TurningLoad, optional
         ``{"sway": ..., "roll": ..., "yaw": ...}`` wave forces with shared phases
-        (:func:`coursekeeper.waves.rao.rao_wave_loads`); calm water if omitted. A
+        (:func:`coursekeeper.waves.rao_loads.rao_wave_loads`); calm water if omitted. A
         :class:`~coursekeeper.waves.turning.TurningLoad` (its ``sway``, ``roll``, ``yaw``
         channels; missing ones calm) follows the ship: evaluated at each RK4 stage at the
         encounter angle ``chi - psi`` and the advance ``x cos(chi) + y sin(chi)`` of the

@@ -207,7 +207,7 @@ def test_bad_batch_input(kwargs, match):
         simulate_batch(plants, autopilots, **{"duration": 1.0, **args})
 
 
-def test_autopilot_without_kernel_still_simulates_but_cannot_batch():
+def test_autopilot_without_kernel_simulates_and_batches_by_the_generic_path():
     class Hold(SlidingModeAutopilot):
         kernel_kind = None
 
@@ -215,8 +215,9 @@ def test_autopilot_without_kernel_still_simulates_but_cannot_batch():
     res = simulate(MODEL, ap, duration=5.0, setpoint=5 * DEG)
     ref = simulate(MODEL, SlidingModeAutopilot(MODEL), duration=5.0, setpoint=5 * DEG)
     np.testing.assert_allclose(res.psi, ref.psi, rtol=1e-9, atol=1e-15)
-    with pytest.raises(ValueError, match="kernel"):
-        simulate_batch(MODEL, ap, duration=1.0)
+    batch = simulate_batch(MODEL, ap, duration=5.0, setpoints=5 * DEG, output="timeseries")
+    assert batch.info["backend"] == "generic"  # tests/engine/test_generic.py: its checks
+    np.testing.assert_allclose(batch.signals["psi"][0], ref.psi, rtol=1e-9, atol=1e-15)
 
 
 def test_kernel_params_carry_the_design_model():

@@ -865,13 +865,17 @@ def simulate_batch(
 
     Parameters
     ----------
-    plants : SteeringModel or sequence of SteeringModel
-        The ships steered (eq 9).
+    plants : SteeringModel, Plant, or a sequence of them
+        The ships steered (eq 9), or a user's :class:`~coursekeeper.ship.plant.Plant`.
     autopilots : Autopilot, sequence of Autopilot, or (kind, params)
         Controllers of one kind (``kernel_kind``) with per-ship settings; or an
         integer kind (``KIND_*``) or name ('smc', 'asmc', 'asmc_ndo', 'pid', 'ndo')
         with a parameter array of shape ``(ships, N_CONTROL_PARAMS)`` laid out as
-        :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` (rad units).
+        :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` (rad units). Autopilots
+        without a ``kernel_kind`` (a user's law) or a Plant go down the generic numpy path
+        (:func:`coursekeeper.engine.generic.simulate_generic`: one instance for all
+        ships, or a list of one class grouped by instance; ``backend`` is then
+        ignored, ``info["backend"]`` is ``"generic"``).
     loads : WaveLoad, sequence of WaveLoad or of TurningLoad, tuple of four arrays, or None
         Wave yaw moment of each ship (eq 14), its own sea realisation; components
         may differ in number (zero-padded). Four ``(ships, n)`` arrays
@@ -907,6 +911,13 @@ def simulate_batch(
     -------
     BatchResult
     """
+    from coursekeeper.engine.generic import needs_generic, simulate_generic
+
+    if needs_generic(plants, autopilots):  # a law without a kernel, or a user's plant
+        one_of("backend", backend, BACKENDS)
+        return simulate_generic(plants, autopilots, loads=loads, actuator=actuator,
+                                duration=duration, dt=dt, setpoints=setpoints, psi0=psi0,
+                                r0=r0, output=output, output_dt=output_dt)
     output = one_of("output", output, OUTPUTS)
     n_steps, every = step_counts(duration, dt, output_dt)
     backend = resolve_backend(backend)

@@ -102,7 +102,7 @@ def _reference_function(setpoint) -> Callable:
 
 
 def simulate(
-    plant: SteeringModel,
+    plant,
     autopilot: Autopilot,
     *,
     load: WaveLoad | None = None,
@@ -123,9 +123,12 @@ def simulate(
 
     Parameters
     ----------
-    plant : SteeringModel
+    plant : SteeringModel or Plant
         The ship that is steered (eq 9 coefficients; may differ from the
-        autopilot's design model to test robustness).
+        autopilot's design model to test robustness), or a user's
+        :class:`~coursekeeper.ship.plant.Plant` (the plant door: run by the generic path
+        :func:`coursekeeper.engine.generic.simulate_generic`, RK4 and fixed-angle
+        WaveLoads only).
     autopilot : Autopilot
         The controller; its real-time memory is not touched.
     load : WaveLoad or TurningLoad, optional
@@ -166,11 +169,12 @@ def simulate(
     -------
     SimulationResult
     """
-    if not isinstance(plant, SteeringModel):
-        raise InputError(f"plant must be a SteeringModel, got {plant!r}")
     if not isinstance(autopilot, Autopilot):
         raise InputError(f"autopilot must be an Autopilot, got {autopilot!r}")
     integrator = one_of("integrator", integrator, INTEGRATORS)
+    if not isinstance(plant, SteeringModel):
+        return _simulate_plant(plant, autopilot, load, actuator, duration, dt, setpoint, psi0,
+                               r0, integrator, output_dt, heading_trace)
     n_steps, every = step_counts(duration, dt, output_dt)
     duration, dt = float(duration), float(dt)
     load = WaveLoad.calm() if load is None else load
@@ -223,6 +227,37 @@ def simulate(
     }
     return SimulationResult(t_out, signals, actuator.max_angle, info, run_metrics=grid.metrics,
                             heading_trace=grid.trace)
+
+
+def _simulate_plant(plant, autopilot, load, actuator, duration, dt, setpoint, psi0, r0,
+                    integrator, output_dt, heading_trace) -> SimulationResult:
+    """A user's :class:`~coursekeeper.ship.plant.Plant`: one ship of the generic path."""
+    from coursekeeper.engine.generic import simulate_generic
+    from coursekeeper.ship.plant import check_plant
+
+    check_plant(plant)
+    if integrator != "rk4":
+        raise InputError(f"integrator must be 'rk4' for a Plant of the plant door, "
+                         f"got {integrator!r}")
+    if isinstance(load, TurningLoad):
+        raise InputError("a Plant of the plant door takes a WaveLoad (fixed wave angles), "
+                         "not a TurningLoad")
+    if heading_trace is None:
+        heading_trace = callable(setpoint) or finite("setpoint", setpoint) != finite("psi0",
+                                                                                     psi0)
+    batch = simulate_generic(plant, autopilot, loads=load, actuator=actuator,
+                             duration=duration, dt=dt, setpoints=setpoint, psi0=psi0, r0=r0,
+                             output="timeseries", output_dt=output_dt,
+                             heading_trace=bool(heading_trace))
+    trace = batch.info.pop("heading_trace", None)
+    info = {"integrator": "rk4", "dt": float(dt), "output_dt": batch.info["output_dt"],
+            "duration": float(duration), "autopilot": type(autopilot).__name__,
+            "plant": type(plant).__name__, "n_components": batch.info["n_components"],
+            "wave_load": "fixed"}
+    signals = {name: v[0] for name, v in batch.signals.items()}
+    return SimulationResult(batch.t, signals, batch.max_angle, info,
+                            run_metrics=batch.ship_metrics(0),
+                            heading_trace=None if trace is None else trace[0])
 
 
 def _integrate_engine(loop, y0, load, setpoint, ref_of_t, dt, n_steps, every, grid):

@@ -15,6 +15,7 @@ import coursekeeper
 OPTIONAL = {
     "coursekeeper.gym_env": "gymnasium",
     "coursekeeper.gym_env.env": "gymnasium",
+    "coursekeeper.gym_env.policy": "gymnasium",
     "coursekeeper.gym_env.fleet_step": "gymnasium",
     "coursekeeper.gym_env.render": "gymnasium",
     "coursekeeper.gym_env.sb3": "gymnasium",

@@ -52,15 +52,16 @@ from pathlib import Path
 import numpy as np
 
 from coursekeeper.apps.config import (
-    CONTROLLER_NAMES,
-    SCHEMA,
     ConfigError,
     default_config,
     merge,
     read_toml,
+    schema,
     validate,
 )
 from coursekeeper.apps.output_folder import OutputFolder, ordinary_mode
+from coursekeeper.autopilots import registry
+from coursekeeper.ship.plant import registered_plants
 
 CONDITION_KEYS = {
     "hs_m": ("sea", "hs_m"), "period_s": ("sea", "period_s"), "spectrum": ("sea", "spectrum"),
@@ -85,13 +86,14 @@ GRID_ALIASES = {"controllers": "controller"}
 
 def _check_value(problems, where, key, value):
     """Check one condition value against the run-configuration schema."""
-    if key == "plant":
-        if value not in PLANTS:
-            problems.append(f"{where}.plant must be one of {list(PLANTS)}, got {value!r}")
+    if key == "plant":  # the built-ins and the plants registered now (the plant door)
+        known = [*PLANTS, *registered_plants()]
+        if value not in known:
+            problems.append(f"{where}.plant must be one of {known}, got {value!r}")
         return
-    if key == "controller":
-        if value not in CONTROLLER_NAMES:
-            problems.append(f"{where}.controller must be one of {list(CONTROLLER_NAMES)}, "
+    if key == "controller":  # the registry at call time (registered laws too)
+        if value not in registry.names():
+            problems.append(f"{where}.controller must be one of {list(registry.names())}, "
                             f"got {value!r}")
         return
     if "." in key:
@@ -101,10 +103,11 @@ def _check_value(problems, where, key, value):
     else:
         problems.append(f"unknown key {where}.{key} = {value!r}")
         return
-    if section not in SCHEMA or name not in SCHEMA[section]:
+    known = schema()
+    if section not in known or name not in known[section]:
         problems.append(f"unknown key {where}.{key} = {value!r}")
         return
-    check = SCHEMA[section][name][1]
+    check = known[section][name][1]
     why = check(value) if check else None
     if why:
         problems.append(f"{where}.{key} {why}, got {value!r}")
@@ -119,7 +122,7 @@ def validate_campaign(raw: dict) -> dict:
         The parsed campaign TOML.
     """
     problems = []
-    known = {"campaign", "grid", "random", *CONTROLLER_NAMES}
+    known = {"campaign", "grid", "random", *registry.names()}
     if not raw:  # every key has a default, but a campaign of nothing is a mistake
         raise ConfigError(["the campaign file is empty: give at least a [grid] or [random] "
                            "section (docs/campaigns.md)"])
@@ -180,7 +183,7 @@ def validate_campaign(raw: dict) -> dict:
                         f"campaign.samples), more than {MAX_RUNS:,}: split it into campaigns")
     if isinstance(camp["chunk_size"], int) and camp["chunk_size"] > 100_000:
         problems.append(f"campaign.chunk_size must be in [1, 100000], got {camp['chunk_size']}")
-    settings = {name: raw[name] for name in CONTROLLER_NAMES if name in raw}
+    settings = {name: raw[name] for name in registry.names() if name in raw}
     try:
         validate({**settings, "simulation": {"duration_s": camp["duration_s"],
                                              "dt_s": camp["dt_s"], "controllers": ["smc"],
@@ -282,7 +285,7 @@ def run_config(campaign: dict, run: dict) -> dict:
     overrides = {"simulation": {"duration_s": camp["duration_s"], "dt_s": camp["dt_s"],
                                 "output_dt_s": camp["output_dt_s"] or camp["dt_s"],
                                 "controllers": [run["controller"]],
-                                "plant": run.get("plant", "1dof")}}
+                                "plant": _configured_plant(run.get("plant", "1dof"))}}
     for name, table in campaign["settings"].items():
         overrides.setdefault(name, {}).update(table)
     for key, value in run.items():
@@ -294,6 +297,12 @@ def run_config(campaign: dict, run: dict) -> dict:
             continue
         overrides.setdefault(section, {})[name] = value
     return validate(merge(default_config(), overrides))
+
+
+def _configured_plant(name: str) -> str:
+    """The configuration's plant of a run: a registered plant (the plant door) is built
+    from the 1-DOF scenario's eq 9 model, so its configuration is ``"1dof"``."""
+    return "1dof" if name in registered_plants() else name
 
 
 def plan_digest(campaign: dict, runs: list[dict]) -> str:
@@ -460,7 +469,13 @@ def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
         # so it runs alone (a batch keeps no trace: its memory stays bounded)
         alone = change != 0.0 or autopilot.kernel_kind is None  # or e.g. wave-filtered
         turning = scenario.turning  # sea.follow_heading: the loads of each instant's heading
-        if run["plant"] == "1dof" and alone:
+        factory = registered_plants().get(run["plant"])
+        if factory is not None:  # a registered plant: one ship of the generic path
+            res = simulate(factory(scenario.plant), autopilot, load=scenario.load,
+                           actuator=scenario.actuator, duration=camp["duration_s"],
+                           dt=camp["dt_s"], output_dt=camp["duration_s"], **steering)
+            rows[run["run_id"]] = {**run, **res.metrics(step_change=change or None)}
+        elif run["plant"] == "1dof" and alone:
             res = simulate(scenario.plant, autopilot,
                            load=scenario.load if turning is None else turning,
                            actuator=scenario.actuator, duration=camp["duration_s"],

@@ -334,10 +334,26 @@ def reference_table() -> str:
     return "\n".join(lines) + "\n"
 
 
+def schema() -> dict:
+    """:data:`SCHEMA` with a section for every controller registered now
+    (:func:`coursekeeper.autopilots.registry.register`: defaults from its class, its ranges).
+    """
+    out = dict(SCHEMA)
+    for name in registry.names():
+        if name not in out:
+            spec = registry.spec(name)
+            defaults = registry.defaults(name)
+            out[name] = {key: (defaults[key],
+                               _in(*values) if not isinstance(values[0], str)
+                               else _choice(*values)) for key, values in spec.ranges}
+    return out
+
+
 def default_config() -> dict:
-    """The complete default configuration (the paper's Section IV), as a plain dict."""
+    """The complete default configuration (the paper's Section IV), as a plain dict
+    (with a section for each registered controller, :func:`schema`)."""
     return {sec: {k: copy.deepcopy(v[0]) for k, v in keys.items() if v[0] is not None}
-            for sec, keys in SCHEMA.items()}
+            for sec, keys in schema().items()}
 
 
 paper_config = default_config
@@ -362,18 +378,19 @@ def validate(config: dict) -> dict:
     if not isinstance(config, dict):
         raise ConfigError([f"configuration must be a table, got {config!r}"])
     full = default_config()
+    known = schema()  # the registry at call time: registered controllers have sections
     for section, table in config.items():
-        if section not in SCHEMA:
-            problems.append(f"unknown section [{section}] (known: {', '.join(SCHEMA)})")
+        if section not in known:
+            problems.append(f"unknown section [{section}] (known: {', '.join(known)})")
             continue
         if not isinstance(table, dict):
             problems.append(f"[{section}] must be a table, got {table!r}")
             continue
         for key, value in table.items():
-            if key not in SCHEMA[section]:
+            if key not in known[section]:
                 problems.append(f"unknown key {section}.{key} = {value!r}")
                 continue
-            check = SCHEMA[section][key][1]
+            check = known[section][key][1]
             why = check(value) if check is not None else None
             if why:
                 problems.append(f"{section}.{key} {why}, got {value!r}")
@@ -381,9 +398,9 @@ def validate(config: dict) -> dict:
                 full[section][key] = value
     names = full["simulation"]["controllers"]
     if (not isinstance(names, list) or not names
-            or any(n not in CONTROLLER_NAMES for n in names) or len(set(names)) != len(names)):
+            or any(n not in registry.names() for n in names) or len(set(names)) != len(names)):
         problems.append(f"simulation.controllers must be a non-empty list of distinct names "
-                        f"from {list(CONTROLLER_NAMES)}, got {names!r}")
+                        f"from {list(registry.names())}, got {names!r}")
     sim = full["simulation"]
     for key in ("duration_s", "output_dt_s"):
         ratio = sim[key] / sim["dt_s"]
@@ -1061,7 +1078,7 @@ def build_scenario(config: dict) -> Scenario:
 
 __all__ = ["MAX_OBSERVER_A_DT", "KNOWN_VESSELS", "is_own_ship", "CONTROLLER_NAMES", "FINITE",
            "MAX_COMPONENTS",
-           "MAX_CONFIG_BYTES", "MAX_STORED_VALUES", "MAX_WORK", "POSITIVE", "SCHEMA",
+           "MAX_CONFIG_BYTES", "MAX_STORED_VALUES", "MAX_WORK", "POSITIVE", "SCHEMA", "schema",
            "SIGNALS_PER_CONTROLLER", "WORK_RATE", "ConfigError", "Scenario", "build_scenario",
            "default_config", "disturbance_source", "dumps_config", "load_config",
            "rao_reference",

@@ -44,7 +44,7 @@ from coursekeeper.ship.plant import Plant, SteeringPlant, check_plant
 from coursekeeper.ship.steering import SteeringModel
 from coursekeeper.validation import InputError, one_of
 
-__all__ = ["GenericLoop", "as_plant", "needs_generic", "simulate_generic"]
+__all__ = ["GenericLoop", "HeldRudderPlant", "as_plant", "needs_generic", "simulate_generic"]
 
 CHUNK = 1024
 """Steps whose signals are derived at once for the metrics."""
@@ -141,15 +141,37 @@ class GenericLoop:
         return dy
 
     def project(self, y):
-        """The states with each autopilot's :meth:`~Autopilot.project` applied."""
+        """The states with each autopilot's :meth:`~Autopilot.project` applied.
+
+        Parameters
+        ----------
+        y : ndarray, shape (ships, n)
+            States of the ships (SI).
+        """
         y = y.copy()
         for idx, _, ap in self.groups:
             y[idx, self.i_xc:] = ap.project(y[idx, self.i_xc:])
         return y
 
     def signals(self, t, y, d, ref) -> dict:
-        """Logged signals of states ``y`` (ships, m, n) at times ``t`` (m,), s, with the
-        moments ``d`` (ships, m), N m, and the reference ``ref`` (each (ships, m))."""
+        """Logged signals of stored states, vectorised over ships and time.
+
+        Parameters
+        ----------
+        t : ndarray, shape (m,)
+            Times, s.
+        y : ndarray, shape (ships, m, n)
+            States (SI).
+        d : ndarray, shape (ships, m)
+            Wave yaw moments, N m.
+        ref : tuple of ndarray
+            ``(psi_d, r_d, rdot_d)`` (rad, rad/s, rad/s^2), each (ships, m).
+
+        Returns
+        -------
+        dict of str to ndarray
+            As :func:`~coursekeeper.engine.results.loop_signals` names them, each (ships, m).
+        """
         out: dict = {}
         for idx, _, ap in self.groups:
             yg = y[idx]
@@ -170,7 +192,7 @@ class GenericLoop:
 
 def _reference(setpoints, n_ships: int) -> Callable:
     """``ref(t) = (psi_d, r_d, rdot_d)`` of every ship, each (ships,)."""
-    from coursekeeper.engine.batch import reference_samples
+    from coursekeeper.engine.batch_common import reference_samples
 
     if callable(setpoints):
         def ref(t):
@@ -183,7 +205,7 @@ def _reference(setpoints, n_ships: int) -> Callable:
 
 def _reference_samples(setpoints, t, n_ships):
     """The reference at the times ``t`` (m,), each (ships, m)."""
-    from coursekeeper.engine.batch import reference_samples
+    from coursekeeper.engine.batch_common import reference_samples
 
     if callable(setpoints):
         return tuple(np.broadcast_to(v, (n_ships, len(t))) for v in
@@ -247,7 +269,7 @@ def simulate_generic(
     BatchResult
         ``info["backend"]`` is ``"generic"``.
     """
-    from coursekeeper.engine.batch import (
+    from coursekeeper.engine.batch_common import (
         BatchResult,
         _column,
         _ships_of,
@@ -352,3 +374,107 @@ def simulate_generic(
     signals = loop.signals(t, y_out, d_out, _reference_samples(sp, t, n_ships))
     info["output_dt"] = every * dt
     return BatchResult(metrics, t, signals, actuator.max_angle, info)
+
+
+class HeldRudderPlant:
+    """One user's :class:`~coursekeeper.ship.plant.Plant` under a held rudder order: the
+    Gym environment's ship for the plant door (the built-ins use
+    :class:`~coursekeeper.engine.stepper.HeldRudderShip`).
+
+    RK4 at ``dt`` of the plant and the rudder machinery, the wave moment by the phase
+    recurrence (resynchronised every
+    :data:`~coursekeeper.engine.closed_loop.RESYNC_EVERY` steps), as the generic path.
+
+    Parameters
+    ----------
+    plant : Plant
+        The ship model.
+    load : WaveLoad or None
+        Wave yaw moment (eq 14); None for calm water.
+    actuator : RudderActuator, optional
+        Rudder machinery (35 deg saturation only, by default).
+    dt : float
+        RK4 step, s.
+    psi0, r0 : float
+        Initial heading (rad) and yaw rate (rad/s).
+    """
+
+    def __init__(self, plant: Plant, load=None, actuator: RudderActuator | None = None, *,
+                 dt: float = 0.05, psi0: float = 0.0, r0: float = 0.0):
+        from coursekeeper.engine.batch_common import _wave_arrays
+        from coursekeeper.validation import finite, positive
+
+        self.plant = check_plant(plant)
+        self.actuator = RudderActuator() if actuator is None else actuator
+        self.dt = positive("dt", dt)
+        self._act = self.actuator.kernel_params()
+        self._n_x = plant.n_states
+        self._dyn = self.actuator.has_dynamics
+        self.state = np.zeros((1, self._n_x + (1 if self._dyn else 0)))
+        self.state[0, :self._n_x] = plant.initial_state(finite("psi0", psi0), finite("r0", r0))
+        self.order = np.zeros(1)
+        """Rudder order held, rad (shape (1,), set in place)."""
+        self._waves = LoadPhasors(*_wave_arrays(load), self.dt)
+        self.d = self._waves.value()
+        self._steps = 0
+
+    def _rates(self, t, y, d):
+        x = y[:, :self._n_x]
+        delta = y[:, self._n_x] if self._dyn else 0.0 * x[:, 0]
+        applied, delta_dot = machinery_rates(delta, self.order, self._act)
+        dy = np.empty_like(y)
+        dy[:, :self._n_x] = self.plant.rates(t, x, np.stack([applied, d], axis=-1),
+                                             self.plant.params)
+        if self._dyn:
+            dy[:, self._n_x] = delta_dot
+        return dy
+
+    def advance_steps(self, n: int) -> None:
+        """Advance ``n`` RK4 steps with the order held.
+
+        Parameters
+        ----------
+        n : int
+            Number of steps of ``dt``.
+        """
+        for _ in range(int(n)):
+            t = self.t
+            d_half, d1 = self._waves.advance()
+            self.state = rk4_step(self._rates, t, self.state, self.dt,
+                                  ((self.d,), (d_half,), (d1,)))
+            self._steps += 1
+            if self._steps % RESYNC_EVERY == 0:
+                self._waves.resync(self.t)
+                d1 = self._waves.value()
+            self.d = d1
+
+    @property
+    def t(self) -> float:
+        """Time since the start, s."""
+        return self._steps * self.dt
+
+    @property
+    def psi(self) -> float:
+        """Heading, rad (not wrapped)."""
+        return float(self.state[0, self.plant.heading_index])
+
+    @property
+    def r(self) -> float:
+        """Yaw rate, rad/s."""
+        return float(self.state[0, self.plant.rate_index])
+
+    @property
+    def rudder(self) -> float:
+        """Rudder angle reached, rad (saturated; the machinery state if it has dynamics)."""
+        delta = self.state[:, self._n_x] if self._dyn else 0.0
+        return float(applied_rudder(delta, self.order, self._act)[0])
+
+    @property
+    def wave_moment(self) -> float:
+        """Wave yaw moment now, N m."""
+        return float(self.d[0])
+
+    @property
+    def rudder_order(self) -> float:
+        """Rudder order held now, rad."""
+        return float(self.order[0])

@@ -82,6 +82,7 @@ from coursekeeper.gym_env.env import (
     REWARDS,
     CourseKeepingEnv,
 )
+from coursekeeper.gym_env.policy import AutopilotPolicy
 from coursekeeper.gym_env.render import RENDER_SIZE, top_view
 from coursekeeper.gym_env.sb3 import SB3VecEnv, make_sb3_vec_env
 from coursekeeper.gym_env.vector import CourseKeepingVectorEnv
@@ -93,6 +94,7 @@ gym.register(id=ENV_ID, entry_point="coursekeeper.gym_env:CourseKeepingEnv",
              vector_entry_point="coursekeeper.gym_env:CourseKeepingVectorEnv")
 
 
-__all__ = ["ENV_ID", "HEADING_SCALE", "MAX_YAW_RATE", "OBSERVATIONS", "PAPER_SEA", "RATE_SCALE",
-           "RENDER_SIZE", "REWARDS", "CourseKeepingEnv", "CourseKeepingVectorEnv", "SB3VecEnv",
+__all__ = ["AutopilotPolicy", "ENV_ID", "HEADING_SCALE", "MAX_YAW_RATE", "OBSERVATIONS",
+           "PAPER_SEA", "RATE_SCALE", "RENDER_SIZE", "REWARDS", "CourseKeepingEnv",
+           "CourseKeepingVectorEnv", "SB3VecEnv",
            "make_sb3_vec_env", "top_view"]

@@ -82,10 +82,13 @@ class CourseKeepingEnv(gym.Env):
         default); None for calm water.
     vessel : Vessel
         The ship (the paper's naval vessel at 15 kn).
-    plant : {'1dof', '4dof'}
+    plant : {'1dof', '4dof'} or Plant
         Eq 9 under the strip-theory yaw moment, or the surge-sway-roll-yaw truth
         model (:class:`~coursekeeper.ship.truth.FourDofVessel`) under the RAO table's
-        sway, roll and yaw loads of the same sea (the paper's vessel only).
+        sway, roll and yaw loads of the same sea (the paper's vessel only), or a user's
+        :class:`~coursekeeper.ship.plant.Plant` (the plant door) under the yaw moment of
+        ``'1dof'``, stepped by :class:`~coursekeeper.engine.generic.HeldRudderPlant` (numpy;
+        not with ``follow_heading`` nor in the vector environment).
     actuator : RudderActuator, optional
         Rudder machinery (35 deg saturation only, by default).
     hull : HullSections, optional
@@ -198,11 +201,19 @@ class CourseKeepingEnv(gym.Env):
         if not isinstance(hull, HullSections):
             raise InputError(f"hull must be HullSections, got {hull!r}")
         self.hull = hull
-        plant = one_of("plant", plant, ("1dof", "4dof"))
-        if plant == "4dof" and vessel != NAVAL_VESSEL:
-            raise InputError("plant='4dof' needs the paper's vessel (the truth model's surge and "
-                             "roll coefficients are the naval vessel's)")
-        self.plant = vessel.steering_model() if plant == "1dof" else FourDofVessel(vessel=vessel)
+        from coursekeeper.ship.plant import Plant, check_plant
+
+        if isinstance(plant, Plant):  # the plant door: a user's ship model, the yaw moment
+            if self.follow_heading:
+                raise InputError("follow_heading needs a built-in plant ('1dof' or '4dof')")
+            self.plant, plant = check_plant(plant), "1dof"
+        else:
+            plant = one_of("plant", plant, ("1dof", "4dof"))
+            if plant == "4dof" and vessel != NAVAL_VESSEL:
+                raise InputError("plant='4dof' needs the paper's vessel (the truth model's "
+                                 "surge and roll coefficients are the naval vessel's)")
+            self.plant = (vessel.steering_model() if plant == "1dof"
+                          else FourDofVessel(vessel=vessel))
         source = one_of("loads_source", loads_source, ("auto", "strip", "rao", "bem"))
         if source == "auto":
             source = "rao" if vessel == NAVAL_VESSEL and not own_hull else "strip"
@@ -213,7 +224,8 @@ class CourseKeepingEnv(gym.Env):
             raise InputError(f"loads_source={source!r} uses the naval vessel's tables; "
                              "use 'strip' for another vessel")
         self.loads_source = source
-        """The simulated ship: eq 9 (SteeringModel) or the truth model (FourDofVessel)."""
+        """The simulated ship: eq 9 (SteeringModel), the truth model (FourDofVessel) or a
+        user's Plant."""
         limit = self.actuator.max_angle
         self.observation = one_of("observation", observation, OBSERVATIONS)
         self.obs_scale = (None if self.observation == "raw" else
@@ -245,8 +257,16 @@ class CourseKeepingEnv(gym.Env):
         """
         super().reset(seed=seed)
         self.setpoint, psi0, self.load = self._draw_episode(self.np_random, options)
-        self.ship = HeldRudderShip(self.plant, self.load, self.actuator, dt=self.dt, psi0=psi0,
-                                   engine=self.engine)
+        from coursekeeper.ship.plant import Plant
+
+        if isinstance(self.plant, Plant):
+            from coursekeeper.engine.generic import HeldRudderPlant
+
+            self.ship = HeldRudderPlant(self.plant, self.load, self.actuator, dt=self.dt,
+                                        psi0=psi0)
+        else:
+            self.ship = HeldRudderShip(self.plant, self.load, self.actuator, dt=self.dt,
+                                       psi0=psi0, engine=self.engine)
         self._steps = 0
         if self.wave_filter is not None:
             self.wave_filter.reset()

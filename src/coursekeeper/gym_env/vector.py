@@ -115,6 +115,11 @@ class CourseKeepingVectorEnv(gym.vector.VectorEnv):
         """True when each reset starts the ships' first episodes at random ages (``stagger``)."""
         # settings checked once; spaces; the helpers (its render_mode draws one ship's lines)
         self.env = CourseKeepingEnv(render_mode=render_mode, **settings)
+        from coursekeeper.ship.plant import Plant
+
+        if isinstance(self.env.plant, Plant):
+            raise InputError("the vector environment steers the built-in plants; a Plant of "
+                             "the plant door runs in CourseKeepingEnv")
         self._filters = None  # one WaveFilter per ship, built from env.wave_filter's settings
         self.num_envs = num_envs
         self.single_observation_space = self.env.observation_space

@@ -80,7 +80,7 @@ def main() -> None:
     hull = naval_vessel_sections()
     loads = [strip_wave_load(realise(sea, np.random.default_rng(seed)), sea.heading,
                              NAVAL_VESSEL.speed, hull) for seed in (1, 2, 3, 4)]
-    print(f"gains k_r={law.gain[0]:.3f} s k_psi={law.gain[1]:.3f}")
+    print(f"gains k_r_s={law.gain[0]:.3f} k_psi={law.gain[1]:.3f}")  # s, rad/rad
 
     # 1. simulate: one ship, the paper's sea, 300 s
     run = simulate(design, law, load=loads[0], duration=300.0, dt=0.05)

@@ -1,6 +1,7 @@
 """A law as a policy of the Gym environment (AutopilotPolicy), and a user's plant in it."""
 
 import importlib.util
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,7 @@ EXAMPLES = Path(__file__).parent.parent / "examples"
 def load_example(name):
     spec = importlib.util.spec_from_file_location(name, EXAMPLES / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up there
     spec.loader.exec_module(module)
     return module
 

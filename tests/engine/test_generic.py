@@ -122,3 +122,11 @@ def test_the_doors_refuse_what_they_cannot_run(loads):
         simulate_batch(MODEL, [IntegralPD(), PIDAutopilot.tuned(MODEL)], duration=1.0)
     with pytest.raises(InputError, match="integrator"):
         simulate(SteeringPlant(MODEL), IntegralPD(), duration=1.0, integrator="solve_ivp")
+
+
+def test_ships_of_equal_plant_parameters_share_a_group(loads):
+    # two SteeringPlant objects of one eq 9 model: one group, one call a stage
+    law = IntegralPD()
+    res = simulate_batch([SteeringPlant(MODEL), SteeringPlant(MODEL), MODEL.scaled(f1=1.1)],
+                         law, loads=loads, duration=2.0, dt=0.05)
+    assert res.info["groups"] == 2

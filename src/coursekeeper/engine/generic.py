@@ -113,7 +113,12 @@ class GenericLoop:
         self.n = self.i_xc + autopilots[0].n_states
         groups: dict = {}
         for i, (p, a) in enumerate(zip(plants, autopilots, strict=True)):
-            key = (type(p), p.params, id(a))
+            try:  # equal parameters share a group; unhashable ones group by identity
+                hash(p.params)
+                params = p.params
+            except TypeError:
+                params = id(p.params)
+            key = (type(p), params, id(a))
             groups.setdefault(key, (p, a, []))[2].append(i)
         whole = len(groups) == 1
         self.groups = [(slice(None) if whole else np.array(idx), p, a)

@@ -52,8 +52,10 @@ def test_an_unregistered_name_is_refused_at_call_time(model):
     registry.register("rate_heading", RateHeading, settings=("gain", "damping", "mode"),
                       ranges={"gain": (-1.0, 0.0), "damping": (-10.0, 0.0),
                               "mode": ("plain", "other")})
-    validate({"simulation": {"controllers": ["rate_heading"]}})
-    registry.unregister("rate_heading")
+    try:
+        validate({"simulation": {"controllers": ["rate_heading"]}})
+    finally:
+        registry.unregister("rate_heading")
     with pytest.raises(ConfigError, match="simulation.controllers"):
         validate({"simulation": {"controllers": ["rate_heading"]}})
     assert "rate_heading" not in default_config()

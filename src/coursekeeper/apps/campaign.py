@@ -53,15 +53,17 @@ import numpy as np
 
 from coursekeeper.apps.campaign_figures import campaign_figures
 from coursekeeper.apps.config import (
-    CONTROLLER_NAMES,
     SCHEMA,
     ConfigError,
     default_config,
     merge,
     read_toml,
+    schema,
     validate,
 )
 from coursekeeper.apps.output_folder import OutputFolder, ordinary_mode
+from coursekeeper.autopilots import registry
+from coursekeeper.ship.plant import registered_plants
 from coursekeeper.validation import (
     Check,
     Choice,
@@ -133,8 +135,11 @@ class RandomBounds(Check):
         return value
 
 
-_CONDITION_CHECKS = {"plant": SCHEMA["simulation"]["plant"][1],
-                     "controller": Choice(*CONTROLLER_NAMES)}
+def _condition_checks() -> dict:
+    """The checks of ``plant`` and ``controller`` as the registries stand now (the plant and
+    autopilot doors: registered plants and laws are conditions too)."""
+    return {"plant": Choice(*PLANTS, *registered_plants()),
+            "controller": Choice(*registry.names())}
 
 
 def condition_check(key: str) -> Check | None:
@@ -148,17 +153,19 @@ def condition_check(key: str) -> Check | None:
         A condition key (:data:`CONDITION_KEYS`, ``plant``, ``controller``) or a
         ``"<section>.<key>"`` setting.
     """
-    if key in _CONDITION_CHECKS:
-        return _CONDITION_CHECKS[key]
+    special = _condition_checks()
+    if key in special:
+        return special[key]
     if "." in key:
         section, name = key.split(".", 1)
     elif key in CONDITION_KEYS:
         section, name = CONDITION_KEYS[key]
     else:
         return None
-    if section not in SCHEMA or name not in SCHEMA[section]:
+    known = schema()  # registered controllers' sections too
+    if section not in known or name not in known[section]:
         return None
-    return SCHEMA[section][name][1]
+    return known[section][name][1]
 
 
 def _check_value(problems, where, key, value):
@@ -225,7 +232,7 @@ def validate_campaign(raw: dict) -> dict:
     if not raw:  # every key has a default, but a campaign of nothing is a mistake
         raise ConfigError(["the campaign file is empty: give at least a [grid] or [random] "
                            "section (docs/campaigns.md)"])
-    known = {"campaign", "grid", "random", *CONTROLLER_NAMES}
+    known = {"campaign", "grid", "random", *registry.names()}
     problems = [f"unknown section [{section}] (known: {', '.join(sorted(known))})"
                 for section in raw if section not in known]
     camp = _campaign_keys(problems, raw.get("campaign", {}))
@@ -238,7 +245,7 @@ def validate_campaign(raw: dict) -> dict:
     if n_runs > MAX_RUNS:
         problems.append(f"the campaign has {n_runs:.3g} runs (grid product plus "
                         f"campaign.samples), more than {MAX_RUNS:,}: split it into campaigns")
-    settings = {name: raw[name] for name in CONTROLLER_NAMES if name in raw}
+    settings = {name: raw[name] for name in registry.names() if name in raw}
     try:
         validate({**settings, "simulation": {"duration_s": camp["duration_s"],
                                              "dt_s": camp["dt_s"], "controllers": ["smc"],
@@ -340,7 +347,7 @@ def run_config(campaign: dict, run: dict) -> dict:
     overrides = {"simulation": {"duration_s": camp["duration_s"], "dt_s": camp["dt_s"],
                                 "output_dt_s": camp["output_dt_s"] or camp["dt_s"],
                                 "controllers": [run["controller"]],
-                                "plant": run.get("plant", "1dof")}}
+                                "plant": _configured_plant(run.get("plant", "1dof"))}}
     for name, table in campaign["settings"].items():
         overrides.setdefault(name, {}).update(table)
     for key, value in run.items():
@@ -352,6 +359,12 @@ def run_config(campaign: dict, run: dict) -> dict:
             continue
         overrides.setdefault(section, {})[name] = value
     return validate(merge(default_config(), overrides))
+
+
+def _configured_plant(name: str) -> str:
+    """The configuration's plant of a run: a registered plant (the plant door) is built
+    from the 1-DOF scenario's eq 9 model, so its configuration is ``"1dof"``."""
+    return "1dof" if name in registered_plants() else name
 
 
 def plan_digest(campaign: dict, runs: list[dict]) -> str:
@@ -518,7 +531,13 @@ def run_chunk(campaign: dict, runs: list[dict]) -> list[dict]:
         # so it runs alone (a batch keeps no trace: its memory stays bounded)
         alone = change != 0.0 or autopilot.kernel_kind is None  # or e.g. wave-filtered
         turning = scenario.turning  # sea.follow_heading: the loads of each instant's heading
-        if run["plant"] == "1dof" and alone:
+        factory = registered_plants().get(run["plant"])
+        if factory is not None:  # a registered plant: one ship of the generic path
+            res = simulate(factory(scenario.plant), autopilot, load=scenario.load,
+                           actuator=scenario.actuator, duration=camp["duration_s"],
+                           dt=camp["dt_s"], output_dt=camp["duration_s"], **steering)
+            rows[run["run_id"]] = {**run, **res.metrics(step_change=change or None)}
+        elif run["plant"] == "1dof" and alone:
             res = simulate(scenario.plant, autopilot,
                            load=scenario.load if turning is None else turning,
                            actuator=scenario.actuator, duration=camp["duration_s"],

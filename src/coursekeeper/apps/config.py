@@ -298,10 +298,30 @@ def reference_table() -> str:
     return "\n".join(lines) + "\n"
 
 
+def schema() -> dict:
+    """:data:`SCHEMA` as the registry stands now: ``simulation.controllers`` takes every
+    registered controller, and each controller registered beyond the built-ins
+    (:func:`coursekeeper.autopilots.registry.register`) has a section, its defaults from its
+    class and its checks from its registered ranges (numbers: ``[low, high]``; names: a
+    choice)."""
+    out = dict(SCHEMA)
+    names = registry.names()
+    simulation = dict(out["simulation"])
+    simulation["controllers"] = (simulation["controllers"][0], NameList(names))
+    out["simulation"] = simulation
+    for name in names:
+        if name not in out:
+            spec, defaults = registry.spec(name), registry.defaults(name)
+            out[name] = {key: (defaults[key], Choice(*values) if isinstance(values[0], str)
+                               else Number(*values)) for key, values in spec.ranges}
+    return out
+
+
 def default_config() -> dict:
-    """The complete default configuration (the paper's Section IV), as a plain dict."""
+    """The complete default configuration (the paper's Section IV), as a plain dict (with a
+    section for each registered controller, :func:`schema`)."""
     return {sec: {k: copy.deepcopy(v[0]) for k, v in keys.items() if v[0] is not None}
-            for sec, keys in SCHEMA.items()}
+            for sec, keys in schema().items()}
 
 
 def validate(config: dict) -> dict:
@@ -326,17 +346,18 @@ def validate(config: dict) -> dict:
     if not isinstance(config, dict):
         raise ConfigError([f"configuration must be a table, got {config!r}"])
     full = default_config()
+    known = schema()  # the registry at call time: registered controllers have sections
     for section, table in config.items():
-        if section not in SCHEMA:
-            problems.append(f"unknown section [{section}] (known: {', '.join(SCHEMA)})")
+        if section not in known:
+            problems.append(f"unknown section [{section}] (known: {', '.join(known)})")
             continue
         if not isinstance(table, dict):
             problems.append(f"[{section}] must be a table, got {table!r}")
             continue
         for key, value in table.items():
-            if key not in SCHEMA[section]:
+            if key not in known[section]:
                 problems.append(f"unknown key {section}.{key} = {value!r}")
-            elif collect(problems, SCHEMA[section][key][1], f"{section}.{key}", value):
+            elif collect(problems, known[section][key][1], f"{section}.{key}", value):
                 full[section][key] = value
     _rule_problems(problems, full)
     if problems:
@@ -638,4 +659,4 @@ __all__ = ["CONTROLLER_NAMES", "KNOWN_VESSELS", "MAX_COMPONENTS", "MAX_CONFIG_BY
            "SIGNALS_PER_CONTROLLER", "WORK_RATE", "ConfigError", "RaoReference",
            "default_config", "disturbance_source", "dumps_config", "is_own_ship", "json_schema",
            "load_config", "merge", "rao_reference", "read_toml", "reference_table",
-           "run_size_problems", "validate"]
+           "run_size_problems", "schema", "validate"]

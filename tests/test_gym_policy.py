@@ -63,3 +63,14 @@ def test_the_policy_maps_units_and_clips():
     np.testing.assert_allclose(policy(np.array([5 * DEG, 0.0, 0.0])),
                                [cmd / (35 * DEG)], rtol=1e-6)
     assert policy(np.array([90 * DEG, 0.0, 0.0]))[0] in (-1.0, 1.0)  # clipped
+
+
+def test_a_batch_of_observations_is_refused_in_one_line():
+    """One law keeps one ship's memory: a vector env's (n, 3) batch is not one observation."""
+    from coursekeeper.validation import InputError
+
+    env = CourseKeepingEnv(episode_s=10.0)
+    policy = AutopilotPolicy(PIDAutopilot(kp=2.0, ki=0.0, kd=0.0, design=MODEL), env)
+    with pytest.raises(InputError, match="one AutopilotPolicy per environment"):
+        policy.predict(np.zeros((2, 3)))
+    assert policy(np.zeros((1, 3))).shape == (1,)  # one observation with a batch axis of 1

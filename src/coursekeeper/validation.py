@@ -37,6 +37,9 @@ def _as_float(name: str, value) -> float:
         x = float(value)
     except (TypeError, ValueError):
         raise InputError(f"{name} must be a number, got {value!r}") from None
+    except OverflowError:  # an integer beyond any float (TOML allows 1 and 400 zeros)
+        raise InputError(f"{name} must be finite, got an integer of "
+                         f"{len(str(abs(value)))} digits") from None
     if not math.isfinite(x):
         raise InputError(f"{name} must be finite, got {value!r}")
     return x

@@ -159,3 +159,9 @@ def test_the_config_command_prints_the_schema_and_the_table(capsys):
     assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(json_schema()))
     assert main(["config", "table"]) == 0
     assert capsys.readouterr().out == reference_table()
+
+
+def test_an_integer_beyond_any_float_is_refused_in_one_line():
+    """TOML allows 1 followed by 400 zeros: a one-line refusal, not an OverflowError."""
+    with pytest.raises(ConfigError, match=r"sea\.hs_m must be finite, got an integer of 401"):
+        validate({"sea": {"hs_m": 10**400}})

@@ -45,6 +45,12 @@ def test_a_registered_law_is_named_by_a_configuration(registered, model):
     with pytest.raises(ConfigError, match=r"rate_heading\.mode"):
         validate({"rate_heading": {"mode": "fast"}})
     assert "rate_heading" in default_config()
+    # the published schema is the one validate uses: the registered law's section is in it
+    from coursekeeper.apps.config import json_schema
+
+    published = json_schema()["properties"]
+    assert published["rate_heading"]["properties"]["gain"]["default"] == -0.01
+    assert "rate_heading" in published["simulation"]["properties"]["controllers"]["items"]["enum"]
 
 
 def test_an_unregistered_name_is_refused_at_call_time(model):
@@ -86,6 +92,17 @@ def test_a_campaign_grid_names_a_registered_law(registered, model, paper_load):
 def test_register_refuses_what_a_configuration_could_not_use():
     with pytest.raises(InputError, match="built in"):
         registry.register("pid", RateHeading)
+    # a section's name would shadow the section (the review's "grid" broke every campaign)
+    from coursekeeper.apps.campaign import CAMPAIGN_SCHEMA  # noqa: F401 (the file's sections)
+    from coursekeeper.apps.config import SCHEMA
+
+    sections = {s for s in SCHEMA if s not in registry.NAMES} | {"campaign", "grid", "random"}
+    assert sections == set(registry.RESERVED_NAMES)
+    for name in sorted(sections):
+        with pytest.raises(InputError, match="section of the configuration"):
+            registry.register(name, RateHeading, settings=("gain",),
+                              ranges={"gain": (-1.0, 0.0)})
+        assert name not in registry.names()
     with pytest.raises(InputError, match="missing \\['damping'\\]"):
         registry.register("x", RateHeading, settings=("gain", "damping"),
                           ranges={"gain": (-1.0, 0.0)})

@@ -177,3 +177,35 @@ def test_fixed_tuple_compiles_to_the_row_prefix_numpy_gives():
     row = np.array([1.5, -2.0, 3.25, 7.0])
     assert jit.njit(_first_three)(row) == _first_three(row) == (1.5, -2.0, 3.25)
     assert jit.njit(_first_one)(row) == _first_one(row) == (1.5,)
+
+
+def test_the_compiled_engine_needs_numba_and_its_helpers(monkeypatch):
+    """numba without filelock or platformdirs (installed without the ``fast`` extra) runs the
+    numpy engines instead of failing at the first compilation."""
+    import importlib.util
+
+    from coursekeeper.numerics import jit
+
+    assert set(jit.COMPILED_ENGINE_PACKAGES) == {"numba", "filelock", "platformdirs"}
+    real = importlib.util.find_spec
+    for missing in jit.COMPILED_ENGINE_PACKAGES:
+        monkeypatch.setattr(importlib.util, "find_spec",
+                            lambda name, *a, _m=missing: None if name == _m else real(name, *a))
+        assert not jit.numba_available(), missing
+    monkeypatch.setattr(importlib.util, "find_spec", real)
+
+
+def test_an_unsupported_numba_stops_the_command_in_one_line(monkeypatch, capsys):
+    """The environment, not the input: one line and exit code 1 (docs/first_run.md)."""
+    from coursekeeper.apps import cli_runs
+    from coursekeeper.apps.cli import main
+    from coursekeeper.numerics.jit import NumbaVersionError
+
+    def refuse(args, say):
+        raise NumbaVersionError("numba 0.69.0 is installed; coursekeeper supports numba>=0.68,"
+                                "<0.69")
+
+    monkeypatch.setattr(cli_runs, "_cmd_simulate", refuse)
+    assert main(["simulate", "--quiet"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "numba 0.69.0" in err[0]

@@ -197,9 +197,9 @@ def test_every_state_equals_the_source(runs, ship, run):
 
 
 @pytest.mark.parametrize(("ship", "run"), CASES)
-def test_manoeuvre_measures_within_one_percent_of_the_source(runs, ship, run):
-    """The issue's bar: advance, transfer, tactical diameter, steady turn and overshoot
-    angles within 1 % of the source's (they agree far closer)."""
+def test_manoeuvre_measures_equal_the_source(runs, ship, run):
+    """Advance, transfer, tactical diameter, steady turn and overshoot angles within 1e-6 of
+    the source's (the issue's bar was 1 %)."""
     spec, ref = DATA[ship][run]["spec"], DATA[ship][run]["measures"]
     ours = measures(spec, *runs[ship, run], speed_of(ship))
     for key, value in ref.items():
@@ -227,11 +227,12 @@ def test_a_wrong_coefficient_fails_the_comparison():
         assert abs(ours / DATA[ship][run]["measures"]["advance_m"] - 1) > 0.01, ship
 
 
-def test_shallow_water_turns_wider():
-    """Van Berlekom & Goddard's point: in 25 m of water (z = 2.8) the tanker's advance is
-    over half again its deep-water one, and its steady turn slower."""
-    deep = DATA["tanker"]["turning10_deep"]["measures"]
-    shallow = DATA["tanker"]["turning10_shallow"]["measures"]
+def test_shallow_water_turns_wider(runs):
+    """Van Berlekom & Goddard's point: in 25 m of water (z = 2.8) the package's tanker
+    advances over half again as far as in deep water, and turns slower."""
+    speed = speed_of("tanker")
+    deep, shallow = (measures(DATA["tanker"][name]["spec"], *runs["tanker", name], speed)
+                     for name in ("turning10_deep", "turning10_shallow"))
     assert shallow["advance_m"] > 1.5 * deep["advance_m"]
     assert abs(shallow["steady_yaw_rate_rad_s"]) < abs(deep["steady_yaw_rate_rad_s"])
     assert Tanker(depth=25.0).depth_ratio == pytest.approx(18.46 / 6.54)
@@ -265,11 +266,28 @@ def test_external_forces_enter_in_the_prime_system():
     pushed = mariner_rates(0.0, x, np.array([0.0, 0.0, 0.0, n]))
     shifted = mariner_rates(0.0, x, 0.0, replace(MARINER, N_0=MARINER.N_0 + n / q))
     np.testing.assert_allclose(pushed, shifted, rtol=1e-12, atol=1e-18)
+    # the container ship: each external force through the inverse of its mass matrix
     c = CONTAINER_SHIP
     xc = c.initial_state()
-    heel = container_rates(0.0, xc, np.array([0.0, 70 / 60, 0.0, 0.0, 1.0e6, 0.0]))
+    big_l, speed = c.length, 7.0
+    q = 0.5 * c.rho * big_l**2 * speed**2
+    m22, m32, m42 = c.m + c.m_y, -c.m_y * c.l_y, c.m_y * c.alpha_y
+    m33, m44, det = c.i_x + c.j_x, c.i_z + c.j_z, c.mass_determinant
     calm = container_rates(0.0, xc, np.array([0.0, 70 / 60]))
-    assert heel[6] > calm[6]  # a positive roll moment rolls to starboard
+    for i, force in enumerate((1.0e5, 2.0e5, 3.0e6, 4.0e6)):  # X, Y (N), K, N (N m)
+        u = np.zeros(6)
+        u[:2], u[2 + i] = (0.0, 70 / 60), force
+        delta = container_rates(0.0, xc, u) - calm
+        prime = force / q / (big_l if i >= 2 else 1.0)
+        fx, fy, fk, fn = np.eye(4)[i] * prime
+        expect_u = fx * speed**2 / big_l / (c.m + c.m_x)
+        expect_v = (m33 * m44 * fy - m32 * m44 * fk - m42 * m33 * fn) / det * speed**2 / big_l
+        expect_r = ((-m42 * m33 * fy + m32 * m42 * fk + fn * (m22 * m33 - m32**2)) / det
+                    * speed**2 / big_l**2)
+        expect_p = ((-m32 * m44 * fy + fk * (m22 * m44 - m42**2) + m32 * m42 * fn) / det
+                    * speed**2 / big_l**2)
+        np.testing.assert_allclose(delta[[0, 1, 2, 6]], [expect_u, expect_v, expect_r, expect_p],
+                                   rtol=1e-9, atol=1e-15, err_msg=str(i))
 
 
 def test_bad_input_is_refused_in_one_line():
@@ -285,8 +303,16 @@ def test_bad_input_is_refused_in_one_line():
         ContainerShip(rudder_area=0.0)
     with pytest.raises(InputError, match="u must end in 2"):
         container_rates(0.0, CONTAINER_SHIP.initial_state(), np.zeros(3))
-    with pytest.raises(InputError, match="tanker.depth must exceed the draught"):
-        Tanker(depth=18.0)
+    with pytest.raises(InputError, match="tanker.depth must be at least 18.5"):
+        Tanker(depth=18.47)  # tanker.m's own limit (z would be 1846)
+    with pytest.raises(InputError, match="tanker surge speed u must be positive"):
+        tanker_rates(0.0, np.zeros(7), np.zeros(2))
+    with pytest.raises(InputError, match="shaft speed n must be positive"):
+        container_rates(0.0, np.array([7.0, 0, 0, 0, 0, 0, 0, 0, 0]), np.array([0.0, 1.0]))
+    with pytest.raises(InputError, match="u must be the rudder angles"):
+        mariner_rates(0.0, MARINER.initial_state(), np.zeros(3))  # not 1 and not 4 inputs
+    with pytest.raises(InputError, match="mariner speed"):
+        mariner_rates(0.0, np.zeros(6), 0.0)
     with pytest.raises(InputError, match="params must be a Tanker"):
         tanker_rates(0.0, TANKER.initial_state(), np.zeros(2), MARINER)
     assert MARINER.actuator().max_rate == pytest.approx(math.radians(5.0))

@@ -102,6 +102,13 @@ def test_a_registered_plant_runs_in_a_campaign(ex):
                        psi0=scenario.psi0, setpoint=scenario.setpoint).metrics()
         assert row["plant"] == "nomoto_t"
         assert row["psi_rms_deg"] == pytest.approx(ref["psi_rms_deg"], rel=1e-12)
+        # loads that follow the heading are refused up front, not run at a fixed angle
+        from coursekeeper.apps.config import ConfigError
+
+        with pytest.raises(ConfigError, match="sea.follow_heading must be false"):
+            validate_campaign({"campaign": {"duration_s": 30.0, "dt_s": 0.05},
+                               "grid": {"controller": ["pid"], "plant": ["nomoto_t"],
+                                        "seed": [1], "sea.follow_heading": [True]}})
     finally:
         unregister_plant("nomoto_t")
     from coursekeeper.apps.config import ConfigError

@@ -7,7 +7,7 @@ function mss_ship_reference(ship, mss_dir, out_file, mss_version)
 % Runs one ship model of a Marine Systems Simulator checkout (github:cybergalactic/MSS; not
 % part of this repository) unchanged through a turning circle and zig-zags, and writes the
 % trajectories (decimated) and the manoeuvre measures (from every step) with the
-% assumptions as metadata to a JSON file that tests/ship/test_<ship>.py reads (they need
+% assumptions as metadata to a JSON file that tests/ship/test_mss_ships.py reads (it needs
 % no Octave). See tools/octave/README.md.
 %
 %   ship        : 'mariner' (mariner.m), 'container' (container.m) or 'tanker' (tanker.m)

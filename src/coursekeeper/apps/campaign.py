@@ -358,7 +358,12 @@ def run_config(campaign: dict, run: dict) -> dict:
         else:
             continue
         overrides.setdefault(section, {})[name] = value
-    return validate(merge(default_config(), overrides))
+    config = validate(merge(default_config(), overrides))
+    if run.get("plant") in registered_plants() and config["sea"]["follow_heading"]:
+        # a user's plant steers in fixed-angle loads only (engine.simulate): refuse, not ignore
+        raise ConfigError([f"plant {run['plant']!r} (a registered plant) runs in loads of a "
+                           f"fixed encounter angle: sea.follow_heading must be false"])
+    return config
 
 
 def _configured_plant(name: str) -> str:

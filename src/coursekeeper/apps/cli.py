@@ -76,6 +76,13 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except ImportError as exc:  # the environment, not the input: one line, exit 1
+        from coursekeeper.numerics.jit import NumbaVersionError
+
+        if not isinstance(exc, NumbaVersionError):
+            raise
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -263,7 +263,8 @@ SCHEMA = {
 
 
 def json_schema() -> dict:
-    """The configuration schema (:data:`SCHEMA`) as JSON Schema (draft 2020-12).
+    """The configuration schema (:func:`schema`: :data:`SCHEMA` and the sections of the
+    controllers registered now) as JSON Schema (draft 2020-12).
 
     Every section is an object of its keys and no others (``additionalProperties`` false);
     each key carries its type and range, its ``default`` (none for an optional key) and its
@@ -271,7 +272,7 @@ def json_schema() -> dict:
     (:func:`validate`) are stated in the keys' documentation, not here.
     """
     sections = {}
-    for section, keys in SCHEMA.items():
+    for section, keys in schema().items():
         properties = {}
         for key, (default, check) in keys.items():
             properties[key] = check.json_schema()

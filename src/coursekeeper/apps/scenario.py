@@ -150,7 +150,7 @@ def make_autopilot(name: str, config: dict, design, load=None):
     Parameters
     ----------
     name : str
-        A controller name (:data:`CONTROLLER_NAMES`).
+        A controller name (:func:`coursekeeper.autopilots.registry.names`: built in or registered).
     config : dict
         A checked configuration; its ``[name]`` section gives the settings.
     design : SteeringModel

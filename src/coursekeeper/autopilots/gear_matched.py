@@ -276,8 +276,9 @@ def rate_feedback_gain(design, budget: float) -> float:
         raise InputError(f"design must be a SteeringModel, got {design!r}")
     budget = positive("budget", budget)
     if budget <= design.a1:
-        raise InputError(f"actuator.max_rate is too slow for this ship: its budget "
-                         f"{budget!r} 1/s must exceed the ship's a1 = {design.a1!r} 1/s")
+        raise InputError(f"the steering gear is too slow for this ship (actuator.max_rate and "
+                         f"time_constant): its budget {budget!r} 1/s must exceed the ship's "
+                         f"a1 = {design.a1!r} 1/s")
     zeta = GEAR_HEADING_DAMPING
     return float(design.a1 + 0.5 * (budget - design.a1) * (1.0 + math.sqrt(1.0 - zeta**-2)))
 

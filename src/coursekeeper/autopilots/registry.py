@@ -32,8 +32,8 @@ from coursekeeper.autopilots.pid import PIDAutopilot
 from coursekeeper.autopilots.smc import AdaptiveSlidingModeAutopilot, SlidingModeAutopilot
 from coursekeeper.validation import InputError
 
-__all__ = ["ControllerSpec", "CONTROLLERS", "NAMES", "OBSERVERS", "defaults", "make", "spec",
-           "kind_labels", "names", "register", "signal_names", "unregister"]
+__all__ = ["ControllerSpec", "CONTROLLERS", "NAMES", "OBSERVERS", "RESERVED_NAMES", "defaults",
+           "make", "spec", "kind_labels", "names", "register", "signal_names", "unregister"]
 
 
 @dataclass(frozen=True)
@@ -105,6 +105,12 @@ registered ones)."""
 
 BUILT_IN = frozenset(NAMES)
 
+RESERVED_NAMES = frozenset({"vessel", "sea", "actuator", "simulation", "reference_model",
+                            "wave_filter", "campaign", "grid", "random"})
+"""Names a controller may not take: the configuration's and a campaign file's own sections
+(a controller's settings are a section of its name; the apps layer tests that this set
+holds every such section)."""
+
 
 def names() -> tuple:
     """Every controller name known now: the built-ins, then those :func:`register` added."""
@@ -171,6 +177,9 @@ def register(name: str, cls: type, *, settings: tuple = (), ranges: dict | None 
         raise InputError(f"controller name must be an identifier, got {name!r}")
     if name in BUILT_IN:
         raise InputError(f"controller name {name!r} is built in; choose another")
+    if name in RESERVED_NAMES:
+        raise InputError(f"controller name {name!r} is a section of the configuration or of "
+                         f"a campaign file; choose another")
     if not (isinstance(cls, type) and issubclass(cls, Autopilot)):
         raise InputError(f"cls must be an Autopilot subclass, got {cls!r}")
     if builder != "__init__" and not callable(getattr(cls, builder, None)):

@@ -134,7 +134,8 @@ def resolve_backend(backend: str = "auto") -> str:
     if backend == "auto":
         return "numba" if numba_enabled() else "numpy"
     if backend == "numba" and not _jit.numba_available():
-        raise InputError("backend='numba' needs numba installed (pip install numba)")
+        raise InputError("backend='numba' needs numba, filelock and platformdirs "
+                         "(pip install 'coursekeeper[fast]')")
     return backend
 
 

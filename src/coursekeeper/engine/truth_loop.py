@@ -708,7 +708,7 @@ def _compiled_turning(kind: int):
 def _integrate_compiled_turning(model, autopilot, load, actuator, y_py, lag, i_xc, setpoint,
                                 dt, n_steps, every, grid):
     """RK4 in a TurningLoad through the compiled turning loop, a block of steps at a time
-    (:func:`coursekeeper.engine.turning_loop._truth_turning_block`; states mapped from and
+    (:func:`_truth_turning_block`; states mapped from and
     to the Python layout as :func:`_integrate_compiled` does). Every step's state goes to
     ``grid``; returns the states and the yaw moment at the output times."""
     from coursekeeper.engine.batch import setpoint_table

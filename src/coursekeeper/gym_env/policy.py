@@ -71,7 +71,12 @@ class AutopilotPolicy:
         ndarray, shape (1,), float32
             Rudder order as a fraction of the rudder limit, in ``[-1, 1]``.
         """
-        obs = np.asarray(observation, dtype=float).reshape(3)
+        obs = np.asarray(observation, dtype=float)
+        if obs.size != 3:  # one law has one ship's memory: a vector env's batch is refused
+            raise InputError(f"observation must be one environment's [e, r, delta] (3 "
+                             f"values; one AutopilotPolicy per environment), got shape "
+                             f"{obs.shape}")
+        obs = obs.reshape(3)
         if self.obs_scale is not None:
             obs = obs / self.obs_scale
         t = self._calls * self.control_dt

@@ -513,11 +513,17 @@ def _listen_for_compiles(numba) -> None:
     _NOTICE["installed"] = True
 
 
+COMPILED_ENGINE_PACKAGES = ("numba", "filelock", "platformdirs")
+"""What the compiled engine imports: numba, the lock its compilations take, and the cache
+folder's place (the ``fast`` extra installs all three)."""
+
+
 def numba_available() -> bool:
-    """True if numba can be imported (checked without importing it) and is not disabled."""
+    """True if the compiled engine can be imported (numba and its helpers, checked without
+    importing them) and is not disabled; without one of them every engine runs numpy."""
     if os.environ.get(NO_NUMBA_ENV):
         return False
-    return importlib.util.find_spec("numba") is not None
+    return all(importlib.util.find_spec(name) is not None for name in COMPILED_ENGINE_PACKAGES)
 
 
 def register_kernels() -> None:

@@ -321,6 +321,9 @@ def container_rates(t, x, u, params: ContainerShip = CONTAINER_SHIP):
     p, phi, n = x[..., I_P], x[..., I_PHI], x[..., I_N]
     big_l = s.length
     speed = np.sqrt(uu * uu + v * v)
+    if np.any(speed <= 0.0) or np.any(n <= 0.0):  # as container.m refuses them
+        raise InputError("container speed sqrt(u^2 + v^2) and shaft speed n must be "
+                         "positive (the propeller's advance ratio divides by n)")
     fx, fy, fk, fn = container_forces(uu / speed, v / speed, r * big_l / speed,
                                       p * big_l / speed, phi, n, delta, speed, s)
     q = 0.5 * s.rho * big_l**2 * speed**2  # prime-system force unit, N

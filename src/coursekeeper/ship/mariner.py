@@ -6,9 +6,9 @@ mechanism and published them in the prime system, with full-scale steering predi
 This is that model as the Marine Systems Simulator ships it (``mariner.m``, T. Lauvdal
 1994, revised by T. I. Fossen), term for term::
 
-    (m' - X_udot') u'_dot = X' U^2 / L
-    [m' - Y_vdot'       m' xG' - Y_rdot'] [v_dot    ]   [Y' U^2 / L  ]
-    [m' xG' - N_vdot'   Iz' - N_rdot'   ] [r_dot L/U] = [N' U^2 / L  ]
+    (m' - X_udot') u_dot = X' U^2 / L
+    [m' - Y_vdot'       m' xG' - Y_rdot'] [v_dot  ]   [Y' U^2 / L]
+    [m' xG' - N_vdot'   Iz' - N_rdot'   ] [r_dot L] = [N' U^2 / L]
     x_dot = u cos psi - v sin psi,   y_dot = u sin psi + v cos psi,   psi_dot = r
 
 with ``U = sqrt(u^2 + v^2)``, the nondimensional states ``u' = (u - U0) / U`` (the surge
@@ -256,11 +256,16 @@ def mariner_rates(t, x, u, params: Mariner = MARINER):
     u_in = np.asarray(u, dtype=float)
     if u_in.ndim == x.ndim and u_in.shape[-1:] == (4,):
         delta, fx, fy, fn = (u_in[..., i] for i in range(4))
-    else:
+    elif u_in.ndim == x.ndim - 1:  # the rudder alone, one per ship
         delta, fx, fy, fn = u_in, 0.0, 0.0, 0.0
+    else:
+        raise InputError(f"u must be the rudder angles (shape {x.shape[:-1]}) or end in 4 "
+                         f"entries ([delta, X, Y, N]), got shape {u_in.shape}")
     uu, v, r, psi = x[..., I_U], x[..., I_V], x[..., I_R], x[..., I_PSI]
     big_l = s.length
     speed = np.sqrt(uu * uu + v * v)
+    if np.any(speed <= 0.0):  # the prime system divides by the speed
+        raise InputError("mariner speed sqrt(u^2 + v^2) must be positive")
     up, vp, rp = (uu - s.speed) / speed, v / speed, r * big_l / speed
     fx_p, fy_p, fn_p = mariner_forces(up, vp, rp, delta, s)
     q = 0.5 * s.rho * big_l**2 * speed**2  # prime-system force unit, N

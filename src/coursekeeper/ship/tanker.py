@@ -42,6 +42,9 @@ import numpy as np
 from coursekeeper.ship.actuator import RudderActuator
 from coursekeeper.validation import InputError, finite, positive
 
+MIN_DEPTH = 18.5
+"""Shallowest water the model is defined in, m (``tanker.m`` refuses less; draught 18.46 m)."""
+
 STATE_NAMES = ("u", "v", "r", "x", "y", "psi", "n")
 """State layout of :func:`tanker_rates`."""
 I_U, I_V, I_R, I_X, I_Y, I_PSI, I_N = range(7)
@@ -54,7 +57,7 @@ class Tanker:
     Parameters
     ----------
     depth : float
-        Water depth ``h``, m (more than the draught; 100 m is deep water for this ship).
+        Water depth ``h``, m (at least :data:`MIN_DEPTH`; 100 m is deep water for this ship).
     length, draught : float
         Length ``L`` and draught ``T``, m.
     max_angle, max_rate, time_constant : float
@@ -138,9 +141,9 @@ class Tanker:
             positive(f"tanker.{name}", getattr(self, name))
         for f in fields(self):
             finite(f"tanker.{f.name}", getattr(self, f.name))
-        if self.depth <= self.draught:
-            raise InputError(f"tanker.depth must exceed the draught {self.draught!r} m, got "
-                             f"{self.depth!r}")
+        if self.depth < MIN_DEPTH:
+            raise InputError(f"tanker.depth must be at least {MIN_DEPTH} m (tanker.m's limit, "
+                             f"just beyond the draught), got {self.depth!r}")
 
     @property
     def depth_ratio(self) -> float:
@@ -252,6 +255,8 @@ def tanker_rates(t, x, u, params: Tanker = TANKER):
         raise InputError(f"u must end in 2 entries ([delta, n_c]), got {u_in.shape}")
     delta, n_c = u_in[..., 0], u_in[..., 1]
     uu, v, r, psi, n = x[..., I_U], x[..., I_V], x[..., I_R], x[..., I_PSI], x[..., I_N]
+    if np.any(uu <= 0.0):  # as tanker.m refuses it: the drift angle is atan(v / u)
+        raise InputError("tanker surge speed u must be positive")
     g_x, g_y, g_ln = tanker_forces(uu, v, r, n, delta, s)
     z = s.depth_ratio
     u_dot = g_x / (s.m11 - s.X_udotz * z)
@@ -263,5 +268,6 @@ def tanker_rates(t, x, u, params: Tanker = TANKER):
     return np.stack(np.broadcast_arrays(*out), axis=-1)
 
 
-__all__ = ["I_N", "I_PSI", "I_R", "I_U", "I_V", "I_X", "I_Y", "STATE_NAMES", "TANKER", "Tanker",
+__all__ = ["I_N", "I_PSI", "I_R", "I_U", "I_V", "I_X", "I_Y", "MIN_DEPTH", "STATE_NAMES", "TANKER",
+           "Tanker",
            "tanker_forces", "tanker_rates"]

@@ -10,8 +10,10 @@ import numpy as np
 import pytest
 
 from coursekeeper.apps import bench
-from coursekeeper.apps.bench import make_loads, numpy_batch
+from coursekeeper.apps import numpy_batch as numpy_batch_module
+from coursekeeper.apps.bench import make_loads
 from coursekeeper.apps.cli import main
+from coursekeeper.apps.numpy_batch import numpy_batch
 from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
 from coursekeeper.engine.batch import simulate_batch
 from coursekeeper.ship.actuator import RudderActuator
@@ -51,8 +53,9 @@ def test_numpy_batch_follows_the_autopilot_and_the_saturation():
 
 
 def test_numpy_batch_is_independent_of_the_engine_code():
-    """The baseline names nothing of coursekeeper.engine (it may call the autopilot's laws)."""
-    tree = ast.parse(inspect.getsource(numpy_batch).lstrip())
+    """The baseline's whole module names nothing of coursekeeper.engine (it may call the
+    autopilot's laws)."""
+    tree = ast.parse(inspect.getsource(numpy_batch_module))
     names = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
     names |= {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)}
     imported = {a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)

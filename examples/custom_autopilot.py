@@ -91,7 +91,7 @@ def main() -> None:
     plants = [design, design, design, design.scaled(f3=0.9)]
     batch = simulate_batch(plants, law, loads=loads, duration=300.0, dt=0.05)
     rms = batch.metrics["psi_rms_deg"]
-    print(f"batch backend={batch.info['backend']} ships={len(batch)} "
+    print(f"batch engine={batch.info['engine']} ships={len(batch)} "
           f"psi_rms_deg_max={rms.max():.4f}")
 
     # 3. a campaign, by name: register the class with its settings' ranges

@@ -129,7 +129,7 @@ def main() -> None:
     slow = NomotoShip(NomotoParams(T=1.2 * p.T, K=p.K, inertia=p.inertia))
     batch = simulate_batch([ship, ship, ship, slow], law, loads=loads, duration=300.0,
                            dt=0.05)
-    print(f"batch backend={batch.info['backend']} ships={len(batch)} "
+    print(f"batch engine={batch.info['engine']} ships={len(batch)} "
           f"psi_rms_deg_max={batch.metrics['psi_rms_deg'].max():.4f}")
 
     # 3. a campaign: the plant by name, next to the built-in eq 9 ship

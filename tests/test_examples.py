@@ -42,7 +42,7 @@ def test_the_custom_autopilot_example_keeps_the_heading_everywhere():
     assert out["gains"]["k_psi"] == pytest.approx(-10.0, rel=1e-6)
     assert out["gains"]["k_r_s"] < 0.0
     assert out["simulate"]["psi_rms_deg"] < 0.3  # the paper's sea, 300 s
-    assert out["batch"]["backend"] == "generic" and out["batch"]["ships"] == 4
+    assert out["batch"]["engine"] == "generic" and out["batch"]["ships"] == 4
     assert out["batch"]["psi_rms_deg_max"] < 0.3
     assert out["campaign:lqr"]["runs"] == 2 and out["campaign:pid"]["runs"] == 2
     assert out["campaign:lqr"]["psi_rms_deg_mean"] < 0.5
@@ -60,7 +60,7 @@ def test_the_custom_plant_example_is_the_ship_it_claims():
     assert out["nomoto"]["K_per_s"] == pytest.approx(-m.a3 / m.a1, rel=1e-4)
     assert out["simulate"]["final_heading_deg"] == pytest.approx(10.0, abs=0.1)
     assert out["simulate"]["psi_rms_deg"] < 0.6
-    assert out["batch"]["backend"] == "generic" and out["batch"]["ships"] == 4
+    assert out["batch"]["engine"] == "generic" and out["batch"]["ships"] == 4
     # without the quadratic damping the ship yaws about as eq 9 does at small rates
     nomoto, eq9 = out["campaign:nomoto"], out["campaign:1dof"]
     assert nomoto["runs"] == eq9["runs"] == 2

@@ -2,7 +2,7 @@
 
 A batch of 200 ships, 10 s at dt = 0.01 s, the paper's sea (60 components, one sea
 realisation per ship): the built-in ASMC+NDO law run by the compiled engine
-(``backend="auto"``: numba when installed), by its numpy backend, and by the generic
+(``engine="auto"``: numba when installed), by its numpy engine, and by the generic
 path (:func:`coursekeeper.engine.generic.simulate_generic` on
 :class:`~coursekeeper.ship.plant.SteeringPlant`, the law's own vectorised methods). Each
 timing is the best of ``--repeat`` runs after one warm-up run (compilation excluded).
@@ -18,7 +18,7 @@ import time
 
 from coursekeeper.apps.bench import make_loads
 from coursekeeper.autopilots.ndo import AsmcNdoAutopilot
-from coursekeeper.engine.batch import resolve_backend, simulate_batch
+from coursekeeper.engine.batch import resolve_engine, simulate_batch
 from coursekeeper.engine.generic import simulate_generic
 from coursekeeper.ship.plant import SteeringPlant
 from coursekeeper.ship.vessel import NAVAL_VESSEL
@@ -61,8 +61,8 @@ def main(argv=None) -> None:
     kw = dict(loads=loads, duration=args.duration, dt=dt)
     ship_steps = args.ships * round(args.duration / dt)
     rows = {
-        f"engine ({resolve_backend('auto')})": lambda: simulate_batch(model, law, **kw),
-        "engine (numpy)": lambda: simulate_batch(model, law, backend="numpy", **kw),
+        f"engine ({resolve_engine('auto')})": lambda: simulate_batch(model, law, **kw),
+        "engine (numpy)": lambda: simulate_batch(model, law, engine="numpy", **kw),
         "generic": lambda: simulate_generic(SteeringPlant(model), law, **kw),
     }
     print(f"machine: {machine()}, python {platform.python_version()}; "

@@ -1,4 +1,4 @@
-"""Batch engine: ship i == single run, mixed settings, streaming metrics, memory, backends."""
+"""Batch engine: ship i == single run, mixed settings, streaming metrics, memory, engines."""
 
 import tracemalloc
 
@@ -128,7 +128,7 @@ def test_numpy_backend_memory_does_not_grow_with_steps(loads):
     def peak(duration):
         tracemalloc.start()
         simulate_batch(MODEL, AsmcNdoAutopilot(MODEL), loads=loads, duration=duration,
-                       backend="numpy")
+                       engine="numpy")
         _, top = tracemalloc.get_traced_memory()
         tracemalloc.stop()
         return top
@@ -144,11 +144,11 @@ def test_numpy_fallback_equals_numba(monkeypatch, loads):
     native = simulate_batch(MODEL, ap, **kwargs)
     single_native = simulate(MODEL, ap, load=loads[1], duration=20.0, setpoint=5 * DEG)
     monkeypatch.setattr(batch, "USE_NUMBA", False)
-    assert batch.resolve_backend("auto") == "numpy"
+    assert batch.resolve_engine("auto") == "numpy"
     fallback = simulate_batch(MODEL, ap, **kwargs)
     single_fallback = simulate(MODEL, ap, load=loads[1], duration=20.0, setpoint=5 * DEG)
-    assert fallback.info["backend"] == "numpy"
-    assert native.info["backend"] == ("numba" if HAS_NUMBA else "numpy")
+    assert fallback.info["engine"] == "numpy"
+    assert native.info["engine"] == ("numba" if HAS_NUMBA else "numpy")
     for name in native.metrics:
         np.testing.assert_allclose(fallback.metrics[name], native.metrics[name], rtol=1e-9)
     for name in native.signals:
@@ -197,7 +197,7 @@ def test_uneven_component_counts_are_padded(loads):
         ({"autopilots": ("lqr", np.zeros((1, N_CONTROL_PARAMS)))}, "kind"),
         ({"duration": 1.0, "dt": 0.3}, "duration"),
         ({"plants": "ship"}, "plants"),
-        ({"backend": "gpu"}, "backend"),
+        ({"engine": "gpu"}, "engine"),
     ],
 )
 def test_bad_batch_input(kwargs, match):
@@ -216,7 +216,7 @@ def test_autopilot_without_kernel_simulates_and_batches_by_the_generic_path():
     ref = simulate(MODEL, SlidingModeAutopilot(MODEL), duration=5.0, setpoint=5 * DEG)
     np.testing.assert_allclose(res.psi, ref.psi, rtol=1e-9, atol=1e-15)
     batch = simulate_batch(MODEL, ap, duration=5.0, setpoints=5 * DEG, output="timeseries")
-    assert batch.info["backend"] == "generic"  # tests/engine/test_generic.py: its checks
+    assert batch.info["engine"] == "generic"  # tests/engine/test_generic.py: its checks
     np.testing.assert_allclose(batch.signals["psi"][0], ref.psi, rtol=1e-9, atol=1e-15)
 
 
@@ -291,7 +291,7 @@ def test_vector_lanes_equal_the_single_run_bit_for_bit(make, actuator, parallel)
         np.testing.assert_array_equal(res.ship(i).psi, single.psi)
         np.testing.assert_array_equal(res.ship(i).delta, single.delta)
     numpy = simulate_batch(MODEL, autopilots, loads=loads_n, actuator=actuator, duration=30.0,
-                           dt=0.01, setpoints=setpoints, backend="numpy")
+                           dt=0.01, setpoints=setpoints, engine="numpy")
     for name in numpy.metrics:
         np.testing.assert_allclose(res.metrics[name], numpy.metrics[name], rtol=1e-9,
                                    atol=1e-300, err_msg=name)

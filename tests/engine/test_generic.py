@@ -64,7 +64,7 @@ def test_a_user_law_runs_in_simulate_and_in_a_batch_ship_by_ship(loads):
     actuator = RudderActuator(max_rate=np.deg2rad(5.0), time_constant=1.0)
     res = simulate_batch(plants, law, loads=loads, actuator=actuator, duration=40.0, dt=0.02,
                          setpoints=setpoints, psi0=psi0, output="timeseries", output_dt=0.1)
-    assert res.info["backend"] == "generic" and res.info["groups"] == 3
+    assert res.info["engine"] == "generic" and res.info["groups"] == 3
     for i in range(3):
         single = simulate(plants[i], law, load=loads[i], actuator=actuator, duration=40.0,
                           dt=0.02, setpoint=setpoints[i], psi0=psi0[i], output_dt=0.1)
@@ -91,17 +91,17 @@ def test_a_list_of_instances_is_grouped_by_instance(loads):
 
 @pytest.mark.parametrize("law", [PIDAutopilot.tuned(MODEL), AsmcNdoAutopilot(MODEL)],
                          ids=["pid", "asmc_ndo"])
-@pytest.mark.parametrize("backend", ["numpy", "auto"])
-def test_a_built_in_law_down_the_generic_path_equals_the_engine(loads, law, backend):
+@pytest.mark.parametrize("which", ["numpy", "auto"])
+def test_a_built_in_law_down_the_generic_path_equals_the_engine(loads, law, which):
     # an independent check of both: the engine's packed kernels against the classes' laws
     actuator = RudderActuator(max_rate=np.deg2rad(5.0), time_constant=1.0)
     plants = [MODEL, MODEL.scaled(f2=0.5, f3=0.9), MODEL.scaled(f1=1.2)]
     kw = dict(loads=loads, actuator=actuator, duration=30.0, dt=0.01,
               setpoints=[0.0, 3 * DEG, 0.0], psi0=[2 * DEG, 0.0, -1 * DEG])
-    engine = simulate_batch(plants, law, backend=backend, output="timeseries", **kw)
+    engine = simulate_batch(plants, law, engine=which, output="timeseries", **kw)
     generic = simulate_generic([SteeringPlant(p) for p in plants], law, output="timeseries",
                                **kw)
-    assert engine.info["backend"] != "generic" and generic.info["backend"] == "generic"
+    assert engine.info["engine"] != "generic" and generic.info["engine"] == "generic"
     for i in range(3):
         assert_metrics_close(generic.ship_metrics(i), engine.ship_metrics(i))
     for name in ("psi", "r", "delta", "d"):

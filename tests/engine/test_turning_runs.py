@@ -264,7 +264,7 @@ def test_batch_lanes_in_turning_loads_are_their_single_runs_bit_for_bit(autopilo
     kw = dict(duration=40.0, dt=0.02)
     res = simulate_batch(SHIP, [autopilot] * 3, loads=loads, setpoints=setpoints,
                          output="timeseries", output_dt=0.1, **kw)
-    assert res.info["wave_load"] == "turning" and res.info["backend"] == "numba"
+    assert res.info["wave_load"] == "turning" and res.info["engine"] == "numba"
     for i, load in enumerate(loads):
         sp = setpoints if callable(setpoints) else setpoints[i]
         one = simulate(SHIP, autopilot, load=load, setpoint=sp, output_dt=0.1, **kw)
@@ -289,7 +289,7 @@ def test_numpy_turning_lanes_are_the_compiled_lanes_to_rounding(monkeypatch):
     a = batch.simulate_batch(SHIP, aps, **kw)
     monkeypatch.setattr(batch, "USE_NUMBA", False)
     b = batch.simulate_batch(SHIP, aps, **kw)
-    assert b.info["backend"] == "numpy"
+    assert b.info["engine"] == "numpy"
     for i, load in enumerate(loads):
         la, lb = a.ship(i), b.ship(i)
         assert abs(lb.psi[-1]) > 0.5  # well into the turn

@@ -64,7 +64,7 @@ def test_nomoto_equals_eq9_without_quadratic_damping(ex, law, paper_load):
               setpoints=[0.0, 10 * DEG], output="timeseries")
     engine = simulate_batch(linear, law, **kw)  # the compiled (or numpy) engine
     door = simulate_batch(ship, law, **kw)  # the generic path
-    assert engine.info["backend"] != "generic" and door.info["backend"] == "generic"
+    assert engine.info["engine"] != "generic" and door.info["engine"] == "generic"
     for name in ("psi", "r", "delta"):
         np.testing.assert_allclose(door.signals[name], engine.signals[name], rtol=1e-8,
                                    atol=1e-12, err_msg=name)

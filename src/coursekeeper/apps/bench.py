@@ -7,7 +7,7 @@
   a ship-step being one RK4 step of one ship, wave sum included;
 * the single run: SMC, ASMC and ASMC+NDO for ``single_duration`` seconds each,
   warm (wall time of the three, s);
-* the baselines: a plain per-step Python loop of the same model (the numpy backend
+* the baselines: a plain per-step Python loop of the same model (the numpy engine
   with one ship) and scipy's ``solve_ivp`` (DOP853, rtol 1e-8) on the same problem,
   in steps of ``dt`` per second of wall time;
 
@@ -116,9 +116,9 @@ def machine_info() -> dict:
         pass
     info = {"cpu": cpu, "cores": batch.cpu_count(), "python": platform.python_version(),
             "numpy": np.__version__, "platform": platform.platform(),
-            "backend": batch.resolve_backend("auto"), "threads": batch.numba_threads(),
+            "engine": batch.resolve_engine("auto"), "threads": batch.numba_threads(),
             "load_average": load_average()}
-    if info["backend"] == "numba":
+    if info["engine"] == "numba":
         from coursekeeper.numerics import jit as _jit
 
         info["numba"] = _jit.import_numba().__version__
@@ -136,7 +136,7 @@ def _time(fn, repeat: int = 1) -> float:
 
 
 def time_batch(ships: int, duration: float, components: int = 60, dt: float = 0.01,
-               loads=None, repeat: int = 1, backend: str = "auto") -> float:
+               loads=None, repeat: int = 1, engine: str = "auto") -> float:
     """Best wall time (s) of an ASMC+NDO metrics-only batch of ``ships`` x ``duration``.
 
     Parameters
@@ -153,14 +153,14 @@ def time_batch(ships: int, duration: float, components: int = 60, dt: float = 0.
         Loads of :func:`make_loads` (made here if None).
     repeat : int, optional
         Runs timed; the best is returned.
-    backend : {"auto", "numba", "numpy"}, optional
-        Engine backend (:func:`~coursekeeper.engine.batch.resolve_backend`).
+    engine : {"auto", "numba", "numpy"}, optional
+        Engine engine (:func:`~coursekeeper.engine.batch.resolve_engine`).
     """
     model = NAVAL_VESSEL.steering_model()
     loads = make_loads(ships, components) if loads is None else loads
     ap = AsmcNdoAutopilot(model)
     return _time(lambda: batch.simulate_batch(model, ap, loads=loads, duration=duration, dt=dt,
-                                              backend=backend), repeat)
+                                              engine=engine), repeat)
 
 
 def run_benchmark(ships: int = 2000, duration: float = 60.0, components: int = 60, *,
@@ -221,7 +221,7 @@ def run_benchmark(ships: int = 2000, duration: float = 60.0, components: int = 6
 
     base_steps = batch.step_counts(baseline_duration, dt, None)[0]
     loop_s = _time(lambda: batch.simulate_batch(model, ap, loads=load0, dt=dt,
-                                                duration=baseline_duration, backend="numpy"))
+                                                duration=baseline_duration, engine="numpy"))
     ivp_s = _time(lambda: simulate(model, ap, load=load0, dt=dt, duration=baseline_duration,
                                    integrator="solve_ivp"))
     loop_rate, ivp_rate = base_steps / loop_s, base_steps / ivp_s
@@ -744,7 +744,7 @@ def format_targets(doc: dict) -> str:
         lines.append(f"  {label:<{width}}  {v['ratio']:8.2f} x   target {v['target']:<5}  "
                      f"{'met' if v['met'] else 'MISSED'}   ({detail})")
     lines.append(f"machine: {m['platform']}, {m['cores']} CPUs ({m['cpu'] or 'unknown CPU'}), "
-                 f"backend {m['backend']}, load average {load} (1, 5, 15 min) before"
+                 f"engine {m['engine']}, load average {load} (1, 5, 15 min) before"
                  + (f", {' '.join(f'{x:g}' for x in end)} after" if end else ""))
     return "\n".join(lines)
 

@@ -8,7 +8,7 @@ the very functions the single run and the autopilot classes use, so there is one
 implementation of the model, not a copy. :func:`coursekeeper.engine.simulate.simulate` is
 a batch of one.
 
-Two backends run the same kernels:
+Two engines run the same kernels:
 
 * ``"numba"`` — one compiled loop (:func:`_lane_loop`) over blocks of
   :data:`LANES` ships (``prange``, all cores) and steps, specialised per
@@ -32,7 +32,7 @@ order being arbitrary
 anyway; and compiled ``tanh`` is inline arithmetic within 2 ulp of numpy's
 (:mod:`coursekeeper.numerics.elementary`). Every ship computes the same operations in the
 same order wherever it sits in a batch, so ship ``i`` of a batch equals its
-single run bit for bit; the two backends agree to rounding.
+single run bit for bit; the two engines agree to rounding.
 """
 
 from __future__ import annotations
@@ -102,10 +102,10 @@ from coursekeeper.units import wrap
 from coursekeeper.validation import InputError, one_of
 
 OUTPUTS = ("metrics", "timeseries")
-BACKENDS = ("auto", "numba", "numpy")
+ENGINES = ("auto", "numba", "numpy")
 
 USE_NUMBA: bool | None = None
-"""None: use numba when it is importable; False: never (the numpy backend)."""
+"""None: use numba when it is importable; False: never (the numpy engine)."""
 
 KIND_SIGNALS = signal_names()
 """Controller signals of each kind (the classes' ``signal_names``, from the registry)."""
@@ -116,27 +116,27 @@ N_ACT = 4
 
 
 def numba_enabled() -> bool:
-    """True when the ``"auto"`` backend is numba (importable and not disabled)."""
+    """True when the ``"auto"`` engine is numba (importable and not disabled)."""
     return USE_NUMBA is not False and _jit.numba_available()
 
 
-def resolve_backend(backend: str = "auto") -> str:
-    """``"numba"`` or ``"numpy"`` for a requested backend.
+def resolve_engine(engine: str = "auto") -> str:
+    """``"numba"`` or ``"numpy"`` for a requested engine.
 
     Parameters
     ----------
-    backend : {"auto", "numba", "numpy"}, optional
-        Requested backend; "auto" is numba when it is importable and enabled
+    engine : {"auto", "numba", "numpy"}, optional
+        Requested engine; "auto" is numba when it is importable and enabled
         (:data:`USE_NUMBA`), else numpy; "numba" without numba installed is an
         :class:`~coursekeeper.validation.InputError`.
     """
-    backend = one_of("backend", backend, BACKENDS)
-    if backend == "auto":
+    engine = one_of("engine", engine, ENGINES)
+    if engine == "auto":
         return "numba" if numba_enabled() else "numpy"
-    if backend == "numba" and not _jit.numba_available():
-        raise InputError("backend='numba' needs numba, filelock and platformdirs "
+    if engine == "numba" and not _jit.numba_available():
+        raise InputError("engine='numba' needs numba, filelock and platformdirs "
                          "(pip install 'coursekeeper[fast]')")
-    return backend
+    return engine
 
 
 
@@ -455,7 +455,7 @@ def _numpy_loop(kind, params, plants, act, omega_e, cos_amp, sin_amp, phase, y0,
 
 
 def run_engine(kind: int, params, plants, act, waves, y0, setpoints, sp_table, dt: float,
-               n_steps: int, every: int, store: bool, backend: str = "auto", psi_trace=None):
+               n_steps: int, every: int, store: bool, engine: str = "auto", psi_trace=None):
     """Low-level entry: integrate prepared arrays; returns ``(y_out, d_out, acc)``.
 
     Parameters
@@ -482,7 +482,7 @@ def run_engine(kind: int, params, plants, act, waves, y0, setpoints, sp_table, d
         Steps, and steps between stored samples.
     store : bool
         Keep the state every ``every`` steps.
-    backend : {'auto', 'numba', 'numpy'}
+    engine : {'auto', 'numba', 'numpy'}
     psi_trace : ndarray, shape (ships, n_steps + 1), optional
         Receives the heading of every step, rad (the step-response metrics of a
         single run; a batch keeps none, so that its memory stays bounded).
@@ -502,7 +502,7 @@ def run_engine(kind: int, params, plants, act, waves, y0, setpoints, sp_table, d
         raise ValueError(f"psi_trace must be a C-contiguous float array of shape "
                          f"{(n_ships, n_steps + 1)}, got {np.shape(psi_trace)}")
     out_psi = psi_trace if trace else np.zeros((n_ships, 0))
-    if resolve_backend(backend) == "numpy":
+    if resolve_engine(engine) == "numpy":
         return _run(_numpy_loop, kind, params, plants, act, waves, y0, setpoints, sp_table, dt,
                     n_steps, every, store, out_psi, trace)
     n_lanes = min(LANES, n_ships)
@@ -576,7 +576,7 @@ def _controller(autopilots):
 
 
 def _turning_batch(kind, params, plants, act, loads, y0, setpoints, schedule, table, dt,
-                   n_steps, every, store, backend, max_angle):
+                   n_steps, every, store, engine, max_angle):
     """The lanes of a batch in TurningLoads: states ``(ships, n_t, 6)``, moments, metrics.
 
     ``"numba"``: each ship runs the single run's compiled loop
@@ -620,7 +620,7 @@ def _turning_batch(kind, params, plants, act, loads, y0, setpoints, schedule, ta
             out_y[i, steps[keep] // every] = ys[keep]
             out_d[i, steps[keep] // every] = ds[keep]
 
-    if backend == "numba":
+    if engine == "numba":
         for i in range(n_ships):
             y = y6[i].copy()
             for k_first, ys, ds in turning_blocks(kind, params[i], plants[i], act, y, loads[i],
@@ -676,7 +676,7 @@ def simulate_batch(
     r0: float | Sequence[float] | np.ndarray = 0.0,
     output: str = "metrics",
     output_dt: float | None = None,
-    backend: str = "auto",
+    engine: str = "auto",
 ) -> BatchResult:
     """Simulate many ships at once by fixed-step RK4, with the single run's physics.
 
@@ -694,8 +694,8 @@ def simulate_batch(
         :data:`~coursekeeper.autopilots.base.CONTROL_PARAMS` (rad units). Autopilots
         without a ``kernel_kind`` (a user's law) or a Plant go down the generic numpy path
         (:func:`coursekeeper.engine.generic.simulate_generic`: one instance for all
-        ships, or a list of one class grouped by instance; ``backend`` is then
-        ignored, ``info["backend"]`` is ``"generic"``).
+        ships, or a list of one class grouped by instance; ``engine`` is then
+        ignored, ``info["engine"]`` is ``"generic"``).
     loads : WaveLoad, sequence of WaveLoad or of TurningLoad, tuple of four arrays, or None
         Wave yaw moment of each ship (eq 14), its own sea realisation; components
         may differ in number (zero-padded). Four ``(ships, n)`` arrays
@@ -705,7 +705,7 @@ def simulate_batch(
         (:func:`coursekeeper.engine.turning_loop.turning_blocks`) and its metrics are
         folded as the single run folds them, so ship ``i`` equals
         :func:`~coursekeeper.engine.simulate.simulate` in its load bit for bit (its
-        advance along the waves is the signal ``wave_advance``, m); the numpy backend
+        advance along the waves is the signal ``wave_advance``, m); the numpy engine
         runs the same stages vectorised over ships (equal to rounding). None: calm water.
     actuator : RudderActuator, optional
         Rudder machinery shared by all ships (35 deg saturation only by default).
@@ -724,7 +724,7 @@ def simulate_batch(
         also the signals every ``output_dt``.
     output_dt : float, optional
         Interval between stored samples, s (a multiple of ``dt``; default ``dt``).
-    backend : {'auto', 'numba', 'numpy'}
+    engine : {'auto', 'numba', 'numpy'}
         Compiled loop (auto when numba is installed) or numpy over ships.
 
     Returns
@@ -732,13 +732,13 @@ def simulate_batch(
     BatchResult
     """
     if needs_generic(plants, autopilots):  # a law without a kernel, or a user's plant
-        one_of("backend", backend, BACKENDS)
+        one_of("engine", engine, ENGINES)
         return simulate_generic(plants, autopilots, loads=loads, actuator=actuator,
                                 duration=duration, dt=dt, setpoints=setpoints, psi0=psi0,
                                 r0=r0, output=output, output_dt=output_dt)
     output = one_of("output", output, OUTPUTS)
     n_steps, every = step_counts(duration, dt, output_dt)
-    backend = resolve_backend(backend)
+    engine = resolve_engine(engine)
     kind, params, x_init = _controller(autopilots)
     plants = [plants] if isinstance(plants, SteeringModel) else list(plants)
     if not plants or not all(isinstance(pl, SteeringModel) for pl in plants):
@@ -774,18 +774,18 @@ def simulate_batch(
     extra = {}
     if turning is None:
         y_out, d_out, acc = run_engine(kind, params, plant_rows, act, waves, y0, sp, table, dt,
-                                       n_steps, every, store, backend)
+                                       n_steps, every, store, engine)
         metrics = metrics_from_accumulators(acc, dt, n_steps, with_ndo)
         n_components = waves[0].shape[1]
     else:
         turning = turning * n_ships if len(turning) == 1 else turning
         y_out, d_out, metrics = _turning_batch(kind, np.asarray(params), plant_rows, act,
                                                turning, y0, sp, schedule, table, dt, n_steps,
-                                               every, store, backend, actuator.max_angle)
+                                               every, store, engine, actuator.max_angle)
         extra["wave_advance"] = y_out[..., 5]
         y_out = y_out[..., :5]
         n_components = max(ld.n_components for ld in turning)
-    info = {"backend": backend, "dt": dt, "duration": n_steps * dt, "steps": n_steps,
+    info = {"engine": engine, "dt": dt, "duration": n_steps * dt, "steps": n_steps,
             "ships": n_ships, "kind": KIND_NAMES[kind], "n_components": n_components,
             "output": output, "control_params": CONTROL_PARAMS,
             "wave_load": "fixed" if turning is None else "turning"}
@@ -822,9 +822,9 @@ def cpu_count() -> int:
         return os.cpu_count() or 1
 
 
-__all__ = ["ACCUMULATORS", "BASE_METRICS", "BACKENDS", "KIND_SIGNALS", "LANES", "N_ACT", "N_PLANT",
+__all__ = ["ACCUMULATORS", "BASE_METRICS", "ENGINES", "KIND_SIGNALS", "LANES", "N_ACT", "N_PLANT",
            "N_ROWS", "OUTPUTS", "R_D0", "R_D1", "R_DH", "R_P", "R_PL", "R_PREV", "R_SP", "R_SUMS",
            "R_Y", "USE_NUMBA", "WAVE_PAD", "BatchResult", "cpu_count", "numba_enabled",
-           "numba_threads", "reference_samples", "resolve_backend", "run_engine",
+           "numba_threads", "reference_samples", "resolve_engine", "run_engine",
            "setpoint_table", "simulate_batch",
            "step_counts"]

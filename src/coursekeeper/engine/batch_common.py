@@ -127,7 +127,7 @@ class BatchResult(SignalAttributes):
     max_angle : float
         Rudder limit, rad.
     info : dict
-        How the batch was run (backend, step, kind, ships, components, ...).
+        How the batch was run (engine, step, kind, ships, components, ...).
     """
 
     metrics: dict

@@ -272,7 +272,7 @@ def simulate_generic(
     Returns
     -------
     BatchResult
-        ``info["backend"]`` is ``"generic"``.
+        ``info["engine"]`` is ``"generic"``.
     """
     from coursekeeper.engine.batch_common import (
         BatchResult,
@@ -367,7 +367,7 @@ def simulate_generic(
     fold()
     per_ship = [s.metrics() for s in streams]
     metrics = {name: np.array([m[name] for m in per_ship]) for name in per_ship[0]}
-    info = {"backend": "generic", "dt": dt, "duration": n_steps * dt, "steps": n_steps,
+    info = {"engine": "generic", "dt": dt, "duration": n_steps * dt, "steps": n_steps,
             "ships": n_ships, "kind": type(aps[0]).__name__, "plant": type(plants[0]).__name__,
             "n_components": waves[0].shape[1], "output": output, "wave_load": "fixed",
             "groups": len(loop.groups)}

@@ -165,3 +165,24 @@ def test_an_integer_beyond_any_float_is_refused_in_one_line():
     """TOML allows 1 followed by 400 zeros: a one-line refusal, not an OverflowError."""
     with pytest.raises(ConfigError, match=r"sea\.hs_m must be finite, got an integer of 401"):
         validate({"sea": {"hs_m": 10**400}})
+
+
+def test_random_bounds_go_through_the_keys_own_check_as_written():
+    """``[random]`` bounds as the user wrote them: an integer key's bounds are integers
+    (not truncated), infinity is refused in one line (it crashed the sampler), and an
+    integer key is drawn as an integer."""
+    from coursekeeper.apps.campaign import plan_runs, validate_campaign
+
+    with pytest.raises(ConfigError) as info:
+        validate_campaign({"campaign": {"samples": 2}, "random": {"seed": [1.5, 3.7]}})
+    assert info.value.problems == ["random.seed must be an integer, got 1.5",
+                                   "random.seed must be an integer, got 3.7"]
+    with pytest.raises(ConfigError, match=r"random\.seed must be a \[low, high\] pair"):
+        validate_campaign({"campaign": {"samples": 2}, "random": {"seed": [0, float("inf")]}})
+    camp = validate_campaign({"campaign": {"samples": 20},
+                              "random": {"sea.components": [20, 40], "hs_m": [1, 2]}})
+    drawn = [r for r in plan_runs(camp) if "sea.components" in r]
+    assert len(drawn) == 20
+    assert all(isinstance(r["sea.components"], int) and 20 <= r["sea.components"] <= 40
+               for r in drawn)
+    assert all(isinstance(r["hs_m"], float) and 1.0 <= r["hs_m"] <= 2.0 for r in drawn)

@@ -129,7 +129,8 @@ class RandomBounds(Check):
 
     def __call__(self, name: str, value):
         if not (isinstance(value, list) and len(value) == 2
-                and all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in value)
+                and all(isinstance(b, (int, float)) and not isinstance(b, bool)
+                        and math.isfinite(b) for b in value)
                 and value[0] <= value[1]):
             raise InputError(f"{name} must be a [low, high] pair of numbers, got {value!r}")
         return value
@@ -213,8 +214,8 @@ def _random_problems(problems: list, table: dict) -> None:
             problems.append(f"random.{key} must be a [low, high] pair of numbers, got "
                             f"{bounds!r}")
         elif collect(problems, RandomBounds(), f"random.{key}", bounds):
-            for b in bounds:
-                _check_value(problems, "random", key, int(b) if key == "seed" else float(b))
+            for b in bounds:  # as written: an integer key's bounds must be integers
+                _check_value(problems, "random", key, b)
 
 
 def validate_campaign(raw: dict) -> dict:
@@ -321,8 +322,9 @@ def plan_runs(campaign: dict) -> list[dict]:
         run["controller"] = grid["controller"][rng.integers(len(grid["controller"]))]
         run["plant"] = grid["plant"][rng.integers(len(grid["plant"]))]
         for key, (low, high) in sorted(campaign["random"].items()):
-            run[key] = int(rng.integers(int(low), int(high) + 1)) if key == "seed" else float(
-                rng.uniform(low, high))
+            whole = isinstance(condition_check(key), Integer)  # seeds, components: integers
+            run[key] = (int(rng.integers(int(low), int(high) + 1)) if whole
+                        else float(rng.uniform(low, high)))
         runs.append(run)
     u = camp["uncertainty"]
     for i, run in enumerate(runs):

@@ -49,7 +49,12 @@ loop; the rule takes ``zeta = GEAR_HEADING_DAMPING`` with the slower pole on ``l
 
     k_gear = a1 + (Lambda_gear - a1) (1 + sqrt(1 - 1 / zeta^2)) / 2.                  (3)
 
-A larger ``zeta`` gives up stiffness for less heading gain at the wave frequency; the value
+The budget counts the yaw-rate term only; the stiffer split makes the heading term
+``lambda (h2 / h1) e`` count too: at ``w_e`` its rudder rate is ``lambda h2 / ((k + lambda)
+h1 w_e)`` of the yaw-rate term's (0.37 on the SOLAS gear, 0.16 with the first split), in
+quadrature with it, so the rate RMS is about 7 % above the budget's, inside its factor-3
+margin (no limit cycle, tested on every gear). A larger ``zeta`` gives up stiffness for
+less heading gain at the wave frequency; the value
 is the measured trade between the two plants (``docs/steering_gear.md``: on the eq 9 ship
 the stiffness buys nothing, on the surge-sway-roll-yaw truth model the slowly varying yaw
 moments are half the heading error). The earlier rule (``k = Lambda_gear / 2``, ``zeta``
